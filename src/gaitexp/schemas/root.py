@@ -1,0 +1,33 @@
+"""Schema of the top-level config: one node per stage plus seed and run naming."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from omegaconf import MISSING
+
+
+@dataclass
+class FiguresConf:
+    enabled: bool = True
+    n_cycles: int = 6  # cycles shown in the phase-vs-truth figure
+    dpi: int = 110
+
+
+@dataclass
+class RootConf:
+    seed: int = 0
+    name: str = "gaitexp"  # MLflow experiment name
+    dataset: Any = MISSING
+    segmentation: Any = MISSING
+    estimator: Any = MISSING
+    smoother: Any = MISSING
+    controller: Any = MISSING
+    plant: Any = MISSING
+    evaluation: Any = MISSING
+    tracking: Any = MISSING
+    figures: FiguresConf = field(default_factory=FiguresConf)
+
+
+def register_root(cs) -> None:
+    cs.store(name="base_config", node=RootConf)

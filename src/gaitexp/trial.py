@@ -1,0 +1,95 @@
+"""The Trial: the one data contract every dataset produces.
+
+A Trial is one continuous recording of one leg: a table of samples plus metadata.
+
+Required columns
+    time_s        float64, strictly increasing seconds
+    thigh_deg     float64, global sagittal thigh angle, flexion (knee forward) positive
+    heel_strike   bool, True at each *recorded* heel strike of this leg (ground truth)
+    mode          str, per-sample locomotion label (LW, RA, RD, SA, SD, LW-RA, ..., stand, unknown)
+Optional columns
+    knee_deg, ankle_deg        joint angles (knee flexion +, ankle dorsiflexion +)
+    foot_acc_up_mps2           foot (or shank) vertical acceleration, +9.8 at rest
+    toe_off                    bool, recorded toe-off events
+    speed_mps                  walking speed
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+REQUIRED_COLUMNS = ("time_s", "thigh_deg", "heel_strike", "mode")
+OPTIONAL_COLUMNS = ("knee_deg", "ankle_deg", "foot_acc_up_mps2", "toe_off", "speed_mps")
+
+STEADY_MODES = ("LW", "RA", "RD", "SA", "SD")
+TRANSITION_MODES = ("LW-RA", "RA-LW", "LW-RD", "RD-LW", "LW-SA", "SA-LW", "LW-SD", "SD-LW")
+PAPER_MODES = STEADY_MODES + TRANSITION_MODES
+
+
+class TrialError(ValueError):
+    """A trial's content is unusable; the message names the file, column and problem."""
+
+
+@dataclass
+class Trial:
+    """One leg's continuous recording (see module docstring for the columns)."""
+
+    data: pd.DataFrame
+    subject: str
+    trial: str
+    side: str = "R"
+    source: str = "unknown"
+    rate_hz: float = float("nan")
+    path: str = ""
+    meta: dict = field(default_factory=dict)
+    repairs: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        where = self.path or f"{self.subject}/{self.trial}"
+        missing = [c for c in REQUIRED_COLUMNS if c not in self.data.columns]
+        if missing:
+            raise TrialError(f"{where}: missing required column(s) {', '.join(missing)}")
+        if len(self.data) < 2:
+            raise TrialError(f"{where}: column time_s: fewer than 2 samples")
+        t = self.data["time_s"].to_numpy(dtype=float)
+        if not np.all(np.isfinite(t)):
+            raise TrialError(f"{where}: column time_s: non-finite timestamps")
+        if np.any(np.diff(t) <= 0):
+            raise TrialError(f"{where}: column time_s: timestamps not strictly increasing")
+        if not np.isfinite(self.rate_hz):
+            self.rate_hz = float(1.0 / np.median(np.diff(t)))
+        self.data = self.data.reset_index(drop=True)
+        self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
+        self.data["mode"] = self.data["mode"].astype(str)
+
+    # convenient typed views -------------------------------------------------
+    @property
+    def key(self) -> str:
+        return f"{self.subject}/{self.trial}/{self.side}"
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.data["time_s"].to_numpy(dtype=float)
+
+    @property
+    def thigh_deg(self) -> np.ndarray:
+        return self.data["thigh_deg"].to_numpy(dtype=float)
+
+    @property
+    def mode(self) -> np.ndarray:
+        return self.data["mode"].to_numpy(dtype=object)
+
+    @property
+    def heel_strike_idx(self) -> np.ndarray:
+        return np.flatnonzero(self.data["heel_strike"].to_numpy(dtype=bool))
+
+    def column(self, name: str) -> np.ndarray | None:
+        """Float view of an optional column, or None when the trial lacks it."""
+        if name not in self.data.columns:
+            return None
+        return self.data[name].to_numpy(dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.data)

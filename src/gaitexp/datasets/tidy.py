@@ -109,3 +109,19 @@ class TidyDataset(Dataset):
             path=str(path),
             meta={k: v for k, v in meta.items() if isinstance(v, (str, int, float))},
         )
+
+
+from dataclasses import dataclass, field  # noqa: E402
+
+from ..schemas import schema  # noqa: E402
+
+
+@schema("dataset", "tidy")
+@dataclass
+class TidyConf:
+    _target_: str = "gaitexp.datasets.tidy.TidyDataset"
+    root: str = "../shared/data/real"
+    pattern: str = "**/*"
+    modes: list[str] | None = None
+    subjects: list[str] | None = None
+    max_files: int | None = None

@@ -14,3 +14,14 @@ class EventSegmenter(Segmenter):
         idx = trial.heel_strike_idx
         self.report_ = {"n_detected": int(len(idx))}
         return idx
+
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..schemas import schema  # noqa: E402
+
+
+@schema("segmentation", "events")
+@dataclass
+class EventsConf:
+    _target_: str = "gaitexp.segmentation.events.EventSegmenter"

@@ -1,0 +1,45 @@
+# gaitexp: one job = dataset -> segmentation -> estimator -> smoother -> controller -> plant -> metrics
+defaults:
+  - base_config
+  - dataset: synthetic
+  - segmentation: events
+  - estimator: piecewise_sigmoid
+  - smoother: kalman
+  - controller: virtual_constraint
+  - plant: none
+  - evaluation: in_sample
+  - tracking: mlflow
+  - _self_
+
+seed: 0
+name: gaitexp
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    subdir: ${hydra.job.num}
+  callbacks:
+    mlflow_sweep:
+      _target_: gaitexp.tracking.callbacks.MlflowSweepCallback
+  help:
+    app_name: gaitexp
+    template: |-
+      gaitexp: gait-phase estimation experiments (Chen et al. 2022 reproduced and extended).
+
+      One job = dataset -> segmentation -> estimator -> smoother -> controller -> plant -> metrics.
+      Outputs land in the job's folder (traces.parquet, metrics.parquet, figures) and in MLflow
+      (sqlite:///outputs/mlflow.db by default; browse with the README's `mlflow ui` command).
+
+      Config groups (pick one entry per group, e.g. estimator=atan2_int):
+      ${gaitexp_groups:}
+
+      Examples:
+        gaitexp                                          # paper method on the synthetic default
+        gaitexp dataset=tidy dataset.root=../shared/data/real
+        gaitexp -m estimator.retraction=true,false hydra/launcher=joblib
+
+      Show the composed config: gaitexp --cfg job      Override anything: key=value

@@ -1,0 +1,3 @@
+defaults:
+  - base_virtual_constraint
+  - _self_

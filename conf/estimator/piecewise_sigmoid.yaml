@@ -1,0 +1,3 @@
+defaults:
+  - base_piecewise_sigmoid
+  - _self_

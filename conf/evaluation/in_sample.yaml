@@ -1,0 +1,3 @@
+defaults:
+  - base_in_sample
+  - _self_

@@ -1,0 +1,3 @@
+defaults:
+  - base_loso
+  - _self_

@@ -1,0 +1,3 @@
+defaults:
+  - base_kalman
+  - _self_

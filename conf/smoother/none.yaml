@@ -1,0 +1,3 @@
+defaults:
+  - base_none
+  - _self_

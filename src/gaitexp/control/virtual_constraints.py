@@ -1,0 +1,88 @@
+"""Virtual constraints: desired knee/ankle angle as cubic splines of the gait phase, per mode.
+
+Fitted on the mean joint angle of the training cycles of each mode (paper Sec. II-C). A
+spline is periodic when the mean curve closes (|end - start| <= ``periodic_tol_deg``, then
+the two ends are averaged), otherwise not-a-knot. Labels without a model use the global
+fit ``"*"``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..estimators.base import GLOBAL
+from ..profiles import ModeProfile
+
+JOINTS = ("knee_deg", "ankle_deg")
+
+
+def fit_constraint(phase: np.ndarray, mean_deg: np.ndarray, periodic_tol_deg: float) -> CubicSpline:
+    y = np.asarray(mean_deg, dtype=float).copy()
+    if abs(y[-1] - y[0]) <= periodic_tol_deg:
+        y[0] = y[-1] = 0.5 * (y[0] + y[-1])
+        return CubicSpline(phase, y, bc_type="periodic")
+    return CubicSpline(phase, y, bc_type="not-a-knot")
+
+
+class VirtualConstraints:
+    """``fit(profiles)`` then ``desired(joint, s, labels)`` / ``desired_rate(joint, s, rate, labels)``."""
+
+    def __init__(self, periodic_tol_deg: float = 3.0, model_by: str = "mode"):
+        self.periodic_tol_deg = periodic_tol_deg
+        self.model_by = model_by
+        self.splines_: dict[str, dict[str, CubicSpline]] = {}
+
+    def fit(self, profiles: dict[str, ModeProfile]) -> "VirtualConstraints":
+        self.splines_ = {}
+        for joint in JOINTS:
+            self.splines_[joint] = {
+                mode: fit_constraint(p.phase, p.mean(joint), self.periodic_tol_deg)
+                for mode, p in profiles.items()
+                if p.has(joint) and np.all(np.isfinite(p.mean(joint)))
+            }
+        return self
+
+    def has(self, joint: str) -> bool:
+        return bool(self.splines_.get(joint))
+
+    def spline(self, joint: str, label=None) -> CubicSpline:
+        table = self.splines_[joint]
+        if self.model_by == "global" or label not in table:
+            return table[GLOBAL]
+        return table[label]
+
+    def _apply(self, joint, s, labels, nu):
+        s = np.asarray(s, dtype=float)
+        out = np.full(s.shape, np.nan)
+        if not self.has(joint):
+            return out
+        if labels is None or self.model_by == "global":
+            groups = {GLOBAL: np.ones(s.shape, dtype=bool)}
+        else:
+            labels = np.asarray(labels, dtype=object)
+            groups = {u: labels == u for u in np.unique(labels)}
+        for label, sel in groups.items():
+            ok = sel & np.isfinite(s)
+            out[ok] = self.spline(joint, label)(np.clip(s[ok], 0.0, 1.0), nu)
+        return out
+
+    def desired(self, joint: str, s, labels=None) -> np.ndarray:
+        """Desired angle (deg) at phase s."""
+        return self._apply(joint, s, labels, 0)
+
+    def desired_rate(self, joint: str, s, rate_per_s, labels=None) -> np.ndarray:
+        """Desired angular velocity (deg/s) = spline derivative x phase rate."""
+        return self._apply(joint, s, labels, 1) * np.asarray(rate_per_s, dtype=float)
+
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..schemas import schema  # noqa: E402
+
+
+@schema("controller", "virtual_constraint")
+@dataclass
+class VirtualConstraintConf:
+    _target_: str = "gaitexp.control.virtual_constraints.VirtualConstraints"
+    periodic_tol_deg: float = 3.0
+    model_by: str = "mode"

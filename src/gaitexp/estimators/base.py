@@ -1,0 +1,75 @@
+"""Phase-estimator interface shared by every estimator entry.
+
+An estimator is fitted on per-mode training profiles (``fit(profiles)``, returns self) and
+then estimates the phase sample by sample, restarting at each *detected* heel strike:
+
+    result = est.estimate(time_s, thigh_deg, reset_idx, mode_labels)   # batch, vectorised
+    online = est.online(mode="LW"); online.update(t_s, thigh_deg, heel_strike)  # streaming
+
+``mode_labels`` (one label per sample) selects the model per cycle when the estimator
+was fitted with ``model_by="mode"`` (the paper's protocol: the true label is an oracle);
+with ``model_by="global"`` the labels are ignored and one model fitted on all training
+cycles is used. Labels without a model of their own fall back to the global model ``"*"``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..profiles import ModeProfile
+
+GLOBAL = "*"
+MODEL_BY = ("mode", "global")
+
+
+@dataclass
+class EstimateResult:
+    s_hat: np.ndarray  # estimated phase per sample, 0..1 (NaN only where the input is NaN)
+    stage: np.ndarray | None = None  # per-sample stage code where the estimator has stages
+    extra: dict = field(default_factory=dict)
+
+
+class PhaseEstimator:
+    """Base class: keeps the fitted per-mode models in ``models_`` (label -> model)."""
+
+    name = "base"
+
+    def __init__(self, model_by: str = "mode"):
+        if model_by not in MODEL_BY:
+            raise ValueError(f"estimator.model_by={model_by!r}: expected one of {MODEL_BY}")
+        self.model_by = model_by
+        self.models_: dict = {}
+
+    # fitting ------------------------------------------------------------------
+    def fit(self, profiles: dict[str, ModeProfile]) -> "PhaseEstimator":
+        if GLOBAL not in profiles:
+            raise ValueError("fit: profiles need the global entry '*' (build_profiles(add_global=True))")
+        keys = [GLOBAL] if self.model_by == "global" else list(profiles)
+        self.models_ = {key: self.fit_mode(profiles[key]) for key in keys}
+        return self
+
+    def fit_mode(self, profile: ModeProfile):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def model_key(self, label) -> str:
+        if self.model_by == "global":
+            return GLOBAL
+        return label if label in self.models_ else GLOBAL
+
+    def model_for(self, label=None):
+        return self.models_[self.model_key(label)]
+
+    def segment_models(self, mode_labels, starts: np.ndarray) -> list[str]:
+        """Model key of every segment, chosen by the label at the segment's first sample."""
+        if mode_labels is None or self.model_by == "global":
+            return [GLOBAL] * len(starts)
+        labels = np.asarray(mode_labels, dtype=object)
+        return [self.model_key(labels[i]) for i in starts]
+
+    # estimation ---------------------------------------------------------------
+    def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None) -> EstimateResult:  # pragma: no cover
+        raise NotImplementedError
+
+    def online(self, mode=None):  # pragma: no cover - interface
+        raise NotImplementedError

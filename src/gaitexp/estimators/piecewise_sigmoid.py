@@ -1,0 +1,245 @@
+"""`estimator=piecewise_sigmoid`: the paper's piecewise monotonic thigh-angle model.
+
+Fit (per mode, on the mean thigh profile Phi of the training cycles, paper Sec. II-A):
+stance = [0, argmin Phi] (thigh falls), swing = [argmin, argmax] (rises), retraction =
+[argmax, 1] (falls again before heel strike); one biased sigmoid per stage.
+With ``retraction=False`` (the ablation) the swing sigmoid covers [argmin, 1].
+
+Estimate: the stage is switched online from the thigh angle alone, with hysteresis so
+noise cannot flip it back and forth: stance -> swing once the thigh has risen
+``hysteresis_deg`` above its running minimum (and is in the lower part of the model's
+range), swing -> retraction once it has fallen ``hysteresis_deg`` below its running
+maximum (in the upper part). Every detected heel strike restarts in stance. The phase is
+the stage's inverse sigmoid (paper Eq. estimate), clipped into the stage's phase interval.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batch import cycle_blocks, segment_id, segment_starts
+from ..profiles import ModeProfile
+from ..schemas import schema
+from .base import EstimateResult, PhaseEstimator
+from .sigmoid import INVERSE_EPS, Sigmoid, fit_sigmoid
+
+STANCE, SWING, RETRACTION = 0, 1, 2
+STAGE_NAMES = ("stance", "swing", "retraction")
+
+
+@dataclass(frozen=True)
+class PiecewiseModel:
+    """Fitted stages of one mode: sigmoids and their phase intervals."""
+
+    stance: Sigmoid
+    swing: Sigmoid
+    retraction: Sigmoid | None
+    s_stance_end: float  # phase of the thigh minimum
+    s_swing_end: float  # phase of the thigh maximum (1.0 without retraction)
+    phi_min_deg: float
+    phi_max_deg: float
+    swing_gate_deg: float  # stance -> swing only below this thigh angle
+    retraction_gate_deg: float  # swing -> retraction only above this thigh angle
+    mean_duration_s: float
+
+    @property
+    def has_retraction(self) -> bool:
+        return self.retraction is not None
+
+    def sigmoids(self) -> tuple[Sigmoid, Sigmoid, Sigmoid]:
+        return self.stance, self.swing, self.retraction or self.swing
+
+    def bounds(self) -> tuple[tuple[float, float], ...]:
+        return ((0.0, self.s_stance_end), (self.s_stance_end, self.s_swing_end), (self.s_swing_end, 1.0))
+
+    def thigh_curve(self, s: np.ndarray) -> np.ndarray:
+        """The fitted model phi(s) (for figures)."""
+        s = np.asarray(s, dtype=float)
+        out = np.where(s <= self.s_stance_end, self.stance(s), self.swing(s))
+        if self.retraction is not None:
+            out = np.where(s > self.s_swing_end, self.retraction(s), out)
+        return out
+
+
+def fit_piecewise(
+    profile: ModeProfile,
+    retraction: bool = True,
+    min_retraction_deg: float = 1.0,
+    swing_gate: float = 0.5,
+    retraction_gate: float = 0.5,
+) -> PiecewiseModel:
+    s = profile.phase
+    phi = profile.mean("thigh_deg")
+    n = len(s)
+    # stance ends at the thigh minimum; search mid-cycle so a retraction dip is not taken
+    lo, hi = int(0.2 * (n - 1)), int(0.9 * (n - 1))
+    i_min = lo + int(np.argmin(phi[lo : hi + 1]))
+    i_max = i_min + int(np.argmax(phi[i_min:]))
+    use_re = retraction and i_max <= n - 4 and (phi[i_max] - phi[-1]) >= min_retraction_deg
+    i_sw_end = i_max if use_re else n - 1
+    stance = fit_sigmoid(s[: i_min + 1], phi[: i_min + 1], rising=False)
+    swing = fit_sigmoid(s[i_min : i_sw_end + 1], phi[i_min : i_sw_end + 1], rising=True)
+    retr = fit_sigmoid(s[i_max:], phi[i_max:], rising=False) if use_re else None
+    pmin, pmax = float(phi.min()), float(phi.max())
+    return PiecewiseModel(
+        stance=stance,
+        swing=swing,
+        retraction=retr,
+        s_stance_end=float(s[i_min]),
+        s_swing_end=float(s[i_max]) if use_re else 1.0,
+        phi_min_deg=pmin,
+        phi_max_deg=pmax,
+        swing_gate_deg=pmin + swing_gate * (pmax - pmin),
+        retraction_gate_deg=pmin + retraction_gate * (pmax - pmin),
+        mean_duration_s=profile.mean_duration_s,
+    )
+
+
+class PiecewiseSigmoidEstimator(PhaseEstimator):
+    name = "piecewise_sigmoid"
+
+    def __init__(
+        self,
+        retraction: bool = True,
+        hysteresis_deg: float = 2.0,
+        swing_gate: float = 0.5,
+        retraction_gate: float = 0.5,
+        min_retraction_deg: float = 1.0,
+        model_by: str = "mode",
+    ):
+        super().__init__(model_by=model_by)
+        self.retraction = retraction
+        self.hysteresis_deg = hysteresis_deg
+        self.swing_gate = swing_gate
+        self.retraction_gate = retraction_gate
+        self.min_retraction_deg = min_retraction_deg
+
+    def fit_mode(self, profile: ModeProfile) -> PiecewiseModel:
+        return fit_piecewise(
+            profile,
+            retraction=self.retraction,
+            min_retraction_deg=self.min_retraction_deg,
+            swing_gate=self.swing_gate,
+            retraction_gate=self.retraction_gate,
+        )
+
+    # batch --------------------------------------------------------------------
+    def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None) -> EstimateResult:
+        phi = np.asarray(thigh_deg, dtype=float)
+        n = len(phi)
+        starts = segment_starts(n, reset_idx)
+        keys = self.segment_models(mode_labels, starts)
+        models = [self.models_[k] for k in keys]
+        seg = segment_id(n, reset_idx)
+        # per-segment switching parameters
+        gate_sw = np.array([m.swing_gate_deg for m in models])
+        gate_re = np.array([m.retraction_gate_deg for m in models])
+        has_re = np.array([m.has_retraction for m in models])
+        hyst = self.hysteresis_deg
+        stage = np.zeros(n, dtype=np.int8)
+        for block in cycle_blocks(n, reset_idx):
+            x_all = block.gather(phi)
+            rows = block.segments
+            g_sw, g_re, h_re = gate_sw[rows], gate_re[rows], has_re[rows]
+            m = len(rows)
+            st = np.zeros(m, dtype=np.int8)
+            run_min = np.full(m, np.inf)
+            run_max = np.full(m, -np.inf)
+            out = np.zeros_like(x_all, dtype=np.int8)
+            for k in range(x_all.shape[1]):
+                x = x_all[:, k]
+                ok = np.isfinite(x)
+                in_st = (st == STANCE) & ok
+                run_min = np.where(in_st, np.minimum(run_min, x), run_min)
+                go_sw = in_st & (x > run_min + hyst) & (x < g_sw)
+                st = np.where(go_sw, SWING, st)
+                run_max = np.where(go_sw, x, run_max)
+                in_sw = (st == SWING) & ok & ~go_sw
+                run_max = np.where(in_sw, np.maximum(run_max, x), run_max)
+                go_re = in_sw & h_re & (x < run_max - hyst) & (x > g_re)
+                st = np.where(go_re, RETRACTION, st).astype(np.int8)
+                out[:, k] = st
+            block.scatter(stage, out)
+        s_hat = self._invert(phi, stage, seg, models)
+        return EstimateResult(s_hat=s_hat, stage=stage, extra={"segment_models": keys})
+
+    @staticmethod
+    def _invert(phi, stage, seg, models) -> np.ndarray:
+        # per-sample sigmoid parameters of the active stage
+        par = np.array([[(sg.h, sg.k, sg.s0, sg.b) for sg in m.sigmoids()] for m in models])  # (nseg, 3, 4)
+        bnd = np.array([m.bounds() for m in models])  # (nseg, 3, 2)
+        p = par[seg, stage]
+        lo_s, hi_s = bnd[seg, stage, 0], bnd[seg, stage, 1]
+        h, k, s0, b = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+        x = np.clip(phi, b + INVERSE_EPS * h, b + h - INVERSE_EPS * h)
+        s = s0 - np.log(h / (x - b) - 1.0) / k
+        s = np.clip(s, lo_s, hi_s)
+        s[~np.isfinite(phi)] = np.nan
+        return s
+
+    # streaming ----------------------------------------------------------------
+    def online(self, mode=None) -> "OnlinePiecewiseSigmoid":
+        return OnlinePiecewiseSigmoid(self, mode)
+
+
+class OnlinePiecewiseSigmoid:
+    """Streaming twin of ``PiecewiseSigmoidEstimator.estimate``: O(1) time and memory per sample."""
+
+    def __init__(self, estimator: PiecewiseSigmoidEstimator, mode=None):
+        self.estimator = estimator
+        self.hyst = estimator.hysteresis_deg
+        self._select(mode)
+        self.stage = STANCE
+        self.run_min = math.inf
+        self.run_max = -math.inf
+
+    def _select(self, mode) -> None:
+        m = self.estimator.model_for(mode)
+        self.model = m
+        self._sig = m.sigmoids()
+        self._bounds = m.bounds()
+
+    def reset(self, mode=None) -> None:
+        if mode is not None:
+            self._select(mode)
+        self.stage = STANCE
+        self.run_min = math.inf
+        self.run_max = -math.inf
+
+    def update(self, t_s: float, thigh_deg: float, heel_strike: bool = False, mode=None) -> tuple[float, int]:
+        """Feed one sample; returns (s_hat, stage)."""
+        if heel_strike:
+            self.reset(mode)
+        x = float(thigh_deg)
+        if x != x:  # NaN: hold the stage, no phase
+            return math.nan, self.stage
+        m = self.model
+        if self.stage == STANCE:
+            if x < self.run_min:
+                self.run_min = x
+            if x > self.run_min + self.hyst and x < m.swing_gate_deg:
+                self.stage = SWING
+                self.run_max = x
+        elif self.stage == SWING:
+            if x > self.run_max:
+                self.run_max = x
+            if m.has_retraction and x < self.run_max - self.hyst and x > m.retraction_gate_deg:
+                self.stage = RETRACTION
+        lo, hi = self._bounds[self.stage]
+        s = self._sig[self.stage].inverse_scalar(x)
+        s = lo if s < lo else hi if s > hi else s
+        return s, self.stage
+
+
+@schema("estimator", "piecewise_sigmoid")
+@dataclass
+class PiecewiseSigmoidConf:
+    _target_: str = "gaitexp.estimators.piecewise_sigmoid.PiecewiseSigmoidEstimator"
+    retraction: bool = True
+    hysteresis_deg: float = 2.0
+    swing_gate: float = 0.5
+    retraction_gate: float = 0.5
+    min_retraction_deg: float = 1.0
+    model_by: str = "mode"

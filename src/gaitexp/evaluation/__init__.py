@@ -1,0 +1,1 @@
+"""Evaluation: metrics and protocols (which cycles fit, which are scored)."""

@@ -1,0 +1,77 @@
+"""ME, RMSE and Pearson r per mode and subject, in the long format of ``metrics.parquet``.
+
+Phase errors are in % of the cycle (as the paper's tables), joint-angle errors in degrees.
+Only samples with a finite truth and a finite estimate are scored; a group with too few
+samples gets no row rather than a NaN.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+PHASE_SIGNALS = ("s_hat", "s_tilde")
+JOINT_SIGNALS = {"knee": ("knee_desired_deg", "knee_deg"), "ankle": ("ankle_desired_deg", "ankle_deg")}
+METRICS = ("ME", "RMSE", "r")
+ALL = "all"
+MIN_SAMPLES = 3
+
+
+def error_stats(est: np.ndarray, ref: np.ndarray) -> dict[str, float] | None:
+    ok = np.isfinite(est) & np.isfinite(ref)
+    if ok.sum() < MIN_SAMPLES:
+        return None
+    e, r = est[ok], ref[ok]
+    d = e - r
+    sd_e, sd_r = e.std(), r.std()
+    corr = float(np.corrcoef(e, r)[0, 1]) if sd_e > 0 and sd_r > 0 else 0.0
+    return {"ME": float(d.mean()), "RMSE": float(np.sqrt(np.mean(d * d))), "r": corr}
+
+
+def circular_error(est: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Phase error wrapped into [-0.5, 0.5): 0.99 against 0.01 is -0.02, not 0.98."""
+    return (est - ref + 0.5) % 1.0 - 0.5
+
+
+def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """signal -> (estimate, reference, scale) for every signal the traces can score."""
+    pairs = {}
+    s_true = traces["s_true"].to_numpy(dtype=float)
+    for sig in PHASE_SIGNALS:
+        if sig in traces:
+            pairs[sig] = (traces[sig].to_numpy(dtype=float), s_true, 100.0)
+    for sig, (des, act) in JOINT_SIGNALS.items():
+        if des in traces and act in traces:
+            scored = np.isfinite(s_true)
+            d = np.where(scored, traces[des].to_numpy(dtype=float), np.nan)
+            pairs[sig] = (d, traces[act].to_numpy(dtype=float), 1.0)
+    return pairs
+
+
+def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
+    """Long table ``mode, subject, signal, metric, value`` incl. pooled ``all`` rows."""
+    pairs = pairs if pairs is not None else signal_pairs(traces)
+    modes = traces["mode"].to_numpy(dtype=object)
+    subjects = traces["subject"].to_numpy(dtype=object)
+    groups: list[tuple[str, str, np.ndarray]] = [(ALL, ALL, np.ones(len(traces), dtype=bool))]
+    for m in pd.unique(modes):
+        sel_m = modes == m
+        groups.append((m, ALL, sel_m))
+        for s in pd.unique(subjects[sel_m]):
+            groups.append((m, s, sel_m & (subjects == s)))
+    for s in pd.unique(subjects):
+        groups.append((ALL, s, subjects == s))
+    rows = []
+    for sig, (est, ref, scale) in pairs.items():
+        for mode, subj, sel in groups:
+            st = error_stats(est[sel] * scale, ref[sel] * scale)
+            if st is None:
+                continue
+            for metric in METRICS:
+                rows.append((str(mode), str(subj), sig, metric, st[metric]))
+    return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
+
+
+def mlflow_metrics(metrics: pd.DataFrame) -> dict[str, float]:
+    """Pooled-over-subjects rows as stable MLflow keys ``{signal}.{metric}.{mode}`` (metric lower case)."""
+    pooled = metrics[metrics["subject"] == ALL]
+    return {f"{r.signal}.{r.metric.lower()}.{r.mode}": float(r.value) for r in pooled.itertuples()}

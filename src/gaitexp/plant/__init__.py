@@ -1,0 +1,1 @@
+"""Plants: what the controller drives (``none`` = open loop, the recorded joint angles)."""

@@ -1,0 +1,17 @@
+"""`plant=none`: open-loop evaluation; the 'actual' joint angles are the recorded ones."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..schemas import schema
+
+
+class NoPlant:
+    name = "none"
+    closed_loop = False
+
+
+@schema("plant", "none")
+@dataclass
+class NoPlantConf:
+    _target_: str = "gaitexp.plant.none.NoPlant"

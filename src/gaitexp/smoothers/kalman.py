@@ -1,0 +1,176 @@
+"""`smoother=kalman`: the paper's 2-state Kalman smoother (Sec. II-B), reset at each heel strike.
+
+State x = [s_tilde, rate]; A = [[1, dt], [0, 1]]; C = I; measurements y = [s_hat,
+d s_hat / dt] (finite difference inside the cycle; the first sample of a cycle has no
+rate measurement). Q = diag(0, sigma_b^2 dt) (sigma_b in 1/s per sqrt(s), so the setting
+carries across sampling rates), R = diag(sigma_d1^2, sigma_d2^2). At every detected heel
+strike the state restarts at [0, rate0] with covariance diag(p0_phase^2, p0_rate^2), rate0 =
+1 / mean training stride time of the cycle's mode (the paper's re-initialisation; the
+adaptive smoother replaces rate0 by a moving average of the previous strides).
+
+``kf_predict`` / ``kf_update`` are plain arithmetic, so the batch path (arrays, vectorised
+over cycles) and the streaming path (floats) run the very same maths.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batch import cycle_blocks, segment_starts
+from ..schemas import schema
+from .base import PhaseSmoother, SmoothResult
+
+
+def kf_predict(x0, x1, p00, p01, p11, dt, q):
+    return x0 + dt * x1, x1, p00 + 2.0 * dt * p01 + dt * dt * p11, p01 + dt * p11, p11 + q * dt
+
+
+def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
+    s00, s01, s11 = p00 + r0, p01, p11 + r1
+    det = s00 * s11 - s01 * s01
+    k00 = (p00 * s11 - p01 * s01) / det
+    k01 = (p01 * s00 - p00 * s01) / det
+    k10 = (p01 * s11 - p11 * s01) / det
+    k11 = (p11 * s00 - p01 * s01) / det
+    e0, e1 = y0 - x0, y1 - x1
+    return (
+        x0 + k00 * e0 + k01 * e1,
+        x1 + k10 * e0 + k11 * e1,
+        (1.0 - k00) * p00 - k01 * p01,
+        (1.0 - k00) * p01 - k01 * p11,
+        (1.0 - k11) * p11 - k10 * p01,
+    )
+
+
+#: variance standing in for "no rate measurement" on the first sample of a cycle
+NO_RATE_VAR = 1e12
+
+
+class KalmanSmoother(PhaseSmoother):
+    name = "kalman"
+
+    def __init__(
+        self,
+        sigma_b: float = 0.5,
+        sigma_d1: float = 0.05,
+        sigma_d2: float = 2.0,
+        p0_phase: float = 0.02,
+        p0_rate: float = 0.2,
+        model_by: str = "mode",
+    ):
+        super().__init__(model_by=model_by)
+        self.sigma_b = sigma_b
+        self.sigma_d1 = sigma_d1
+        self.sigma_d2 = sigma_d2
+        self.p0_phase = p0_phase
+        self.p0_rate = p0_rate
+
+    # the restart rate of every cycle; the adaptive smoother overrides this
+    def initial_rates(self, time_s: np.ndarray, starts: np.ndarray, mode_labels) -> np.ndarray:
+        return np.array([self.prior_rate(None if mode_labels is None else mode_labels[i]) for i in starts])
+
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
+        t = np.asarray(time_s, dtype=float)
+        y = np.asarray(s_hat, dtype=float)
+        n = len(y)
+        starts = segment_starts(n, reset_idx)
+        rate0 = self.initial_rates(t, starts, mode_labels)
+        q, r0 = self.sigma_b**2, self.sigma_d1**2
+        r1 = self.sigma_d2**2
+        s_out = np.empty(n)
+        rate_out = np.empty(n)
+        for block in cycle_blocks(n, reset_idx):
+            tb = block.gather(t)
+            yb = block.gather(y)
+            m, L = tb.shape
+            x0 = np.zeros(m)
+            x1 = rate0[block.segments].astype(float)
+            p00 = np.full(m, self.p0_phase**2)
+            p01 = np.zeros(m)
+            p11 = np.full(m, self.p0_rate**2)
+            prev_y = np.full(m, np.nan)  # last finite measurement and its time
+            prev_yt = np.full(m, np.nan)
+            prev_t = tb[:, 0]
+            so = np.empty((m, L))
+            ro = np.empty((m, L))
+            for k in range(L):
+                tk, yk = tb[:, k], yb[:, k]
+                if k > 0:
+                    live = np.isfinite(tk)
+                    dt = np.where(live, tk - prev_t, 0.0)
+                    x0, x1, p00, p01, p11 = kf_predict(x0, x1, p00, p01, p11, dt, q)
+                    prev_t = np.where(live, tk, prev_t)
+                has_y = np.isfinite(yk)
+                has_rate = has_y & np.isfinite(prev_y)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    y1 = np.where(has_rate, (yk - prev_y) / (tk - prev_yt), x1)
+                r1k = np.where(has_rate, r1, NO_RATE_VAR)
+                u = kf_update(x0, x1, p00, p01, p11, np.where(has_y, yk, x0), y1, r0, r1k)
+                x0, x1, p00, p01, p11 = (np.where(has_y, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
+                prev_y = np.where(has_y, yk, prev_y)
+                prev_yt = np.where(has_y, tk, prev_yt)
+                so[:, k] = x0
+                ro[:, k] = x1
+            block.scatter(s_out, so)
+            block.scatter(rate_out, ro)
+        return SmoothResult(s_tilde=np.clip(s_out, 0.0, 1.0), rate_per_s=rate_out)
+
+    def online(self, mode=None) -> "OnlineKalman":
+        return OnlineKalman(self, mode)
+
+
+class OnlineKalman:
+    """Streaming twin of ``KalmanSmoother.smooth``: O(1) per sample."""
+
+    def __init__(self, smoother: KalmanSmoother, mode=None):
+        self.sm = smoother
+        self.mode = mode
+        self.q, self.r0, self.r1 = smoother.sigma_b**2, smoother.sigma_d1**2, smoother.sigma_d2**2
+        self.started = False
+
+    def restart_rate(self, t_s: float, mode) -> float:
+        return self.sm.prior_rate(mode)
+
+    def _reset(self, t_s: float, mode) -> None:
+        if mode is not None:
+            self.mode = mode
+        self.x0, self.x1 = 0.0, float(self.restart_rate(t_s, self.mode))
+        self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
+        self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
+        self.started = True
+
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
+        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+        if heel_strike or not self.started:
+            self._reset(t_s, mode)
+        else:
+            dt = t_s - self.prev_t
+            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
+                self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q
+            )
+        if s_hat == s_hat:  # finite measurement
+            if self.prev_y == self.prev_y:
+                y1, r1 = (s_hat - self.prev_y) / (t_s - self.prev_yt), self.r1
+            else:
+                y1, r1 = self.x1, NO_RATE_VAR
+            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
+                self.x0, self.x1, self.p00, self.p01, self.p11, s_hat, y1, self.r0, r1
+            )
+            self.prev_y, self.prev_yt = s_hat, t_s
+        self.prev_t = t_s
+        s = self.x0
+        return (0.0 if s < 0.0 else 1.0 if s > 1.0 else s), self.x1
+
+
+@schema("smoother", "kalman")
+@dataclass
+class KalmanConf:
+    _target_: str = "gaitexp.smoothers.kalman.KalmanSmoother"
+    sigma_b: float = 0.5
+    sigma_d1: float = 0.05
+    sigma_d2: float = 2.0
+    p0_phase: float = 0.02
+    p0_rate: float = 0.2
+    model_by: str = "mode"

@@ -1,0 +1,50 @@
+"""`smoother=none`: s_tilde = s_hat; the rate is the finite difference within a cycle."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batch import segment_starts
+from ..schemas import schema
+from .base import PhaseSmoother, SmoothResult
+
+
+class NoSmoother(PhaseSmoother):
+    name = "none"
+
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
+        t = np.asarray(time_s, dtype=float)
+        s = np.asarray(s_hat, dtype=float)
+        rate = np.zeros_like(s)
+        rate[1:] = np.diff(s) / np.diff(t)
+        starts = segment_starts(len(s), reset_idx)
+        rate[starts] = [self.prior_rate(mode_labels[i] if mode_labels is not None else None) for i in starts]
+        return SmoothResult(s_tilde=s.copy(), rate_per_s=rate)
+
+    def online(self, mode=None) -> "OnlineNoSmoother":
+        return OnlineNoSmoother(self, mode)
+
+
+class OnlineNoSmoother:
+    def __init__(self, smoother: NoSmoother, mode=None):
+        self.smoother = smoother
+        self.mode = mode
+        self.prev_t = math.nan
+        self.prev_s = math.nan
+
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
+        if heel_strike or self.prev_t != self.prev_t:
+            rate = self.smoother.prior_rate(mode if mode is not None else self.mode)
+        else:
+            rate = (s_hat - self.prev_s) / (t_s - self.prev_t)
+        self.prev_t, self.prev_s = t_s, s_hat
+        return s_hat, rate
+
+
+@schema("smoother", "none")
+@dataclass
+class NoSmootherConf:
+    _target_: str = "gaitexp.smoothers.none.NoSmoother"
+    model_by: str = "mode"

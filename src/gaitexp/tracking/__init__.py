@@ -1,0 +1,1 @@
+"""Tracking: MLflow runs (SQLite store by default) and the multirun parent-run callback."""

@@ -1,0 +1,210 @@
+"""MLflow tracking: one run per job, a parent run per multirun, safe under parallel jobs.
+
+Default store: SQLite ``<root>/mlflow.db`` with artifacts under ``<root>/mlartifacts``
+(``root`` = ``outputs`` of the working directory). ``tracking.uri`` points elsewhere
+(another SQLite file, or an ``http://`` server).
+
+Parallel safety: two processes opening a fresh SQLite store race on schema creation and
+SQLite allows one writer at a time, so every store access of a job happens inside an
+exclusive file lock next to the database, in one short section at the end of the job.
+Only the explicit ``MlflowClient`` API is used (never the fluent active-run state), so a
+reused worker process (joblib/loky) cannot leak a run into the next job.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import logging
+import os
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..schemas import schema
+
+log = logging.getLogger(__name__)
+
+PARENT_RUN_FILE = "mlflow_parent_run.txt"
+
+
+def _git_commit() -> str:
+    try:
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5, check=False
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+class MlflowTracker:
+    """Logs finished jobs to MLflow. ``enabled=False`` turns tracking off (files are still written)."""
+
+    def __init__(
+        self,
+        enabled: bool = True,
+        uri: str | None = None,
+        root: str = "outputs",
+        experiment: str = "gaitexp",
+        log_traces: bool = True,
+    ):
+        self.enabled = enabled
+        self.root = Path(root).expanduser().resolve()
+        self.uri = uri or f"sqlite:///{self.root / 'mlflow.db'}"
+        self.experiment = experiment
+        self.log_traces = log_traces
+
+    @property
+    def is_sqlite(self) -> bool:
+        return self.uri.startswith("sqlite:")
+
+    @property
+    def artifact_location(self) -> str | None:
+        return (self.root / "mlartifacts").as_uri() if self.is_sqlite else None
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Exclusive inter-process lock around store access (SQLite only; servers serialise themselves)."""
+        if not self.is_sqlite:
+            yield
+            return
+        db_path = Path(self.uri.split("sqlite:///", 1)[1])
+        db_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(str(db_path) + ".lock", "a+") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
+    def client(self):
+        from mlflow.tracking import MlflowClient
+
+        return MlflowClient(tracking_uri=self.uri)
+
+    def experiment_id(self, client) -> str:
+        exp = client.get_experiment_by_name(self.experiment)
+        if exp is not None:
+            return exp.experiment_id
+        return client.create_experiment(self.experiment, artifact_location=self.artifact_location)
+
+    # parent runs --------------------------------------------------------------
+    def start_parent(self, sweep_dir: Path, tags: dict[str, str]) -> str | None:
+        if not self.enabled:
+            return None
+        with self.lock():
+            client = self.client()
+            exp_id = self.experiment_id(client)
+            run = client.create_run(exp_id, run_name=f"sweep {sweep_dir.name}", tags={**tags, "gaitexp.kind": "sweep"})
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        (sweep_dir / PARENT_RUN_FILE).write_text(run.info.run_id)
+        return run.info.run_id
+
+    def end_parent(self, sweep_dir: Path, status: str = "FINISHED", metrics: dict | None = None) -> None:
+        f = sweep_dir / PARENT_RUN_FILE
+        if not self.enabled or not f.exists():
+            return
+        run_id = f.read_text().strip()
+        with self.lock():
+            client = self.client()
+            if metrics:
+                from mlflow.entities import Metric
+
+                now = int(time.time() * 1000)
+                client.log_batch(run_id, metrics=[Metric(k, float(v), now, 0) for k, v in metrics.items()])
+            client.set_terminated(run_id, status=status)
+
+    @staticmethod
+    def parent_of(sweep_dir: Path | None) -> str | None:
+        if sweep_dir is None:
+            return None
+        f = Path(sweep_dir) / PARENT_RUN_FILE
+        return f.read_text().strip() if f.exists() else None
+
+    # job runs -----------------------------------------------------------------
+    def log_job(
+        self,
+        run_name: str,
+        params: dict[str, str],
+        metrics: dict[str, float],
+        tags: dict[str, str],
+        artifact_dir: Path | None,
+        parent_run_id: str | None = None,
+        status: str = "FINISHED",
+        skip_artifacts: tuple[str, ...] = (),
+    ) -> str | None:
+        """Create, fill and terminate one run in a single locked section; returns its id."""
+        if not self.enabled:
+            return None
+        from mlflow.entities import Metric, Param, RunTag
+
+        tags = {**tags, "mlflow.source.git.commit": _git_commit()}
+        if parent_run_id:
+            tags["mlflow.parentRunId"] = parent_run_id
+        now = int(time.time() * 1000)
+        with self.lock():
+            client = self.client()
+            exp_id = self.experiment_id(client)
+            run = client.create_run(exp_id, run_name=run_name, tags=tags)
+            rid = run.info.run_id
+            try:
+                plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
+                mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
+                for i in range(0, max(len(plist), 1), 100):
+                    client.log_batch(rid, params=plist[i : i + 100])
+                for i in range(0, len(mlist), 1000):
+                    client.log_batch(rid, metrics=mlist[i : i + 1000])
+                client.log_batch(rid, tags=[RunTag("gaitexp.output_dir", str(artifact_dir or ""))])
+                if artifact_dir is not None:
+                    for path in sorted(Path(artifact_dir).rglob("*")):
+                        if path.is_file() and path.name not in skip_artifacts and not path.name.endswith(".log"):
+                            rel = path.parent.relative_to(artifact_dir)
+                            client.log_artifact(rid, str(path), artifact_path=None if str(rel) == "." else str(rel))
+                        elif path.is_file() and path.name.endswith(".log"):
+                            client.log_artifact(rid, str(path), artifact_path="logs")
+                client.set_terminated(rid, status=status)
+            except Exception:
+                client.set_terminated(rid, status="FAILED")
+                raise
+        return rid
+
+
+@schema("tracking", "mlflow")
+@dataclass
+class MlflowConf:
+    _target_: str = "gaitexp.tracking.mlflow_store.MlflowTracker"
+    enabled: bool = True
+    uri: str | None = None
+    root: str = "outputs"
+    experiment: str = "${name}"
+    log_traces: bool = True
+
+
+@schema("tracking", "none")
+@dataclass
+class NoTrackingConf:
+    _target_: str = "gaitexp.tracking.mlflow_store.MlflowTracker"
+    enabled: bool = False
+    uri: str | None = None
+    root: str = "outputs"
+    experiment: str = "${name}"
+    log_traces: bool = False
+
+
+def flatten(d, prefix: str = "") -> dict[str, str]:
+    """Nested dict -> ``{"a.b.c": value}`` (lists as their string)."""
+    out: dict[str, str] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def env_bool(name: str, default: bool = False) -> bool:
+    v = os.environ.get(name)
+    return default if v is None else v.lower() in ("1", "true", "yes")

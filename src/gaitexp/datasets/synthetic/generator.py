@@ -1,0 +1,305 @@
+"""Vectorised synthetic gait generator (see ``SyntheticDataset`` for the user-facing entry).
+
+Model, per simulated subject (a stable "person") and per stride:
+
+* person: for each steady mode a personal mean pattern = population mean (``patterns``) +
+  a smooth random periodic deviation scaled by the normative between-subject SD (half shared
+  across modes, half mode-specific), a personal timing warp (peaks earlier/later), a personal
+  retraction depth, cadence and toe-off timing.
+* stride k: duration from an AR(1) process (stride times are serially correlated;
+  Hausdorff JM et al. (1995) J Appl Physiol 78:349-358; CV ~2 % in healthy adults), a slow
+  within-trial tempo drift (speeding up / slowing down) and fatigue (ROM shrinking), its own
+  timing warp w_k(s) (w(0)=0, w(1)=1, so peaks move by ~1 % of cycle), amplitude, and a
+  smooth shape perturbation (cubic spline through random knots every 1/6 cycle of the
+  *continuous* phase, so strides join without jumps) scaled by a fraction of the normative SD.
+* transition stride (e.g. LW-SA, the stride landing on the new terrain): stance of the old
+  mode blended into the new mode's swing (smoothstep from 40 % to 90 % of the stride).
+* sensors: see ``sensors``; ground truth heel strikes / toe-offs at the nearest sample.
+"""
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass, fields
+
+import numpy as np
+import pandas as pd
+from scipy.interpolate import CubicSpline
+
+from . import patterns as P
+from . import sensors as S
+
+LW_PRESETS = {"LW_slow": 0.8, "LW_fast": 1.2}  # paper Table III treadmill speeds
+CIRCUITS = {
+    # hip-exo style laps (shared/data README): CCW = LW, RA, LW, SD, LW; CW = LW, SA, LW, RD, LW
+    "CCW": ("LW-RA", "RA", "RA-LW", "LW", "LW-SD", "SD", "SD-LW", "LW"),
+    "CW": ("LW-SA", "SA", "SA-LW", "LW", "LW-RD", "RD", "RD-LW", "LW"),
+}
+
+
+@dataclass
+class GenConfig:
+    rate_hz: float = 100.0
+    speed_mps: float = 1.2
+    ramp_incline_deg: float = 10.0
+    retraction_depth: float = 1.0
+    subject_scale: float = 1.0
+    stride_scale: float = 1.0
+    stride_time_cv: float = 0.02
+    tempo_drift: float = 0.03
+    fatigue: float = 0.02
+    noise_deg: float = 0.4
+    acc_noise_mps2: float = 0.2
+    bias_drift_deg_per_sqrt_s: float = 0.0
+    quantization_deg: float = 0.0
+    acc_quantization_mps2: float = 0.0
+    dropout_rate_hz: float = 0.0
+    dropout_duration_s: float = 0.05
+    dropout_fill: str = "hold"
+    spike_rate_hz: float = 0.0
+    spike_deg: float = 8.0
+    impact_acc_mps2: float = 30.0
+    impact_delay_s: float = 0.01
+    toe_off_acc_mps2: float = 3.0
+
+    @classmethod
+    def from_kwargs(cls, **kw) -> "GenConfig":
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in kw.items() if k in names})
+
+
+def stable_hash(*parts) -> int:
+    return zlib.crc32("/".join(str(p) for p in parts).encode("utf-8"))
+
+
+def rng_for(seed: int, *parts) -> np.random.Generator:
+    """Generator seeded from the seed and a platform-independent hash of ``parts``."""
+    return np.random.default_rng([int(seed) % (2**32), stable_hash(*parts)])
+
+
+def _random_periodic(rng, n_funcs: int, n_harm: int = 4) -> np.ndarray:
+    """``n_funcs`` smooth random periodic functions on the grid, ~unit rms (1/(1+h) spectrum)."""
+    out = np.zeros((n_funcs, P.GRID))
+    norm = 1.0
+    for h in range(0, n_harm + 1):
+        amp = 1.0 / (1 + h)
+        if h == 0:
+            out += amp * rng.standard_normal((n_funcs, 1))
+        else:
+            norm += amp**2
+            w = 2 * np.pi * h * P.S_GRID
+            a, b = rng.standard_normal((2, n_funcs, 1)) * amp
+            out += a * np.cos(w) + b * np.sin(w)
+    return out / np.sqrt(norm)
+
+
+def _warp(s, c) -> np.ndarray:
+    """Monotone phase warp s + sum_j c_j sin(2 pi j s) / (2 pi j); c has shape (..., 3)."""
+    out = np.array(s, dtype=float, copy=True)
+    for j in range(c.shape[-1]):
+        out = out + c[..., j] * np.sin(2 * np.pi * (j + 1) * s) / (2 * np.pi * (j + 1))
+    return out
+
+
+def _clip_warp(c: np.ndarray) -> np.ndarray:
+    tot = np.abs(c).sum(axis=-1, keepdims=True)
+    return c * np.minimum(1.0, 0.8 / np.maximum(tot, 1e-12))
+
+
+@dataclass
+class Person:
+    """One simulated subject's stable personal patterns at one LW speed."""
+
+    name: str
+    mean: np.ndarray  # (5 modes, 3 joints, GRID)
+    sd: np.ndarray  # (5, 3, GRID), within-subject stride-to-stride SD
+    mu: np.ndarray  # (5, 3), cycle means
+    stride_time: np.ndarray  # (5,) s
+    toe_off: np.ndarray  # (5,)
+
+
+def make_person(seed: int, subject: str, speed: float, cfg: GenConfig) -> Person:
+    rng = rng_for(seed, subject, "person")  # independent of speed: same person at every speed
+    pop = P.mode_templates(speed, cfg.ramp_incline_deg)
+    nm, nj = len(P.STEADY), len(P.JOINTS)
+    g_common = _random_periodic(rng, nj)
+    g_mode = _random_periodic(rng, nm * nj).reshape(nm, nj, P.GRID)
+    c_common = rng.normal(0, 0.08, 3)
+    c_mode = rng.normal(0, 0.05, (nm, 3))
+    cad_common = rng.normal(0, 0.07)
+    cad_mode = rng.normal(0, 0.03, nm)
+    retr = np.exp(rng.normal(0, 0.3, nm))
+    to_shift = rng.normal(0, 0.01, nm)
+    ss = cfg.subject_scale
+    mean = np.zeros((nm, nj, P.GRID))
+    sd = np.zeros((nm, nj, P.GRID))
+    st = np.zeros(nm)
+    to = np.zeros(nm)
+    t_lw = P.lw_stride_time(speed)
+    for i, m in enumerate(P.STEADY):
+        c = _clip_warp(ss * (c_common + c_mode[i]))
+        w = _warp(P.S_GRID, c)
+        for j, jn in enumerate(P.JOINTS):
+            pm, psd = pop[m][jn]
+            g = np.sqrt(0.5) * g_common[j] + np.sqrt(0.5) * g_mode[i, j]
+            dev = ss * 0.8 * psd * g
+            cur = np.interp(w, P.S_GRID, pm + dev)
+            if jn == "thigh":
+                cur = P.scale_retraction(cur, cfg.retraction_depth * (retr[i] if ss > 0 else 1.0))
+            mean[i, j] = cur
+            sd[i, j] = cfg.stride_scale * 0.35 * np.interp(w, P.S_GRID, psd)
+        st[i] = t_lw * P.STRIDE_RATIO[m] * np.exp(ss * (cad_common + cad_mode[i]))
+        base_to = P.lw_toe_off(speed) if m == "LW" else P.TOE_OFF[m]
+        to[i] = base_to + ss * to_shift[i]
+    mu = mean[..., :-1].mean(axis=-1)
+    return Person(subject, mean, sd, mu, st, to)
+
+
+def _split(mode: str) -> tuple[str, str]:
+    base = "LW" if mode in LW_PRESETS else mode
+    if "-" in base:
+        a, b = base.split("-")
+        return a, b
+    return base, base
+
+
+def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg: GenConfig,
+                   speed: float) -> tuple[pd.DataFrame, dict]:
+    """One trial of the stride-mode sequence ``seq`` (first and last strides are cut partially).
+
+    Returns the sample table and a dict of per-stride ground truth (heel-strike times etc.).
+    """
+    idx = {m: i for i, m in enumerate(P.STEADY)}
+    n = len(seq)
+    ia = np.array([idx[_split(m)[0]] for m in seq])
+    ib = np.array([idx[_split(m)[1]] for m in seq])
+    trans = (ia != ib).astype(float)
+    base_mode = [_split(m)[0] for m in seq]
+
+    # ---- stride durations: AR(1) + tempo drift ---------------------------------------------
+    t_nom = 0.5 * (person.stride_time[ia] + person.stride_time[ib])
+    cv = cfg.stride_time_cv * np.array([P.CV_FACTOR[m] for m in base_mode])
+    phi = 0.5
+    e = rng.standard_normal(n)
+    x = np.empty(n)
+    x[0] = e[0]
+    for k in range(1, n):
+        x[k] = phi * x[k - 1] + np.sqrt(1 - phi**2) * e[k]
+    prog = np.linspace(-0.5, 0.5, n)
+    drift = 1.0 + rng.uniform(-1, 1) * cfg.tempo_drift * prog
+    T = t_nom * np.maximum(1.0 + cv * x, 0.5) * drift
+    hs = np.concatenate([[0.0], np.cumsum(T)])  # hs[k] = start of stride k; hs[n] = end
+
+    # ---- per-stride shape parameters --------------------------------------------------------
+    c = _clip_warp(rng.normal(0, 0.06 * cfg.stride_scale, (n, 3)))
+    fat = 1.0 - rng.uniform(0, 1) * cfg.fatigue * (prog + 0.5)
+    amp = (1.0 + rng.normal(0, 0.03 * cfg.stride_scale, n)) * fat
+    to_phase = person.toe_off[ia] + rng.normal(0, 0.008 * cfg.stride_scale, n)
+    # toe-off moves with the stride's timing warp: solve w(s) = s_to (one Newton step)
+    s_to = to_phase - (_warp(to_phase, c) - to_phase)
+    imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[_split(m)[1]] for m in seq]) * np.exp(rng.normal(0, 0.2, n))
+    lift = np.array([0.5 * (P.FOOT_LIFT[a] + P.FOOT_LIFT[b]) for a, b in map(_split, seq)]) * np.exp(rng.normal(0, 0.1, n))
+    rise = np.array([P.FOOT_RISE[_split(m)[1]] for m in seq])
+
+    # ---- sample grid ------------------------------------------------------------------------
+    rate = float(cfg.rate_hz)
+    t0 = hs[0] + rng.uniform(0.2, 0.8) * T[0]
+    t1 = hs[n - 1] + rng.uniform(0.2, 0.8) * T[n - 1]
+    t = t0 + np.arange(int(np.floor((t1 - t0) * rate)) + 1) / rate
+    k = np.clip(np.searchsorted(hs, t, side="right") - 1, 0, n - 1)
+    s = (t - hs[k]) / T[k]
+    phase_g = k + s
+    sw = _warp(s, c[k])
+    beta = trans[k] * P.smoothstep((s - 0.4) / 0.5)
+
+    x = np.clip(sw, 0.0, 1.0) * (P.GRID - 1)
+    i0 = np.minimum(x.astype(np.int64), P.GRID - 2)
+    f = x - i0
+    a_k = np.interp(phase_g, np.arange(n) + 0.5, amp)
+    nj = len(P.JOINTS)
+    knots = np.arange(0, 6 * n + 2) / 6.0
+    noise_knots = rng.standard_normal((nj, len(knots)))
+    shape_noise = CubicSpline(knots, noise_knots, axis=1)(phase_g)
+    out = {}
+    flat_m = person.mean.reshape(-1, P.GRID)
+    flat_s = person.sd.reshape(-1, P.GRID)
+    for j, jn in enumerate(P.JOINTS):
+        ra = ia[k] * nj + j
+        rb = ib[k] * nj + j
+        va = flat_m[ra, i0] * (1 - f) + flat_m[ra, i0 + 1] * f
+        vb = flat_m[rb, i0] * (1 - f) + flat_m[rb, i0 + 1] * f
+        sa = flat_s[ra, i0] * (1 - f) + flat_s[ra, i0 + 1] * f
+        sb = flat_s[rb, i0] * (1 - f) + flat_s[rb, i0 + 1] * f
+        mu = (1 - beta) * person.mu[ia[k], j] + beta * person.mu[ib[k], j]
+        v = (1 - beta) * va + beta * vb
+        sd = (1 - beta) * sa + beta * sb
+        out[jn] = mu + a_k * (v - mu) + sd * shape_noise[j]
+
+    # ---- foot vertical acceleration ---------------------------------------------------------
+    n_sub = int(np.ceil((1.0 / rate) / 0.004)) + 1
+    offs = (np.arange(n_sub) + 0.5) / n_sub - 0.5
+    acc = np.zeros_like(t)
+    for o in offs:  # boxcar over one sample period: the sensor's anti-alias averaging
+        ts = t + o / rate
+        ks = np.clip(np.searchsorted(hs, ts, side="right") - 1, 0, n - 1)
+        tau = ts - hs[ks]
+        ss_ = tau / T[ks]
+        s0 = s_to[ks] - 0.15
+        s1 = 0.98
+        u = (ss_ - s0) / (s1 - s0)
+        dur = (s1 - s0) * T[ks]
+        a = S.swing_acc(u, lift[ks], rise[ks], dur)
+        a += imp[ks] * S.impact_pulse(tau, cfg.impact_delay_s) * (ks > 0)
+        a += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((tau - s_to[ks] * T[ks]) / 0.02) ** 2)
+        acc += a
+    acc = S.G + acc / n_sub
+
+    # ---- sensors ----------------------------------------------------------------------------
+    n_s = len(t)
+    drop = S.dropout_mask(n_s, cfg.dropout_rate_hz, rate, cfg.dropout_duration_s, rng)
+    cols = {}
+    for jn in P.JOINTS:
+        y = S.angle_sensor(out[jn], rate, rng, cfg.noise_deg, cfg.bias_drift_deg_per_sqrt_s,
+                           cfg.quantization_deg, cfg.spike_rate_hz, cfg.spike_deg)
+        cols[jn] = S.apply_dropouts(y, drop, cfg.dropout_fill)
+    acc = acc + cfg.acc_noise_mps2 * rng.standard_normal(n_s)
+    if cfg.acc_quantization_mps2 > 0:
+        acc = np.round(acc / cfg.acc_quantization_mps2) * cfg.acc_quantization_mps2
+    acc = S.apply_dropouts(acc, drop, cfg.dropout_fill)
+
+    # ---- ground truth -----------------------------------------------------------------------
+    hs_in = hs[1:n]  # heel strikes inside the recording: starts of strides 1..n-1
+    hs_idx = np.round((hs_in - t0) * rate).astype(np.int64)
+    ok = (hs_idx >= 0) & (hs_idx < n_s)
+    heel = np.zeros(n_s, dtype=bool)
+    heel[hs_idx[ok]] = True
+    to_t = hs[:n] + s_to * T
+    to_idx = np.round((to_t - t0) * rate).astype(np.int64)
+    toe = np.zeros(n_s, dtype=bool)
+    toe[to_idx[(to_idx >= 0) & (to_idx < n_s)]] = True
+    labels = np.array(seq, dtype=object)[k]
+    v_stride = np.array([_stride_speed(m, speed, T_k, Tn) for m, T_k, Tn in zip(seq, T, t_nom)])
+    df = pd.DataFrame({
+        "time_s": t - t0,
+        "thigh_deg": cols["thigh"],
+        "knee_deg": cols["knee"],
+        "ankle_deg": cols["ankle"],
+        "foot_acc_up_mps2": acc,
+        "heel_strike": heel,
+        "toe_off": toe,
+        "mode": labels.astype(str),
+        "speed_mps": v_stride[k],
+    })
+    truth = {"hs_time_s": hs_in - t0, "stride_time_s": T[1 : n - 1], "stride_mode": list(seq[1 : n - 1]),
+             "toe_off_time_s": to_t - t0}
+    return df, truth
+
+
+def _stride_speed(mode: str, speed: float, T: float, t_nom: float) -> float:
+    a, b = _split(mode)
+
+    def one(m):
+        if m in ("SA", "SD"):
+            return 2 * P.STAIR_TREAD_M / T  # two treads per stride
+        return speed * t_nom / T  # constant stride length: speed follows cadence
+
+    return 0.5 * (one(a) + one(b))

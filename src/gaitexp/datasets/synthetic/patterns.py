@@ -1,0 +1,164 @@
+"""Mean joint patterns per locomotion mode, built from the distilled normative tables.
+
+Everything is a function of the stride phase s in [0, 1] (0 = heel strike), sampled on a
+fine closed grid (``GRID`` points, last == first) and looked up by linear interpolation.
+
+Sources (see also ``distil.py`` / ``tables.py``)
+* LW: Bovi et al. 2011 adult curves at natural speed and four imposed speeds; a continuous
+  speed interpolates between them. Bovi's CSV does not carry the measured speeds of its
+  classes; the nominal speeds below are assumptions, ordered by the measured thigh ROM
+  (39.1, 41.9, 42.7, 44.9, 53.7 deg for xs, s, natural, m, l) and the double-support times.
+* SA, SD: Bovi 2011 (cycle closed in ``distil.py``).
+* RA, RD: no normative ramp curves are available. LW plus smooth phase-dependent offsets
+  (periodic spline through the knots below), sized for a ~10 deg ramp after
+  McIntosh AS et al. (2006) J Biomech 39:2491-2502 and Lay AN, Hass CJ, Gregor RJ (2006)
+  J Biomech 39:1621-1628 (ascent: hip flexion at initial contact up ~1-1.6 deg per deg of
+  incline with similar peak extension, knee ~15 deg more flexed at contact, ankle more
+  dorsiflexed through stance; descent: reduced hip/thigh ROM mostly from less extension in
+  late stance, larger knee flexion in loading and late stance, more plantarflexed contact).
+  Magnitudes cross-checked against the hip-exo ramp strides of shared/data (thigh max/min
+  43.8/-21.9 deg RA, 24.8/-4.8 deg RD, LW 27.0/-18.6 deg; README section 4).
+* Stride times relative to LW: hip-exo medians (README section 4: LW 1.13, RA 1.15,
+  RD 1.04, SA 1.15, SD 1.02 s). LW stride time vs speed: T = 1.10 s (1.2 m/s) * (v/1.2)^-0.45
+  (cadence ~ v^0.45; Winter 1991: 1.14 s at 1.33 m/s; Grieve DW (1968) Physiotherapy 54:452).
+* Toe-off: Bovi 2011 ipsilateral foot-off (adult): LWxs 66.2, LWs 63.3, LW 63.2, LWm 62.3,
+  LWl 59.6, SA 69.9, SD 70.6 % of cycle; ramps 64 % (McIntosh 2006 reports stance
+  fractions close to level walking).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .tables import BOVI_ADULT
+
+GRID = 1001
+S_GRID = np.linspace(0.0, 1.0, GRID)
+JOINTS = ("thigh", "knee", "ankle")
+STEADY = ("LW", "RA", "RD", "SA", "SD")
+
+#: assumed nominal speeds (m/s) of Bovi's LW classes, see module docstring
+LW_SPEEDS = {"LWxs": 0.55, "LWs": 0.95, "LW": 1.20, "LWm": 1.40, "LWl": 1.75}
+LW_TOE_OFF = {"LWxs": 0.662, "LWs": 0.633, "LW": 0.632, "LWm": 0.623, "LWl": 0.596}
+TOE_OFF = {"RA": 0.64, "RD": 0.64, "SA": 0.699, "SD": 0.706}
+STRIDE_RATIO = {"LW": 1.0, "RA": 1.15 / 1.13, "RD": 1.04 / 1.13, "SA": 1.15 / 1.13, "SD": 1.02 / 1.13}
+#: stride-time CV multiplier per mode (descents are less regular; hip-exo spread, paper Sec. VI)
+CV_FACTOR = {"LW": 1.0, "RA": 1.1, "RD": 1.3, "SA": 1.2, "SD": 1.5}
+#: heel-strike impact scale on the foot accelerometer (forefoot stair contacts are softer on ascent)
+IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 0.6, "SD": 1.0}
+#: foot swing height (m) and net rise per stride (m; two 0.17 m steps on stairs)
+FOOT_LIFT = {"LW": 0.10, "RA": 0.12, "RD": 0.08, "SA": 0.12, "SD": 0.08}
+FOOT_RISE = {"LW": 0.0, "RA": 0.0, "RD": 0.0, "SA": 0.34, "SD": -0.34}
+T_LW_REF_S = 1.10
+SPEED_EXP = -0.45
+STAIR_TREAD_M = 0.28
+
+#: ramp offsets at 10 deg incline: (phase, deg) knots of a periodic cubic spline
+RAMP_DELTA = {
+    "RA": {
+        "thigh": [(0.0, 16.0), (0.1, 11.5), (0.2, 6.9), (0.3, 2.9), (0.4, -0.3), (0.5, -2.2),
+                  (0.6, -3.2), (0.7, -1.3), (0.8, 4.2), (0.9, 11.8), (0.95, 15.5)],
+        "knee": [(0.0, 14.0), (0.05, 10.0), (0.1, 4.0), (0.2, 1.0), (0.3, 2.0), (0.45, 3.0),
+                 (0.6, 2.0), (0.7, 3.0), (0.8, 6.0), (0.9, 12.0), (0.95, 15.0)],
+        "ankle": [(0.0, 6.0), (0.1, 8.0), (0.3, 8.0), (0.45, 7.0), (0.55, 3.0), (0.62, 0.0),
+                  (0.75, 2.0), (0.9, 5.0)],
+    },
+    "RD": {
+        "thigh": [(0.0, -3.5), (0.1, 1.8), (0.2, 6.0), (0.3, 7.7), (0.4, 10.3), (0.5, 12.3),
+                  (0.6, 10.0), (0.7, 3.9), (0.8, -1.3), (0.9, -4.3)],
+        "knee": [(0.0, 3.0), (0.1, 8.0), (0.2, 12.0), (0.3, 15.0), (0.4, 16.0), (0.5, 14.0),
+                 (0.6, 8.0), (0.7, 5.0), (0.8, 3.0), (0.9, 2.0)],
+        "ankle": [(0.0, -4.0), (0.05, -5.0), (0.15, 3.0), (0.3, 4.0), (0.45, 3.0), (0.6, 0.0),
+                  (0.8, -1.0), (0.9, -3.0)],
+    },
+}
+
+
+def fourier_eval(coef, s) -> np.ndarray:
+    coef = np.asarray(coef, dtype=float)
+    s = np.asarray(s, dtype=float)
+    out = np.full(s.shape, coef[0])
+    for j in range(1, (len(coef) - 1) // 2 + 1):
+        w = 2 * np.pi * j * s
+        out += coef[2 * j - 1] * np.cos(w) + coef[2 * j] * np.sin(w)
+    return out
+
+
+def smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def periodic_spline(knots, s) -> np.ndarray:
+    from scipy.interpolate import CubicSpline
+
+    xs = np.array([k[0] for k in knots] + [1.0])
+    ys = np.array([k[1] for k in knots] + [knots[0][1]])
+    return CubicSpline(xs, ys, bc_type="periodic")(np.mod(s, 1.0))
+
+
+def _bovi(task: str, joint: str) -> tuple[np.ndarray, np.ndarray]:
+    t = BOVI_ADULT[task][joint]
+    return fourier_eval(t["mean"], S_GRID), np.maximum(fourier_eval(t["sd"], S_GRID), 0.5)
+
+
+def _lw_weights(speed: float) -> list[tuple[str, float]]:
+    names = sorted(LW_SPEEDS, key=LW_SPEEDS.get)
+    v = np.array([LW_SPEEDS[n] for n in names])
+    x = float(np.clip(speed, v[0], v[-1]))
+    i = int(np.clip(np.searchsorted(v, x) - 1, 0, len(v) - 2))
+    w = (x - v[i]) / (v[i + 1] - v[i])
+    return [(names[i], 1 - w), (names[i + 1], w)]
+
+
+def lw_toe_off(speed: float) -> float:
+    return float(sum(w * LW_TOE_OFF[n] for n, w in _lw_weights(speed)))
+
+
+def lw_stride_time(speed: float) -> float:
+    return T_LW_REF_S * (max(speed, 0.3) / 1.2) ** SPEED_EXP
+
+
+def mode_templates(speed: float = 1.2, incline_deg: float = 10.0) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Population mean and SD curves (on ``S_GRID``) of the five steady modes, LW at ``speed``."""
+    out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+    lw = {}
+    for j in JOINTS:
+        m = np.zeros(GRID)
+        sd = np.zeros(GRID)
+        for name, w in _lw_weights(speed):
+            mm, ss = _bovi(name, j)
+            m += w * mm
+            sd += w * ss
+        lw[j] = (m, sd)
+    out["LW"] = lw
+    for ramp in ("RA", "RD"):
+        out[ramp] = {}
+        for j in JOINTS:
+            m, sd = lw[j]
+            delta = periodic_spline(RAMP_DELTA[ramp][j], S_GRID) * (incline_deg / 10.0)
+            out[ramp][j] = (m + delta, sd * (1.0 + 0.02 * abs(incline_deg)))  # ramps vary more
+    for st in ("SA", "SD"):
+        out[st] = {j: _bovi(st, j) for j in JOINTS}
+    return out
+
+
+def scale_retraction(thigh: np.ndarray, depth: float, search_from: float = 0.55, taper: float = 0.2) -> np.ndarray:
+    """Scale the late-swing thigh retraction (drop from the swing maximum to heel strike).
+
+    With R the retraction of ``thigh`` (closed grid), the part after the swing maximum is
+    ``max + depth * (thigh - max)`` and early stance is raised by ``(1 - depth) * R`` tapering to
+    zero over ``taper`` of the cycle, so the curve stays closed and continuous; ``depth = 0``
+    gives a thigh that is still at its maximum at heel strike (no retraction), 1 leaves it
+    unchanged, > 1 deepens it.
+    """
+    th = np.asarray(thigh, dtype=float).copy()
+    i0 = int(search_from * (GRID - 1))
+    im = i0 + int(np.argmax(th[i0:]))
+    mx = th[im]
+    r = mx - th[-1]
+    if r <= 0 or depth == 1.0:
+        return th
+    th[im:] = mx + depth * (th[im:] - mx)
+    th += (1.0 - depth) * r * (1.0 - smoothstep(S_GRID / taper))
+    th[-1] = th[0]
+    return th

@@ -1,0 +1,224 @@
+"""`smoother=kalman_adaptive`: the paper's Kalman smoother with the fixes its Discussion asks for.
+
+Same state [s_tilde, rate] and ``kf_predict``/``kf_update`` as ``smoother=kalman``, plus:
+
+1. Rate seeding: at each heel strike the rate restarts at 1 / the predicted stride
+   duration, a moving average of the previous strides (``StrideHistory``, shared with
+   ``estimator=time_based``; training prior of the mode when there is no history), with
+   initial uncertainty ``p0_rate`` (stride-to-stride spread, 1/s).
+2. Stride-time fusion: a pseudo-measurement s_T = (t - t_hs) / T_pred with its own
+   ``sigma_t``. Two independent measurements of s are merged into one (inverse-variance
+   weighting), so the 2x2 update of the paper stays unchanged.
+3. Robust measurement noise: an innovation |s_hat - s_pred| larger than ``gate`` x sigma_d1
+   (a stage mis-switch or a mutation at a stage change) inflates that sample's variance by
+   (|e| / (gate sigma_d1)) (Huber weighting), so one jump cannot drag the state.
+4. Monotone output: s_tilde is the running maximum of the clipped state within a cycle
+   (``monotone``), in [0, ``max_phase``].
+
+Batch (vectorised over cycles) and streaming (``online``) run the same arithmetic.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batch import cycle_blocks
+from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
+from ..schemas import schema
+from .base import SmoothResult
+from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
+
+
+def merge_phase_measurements(y_hat, r_hat, y_t, r_t):
+    """Inverse-variance merge of the thigh-based and the stride-time phase measurement."""
+    w_hat, w_t = 1.0 / r_hat, 1.0 / r_t
+    r = 1.0 / (w_hat + w_t)
+    return (y_hat * w_hat + y_t * w_t) * r, r
+
+
+def huber_var(r0, e, gate, sigma):
+    """Measurement variance inflated by |e| / (gate sigma) beyond the gate (1 inside it)."""
+    lim = gate * sigma
+    if isinstance(e, np.ndarray):
+        return r0 * np.maximum(1.0, np.abs(e) / lim)
+    a = abs(e)
+    return r0 * (a / lim if a > lim else 1.0)
+
+
+class AdaptiveKalmanSmoother(KalmanSmoother):
+    name = "kalman_adaptive"
+
+    def __init__(
+        self,
+        sigma_b: float = 0.05,
+        sigma_d1: float = 0.1,
+        sigma_d2: float = 1e3,
+        sigma_t: float = 0.04,
+        p0_phase: float = 0.02,
+        p0_rate: float = 0.05,
+        gate: float = 2.0,
+        n_strides: int = 3,
+        normalise_by_mode: bool = True,
+        min_ratio: float = 0.6,
+        max_ratio: float = 1.67,
+        max_gap_s: float = 0.5,
+        monotone: bool = True,
+        max_phase: float = 0.999,
+        model_by: str = "mode",
+    ):
+        super().__init__(sigma_b=sigma_b, sigma_d1=sigma_d1, sigma_d2=sigma_d2, p0_phase=p0_phase,
+                         p0_rate=p0_rate, model_by=model_by)
+        self.sigma_t = sigma_t
+        self.gate = gate
+        self.n_strides = n_strides
+        self.normalise_by_mode = normalise_by_mode
+        self.min_ratio = min_ratio
+        self.max_ratio = max_ratio
+        self.max_gap_s = max_gap_s
+        self.monotone = monotone
+        self.max_phase = max_phase
+
+    # stride-time prior ----------------------------------------------------------
+    def history(self) -> StrideHistory:
+        priors = {k: 1.0 / r for k, r in self.prior_rate_per_s_.items()}
+        return StrideHistory(priors, self.n_strides, self.normalise_by_mode and self.model_by == "mode",
+                             self.min_ratio, self.max_ratio)
+
+    def _labels(self, mode_labels):
+        return None if self.model_by == "global" else mode_labels
+
+    def predicted(self, time_s, starts, mode_labels):
+        return predicted_durations(time_s, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
+
+    def initial_rates(self, time_s, starts, mode_labels) -> np.ndarray:
+        return 1.0 / self.predicted(time_s, starts, mode_labels)
+
+    # batch --------------------------------------------------------------------
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
+        t = np.asarray(time_s, dtype=float)
+        y = np.asarray(s_hat, dtype=float)
+        n = len(y)
+        starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
+        blocks = cycle_blocks(n, starts)
+        pred = self.predicted(t, starts, mode_labels)
+        q, r0, r1, rt = self.sigma_b**2, self.sigma_d1**2, self.sigma_d2**2, self.sigma_t**2
+        s_out = np.empty(n)
+        rate_out = np.empty(n)
+        for block in blocks:
+            tb = block.gather(t)
+            yb = block.gather(y)
+            m, L = tb.shape
+            t_hs = tb[:, 0]
+            T = pred[block.segments]
+            x0 = np.zeros(m)
+            x1 = 1.0 / T
+            p00 = np.full(m, self.p0_phase**2)
+            p01 = np.zeros(m)
+            p11 = np.full(m, self.p0_rate**2)
+            prev_y = np.full(m, np.nan)
+            prev_yt = np.full(m, np.nan)
+            prev_t = t_hs.copy()
+            top = np.zeros(m)
+            so = np.empty((m, L))
+            ro = np.empty((m, L))
+            for k in range(L):
+                tk, yk = tb[:, k], yb[:, k]
+                live = np.isfinite(tk)
+                if k > 0:
+                    dt = np.where(live, tk - prev_t, 0.0)
+                    x0, x1, p00, p01, p11 = kf_predict(x0, x1, p00, p01, p11, dt, q)
+                    prev_t = np.where(live, tk, prev_t)
+                has_y = np.isfinite(yk)
+                has_rate = has_y & np.isfinite(prev_y)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    y1 = np.where(has_rate, (yk - prev_y) / (tk - prev_yt), x1)
+                    r0k = np.where(has_y, huber_var(r0, np.where(has_y, yk, x0) - x0, self.gate, self.sigma_d1), np.inf)
+                    y_t = (tk - t_hs) / T
+                    ys, rs = merge_phase_measurements(np.where(has_y, yk, 0.0), r0k, y_t, rt)
+                r1k = np.where(has_rate, r1, NO_RATE_VAR)
+                u = kf_update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
+                x0, x1, p00, p01, p11 = (np.where(live, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
+                prev_y = np.where(has_y, yk, prev_y)
+                prev_yt = np.where(has_y, tk, prev_yt)
+                c = np.clip(x0, 0.0, self.max_phase)
+                if self.monotone:
+                    top = np.maximum(top, c)
+                    c = top
+                so[:, k] = c
+                ro[:, k] = x1
+            block.scatter(s_out, so)
+            block.scatter(rate_out, ro)
+        return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
+
+    def online(self, mode=None) -> "OnlineAdaptiveKalman":
+        return OnlineAdaptiveKalman(self, mode)
+
+
+class OnlineAdaptiveKalman:
+    """Streaming twin of ``AdaptiveKalmanSmoother.smooth``: O(1) per sample."""
+
+    def __init__(self, smoother: AdaptiveKalmanSmoother, mode=None):
+        self.sm = smoother
+        self.q, self.r0, self.r1, self.rt = (smoother.sigma_b**2, smoother.sigma_d1**2,
+                                             smoother.sigma_d2**2, smoother.sigma_t**2)
+        self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
+
+    def restart(self, t_s: float) -> None:
+        """Heel strike: phase 0, rate from the stride history (the paper re-used the training mean)."""
+        self.x0, self.x1 = 0.0, 1.0 / self.clock.pred_s
+        self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
+        self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
+        self.top = 0.0
+
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
+        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+        sm = self.sm
+        if self.clock.step(t_s, heel_strike, sm._labels(mode)):
+            self.restart(t_s)
+        else:
+            dt = t_s - self.prev_t
+            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
+                self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
+            self.prev_t = t_s
+        y_t = (t_s - self.clock.t_start) / self.clock.pred_s
+        if s_hat == s_hat:
+            r0k = huber_var(self.r0, s_hat - self.x0, sm.gate, sm.sigma_d1)
+            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, self.rt)
+            if self.prev_y == self.prev_y:
+                y1, r1 = (s_hat - self.prev_y) / (t_s - self.prev_yt), self.r1
+            else:
+                y1, r1 = self.x1, NO_RATE_VAR
+            self.prev_y, self.prev_yt = s_hat, t_s
+        else:
+            ys, rs = merge_phase_measurements(0.0, math.inf, y_t, self.rt)
+            y1, r1 = self.x1, NO_RATE_VAR
+        self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
+            self.x0, self.x1, self.p00, self.p01, self.p11, ys, y1, rs, r1)
+        c = min(max(self.x0, 0.0), sm.max_phase)
+        if sm.monotone:
+            self.top = max(self.top, c)
+            c = self.top
+        return c, self.x1
+
+
+@schema("smoother", "kalman_adaptive")
+@dataclass
+class AdaptiveKalmanConf:
+    _target_: str = "gaitexp.smoothers.kalman_adaptive.AdaptiveKalmanSmoother"
+    sigma_b: float = 0.05
+    sigma_d1: float = 0.1
+    sigma_d2: float = 1000.0
+    sigma_t: float = 0.04
+    p0_phase: float = 0.02
+    p0_rate: float = 0.05
+    gate: float = 2.0
+    n_strides: int = 3
+    normalise_by_mode: bool = True
+    min_ratio: float = 0.6
+    max_ratio: float = 1.67
+    max_gap_s: float = 0.5
+    monotone: bool = True
+    max_phase: float = 0.999
+    model_by: str = "mode"

@@ -174,6 +174,11 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     ib = np.array([idx[_split(m)[1]] for m in seq])
     trans = (ia != ib).astype(float)
     base_mode = [_split(m)[0] for m in seq]
+    # transition blend window (phase): entering new terrain from LW the stance stays level-like
+    # and the swing adapts late; leaving a ramp/stair for LW the push-off already adapts
+    # (hip-exo LW-SA / SA-LW strides: stance extension LW-like in both, README section 4)
+    b_on = np.array([0.25 if _split(m)[1] == "LW" else 0.50 for m in seq])
+    b_off = np.array([0.85 if _split(m)[1] == "LW" else 0.92 for m in seq])
 
     # ---- stride durations: AR(1) + tempo drift ---------------------------------------------
     t_nom = 0.5 * (person.stride_time[ia] + person.stride_time[ib])
@@ -209,7 +214,7 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     s = (t - hs[k]) / T[k]
     phase_g = k + s
     sw = _warp(s, c[k])
-    beta = trans[k] * P.smoothstep((s - 0.4) / 0.5)
+    beta = trans[k] * P.smoothstep((s - b_on[k]) / (b_off[k] - b_on[k]))
 
     x = np.clip(sw, 0.0, 1.0) * (P.GRID - 1)
     i0 = np.minimum(x.astype(np.int64), P.GRID - 2)
@@ -276,7 +281,9 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     to_idx = np.round((to_t - t0) * rate).astype(np.int64)
     toe = np.zeros(n_s, dtype=bool)
     toe[to_idx[(to_idx >= 0) & (to_idx < n_s)]] = True
-    labels = np.array(seq, dtype=object)[k]
+    # labels change exactly at the flagged heel-strike samples (mode constant within a stride)
+    k_lab = np.searchsorted(hs_idx, np.arange(n_s), side="right")  # stride 0 before the first flag
+    labels = np.array(seq, dtype=object)[k_lab]
     v_stride = np.array([_stride_speed(m, speed, T_k, Tn) for m, T_k, Tn in zip(seq, T, t_nom)])
     df = pd.DataFrame({
         "time_s": t - t0,
@@ -287,7 +294,7 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
         "heel_strike": heel,
         "toe_off": toe,
         "mode": labels.astype(str),
-        "speed_mps": v_stride[k],
+        "speed_mps": v_stride[k_lab],
     })
     truth = {"hs_time_s": hs_in - t0, "stride_time_s": T[1 : n - 1], "stride_mode": list(seq[1 : n - 1]),
              "toe_off_time_s": to_t - t0}

@@ -1,0 +1,325 @@
+"""`estimator=atan2_int` (phi & int phi) and `estimator=atan2_dot` (phi & dphi/dt): the paper's baselines.
+
+Paper Sec. III (equations from the works it cites):
+
+    atan2_int:  theta = atan2((int phi + Gamma) z, phi + gamma)
+                z = |Phi_max - Phi_min| / |intPhi_max - intPhi_min|,
+                gamma = -(Phi_max + Phi_min) / 2,  Gamma = -(intPhi_max + intPhi_min) / 2
+    atan2_dot:  theta = atan2((dphi + Lambda) k, phi + lambda)
+                k = |Phi_max - Phi_min| / |dPhi_max - dPhi_min|,
+                lambda = -(Phi_max + Phi_min) / 2,  Lambda = -(dPhi_max + dPhi_min) / 2
+
+Per mode, Phi is the mean training thigh profile; its integral and derivative are taken
+over *time*, t = s T with T the mode's mean stride duration (trapezoid integral from 0 at
+heel strike; central-difference derivative). Online, the integral restarts at every heel
+strike (trapezoid rule), and the derivative is a causal first-order low-pass
+(``cutoff_hz``) of the finite difference, continuous across heel strikes and restarted
+only where the recording breaks.
+
+``integral_center=mean`` (not in the paper) integrates phi - mean(Phi) instead of phi: with
+an absolute thigh level whose cycle mean is not 0 the raw integral drifts by mean(phi) T
+per cycle and the portrait of the mean profile does not close (on ../shared/data/real it
+turns 1.28 times in LW but only 0.26 times in RA), which the paper's offsets cannot undo.
+
+Angle to phase. The paper writes s = theta / 2 pi, but theta = 0 is not heel strike, and
+the portrait of (phi, dphi) turns clockwise (theta decreases). Like the cited works, the
+fit stores the mean profile's angle at s = 0 (``theta0``) and its turning direction
+(``direction`` = +1/-1, the sign of its net angle change), and the estimate is
+    u = direction (theta - theta0),  s_hat = u / 2 pi.
+With ``unwrap`` (default) u is unwrapped within each cycle, its first sample taken in
+[-pi, pi), and s_hat clipped into [0, max_phase]; without it s_hat = (u / 2 pi) mod 1.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batch import cycle_blocks
+from ..profiles import ModeProfile
+from ..schemas import schema
+from .base import EstimateResult, PhaseEstimator
+from .time_based import starts_with_breaks, stream_breaks
+
+TWO_PI = 2.0 * math.pi
+PARTNERS = ("integral", "derivative")
+#: integrand of atan2_int: the raw angle (paper) or the angle minus the mode's mean profile average
+CENTERS = ("none", "mean")
+
+
+@dataclass(frozen=True)
+class Atan2Model:
+    """Fitted per-mode parameters: theta = atan2(scale (partner + partner_offset), phi + phi_offset)."""
+
+    scale: float  # z or k
+    phi_offset_deg: float  # gamma or lambda
+    partner_offset: float  # Gamma (deg s) or Lambda (deg/s)
+    theta0: float  # angle of the mean profile at heel strike (rad)
+    direction: float  # +1 counter-clockwise portrait, -1 clockwise
+    mean_duration_s: float
+    integrand_offset_deg: float = 0.0  # added to phi inside the integral (integral_center=mean)
+
+
+def wrap_pi(x):
+    """Angle wrapped into [-pi, pi)."""
+    return (x + math.pi) % TWO_PI - math.pi
+
+
+def wrap_pi_scalar(x: float) -> float:
+    return (x + math.pi) % TWO_PI - math.pi
+
+
+def lowpass_alpha(dt_s, cutoff_hz: float):
+    """Smoothing factor of the causal first-order low-pass y += alpha (x - y)."""
+    tau = 1.0 / (TWO_PI * cutoff_hz)
+    return dt_s / (tau + dt_s)
+
+
+def linear_recursion(a: np.ndarray, b: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """v[i] = a[i] v[i-1] + b[i] (v[-1] = 0), vectorised over chunks then a carry pass."""
+    n = len(a)
+    if n == 0:
+        return np.zeros(0)
+    nb = -(-n // chunk)
+    A = np.ones(nb * chunk)
+    B = np.zeros(nb * chunk)
+    A[:n], B[:n] = a, b
+    A, B = A.reshape(nb, chunk), B.reshape(nb, chunk)
+    v = np.empty_like(B)
+    P = np.empty_like(A)
+    v[:, 0], P[:, 0] = B[:, 0], A[:, 0]
+    for j in range(1, chunk):
+        v[:, j] = A[:, j] * v[:, j - 1] + B[:, j]
+        P[:, j] = A[:, j] * P[:, j - 1]
+    carry = np.zeros(nb)
+    c = 0.0
+    for i in range(1, nb):
+        c = v[i - 1, -1] + P[i - 1, -1] * c
+        carry[i] = c
+    return (v + P * carry[:, None]).ravel()[:n]
+
+
+def filtered_derivative(time_s, thigh_deg, cutoff_hz: float, max_gap_s: float) -> np.ndarray:
+    """Causal low-passed finite difference (deg/s); 0 at a recording's first finite sample, held over NaN."""
+    t = np.asarray(time_s, dtype=float)
+    phi = np.asarray(thigh_deg, dtype=float)
+    n = len(phi)
+    brk = stream_breaks(t, max_gap_s)
+    rec = np.cumsum(brk)
+    ok = np.isfinite(phi)
+    idx = np.where(ok, np.arange(n), -1)
+    last = np.maximum.accumulate(idx)  # last finite sample at or before i
+    prev = np.full(n, -1)
+    prev[1:] = last[:-1]
+    has_prev = ok & (prev >= 0)
+    has_prev[has_prev] &= rec[prev[has_prev]] == rec[has_prev]
+    p = np.where(has_prev, prev, 0)
+    dt = np.where(has_prev, t - t[p], 1.0)
+    d = np.where(has_prev, (phi - phi[p]) / dt, 0.0)
+    alpha = lowpass_alpha(dt, cutoff_hz)
+    a = np.where(has_prev, 1.0 - alpha, np.where(ok, 0.0, 1.0))
+    b = np.where(has_prev, alpha * d, 0.0)
+    a[brk & ~ok] = 0.0  # a break always restarts the filter
+    return linear_recursion(a, b)
+
+
+def hold_last_finite(time_s, thigh_deg, max_gap_s: float) -> np.ndarray:
+    """Thigh angle with NaN samples replaced by the last finite one of the same recording."""
+    phi = np.asarray(thigh_deg, dtype=float)
+    n = len(phi)
+    rec = np.cumsum(stream_breaks(time_s, max_gap_s))
+    last = np.maximum.accumulate(np.where(np.isfinite(phi), np.arange(n), -1))
+    valid = last >= 0
+    valid[valid] &= rec[last[valid]] == rec[valid]
+    return np.where(valid, phi[np.maximum(last, 0)], np.nan)
+
+
+class Atan2Estimator(PhaseEstimator):
+    """Phase-portrait estimator; ``partner`` picks the integral or the derivative of the thigh angle."""
+
+    name = "atan2"
+
+    def __init__(self, partner: str = "integral", cutoff_hz: float = 10.0, unwrap: bool = True,
+                 max_phase: float = 0.999, max_gap_s: float = 0.5, integral_center: str = "none",
+                 model_by: str = "mode"):
+        super().__init__(model_by=model_by)
+        if partner not in PARTNERS:
+            raise ValueError(f"estimator.partner={partner!r}: expected one of {PARTNERS}")
+        if integral_center not in CENTERS:
+            raise ValueError(f"estimator.integral_center={integral_center!r}: expected one of {CENTERS}")
+        self.integral_center = integral_center
+        self.partner = partner
+        self.cutoff_hz = cutoff_hz
+        self.unwrap = unwrap
+        self.max_phase = max_phase
+        self.max_gap_s = max_gap_s
+
+    # fit ------------------------------------------------------------------------
+    def integrand_offset(self, phi_mean: np.ndarray) -> float:
+        if self.partner == "integral" and self.integral_center == "mean":
+            return -float(np.mean(phi_mean))
+        return 0.0
+
+    def partner_profile(self, profile: ModeProfile) -> np.ndarray:
+        phi = profile.mean("thigh_deg")
+        t = profile.phase * profile.mean_duration_s
+        if self.partner == "integral":
+            f = phi + self.integrand_offset(phi)
+            return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+        return np.gradient(phi, t)
+
+    def fit_mode(self, profile: ModeProfile) -> Atan2Model:
+        phi = profile.mean("thigh_deg")
+        q = self.partner_profile(profile)
+        scale = abs(phi.max() - phi.min()) / max(abs(q.max() - q.min()), 1e-12)
+        off_phi = -(phi.max() + phi.min()) / 2.0
+        off_q = -(q.max() + q.min()) / 2.0
+        theta = np.arctan2(scale * (q + off_q), phi + off_phi)
+        net = float(np.sum(wrap_pi(np.diff(theta))))
+        return Atan2Model(scale=float(scale), phi_offset_deg=float(off_phi), partner_offset=float(off_q),
+                          theta0=float(theta[0]), direction=1.0 if net >= 0 else -1.0,
+                          mean_duration_s=profile.mean_duration_s,
+                          integrand_offset_deg=self.integrand_offset(phi))
+
+    # batch ------------------------------------------------------------------------
+    def partner_signal(self, t, phi, ff, starts, offset) -> np.ndarray:
+        n = len(phi)
+        if self.partner == "derivative":
+            return filtered_derivative(t, phi, self.cutoff_hz, self.max_gap_s)
+        # trapezoid increments of the held thigh angle, summed within each cycle
+        inc = np.zeros(n)
+        inc[1:] = (0.5 * (ff[1:] + ff[:-1]) + offset[1:]) * np.diff(t)
+        inc[~np.isfinite(inc)] = 0.0
+        out = np.empty(n)
+        for block in cycle_blocks(n, starts):
+            g = block.gather(inc, fill=0.0)
+            g[:, 0] = 0.0  # reset at heel strike
+            block.scatter(out, np.cumsum(g, axis=1))
+        return out
+
+    def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None) -> EstimateResult:
+        t = np.asarray(time_s, dtype=float)
+        phi = np.asarray(thigh_deg, dtype=float)
+        n = len(phi)
+        starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
+        keys = self.segment_models(mode_labels, starts)
+        models = [self.models_[k] for k in keys]
+        seg = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, n)))
+        par = np.array([[m.scale, m.phi_offset_deg, m.partner_offset, m.theta0, m.direction,
+                         m.integrand_offset_deg] for m in models])[seg]
+        ff = hold_last_finite(t, phi, self.max_gap_s)  # hold the angle over NaN samples
+        q = self.partner_signal(t, phi, ff, starts, par[:, 5])
+        theta = np.arctan2(par[:, 0] * (q + par[:, 2]), ff + par[:, 1])
+        u_rel = par[:, 4] * (theta - par[:, 3])
+        if self.unwrap:
+            inc = np.zeros(n)
+            inc[1:] = wrap_pi(par[1:, 4] * (theta[1:] - theta[:-1]))
+            inc[starts] = wrap_pi(u_rel[starts])
+            inc[~np.isfinite(inc)] = 0.0
+            u = np.empty(n)
+            for block in cycle_blocks(n, starts):
+                block.scatter(u, np.cumsum(block.gather(inc, fill=0.0), axis=1))
+            s = np.clip(u / TWO_PI, 0.0, self.max_phase)
+        else:
+            s = (u_rel / TWO_PI) % 1.0
+        s[~np.isfinite(phi)] = np.nan
+        return EstimateResult(s_hat=s, extra={"partner": q, "segment_models": keys})
+
+    def online(self, mode=None) -> "OnlineAtan2":
+        return OnlineAtan2(self, mode)
+
+
+class OnlineAtan2:
+    """Streaming twin of ``Atan2Estimator.estimate``: O(1) per sample."""
+
+    def __init__(self, estimator: Atan2Estimator, mode=None):
+        self.est = estimator
+        self.mode = mode
+        self.model = estimator.model_for(mode)
+        self.prev_t = math.nan
+        self.last_phi, self.last_t = math.nan, math.nan  # last finite sample of this recording
+        self.v = 0.0
+        self.q_int = 0.0
+        self.theta_prev = math.nan
+        self.ff_prev = math.nan
+        self.u = 0.0
+
+    def update(self, t_s: float, thigh_deg: float, heel_strike: bool = False, mode=None) -> tuple[float, int]:
+        """Feed one sample; returns (s_hat, stage) with stage always 0."""
+        est = self.est
+        x = float(thigh_deg)
+        ok = x == x
+        brk = not (self.prev_t == self.prev_t) or t_s <= self.prev_t or t_s - self.prev_t > est.max_gap_s
+        new_seg = brk or heel_strike
+        prev_t = self.prev_t
+        self.prev_t = t_s
+        if mode is not None:
+            self.mode = mode
+        if new_seg:
+            self.model = est.model_for(self.mode)
+        if brk:
+            self.last_phi, self.last_t = math.nan, math.nan
+        # partner signal
+        if est.partner == "derivative":
+            if ok and self.last_t == self.last_t:
+                dt = t_s - self.last_t
+                alpha = lowpass_alpha(dt, est.cutoff_hz)
+                self.v = (1.0 - alpha) * self.v + alpha * ((x - self.last_phi) / dt)
+            elif ok or brk:
+                self.v = 0.0
+            q = self.v
+        else:
+            if new_seg:
+                self.q_int = 0.0
+            elif self.last_phi == self.last_phi:
+                cur = x if ok else self.last_phi
+                self.q_int += (0.5 * (cur + self.ff_prev) + self.model.integrand_offset_deg) * (t_s - prev_t)
+            q = self.q_int
+        if ok:
+            self.last_phi, self.last_t = x, t_s
+        ff = self.last_phi
+        self.ff_prev = ff
+        m = self.model
+        theta = math.atan2(m.scale * (q + m.partner_offset), ff + m.phi_offset_deg)
+        u_rel = m.direction * (theta - m.theta0)
+        if est.unwrap:
+            if new_seg:
+                inc = wrap_pi_scalar(u_rel)
+            else:
+                inc = wrap_pi_scalar(m.direction * (theta - self.theta_prev))
+            if inc == inc:
+                self.u = (0.0 if new_seg else self.u) + inc
+            elif new_seg:
+                self.u = 0.0
+            s = min(max(self.u / TWO_PI, 0.0), est.max_phase)
+        else:
+            s = (u_rel / TWO_PI) % 1.0
+        self.theta_prev = theta
+        return (s if ok else math.nan), 0
+
+
+@schema("estimator", "atan2_int")
+@dataclass
+class Atan2IntConf:
+    _target_: str = "gaitexp.estimators.atan2.Atan2Estimator"
+    partner: str = "integral"
+    cutoff_hz: float = 10.0
+    unwrap: bool = True
+    max_phase: float = 0.999
+    max_gap_s: float = 0.5
+    integral_center: str = "none"
+    model_by: str = "mode"
+
+
+@schema("estimator", "atan2_dot")
+@dataclass
+class Atan2DotConf:
+    _target_: str = "gaitexp.estimators.atan2.Atan2Estimator"
+    partner: str = "derivative"
+    cutoff_hz: float = 10.0
+    unwrap: bool = True
+    max_phase: float = 0.999
+    max_gap_s: float = 0.5
+    integral_center: str = "none"
+    model_by: str = "mode"

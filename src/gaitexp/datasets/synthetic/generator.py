@@ -127,7 +127,7 @@ def make_person(seed: int, subject: str, speed: float, cfg: GenConfig) -> Person
     c_mode = rng.normal(0, 0.05, (nm, 3))
     cad_common = rng.normal(0, 0.07)
     cad_mode = rng.normal(0, 0.03, nm)
-    retr = np.exp(rng.normal(0, 0.3, nm))
+    retr = np.exp(rng.normal(0, 0.25, nm))  # personal retraction depth
     to_shift = rng.normal(0, 0.01, nm)
     ss = cfg.subject_scale
     mean = np.zeros((nm, nj, P.GRID))
@@ -140,11 +140,14 @@ def make_person(seed: int, subject: str, speed: float, cfg: GenConfig) -> Person
         w = _warp(P.S_GRID, c)
         for j, jn in enumerate(P.JOINTS):
             pm, psd = pop[m][jn]
+            if jn == "thigh":  # population retraction first, then the personal deviation
+                pm = P.set_retraction(pm, m, cfg.retraction_depth)
             g = np.sqrt(0.5) * g_common[j] + np.sqrt(0.5) * g_mode[i, j]
             dev = ss * 0.8 * psd * g
             cur = np.interp(w, P.S_GRID, pm + dev)
-            if jn == "thigh":
-                cur = P.scale_retraction(cur, cfg.retraction_depth * (retr[i] if ss > 0 else 1.0))
+            if jn == "thigh":  # personal retraction depth; depth 0 stays strictly off
+                cur = P.scale_retraction(cur, retr[i] if (cfg.retraction_depth > 0 and ss > 0) else
+                                         (1.0 if cfg.retraction_depth > 0 else 0.0))
             mean[i, j] = cur
             sd[i, j] = cfg.stride_scale * 0.35 * np.interp(w, P.S_GRID, psd)
         st[i] = t_lw * P.STRIDE_RATIO[m] * np.exp(ss * (cad_common + cad_mode[i]))
@@ -252,7 +255,9 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
         s1 = 0.98
         u = (ss_ - s0) / (s1 - s0)
         dur = (s1 - s0) * T[ks]
-        a = S.swing_acc(u, lift[ks], rise[ks], dur)
+        a = S.swing_acc(u, lift[ks], 0.0, dur)
+        # stairs: the net rise/descent is spread over late stance + swing (from 30 %)
+        a += S.swing_acc((ss_ - 0.3) / 0.7, 0.0, rise[ks], 0.7 * T[ks])
         a += imp[ks] * S.impact_pulse(tau, cfg.impact_delay_s) * (ks > 0)
         a += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((tau - s_to[ks] * T[ks]) / 0.02) ** 2)
         acc += a

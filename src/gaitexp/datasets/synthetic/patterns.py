@@ -44,9 +44,10 @@ STRIDE_RATIO = {"LW": 1.0, "RA": 1.15 / 1.13, "RD": 1.04 / 1.13, "SA": 1.15 / 1.
 #: stride-time CV multiplier per mode (descents are less regular; hip-exo spread, paper Sec. VI)
 CV_FACTOR = {"LW": 1.0, "RA": 1.1, "RD": 1.3, "SA": 1.2, "SD": 1.5}
 #: heel-strike impact scale on the foot accelerometer (forefoot stair contacts are softer on ascent)
-IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 0.6, "SD": 1.0}
-#: foot swing height (m) and net rise per stride (m; two 0.17 m steps on stairs)
-FOOT_LIFT = {"LW": 0.10, "RA": 0.12, "RD": 0.08, "SA": 0.12, "SD": 0.08}
+IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 0.8, "SD": 1.0}
+#: foot-sensor swing height (m) and net rise per stride (m; two 0.17 m steps on stairs); the
+#: resulting swing accelerations stay within about +-1 g (foot IMU, e.g. Mariani 2013)
+FOOT_LIFT = {"LW": 0.07, "RA": 0.08, "RD": 0.06, "SA": 0.07, "SD": 0.06}
 FOOT_RISE = {"LW": 0.0, "RA": 0.0, "RD": 0.0, "SA": 0.34, "SD": -0.34}
 T_LW_REF_S = 1.10
 SPEED_EXP = -0.45
@@ -142,7 +143,30 @@ def mode_templates(speed: float = 1.2, incline_deg: float = 10.0) -> dict[str, d
     return out
 
 
-def scale_retraction(thigh: np.ndarray, depth: float, search_from: float = 0.55, taper: float = 0.2) -> np.ndarray:
+#: late-swing retraction (deg, swing maximum minus heel-strike value) at retraction_depth = 1.
+#: Bovi 2011 mean curves (optoelectronic thigh, force-plate contacts) show LW 1.8, RD 3.2
+#: (derived), SA 1.0, SD 15.0 deg; the IMU thigh angles of shared/data show per-stride medians
+#: LW 6.6 (hip-exo) / 8.6 (Xsens), RA 0.6, RD 8.0, SA 1.3, SD 19.9 deg (the RD/SD heel strikes
+#: there are probably 5-10 % late, which inflates them). The generator imitates IMU data, so
+#: depth 1 uses values between the two: LW 6, RD 5, SD 16; RA/SA keep their small template value.
+RETRACTION_DEG = {"LW": 6.0, "RA": None, "RD": 5.0, "SA": None, "SD": 16.0}
+
+
+def set_retraction(thigh: np.ndarray, mode: str, depth: float) -> np.ndarray:
+    """Give the thigh template the mode's retraction (``RETRACTION_DEG``) times ``depth``."""
+    target = RETRACTION_DEG.get(mode)
+    r = retraction_of(thigh)
+    if target is None or r < 0.5:
+        return scale_retraction(thigh, depth)
+    return scale_retraction(thigh, depth * target / r)
+
+
+def retraction_of(thigh: np.ndarray, search_from: float = 0.55) -> float:
+    i0 = int(search_from * (GRID - 1))
+    return float(np.max(thigh[i0:]) - thigh[-1])
+
+
+def scale_retraction(thigh: np.ndarray, depth: float, search_from: float = 0.55, taper: float = 0.35) -> np.ndarray:
     """Scale the late-swing thigh retraction (drop from the swing maximum to heel strike).
 
     With R the retraction of ``thigh`` (closed grid), the part after the swing maximum is

@@ -57,12 +57,12 @@ def angle_sensor(x: np.ndarray, rate: float, rng, noise: float, bias_rw: float, 
 
 def impact_pulse(tau: np.ndarray, delay: float) -> np.ndarray:
     """Unit heel-strike transient vs time since contact: Gaussian rise to the peak at ``delay``,
-    then a damped 22 Hz ring (tau_d 12 ms). Shape after foot-IMU impact recordings (peak a few
+    then a damped 18 Hz ring (tau_d 15 ms). Shape after foot-IMU impact recordings (peak a few
     ms after contact, ~20-60 ms long; e.g. Mariani B et al. (2013) IEEE TBME 60:155-158 use the
     foot-acceleration peak as the contact marker)."""
     x = tau - delay
-    rise = np.exp(-0.5 * (x / 0.004) ** 2)
-    ring = np.exp(-np.maximum(x, 0) / 0.012) * np.cos(2 * np.pi * 22.0 * np.maximum(x, 0))
+    rise = np.exp(-0.5 * (x / 0.005) ** 2)
+    ring = np.exp(-np.maximum(x, 0) / 0.015) * np.cos(2 * np.pi * 18.0 * np.maximum(x, 0))
     out = np.where(x < 0, rise, ring)
     return np.where(tau >= 0, out, 0.0)
 

@@ -1,6 +1,8 @@
 """ME, RMSE and Pearson r per mode and subject, in the long format of ``metrics.parquet``.
 
 Phase errors are in % of the cycle (as the paper's tables), joint-angle errors in degrees.
+Phase signals also get ``ME_circ`` / ``RMSE_circ``: the same statistics of the circular
+error (wrapped into [-50, 50) %, so 0.99 against a truth of 0.01 counts 2 %, not 98 %).
 Only samples with a finite truth and a finite estimate are scored; a group with too few
 samples gets no row rather than a NaN.
 """
@@ -12,6 +14,7 @@ import pandas as pd
 PHASE_SIGNALS = ("s_hat", "s_tilde")
 JOINT_SIGNALS = {"knee": ("knee_desired_deg", "knee_deg"), "ankle": ("ankle_desired_deg", "ankle_deg")}
 METRICS = ("ME", "RMSE", "r")
+CIRCULAR_METRICS = ("ME_circ", "RMSE_circ")
 ALL = "all"
 MIN_SAMPLES = 3
 
@@ -30,6 +33,15 @@ def error_stats(est: np.ndarray, ref: np.ndarray) -> dict[str, float] | None:
 def circular_error(est: np.ndarray, ref: np.ndarray) -> np.ndarray:
     """Phase error wrapped into [-0.5, 0.5): 0.99 against 0.01 is -0.02, not 0.98."""
     return (est - ref + 0.5) % 1.0 - 0.5
+
+
+def circular_stats(est: np.ndarray, ref: np.ndarray) -> dict[str, float] | None:
+    """ME_circ / RMSE_circ (in the units of one cycle) of phases in 0..1."""
+    ok = np.isfinite(est) & np.isfinite(ref)
+    if ok.sum() < MIN_SAMPLES:
+        return None
+    d = circular_error(est[ok], ref[ok])
+    return {"ME_circ": float(d.mean()), "RMSE_circ": float(np.sqrt(np.mean(d * d)))}
 
 
 def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
@@ -68,6 +80,10 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
                 continue
             for metric in METRICS:
                 rows.append((str(mode), str(subj), sig, metric, st[metric]))
+            if sig in PHASE_SIGNALS:
+                circ = circular_stats(est[sel], ref[sel])
+                for metric in CIRCULAR_METRICS:
+                    rows.append((str(mode), str(subj), sig, metric, circ[metric] * scale))
     return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
 
 

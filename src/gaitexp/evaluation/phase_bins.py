@@ -1,0 +1,80 @@
+"""Per-phase-bin error profiles: phase error vs % of the gait cycle (``phase_bins.parquet`` + figure).
+
+Samples are binned by the *true* phase (``n_bins`` equal bins over 0..100 %); per mode
+(and pooled ``all``) and per phase signal the table holds n, ME, RMSE and their circular
+twins (error wrapped into [-50, 50) %), in % of the cycle.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .metrics import ALL, PHASE_SIGNALS, circular_error
+
+COLUMNS = ["mode", "signal", "bin", "lo_pct", "hi_pct", "n", "ME", "RMSE", "ME_circ", "RMSE_circ"]
+
+
+def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNALS) -> pd.DataFrame:
+    """Long table ``mode, signal, bin, lo_pct, hi_pct, n, ME, RMSE, ME_circ, RMSE_circ``."""
+    s_true = traces["s_true"].to_numpy(dtype=float)
+    modes = traces["mode"].to_numpy(dtype=object)
+    edges = np.linspace(0.0, 100.0, n_bins + 1)
+    rows = []
+    for sig in signals:
+        if sig not in traces:
+            continue
+        est = traces[sig].to_numpy(dtype=float)
+        ok = np.isfinite(est) & np.isfinite(s_true)
+        b = np.clip((s_true[ok] * n_bins).astype(int), 0, n_bins - 1)
+        d = (est[ok] - s_true[ok]) * 100.0
+        dc = circular_error(est[ok], s_true[ok]) * 100.0
+        m = modes[ok]
+        frame = pd.DataFrame({"mode": m, "bin": b, "d": d, "d2": d * d, "dc": dc, "dc2": dc * dc})
+        for key, sub in [(ALL, frame)] + [(k, g) for k, g in frame.groupby("mode", sort=True)]:
+            agg = sub.groupby("bin").agg(n=("d", "size"), ME=("d", "mean"), MS=("d2", "mean"),
+                                         ME_circ=("dc", "mean"), MS_circ=("dc2", "mean"))
+            for k, r in agg.iterrows():
+                rows.append((str(key), sig, int(k), edges[k], edges[k + 1], int(r.n), float(r.ME),
+                             float(np.sqrt(r.MS)), float(r.ME_circ), float(np.sqrt(r.MS_circ))))
+    return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str = "RMSE") -> Path:
+    """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
+    fig, axes = plt.subplots(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
+    for ax, sig in zip(axes[0], sigs):
+        sub = bins[bins["signal"] == sig]
+        colours = iter(plt.cm.tab20(np.linspace(0, 1, 20)))
+        for mode, g in sub.groupby("mode"):
+            mid = 0.5 * (g["lo_pct"] + g["hi_pct"])
+            if mode == ALL:
+                ax.plot(mid, g[metric], "k-", lw=2.2, label="all", zorder=5)
+            else:
+                ax.plot(mid, g[metric], lw=1.0, alpha=0.85, label=mode, color=next(colours))
+        ax.set_title(f"{sig}: {metric} per phase bin")
+        ax.set_xlabel("true phase (% cycle)")
+        ax.set_xlim(0, 100)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"phase {metric} (% cycle)")
+    axes[0][-1].legend(fontsize=7, ncol=2, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def write_phase_bins(traces: pd.DataFrame, out: Path, n_bins: int = 20, figure: bool = True, dpi: int = 110) -> pd.DataFrame:
+    """Write ``phase_bins.parquet`` (and ``phase_bin_error.png``) into the job folder."""
+    bins = phase_bin_errors(traces, n_bins=n_bins)
+    bins.to_parquet(Path(out) / "phase_bins.parquet", index=False)
+    if figure and len(bins):
+        phase_bin_figure(bins, Path(out) / "phase_bin_error.png", dpi=dpi)
+    return bins

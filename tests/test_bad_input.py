@@ -237,3 +237,35 @@ def test_segmenters_survive_nan_runs(tmp_path):
         idx = seg.detect(tr)
         assert len(idx) >= 6
         no_nan_in_valid_cycles(tr, idx)
+
+
+def _camargo_tree(root):
+    from gaitexp.datasets.testing import camargo_tables, write_camargo_trial
+
+    write_camargo_trial(root, "AB10", "d1", "treadmill", "treadmill_01_01", camargo_tables(treadmill_speed=1.0, seed=1),
+                        skip=("gcLeft",))
+    write_camargo_trial(root, "AB10", "d1", "treadmill", "treadmill_02_01", camargo_tables(treadmill_speed=1.0, seed=2))
+    return root
+
+
+def test_camargo_missing_sensor_skips_only_that_side(tmp_path):
+    from gaitexp.datasets.camargo2021 import Camargo2021Dataset
+
+    ds = Camargo2021Dataset(str(_camargo_tree(tmp_path)))
+    keys = sorted(t.key for t in ds.load())
+    assert keys == ["AB10/treadmill_01_01/R", "AB10/treadmill_02_01/L", "AB10/treadmill_02_01/R"]
+    (skip,) = ds.skipped_
+    assert "gcLeft" in skip["file"] and "missing (sensor gcLeft)" in skip["problem"]
+
+
+def test_camargo_unreadable_mat_is_skipped(tmp_path):
+    from gaitexp.datasets.camargo2021 import Camargo2021Dataset
+
+    root = _camargo_tree(tmp_path)
+    bad = root / "AB10/d1/treadmill/ik/treadmill_02_01.mat"
+    bad.write_bytes(bad.read_bytes()[:300])  # truncated download
+    ds = Camargo2021Dataset(str(root), sides=["R"])
+    assert [t.key for t in ds.load()] == ["AB10/treadmill_01_01/R"]
+    (skip,) = ds.skipped_
+    assert skip["file"].endswith("treadmill_02_01.mat") and "unreadable .mat" in skip["problem"]
+    assert "\n" not in skip["problem"]

@@ -21,7 +21,8 @@ Repairs (names as they appear in ``trial.repairs``):
     replaced by that median (isolated 1-2 sample outliers).
 ``<col>_flatline_samples``
     samples of a run of >= ``flatline_samples`` identical values (a frozen sensor /
-    dropout), set to NaN and then handled as a NaN run.
+    dropout) while walking (between the first and last heel strike, not ``stand``), set to
+    NaN and then handled as a NaN run.
 ``<col>_nan_interpolated``
     samples inside NaN runs of at most ``max_nan_run`` samples, linearly interpolated.
 ``<col>_nan_long_runs``
@@ -86,8 +87,12 @@ def fill_short_nan_runs(x: np.ndarray, t: np.ndarray, max_run: int) -> tuple[np.
     return x, filled, long_runs
 
 
-def flatline_to_nan(x: np.ndarray, min_run: int) -> tuple[np.ndarray, int]:
-    """Set runs of >= ``min_run`` identical finite values (a frozen sensor) to NaN, but the first."""
+def flatline_to_nan(x: np.ndarray, min_run: int, where: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """Set runs of >= ``min_run`` identical finite values (a frozen sensor) to NaN, but the first.
+
+    ``where`` (bool per sample) limits the check to walking (between the first and last heel
+    strike, outside ``stand``): a quantised or noise-free signal may legitimately hold still.
+    """
     x = np.array(x, dtype=float)
     if min_run is None or min_run < 2 or len(x) < min_run:
         return x, 0
@@ -95,7 +100,7 @@ def flatline_to_nan(x: np.ndarray, min_run: int) -> tuple[np.ndarray, int]:
     edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
     n = 0
     for a, b in zip(edges[::2], edges[1::2]):
-        if b - a + 1 >= min_run:  # run of repeats a..b-1 plus the value they repeat
+        if b - a + 1 >= min_run and (where is None or where[a:b].any()):  # repeats a..b-1
             x[a:b] = np.nan
             n += b - a
     return x, n
@@ -199,8 +204,8 @@ def clean_trial_frame(
 ) -> tuple[pd.DataFrame, dict[str, int]]:
     """Check and repair a frame with the Trial columns; returns (frame, repairs).
 
-    Order: required columns -> time stamps -> units -> flatlines -> spikes -> NaN runs ->
-    events/labels. Raises :class:`TrialError` (one line, naming file and column) when the
+    Order: required columns -> time stamps -> events/labels -> units -> flatlines -> spikes
+    -> NaN runs. Raises :class:`TrialError` (one line, naming file and column) when the
     trial cannot be used.
     """
     repairs: dict[str, int] = {}
@@ -218,29 +223,6 @@ def clean_trial_frame(
         df = df.iloc[:-1].reset_index(drop=True)
     if len(df) < min_samples:
         raise TrialError(f"{where}: column time_s: only {len(df)} samples (truncated file?)")
-    t = df["time_s"].to_numpy(dtype=float)
-    units = units or {}
-    for col in SIGNAL_COLUMNS:
-        if col not in df.columns:
-            continue
-        x = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
-        if not np.isfinite(x).any():
-            if col == "thigh_deg":
-                raise TrialError(f"{where}: column {col}: no finite value")
-            log.warning("%s: column %s has no finite value, dropped", where, col)
-            df = df.drop(columns=[col])
-            _bump(repairs, f"{col}_dropped_all_nan", 1)
-            continue
-        if col in ANGLE_COLUMNS:
-            x = angle_to_degrees(x, units.get(col, "auto"), where, col, repairs)
-            x, n = flatline_to_nan(x, flatline_samples)
-            _bump(repairs, f"{col}_flatline_samples", n)
-            x, n = repair_spikes(x, spike_window, spike_deg)
-            _bump(repairs, f"{col}_spikes_repaired", n)
-        x, n, long_runs = fill_short_nan_runs(x, t, max_nan_run)
-        _bump(repairs, f"{col}_nan_interpolated", n)
-        _bump(repairs, f"{col}_nan_long_runs", long_runs)
-        df[col] = x
     hs_raw = df["heel_strike"]
     n_nan = int(hs_raw.isna().sum())
     _bump(repairs, "heel_strike_nan_as_false", n_nan)
@@ -258,4 +240,31 @@ def clean_trial_frame(
     n_nan = int(mode.isna().sum())
     _bump(repairs, "mode_missing_as_unknown", n_nan)
     df["mode"] = mode.astype(object).where(mode.notna(), "unknown").astype(str)
+    t = df["time_s"].to_numpy(dtype=float)
+    units = units or {}
+    hs_idx = np.flatnonzero(df["heel_strike"].to_numpy())
+    walking = np.zeros(len(df), dtype=bool)
+    walking[hs_idx[0] : hs_idx[-1] + 1] = True
+    walking &= df["mode"].to_numpy(dtype=str) != "stand"
+    for col in SIGNAL_COLUMNS:
+        if col not in df.columns:
+            continue
+        x = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+        if not np.isfinite(x).any():
+            if col == "thigh_deg":
+                raise TrialError(f"{where}: column {col}: no finite value")
+            log.warning("%s: column %s has no finite value, dropped", where, col)
+            df = df.drop(columns=[col])
+            _bump(repairs, f"{col}_dropped_all_nan", 1)
+            continue
+        if col in ANGLE_COLUMNS:
+            x = angle_to_degrees(x, units.get(col, "auto"), where, col, repairs)
+            x, n = flatline_to_nan(x, flatline_samples, walking)
+            _bump(repairs, f"{col}_flatline_samples", n)
+            x, n = repair_spikes(x, spike_window, spike_deg)
+            _bump(repairs, f"{col}_spikes_repaired", n)
+        x, n, long_runs = fill_short_nan_runs(x, t, max_nan_run)
+        _bump(repairs, f"{col}_nan_interpolated", n)
+        _bump(repairs, f"{col}_nan_long_runs", long_runs)
+        df[col] = x
     return df, repairs

@@ -23,7 +23,6 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
-from scipy.interpolate import CubicSpline
 
 from . import patterns as P
 from . import sensors as S
@@ -105,6 +104,21 @@ def _clip_warp(c: np.ndarray) -> np.ndarray:
     return c * np.minimum(1.0, 0.8 / np.maximum(tot, 1e-12))
 
 
+def _bspline_noise(rng, n_ch: int, x: np.ndarray, per_cycle: int, n_cycles: int) -> np.ndarray:
+    """Smooth unit-variance-ish noise: uniform cubic B-spline of iid N(0,1) coefficients,
+    ``per_cycle`` knots per unit of ``x`` (C2-continuous, so strides join smoothly)."""
+    coef = rng.standard_normal((n_ch, per_cycle * n_cycles + 4))
+    u = x * per_cycle
+    i = np.clip(u.astype(np.int64), 0, per_cycle * n_cycles - 1)
+    f = u - i
+    b0 = (1 - f) ** 3 / 6
+    b1 = (3 * f**3 - 6 * f**2 + 4) / 6
+    b2 = (-3 * f**3 + 3 * f**2 + 3 * f + 1) / 6
+    b3 = f**3 / 6
+    out = coef[:, i] * b0 + coef[:, i + 1] * b1 + coef[:, i + 2] * b2 + coef[:, i + 3] * b3
+    return out / 0.69  # rms of the B-spline weights of iid unit coefficients ~0.69
+
+
 @dataclass
 class Person:
     """One simulated subject's stable personal patterns at one LW speed."""
@@ -173,15 +187,16 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     """
     idx = {m: i for i, m in enumerate(P.STEADY)}
     n = len(seq)
-    ia = np.array([idx[_split(m)[0]] for m in seq])
-    ib = np.array([idx[_split(m)[1]] for m in seq])
+    splits = [_split(m) for m in seq]
+    ia = np.array([idx[a] for a, _ in splits])
+    ib = np.array([idx[b] for _, b in splits])
     trans = (ia != ib).astype(float)
-    base_mode = [_split(m)[0] for m in seq]
+    base_mode = [a for a, _ in splits]
     # transition blend window (phase): entering new terrain from LW the stance stays level-like
     # and the swing adapts late; leaving a ramp/stair for LW the push-off already adapts
     # (hip-exo LW-SA / SA-LW strides: stance extension LW-like in both, README section 4)
-    b_on = np.array([0.25 if _split(m)[1] == "LW" else 0.50 for m in seq])
-    b_off = np.array([0.85 if _split(m)[1] == "LW" else 0.92 for m in seq])
+    b_on = np.array([0.25 if b == "LW" else 0.50 for _, b in splits])
+    b_off = np.array([0.85 if b == "LW" else 0.92 for _, b in splits])
 
     # ---- stride durations: AR(1) + tempo drift ---------------------------------------------
     t_nom = 0.5 * (person.stride_time[ia] + person.stride_time[ib])
@@ -204,9 +219,9 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     to_phase = person.toe_off[ia] + rng.normal(0, 0.008 * cfg.stride_scale, n)
     # toe-off moves with the stride's timing warp: solve w(s) = s_to (one Newton step)
     s_to = to_phase - (_warp(to_phase, c) - to_phase)
-    imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[_split(m)[1]] for m in seq]) * np.exp(rng.normal(0, 0.2, n))
-    lift = np.array([0.5 * (P.FOOT_LIFT[a] + P.FOOT_LIFT[b]) for a, b in map(_split, seq)]) * np.exp(rng.normal(0, 0.1, n))
-    rise = np.array([P.FOOT_RISE[_split(m)[1]] for m in seq])
+    imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[b] for _, b in splits]) * np.exp(rng.normal(0, 0.2, n))
+    lift = np.array([0.5 * (P.FOOT_LIFT[a] + P.FOOT_LIFT[b]) for a, b in splits]) * np.exp(rng.normal(0, 0.1, n))
+    rise = np.array([P.FOOT_RISE[b] for _, b in splits])
 
     # ---- sample grid ------------------------------------------------------------------------
     rate = float(cfg.rate_hz)
@@ -224,44 +239,48 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     f = x - i0
     a_k = np.interp(phase_g, np.arange(n) + 0.5, amp)
     nj = len(P.JOINTS)
-    knots = np.arange(0, 6 * n + 2) / 6.0
-    noise_knots = rng.standard_normal((nj, len(knots)))
-    shape_noise = CubicSpline(knots, noise_knots, axis=1)(phase_g)
+    shape_noise = _bspline_noise(rng, nj, phase_g, per_cycle=6, n_cycles=n)
     out = {}
     flat_m = person.mean.reshape(-1, P.GRID)
     flat_s = person.sd.reshape(-1, P.GRID)
+    tm = np.flatnonzero(beta > 0)  # samples of transition strides (blend of two patterns)
+    bt = beta[tm]
+    g0 = ia[k] * nj
     for j, jn in enumerate(P.JOINTS):
-        ra = ia[k] * nj + j
-        rb = ib[k] * nj + j
-        va = flat_m[ra, i0] * (1 - f) + flat_m[ra, i0 + 1] * f
-        vb = flat_m[rb, i0] * (1 - f) + flat_m[rb, i0 + 1] * f
-        sa = flat_s[ra, i0] * (1 - f) + flat_s[ra, i0 + 1] * f
-        sb = flat_s[rb, i0] * (1 - f) + flat_s[rb, i0 + 1] * f
-        mu = (1 - beta) * person.mu[ia[k], j] + beta * person.mu[ib[k], j]
-        v = (1 - beta) * va + beta * vb
-        sd = (1 - beta) * sa + beta * sb
+        ra = g0 + j
+        v = flat_m[ra, i0] * (1 - f) + flat_m[ra, i0 + 1] * f
+        sd = flat_s[ra, i0] * (1 - f) + flat_s[ra, i0 + 1] * f
+        mu = person.mu[ia[k], j]
+        if len(tm):
+            rb = ib[k[tm]] * nj + j
+            it, ft = i0[tm], f[tm]
+            vb = flat_m[rb, it] * (1 - ft) + flat_m[rb, it + 1] * ft
+            sb = flat_s[rb, it] * (1 - ft) + flat_s[rb, it + 1] * ft
+            v[tm] = (1 - bt) * v[tm] + bt * vb
+            sd[tm] = (1 - bt) * sd[tm] + bt * sb
+            mu[tm] = (1 - bt) * mu[tm] + bt * person.mu[ib[k[tm]], j]
         out[jn] = mu + a_k * (v - mu) + sd * shape_noise[j]
 
     # ---- foot vertical acceleration ---------------------------------------------------------
+    s0 = s_to[k] - 0.15  # heel rise starts before toe-off
+    dur = (0.98 - s0) * T[k]
+    acc = S.swing_acc((s - s0) / (0.98 - s0), lift[k], 0.0, dur)
+    # stairs: the net rise/descent is spread over late stance + swing (from 30 %)
+    acc += S.swing_acc((s - 0.3) / 0.7, 0.0, rise[k], 0.7 * T[k])
+    acc += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((s - s_to[k]) * T[k] / 0.02) ** 2)
+    # heel-strike transients, only near the contacts; averaged over one sample period (boxcar,
+    # the sensor's anti-alias averaging) with sub-samples every <= 4 ms
     n_sub = int(np.ceil((1.0 / rate) / 0.004)) + 1
-    offs = (np.arange(n_sub) + 0.5) / n_sub - 0.5
-    acc = np.zeros_like(t)
-    for o in offs:  # boxcar over one sample period: the sensor's anti-alias averaging
-        ts = t + o / rate
-        ks = np.clip(np.searchsorted(hs, ts, side="right") - 1, 0, n - 1)
-        tau = ts - hs[ks]
-        ss_ = tau / T[ks]
-        s0 = s_to[ks] - 0.15
-        s1 = 0.98
-        u = (ss_ - s0) / (s1 - s0)
-        dur = (s1 - s0) * T[ks]
-        a = S.swing_acc(u, lift[ks], 0.0, dur)
-        # stairs: the net rise/descent is spread over late stance + swing (from 30 %)
-        a += S.swing_acc((ss_ - 0.3) / 0.7, 0.0, rise[ks], 0.7 * T[ks])
-        a += imp[ks] * S.impact_pulse(tau, cfg.impact_delay_s) * (ks > 0)
-        a += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((tau - s_to[ks] * T[ks]) / 0.02) ** 2)
-        acc += a
-    acc = S.G + acc / n_sub
+    offs = ((np.arange(n_sub) + 0.5) / n_sub - 0.5) / rate
+    win = np.arange(-2, int(np.ceil(0.15 * rate)) + 2)
+    first = np.ceil((hs[1:n] - t0) * rate).astype(np.int64)
+    rows = first[:, None] + win[None, :]
+    ok_rows = (rows >= 0) & (rows < len(t))
+    rows_c = np.clip(rows, 0, len(t) - 1)
+    tau = (t0 + rows_c / rate - hs[1:n, None])[..., None] + offs
+    pulse = S.impact_pulse(tau, cfg.impact_delay_s).mean(axis=-1) * imp[1:n, None]
+    np.add.at(acc, rows_c[ok_rows], pulse[ok_rows])
+    acc = S.G + acc
 
     # ---- sensors ----------------------------------------------------------------------------
     n_s = len(t)
@@ -298,7 +317,7 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
         "foot_acc_up_mps2": acc,
         "heel_strike": heel,
         "toe_off": toe,
-        "mode": labels.astype(str),
+        "mode": labels,  # object array of str -> pandas str dtype without a numpy-unicode detour
         "speed_mps": v_stride[k_lab],
     })
     truth = {"hs_time_s": hs_in - t0, "stride_time_s": T[1 : n - 1], "stride_mode": list(seq[1 : n - 1]),

@@ -27,6 +27,8 @@ Sources (see also ``distil.py`` / ``tables.py``)
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .tables import BOVI_ADULT
@@ -119,8 +121,11 @@ def lw_stride_time(speed: float) -> float:
     return T_LW_REF_S * (max(speed, 0.3) / 1.2) ** SPEED_EXP
 
 
+@functools.lru_cache(maxsize=32)
 def mode_templates(speed: float = 1.2, incline_deg: float = 10.0) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """Population mean and SD curves (on ``S_GRID``) of the five steady modes, LW at ``speed``."""
+    """Population mean and SD curves (on ``S_GRID``) of the five steady modes, LW at ``speed``.
+
+    Cached: the returned arrays are shared, never modify them in place."""
     out: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
     lw = {}
     for j in JOINTS:

@@ -224,7 +224,7 @@ def test_foot_acc_without_column_is_error_or_fallback(tmp_path):
         FootAccSegmenter().detect(tr)
     assert_one_line(exc, "foot_acc_up_mps2", "missing")
     seg = FootAccSegmenter(fallback="thigh")
-    assert len(seg.detect(tr)) >= 5 and seg.report_["fallback"] == "thigh"
+    assert len(seg.detect(tr)) >= 5 and seg.report_["n_fallback_thigh"] == 1
 
 
 def test_segmenters_survive_nan_runs(tmp_path):

@@ -35,7 +35,7 @@ def test_thigh_one_event_per_stride_causal(rate):
     lg = lags(tr, idx)
     assert len(idx) == len(tr.heel_strike_idx) + 0 or len(idx) == len(tr.heel_strike_idx) + 1
     assert np.all(np.abs(lg) < 0.08)
-    assert seg.report_["lookahead_s_max"] <= 1e-9  # causal: no event before its confirmation
+    assert seg.lookahead_s_["lookahead_s_max"] <= 1e-9  # causal: no event before its confirmation
     ct = cycles_from_heel_strikes(tr, idx)
     assert ct.counts()["ok"] >= len(idx) - 2
 
@@ -51,7 +51,7 @@ def test_thigh_is_causal_prefix_invariant():
 def test_thigh_non_causal_reports_lookahead():
     seg = ThighSegmenter(delay_s=0.0, drop_deg=3.0, causal=False)
     seg.detect(trial_of(gait_frame()))
-    assert seg.report_["lookahead_s_max"] > 0.0
+    assert seg.lookahead_s_["lookahead_s_max"] > 0.0
 
 
 def test_thigh_ignores_small_stance_bumps():

@@ -31,7 +31,7 @@ kinematic (shank-gyro) heel strike by 20-30 ms on the Xsens data.
 
 A trial without the column raises :class:`gaitexp.trial.TrialError`, unless
 ``fallback: thigh`` runs :class:`gaitexp.segmentation.thigh.ThighSegmenter` instead
-(recorded in ``report_["fallback"]``).
+(counted in ``report_["n_fallback_thigh"]``).
 """
 from __future__ import annotations
 
@@ -129,7 +129,8 @@ class FootAccSegmenter(Segmenter):
             if self.fallback == "thigh":
                 seg = ThighSegmenter()
                 idx = seg.detect(trial)
-                self.report_ = {**seg.report_, "fallback": "thigh"}
+                self.report_ = {**seg.report_, "n_fallback_thigh": 1}
+                self.lookahead_s_ = dict(seg.lookahead_s_)
                 return idx
             raise TrialError(
                 f"{trial.path or trial.key}: column {self.column}: missing, needed by segmentation=foot_acc "
@@ -164,8 +165,8 @@ class FootAccSegmenter(Segmenter):
             "n_candidates": int(len(crossings)),
             "n_rejected_gate": n_gate,
             "n_rejected_refractory": n_refr,
-            "lookahead_s_max": self.peak_window_s if self.mark == "peak" else 0.0,
         }
+        self.lookahead_s_ = {"lookahead_s_max": self.peak_window_s if self.mark == "peak" else 0.0}
         return np.asarray(events, dtype=int)
 
 

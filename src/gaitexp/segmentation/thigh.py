@@ -17,7 +17,8 @@ Detector (a causal state machine, one pass over the samples)
    never placed before the confirmation sample, i.e. it is ``max(i_max + delay_s,
    confirmation)``, so the detector needs **no look-ahead**: a device knows the event at
    the sample it is reported. With ``causal: false`` the event may lie before its
-   confirmation (offline use); ``report_["lookahead_s_max"]`` says by how much.
+   confirmation (offline use); ``lookahead_s_["lookahead_s_max"]`` says by how much.
+   ``report_`` holds counts only (the job sums them over trials).
 5. events closer than ``refractory_s`` to the previous one are dropped.
 
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
@@ -150,6 +151,7 @@ class ThighSegmenter(Segmenter):
             refractory_s=self.refractory_s,
             causal=self.causal,
         )
+        self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}
         return idx
 

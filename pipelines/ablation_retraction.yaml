@@ -1,0 +1,15 @@
+description: |
+  Ablation - the piecewise model with vs without the retraction stage, per mode and per
+  true-phase bin (the paper's claim: the retraction stage removes late-swing saturation).
+overrides:
+  - estimator=piecewise_sigmoid
+  - smoother=kalman
+  - evaluation=in_sample
+jobs:
+  - {label: with_retraction, overrides: [estimator.retraction=true]}
+  - {label: without_retraction, overrides: [estimator.retraction=false]}
+deps:
+  - ${dataset.root}/${dataset.pattern}
+keep: [traces]
+outs:
+  - {kind: ablation, name: ablation_retraction, n_bins: 10}

@@ -1,0 +1,16 @@
+description: |
+  Beyond the paper - more estimators (time_based, piecewise_online, adaptive_oscillator),
+  the improved smoother (kalman_adaptive) and leave-one-subject-out evaluation.
+overrides: []
+jobs:
+  - {label: paper, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=in_sample]}
+  - {label: paper_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=loso]}
+  - {label: adaptive_smoother_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman_adaptive, evaluation=loso]}
+  - {label: piecewise_online_loso, overrides: [estimator=piecewise_online, smoother=kalman, evaluation=loso]}
+  - {label: time_based_loso, overrides: [estimator=time_based, smoother=kalman, evaluation=loso]}
+  - {label: adaptive_oscillator_loso, overrides: [estimator=adaptive_oscillator, smoother=none, evaluation=loso]}
+deps:
+  - ${dataset.root}/${dataset.pattern}
+outs:
+  - {kind: compare, name: beyond_s_tilde, signal: s_tilde, title: "Beyond the paper: s̃ per mode"}
+  - {kind: compare, name: beyond_knee, signal: knee, paper_ref: true, figure: false, title: "Beyond the paper: knee virtual constraint"}

@@ -1,0 +1,127 @@
+"""`gaitexp-pipeline`: run the declarative pipelines of ``pipelines/`` and build reports.
+
+::
+
+    gaitexp-pipeline list
+    gaitexp-pipeline run paper_table3 [dataset=tidy dataset.root=../shared/data/real ...]
+    gaitexp-pipeline report --experiment NAME [--tracking-uri URI]   # from MLflow
+    gaitexp-pipeline report --results DIR                            # from job folders
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+
+def _cmd_list(args) -> int:
+    from .pipelines.spec import available, load_spec
+
+    specs = available(args.pipelines_dir)
+    if not specs:
+        print(f"no pipelines in {args.pipelines_dir or 'pipelines/'}")
+        return 1
+    width = max(len(n) for n in specs)
+    for name, path in specs.items():
+        spec = load_spec(path)
+        n = len(spec.expand())
+        desc = " ".join(spec.description.split())
+        desc = desc if len(desc) <= 100 else desc[:97] + "..."
+        print(f"{name:<{width}}  {n:>2} job(s)  {desc}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from .pipelines.runner import _fmt_s, run_pipeline
+    from .pipelines.spec import find_spec
+
+    spec = find_spec(args.name, args.pipelines_dir)
+    rep = run_pipeline(
+        spec,
+        extra=args.overrides,
+        outputs=Path(args.outputs),
+        workers=args.jobs,
+        skip_missing=args.skip_missing,
+        force=args.force,
+        mlflow=not args.no_mlflow,
+    )
+    n_art = len(rep.artefacts)
+    miss = f", {len(rep.missing)} missing" if rep.missing else ""
+    print(
+        f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused{miss}) "
+        f"in {_fmt_s(rep.seconds)}; {n_art} artefact(s) in",
+        file=sys.stderr,
+    )
+    print(rep.out_dir.resolve())
+    return 0
+
+
+def _safe(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_")[:60] or "job"
+
+
+def _cmd_report(args) -> int:
+    from .pipelines import tables as T
+    from .pipelines.results import records_from_folder, records_from_mlflow
+
+    if bool(args.experiment) == bool(args.results):
+        print("report: give exactly one of --experiment NAME or --results DIR", file=sys.stderr)
+        return 2
+    if args.experiment:
+        records = records_from_mlflow(args.experiment, args.tracking_uri)
+        source = args.experiment
+    else:
+        records = records_from_folder(Path(args.results))
+        source = Path(args.results).resolve().name
+    out_dir = Path(args.out or Path("outputs/reports") / _safe(source))
+    tdir = out_dir / "tables"
+    paths = []
+    paths += T.compare(records, f"{source}: jobs compared on s̃", "s_tilde").write(tdir, "compare_s_tilde")
+    estimators = {r.estimator for r in records}
+    if len(records) > 1 and len(estimators) > 1:
+        paths += T.table3(records).write(tdir, "table3")
+    for r in records[: args.max_tables]:
+        paths += T.table2(r).write(tdir, f"table2_{_safe(r.label)}")
+    md = out_dir / "report.md"
+    md.write_text("\n\n".join([f"# gaitexp report: {source}", f"{len(records)} job(s)."] + [p.read_text() for p in paths if p.suffix == ".md"]))
+    print(f"report {source}: {len(records)} job(s), {len(paths) + 1} file(s) in", file=sys.stderr)
+    print(out_dir.resolve())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="gaitexp-pipeline", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--pipelines-dir", default=None, help="folder of pipeline YAML files (default: the project's pipelines/)")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="list the pipelines")
+    r = sub.add_parser("run", help="run a pipeline (cached jobs are reused)")
+    r.add_argument("name", help="pipeline name (see `list`) or a path to a pipeline YAML")
+    r.add_argument("overrides", nargs="*", help="Hydra overrides appended to every job, e.g. dataset=tidy")
+    r.add_argument("--outputs", default="outputs/pipelines", help="root of pipeline outputs and the job cache")
+    r.add_argument("-j", "--jobs", type=int, default=None, help="parallel worker processes (default: CPUs)")
+    r.add_argument("--force", action="store_true", help="recompute every job even if cached")
+    r.add_argument("--skip-missing", action="store_true", help="run the jobs that compose, mark the others missing")
+    r.add_argument("--no-mlflow", action="store_true", help="do not log newly computed jobs to MLflow")
+    rp = sub.add_parser("report", help="tables from an MLflow experiment or a folder of job outputs")
+    rp.add_argument("--experiment", help="MLflow experiment name")
+    rp.add_argument("--tracking-uri", default=None, help="MLflow tracking URI (default sqlite:///outputs/mlflow.db)")
+    rp.add_argument("--results", help="folder with job outputs (metrics.parquet per job, any depth)")
+    rp.add_argument("--out", default=None, help="output folder (default outputs/reports/<source>)")
+    rp.add_argument("--max-tables", type=int, default=8, help="Table II-style tables for at most this many jobs")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .pipelines.spec import PipelineError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return {"list": _cmd_list, "run": _cmd_run, "report": _cmd_report}[args.cmd](args)
+    except (PipelineError, FileNotFoundError, LookupError) as exc:
+        print(f"gaitexp-pipeline: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""Output writers: the ``outs`` kinds a pipeline may list, each ``(out, records, out_dir) -> paths``.
+
+Kinds (parameters beside ``kind``/``name``):
+
+``table2``    one job vs paper Table II (``job``: label, default the first job)
+``table3``    every job (``jobs``: labels) vs paper Table III, one row per mode x estimator
+``compare``   jobs side by side on one ``signal`` (``metrics``, ``paper_ref``, ``modes``: table2|table3,
+              ``figure``: grouped RMSE bars)
+``curves``    phase / knee / ankle mean ± SD over the cycle per job (``subject``, ``modes``)
+``model``     thigh with the stages shaded + fitted model, ŝ/s̃ vs truth (``job``, ``modes``)
+``ablation``  jobs per mode and per true-phase bin (``jobs``, ``n_bins``), table + figure
+``realtime``  closed-loop traces figure + metrics table (``job``, ``n_cycles``)
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from . import figures as F
+from .paper import TABLE2_MODES, TABLE3_MODES
+from .results import JobRecord
+from .spec import PipelineError, PipelineSpec
+from .tables import SIGNALS_MD, CompareTable, Group, compare, table2, table3, value
+
+MODE_SETS = {"table2": TABLE2_MODES, "table3": TABLE3_MODES, "steady": TABLE2_MODES[:5]}
+
+
+def _select(records: list[JobRecord], labels) -> list[JobRecord]:
+    if not labels:
+        return records
+    labels = [labels] if isinstance(labels, str) else list(labels)
+    by = {r.label: r for r in records}
+    unknown = [lab for lab in labels if lab not in by]
+    if unknown:
+        raise PipelineError(f"outs: unknown job label(s) {unknown}; jobs are {list(by)}")
+    return [by[lab] for lab in labels]
+
+
+def _one(records, label) -> JobRecord:
+    return _select(records, [label])[0] if label else records[0]
+
+
+def _modes(out: dict, default) -> list[str]:
+    m = out.get("modes", default)
+    return list(MODE_SETS.get(m, m)) if isinstance(m, str) else list(m)
+
+
+def _traces(rec: JobRecord) -> pd.DataFrame:
+    tr = rec.frame("traces")
+    if tr is None:
+        raise PipelineError(f"job {rec.label!r} kept no traces (add 'traces' to the pipeline's keep)")
+    return tr
+
+
+def w_table2(out, records, out_dir, missing=()):
+    return table2(_one(records, out.get("job"))).write(out_dir / "tables", out.get("name", "table2"))
+
+
+def w_table3(out, records, out_dir, missing=()):
+    return table3(_select(records, out.get("jobs")), missing=missing).write(out_dir / "tables", out.get("name", "table3"))
+
+
+def w_compare(out, records, out_dir, missing=()):
+    recs = _select(records, out.get("jobs"))
+    signal = out.get("signal", "s_tilde")
+    modes = _modes(out, "table2")
+    name = out.get("name", "compare")
+    t = compare(recs, out.get("title", f"gaitexp jobs compared on {SIGNALS_MD[signal]}"), signal,
+                tuple(out.get("metrics", ("ME", "RMSE", "r"))), bool(out.get("paper_ref", True)), modes)
+    for label, msg in missing:
+        t.notes.append(f"Not run: job {label!r} ({msg[:160]}).")
+    paths = t.write(out_dir / "tables", name)
+    if out.get("figure", True):
+        rows = [m for m in modes if any(value(r, m, signal, "RMSE") is not None for r in recs)]
+        bars = pd.DataFrame({r.label: [value(r, m, signal, "RMSE") for m in rows] for r in recs}, index=rows, dtype=float)
+        paths += F.bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title)
+    return paths
+
+
+def w_curves(out, records, out_dir, missing=()):
+    recs = _select(records, out.get("jobs"))
+    methods = [(r.estimator or r.label, r.label, _traces(r)) for r in recs]
+    return F.curves_figure(methods, _modes(out, "steady"), out.get("subject"), out_dir / "figures", out.get("name", "curves"))
+
+
+def w_model(out, records, out_dir, missing=()):
+    rec = _one(records, out.get("job"))
+    models = rec.models()
+    if models is None:
+        raise PipelineError(f"job {rec.label!r} kept no fitted models (add 'models' to keep)")
+    return F.model_figure(_traces(rec), models, _modes(out, "steady"), out_dir / "figures", out.get("name", "model"),
+                          int(out.get("n_cycles", 3)))
+
+
+def w_ablation(out, records, out_dir, missing=()):
+    recs = _select(records, out.get("jobs"))
+    name = out.get("name", "ablation")
+    n_bins = int(out.get("n_bins", 10))
+    modes = _modes(out, "table2")
+    t = compare(recs, out.get("title", "Ablation per mode, s̃"), "s_tilde", ("ME", "RMSE", "r"), True, modes)
+    paths = t.write(out_dir / "tables", f"{name}_per_mode")
+    bins = {r.label: F.phase_bin_errors(_traces(r), n_bins) for r in recs}
+    groups = [Group(f"{lab} s̃ (%)", lab.replace("_", r"\_"), ("ME", "RMSE"), "s_tilde") for lab in bins]
+    first = next(iter(bins.values()))
+    rows = [(f"{lo * 100:.0f}-{hi * 100:.0f} %",) for lo, hi in first[first["mode"] == "all"][["phase_lo", "phase_hi"]].itertuples(index=False)]
+    tb = CompareTable(out.get("title_bins", "Ablation per true-phase bin (all modes), s̃ error"), ["phase bin"], rows, groups)
+    for gi, (lab, df) in enumerate(bins.items()):
+        d = df[df["mode"] == "all"].sort_values("bin")
+        for row, (_, r) in zip(rows, d.iterrows()):
+            for met in ("ME", "RMSE"):
+                tb.set(row, gi, met, r[met], None)
+    tb.notes.append("Circular phase error in % of the cycle, pooled over modes, per bin of the true phase.")
+    paths += tb.write(out_dir / "tables", f"{name}_per_bin")
+    pd.concat([df.assign(job=lab) for lab, df in bins.items()]).to_csv(out_dir / "tables" / f"{name}_per_bin_by_mode.csv", index=False)
+    rows_m = [m for m in modes if any(value(r, m, "s_tilde", "RMSE") is not None for r in recs)]
+    per_mode = pd.DataFrame({r.label: [value(r, m, "s_tilde", "RMSE") for m in rows_m] for r in recs}, index=rows_m, dtype=float)
+    paths += F.ablation_figure(per_mode, bins, out_dir / "figures", name)
+    return paths + [out_dir / "tables" / f"{name}_per_bin_by_mode.csv"]
+
+
+def w_realtime(out, records, out_dir, missing=()):
+    rec = _one(records, out.get("job"))
+    name = out.get("name", "realtime")
+    paths = table2(rec, title=f"Closed loop ({rec.label}) vs the paper's offline Table II").write(out_dir / "tables", name)
+    return paths + F.realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)), out.get("subject"))
+
+
+w_curves.needs = ("traces",)
+w_model.needs = ("traces", "models")
+w_ablation.needs = ("traces",)
+w_realtime.needs = ("traces",)
+
+WRITERS = {
+    "table2": w_table2,
+    "table3": w_table3,
+    "compare": w_compare,
+    "curves": w_curves,
+    "model": w_model,
+    "ablation": w_ablation,
+    "realtime": w_realtime,
+}
+
+
+def validate_outs(spec: PipelineSpec) -> None:
+    for o in spec.outs:
+        if o["kind"] not in WRITERS:
+            raise PipelineError(f"pipeline {spec.name}: unknown out kind {o['kind']!r} (known: {', '.join(WRITERS)})")
+
+
+def write_outs(spec: PipelineSpec, records: list[JobRecord], out_dir: Path, missing=()) -> list[Path]:
+    paths: list[Path] = []
+    for o in spec.outs:
+        paths += WRITERS[o["kind"]](o, records, out_dir, missing=missing)
+    index = out_dir / "README.md"
+    lines = [f"# pipeline {spec.name}", "", spec.description, "", "| job | overrides |", "|---|---|"]
+    jobs = pd.read_csv(out_dir / "jobs.csv") if (out_dir / "jobs.csv").is_file() else pd.DataFrame()
+    for r in jobs.itertuples():
+        lines.append(f"| {r.label} ({r.status}) | `{r.overrides}` |")
+    lines += ["", "Artefacts:", ""] + [f"- [{p.relative_to(out_dir)}]({p.relative_to(out_dir)})" for p in paths] + [""]
+    for p in paths:
+        if p.suffix == ".md":
+            lines += [p.read_text(), ""]
+    index.write_text("\n".join(lines))
+    return paths + [index]

@@ -1,0 +1,200 @@
+"""Job results as records, from the pipeline cache, a folder of job outputs, or MLflow.
+
+A :class:`JobRecord` is what every table and figure writer reads: a label, the long metrics
+table (``mode, subject, signal, metric, value``), the job's config choices and, when kept,
+its traces / fitted models / extra frames (e.g. ``phase_bins``).
+"""
+from __future__ import annotations
+
+import json
+import pickle
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from .cache import JobCache
+
+
+@dataclass
+class JobRecord:
+    label: str
+    metrics: pd.DataFrame
+    choices: dict = field(default_factory=dict)  # group -> entry, e.g. {"estimator": "atan2_int"}
+    config: dict = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+    dir: Path | None = None
+
+    def frame(self, name: str) -> pd.DataFrame | None:
+        """``<name>.parquet`` of the job (traces, phase_bins, ...), or None if not kept."""
+        if self.dir is None or not (self.dir / f"{name}.parquet").is_file():
+            return None
+        return pd.read_parquet(self.dir / f"{name}.parquet")
+
+    def models(self) -> dict | None:
+        p = self.dir / "models.pkl" if self.dir else None
+        if p is None or not p.is_file():
+            return None
+        with open(p, "rb") as fh:
+            return pickle.load(fh)
+
+    def choice(self, group: str) -> str | None:
+        """The config entry of ``group`` this job used (sweep choice, override or target)."""
+        if group in self.choices:
+            return str(self.choices[group])
+        node = self.config.get(group) if isinstance(self.config, dict) else None
+        if isinstance(node, dict) and "_target_" in node:
+            return target_entry(group, node)
+        return None
+
+    @property
+    def estimator(self) -> str | None:
+        return self.choice("estimator")
+
+    def pooled(self) -> pd.DataFrame:
+        """Rows pooled over subjects (``subject == "all"``)."""
+        m = self.metrics
+        return m[m["subject"] == "all"] if "subject" in m else m
+
+
+def target_entry(group: str, node: dict) -> str:
+    """Config entry name of a composed node: matched against ``conf/<group>/*.yaml`` targets."""
+    from omegaconf import OmegaConf
+
+    from ..app import conf_dir
+
+    target = node.get("_target_", "")
+    names = []
+    for p in sorted((conf_dir() / group).glob("*.yaml")):
+        names.append(p.stem)
+    # entries whose schema has this target: compare the non-default keys of the entry file
+    from ..schemas.registry import _SCHEMAS
+
+    hits = [n for n in names if (group, n) in _SCHEMAS and getattr(_SCHEMAS[(group, n)], "_target_", None) == target]
+    if len(hits) == 1:
+        return hits[0]
+    for n in hits:  # several entries share a class: the one whose own keys all match
+        own = OmegaConf.to_container(OmegaConf.load(conf_dir() / group / f"{n}.yaml"))
+        own = {k: v for k, v in own.items() if k != "defaults"}
+        if all(node.get(k) == v for k, v in own.items()):
+            return n
+    return target.rsplit(".", 2)[-2] if "." in target else target
+
+
+_CHOICE = re.compile(r"^\+?([A-Za-z_][\w/]*)=([^\s\[\]{},]+)$")
+
+
+def choices_from_overrides(overrides) -> dict:
+    """Group choices named in Hydra overrides (``estimator=atan2_int`` -> {estimator: atan2_int})."""
+    out = {}
+    for ov in overrides:
+        m = _CHOICE.match(str(ov).strip())
+        if m and "." not in m.group(1):
+            out[m.group(1).split("/")[-1]] = m.group(2)
+    return out
+
+
+def records_from_cache(jobs, cache: JobCache) -> list[JobRecord]:
+    records = []
+    for js, key in jobs:
+        d = cache.path(key)
+        cfg = yaml.safe_load((d / "config.yaml").read_text()) if (d / "config.yaml").is_file() else {}
+        choices = {**choices_from_overrides(js.overrides), **js.choices}
+        records.append(
+            JobRecord(
+                label=js.label,
+                metrics=pd.read_parquet(d / "metrics.parquet"),
+                choices=choices,
+                config=cfg,
+                summary=_read_json(d / "summary.json"),
+                dir=d,
+            )
+        )
+    return records
+
+
+def records_from_folder(root: Path) -> list[JobRecord]:
+    """Every job folder under ``root`` holding a ``metrics.parquet`` (Hydra run/multirun outputs)."""
+    root = Path(root)
+    found = sorted(root.rglob("metrics.parquet"))
+    if not found:
+        raise FileNotFoundError(f"no metrics.parquet under {root}")
+    records = []
+    for mp in found:
+        d = mp.parent
+        cfg_file = next((f for f in (d / "config.yaml", d / ".hydra" / "config.yaml") if f.is_file()), None)
+        cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file else {}
+        ov_file = d / ".hydra" / "overrides.yaml"
+        overrides = yaml.safe_load(ov_file.read_text()) if ov_file.is_file() else []
+        label = ",".join(overrides) if overrides else (str(d.relative_to(root)) if d != root else d.name)
+        records.append(
+            JobRecord(label, pd.read_parquet(mp), choices_from_overrides(overrides), cfg or {}, _read_json(d / "summary.json"), d)
+        )
+    return records
+
+
+_KEY = re.compile(r"^(?P<signal>[^.]+)\.(?P<metric>me|rmse|r)\.(?P<mode>.+)$")
+_METRIC = {"me": "ME", "rmse": "RMSE", "r": "r"}
+
+
+def metrics_from_mlflow_keys(metrics: dict) -> pd.DataFrame:
+    rows = []
+    for k, v in metrics.items():
+        m = _KEY.match(k)
+        if m:
+            rows.append((m["mode"], "all", m["signal"], _METRIC[m["metric"]], float(v)))
+    return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
+
+
+def records_from_mlflow(experiment: str, tracking_uri: str | None = None) -> list[JobRecord]:
+    """Finished job runs of an MLflow experiment (sweep parent runs skipped)."""
+    from mlflow.tracking import MlflowClient
+
+    uri = tracking_uri or f"sqlite:///{Path('outputs/mlflow.db').resolve()}"
+    client = MlflowClient(tracking_uri=uri)
+    exp = client.get_experiment_by_name(experiment)
+    if exp is None:
+        names = [e.name for e in client.search_experiments()]
+        raise LookupError(f"no MLflow experiment {experiment!r} at {uri}; experiments: {', '.join(names) or '(none)'}")
+    runs = client.search_runs([exp.experiment_id], filter_string="attributes.status = 'FINISHED'", max_results=5000)
+    records, seen = [], {}
+    for run in sorted(runs, key=lambda r: r.info.start_time):
+        tags = run.data.tags
+        if tags.get("gaitexp.kind") == "sweep":
+            continue
+        metrics = metrics_from_mlflow_keys(run.data.metrics)
+        if metrics.empty:
+            continue
+        overrides = tags.get("gaitexp.overrides", "").split()
+        label = tags.get("gaitexp.method") or run.info.run_name or run.info.run_id[:8]
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            label = f"{label} #{seen[label]}"
+        config = _unflatten(run.data.params)
+        records.append(JobRecord(label, metrics, choices_from_overrides(overrides), config, {}, None))
+    if not records:
+        raise LookupError(f"MLflow experiment {experiment!r} has no finished runs with gaitexp metrics")
+    return records
+
+
+def _unflatten(params: dict) -> dict:
+    out: dict = {}
+    for k, v in params.items():
+        node = out
+        parts = k.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                break
+        else:
+            node[parts[-1]] = v
+    return out
+
+
+def _read_json(p: Path) -> dict:
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError):
+        return {}

@@ -1,0 +1,286 @@
+"""Run a pipeline: compose every job, reuse cached ones, run the rest, then write the outs.
+
+Jobs run in-process through Hydra's compose API (``run_job(cfg)``); with ``workers > 1``
+pending jobs run in a process pool (spawned workers). Every job's outputs go to the job
+cache (see :mod:`.cache`); the pipeline folder ``<outputs>/NAME/`` gets ``jobs.csv``,
+``pipeline.json``, ``tables/`` and ``figures/``.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import pickle
+import shutil
+import sys
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import OmegaConf
+
+from .cache import DONE, JobCache, code_version, job_key
+from .spec import JobSpec, PipelineError, PipelineSpec
+
+log = logging.getLogger(__name__)
+
+DEFAULT_OUTPUTS = Path("outputs/pipelines")
+KEEPABLE = {"traces", "models"}
+
+
+@dataclass
+class PlannedJob:
+    spec: JobSpec
+    cfg: object  # composed DictConfig
+    key: str
+    facts: dict
+    status: str = "pending"  # pending | reused | ran | failed
+    seconds: float = 0.0
+    error: str = ""
+
+
+@dataclass
+class RunReport:
+    name: str
+    out_dir: Path
+    jobs: list[PlannedJob]
+    missing: list[tuple[str, str]] = field(default_factory=list)
+    artefacts: list[Path] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def count(self, status: str) -> int:
+        return sum(j.status == status for j in self.jobs)
+
+
+def _fmt_s(sec: float) -> str:
+    return f"{sec:.1f} s" if sec < 90 else f"{int(sec // 60)} min {sec % 60:02.0f} s"
+
+
+def compose_jobs(spec: PipelineSpec, jobs: list[JobSpec], skip_missing: bool = False):
+    """Compose every job config up front, so a missing config entry fails before any work."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from ..app import _register_resolvers, conf_dir
+    from ..schemas import register_all
+
+    register_all()
+    _register_resolvers()
+    composed, missing = [], []
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        for js in jobs:
+            try:
+                cfg = compose("config", overrides=list(js.overrides))
+                OmegaConf.to_container(cfg, resolve=True)  # resolution errors surface here
+            except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
+                msg = " ".join(str(exc).split())
+                missing.append((js.label, msg))
+                continue
+            composed.append((js, cfg))
+    if missing and not skip_missing:
+        lines = "\n".join(f"  - job {label!r}: {msg}" for label, msg in missing)
+        raise PipelineError(
+            f"pipeline {spec.name}: {len(missing)} of {len(jobs)} job(s) cannot be composed:\n{lines}\n"
+            f"(a config entry it names does not exist yet? see `ls conf/*/`; "
+            f"--skip-missing runs the others and marks these as missing in the tables)"
+        )
+    return composed, missing
+
+
+def execute_job(cfg_container: dict, dest: str, keep: list[str]) -> dict:
+    """Run one job and write its cache entry (top level: picklable for a process pool)."""
+    from ..job import run_job
+
+    logging.getLogger("gaitexp").setLevel(logging.WARNING)
+    t0 = time.perf_counter()
+    cfg = OmegaConf.create(cfg_container)
+    result = run_job(cfg)
+    dest = Path(dest)
+    tmp = dest.with_name(f"{dest.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    result.metrics.to_parquet(tmp / "metrics.parquet", index=False)
+    if "traces" in keep:
+        result.traces.to_parquet(tmp / "traces.parquet", index=False)
+    for name, value in vars(result).items():  # e.g. phase_bins, as other stages add them
+        if isinstance(value, pd.DataFrame) and name not in ("traces", "metrics"):
+            value.to_parquet(tmp / f"{name}.parquet", index=False)
+    if "models" in keep:
+        with open(tmp / "models.pkl", "wb") as fh:
+            pickle.dump(result.models, fh)
+    (tmp / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
+    (tmp / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+    seconds = time.perf_counter() - t0
+    (tmp / DONE).write_text(json.dumps({"seconds": seconds, "code": code_version(), "pid": os.getpid()}))
+    shutil.rmtree(dest, ignore_errors=True)
+    os.replace(tmp, dest)
+    return {"seconds": seconds}
+
+
+def _log_mlflow(pipeline: str, job: PlannedJob, entry: Path) -> None:
+    """Log a newly computed job as an MLflow run (if the job's tracking is enabled)."""
+    from hydra.utils import instantiate
+
+    from ..evaluation.metrics import mlflow_metrics
+    from ..tracking.mlflow_store import flatten
+
+    tracker = instantiate(job.cfg.tracking)
+    if not getattr(tracker, "enabled", False):
+        return
+    metrics = mlflow_metrics(pd.read_parquet(entry / "metrics.parquet"))
+    tags = {
+        "gaitexp.pipeline": pipeline,
+        "gaitexp.method": job.spec.label,
+        "gaitexp.overrides": " ".join(job.spec.overrides),
+        "gaitexp.cache_key": job.key,
+    }
+    params = flatten(OmegaConf.to_container(job.cfg, resolve=True))
+    tracker.log_job(job.spec.label, params, metrics, tags, entry, skip_artifacts=("traces.parquet", "models.pkl"))
+
+
+class Progress:
+    def __init__(self, total: int, stream=sys.stderr):
+        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
+
+    def tick(self, job: PlannedJob) -> None:
+        self.done += 1
+        extra = f" ({_fmt_s(job.seconds)})" if job.status == "ran" else ""
+        if job.status == "failed":
+            extra = f": {job.error.splitlines()[-1] if job.error else 'failed'}"
+        print(
+            f"[{self.done}/{self.total}] {job.status:<6} {job.spec.label}{extra} | elapsed "
+            f"{_fmt_s(time.perf_counter() - self.t0)}",
+            file=self.stream,
+            flush=True,
+        )
+
+
+def run_pipeline(
+    spec: PipelineSpec,
+    extra: list[str] | tuple[str, ...] = (),
+    outputs: Path = DEFAULT_OUTPUTS,
+    workers: int | None = None,
+    skip_missing: bool = False,
+    force: bool = False,
+    mlflow: bool = True,
+    stream=sys.stderr,
+) -> RunReport:
+    from .outs import validate_outs, write_outs
+    from .results import records_from_cache
+
+    t0 = time.perf_counter()
+    validate_outs(spec)
+    keep = sorted(set(spec.keep) | {k for o in spec.outs for k in _needs(o)})
+    bad = set(keep) - KEEPABLE
+    if bad:
+        raise PipelineError(f"pipeline {spec.name}: keep {sorted(bad)} unknown (use {sorted(KEEPABLE)})")
+    if not any(o.split("=", 1)[0].lstrip("+") == "name" for o in extra):
+        extra = [*extra, f"name={spec.name}"]  # MLflow experiment of the pipeline's runs
+    jobs = spec.expand(extra)
+    composed, missing = compose_jobs(spec, jobs, skip_missing=skip_missing)
+    outputs = Path(outputs)
+    cache = JobCache(outputs / ".cache")
+    planned = []
+    for js, cfg in composed:
+        key, facts = job_key(cfg, spec.deps)
+        planned.append(PlannedJob(js, cfg, key, facts))
+    progress = Progress(len(planned), stream)
+    print(f"pipeline {spec.name}: {len(planned)} job(s), code {code_version()}", file=stream, flush=True)
+    pending: dict[str, list[PlannedJob]] = {}
+    for job in planned:
+        if not force and cache.has(job.key, keep):
+            job.status = "reused"
+            job.seconds = cache.info(job.key).get("seconds", 0.0)
+            progress.tick(job)
+        else:
+            pending.setdefault(job.key, []).append(job)  # identical jobs run once
+    n_workers = max(1, min(workers or _cpus(), len(pending)))
+
+    def finish(group: list[PlannedJob], seconds: float | None, error: str = "") -> None:
+        for k, job in enumerate(group):
+            job.status = "failed" if error else ("ran" if k == 0 else "reused")
+            job.seconds, job.error = seconds or 0.0, error
+            if not error and k == 0 and mlflow:
+                try:
+                    _log_mlflow(spec.name, job, cache.path(job.key))
+                except Exception as exc:  # tracking must never lose a computed job
+                    print(f"  (mlflow logging failed: {type(exc).__name__}: {exc})", file=stream)
+            progress.tick(job)
+
+    args = {key: (OmegaConf.to_container(g[0].cfg, resolve=True), str(cache.path(key)), keep) for key, g in pending.items()}
+    if n_workers == 1:
+        for key, group in pending.items():
+            try:
+                finish(group, execute_job(*args[key])["seconds"])
+            except Exception:
+                finish(group, None, traceback.format_exc())
+    elif pending:
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as pool:
+            futs = {pool.submit(execute_job, *args[key]): key for key in pending}
+            for fut in as_completed(futs):
+                group = pending[futs[fut]]
+                try:
+                    finish(group, fut.result()["seconds"])
+                except Exception:
+                    finish(group, None, traceback.format_exc())
+    out_dir = outputs / spec.name
+    report = RunReport(spec.name, out_dir, planned, missing)
+    failed = [j for j in planned if j.status == "failed"]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_manifest(spec, report, extra)
+    if failed:
+        (out_dir / "errors.txt").write_text("\n\n".join(f"== {j.spec.label}\n{j.error}" for j in failed))
+        raise PipelineError(
+            f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.spec.label for j in failed)}); "
+            f"tracebacks in {out_dir / 'errors.txt'}"
+        )
+    records = records_from_cache([(j.spec, j.key) for j in planned], cache)
+    report.artefacts = write_outs(spec, records, out_dir, missing=missing)
+    report.seconds = time.perf_counter() - t0
+    _write_manifest(spec, report, extra)
+    return report
+
+
+def _needs(out: dict) -> list[str]:
+    from .outs import WRITERS
+
+    w = WRITERS.get(out["kind"])
+    return list(getattr(w, "needs", ())) if w else []
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - non-Linux
+        return os.cpu_count() or 1
+
+
+def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
+    rows = [
+        {
+            "label": j.spec.label,
+            "status": j.status,
+            "seconds": round(j.seconds, 3),
+            "key": j.key,
+            "overrides": " ".join(j.spec.overrides),
+            "n_input_files": j.facts.get("n_input_files", 0),
+        }
+        for j in report.jobs
+    ] + [{"label": label, "status": "missing", "seconds": 0.0, "key": "", "overrides": msg} for label, msg in report.missing]
+    pd.DataFrame(rows).to_csv(report.out_dir / "jobs.csv", index=False)
+    manifest = {
+        "pipeline": spec.name,
+        "spec": str(spec.path),
+        "extra_overrides": list(extra),
+        "code": code_version(),
+        "seconds": round(report.seconds, 3),
+        "jobs": {"total": len(report.jobs), "ran": report.count("ran"), "reused": report.count("reused"), "missing": len(report.missing)},
+        "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],
+    }
+    (report.out_dir / "pipeline.json").write_text(json.dumps(manifest, indent=2))

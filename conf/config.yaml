@@ -13,6 +13,9 @@ defaults:
 
 seed: 0
 name: gaitexp
+# one switch for estimator/smoother/controller.model_by: mode (per-mode fits picked by the
+# true label, the oracle) | global (one fit, no labels) | null (each component's own setting)
+model_by: null
 
 hydra:
   job:

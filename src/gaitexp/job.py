@@ -105,7 +105,13 @@ def concat_block(items: list[Prepared]) -> dict[str, np.ndarray]:
     return block
 
 
-def run_fold(cfg, train: list[Prepared], test: list[Prepared]) -> tuple[dict[str, np.ndarray], dict]:
+def component_labels(protocol, component, labels):
+    """The mode labels a component may read (protocols with ``labels_for`` can hide them)."""
+    hook = getattr(protocol, "labels_for", None)
+    return labels if hook is None else hook(component, labels)
+
+
+def run_fold(cfg, train: list[Prepared], test: list[Prepared], protocol=None) -> tuple[dict[str, np.ndarray], dict]:
     profiles = build_profiles([(p.trial, p.truth) for p in train])
     estimator = instantiate(cfg.estimator).fit(profiles)
     smoother = instantiate(cfg.smoother).fit(profiles)
@@ -113,36 +119,48 @@ def run_fold(cfg, train: list[Prepared], test: list[Prepared]) -> tuple[dict[str
     plant = instantiate(cfg.plant)
     b = concat_block(test)
     labels = b["mode"]
-    est = estimator.estimate(b["time_s"], b["thigh_deg"], b["resets"], labels)
-    sm = smoother.smooth(b["time_s"], est.s_hat, b["resets"], labels)
+    est = estimator.estimate(b["time_s"], b["thigh_deg"], b["resets"], component_labels(protocol, estimator, labels))
+    sm = smoother.smooth(b["time_s"], est.s_hat, b["resets"], component_labels(protocol, smoother, labels))
     b["s_hat"], b["s_tilde"], b["phase_rate_per_s"] = est.s_hat, sm.s_tilde, sm.rate_per_s
     if est.stage is not None:
         b["stage"] = est.stage
     for joint in ("knee", "ankle"):
-        b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", sm.s_tilde, labels)
+        b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", sm.s_tilde, component_labels(protocol, controller, labels))
     if getattr(plant, "closed_loop", False):
         b.update(plant.simulate(b, controller, cfg))
     return b, {"estimator": estimator, "profiles": profiles}
 
 
+def apply_model_by(cfg) -> None:
+    """Top-level ``model_by`` (if set) overrides estimator/smoother/controller ``model_by``."""
+    value = cfg.get("model_by") if hasattr(cfg, "get") else None
+    if value is None:
+        return
+    for group in ("estimator", "smoother", "controller"):
+        node = cfg.get(group)
+        if node is not None and "model_by" in node:
+            node.model_by = value
+
+
 def run_job(cfg) -> JobResult:
     seed_everything(int(cfg.seed))
+    apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
     trials = dataset.load()
     segmenter = instantiate(cfg.segmentation)
-    modes = scored_modes(dataset, trials)
+    protocol = instantiate(cfg.evaluation)
+    modes = protocol.scored_modes(dataset, trials) if hasattr(protocol, "scored_modes") else scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")
     prepared, summary = prepare(trials, segmenter, modes)
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
-    protocol = instantiate(cfg.evaluation)
     folds = protocol.splits([p.trial.subject for p in prepared])
     blocks, models = [], {}
     for fold, train_subj, test_subj in folds:
         train = [p for p in prepared if p.trial.subject in train_subj]
         test = [p for p in prepared if p.trial.subject in test_subj]
-        b, fitted = run_fold(cfg, train, test)
+        b, fitted = run_fold(cfg, train, test, protocol)
         b["fold"] = np.full(len(b["time_s"]), fold, dtype=object)
         blocks.append(b)
         models[fold] = fitted
@@ -153,6 +171,8 @@ def run_job(cfg) -> JobResult:
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]
     traces = traces[ordered]
     metrics = compute_metrics(traces)
+    if hasattr(protocol, "extra_metrics"):
+        metrics = pd.concat([metrics, protocol.extra_metrics(traces)], ignore_index=True)
     summary.update(
         {
             "n_trials": len(trials),

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Optional
 
 from omegaconf import MISSING
 
@@ -27,6 +27,7 @@ class RootConf:
     evaluation: Any = MISSING
     tracking: Any = MISSING
     figures: FiguresConf = field(default_factory=FiguresConf)
+    model_by: Optional[str] = None  # mode | global: sets estimator/smoother/controller.model_by at once
 
 
 def register_root(cs) -> None:

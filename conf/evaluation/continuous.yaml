@@ -1,0 +1,10 @@
+# Score whole recordings (steady strides and transitions together, as they come) with no mode
+# label given to estimator/smoother/controller unless that component is model_by=mode (the
+# oracle). Pooled rows `steady` and `transitions` are added to metrics.parquet.
+#   evaluation=continuous evaluation.folds=loso
+defaults:
+  - base_continuous
+  - _self_
+folds: in_sample
+score_modes: null
+exclude_modes: [stand]

@@ -39,3 +39,45 @@ def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int = 110) -> Path:
+    """Closed-loop figure like the paper's real-time experiment: thigh, s vs s~, desired vs actual joints.
+
+    Actual = the simulated prosthesis joint (``*_sim_deg``); the recorded able-bodied angle
+    is drawn thin for reference. One trial, the first ``n_cycles`` scored cycles.
+    """
+    scored = traces[np.isfinite(traces["s_true"])]
+    first = scored.iloc[0] if len(scored) else traces.iloc[0]
+    tr = traces[(traces["trial"] == first["trial"]) & (traces["subject"] == first["subject"])]
+    if "side" in traces:
+        tr = tr[tr["side"] == first["side"]]
+    t = tr["time_s"].to_numpy()
+    st = tr["s_true"].to_numpy()
+    new = np.isfinite(st) & ~(np.r_[np.nan, st[:-1]] <= st)
+    starts = np.flatnonzero(new)
+    t0 = t[starts[0]] if len(starts) else t[0]
+    t1 = t[starts[min(n_cycles, len(starts) - 1)]] if len(starts) > 1 else t[-1]
+    win = (t >= t0) & (t <= t1)
+    joints = [j for j in ("knee", "ankle") if f"{j}_sim_deg" in tr and np.isfinite(tr[f"{j}_sim_deg"]).any()]
+    fig, axes = plt.subplots(2 + len(joints), 1, figsize=(9, 2.2 * (2 + len(joints))), sharex=True)
+    axes[0].plot(t[win], tr["thigh_deg"].to_numpy()[win], color="0.2", lw=1.2)
+    axes[0].set_ylabel("thigh (deg)")
+    axes[0].set_title(f"{first['subject']} / {first['trial']}: closed loop (simulated prosthesis)")
+    axes[1].plot(t[win], st[win], "k-", lw=1.4, label="true s")
+    axes[1].plot(t[win], tr["s_tilde"].to_numpy()[win], color="tab:purple", lw=1.2, label="smoothed s̃")
+    axes[1].set_ylabel("gait phase")
+    axes[1].set_ylim(-0.05, 1.05)
+    axes[1].legend(loc="upper left", ncol=2, fontsize=8)
+    for ax, j in zip(axes[2:], joints):
+        ax.plot(t[win], tr[f"{j}_desired_deg"].to_numpy()[win], "k--", lw=1.2, label="desired")
+        ax.plot(t[win], tr[f"{j}_sim_deg"].to_numpy()[win], color="tab:blue", lw=1.3, label="prosthesis (sim)")
+        if f"{j}_deg" in tr and np.isfinite(tr[f"{j}_deg"]).any():
+            ax.plot(t[win], tr[f"{j}_deg"].to_numpy()[win], color="tab:green", lw=0.8, alpha=0.8, label="able-bodied")
+        ax.set_ylabel(f"{j} (deg)")
+        ax.legend(loc="upper left", ncol=3, fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path

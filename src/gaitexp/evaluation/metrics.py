@@ -5,6 +5,10 @@ Phase signals also get ``ME_circ`` / ``RMSE_circ``: the same statistics of the c
 error (wrapped into [-50, 50) %, so 0.99 against a truth of 0.01 counts 2 %, not 98 %).
 Only samples with a finite truth and a finite estimate are scored; a group with too few
 samples gets no row rather than a NaN.
+
+Closed loop (``plant=prosthesis``): ``{joint}_sim_vs_desired`` scores the simulated joint
+against the controller's desired angle, ``{joint}_sim_vs_ref`` against the recorded
+able-bodied angle, and ``{joint}_current_a`` gets ``peak`` (max |i|) and ``RMS`` rows.
 """
 from __future__ import annotations
 
@@ -14,6 +18,13 @@ import pandas as pd
 PHASE_SIGNALS = ("s_hat", "s_tilde")
 JOINT_SIGNALS = {"knee": ("knee_desired_deg", "knee_deg"), "ankle": ("ankle_desired_deg", "ankle_deg")}
 METRICS = ("ME", "RMSE", "r")
+CLOSED_LOOP_SIGNALS = {
+    f"{j}_sim_vs_{tag}": (f"{j}_sim_deg", ref)
+    for j in ("knee", "ankle")
+    for tag, ref in (("desired", f"{j}_desired_deg"), ("ref", f"{j}_deg"))
+}
+CURRENT_SIGNALS = ("knee_current_a", "ankle_current_a")
+CURRENT_METRICS = ("peak", "RMS")
 CIRCULAR_METRICS = ("ME_circ", "RMSE_circ")
 ALL = "all"
 MIN_SAMPLES = 3
@@ -56,6 +67,10 @@ def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray
             scored = np.isfinite(s_true)
             d = np.where(scored, traces[des].to_numpy(dtype=float), np.nan)
             pairs[sig] = (d, traces[act].to_numpy(dtype=float), 1.0)
+    for sig, (sim, ref) in CLOSED_LOOP_SIGNALS.items():
+        if sim in traces and ref in traces:
+            d = np.where(np.isfinite(s_true), traces[sim].to_numpy(dtype=float), np.nan)
+            pairs[sig] = (d, traces[ref].to_numpy(dtype=float), 1.0)
     return pairs
 
 
@@ -84,6 +99,14 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
                 circ = circular_stats(est[sel], ref[sel])
                 for metric in CIRCULAR_METRICS:
                     rows.append((str(mode), str(subj), sig, metric, circ[metric] * scale))
+    scored = np.isfinite(traces["s_true"].to_numpy(dtype=float))
+    for sig in (c for c in CURRENT_SIGNALS if c in traces):
+        cur = np.abs(traces[sig].to_numpy(dtype=float))
+        for mode, subj, sel in groups:
+            v = cur[sel & scored & np.isfinite(cur)]
+            if len(v) >= MIN_SAMPLES:
+                rows.append((str(mode), str(subj), sig, "peak", float(v.max())))
+                rows.append((str(mode), str(subj), sig, "RMS", float(np.sqrt(np.mean(v * v)))))
     return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
 
 

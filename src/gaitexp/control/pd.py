@@ -1,0 +1,243 @@
+"""`controller=virtual_constraint_pd`: virtual constraints tracked by the paper's PD law.
+
+Paper Eq. (controller), per joint i in {knee, ankle}:
+
+    i_cmd = Kp (alpha_d - alpha) + Kd (alpha_d_dot - alpha_dot),   |i_cmd| <= current_limit_a
+
+``alpha_d = g(s_tilde)`` is the cubic-spline virtual constraint of the mode
+(:class:`~gaitexp.control.virtual_constraints.VirtualConstraints`), ``alpha_d_dot =
+g'(s_tilde) x phase rate``. As in the paper the output is the *motor current* (A), so
+``kp_a_per_deg`` is in A/deg and ``kd_a_s_per_deg`` in A s/deg. ``alpha`` is the encoder
+angle read at each control tick and ``alpha_dot`` its backward difference over the tick,
+low-passed by a first-order filter (``velocity_cutoff_hz``; 0 = raw difference). The
+command is held for ``control_period_s`` (zero-order hold; the plant applies it).
+
+Batch use (the job): ``fit(profiles)``, ``desired(joint, s, labels)``,
+``desired_rate(joint, s, rate, labels)``. Streaming use: ``online(mode).step(...)`` with
+plain floats and a precomputed piecewise-polynomial table per mode (O(1) per tick).
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..estimators.base import GLOBAL
+from ..schemas import schema
+from .virtual_constraints import VirtualConstraints
+
+JOINT_NAMES = ("knee", "ankle")
+
+
+@dataclass(frozen=True)
+class JointGains:
+    kp_a_per_deg: float
+    kd_a_s_per_deg: float
+    current_limit_a: float
+
+
+class ScalarSpline:
+    """Float-only evaluator of a fitted ``scipy`` CubicSpline (value and derivative).
+
+    Same piecewise polynomial as scipy (coefficients copied), so the result agrees with
+    ``spline(s)`` to rounding; uniform knots are located in O(1), others by bisection.
+    """
+
+    __slots__ = ("x", "c", "x0", "inv_h", "n_int", "uniform")
+
+    def __init__(self, spline):
+        x = np.asarray(spline.x, dtype=float)
+        c = np.asarray(spline.c, dtype=float)
+        self.x = [float(v) for v in x]
+        self.c = [tuple(float(c[m, i]) for m in range(4)) for i in range(c.shape[1])]
+        self.x0 = self.x[0]
+        self.n_int = len(self.c)
+        h = np.diff(x)
+        self.uniform = bool(np.allclose(h, h[0], rtol=1e-12, atol=0.0))
+        self.inv_h = 1.0 / float(h[0])
+
+    def _interval(self, s: float) -> int:
+        if self.uniform:
+            i = int((s - self.x0) * self.inv_h)
+        else:
+            i = bisect.bisect_right(self.x, s) - 1
+        return 0 if i < 0 else self.n_int - 1 if i >= self.n_int else i
+
+    def value_and_slope(self, s: float) -> tuple[float, float]:
+        """(g(s), g'(s)) with s clipped into the knot range."""
+        s = self.x0 if s < self.x0 else self.x[-1] if s > self.x[-1] else s
+        i = self._interval(s)
+        a, b, c, d = self.c[i]
+        u = s - self.x[i]
+        return ((a * u + b) * u + c) * u + d, (3.0 * a * u + 2.0 * b) * u + c
+
+
+def pd_current(kp, kd, limit, alpha_d, alpha_d_dot, alpha, alpha_dot):
+    """Paper Eq. (controller) with saturation; floats or numpy arrays."""
+    i = kp * (alpha_d - alpha) + kd * (alpha_d_dot - alpha_dot)
+    return np.clip(i, -limit, limit)
+
+
+class VirtualConstraintPD:
+    """Virtual constraints + PD current law; ``fit``/``desired``/``desired_rate`` as VirtualConstraints."""
+
+    name = "virtual_constraint_pd"
+
+    def __init__(
+        self,
+        periodic_tol_deg: float = 3.0,
+        model_by: str = "mode",
+        control_period_s: float = 0.03,
+        velocity_cutoff_hz: float = 50.0,
+        knee: dict | None = None,
+        ankle: dict | None = None,
+    ):
+        if control_period_s <= 0:
+            raise ValueError(f"controller.control_period_s={control_period_s}: must be > 0")
+        self.constraints = VirtualConstraints(periodic_tol_deg=periodic_tol_deg, model_by=model_by)
+        self.model_by = model_by
+        self.control_period_s = float(control_period_s)
+        self.velocity_cutoff_hz = float(velocity_cutoff_hz)
+        self.gains = {
+            "knee": JointGains(**dict(knee or KneeGainsConf().__dict__)),
+            "ankle": JointGains(**dict(ankle or AnkleGainsConf().__dict__)),
+        }
+        self.tables_: dict[str, dict[str, ScalarSpline]] = {}
+
+    # batch ---------------------------------------------------------------------
+    def fit(self, profiles) -> "VirtualConstraintPD":
+        self.profiles_ = profiles  # kept so a streaming replay can fit its own estimator twin
+        self.constraints.fit(profiles)
+        self.tables_ = {
+            joint: {mode: ScalarSpline(sp) for mode, sp in self.constraints.splines_.get(f"{joint}_deg", {}).items()}
+            for joint in JOINT_NAMES
+        }
+        return self
+
+    def has(self, joint: str) -> bool:
+        return self.constraints.has(joint)
+
+    def desired(self, joint: str, s, labels=None) -> np.ndarray:
+        return self.constraints.desired(joint, s, labels)
+
+    def desired_rate(self, joint: str, s, rate_per_s, labels=None) -> np.ndarray:
+        return self.constraints.desired_rate(joint, s, rate_per_s, labels)
+
+    def current(self, joint: str, alpha_d, alpha_d_dot, alpha, alpha_dot):
+        """Saturated motor current (A) of ``joint`` ('knee' or 'ankle')."""
+        g = self.gains[joint]
+        return pd_current(g.kp_a_per_deg, g.kd_a_s_per_deg, g.current_limit_a, alpha_d, alpha_d_dot, alpha, alpha_dot)
+
+    def velocity_alpha(self, dt_s: float) -> float:
+        """Weight of the new difference in the first-order velocity filter for a tick of dt_s."""
+        if self.velocity_cutoff_hz <= 0:
+            return 1.0
+        tau = 1.0 / (2.0 * math.pi * self.velocity_cutoff_hz)
+        return dt_s / (dt_s + tau)
+
+    # streaming -----------------------------------------------------------------
+    def online(self, mode=None) -> "OnlinePD":
+        return OnlinePD(self, mode)
+
+
+class OnlinePD:
+    """One control tick at a time: ``step(t_s, s_tilde, rate, knee_deg, ankle_deg, mode)``.
+
+    Holds only the previous encoder angles, filtered velocities and desired angles (O(1)).
+    A joint without a virtual constraint gets NaN desired angle and zero current.
+    """
+
+    def __init__(self, controller: VirtualConstraintPD, mode=None):
+        self.ctl = controller
+        self.mode = mode
+        self._joints = []
+        for joint in JOINT_NAMES:
+            table = controller.tables_.get(joint, {})
+            g = controller.gains[joint]
+            self._joints.append((table, g.kp_a_per_deg, g.kd_a_s_per_deg, g.current_limit_a))
+        self.reset()
+
+    def reset(self) -> None:
+        self.prev_t = math.nan
+        self.prev_angle = [math.nan, math.nan]
+        self.velocity = [0.0, 0.0]
+        self.desired_deg = [math.nan, math.nan]
+        self.desired_rate = [0.0, 0.0]
+        self.current_a = [0.0, 0.0]
+
+    def _spline(self, table: dict, mode) -> ScalarSpline | None:
+        if self.ctl.model_by == "global":
+            return table.get(GLOBAL)
+        sp = table.get(mode)
+        return sp if sp is not None else table.get(GLOBAL)
+
+    def step(
+        self, t_s: float, s_tilde: float, rate_per_s: float, knee_deg: float, ankle_deg: float, mode=None,
+        knee_rate_deg_s: float | None = None, ankle_rate_deg_s: float | None = None,
+    ):
+        """Read the encoders, return (knee_current_a, ankle_current_a) to hold until the next tick.
+
+        Joint velocities come from the encoder difference (filtered), unless the drive
+        reports them (``*_rate_deg_s``, used as given).
+        """
+        if mode is None:
+            mode = self.mode
+        dt = t_s - self.prev_t
+        first = not dt > 0.0  # also True for the NaN of the very first tick
+        w = 1.0 if first else self.ctl.velocity_alpha(dt)
+        out = []
+        rates = (knee_rate_deg_s, ankle_rate_deg_s)
+        for j, angle in enumerate((knee_deg, ankle_deg)):
+            table, kp, kd, lim = self._joints[j]
+            sp = self._spline(table, mode) if table else None
+            if sp is None:
+                self.desired_deg[j] = math.nan
+                out.append(0.0)
+                continue
+            if s_tilde == s_tilde:  # finite phase: new desired; else hold the last one
+                a_d, slope = sp.value_and_slope(s_tilde)
+                self.desired_deg[j] = a_d
+                self.desired_rate[j] = slope * rate_per_s
+            a_d, a_d_dot = self.desired_deg[j], self.desired_rate[j]
+            prev = self.prev_angle[j]
+            if rates[j] is not None:
+                self.velocity[j] = rates[j]
+            elif not first and prev == prev:
+                self.velocity[j] += w * ((angle - prev) / dt - self.velocity[j])
+            self.prev_angle[j] = angle
+            if a_d != a_d:
+                out.append(0.0)
+                continue
+            i = kp * (a_d - angle) + kd * (a_d_dot - self.velocity[j])
+            out.append(lim if i > lim else -lim if i < -lim else i)
+        self.prev_t = t_s
+        self.current_a = out
+        return out[0], out[1]
+
+
+@dataclass
+class KneeGainsConf:
+    kp_a_per_deg: float = 1.0
+    kd_a_s_per_deg: float = 0.07
+    current_limit_a: float = 15.0
+
+
+@dataclass
+class AnkleGainsConf:
+    kp_a_per_deg: float = 0.12
+    kd_a_s_per_deg: float = 0.008
+    current_limit_a: float = 15.0
+
+
+@schema("controller", "virtual_constraint_pd")
+@dataclass
+class VirtualConstraintPDConf:
+    _target_: str = "gaitexp.control.pd.VirtualConstraintPD"
+    periodic_tol_deg: float = 3.0
+    model_by: str = "mode"
+    control_period_s: float = 0.03  # the paper's real-time experiment: current command every 0.03 s
+    velocity_cutoff_hz: float = 50.0  # first-order low-pass on the encoder velocity (0 = off)
+    knee: KneeGainsConf = field(default_factory=KneeGainsConf)
+    ankle: AnkleGainsConf = field(default_factory=AnkleGainsConf)

@@ -12,8 +12,10 @@ Model, per simulated subject (a stable "person") and per stride:
   timing warp w_k(s) (w(0)=0, w(1)=1, so peaks move by ~1 % of cycle), amplitude, and a
   smooth shape perturbation (cubic spline through random knots every 1/6 cycle of the
   *continuous* phase, so strides join without jumps) scaled by a fraction of the normative SD.
-* transition stride (e.g. LW-SA, the stride landing on the new terrain): stance of the old
-  mode blended into the new mode's swing (smoothstep from 40 % to 90 % of the stride).
+* transition stride (e.g. LW-SA, the stride landing on the new terrain): the old mode's
+  pattern blended into the new one with a smoothstep over the stride (50-92 % when entering
+  a ramp/stair from LW, 25-85 % when returning to LW), so stance belongs to the old terrain
+  and the swing lands on the new one; the stride time is the mean of both modes'.
 * sensors: see ``sensors``; ground truth heel strikes / toe-offs at the nearest sample.
 """
 from __future__ import annotations
@@ -76,11 +78,12 @@ def rng_for(seed: int, *parts) -> np.random.Generator:
 
 
 def _random_periodic(rng, n_funcs: int, n_harm: int = 4) -> np.ndarray:
-    """``n_funcs`` smooth random periodic functions on the grid, ~unit rms (1/(1+h) spectrum)."""
+    """``n_funcs`` smooth random periodic functions on the grid, ~unit rms (1/(1+h)^2 spectrum:
+    personal deviations are mostly offset, amplitude and timing, little fine shape)."""
     out = np.zeros((n_funcs, P.GRID))
     norm = 1.0
     for h in range(0, n_harm + 1):
-        amp = 1.0 / (1 + h)
+        amp = 1.0 / (1 + h) ** 2
         if h == 0:
             out += amp * rng.standard_normal((n_funcs, 1))
         else:
@@ -154,14 +157,11 @@ def make_person(seed: int, subject: str, speed: float, cfg: GenConfig) -> Person
         w = _warp(P.S_GRID, c)
         for j, jn in enumerate(P.JOINTS):
             pm, psd = pop[m][jn]
-            if jn == "thigh":  # population retraction first, then the personal deviation
-                pm = P.set_retraction(pm, m, cfg.retraction_depth)
             g = np.sqrt(0.5) * g_common[j] + np.sqrt(0.5) * g_mode[i, j]
-            dev = ss * 0.8 * psd * g
+            dev = ss * 0.95 * psd * g  # + warps -> between-subject SD ~ Bovi SD
             cur = np.interp(w, P.S_GRID, pm + dev)
             if jn == "thigh":  # personal retraction depth; depth 0 stays strictly off
-                cur = P.scale_retraction(cur, retr[i] if (cfg.retraction_depth > 0 and ss > 0) else
-                                         (1.0 if cfg.retraction_depth > 0 else 0.0))
+                cur = P.set_retraction(cur, m, cfg.retraction_depth * (retr[i] if ss > 0 else 1.0))
             mean[i, j] = cur
             sd[i, j] = cfg.stride_scale * 0.35 * np.interp(w, P.S_GRID, psd)
         st[i] = t_lw * P.STRIDE_RATIO[m] * np.exp(ss * (cad_common + cad_mode[i]))

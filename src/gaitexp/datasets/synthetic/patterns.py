@@ -157,13 +157,27 @@ def mode_templates(speed: float = 1.2, incline_deg: float = 10.0) -> dict[str, d
 RETRACTION_DEG = {"LW": 6.0, "RA": None, "RD": 5.0, "SA": None, "SD": 16.0}
 
 
-def set_retraction(thigh: np.ndarray, mode: str, depth: float) -> np.ndarray:
-    """Give the thigh template the mode's retraction (``RETRACTION_DEG``) times ``depth``."""
+def set_retraction(thigh: np.ndarray, mode: str, depth: float, search_from: float = 0.55,
+                   taper: float = 0.35) -> np.ndarray:
+    """Impose the late-swing retraction: from the swing maximum the thigh falls monotonically
+    (smoothstep) by ``depth * RETRACTION_DEG[mode]`` (or ``depth`` x the template's own drop for
+    modes without a target) to heel strike; early stance is shifted by the change of the
+    heel-strike value, tapering to zero over ``taper`` of the cycle, so the cycle stays closed
+    and smooth. ``depth = 0``: the thigh stays at its maximum until heel strike (no retraction).
+    """
+    th = np.asarray(thigh, dtype=float).copy()
     target = RETRACTION_DEG.get(mode)
-    r = retraction_of(thigh)
-    if target is None or r < 0.5:
-        return scale_retraction(thigh, depth)
-    return scale_retraction(thigh, depth * target / r)
+    i0 = int(search_from * (GRID - 1))
+    i1 = int(0.95 * (GRID - 1)) if target is not None else GRID  # the swing peak precedes contact
+    im = i0 + int(np.argmax(th[i0:i1]))
+    mx = th[im]
+    drop = depth * (target if target is not None else max(mx - th[-1], 0.0))
+    u = (S_GRID[im:] - S_GRID[im]) / max(1.0 - S_GRID[im], 1e-9)
+    th[im:] = mx - drop * smoothstep(u)
+    e = th[-1] - thigh[0]
+    th[:-1] += e * (1.0 - smoothstep(S_GRID[:-1] / taper))
+    th[-1] = th[0]
+    return th
 
 
 def retraction_of(thigh: np.ndarray, search_from: float = 0.55) -> float:

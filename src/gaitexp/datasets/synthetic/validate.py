@@ -92,10 +92,13 @@ def curve_stats(curves: np.ndarray) -> dict[str, float]:
     """ROM / max / min / argmax phase of the mean curve."""
     m = np.nanmean(curves, axis=0) if curves.ndim == 2 else curves
     if not np.isfinite(m).any():
-        return {"max": np.nan, "min": np.nan, "rom": np.nan, "argmax": np.nan, "argmin": np.nan}
+        return {"max": np.nan, "min": np.nan, "rom": np.nan, "argmax": np.nan, "argmin": np.nan, "retraction": np.nan}
     g = np.linspace(0, 1, len(m))
+    late = g >= 0.55
     return {"max": float(np.nanmax(m)), "min": float(np.nanmin(m)), "rom": float(np.nanmax(m) - np.nanmin(m)),
-            "argmax": float(g[np.nanargmax(m)]), "argmin": float(g[np.nanargmin(m)])}
+            "argmax": float(g[np.nanargmax(m)]), "argmin": float(g[np.nanargmin(m)]),
+            # late-swing retraction of the mean curve: swing maximum minus the heel-strike value
+            "retraction": float(np.nanmax(m[late]) - m[-1])}
 
 
 def validation_report(trials, out_dir: str | Path, reference: str | Path | None = None) -> Path:
@@ -171,7 +174,8 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
           "Mean-curve statistics per mode and channel (ROM, max, min in deg; argmax/argmin as phase; "
           "stride time median in s). Reference rows: Bovi 2011 adults (ankle shifted +23.5 deg), "
           "Camargo 2021 treadmill 1.2 m/s, real recordings of shared/data.", "",
-          _md_table(table, ["mode", "channel", "source", "n", "rom", "max", "min", "argmax", "argmin", "stride_s"]),
+          _md_table(table, ["mode", "channel", "source", "n", "rom", "max", "min", "argmax", "argmin", "retraction",
+                          "stride_s"]),
           "", "## Stride time (generated)", "", _md_table(pd.DataFrame(cv_rows), list(cv_rows[0]) if cv_rows else [])]
     path = out_dir / "validation.md"
     path.write_text("\n".join(md) + "\n")
@@ -188,7 +192,7 @@ def _md_table(df: pd.DataFrame, cols: list[str]) -> str:
         for c in cols:
             v = r[c]
             if isinstance(v, float):
-                cells.append("" if not np.isfinite(v) else (f"{v:.3f}" if abs(v) < 2 and c not in ("rom", "max", "min") else f"{v:.1f}"))
+                cells.append("" if not np.isfinite(v) else (f"{v:.0f}" if c == "n" else f"{v:.1f}" if c in ("rom", "max", "min", "retraction") else f"{v:.2f}"))
             else:
                 cells.append(str(v))
         lines.append("| " + " | ".join(cells) + " |")

@@ -74,3 +74,24 @@ def test_batch_equals_streaming_with_nan_gaps_and_breaks():
     np.testing.assert_allclose(st[:, 0], b.s_tilde, atol=1e-9)
     np.testing.assert_allclose(st[:, 1], b.rate_per_s, atol=1e-9)
     assert np.all(np.isfinite(b.s_tilde))
+
+
+def test_profile_noise_model_and_streaming_twin():
+    grid = np.linspace(0, 1, 101)
+    rng = np.random.default_rng(7)
+    curves = 20 * np.cos(2 * np.pi * grid)[None, :] + rng.normal(0, 1.0, (8, 101))
+    p = ModeProfile(mode="*", phase=grid, curves={"thigh_deg": curves}, duration_s=np.full(8, 1.0))
+    sm = AdaptiveKalmanSmoother(noise_model="profile", sigma_d1=0.02, sigma_d1_max=0.5,
+                                sigma_t_per_phase=0.05).fit({"*": p, "LW": p})
+    row = sm.noise_table_[sm.noise_row("LW")]
+    # flat slope at the thigh extrema (s = 0, 0.5) -> large sigma; steep at s = 0.25 -> small
+    assert row[50] > 5 * row[25] and row[25] < 0.05 and row.max() <= 0.5 and row.min() >= 0.02
+    t, s, resets = ramp(T=1.1)
+    s_hat = np.clip(s + rng.normal(0, 0.03, len(s)), 0, 1)
+    labels = np.full(len(t), "LW", dtype=object)
+    b = sm.smooth(t, s_hat, resets, labels)
+    on = sm.online("LW")
+    hs = np.zeros(len(t), bool)
+    hs[resets] = True
+    st = np.array([on.update(ti, si, h, "LW")[0] for ti, si, h in zip(t, s_hat, hs)])
+    np.testing.assert_allclose(st, b.s_tilde, atol=1e-9)

@@ -6,9 +6,16 @@ Same state [s_tilde, rate] and ``kf_predict``/``kf_update`` as ``smoother=kalman
    duration, a moving average of the previous strides (``StrideHistory``, shared with
    ``estimator=time_based``; training prior of the mode when there is no history), with
    initial uncertainty ``p0_rate`` (stride-to-stride spread, 1/s).
-2. Stride-time fusion: a pseudo-measurement s_T = (t - t_hs) / T_pred with its own
-   ``sigma_t``. Two independent measurements of s are merged into one (inverse-variance
-   weighting), so the 2x2 update of the paper stays unchanged.
+2. Stride-time fusion: a pseudo-measurement s_T = (t - t_hs) / T_pred with standard
+   deviation ``sigma_t + sigma_t_per_phase * s_T`` (a stride-duration error grows the
+   time-based error along the cycle). Two independent measurements of s are merged into
+   one (inverse-variance weighting), so the 2x2 update of the paper stays unchanged.
+2b. Phase-dependent thigh noise (``noise_model=profile``): from the training cycles of
+   each mode, sigma_s(s) = std_cycles(phi)(s) / |dPhi/ds| (the phase error a thigh
+   deviation causes where the mean profile has slope dPhi/ds), scaled by
+   ``profile_noise_scale`` and clipped into [sigma_d1, sigma_d1_max]; it is looked up at
+   the predicted phase, so near the thigh extrema (stage switches, flat slope) the thigh
+   measurement counts little. ``noise_model=constant`` uses sigma_d1 everywhere.
 3. Robust measurement noise: an innovation |s_hat - s_pred| larger than ``gate`` x sigma_d1
    (a stage mis-switch or a mutation at a stage change) inflates that sample's variance by
    (|e| / (gate sigma_d1)) (Huber weighting), so one jump cannot drag the state.
@@ -27,7 +34,10 @@ import numpy as np
 from ..batch import cycle_blocks
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
 from ..schemas import schema
+from ..estimators.base import GLOBAL
 from .base import SmoothResult
+
+NOISE_MODELS = ("constant", "profile")
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
 
 
@@ -66,6 +76,10 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         max_gap_s: float = 0.5,
         monotone: bool = True,
         max_phase: float = 0.999,
+        sigma_t_per_phase: float = 0.0,
+        noise_model: str = "constant",
+        profile_noise_scale: float = 1.0,
+        sigma_d1_max: float = 1.0,
         model_by: str = "mode",
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_d1, sigma_d2=sigma_d2, p0_phase=p0_phase,
@@ -79,6 +93,48 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         self.max_gap_s = max_gap_s
         self.monotone = monotone
         self.max_phase = max_phase
+        self.sigma_t_per_phase = sigma_t_per_phase
+        if noise_model not in NOISE_MODELS:
+            raise ValueError(f"smoother.noise_model={noise_model!r}: expected one of {NOISE_MODELS}")
+        self.noise_model = noise_model
+        self.profile_noise_scale = profile_noise_scale
+        self.sigma_d1_max = sigma_d1_max
+        self.noise_keys_: list[str] = []
+        self.noise_table_ = np.zeros((0, 0))
+
+    def fit(self, profiles) -> "AdaptiveKalmanSmoother":
+        super().fit(profiles)
+        keys, rows = [], []
+        for key, prof in profiles.items():
+            if not prof.n_cycles:
+                continue
+            keys.append(key)
+            rows.append(self.noise_profile(prof))
+        self.noise_keys_ = keys
+        self.noise_table_ = np.vstack(rows) if rows else np.full((1, 2), self.sigma_d1)
+        return self
+
+    def noise_profile(self, prof) -> np.ndarray:
+        """sigma of the thigh-based phase measurement on the profile's phase grid."""
+        n = len(prof.phase)
+        if self.noise_model == "constant" or not prof.has("thigh_deg"):
+            return np.full(n, self.sigma_d1)
+        mean = prof.mean("thigh_deg")
+        spread = prof.std("thigh_deg") if prof.n_cycles > 1 else np.zeros(n)
+        slope = np.abs(np.gradient(mean, prof.phase))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sig = self.profile_noise_scale * spread / slope
+        sig = np.convolve(np.nan_to_num(sig, nan=self.sigma_d1_max, posinf=self.sigma_d1_max),
+                          np.ones(5) / 5, mode="same")
+        return np.clip(sig, self.sigma_d1, self.sigma_d1_max)
+
+    def noise_row(self, label) -> int:
+        if self.model_by == "global" or label not in self.noise_keys_:
+            label = GLOBAL
+        return self.noise_keys_.index(label) if label in self.noise_keys_ else 0
+
+    def sigma_t_at(self, s_t):
+        return self.sigma_t + self.sigma_t_per_phase * s_t
 
     # stride-time prior ----------------------------------------------------------
     def history(self) -> StrideHistory:
@@ -103,7 +159,10 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
         blocks = cycle_blocks(n, starts)
         pred = self.predicted(t, starts, mode_labels)
-        q, r0, r1, rt = self.sigma_b**2, self.sigma_d1**2, self.sigma_d2**2, self.sigma_t**2
+        rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=int)
+        table = self.noise_table_
+        g_last = table.shape[1] - 1
+        q, r1 = self.sigma_b**2, self.sigma_d2**2
         s_out = np.empty(n)
         rate_out = np.empty(n)
         for block in blocks:
@@ -112,6 +171,7 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
             m, L = tb.shape
             t_hs = tb[:, 0]
             T = pred[block.segments]
+            row = rows[block.segments]
             x0 = np.zeros(m)
             x1 = 1.0 / T
             p00 = np.full(m, self.p0_phase**2)
@@ -134,9 +194,12 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
                 has_rate = has_y & np.isfinite(prev_y)
                 with np.errstate(invalid="ignore", divide="ignore"):
                     y1 = np.where(has_rate, (yk - prev_y) / (tk - prev_yt), x1)
-                    r0k = np.where(has_y, huber_var(r0, np.where(has_y, yk, x0) - x0, self.gate, self.sigma_d1), np.inf)
-                    y_t = (tk - t_hs) / T
-                    ys, rs = merge_phase_measurements(np.where(has_y, yk, 0.0), r0k, y_t, rt)
+                    gi = np.floor(np.clip(x0, 0.0, 1.0) * g_last + 0.5).astype(int)
+                    sd1 = table[row, gi]
+                    r0k = np.where(has_y, huber_var(sd1 * sd1, np.where(has_y, yk, x0) - x0, self.gate, sd1), np.inf)
+                    y_t = np.where(live, (tk - t_hs) / T, 0.0)
+                    sdt = self.sigma_t_at(y_t)
+                    ys, rs = merge_phase_measurements(np.where(has_y, yk, 0.0), r0k, y_t, sdt * sdt)
                 r1k = np.where(has_rate, r1, NO_RATE_VAR)
                 u = kf_update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
                 x0, x1, p00, p01, p11 = (np.where(live, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
@@ -161,8 +224,10 @@ class OnlineAdaptiveKalman:
 
     def __init__(self, smoother: AdaptiveKalmanSmoother, mode=None):
         self.sm = smoother
-        self.q, self.r0, self.r1, self.rt = (smoother.sigma_b**2, smoother.sigma_d1**2,
-                                             smoother.sigma_d2**2, smoother.sigma_t**2)
+        self.q, self.r1 = smoother.sigma_b**2, smoother.sigma_d2**2
+        self.table = smoother.noise_table_
+        self.g_last = self.table.shape[1] - 1
+        self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
 
     def restart(self, t_s: float) -> None:
@@ -176,6 +241,7 @@ class OnlineAdaptiveKalman:
         """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
         sm = self.sm
         if self.clock.step(t_s, heel_strike, sm._labels(mode)):
+            self.row = sm.noise_row(self.clock.seg_mode)
             self.restart(t_s)
         else:
             dt = t_s - self.prev_t
@@ -183,16 +249,20 @@ class OnlineAdaptiveKalman:
                 self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
             self.prev_t = t_s
         y_t = (t_s - self.clock.t_start) / self.clock.pred_s
+        sdt = sm.sigma_t_at(y_t)
+        rt = sdt * sdt
         if s_hat == s_hat:
-            r0k = huber_var(self.r0, s_hat - self.x0, sm.gate, sm.sigma_d1)
-            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, self.rt)
+            xc = min(max(self.x0, 0.0), 1.0)
+            sd1 = float(self.table[self.row, int(math.floor(xc * self.g_last + 0.5))])
+            r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
+            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
             if self.prev_y == self.prev_y:
                 y1, r1 = (s_hat - self.prev_y) / (t_s - self.prev_yt), self.r1
             else:
                 y1, r1 = self.x1, NO_RATE_VAR
             self.prev_y, self.prev_yt = s_hat, t_s
         else:
-            ys, rs = merge_phase_measurements(0.0, math.inf, y_t, self.rt)
+            ys, rs = merge_phase_measurements(0.0, math.inf, y_t, rt)
             y1, r1 = self.x1, NO_RATE_VAR
         self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
             self.x0, self.x1, self.p00, self.p01, self.p11, ys, y1, rs, r1)
@@ -221,4 +291,8 @@ class AdaptiveKalmanConf:
     max_gap_s: float = 0.5
     monotone: bool = True
     max_phase: float = 0.999
+    sigma_t_per_phase: float = 0.0
+    noise_model: str = "constant"
+    profile_noise_scale: float = 1.0
+    sigma_d1_max: float = 1.0
     model_by: str = "mode"

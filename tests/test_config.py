@@ -1,0 +1,81 @@
+"""Every config entry composes and instantiates; typed schemas reject typos at compose time."""
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import ConfigCompositionException
+from hydra.utils import instantiate
+from omegaconf.errors import ConfigKeyError, ValidationError
+
+from gaitexp.app import conf_dir, group_listing
+from gaitexp.schemas import register_all
+
+from .conftest import PROJECT, run_cli
+
+CONF = conf_dir()
+GROUPS = sorted(p.name for p in CONF.iterdir() if p.is_dir() and p.name not in ("experiment", "hydra"))
+ENTRIES = [(g, f.stem) for g in GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
+EXPERIMENTS = sorted(f.stem for f in (CONF / "experiment").glob("*.yaml"))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def hydra_ctx():
+    register_all()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        yield
+    GlobalHydra.instance().clear()
+
+
+def test_conf_is_the_project_folder():
+    assert CONF == PROJECT / "conf"
+    assert {"dataset", "segmentation", "estimator", "smoother", "controller", "plant", "evaluation", "tracking"} <= set(GROUPS)
+
+
+@pytest.mark.parametrize("group,entry", ENTRIES, ids=[f"{g}={e}" for g, e in ENTRIES])
+def test_every_entry_composes_and_instantiates(group, entry):
+    cfg = compose(config_name="config", overrides=[f"{group}={entry}"])
+    node = cfg[group]
+    assert "_target_" in node, f"{group}/{entry} has no _target_"
+    obj = instantiate(node)
+    assert obj is not None
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_every_experiment_bundle_composes(name):
+    cfg = compose(config_name="config", overrides=[f"+experiment={name}"])
+    assert cfg.estimator._target_
+
+
+def test_mistyped_key_fails_naming_it():
+    with pytest.raises((ConfigCompositionException, ConfigKeyError)) as exc:
+        compose(config_name="config", overrides=["estimator.retracton=false"])
+    assert "retracton" in str(exc.value)
+
+
+def test_wrong_type_fails_naming_key():
+    with pytest.raises((ConfigCompositionException, ValidationError)) as exc:
+        compose(config_name="config", overrides=["estimator.hysteresis_deg=lots"])
+    assert "hysteresis_deg" in str(exc.value)
+
+
+def test_unknown_top_level_key_fails():
+    with pytest.raises((ConfigCompositionException, ConfigKeyError)) as exc:
+        compose(config_name="config", overrides=["sede=3"])
+    assert "sede" in str(exc.value)
+
+
+def test_help_lists_groups_and_entries(tmp_path: Path):
+    proc = run_cli(["--help"], cwd=tmp_path, timeout=120)
+    for group in GROUPS:
+        assert f"{group}:" in proc.stdout
+    assert "piecewise_sigmoid" in proc.stdout and "base_" not in proc.stdout
+    assert group_listing().count("\n") >= len(GROUPS) - 1
+
+
+def test_cli_mistyped_override_fails_fast(tmp_path: Path):
+    proc = run_cli(["estimator.retracton=false"], cwd=tmp_path, check=False, timeout=120)
+    assert proc.returncode != 0
+    assert "retracton" in proc.stderr + proc.stdout
+    assert not (tmp_path / "outputs" / "mlflow.db").exists()

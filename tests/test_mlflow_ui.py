@@ -1,0 +1,81 @@
+"""The README's MLflow UI command serves the store on 127.0.0.1; a real REST client finds the run."""
+import json
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from .conftest import run_cli
+
+MLFLOW = Path(sys.executable).parent / "mlflow"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rest(base: str, path: str, payload: dict | None = None, method: str = "GET") -> dict:
+    data = json.dumps(payload).encode() if payload is not None else None
+    req = urllib.request.Request(base + path, data=data, method=method, headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=10) as resp:
+        return json.loads(resp.read().decode() or "{}")
+
+
+def listening_addresses(port: int) -> set[str]:
+    """IPv4 addresses listening on ``port`` (from /proc/net/tcp; IPv6 listeners count as '::')."""
+    found = set()
+    for table, v6 in (("/proc/net/tcp", False), ("/proc/net/tcp6", True)):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr, p = local.split(":")
+            if state == "0A" and int(p, 16) == port:
+                found.add("::" if v6 else socket.inet_ntoa(bytes.fromhex(addr)[::-1]))
+    return found
+
+
+@pytest.mark.slow
+def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
+    run_cli(["dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]", "figures.enabled=false"], cwd=tmp_path)
+    port = free_port()
+    # the README's command, with a free port
+    cmd = [str(MLFLOW), "ui", "--backend-store-uri", "sqlite:///outputs/mlflow.db", "--host", "127.0.0.1", "--port", str(port)]
+    server = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.time() + 240
+        while True:
+            try:
+                with urllib.request.urlopen(base + "/health", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                if server.poll() is not None or time.time() > deadline:
+                    out = server.stdout.read() if server.poll() is not None else ""
+                    pytest.fail(f"mlflow ui did not start: {out[-2000:]}")
+                time.sleep(0.5)
+        exp = rest(base, "/api/2.0/mlflow/experiments/get-by-name?experiment_name=gaitexp")["experiment"]
+        runs = rest(base, "/api/2.0/mlflow/runs/search", {"experiment_ids": [exp["experiment_id"]]}, "POST")["runs"]
+        assert len(runs) == 1
+        metrics = {m["key"]: m["value"] for m in runs[0]["data"]["metrics"]}
+        assert "s_tilde.rmse.all" in metrics and 0 < metrics["s_tilde.rmse.all"] < 50
+        assert "s_tilde.rmse.LW" in metrics
+        arts = rest(base, f"/api/2.0/mlflow/artifacts/list?run_id={runs[0]['info']['run_id']}")
+        assert "traces.parquet" in {f["path"] for f in arts.get("files", [])}
+        # bound to loopback only: every listening socket on the port is 127.0.0.1
+        assert listening_addresses(port) == {"127.0.0.1"}
+    finally:
+        server.terminate()
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            server.kill()

@@ -29,6 +29,10 @@ the largest sample within ``peak_window_s`` after the crossing (a look-ahead of
 (no look-ahead; a sample or two earlier than the peak). The impact peak lags a
 kinematic (shank-gyro) heel strike by 20-30 ms on the Xsens data.
 
+Measured with the defaults on the Xsens recordings of ``shared/data/real``: 99.1 % of 222
+steady strides hit within +-0.2 s, no false detection, lag +30 [20, 32] ms (median [IQR])
+with ``mark: peak``, +10 [10, 21] ms with ``mark: crossing``.
+
 A trial without the column raises :class:`gaitexp.trial.TrialError`, unless
 ``fallback: thigh`` runs :class:`gaitexp.segmentation.thigh.ThighSegmenter` instead
 (counted in ``report_["n_fallback_thigh"]``).

@@ -22,6 +22,13 @@ Detector (a causal state machine, one pass over the samples)
 5. events closer than ``refractory_s`` to the previous one are dropped.
 
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
+
+Measured with the defaults on ``shared/data/real`` (``benchmarks/segmentation_accuracy.py``,
+hit window +-0.2 s, lag = detection - label, median [IQR] ms): HipExo LW 98.5 % hits,
+-45 [-60, -25]; RA 95.2 %, +105 [40, 140]; RD 99.3 %, -75 [-90, -56]; SA 100 %,
++85 [55, 105]; SD 88.1 %, -95 [-125, -55] (SD labels are themselves probably 5-10 % late);
+Xsens LW 99.1 %, -82 [-102, -62]. The lag depends on the mode because the thigh maximum
+sits at a different phase in each mode; a fixed ``delay_s`` cannot remove that.
 """
 from __future__ import annotations
 

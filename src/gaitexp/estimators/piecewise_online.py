@@ -245,35 +245,8 @@ def invert_stage(x, stage, row, anchor, live: bool):
     pick = lambda off: np.take_along_axis(row, (base + off)[:, None], axis=1)[:, 0]  # noqa: E731
     k, u0, g0, g1 = pick(0), pick(1), pick(2), pick(3)
     g = g0 + y * (g1 - g0)
-    u = u0 + np.log(g / (1.0 - g)) / k
-    s = np.clip(a + u * (b - a), a, b)
+    s = np.clip(a + (u0 + np.log(g / (1.0 - g)) / k) * (b - a), a, b)
     return np.where(np.isfinite(x), s, np.nan)
-
-
-def invert_stage_scalar(x: float, stage: int, row, anchor: float, live: bool) -> float:
-    """Same maths as ``invert_stage`` for one sample (streaming path); ``row`` a list."""
-    has_re = row[ROW_HAS_RE] > 0.5
-    s_max = row[F_SMAX] if has_re else 1.0
-    if stage == STANCE:
-        a, b, p, q = 0.0, row[F_SMIN], row[F_PHI0], row[F_PHIMIN]
-    elif stage == SWING:
-        a, b, p, q = row[F_SMIN], s_max, row[F_PHIMIN], row[F_PHIMAX]
-    else:
-        a, b, p, q = s_max, 1.0, row[F_PHIMAX], row[F_PHIEND]
-    if live and anchor == anchor:
-        p = anchor
-    if stage == SWING:
-        d, y = q - p, x - p
-    else:
-        d, y = p - q, p - x
-    y = y / (d if d > MIN_STAGE_SPAN_DEG else MIN_STAGE_SPAN_DEG)
-    y = Y_EPS if y < Y_EPS else 1.0 - Y_EPS if y > 1.0 - Y_EPS else y
-    base = ROW_SHAPE + 4 * stage
-    k, u0, g0, g1 = row[base], row[base + 1], row[base + 2], row[base + 3]
-    g = g0 + y * (g1 - g0)
-    u = u0 + math.log(g / (1.0 - g)) / k
-    s = a + u * (b - a)
-    return a if s < a else b if s > b else s
 
 
 class PiecewiseOnlineEstimator(PhaseEstimator):
@@ -454,8 +427,8 @@ class OnlinePiecewiseOnline:
         self.hyst = e.hysteresis_deg
         self.live = e.live_anchor
         self.cap = e.max_stride_samples
-        self.buf_t = np.empty(self.cap)  # samples of the current stride (preallocated)
-        self.buf_x = np.empty(self.cap)
+        self.buf_t = [0.0] * self.cap  # samples of the current stride (preallocated, fixed size)
+        self.buf_x = [0.0] * self.cap
         self.n_buf = 0
         self.overflow = False
         self.prev_t = math.nan
@@ -472,6 +445,15 @@ class OnlinePiecewiseOnline:
         self.sw_amp = self.est.swing_gate * (r[F_PHI0] - r[F_PHIMIN])
         self.re_amp = self.est.retraction_gate * (r[F_PHIMAX] - r[F_PHIMIN])
         self.has_re = r[ROW_HAS_RE] > 0.5
+        row = self.row
+        s_min, s_max = row[F_SMIN], (row[F_SMAX] if self.has_re else 1.0)
+        ends = ((0.0, s_min, row[F_PHI0], row[F_PHIMIN]), (s_min, s_max, row[F_PHIMIN], row[F_PHIMAX]),
+                (s_max, 1.0, row[F_PHIMAX], row[F_PHIEND]))  # fmt: skip
+        self.stage_par = [
+            (a, b, p, q, row[ROW_SHAPE + 4 * j], row[ROW_SHAPE + 4 * j + 1], row[ROW_SHAPE + 4 * j + 2],
+             row[ROW_SHAPE + 4 * j + 3] - row[ROW_SHAPE + 4 * j + 2], b - a)
+            for j, (a, b, p, q) in enumerate(ends)
+        ]  # fmt: skip
         self.stage = STANCE
         self.x0 = math.nan
         self.run_min, self.run_max = math.inf, -math.inf
@@ -488,8 +470,9 @@ class OnlinePiecewiseOnline:
         n = self.n_buf
         self.buf_t[n], self.buf_x[n] = t_s, x
         e = self.est
-        curve = resample_stride(self.buf_t[: n + 1], self.buf_x[: n + 1], e.phase_grid)
-        self.cal.push(stride_features(curve, e.phase_grid, t_s - self.buf_t[0]))
+        ts = np.array(self.buf_t[: n + 1])
+        curve = resample_stride(ts, np.array(self.buf_x[: n + 1]), e.phase_grid)
+        self.cal.push(stride_features(curve, e.phase_grid, ts[-1] - ts[0]))
 
     def update(self, t_s: float, thigh_deg: float, heel_strike: bool = False, mode=None) -> tuple[float, int]:
         """Feed one sample (``mode`` is ignored); returns (s_hat, stage)."""
@@ -532,12 +515,25 @@ class OnlinePiecewiseOnline:
             if self.has_re and x < self.run_max - self.hyst and el >= self.re_t and self.run_max - self.a_sw >= self.re_amp:
                 self.stage = RETRACTION
                 self.a_re = self.run_max
-        anchor = self.x0 if self.stage == STANCE else self.a_sw if self.stage == SWING else self.a_re
-        return invert_stage_scalar(x, self.stage, self.row, anchor, self.live), self.stage
+        stage = self.stage
+        a, b, p, q, k, u0, g0, dg, ba = self.stage_par[stage]
+        if self.live:
+            anchor = self.x0 if stage == STANCE else self.a_sw if stage == SWING else self.a_re
+            if anchor == anchor:
+                p = anchor
+        if stage == SWING:
+            d, y = q - p, x - p
+        else:
+            d, y = p - q, p - x
+        y = y / (d if d > MIN_STAGE_SPAN_DEG else MIN_STAGE_SPAN_DEG)
+        y = Y_EPS if y < Y_EPS else 1.0 - Y_EPS if y > 1.0 - Y_EPS else y
+        g = g0 + y * dg
+        s = a + (u0 + math.log(g / (1.0 - g)) / k) * ba
+        return (a if s < a else b if s > b else s), stage
 
     def state_nbytes(self) -> int:
         """Memory held by the streaming state (constant: ring + stride buffer + row)."""
-        return int(self.buf_t.nbytes + self.buf_x.nbytes + self.cal.ring.nbytes + self.cal.row.nbytes + 8 * len(self.row))
+        return int(8 * (len(self.buf_t) + len(self.buf_x) + len(self.row)) + self.cal.ring.nbytes + self.cal.row.nbytes)
 
 
 @schema("estimator", "piecewise_online")

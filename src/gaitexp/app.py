@@ -9,13 +9,11 @@ from __future__ import annotations
 import json
 import logging
 import sys
-import traceback
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
-from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from .schemas import register_all
@@ -67,53 +65,47 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
+    from .evaluation.phase_bins import write_phase_bins
+
+    write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
+        if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)
+            from .figures import realtime_tracking
+
+            realtime_tracking(result.traces, out / "realtime_tracking.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
     extra = getattr(result, "figure_writers", None) or []
     for writer in extra:
         writer(out)
 
 
 def task(cfg: DictConfig) -> float:
+    """One job; tracking, resume and failure isolation live in ``tracking/job_runner.py``."""
     from .evaluation.metrics import mlflow_metrics
     from .job import run_job
-    from .tracking.mlflow_store import flatten
+    from .tracking.job_runner import tracked_job
 
-    ctx = _job_context()
-    out = ctx["output_dir"]
-    tracker = instantiate(cfg.tracking)
-    params = flatten(OmegaConf.to_container(cfg, resolve=True))
-    tags = {"gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"])}
-    parent = tracker.parent_of(ctx["sweep_dir"])
-    run_name = ctx["overrides"] or "default"
-    try:
-        result = run_job(cfg)
-        write_outputs(result, cfg, out)
-    except Exception as exc:
-        (out / "error.txt").write_text(traceback.format_exc())
-        log.error("job failed: %s: %s", type(exc).__name__, exc)
-        tracker.log_job(
-            run_name, params, {}, {**tags, "gaitexp.error": f"{type(exc).__name__}: {exc}"[:5000]},
-            out, parent_run_id=parent, status="FAILED",
-        )
-        raise
-    metrics = mlflow_metrics(result.metrics)
-    skip = () if tracker.log_traces else ("traces.parquet",)
-    run_id = tracker.log_job(run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip)
-    pooled = metrics.get("s_tilde.rmse.all", float("nan"))
-    log.info("s_tilde RMSE (all) = %.2f %%  |  outputs: %s  |  mlflow run %s", pooled, out, run_id)
-    return float(pooled)
+    return tracked_job(cfg, _job_context(), run_job, write_outputs, lambda r: mlflow_metrics(r.metrics))
 
 
 def main() -> None:
     register_all()
     _register_resolvers()
     app = hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")(task)
+    from .tracking.callbacks import abort_active_sweep, last_summary
+
     try:
         app()
     except SystemExit:
+        if abort_active_sweep() is not None:  # a launcher raised mid-multirun
+            sys.exit(1)
         raise
-    except Exception:  # hydra already printed the error
+    except BaseException:  # hydra already printed the error; Ctrl-C lands here too
+        abort_active_sweep()
+        sys.exit(1)
+    summary = last_summary()
+    if summary is not None and not summary.ok:
+        print(f"gaitexp: sweep incomplete: {summary.failed} failed, {summary.lost} lost job(s)", file=sys.stderr)
         sys.exit(1)
 
 

@@ -1,24 +1,94 @@
-"""Hydra callback: a multirun is one MLflow parent run; each job becomes its child."""
+"""Hydra callback: a multirun is one MLflow parent run; each job becomes its child.
+
+At the end of every multirun the sweep summary (finished / failed / skipped / lost jobs,
+wall time, per-job overhead) is printed, written to ``sweep_summary.{txt,json}`` in the
+sweep folder and logged to the parent run (metrics ``sweep.*`` + the two files). The
+parent ends FINISHED when every job finished or was skipped, FAILED otherwise.
+
+Hydra 1.3 has no "multirun failed" hook: when a launcher raises (a killed joblib worker
+surfaces as ``TerminatedWorkerError``) or the user presses Ctrl-C, ``on_multirun_end`` is
+never called. ``gaitexp.app.main`` then calls ``abort_active_sweep()``, which writes the
+summary of what did finish and ends the parent KILLED. ``last_summary()`` gives the app
+the outcome for its exit code.
+"""
 from __future__ import annotations
 
 import logging
+import sys
+import time
 from pathlib import Path
 
 from hydra.experimental.callback import Callback
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from .sweep_summary import SUMMARY_JSON, SUMMARY_TXT, SweepSummary, summarise
+
 log = logging.getLogger(__name__)
+
+_ACTIVE: dict = {}  # the multirun in progress in this (driver) process
+_LAST: dict = {}
+
+
+def last_summary() -> SweepSummary | None:
+    """Summary of the last multirun this process ran (None if none)."""
+    return _LAST.get("summary")
+
+
+def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
+    sweep_dir = Path(config.hydra.sweep.dir)
+    tracker = instantiate(config.tracking)
+    parent = tracker.parent_of(sweep_dir)
+    wall_s = time.perf_counter() - _ACTIVE.get("t0", time.perf_counter())
+    summary = summarise(sweep_dir, config, wall_s, parent_run_id=parent, interrupted=interrupted)
+    try:
+        summary.store_children = tracker.children(parent) if parent else {}
+    except Exception as exc:  # the summary must survive a store problem
+        log.warning("sweep summary: cannot count the parent's child runs: %s", exc)
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    (sweep_dir / SUMMARY_TXT).write_text(summary.table() + "\n")
+    (sweep_dir / SUMMARY_JSON).write_text(summary.to_json())
+    print(summary.table(), file=sys.stderr if not summary.ok else sys.stdout, flush=True)
+    status = "KILLED" if interrupted else ("FINISHED" if summary.failed == 0 and summary.lost == 0 else "FAILED")
+    try:
+        tracker.end_parent(
+            sweep_dir, status=status, metrics=summary.metrics(),
+            artifacts=(sweep_dir / SUMMARY_TXT, sweep_dir / SUMMARY_JSON),
+        )  # fmt: skip
+    except Exception as exc:
+        log.error("sweep summary: cannot close the mlflow parent run %s: %s", parent, exc)
+    _LAST["summary"] = summary
+    _ACTIVE.clear()
+    return summary
 
 
 class MlflowSweepCallback(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        _LAST.clear()
+        _ACTIVE.update({"t0": time.perf_counter(), "config": config})
         tracker = instantiate(config.tracking)
         sweep_dir = Path(config.hydra.sweep.dir)
         overrides = " ".join(config.hydra.overrides.task)
+        try:
+            reaped = tracker.reap_stale()
+            if reaped:
+                log.info("marked %d stale RUNNING run(s) of dead processes KILLED", reaped)
+        except Exception as exc:
+            log.warning("could not check for stale runs: %s", exc)
         self.parent_id = tracker.start_parent(sweep_dir, {"gaitexp.overrides": overrides})
         log.info("sweep %s: mlflow parent run %s", sweep_dir, self.parent_id)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
-        tracker = instantiate(config.tracking)
-        tracker.end_parent(Path(config.hydra.sweep.dir))
+        _finish(config, interrupted=False)
+
+
+def abort_active_sweep() -> SweepSummary | None:
+    """Summarise and close the multirun in progress after its launcher raised (None if none)."""
+    config = _ACTIVE.get("config")
+    if config is None:
+        return None
+    try:
+        return _finish(config, interrupted=True)
+    except Exception as exc:
+        log.error("could not summarise the interrupted sweep: %s", exc)
+        return None

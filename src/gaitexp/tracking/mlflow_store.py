@@ -8,26 +8,51 @@ Parallel safety: two processes opening a fresh SQLite store race on schema creat
 SQLite allows one writer at a time, so every store access of a job happens inside an
 exclusive file lock next to the database, in one short section at the end of the job.
 Only the explicit ``MlflowClient`` API is used (never the fluent active-run state), so a
-reused worker process (joblib/loky) cannot leak a run into the next job.
+reused worker process (joblib/loky) cannot leak a run into the next job; the client (a
+stateless handle on the store) is cached per process and URI.
+
+Resume: every job run carries the content hash of its composed config
+(``gaitexp.config_hash``). ``find_finished`` looks a hash up; ``log_job_unique`` re-checks
+inside the same locked section that terminates the run FINISHED, so two jobs with the
+same config can never both leave a FINISHED run in one SQLite store.
 """
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import logging
 import os
+import socket
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..schemas import schema
+from .config_hash import HASH_TAG
 
 log = logging.getLogger(__name__)
 
 PARENT_RUN_FILE = "mlflow_parent_run.txt"
+_CLIENTS: dict[str, object] = {}
 
 
+def _process_tags() -> dict[str, str]:
+    return {"gaitexp.host": socket.gethostname(), "gaitexp.pid": str(os.getpid())}
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@functools.lru_cache(maxsize=1)
 def _git_commit() -> str:
     try:
         here = Path(__file__).resolve().parent
@@ -49,8 +74,12 @@ class MlflowTracker:
         root: str = "outputs",
         experiment: str = "gaitexp",
         log_traces: bool = True,
+        resume: bool = True,
+        hash_exclude: tuple[str, ...] | list[str] = ("tracking",),
     ):
         self.enabled = enabled
+        self.resume = resume
+        self.hash_exclude = tuple(hash_exclude)
         self.root = Path(root).expanduser().resolve()
         self.uri = uri or f"sqlite:///{self.root / 'mlflow.db'}"
         self.experiment = experiment
@@ -67,6 +96,8 @@ class MlflowTracker:
     @contextlib.contextmanager
     def lock(self):
         """Exclusive inter-process lock around store access (SQLite only; servers serialise themselves)."""
+        import mlflow.tracking  # noqa: F401  (seconds on first import: never inside the lock)
+
         if not self.is_sqlite:
             yield
             return
@@ -80,9 +111,11 @@ class MlflowTracker:
                 fcntl.flock(fh, fcntl.LOCK_UN)
 
     def client(self):
-        from mlflow.tracking import MlflowClient
+        if self.uri not in _CLIENTS:
+            from mlflow.tracking import MlflowClient
 
-        return MlflowClient(tracking_uri=self.uri)
+            _CLIENTS[self.uri] = MlflowClient(tracking_uri=self.uri)
+        return _CLIENTS[self.uri]
 
     def experiment_id(self, client) -> str:
         exp = client.get_experiment_by_name(self.experiment)
@@ -97,12 +130,15 @@ class MlflowTracker:
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
-            run = client.create_run(exp_id, run_name=f"sweep {sweep_dir.name}", tags={**tags, "gaitexp.kind": "sweep"})
+            tags = {**tags, **_process_tags(), "gaitexp.kind": "sweep"}
+            run = client.create_run(exp_id, run_name=f"sweep {sweep_dir.name}", tags=tags)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         (sweep_dir / PARENT_RUN_FILE).write_text(run.info.run_id)
         return run.info.run_id
 
-    def end_parent(self, sweep_dir: Path, status: str = "FINISHED", metrics: dict | None = None) -> None:
+    def end_parent(
+        self, sweep_dir: Path, status: str = "FINISHED", metrics: dict | None = None, artifacts: tuple[Path, ...] = ()
+    ) -> None:
         f = sweep_dir / PARENT_RUN_FILE
         if not self.enabled or not f.exists():
             return
@@ -114,7 +150,61 @@ class MlflowTracker:
 
                 now = int(time.time() * 1000)
                 client.log_batch(run_id, metrics=[Metric(k, float(v), now, 0) for k, v in metrics.items()])
+            for path in artifacts:
+                if Path(path).is_file():
+                    client.log_artifact(run_id, str(path))
             client.set_terminated(run_id, status=status)
+
+    # resume -------------------------------------------------------------------
+    def _search_hash(self, client, exp_id: str, config_hash: str):
+        runs = client.search_runs(
+            [exp_id],
+            filter_string=f"tags.`{HASH_TAG}` = '{config_hash}' and attributes.status = 'FINISHED'",
+            max_results=1,
+        )
+        return runs[0] if runs else None
+
+    def find_finished(self, config_hash: str):
+        """The FINISHED run of this experiment with this config hash (an mlflow ``Run``), or None."""
+        if not self.enabled:
+            return None
+        with self.lock():
+            client = self.client()
+            exp = client.get_experiment_by_name(self.experiment)
+            return None if exp is None else self._search_hash(client, exp.experiment_id, config_hash)
+
+    def children(self, parent_run_id: str) -> dict[str, int]:
+        """Status -> number of child runs of a sweep's parent run."""
+        if not self.enabled or not parent_run_id:
+            return {}
+        with self.lock():
+            client = self.client()
+            exp_id = self.experiment_id(client)
+            runs, token, counts = None, None, {}
+            while runs is None or token:
+                runs = client.search_runs(
+                    [exp_id], filter_string=f"tags.`mlflow.parentRunId` = '{parent_run_id}'",
+                    max_results=1000, page_token=token,
+                )  # fmt: skip
+                for r in runs:
+                    counts[r.info.status] = counts.get(r.info.status, 0) + 1
+                token = runs.token
+            return counts
+
+    def reap_stale(self) -> int:
+        """Mark RUNNING runs left by dead processes of this host (killed jobs, interrupted sweeps) KILLED."""
+        if not self.enabled:
+            return 0
+        host, n = socket.gethostname(), 0
+        with self.lock():
+            client = self.client()
+            exp_id = self.experiment_id(client)
+            for r in client.search_runs([exp_id], filter_string="attributes.status = 'RUNNING'", max_results=5000):
+                pid = r.data.tags.get("gaitexp.pid")
+                if r.data.tags.get("gaitexp.host") == host and pid and pid.isdigit() and not _pid_alive(int(pid)):
+                    client.set_terminated(r.info.run_id, status="KILLED")
+                    n += 1
+        return n
 
     @staticmethod
     def parent_of(sweep_dir: Path | None) -> str | None:
@@ -136,17 +226,41 @@ class MlflowTracker:
         skip_artifacts: tuple[str, ...] = (),
     ) -> str | None:
         """Create, fill and terminate one run in a single locked section; returns its id."""
+        return self.log_job_unique(
+            run_name, params, metrics, tags, artifact_dir, parent_run_id, status, skip_artifacts, config_hash=None
+        )[0]
+
+    def log_job_unique(
+        self,
+        run_name: str,
+        params: dict[str, str],
+        metrics: dict[str, float],
+        tags: dict[str, str],
+        artifact_dir: Path | None,
+        parent_run_id: str | None = None,
+        status: str = "FINISHED",
+        skip_artifacts: tuple[str, ...] = (),
+        config_hash: str | None = None,
+    ) -> tuple[str | None, bool]:
+        """``log_job``, but a FINISHED job whose ``config_hash`` already has a FINISHED run is not
+        logged again: returns ``(existing run id, True)``; otherwise ``(new run id, False)``."""
         if not self.enabled:
-            return None
+            return None, False
         from mlflow.entities import Metric, Param, RunTag
 
-        tags = {**tags, "mlflow.source.git.commit": _git_commit()}
+        tags = {**tags, **_process_tags(), "mlflow.source.git.commit": _git_commit()}
+        if config_hash:
+            tags[HASH_TAG] = config_hash
         if parent_run_id:
             tags["mlflow.parentRunId"] = parent_run_id
         now = int(time.time() * 1000)
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
+            if config_hash and status == "FINISHED":
+                existing = self._search_hash(client, exp_id, config_hash)
+                if existing is not None:
+                    return existing.info.run_id, True
             run = client.create_run(exp_id, run_name=run_name, tags=tags)
             rid = run.info.run_id
             try:
@@ -168,7 +282,7 @@ class MlflowTracker:
             except Exception:
                 client.set_terminated(rid, status="FAILED")
                 raise
-        return rid
+        return rid, False
 
 
 @schema("tracking", "mlflow")
@@ -180,6 +294,8 @@ class MlflowConf:
     root: str = "outputs"
     experiment: str = "${name}"
     log_traces: bool = True
+    resume: bool = True  # multirun: skip a job whose config hash already has a FINISHED run
+    hash_exclude: list[str] = field(default_factory=lambda: ["tracking"])  # top-level keys outside the hash
 
 
 @schema("tracking", "none")
@@ -191,6 +307,8 @@ class NoTrackingConf:
     root: str = "outputs"
     experiment: str = "${name}"
     log_traces: bool = False
+    resume: bool = False
+    hash_exclude: list[str] = field(default_factory=lambda: ["tracking"])
 
 
 def flatten(d, prefix: str = "") -> dict[str, str]:

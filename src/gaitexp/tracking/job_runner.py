@@ -1,0 +1,111 @@
+"""One tracked job: resume check, computation, outputs, MLflow run, outcome record.
+
+``tracked_job`` is what the Hydra task function runs. Per job, in order:
+
+1. config hash of the composed config (``config_hash.py``); in a multirun with
+   ``tracking.resume=true``, a FINISHED run with the same hash in the experiment means the
+   job is *skipped* (logged "skipped (already finished: <run id>)", no new run);
+2. the computation and the output files;
+3. one MLflow run (FINISHED with metrics, or FAILED with the error as tag
+   ``gaitexp.error`` and artifact ``error.txt``), deduplicated by hash under the store lock;
+4. ``gaitexp_job.json`` in the job folder (status, run id, hash, timings) for the summary.
+
+In a multirun a failing job does not raise (Hydra 1.3's sweepers re-raise the first failed
+job after the batch and skip ``on_multirun_end``): it returns NaN, and the sweep summary
+and the ``gaitexp`` exit code report it. A single run re-raises as usual.
+"""
+from __future__ import annotations
+
+import logging
+import time
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from . import faults
+from .config_hash import config_hash
+from .mlflow_store import flatten
+from .sweep_summary import write_job_status
+
+log = logging.getLogger("gaitexp")
+POOLED_KEY = "s_tilde.rmse.all"
+
+
+def tracked_job(
+    cfg: DictConfig,
+    ctx: dict,
+    compute: Callable[[DictConfig], object],
+    write: Callable[[object, DictConfig, Path], None],
+    metrics_of: Callable[[object], dict[str, float]],
+) -> float:
+    t_start = time.perf_counter()
+    out: Path = ctx["output_dir"]
+    multirun = bool(ctx["multirun"])
+    tracker = instantiate(cfg.tracking)
+    chash = config_hash(cfg, exclude=tuple(tracker.hash_exclude) + ("hydra",))
+    record = {
+        "job_num": ctx["job_num"], "overrides": ctx["overrides"], "config_hash": chash,
+        "output_dir": str(out), "compute_s": 0.0, "io_s": 0.0, "tracking_s": 0.0,
+    }  # fmt: skip
+
+    if multirun and tracker.enabled and tracker.resume:
+        existing = tracker.find_finished(chash)
+        if existing is not None:
+            rid = existing.info.run_id
+            value = float(existing.data.metrics.get(POOLED_KEY, float("nan")))
+            log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
+            record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
+            write_job_status(out, record)
+            return value
+    t_checked = time.perf_counter()
+
+    params = flatten(OmegaConf.to_container(cfg, resolve=True))
+    tags = {"gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"])}
+    parent = tracker.parent_of(ctx["sweep_dir"])
+    run_name = ctx["overrides"] or "default"
+    t_computed = t_io = None
+    try:
+        result = compute(cfg)
+        t_computed = time.perf_counter()
+        faults.maybe_inject(cfg)
+        write(result, cfg, out)
+        t_io = time.perf_counter()
+        metrics = metrics_of(result)
+        skip = () if tracker.log_traces else ("traces.parquet",)
+        run_id, dup = tracker.log_job_unique(
+            run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash
+        )
+    except Exception as exc:
+        error = f"{type(exc).__name__}: {exc}"[:5000]
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "error.txt").write_text(traceback.format_exc())
+        log.error("job #%s %s failed: %s", ctx["job_num"], ctx["overrides"], error)
+        now = time.perf_counter()
+        record.update(status="failed", error=error, run_id=None, compute_s=(t_computed or now) - t_checked)
+        try:
+            record["run_id"] = tracker.log_job_unique(
+                run_name, params, {}, {**tags, "gaitexp.error": error}, out, parent_run_id=parent,
+                status="FAILED", config_hash=chash,
+            )[0]  # fmt: skip
+        except Exception as track_exc:  # the store itself is the problem: the record still tells
+            log.error("job #%s: could not log the FAILED run: %s", ctx["job_num"], track_exc)
+        record["tracking_s"] = time.perf_counter() - now + (t_checked - t_start)
+        write_job_status(out, record)
+        if multirun:
+            return float("nan")
+        raise
+    t_end = time.perf_counter()
+    record.update(
+        status="skipped" if dup else "finished", run_id=run_id, compute_s=t_computed - t_checked,
+        io_s=t_io - t_computed, tracking_s=(t_checked - t_start) + (t_end - t_io),
+    )  # fmt: skip
+    write_job_status(out, record)
+    pooled = float(metrics.get(POOLED_KEY, float("nan")))
+    if dup:
+        log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", ctx["job_num"], ctx["overrides"], run_id)
+    else:
+        log.info("s_tilde RMSE (all) = %.2f %%  |  outputs: %s  |  mlflow run %s", pooled, out, run_id)
+    return pooled

@@ -1,0 +1,93 @@
+"""Sweep machinery without subprocesses: config hash, fault rules, job counting, summary."""
+from __future__ import annotations
+
+import json
+
+import pytest
+from omegaconf import OmegaConf
+
+from gaitexp.tracking import faults
+from gaitexp.tracking.config_hash import config_hash, hashable_config
+from gaitexp.tracking.sweep_summary import (
+    JOB_STATUS_FILE, expected_jobs, n_workers, read_job_records, summarise, write_job_status,
+)  # fmt: skip
+
+
+def _cfg(**over):
+    base = {"seed": 0, "smoother": {"sigma_b": 0.5, "sigma_d1": 0.05}, "tracking": {"uri": "sqlite:///a.db"}}
+    return OmegaConf.merge(OmegaConf.create(base), OmegaConf.create(over))
+
+
+def test_hash_ignores_tracking_and_key_order_but_sees_every_setting():
+    a = config_hash(_cfg())
+    assert a == config_hash(_cfg(tracking={"uri": "http://127.0.0.1:5000", "resume": False}))
+    reordered = OmegaConf.create({"smoother": {"sigma_d1": 0.05, "sigma_b": 0.5}, "tracking": {}, "seed": 0})
+    assert a == config_hash(reordered)
+    assert a != config_hash(_cfg(seed=1))
+    assert a != config_hash(_cfg(smoother={"sigma_b": 0.51}))
+    assert len(a) == 64 and int(a, 16) >= 0
+
+
+def test_hash_resolves_interpolations():
+    cfg = OmegaConf.create({"seed": 3, "dataset": {"seed": "${seed}"}})
+    assert hashable_config(cfg)["dataset"]["seed"] == 3
+    assert config_hash(cfg) != config_hash(OmegaConf.create({"seed": 4, "dataset": {"seed": "${seed}"}}))
+
+
+def test_fault_rules_parse_and_match(monkeypatch):
+    assert faults.rules("raise@seed=3; exit@smoother.sigma_b=0.5") == [
+        ("raise", "seed", "3"), ("exit", "smoother.sigma_b", "0.5")
+    ]  # fmt: skip
+    with pytest.raises(ValueError, match="bad rule"):
+        faults.rules("explode@seed=1")
+    monkeypatch.setenv(faults.ENV, "raise@seed=3")
+    faults.maybe_inject(_cfg(seed=2))  # no match: no-op
+    with pytest.raises(faults.InjectedFault, match="seed=3"):
+        faults.maybe_inject(_cfg(seed=3))
+    monkeypatch.delenv(faults.ENV)
+    faults.maybe_inject(_cfg(seed=3))
+
+
+def _sweep_config(task, launcher="hydra._internal.core_plugins.basic_launcher.BasicLauncher", **launcher_kw):
+    return OmegaConf.create({
+        "hydra": {
+            "sweeper": {"_target_": "hydra._internal.core_plugins.basic_sweeper.BasicSweeper", "params": None},
+            "launcher": {"_target_": launcher, **launcher_kw},
+            "overrides": {"task": task},
+        }
+    })  # fmt: skip
+
+
+def test_expected_jobs_is_the_sweep_product():
+    assert expected_jobs(_sweep_config(["seed=0,1,2", "smoother=kalman,none", "figures.enabled=false"])) == 6
+    assert expected_jobs(_sweep_config(["seed=range(5)"])) == 5
+    cfg = _sweep_config(["seed=1"])
+    cfg.hydra.sweeper._target_ = "hydra_plugins.some.OtherSweeper"
+    assert expected_jobs(cfg) is None
+
+
+def test_workers_from_launcher_config():
+    assert n_workers(_sweep_config([])) == 1
+    assert n_workers(_sweep_config([], launcher="hydra_plugins.x.JoblibLauncher", n_jobs=2)) == 2
+    assert n_workers(_sweep_config([], launcher="hydra_plugins.x.RayLauncher")) is None
+
+
+def test_summary_counts_records_and_lost_jobs(tmp_path):
+    recs = [
+        {"job_num": 0, "status": "finished", "compute_s": 1.0, "io_s": 0.1, "tracking_s": 0.1},
+        {"job_num": 1, "status": "failed", "compute_s": 0.5, "error": "ValueError: bad", "overrides": "seed=1"},
+        {"job_num": 2, "status": "skipped", "tracking_s": 0.05},
+    ]
+    for r in recs:
+        write_job_status(tmp_path / str(r["job_num"]), r)
+    (tmp_path / "3").mkdir()  # a job that started and was killed: no record
+    assert not list(tmp_path.rglob(JOB_STATUS_FILE + ".tmp"))
+    assert [r["job_num"] for r in read_job_records(tmp_path)] == [0, 1, 2]
+    s = summarise(tmp_path, _sweep_config(["seed=0,1,2,3"]), wall_s=4.0)
+    assert (s.expected, s.finished, s.failed, s.skipped, s.lost) == (4, 1, 1, 1, 1)
+    assert s.overhead_s_per_job == pytest.approx((4.0 * 1 - 1.5) / 3)
+    assert not s.ok
+    table = s.table()
+    assert "FAILED #1: seed=1: ValueError: bad" in table and "lost" in table
+    assert json.loads(s.to_json())["lost"] == 1
+    assert s.metrics()["sweep.failed"] == 1

@@ -8,7 +8,7 @@ jobs:
   - {label: adaptive_smoother_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman_adaptive, evaluation=loso]}
   - {label: piecewise_online_loso, overrides: [estimator=piecewise_online, smoother=kalman, evaluation=loso]}
   - {label: time_based_loso, overrides: [estimator=time_based, smoother=kalman, evaluation=loso]}
-  - {label: adaptive_oscillator_loso, overrides: [estimator=adaptive_oscillator, smoother=none, evaluation=loso]}
+  - {label: adaptive_oscillator_loso, overrides: [estimator=adaptive_oscillator, smoother=kalman, evaluation=loso]}
 deps:
   - ${dataset.root}/${dataset.pattern}
 outs:

@@ -273,18 +273,23 @@ def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict]]:
     return cols
 
 
-def bars_figure(table: pd.DataFrame, out_dir: Path, name: str, ylabel: str, title: str) -> list[Path]:
-    """Grouped bars: index = modes, columns = jobs."""
-    fig, ax = plt.subplots(figsize=(max(7, 0.75 * len(table.index) * max(1, len(table.columns)) ** 0.5 + 3), 3.8))
+def bars_figure(table: pd.DataFrame, out_dir: Path, name: str, ylabel: str, title: str,
+                reference: pd.Series | None = None, reference_label: str = "paper") -> list[Path]:
+    """Grouped bars: index = modes, columns = jobs; ``reference`` (e.g. the paper) as black ticks."""
+    fig, ax = plt.subplots(figsize=(min(14.0, 3.0 + 0.8 * len(table.index)), 4.0))
     n = len(table.columns)
     w = 0.85 / max(n, 1)
     x = np.arange(len(table.index))
     for i, c in enumerate(table.columns):
         ax.bar(x + (i - (n - 1) / 2) * w, table[c].to_numpy(float), w, label=c, color=CYCLE[i % 8])
+    if reference is not None:
+        ref = reference.reindex(table.index).to_numpy(float)
+        ax.hlines(ref, x - 0.45, x + 0.45, colors="k", lw=1.6, label=reference_label)
     ax.set_xticks(x, table.index, rotation=45, ha="right")
+    ax.set_xlim(-0.6, len(x) - 0.4)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncol=min(n, 3))
+    ax.legend(fontsize=7, ncol=min(n + 1, 4))
     fig.tight_layout()
     return save(fig, out_dir, name)

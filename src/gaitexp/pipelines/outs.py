@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from . import figures as F
-from .paper import TABLE2_MODES, TABLE3_MODES
+from .paper import TABLE2_MODES, TABLE3_MODES, paper_value
 from .results import JobRecord
 from .spec import PipelineError, PipelineSpec
 from .tables import SIGNALS_MD, CompareTable, Group, compare, table2, table3, value
@@ -74,7 +74,11 @@ def w_compare(out, records, out_dir, missing=()):
     if out.get("figure", True):
         rows = [m for m in modes if any(value(r, m, signal, "RMSE") is not None for r in recs)]
         bars = pd.DataFrame({r.label: [value(r, m, signal, "RMSE") for m in rows] for r in recs}, index=rows, dtype=float)
-        paths += F.bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title)
+        ref = None
+        if out.get("paper_ref", True):
+            ref = pd.Series({m: paper_value("table2", m, signal, "RMSE") for m in rows}, dtype=float)
+        paths += F.bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title, ref,
+                               "paper Table II (its method)")
     return paths
 
 

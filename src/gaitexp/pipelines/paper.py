@@ -34,10 +34,16 @@ def paper_table(name: str) -> pd.DataFrame:
     return df
 
 
-def paper_value(table: str, mode: str, signal: str, metric: str, method: str | None = None) -> float | None:
+@lru_cache(maxsize=None)
+def _lookup(table: str) -> dict:
     df = paper_table(table)
-    sel = (df["mode"] == mode) & (df["signal"] == signal) & (df["metric"] == metric)
-    if method is not None and "method" in df:
-        sel &= df["method"] == method
-    hit = df.loc[sel, "value"]
-    return float(hit.iloc[0]) if len(hit) else None
+    method = df["method"] if "method" in df else [None] * len(df)
+    return {(m, me, s, k): float(v) for m, me, s, k, v in zip(df["mode"], method, df["signal"], df["metric"], df["value"])}
+
+
+def paper_value(table: str, mode: str, signal: str, metric: str, method: str | None = None) -> float | None:
+    """The published value, or None (mode/method/signal not in that table)."""
+    lut = _lookup(table)
+    if table == "table2":
+        method = None
+    return lut.get((mode, method, signal, metric))

@@ -26,6 +26,7 @@ class JobRecord:
     config: dict = field(default_factory=dict)
     summary: dict = field(default_factory=dict)
     dir: Path | None = None
+    _lookup: dict | None = field(default=None, repr=False, compare=False)
 
     def frame(self, name: str) -> pd.DataFrame | None:
         """``<name>.parquet`` of the job (traces, phase_bins, ...), or None if not kept."""
@@ -53,6 +54,13 @@ class JobRecord:
     def estimator(self) -> str | None:
         return self.choice("estimator")
 
+    def value(self, mode: str, signal: str, metric: str) -> float | None:
+        """Pooled-over-subjects value of one metric (None if the job has no such row)."""
+        if self._lookup is None:
+            p = self.pooled()
+            self._lookup = {(m, s, k): float(v) for m, s, k, v in zip(p["mode"], p["signal"], p["metric"], p["value"])}
+        return self._lookup.get((mode, signal, metric))
+
     def pooled(self) -> pd.DataFrame:
         """Rows pooled over subjects (``subject == "all"``)."""
         m = self.metrics
@@ -60,26 +68,34 @@ class JobRecord:
 
 
 def target_entry(group: str, node: dict) -> str:
-    """Config entry name of a composed node: matched against ``conf/<group>/*.yaml`` targets."""
+    """Config entry name of a composed node: the entry of ``conf/<group>/`` with its target whose
+    defaults (schema + YAML) agree with the node on the keys where such entries differ."""
+    import dataclasses
+
     from omegaconf import OmegaConf
 
     from ..app import conf_dir
+    from ..schemas.registry import _SCHEMAS, _import_all
 
+    if not any(g == group for g, _ in _SCHEMAS):
+        _import_all()
     target = node.get("_target_", "")
-    names = []
+    entries = {}
     for p in sorted((conf_dir() / group).glob("*.yaml")):
-        names.append(p.stem)
-    # entries whose schema has this target: compare the non-default keys of the entry file
-    from ..schemas.registry import _SCHEMAS
-
-    hits = [n for n in names if (group, n) in _SCHEMAS and getattr(_SCHEMAS[(group, n)], "_target_", None) == target]
+        cls = _SCHEMAS.get((group, p.stem))
+        if cls is None or getattr(cls, "_target_", None) != target:
+            continue
+        d = {f.name: f.default for f in dataclasses.fields(cls) if f.default is not dataclasses.MISSING}
+        own = OmegaConf.to_container(OmegaConf.load(p))
+        d.update({k: v for k, v in own.items() if k != "defaults"})
+        entries[p.stem] = d
+    if len(entries) == 1:
+        return next(iter(entries))
+    keys = {k for d in entries.values() for k in d}
+    discriminating = [k for k in keys if len({repr(d.get(k)) for d in entries.values()}) > 1]
+    hits = [n for n, d in entries.items() if all(node.get(k) == d.get(k) for k in discriminating if k in node)]
     if len(hits) == 1:
         return hits[0]
-    for n in hits:  # several entries share a class: the one whose own keys all match
-        own = OmegaConf.to_container(OmegaConf.load(conf_dir() / group / f"{n}.yaml"))
-        own = {k: v for k, v in own.items() if k != "defaults"}
-        if all(node.get(k) == v for k, v in own.items()):
-            return n
     return target.rsplit(".", 2)[-2] if "." in target else target
 
 

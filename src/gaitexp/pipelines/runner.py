@@ -145,8 +145,8 @@ def _log_mlflow(pipeline: str, job: PlannedJob, entry: Path) -> None:
 
 
 class Progress:
-    def __init__(self, total: int, stream=sys.stderr):
-        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream
+    def __init__(self, total: int, stream=None):
+        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream or sys.stderr
 
     def tick(self, job: PlannedJob) -> None:
         self.done += 1
@@ -169,11 +169,12 @@ def run_pipeline(
     skip_missing: bool = False,
     force: bool = False,
     mlflow: bool = True,
-    stream=sys.stderr,
+    stream=None,
 ) -> RunReport:
     from .outs import validate_outs, write_outs
     from .results import records_from_cache
 
+    stream = stream or sys.stderr
     t0 = time.perf_counter()
     validate_outs(spec)
     keep = sorted(set(spec.keep) | {k for o in spec.outs for k in _needs(o)})

@@ -120,9 +120,7 @@ def _tex_escape(s: str) -> str:
 
 
 def value(rec: JobRecord, mode: str, signal: str, metric: str):
-    p = rec.pooled()
-    hit = p.loc[(p["mode"] == mode) & (p["signal"] == signal) & (p["metric"] == metric), "value"]
-    return float(hit.iloc[0]) if len(hit) else None
+    return rec.value(mode, signal, metric)
 
 
 def rows_for(records: list[JobRecord], paper_modes) -> list[str]:

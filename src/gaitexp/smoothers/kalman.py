@@ -8,6 +8,12 @@ strike the state restarts at [0, rate0] with covariance diag(p0_phase^2, p0_rate
 1 / mean training stride time of the cycle's mode (the paper's re-initialisation; the
 adaptive smoother replaces rate0 by a moving average of the previous strides).
 
+Defaults (sigma_b 0.15, sigma_d1 2.0, sigma_d2 7.0; the first version had 0.5 / 0.05 / 2.0)
+were tuned subject-wise for a fair baseline: coordinate descent on the pooled s_tilde RMSE
+of AB01-AB03 of ../shared/data/real (in-sample, piecewise_sigmoid), checked on AB04-AB06
++ xsens (docs/results_issue5.md). The tuned filter barely trusts the phase measurement
+and lives on the rate measurement (the finite difference of s_hat).
+
 ``kf_predict`` / ``kf_update`` are plain arithmetic, so the batch path (arrays, vectorised
 over cycles) and the streaming path (floats) run the very same maths.
 """
@@ -53,9 +59,9 @@ class KalmanSmoother(PhaseSmoother):
 
     def __init__(
         self,
-        sigma_b: float = 0.5,
-        sigma_d1: float = 0.05,
-        sigma_d2: float = 2.0,
+        sigma_b: float = 0.15,
+        sigma_d1: float = 2.0,
+        sigma_d2: float = 7.0,
         p0_phase: float = 0.02,
         p0_rate: float = 0.2,
         model_by: str = "mode",
@@ -168,9 +174,9 @@ class OnlineKalman:
 @dataclass
 class KalmanConf:
     _target_: str = "gaitexp.smoothers.kalman.KalmanSmoother"
-    sigma_b: float = 0.5
-    sigma_d1: float = 0.05
-    sigma_d2: float = 2.0
+    sigma_b: float = 0.15
+    sigma_d1: float = 2.0
+    sigma_d2: float = 7.0
     p0_phase: float = 0.02
     p0_rate: float = 0.2
     model_by: str = "mode"

@@ -18,7 +18,9 @@ Same state [s_tilde, rate] and ``kf_predict``/``kf_update`` as ``smoother=kalman
    measurement counts little. ``noise_model=constant`` uses sigma_d1 everywhere.
 3. Robust measurement noise: an innovation |s_hat - s_pred| larger than ``gate`` x sigma_d1
    (a stage mis-switch or a mutation at a stage change) inflates that sample's variance by
-   (|e| / (gate sigma_d1)) (Huber weighting), so one jump cannot drag the state.
+   (|e| / (gate sigma_d1)) (Huber weighting), so one jump cannot drag the state; the rate
+   measurement (finite difference of s_hat, which spikes at such a jump) gets the same
+   treatment with ``rate_gate`` x sigma_d2.
 4. Monotone output: s_tilde is the running maximum of the clipped state within a cycle
    (``monotone``), in [0, ``max_phase``].
 
@@ -62,14 +64,14 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
 
     def __init__(
         self,
-        sigma_b: float = 0.05,
-        sigma_d1: float = 0.1,
-        sigma_d2: float = 1e3,
-        sigma_t: float = 0.04,
+        sigma_b: float = 0.2,
+        sigma_d1: float = 2.0,
+        sigma_d2: float = 10.0,
+        sigma_t: float = 1000.0,
         p0_phase: float = 0.02,
-        p0_rate: float = 0.05,
-        gate: float = 2.0,
-        n_strides: int = 3,
+        p0_rate: float = 0.2,
+        gate: float = 1e9,
+        n_strides: int = 8,
         normalise_by_mode: bool = True,
         min_ratio: float = 0.6,
         max_ratio: float = 1.67,
@@ -80,6 +82,7 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         noise_model: str = "constant",
         profile_noise_scale: float = 1.0,
         sigma_d1_max: float = 1.0,
+        rate_gate: float = 1e9,
         model_by: str = "mode",
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_d1, sigma_d2=sigma_d2, p0_phase=p0_phase,
@@ -99,6 +102,7 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         self.noise_model = noise_model
         self.profile_noise_scale = profile_noise_scale
         self.sigma_d1_max = sigma_d1_max
+        self.rate_gate = rate_gate
         self.noise_keys_: list[str] = []
         self.noise_table_ = np.zeros((0, 0))
 
@@ -200,7 +204,7 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
                     y_t = np.where(live, (tk - t_hs) / T, 0.0)
                     sdt = self.sigma_t_at(y_t)
                     ys, rs = merge_phase_measurements(np.where(has_y, yk, 0.0), r0k, y_t, sdt * sdt)
-                r1k = np.where(has_rate, r1, NO_RATE_VAR)
+                r1k = np.where(has_rate, huber_var(r1, y1 - x1, self.rate_gate, self.sigma_d2), NO_RATE_VAR)
                 u = kf_update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
                 x0, x1, p00, p01, p11 = (np.where(live, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
                 prev_y = np.where(has_y, yk, prev_y)
@@ -257,7 +261,8 @@ class OnlineAdaptiveKalman:
             r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
             ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
             if self.prev_y == self.prev_y:
-                y1, r1 = (s_hat - self.prev_y) / (t_s - self.prev_yt), self.r1
+                y1 = (s_hat - self.prev_y) / (t_s - self.prev_yt)
+                r1 = huber_var(self.r1, y1 - self.x1, sm.rate_gate, sm.sigma_d2)
             else:
                 y1, r1 = self.x1, NO_RATE_VAR
             self.prev_y, self.prev_yt = s_hat, t_s
@@ -277,14 +282,14 @@ class OnlineAdaptiveKalman:
 @dataclass
 class AdaptiveKalmanConf:
     _target_: str = "gaitexp.smoothers.kalman_adaptive.AdaptiveKalmanSmoother"
-    sigma_b: float = 0.05
-    sigma_d1: float = 0.1
-    sigma_d2: float = 1000.0
-    sigma_t: float = 0.04
+    sigma_b: float = 0.2
+    sigma_d1: float = 2.0
+    sigma_d2: float = 10.0
+    sigma_t: float = 1000.0
     p0_phase: float = 0.02
-    p0_rate: float = 0.05
-    gate: float = 2.0
-    n_strides: int = 3
+    p0_rate: float = 0.2
+    gate: float = 1e9
+    n_strides: int = 8
     normalise_by_mode: bool = True
     min_ratio: float = 0.6
     max_ratio: float = 1.67
@@ -295,4 +300,5 @@ class AdaptiveKalmanConf:
     noise_model: str = "constant"
     profile_noise_scale: float = 1.0
     sigma_d1_max: float = 1.0
+    rate_gate: float = 1e9
     model_by: str = "mode"

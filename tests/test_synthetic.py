@@ -154,7 +154,10 @@ def test_ramps_against_real_statistics(curves):
     lw = curve_stats(curves["LW"]["curves"]["thigh_deg"])
     assert ra["max"] > lw["max"] + 8 and abs(ra["min"] - lw["min"]) < 6
     assert rd["min"] > lw["min"] + 8 and rd["rom"] < lw["rom"] - 10
-    assert 0.85 <= ra["argmax"] <= 1.0 and 0.75 <= rd["argmax"] <= 0.9
+    late = slice(50, None)  # swing maxima (RA's may sit at heel strike, hip-exo: 0.90-0.96)
+    g = np.linspace(0, 1, 101)[late]
+    assert g[np.argmax(curves["RA"]["curves"]["thigh_deg"].mean(0)[late])] >= 0.85
+    assert 0.75 <= g[np.argmax(curves["RD"]["curves"]["thigh_deg"].mean(0)[late])] <= 0.9
 
 
 # ---------------------------------------------------------------- variability
@@ -218,9 +221,9 @@ def test_subset_does_not_change_other_trials():
 
 # ---------------------------------------------------------------- sensors
 def test_foot_acc_heel_strikes(trials):
-    for tr in trials[:20]:
+    for tr in trials:  # every mode, incl. stair contacts
         acc = tr.column("foot_acc_up_mps2")
-        pk, _ = find_peaks(acc, height=9.81 + 8.0, distance=int(0.5 * tr.rate_hz))
+        pk, _ = find_peaks(acc, height=9.81 + 12.0, distance=int(0.5 * tr.rate_hz))
         hs = tr.heel_strike_idx
         assert len(pk) == len(hs), tr.key
         assert np.max(np.abs(pk - hs)) <= 2, tr.key
@@ -278,3 +281,24 @@ def test_cli_synth_roundtrip(tmp_path):
         u = back[(t.subject, t.trial)]
         assert u.source == "synthetic" and u.side == "R" and u.rate_hz == 50
         pd.testing.assert_frame_equal(u.data, t.data, check_exact=True)
+
+
+def test_continuous_across_heel_strikes():
+    trs = SyntheticDataset(n_subjects=2, strides_per_mode=4, noise_deg=0.0, acc_noise_mps2=0.0).load()
+    for tr in trs:
+        for ch, vmax in (("thigh_deg", 450.0), ("knee_deg", 900.0), ("ankle_deg", 700.0)):
+            v = np.abs(np.diff(tr.column(ch))) * tr.rate_hz
+            assert v.max() < vmax, (tr.key, ch, v.max())  # deg/s: no jumps between strides
+            hs = tr.heel_strike_idx
+            assert v[hs - 1].max() < 0.8 * vmax, (tr.key, ch)
+
+
+def test_validate_cli(tmp_path):
+    from gaitexp.datasets.cli import main
+
+    ref = tmp_path / "noref"  # no reference: generated curves only
+    assert main(["validate", "--out", str(tmp_path / "rep"), "--reference", str(ref), "--subjects", "1",
+                 "--strides", "3", "--modes", "SD"]) == 0
+    md = (tmp_path / "rep" / "validation.md").read_text()
+    assert "| SD | thigh_deg | synthetic |" in md and "Stride time" in md
+    assert (tmp_path / "rep" / "SD.png").stat().st_size > 1000

@@ -56,7 +56,7 @@ class SyntheticDataset(Dataset):
         dropout_fill: str = "hold",
         spike_rate_hz: float = 0.0,
         spike_deg: float = 8.0,
-        impact_acc_mps2: float = 30.0,
+        impact_acc_mps2: float = 40.0,
         impact_delay_s: float = 0.01,
         toe_off_acc_mps2: float = 3.0,
     ):
@@ -164,6 +164,6 @@ class SyntheticConf:
     dropout_fill: str = "hold"
     spike_rate_hz: float = 0.0
     spike_deg: float = 8.0
-    impact_acc_mps2: float = 30.0
+    impact_acc_mps2: float = 40.0
     impact_delay_s: float = 0.01
     toe_off_acc_mps2: float = 3.0

@@ -58,7 +58,7 @@ class GenConfig:
     dropout_fill: str = "hold"
     spike_rate_hz: float = 0.0
     spike_deg: float = 8.0
-    impact_acc_mps2: float = 30.0
+    impact_acc_mps2: float = 40.0
     impact_delay_s: float = 0.01
     toe_off_acc_mps2: float = 3.0
 
@@ -163,7 +163,7 @@ def make_person(seed: int, subject: str, speed: float, cfg: GenConfig) -> Person
             if jn == "thigh":  # personal retraction depth; depth 0 stays strictly off
                 cur = P.set_retraction(cur, m, cfg.retraction_depth * (retr[i] if ss > 0 else 1.0))
             mean[i, j] = cur
-            sd[i, j] = cfg.stride_scale * 0.35 * np.interp(w, P.S_GRID, psd)
+            sd[i, j] = cfg.stride_scale * 0.55 * np.interp(w, P.S_GRID, psd)
         st[i] = t_lw * P.STRIDE_RATIO[m] * np.exp(ss * (cad_common + cad_mode[i]))
         base_to = P.lw_toe_off(speed) if m == "LW" else P.TOE_OFF[m]
         to[i] = base_to + ss * to_shift[i]
@@ -216,10 +216,18 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     c = _clip_warp(rng.normal(0, 0.06 * cfg.stride_scale, (n, 3)))
     fat = 1.0 - rng.uniform(0, 1) * cfg.fatigue * (prog + 0.5)
     amp = (1.0 + rng.normal(0, 0.03 * cfg.stride_scale, n)) * fat
+    # slow per-stride offset wander (posture / trunk lean; AR(1), 0.8 deg): hip-exo LW trials
+    # show a per-stride mean-angle SD of ~1.2 deg within a trial beside ~1.9 deg of shape SD
+    off = np.empty(n)
+    e_off = rng.standard_normal(n)
+    off[0] = e_off[0]
+    for i in range(1, n):
+        off[i] = 0.8 * off[i - 1] + 0.6 * e_off[i]
+    off *= 0.8 * cfg.stride_scale
     to_phase = person.toe_off[ia] + rng.normal(0, 0.008 * cfg.stride_scale, n)
     # toe-off moves with the stride's timing warp: solve w(s) = s_to (one Newton step)
     s_to = to_phase - (_warp(to_phase, c) - to_phase)
-    imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[b] for _, b in splits]) * np.exp(rng.normal(0, 0.2, n))
+    imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[b] for _, b in splits]) * np.exp(rng.normal(0, 0.15, n))
     lift = np.array([0.5 * (P.FOOT_LIFT[a] + P.FOOT_LIFT[b]) for a, b in splits]) * np.exp(rng.normal(0, 0.1, n))
     rise = np.array([P.FOOT_RISE[b] for _, b in splits])
 
@@ -238,6 +246,7 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     i0 = np.minimum(x.astype(np.int64), P.GRID - 2)
     f = x - i0
     a_k = np.interp(phase_g, np.arange(n) + 0.5, amp)
+    o_k = np.interp(phase_g, np.arange(n) + 0.5, off)
     nj = len(P.JOINTS)
     shape_noise = _bspline_noise(rng, nj, phase_g, per_cycle=6, n_cycles=n)
     out = {}
@@ -259,14 +268,13 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
             v[tm] = (1 - bt) * v[tm] + bt * vb
             sd[tm] = (1 - bt) * sd[tm] + bt * sb
             mu[tm] = (1 - bt) * mu[tm] + bt * person.mu[ib[k[tm]], j]
-        out[jn] = mu + a_k * (v - mu) + sd * shape_noise[j]
+        out[jn] = mu + a_k * (v - mu) + sd * shape_noise[j] + (o_k if jn == "thigh" else 0.0)
 
     # ---- foot vertical acceleration ---------------------------------------------------------
     s0 = s_to[k] - 0.15  # heel rise starts before toe-off
     dur = (0.98 - s0) * T[k]
-    acc = S.swing_acc((s - s0) / (0.98 - s0), lift[k], 0.0, dur)
-    # stairs: the net rise/descent is spread over late stance + swing (from 30 %)
-    acc += S.swing_acc((s - 0.3) / 0.7, 0.0, rise[k], 0.7 * T[k])
+    # foot off the ground from heel rise to contact: lift bump + (stairs) net rise/descent
+    acc = S.swing_acc((s - s0) / (0.98 - s0), lift[k], rise[k], dur)
     acc += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((s - s_to[k]) * T[k] / 0.02) ** 2)
     # heel-strike transients, only near the contacts; averaged over one sample period (boxcar,
     # the sensor's anti-alias averaging) with sub-samples every <= 4 ms

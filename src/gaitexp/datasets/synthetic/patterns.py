@@ -45,11 +45,11 @@ TOE_OFF = {"RA": 0.64, "RD": 0.64, "SA": 0.699, "SD": 0.706}
 STRIDE_RATIO = {"LW": 1.0, "RA": 1.15 / 1.13, "RD": 1.04 / 1.13, "SA": 1.15 / 1.13, "SD": 1.02 / 1.13}
 #: stride-time CV multiplier per mode (descents are less regular; hip-exo spread, paper Sec. VI)
 CV_FACTOR = {"LW": 1.0, "RA": 1.1, "RD": 1.3, "SA": 1.2, "SD": 1.5}
-#: heel-strike impact scale on the foot accelerometer (forefoot stair contacts are softer on ascent)
-IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 0.8, "SD": 1.0}
+#: heel-strike impact scale on the foot accelerometer (descents land harder)
+IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 1.0, "SD": 1.1}
 #: foot-sensor swing height (m) and net rise per stride (m; two 0.17 m steps on stairs); the
 #: resulting swing accelerations stay within about +-1 g (foot IMU, e.g. Mariani 2013)
-FOOT_LIFT = {"LW": 0.07, "RA": 0.08, "RD": 0.06, "SA": 0.07, "SD": 0.06}
+FOOT_LIFT = {"LW": 0.07, "RA": 0.08, "RD": 0.06, "SA": 0.02, "SD": 0.03}  # stairs: the step itself
 FOOT_RISE = {"LW": 0.0, "RA": 0.0, "RD": 0.0, "SA": 0.34, "SD": -0.34}
 T_LW_REF_S = 1.10
 SPEED_EXP = -0.45

@@ -68,12 +68,16 @@ def impact_pulse(tau: np.ndarray, delay: float) -> np.ndarray:
 
 
 def swing_acc(u: np.ndarray, lift: np.ndarray, rise: np.ndarray, dur: np.ndarray) -> np.ndarray:
-    """Vertical foot acceleration (m/s^2) of a swing with height profile
-    lift*sin^4(pi u) + rise*smootherstep(u), u in [0, 1] over a swing lasting ``dur`` s."""
+    """Vertical foot acceleration (m/s^2) of a swing lasting ``dur`` s (u in [0, 1]) with height
+    profile lift*sin^4(pi u) + rise*g(u): ascending (rise > 0) g = smootherstep (the foot is
+    placed on the step at rest); descending g = u^2 (2 - u), so the foot still moves down at
+    contact (~rise/dur, about -0.7 m/s) and the landing impact does the final braking."""
     inside = (u > 0) & (u < 1)
     uc = np.clip(u, 0, 1)
     sn = np.sin(np.pi * uc)
     cs = np.cos(np.pi * uc)
     f4 = 4 * np.pi**2 * sn**2 * (3 * cs**2 - sn**2)
-    f5 = 60 * uc - 180 * uc**2 + 120 * uc**3
+    up = 60 * uc - 180 * uc**2 + 120 * uc**3
+    down = 4 - 6 * uc
+    f5 = np.where(rise > 0, up, down)
     return np.where(inside, (lift * f4 + rise * f5) / dur**2, 0.0)

@@ -14,6 +14,7 @@ import pandas as pd
 
 N_PTS = 101
 CHANNELS = ("thigh_deg", "knee_deg", "ankle_deg")
+PLOT_CHANNELS = CHANNELS + ("foot_acc_up_mps2",)
 _BOVI = {"thigh_deg": "thigh_flex", "knee_deg": "knee_flex", "ankle_deg": "ankle_dorsi"}
 _CAMARGO = {"knee_deg": "knee_flexion", "ankle_deg": "ankle_angle"}
 NORMATIVE_TASK = {"LW": "LW", "SA": "SA", "SD": "SD", "LW_fast": "LW"}
@@ -84,7 +85,7 @@ def load_real_curves(reference: str | Path, max_files: int | None = None) -> dic
         if not root.is_dir():
             continue
         trials = TidyDataset(str(root), max_files=max_files).load()
-        out[src] = stride_curves(trials, channels=("thigh_deg", "knee_deg"))
+        out[src] = stride_curves(trials, channels=("thigh_deg", "knee_deg", "foot_acc_up_mps2"))
     return out
 
 
@@ -110,7 +111,7 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    gen = stride_curves(trials)
+    gen = stride_curves(trials, channels=PLOT_CHANNELS)
     ref = Path(reference) if reference else None
     have_ref = ref is not None and (ref / "normative").is_dir()
     bovi = load_bovi(ref) if have_ref else {}
@@ -122,8 +123,8 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
                          "LW-SA", "SA-LW", "LW-SD", "SD-LW") if m in gen]
     for mode in order:
         d = gen[mode]
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-        for ax, ch in zip(axes, CHANNELS):
+        fig, axes = plt.subplots(1, 4, figsize=(17, 3.6))
+        for ax, ch in zip(axes, PLOT_CHANNELS):
             c = d["curves"][ch]
             mu, sd = np.nanmean(c, 0), np.nanstd(c, 0)
             ax.fill_between(g * 100, mu - sd, mu + sd, color="C0", alpha=0.25)
@@ -132,7 +133,7 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
             rows.append({"mode": mode, "channel": ch, "source": "synthetic", "n": len(c), **st,
                          "stride_s": float(np.median(d["duration"]))})
             task = NORMATIVE_TASK.get(mode)
-            if task and task in bovi:
+            if task and task in bovi and ch in bovi[task]:
                 bm, bs = bovi[task][ch]
                 ax.plot(g * 100, bm, "k", lw=1.5, label="Bovi 2011 adult mean ±2SD")
                 ax.plot(g * 100, bm - 2 * bs, "k:", lw=1)

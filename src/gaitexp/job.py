@@ -17,7 +17,7 @@ from hydra.utils import instantiate
 from .cycles import CycleTable, cycles_from_heel_strikes
 from .evaluation.metrics import compute_metrics
 from .profiles import build_profiles
-from .trial import PAPER_MODES, Trial
+from .trial import PAPER_MODES, Trial, TrialError
 
 log = logging.getLogger(__name__)
 
@@ -70,10 +70,15 @@ def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
 
 
 def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prepared], dict]:
-    prepared, verdicts, seg_counts = [], {}, {}
+    prepared, verdicts, seg_counts, skipped = [], {}, {}, []
     for trial in trials:
         truth = restrict_truth(cycles_from_heel_strikes(trial), modes)
-        det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
+        try:
+            det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
+        except TrialError as exc:  # e.g. foot_acc on a trial without a foot accelerometer
+            log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
+            skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
+            continue
         for k, v in getattr(segmenter, "report_", {}).items():
             seg_counts[k] = seg_counts.get(k, 0) + v
         detected = cycles_from_heel_strikes(trial, det_idx)
@@ -81,7 +86,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
             verdicts[v] = verdicts.get(v, 0) + int(c)
         if np.isfinite(truth.s_true).any():
             prepared.append(Prepared(trial, truth, det_idx, detected))
-    return prepared, {"true_cycles": verdicts, "segmentation": seg_counts}
+    return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
 
 
 def concat_block(items: list[Prepared]) -> dict[str, np.ndarray]:

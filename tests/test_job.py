@@ -1,0 +1,40 @@
+"""Job-level behaviour: a trial the segmenter cannot handle is reported and skipped, not fatal."""
+import numpy as np
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from gaitexp.app import conf_dir
+from gaitexp.job import prepare
+from gaitexp.schemas import register_all
+from gaitexp.segmentation.base import Segmenter
+from gaitexp.trial import Trial, TrialError
+from gaitexp.datasets.testing import gait_frame
+
+
+class _Picky(Segmenter):
+    def detect(self, trial):
+        if trial.trial == "bad":
+            raise TrialError(f"{trial.trial}: column foot_acc_up_mps2: missing")
+        return trial.heel_strike_idx
+
+
+def test_segmentation_error_skips_only_that_trial():
+    good = Trial(gait_frame(seed=1), subject="S1", trial="good")
+    bad = Trial(gait_frame(seed=2), subject="S1", trial="bad")
+    prepared, summary = prepare([good, bad], _Picky(), ["LW"])
+    assert [p.trial.trial for p in prepared] == ["good"]
+    assert summary["segmentation_skipped"][0]["problem"].startswith("segmentation: bad: column foot_acc_up_mps2")
+    assert np.isfinite(prepared[0].truth.s_true).any()
+
+
+def test_run_job_in_process_is_deterministic():
+    from gaitexp.job import run_job
+
+    register_all()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW,SA]"])
+    GlobalHydra.instance().clear()
+    a, b = run_job(cfg), run_job(cfg)
+    assert a.metrics.equals(b.metrics)
+    assert set(a.metrics["mode"]) >= {"LW", "SA", "all"}

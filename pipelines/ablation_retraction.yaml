@@ -5,6 +5,7 @@ overrides:
   - estimator=piecewise_sigmoid
   - smoother=kalman
   - evaluation=in_sample
+  - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
 jobs:
   - {label: with_retraction, overrides: [estimator.retraction=true]}
   - {label: without_retraction, overrides: [estimator.retraction=false]}

@@ -1,7 +1,8 @@
 description: |
   Beyond the paper - more estimators (time_based, piecewise_online, adaptive_oscillator),
   the improved smoother (kalman_adaptive) and leave-one-subject-out evaluation.
-overrides: []
+overrides:
+  - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
 jobs:
   - {label: paper, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=in_sample]}
   - {label: paper_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=loso]}

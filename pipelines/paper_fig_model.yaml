@@ -5,7 +5,7 @@ overrides:
   - estimator=piecewise_sigmoid
   - smoother=kalman
   - evaluation=in_sample
-  - dataset.modes=[LW,RA,RD,SA,SD]
+  - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]   # = the Table II job (shared in the cache)
 jobs:
   - label: piecewise_sigmoid
 deps:

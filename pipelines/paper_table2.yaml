@@ -7,7 +7,7 @@ overrides:
   - evaluation=in_sample
   - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
 jobs:
-  - label: piecewise_sigmoid
+  - label: piecewise_sigmoid   # shared with paper_fig_model, ablation_retraction, beyond_paper
 deps:
   - ${dataset.root}/${dataset.pattern}
 outs:

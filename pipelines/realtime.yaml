@@ -9,4 +9,4 @@ deps:
   - ${dataset.root}/${dataset.pattern}
 keep: [traces]
 outs:
-  - {kind: realtime, name: realtime, n_cycles: 6}
+  - {kind: realtime, name: realtime, n_cycles: 6, modes: [LW_slow, LW]}

@@ -89,6 +89,7 @@ def test_list_shows_every_pipeline(capsys):
         assert name in out
 
 
+@pytest.mark.slow
 def test_repo_pipelines_compose_or_name_the_missing_entry():
     """Typos in a pipeline fail here; an entry that has not landed yet must be named."""
     for name, path in available().items():

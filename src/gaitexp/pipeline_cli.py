@@ -4,6 +4,7 @@
 
     gaitexp-pipeline list
     gaitexp-pipeline run paper_table3 [dataset=tidy dataset.root=../shared/data/real ...]
+    gaitexp-pipeline run all [overrides]                             # every pipeline
     gaitexp-pipeline report --experiment NAME [--tracking-uri URI]   # from MLflow
     gaitexp-pipeline report --results DIR                            # from job folders
 """
@@ -33,27 +34,39 @@ def _cmd_list(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .pipelines.runner import _fmt_s, run_pipeline
-    from .pipelines.spec import find_spec
+    import time
 
-    spec = find_spec(args.name, args.pipelines_dir)
-    rep = run_pipeline(
-        spec,
-        extra=args.overrides,
-        outputs=Path(args.outputs),
-        workers=args.jobs,
-        skip_missing=args.skip_missing,
-        force=args.force,
-        mlflow=not args.no_mlflow,
-    )
-    n_art = len(rep.artefacts)
-    miss = f", {len(rep.missing)} missing" if rep.missing else ""
-    print(
-        f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused{miss}) "
-        f"in {_fmt_s(rep.seconds)}; {n_art} artefact(s) in",
-        file=sys.stderr,
-    )
-    print(rep.out_dir.resolve())
+    from .pipelines.runner import _fmt_s, keep_of, run_pipeline
+    from .pipelines.spec import available, find_spec, load_spec
+
+    if args.name == "all":  # pipelines keeping the most (traces, models) first, so the others reuse their jobs
+        specs = sorted((load_spec(p) for p in available(args.pipelines_dir).values()), key=lambda s: -len(keep_of(s)))
+    else:
+        specs = [find_spec(args.name, args.pipelines_dir)]
+    t0, reports = time.perf_counter(), []
+    for spec in specs:
+        rep = run_pipeline(
+            spec,
+            extra=args.overrides,
+            outputs=Path(args.outputs),
+            workers=args.jobs,
+            skip_missing=args.skip_missing,
+            force=args.force,
+            mlflow=not args.no_mlflow,
+        )
+        reports.append(rep)
+        miss = f", {len(rep.missing)} missing" if rep.missing else ""
+        print(
+            f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused{miss}) "
+            f"in {_fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
+            file=sys.stderr,
+        )
+    if len(reports) > 1:
+        ran = sum(r.count("ran") for r in reports)
+        print(f"{len(reports)} pipelines, {ran} job(s) computed, in {_fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
+        print(Path(args.outputs).resolve())
+    else:
+        print(reports[0].out_dir.resolve())
     return 0
 
 
@@ -96,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the pipelines")
     r = sub.add_parser("run", help="run a pipeline (cached jobs are reused)")
-    r.add_argument("name", help="pipeline name (see `list`) or a path to a pipeline YAML")
+    r.add_argument("name", help="pipeline name (see `list`), a path to a pipeline YAML, or 'all'")
     r.add_argument("overrides", nargs="*", help="Hydra overrides appended to every job, e.g. dataset=tidy")
     r.add_argument("--outputs", default="outputs/pipelines", help="root of pipeline outputs and the job cache")
     r.add_argument("-j", "--jobs", type=int, default=None, help="parallel worker processes (default: CPUs)")

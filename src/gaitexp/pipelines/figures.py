@@ -225,16 +225,21 @@ def ablation_figure(per_mode: pd.DataFrame, per_bin: dict[str, pd.DataFrame], ou
     return save(fig, out_dir, name)
 
 
-def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: int = 6, subject=None) -> list[Path]:
-    """Closed loop over a few cycles: thigh; true vs smoothed phase; knee/ankle desired vs the
-    plant's measured (prosthesis) angle when the plant provides one."""
+def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: int = 6, subject=None,
+                    mode: str | None = None) -> list[Path]:
+    """Closed loop over ``n_cycles`` cycles of ``mode``: thigh; true vs smoothed phase; knee/ankle
+    desired vs the plant's measured (prosthesis) angle and the recorded human angle."""
     subj = pick_subject(traces, subject)
     tr = traces[traces["subject"] == subj]
-    trial = tr.loc[np.isfinite(tr["s_true"]), "trial"].iloc[0]
+    scored = tr[np.isfinite(tr["s_true"]) & ((tr["mode"] == mode) if mode else True)]
+    if scored.empty:
+        scored = tr[np.isfinite(tr["s_true"])]
+    trial = scored["trial"].value_counts().index[0]  # the trial with most scored samples of the mode
     tr = tr[tr["trial"] == trial]
     st = tr["s_true"].to_numpy(float)
+    in_mode = np.isfinite(st) & ((tr["mode"] == mode).to_numpy() if mode else True)
     t = tr["time_s"].to_numpy(float)
-    starts = np.flatnonzero(np.isfinite(st) & ~(np.r_[np.nan, st[:-1]] < st))
+    starts = np.flatnonzero(in_mode & ~(np.r_[np.nan, st[:-1]] < st))
     a = starts[0] if len(starts) else 0
     b = starts[min(n_cycles, len(starts) - 1)] if len(starts) > 1 else len(t)
     w = slice(a, b)
@@ -242,16 +247,16 @@ def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: in
     fig, axes = plt.subplots(2 + len(joints), 1, figsize=(10, 1.9 * (2 + len(joints)) + 0.3), sharex=True)
     axes[0].plot(t[w], tr["thigh_deg"].to_numpy(float)[w], color="0.2")
     axes[0].set_ylabel("thigh (deg)")
-    axes[0].set_title(f"closed loop, subject {subj} / {trial}")
+    axes[0].set_title(f"closed loop, subject {subj} / trial {trial}" + (f" ({mode})" if mode else ""))
     axes[1].plot(t[w], st[w] * 100, "k-.", label="true s")
-    axes[1].plot(t[w], tr["s_tilde"].to_numpy(float)[w] * 100, color="tab:purple", label="smoothed s̃")
+    axes[1].plot(t[w], tr["s_tilde"].to_numpy(float)[w] * 100, color="tab:purple", label="smoothed s̃ (device)")
     axes[1].set_ylabel("gait phase (%)")
     axes[1].legend(loc="upper left", ncol=2)
     for k, j in enumerate(joints):
         ax = axes[2 + k]
         ax.plot(t[w], tr[f"{j}_desired_deg"].to_numpy(float)[w], color="tab:red", ls="--", label=f"desired {j}")
-        for col, style in plant_columns(tr, j):
-            ax.plot(t[w], tr[col].to_numpy(float)[w], label=col, **style)
+        for col, style, lab in plant_columns(tr, j):
+            ax.plot(t[w], tr[col].to_numpy(float)[w], label=lab, **style)
         ax.set_ylabel(f"{j} (deg)")
         ax.legend(loc="upper left", ncol=3)
     for ax in axes:
@@ -261,15 +266,17 @@ def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: in
     return save(fig, out_dir, name)
 
 
-def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict]]:
-    """Measured angle columns of ``joint``: the plant's (e.g. ``knee_prosthesis_deg``) and the human's."""
+def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict, str]]:
+    """(column, style, label) of the measured ``joint`` angles: the plant's (``knee_sim_deg``, ...)
+    and the recorded human's (``knee_deg``)."""
     cols = []
     for c in traces.columns:
         if c.startswith(f"{joint}_") and c.endswith("_deg") and c not in (f"{joint}_desired_deg", f"{joint}_deg"):
             if np.isfinite(traces[c].to_numpy(float)).any():
-                cols.append((c, {"color": "tab:blue", "lw": 1.3}))
+                lab = f"prosthesis {joint} (simulated)" if c == f"{joint}_sim_deg" else c
+                cols.append((c, {"color": "tab:blue", "lw": 1.3}, lab))
     if f"{joint}_deg" in traces and np.isfinite(traces[f"{joint}_deg"].to_numpy(float)).any():
-        cols.append((f"{joint}_deg", {"color": "0.55", "lw": 1.0}))
+        cols.append((f"{joint}_deg", {"color": "0.55", "lw": 1.0}, f"human {joint} (recorded)"))
     return cols
 
 

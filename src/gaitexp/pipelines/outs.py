@@ -123,11 +123,31 @@ def w_ablation(out, records, out_dir, missing=()):
     return paths + [out_dir / "tables" / f"{name}_per_bin_by_mode.csv"]
 
 
+REALTIME_SIGNALS = ("s_hat", "s_tilde", "knee", "ankle", "knee_sim_vs_desired", "ankle_sim_vs_desired",
+                    "knee_sim_vs_ref", "ankle_sim_vs_ref")
+
+
 def w_realtime(out, records, out_dir, missing=()):
+    """Closed-loop figure + one table: every scored signal of one mode vs the paper's real-time numbers."""
     rec = _one(records, out.get("job"))
     name = out.get("name", "realtime")
-    paths = table2(rec, title=f"Closed loop ({rec.label}) vs the paper's offline Table II").write(out_dir / "tables", name)
-    return paths + F.realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)), out.get("subject"))
+    modes = [m for m in out.get("modes", ["LW_slow", "LW"]) if rec.value(m, "s_tilde", "RMSE") is not None]
+    if not modes:
+        raise PipelineError(f"realtime: job {rec.label!r} scored none of the modes {out.get('modes', ['LW_slow', 'LW'])}")
+    mode = modes[0]
+    metrics = tuple(m for m in ("ME", "RMSE", "r", "RMSE_circ") if rec.value(mode, "s_tilde", m) is not None)
+    signals = [s for s in REALTIME_SIGNALS if rec.value(mode, s, "RMSE") is not None]
+    t = CompareTable(f"Closed loop ({rec.label}), mode {mode}, vs the paper's real-time experiment (LW_slow)",
+                     ["signal"], [(s,) for s in signals], [Group(f"{mode}", mode.replace("_", r"\_"), metrics, "")])
+    for s in signals:
+        for m in metrics:
+            t.set((s,), 0, m, rec.value(mode, s, m), paper_value("realtime", "LW_slow", s, m))
+    t.notes.append("Paper (Sec. III-C, text): s̃ RMSE 7.50 %, r 0.99 on the prosthesis, subject 8, treadmill 0.8 m/s. "
+                   "*_sim_vs_desired: simulated prosthesis angle vs the virtual-constraint command; "
+                   "*_sim_vs_ref: vs the recorded human joint angle. RMSE_circ: phase error wrapped into ±50 %.")
+    paths = t.write(out_dir / "tables", name)
+    return paths + F.realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)),
+                                     out.get("subject"), mode=mode)
 
 
 w_curves.needs = ("traces",)

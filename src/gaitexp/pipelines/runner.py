@@ -177,7 +177,7 @@ def run_pipeline(
     stream = stream or sys.stderr
     t0 = time.perf_counter()
     validate_outs(spec)
-    keep = sorted(set(spec.keep) | {k for o in spec.outs for k in _needs(o)})
+    keep = keep_of(spec)
     bad = set(keep) - KEEPABLE
     if bad:
         raise PipelineError(f"pipeline {spec.name}: keep {sorted(bad)} unknown (use {sorted(KEEPABLE)})")
@@ -246,6 +246,11 @@ def run_pipeline(
     report.seconds = time.perf_counter() - t0
     _write_manifest(spec, report, extra)
     return report
+
+
+def keep_of(spec: PipelineSpec) -> list[str]:
+    """Job outputs the pipeline keeps: its ``keep`` plus what its outs need."""
+    return sorted(set(spec.keep) | {k for o in spec.outs for k in _needs(o)})
 
 
 def _needs(out: dict) -> list[str]:

@@ -102,6 +102,7 @@ WINDOWS = [
 ]
 
 
+@pytest.mark.real_data
 @pytest.mark.parametrize("mode,ch,win", WINDOWS)
 def test_mean_inside_normative_band(curves, bovi, mode, ch, win):
     g = np.linspace(0, 1, 101)
@@ -112,6 +113,7 @@ def test_mean_inside_normative_band(curves, bovi, mode, ch, win):
     assert inside[sel].mean() >= 0.9, f"{mode} {ch}: inside {inside[sel].mean():.2f}"
 
 
+@pytest.mark.real_data
 @pytest.mark.parametrize("mode,win", [("LW", (0, 1.0)), ("SA", (0, 1.0)), ("SD", (0, 0.82))])
 def test_ankle_shape(curves, bovi, mode, win):
     g = np.linspace(0, 1, 101)
@@ -123,6 +125,7 @@ def test_ankle_shape(curves, bovi, mode, win):
     assert np.mean(np.abs(mu - off - bm) <= 2 * bs) >= 0.9
 
 
+@pytest.mark.real_data
 @pytest.mark.parametrize("mode,ch,kind,win", [
     ("LW", "thigh_deg", "max", (0.6, 1.0)), ("LW", "thigh_deg", "min", (0.0, 1.0)),
     ("LW", "knee_deg", "max", (0.0, 1.0)), ("LW", "ankle_deg", "min", (0.0, 1.0)),
@@ -140,6 +143,7 @@ def test_extrema_timing(curves, bovi, mode, ch, kind, win):
     assert abs(t_gen - t_ref) <= 0.04, f"{mode} {ch} {kind}: {t_gen:.2f} vs {t_ref:.2f}"
 
 
+@pytest.mark.real_data
 def test_rom_close_to_normative(curves, bovi):
     for mode, ch in [("LW", "thigh_deg"), ("LW", "knee_deg"), ("SD", "thigh_deg"), ("SD", "knee_deg")]:
         rom = curve_stats(curves[mode]["curves"][ch])["rom"]

@@ -111,14 +111,17 @@ def _bspline_noise(rng, n_ch: int, x: np.ndarray, per_cycle: int, n_cycles: int)
     """Smooth unit-variance-ish noise: uniform cubic B-spline of iid N(0,1) coefficients,
     ``per_cycle`` knots per unit of ``x`` (C2-continuous, so strides join smoothly)."""
     coef = rng.standard_normal((n_ch, per_cycle * n_cycles + 4))
-    u = x * per_cycle
+    # exact spline on a fine grid (8 points per knot interval), then linear interpolation
+    xg = np.arange(per_cycle * n_cycles * 8 + 1) / (per_cycle * 8)
+    u = xg * per_cycle
     i = np.clip(u.astype(np.int64), 0, per_cycle * n_cycles - 1)
     f = u - i
     b0 = (1 - f) ** 3 / 6
     b1 = (3 * f**3 - 6 * f**2 + 4) / 6
     b2 = (-3 * f**3 + 3 * f**2 + 3 * f + 1) / 6
     b3 = f**3 / 6
-    out = coef[:, i] * b0 + coef[:, i + 1] * b1 + coef[:, i + 2] * b2 + coef[:, i + 3] * b3
+    yg = coef[:, i] * b0 + coef[:, i + 1] * b1 + coef[:, i + 2] * b2 + coef[:, i + 3] * b3
+    out = np.stack([np.interp(x, xg, yg[c]) for c in range(n_ch)])
     return out / 0.69  # rms of the B-spline weights of iid unit coefficients ~0.69
 
 
@@ -203,13 +206,13 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     cv = cfg.stride_time_cv * np.array([P.CV_FACTOR[m] for m in base_mode])
     phi = 0.5
     e = rng.standard_normal(n)
-    x = np.empty(n)
-    x[0] = e[0]
-    for k in range(1, n):
-        x[k] = phi * x[k - 1] + np.sqrt(1 - phi**2) * e[k]
+    ar = np.empty(n)
+    ar[0] = e[0]
+    for i in range(1, n):
+        ar[i] = phi * ar[i - 1] + np.sqrt(1 - phi**2) * e[i]
     prog = np.linspace(-0.5, 0.5, n)
     drift = 1.0 + rng.uniform(-1, 1) * cfg.tempo_drift * prog
-    T = t_nom * np.maximum(1.0 + cv * x, 0.5) * drift
+    T = t_nom * np.maximum(1.0 + cv * ar, 0.5) * drift
     hs = np.concatenate([[0.0], np.cumsum(T)])  # hs[k] = start of stride k; hs[n] = end
 
     # ---- per-stride shape parameters --------------------------------------------------------
@@ -250,21 +253,22 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     nj = len(P.JOINTS)
     shape_noise = _bspline_noise(rng, nj, phase_g, per_cycle=6, n_cycles=n)
     out = {}
-    flat_m = person.mean.reshape(-1, P.GRID)
-    flat_s = person.sd.reshape(-1, P.GRID)
+    flat_m = person.mean.ravel()  # (mode, joint, GRID) flattened: 1-D takes are fastest
+    flat_s = person.sd.ravel()
     tm = np.flatnonzero(beta > 0)  # samples of transition strides (blend of two patterns)
     bt = beta[tm]
-    g0 = ia[k] * nj
+    base = ia[k] * (nj * P.GRID) + i0
+    f1 = 1 - f
     for j, jn in enumerate(P.JOINTS):
-        ra = g0 + j
-        v = flat_m[ra, i0] * (1 - f) + flat_m[ra, i0 + 1] * f
-        sd = flat_s[ra, i0] * (1 - f) + flat_s[ra, i0 + 1] * f
+        q = base + j * P.GRID
+        v = flat_m.take(q) * f1 + flat_m.take(q + 1) * f
+        sd = flat_s.take(q) * f1 + flat_s.take(q + 1) * f
         mu = person.mu[ia[k], j]
         if len(tm):
-            rb = ib[k[tm]] * nj + j
-            it, ft = i0[tm], f[tm]
-            vb = flat_m[rb, it] * (1 - ft) + flat_m[rb, it + 1] * ft
-            sb = flat_s[rb, it] * (1 - ft) + flat_s[rb, it + 1] * ft
+            qb = ib[k[tm]] * (nj * P.GRID) + j * P.GRID + i0[tm]
+            ft = f[tm]
+            vb = flat_m.take(qb) * (1 - ft) + flat_m.take(qb + 1) * ft
+            sb = flat_s.take(qb) * (1 - ft) + flat_s.take(qb + 1) * ft
             v[tm] = (1 - bt) * v[tm] + bt * vb
             sd[tm] = (1 - bt) * sd[tm] + bt * sb
             mu[tm] = (1 - bt) * mu[tm] + bt * person.mu[ib[k[tm]], j]

@@ -11,6 +11,6 @@ jobs:
   - {label: without_retraction, overrides: [estimator.retraction=false]}
 deps:
   - ${dataset.root}/${dataset.pattern}
-keep: [traces]
+keep: [phase_bins]
 outs:
-  - {kind: ablation, name: ablation_retraction, n_bins: 10}
+  - {kind: ablation, name: ablation_retraction}

@@ -36,7 +36,7 @@ jobs:
   - {{label: without_retraction, overrides: [estimator.retraction=false]}}
 keep: [traces, models]
 outs:
-  - {{kind: ablation, name: ablation, n_bins: 5, modes: [LW]}}
+  - {{kind: ablation, name: ablation, modes: [LW]}}
   - {{kind: model, name: model, job: with_retraction, modes: [LW]}}
   - {{kind: curves, name: curves, modes: [LW]}}
 """
@@ -141,7 +141,7 @@ def test_figure_outs_write_png_and_pdf(tmp_path):
     for name in ("ablation", "model", "curves"):
         assert (figs / f"{name}.png").stat().st_size > 10_000 and (figs / f"{name}.pdf").is_file()
     bins = pd.read_csv(rep.out_dir / "tables" / "ablation_per_bin.csv")
-    assert len(bins) == 5 * 2 * 2  # bins x jobs x (ME, RMSE)
+    assert len(bins) == 20 * 2 * 3  # bins x jobs x (ME, RMSE, RMSE_circ)
     assert bins["gaitexp"].map(math.isfinite).all()
     per_mode = (rep.out_dir / "tables" / "ablation_per_mode.md").read_text()
     assert "(1.25)" in per_mode  # the paper's LW s~ RMSE beside both variants

@@ -101,9 +101,10 @@ def curves_figure(methods: list[tuple[str, str, pd.DataFrame]], modes: list[str]
         axes[-1, c].set_xlabel("true gait phase (% of cycle)")
         axes[0, c].set_title(["gait phase", *[f"{j} angle (desired vs actual)" for j in joints]][c])
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=len(labels), bbox_to_anchor=(0.5, 1.0), frameon=False)
-    fig.suptitle(f"subject {subj}: mean ± SD over cycles", y=1.03)
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / fig.get_figheight()))
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False,
+               bbox_to_anchor=(0.5, 1 - 0.5 / fig.get_figheight()))
+    fig.suptitle(f"subject {subj}: mean ± SD over cycles (actual in blue)", y=1.0 + 0.05 / fig.get_figheight())
     return save(fig, out_dir, name)
 
 
@@ -132,6 +133,7 @@ def model_figure(traces: pd.DataFrame, models: dict, modes: list[str], out_dir: 
             bounds.append((pm.s_swing_end, 1.0, "retraction"))
         for (a, b, lab), col in zip(bounds, STAGE_COLORS):
             ax.axvspan(a * 100, b * 100, color=col, lw=0)
+            lab = lab if b - a > 0.12 else lab[:2] + "."
             ax.text((a + b) / 2 * 100, 0.97, lab, transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=8)
         x, mu, sd = binned(st, sel["thigh_deg"].to_numpy(float), 100)
         ax.fill_between(x, mu - sd, mu + sd, color="0.5", alpha=0.25, lw=0, label="measured ± SD")
@@ -183,42 +185,30 @@ def _fitted_models(models: dict | None) -> dict:
     return out
 
 
-def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 10, signal: str = "s_tilde") -> pd.DataFrame:
-    """RMSE and ME (% of cycle) of the circular phase error per mode and true-phase bin."""
-    st = traces["s_true"].to_numpy(float)
-    err = circular_error(traces[signal].to_numpy(float), st) * 100
-    ok = np.isfinite(st) & np.isfinite(err)
-    b = np.minimum((st[ok] * n_bins).astype(int), n_bins - 1)
-    df = pd.DataFrame({"mode": traces["mode"].to_numpy()[ok], "bin": b, "err": err[ok]})
-    rows = []
-    for key, g in [(("all",), df)] + [((m,), g) for m, g in df.groupby("mode")]:
-        for k, gb in g.groupby("bin"):
-            e = gb["err"].to_numpy()
-            rows.append({"mode": key[0], "bin": int(k), "phase_lo": k / n_bins, "phase_hi": (k + 1) / n_bins,
-                         "RMSE": float(np.sqrt(np.mean(e * e))), "ME": float(e.mean()), "n": int(len(e))})
-    return pd.DataFrame(rows)
-
-
 def ablation_figure(per_mode: pd.DataFrame, per_bin: dict[str, pd.DataFrame], out_dir: Path, name: str,
-                    metric_label: str = "s̃ RMSE (% of cycle)") -> list[Path]:
-    """Left: RMSE per mode for each variant (bars); right: RMSE per true-phase bin (all modes)."""
+                    metric_label: str = "s̃ RMSE (% of cycle)", reference: pd.Series | None = None) -> list[Path]:
+    """Left: RMSE per mode for each variant (bars, paper Table II as black ticks); right: RMSE
+    per true-phase bin, pooled over modes (``per_bin``: rows of phase_bins for ``all``)."""
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 3.8), width_ratios=[1.6, 1])
     labels = list(per_mode.columns)
     x = np.arange(len(per_mode.index))
     w = 0.8 / max(len(labels), 1)
     for i, lab in enumerate(labels):
         a0.bar(x + (i - (len(labels) - 1) / 2) * w, per_mode[lab].to_numpy(float), w, label=lab, color=CYCLE[i % 8])
+    if reference is not None:
+        a0.hlines(reference.reindex(per_mode.index).to_numpy(float), x - 0.42, x + 0.42, colors="k", lw=1.5,
+                  label="paper Table II")
     a0.set_xticks(x, per_mode.index, rotation=45, ha="right")
     a0.set_ylabel(metric_label)
     a0.set_title("per locomotion mode")
     a0.grid(axis="y", alpha=0.3)
     a0.legend()
-    for i, (lab, df) in enumerate(per_bin.items()):
-        d = df[df["mode"] == "all"].sort_values("bin")
-        a1.plot((d["phase_lo"] + d["phase_hi"]) / 2 * 100, d["RMSE"], "o-", color=CYCLE[i % 8], label=lab, ms=3.5)
+    for i, (lab, d) in enumerate(per_bin.items()):
+        a1.plot((d["lo_pct"] + d["hi_pct"]) / 2, d["RMSE"], "o-", color=CYCLE[i % 8], label=lab, ms=3.5)
     a1.set_xlabel("true gait phase (% of cycle)")
     a1.set_ylabel(metric_label)
     a1.set_title("per phase bin (all modes)")
+    a1.set_xlim(0, 100)
     a1.grid(alpha=0.3)
     a1.legend()
     fig.tight_layout()

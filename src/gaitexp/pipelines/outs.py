@@ -97,29 +97,39 @@ def w_model(out, records, out_dir, missing=()):
                           int(out.get("n_cycles", 3)))
 
 
+def _phase_bins(rec: JobRecord, signal: str) -> pd.DataFrame:
+    bins = rec.frame("phase_bins")
+    if bins is None:
+        raise PipelineError(f"job {rec.label!r} has no phase_bins.parquet (add 'phase_bins' to keep)")
+    return bins[(bins["signal"] == signal) & (bins["mode"] == "all")].sort_values("bin")
+
+
 def w_ablation(out, records, out_dir, missing=()):
+    """Jobs per mode (vs the paper's Table II) and per true-phase bin (``phase_bins.parquet``)."""
     recs = _select(records, out.get("jobs"))
     name = out.get("name", "ablation")
-    n_bins = int(out.get("n_bins", 10))
     modes = _modes(out, "table2")
     t = compare(recs, out.get("title", "Ablation per mode, s̃"), "s_tilde", ("ME", "RMSE", "r"), True, modes)
     paths = t.write(out_dir / "tables", f"{name}_per_mode")
-    bins = {r.label: F.phase_bin_errors(_traces(r), n_bins) for r in recs}
-    groups = [Group(f"{lab} s̃ (%)", lab.replace("_", r"\_"), ("ME", "RMSE"), "s_tilde") for lab in bins]
+    bins = {r.label: _phase_bins(r, "s_tilde") for r in recs}
+    metrics = tuple(m for m in ("ME", "RMSE", "RMSE_circ") if m in next(iter(bins.values())))
+    groups = [Group(f"{lab} s̃ (%)", lab.replace("_", r"\_"), metrics, "s_tilde") for lab in bins]
     first = next(iter(bins.values()))
-    rows = [(f"{lo * 100:.0f}-{hi * 100:.0f} %",) for lo, hi in first[first["mode"] == "all"][["phase_lo", "phase_hi"]].itertuples(index=False)]
+    rows = [(f"{lo:.0f}-{hi:.0f} %",) for lo, hi in zip(first["lo_pct"], first["hi_pct"])]
     tb = CompareTable(out.get("title_bins", "Ablation per true-phase bin (all modes), s̃ error"), ["phase bin"], rows, groups)
-    for gi, (lab, df) in enumerate(bins.items()):
-        d = df[df["mode"] == "all"].sort_values("bin")
-        for row, (_, r) in zip(rows, d.iterrows()):
-            for met in ("ME", "RMSE"):
+    for gi, df in enumerate(bins.values()):
+        for row, (_, r) in zip(rows, df.iterrows()):
+            for met in metrics:
                 tb.set(row, gi, met, r[met], None)
-    tb.notes.append("Circular phase error in % of the cycle, pooled over modes, per bin of the true phase.")
+    tb.notes.append("Phase error in % of the cycle, pooled over modes, per bin of the true phase "
+                    "(the jobs' phase_bins.parquet); RMSE_circ wraps the error into ±50 %.")
     paths += tb.write(out_dir / "tables", f"{name}_per_bin")
-    pd.concat([df.assign(job=lab) for lab, df in bins.items()]).to_csv(out_dir / "tables" / f"{name}_per_bin_by_mode.csv", index=False)
+    by_mode = pd.concat([r.frame("phase_bins").assign(job=r.label) for r in recs])
+    by_mode.to_csv(out_dir / "tables" / f"{name}_per_bin_by_mode.csv", index=False)
     rows_m = [m for m in modes if any(value(r, m, "s_tilde", "RMSE") is not None for r in recs)]
     per_mode = pd.DataFrame({r.label: [value(r, m, "s_tilde", "RMSE") for m in rows_m] for r in recs}, index=rows_m, dtype=float)
-    paths += F.ablation_figure(per_mode, bins, out_dir / "figures", name)
+    ref = pd.Series({m: paper_value("table2", m, "s_tilde", "RMSE") for m in rows_m}, dtype=float)
+    paths += F.ablation_figure(per_mode, bins, out_dir / "figures", name, reference=ref)
     return paths + [out_dir / "tables" / f"{name}_per_bin_by_mode.csv"]
 
 
@@ -152,7 +162,7 @@ def w_realtime(out, records, out_dir, missing=()):
 
 w_curves.needs = ("traces",)
 w_model.needs = ("traces", "models")
-w_ablation.needs = ("traces",)
+w_ablation.needs = ("phase_bins",)
 w_realtime.needs = ("traces",)
 
 WRITERS = {

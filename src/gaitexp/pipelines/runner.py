@@ -29,7 +29,7 @@ from .spec import JobSpec, PipelineError, PipelineSpec
 log = logging.getLogger(__name__)
 
 DEFAULT_OUTPUTS = Path("outputs/pipelines")
-KEEPABLE = {"traces", "models"}
+KEEPABLE = {"traces", "models", "phase_bins"}  # phase_bins is always written (it is small)
 
 
 @dataclass
@@ -108,7 +108,13 @@ def execute_job(cfg_container: dict, dest: str, keep: list[str]) -> dict:
     result.metrics.to_parquet(tmp / "metrics.parquet", index=False)
     if "traces" in keep:
         result.traces.to_parquet(tmp / "traces.parquet", index=False)
-    for name, value in vars(result).items():  # e.g. phase_bins, as other stages add them
+    try:  # per-phase-bin error profile, as `gaitexp` writes it
+        from ..evaluation.phase_bins import phase_bin_errors
+
+        phase_bin_errors(result.traces).to_parquet(tmp / "phase_bins.parquet", index=False)
+    except ImportError:  # pragma: no cover - older gaitexp
+        pass
+    for name, value in vars(result).items():  # other DataFrames other stages add to the result
         if isinstance(value, pd.DataFrame) and name not in ("traces", "metrics"):
             value.to_parquet(tmp / f"{name}.parquet", index=False)
     if "models" in keep:

@@ -13,9 +13,9 @@ Model, per simulated subject (a stable "person") and per stride:
   smooth shape perturbation (cubic spline through random knots every 1/6 cycle of the
   *continuous* phase, so strides join without jumps) scaled by a fraction of the normative SD.
 * transition stride (e.g. LW-SA, the stride landing on the new terrain): the old mode's
-  pattern blended into the new one with a smoothstep over the stride (50-92 % when entering
-  a ramp/stair from LW, 25-85 % when returning to LW), so stance belongs to the old terrain
-  and the swing lands on the new one; the stride time is the mean of both modes'.
+  pattern blended into the new one with a smoothstep over a per-transition phase window, so
+  stance belongs (mostly) to the old terrain and the swing lands on the new one; windows and
+  stride times per transition in ``patterns.TRANSITIONS``.
 * sensors: see ``sensors``; ground truth heel strikes / toe-offs at the nearest sample.
 """
 from __future__ import annotations
@@ -195,14 +195,16 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     ib = np.array([idx[b] for _, b in splits])
     trans = (ia != ib).astype(float)
     base_mode = [a for a, _ in splits]
-    # transition blend window (phase): entering new terrain from LW the stance stays level-like
-    # and the swing adapts late; leaving a ramp/stair for LW the push-off already adapts
-    # (hip-exo LW-SA / SA-LW strides: stance extension LW-like in both, README section 4)
-    b_on = np.array([0.25 if b == "LW" else 0.50 for _, b in splits])
-    b_off = np.array([0.85 if b == "LW" else 0.92 for _, b in splits])
+    # transition blend window (phase) and stride time: patterns.TRANSITIONS
+    tr_par = [P.TRANSITIONS.get(f"{a}-{b}", (1.0, 0.3, 0.9)) for a, b in splits]
+    b_on = np.array([p[1] for p in tr_par])
+    b_off = np.array([p[2] for p in tr_par])
 
     # ---- stride durations: AR(1) + tempo drift ---------------------------------------------
-    t_nom = 0.5 * (person.stride_time[ia] + person.stride_time[ib])
+    # steady: the person's mode stride time; transition: the person's LW stride time x ratio
+    i_lw = P.STEADY.index("LW")
+    t_nom = np.where(ia == ib, person.stride_time[ia],
+                     person.stride_time[i_lw] * np.array([p[0] for p in tr_par]))
     cv = cfg.stride_time_cv * np.array([P.CV_FACTOR[m] for m in base_mode])
     phi = 0.5
     e = rng.standard_normal(n)

@@ -43,6 +43,18 @@ LW_SPEEDS = {"LWxs": 0.55, "LWs": 0.95, "LW": 1.20, "LWm": 1.40, "LWl": 1.75}
 LW_TOE_OFF = {"LWxs": 0.662, "LWs": 0.633, "LW": 0.632, "LWm": 0.623, "LWl": 0.596}
 TOE_OFF = {"RA": 0.64, "RD": 0.64, "SA": 0.699, "SD": 0.706}
 STRIDE_RATIO = {"LW": 1.0, "RA": 1.15 / 1.13, "RD": 1.04 / 1.13, "SA": 1.15 / 1.13, "SD": 1.02 / 1.13}
+#: transition strides (the stride landing on the new terrain): stride time relative to LW and
+#: the blend window (phase where the old pattern starts / finishes turning into the new one).
+#: Calibrated on the hip-exo transition strides of shared/data (README section 4: durations
+#: LW-RA 1.15, RA-LW 1.19, LW-RD 1.12, RD-LW 1.07, LW-SA 1.11, SA-LW 1.31, LW-SD 1.16,
+#: SD-LW 1.09 s vs LW 1.13 s; stance extension: LW-RA/LW-SA stay level-like, LW-RD and
+#: especially LW-SD already shorten the level stance, SA-LW pushes off like LW).
+TRANSITIONS = {
+    "LW-RA": (1.15 / 1.13, 0.50, 0.92), "RA-LW": (1.19 / 1.13, 0.25, 0.85),
+    "LW-RD": (1.12 / 1.13, 0.20, 0.90), "RD-LW": (1.07 / 1.13, 0.25, 0.85),
+    "LW-SA": (1.11 / 1.13, 0.50, 0.92), "SA-LW": (1.31 / 1.13, 0.10, 0.70),
+    "LW-SD": (1.16 / 1.13, 0.00, 0.70), "SD-LW": (1.09 / 1.13, 0.10, 0.75),
+}
 #: stride-time CV multiplier per mode (descents are less regular; hip-exo spread, paper Sec. VI)
 CV_FACTOR = {"LW": 1.0, "RA": 1.1, "RD": 1.3, "SA": 1.2, "SD": 1.5}
 #: heel-strike impact scale on the foot accelerometer (descents land harder)

@@ -169,8 +169,8 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
         cvs = stride_time_cv(gen, mode)
         cv_rows.append({"mode": mode, "strides": len(gen[mode]["duration"]),
                         "stride_s_median": float(np.median(gen[mode]["duration"])),
-                        "cv_within_subject_median": float(np.median(list(cvs.values()))),
-                        "cv_min": float(min(cvs.values())), "cv_max": float(max(cvs.values()))})
+                        "cv_pct_within_subject_median": 100 * float(np.median(list(cvs.values()))),
+                        "cv_pct_min": 100 * float(min(cvs.values())), "cv_pct_max": 100 * float(max(cvs.values()))})
     md = ["# Synthetic data validation", "",
           "Mean-curve statistics per mode and channel (ROM, max, min in deg; argmax/argmin as phase; "
           "stride time median in s). Reference rows: Bovi 2011 adults (ankle shifted +23.5 deg), "
@@ -193,7 +193,7 @@ def _md_table(df: pd.DataFrame, cols: list[str]) -> str:
         for c in cols:
             v = r[c]
             if isinstance(v, float):
-                cells.append("" if not np.isfinite(v) else (f"{v:.0f}" if c == "n" else f"{v:.1f}" if c in ("rom", "max", "min", "retraction") else f"{v:.2f}"))
+                cells.append("" if not np.isfinite(v) else (f"{v:.0f}" if c == "n" else f"{v:.1f}" if c in ("rom", "max", "min", "retraction") or c.startswith("cv_pct") else f"{v:.2f}"))
             else:
                 cells.append(str(v))
         lines.append("| " + " | ".join(cells) + " |")

@@ -29,3 +29,12 @@ ankle:
   viscous_nms_per_rad: 0.3
   coulomb_nm: 0.5
   encoder_counts_per_rev: 16384
+# batch: the controller reads the job's batch s_tilde at each tick (sample-and-hold);
+# stream: the phase is recomputed on the device, a PhaseTracker updated once per tick
+# (replaces s_hat/s_tilde/desired columns; batch ones kept as *_batch)
+phase_source: batch
+heel_strike_from: trigger   # stream only: trigger (online foot-IMU) | segmentation
+trigger:
+  threshold_mps2: 16.0
+  refractory_s: 0.4
+  gate_frac: 0.15

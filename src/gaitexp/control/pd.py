@@ -45,7 +45,7 @@ class ScalarSpline:
     ``spline(s)`` to rounding; uniform knots are located in O(1), others by bisection.
     """
 
-    __slots__ = ("x", "c", "x0", "inv_h", "n_int", "uniform")
+    __slots__ = ("x", "c", "x0", "x_end", "inv_h", "n_int", "uniform")
 
     def __init__(self, spline):
         x = np.asarray(spline.x, dtype=float)
@@ -53,6 +53,7 @@ class ScalarSpline:
         self.x = [float(v) for v in x]
         self.c = [tuple(float(c[m, i]) for m in range(4)) for i in range(c.shape[1])]
         self.x0 = self.x[0]
+        self.x_end = self.x[-1]
         self.n_int = len(self.c)
         h = np.diff(x)
         self.uniform = bool(np.allclose(h, h[0], rtol=1e-12, atol=0.0))
@@ -67,7 +68,7 @@ class ScalarSpline:
 
     def value_and_slope(self, s: float) -> tuple[float, float]:
         """(g(s), g'(s)) with s clipped into the knot range."""
-        s = self.x0 if s < self.x0 else self.x[-1] if s > self.x[-1] else s
+        s = self.x0 if s < self.x0 else self.x_end if s > self.x_end else s
         i = self._interval(s)
         a, b, c, d = self.c[i]
         u = s - self.x[i]
@@ -146,17 +147,19 @@ class OnlinePD:
     """One control tick at a time: ``step(t_s, s_tilde, rate, knee_deg, ankle_deg, mode)``.
 
     Holds only the previous encoder angles, filtered velocities and desired angles (O(1)).
-    A joint without a virtual constraint gets NaN desired angle and zero current.
+    A joint without a virtual constraint gets NaN desired angle and zero current. The hot
+    path is plain float arithmetic (no numpy, no allocation but the returned tuple).
     """
 
     def __init__(self, controller: VirtualConstraintPD, mode=None):
         self.ctl = controller
         self.mode = mode
-        self._joints = []
-        for joint in JOINT_NAMES:
-            table = controller.tables_.get(joint, {})
-            g = controller.gains[joint]
-            self._joints.append((table, g.kp_a_per_deg, g.kd_a_s_per_deg, g.current_limit_a))
+        gk, ga = controller.gains["knee"], controller.gains["ankle"]
+        self._gains = (gk.kp_a_per_deg, gk.kd_a_s_per_deg, gk.current_limit_a,
+                       ga.kp_a_per_deg, ga.kd_a_s_per_deg, ga.current_limit_a)
+        self._tables = (controller.tables_.get("knee", {}), controller.tables_.get("ankle", {}))
+        self._by_mode: dict = {}  # mode -> (knee spline | None, ankle spline | None)
+        self._dt_w = (math.nan, 1.0)  # (dt, filter weight) of the last tick, reused while dt is constant
         self.reset()
 
     def reset(self) -> None:
@@ -165,13 +168,19 @@ class OnlinePD:
         self.velocity = [0.0, 0.0]
         self.desired_deg = [math.nan, math.nan]
         self.desired_rate = [0.0, 0.0]
-        self.current_a = [0.0, 0.0]
+        self.current_a = (0.0, 0.0)
 
     def _spline(self, table: dict, mode) -> ScalarSpline | None:
         if self.ctl.model_by == "global":
             return table.get(GLOBAL)
         sp = table.get(mode)
         return sp if sp is not None else table.get(GLOBAL)
+
+    def splines(self, mode) -> tuple:
+        pair = self._by_mode.get(mode)
+        if pair is None:
+            pair = self._by_mode[mode] = tuple(self._spline(tab, mode) if tab else None for tab in self._tables)
+        return pair
 
     def step(
         self, t_s: float, s_tilde: float, rate_per_s: float, knee_deg: float, ankle_deg: float, mode=None,
@@ -184,37 +193,56 @@ class OnlinePD:
         """
         if mode is None:
             mode = self.mode
+        pair = self._by_mode.get(mode) or self.splines(mode)
         dt = t_s - self.prev_t
         first = not dt > 0.0  # also True for the NaN of the very first tick
-        w = 1.0 if first else self.ctl.velocity_alpha(dt)
-        out = []
-        rates = (knee_rate_deg_s, ankle_rate_deg_s)
-        for j, angle in enumerate((knee_deg, ankle_deg)):
-            table, kp, kd, lim = self._joints[j]
-            sp = self._spline(table, mode) if table else None
+        if first:
+            w = 1.0
+        elif dt == self._dt_w[0]:
+            w = self._dt_w[1]
+        else:
+            w = self.ctl.velocity_alpha(dt)
+            self._dt_w = (dt, w)
+        self.prev_t = t_s
+        des, des_rate, vel, prev = self.desired_deg, self.desired_rate, self.velocity, self.prev_angle
+        g = self._gains
+        out0 = out1 = 0.0
+        for j in (0, 1):
+            angle = knee_deg if j == 0 else ankle_deg
+            sp = pair[j]
             if sp is None:
-                self.desired_deg[j] = math.nan
-                out.append(0.0)
+                des[j] = math.nan
                 continue
             if s_tilde == s_tilde:  # finite phase: new desired; else hold the last one
-                a_d, slope = sp.value_and_slope(s_tilde)
-                self.desired_deg[j] = a_d
-                self.desired_rate[j] = slope * rate_per_s
-            a_d, a_d_dot = self.desired_deg[j], self.desired_rate[j]
-            prev = self.prev_angle[j]
-            if rates[j] is not None:
-                self.velocity[j] = rates[j]
-            elif not first and prev == prev:
-                self.velocity[j] += w * ((angle - prev) / dt - self.velocity[j])
-            self.prev_angle[j] = angle
+                s = sp.x0 if s_tilde < sp.x0 else sp.x_end if s_tilde > sp.x_end else s_tilde
+                if sp.uniform:
+                    i = int((s - sp.x0) * sp.inv_h)
+                    if i >= sp.n_int:
+                        i = sp.n_int - 1
+                else:
+                    i = sp._interval(s)
+                a, b, c, d = sp.c[i]
+                u = s - sp.x[i]
+                des[j] = ((a * u + b) * u + c) * u + d
+                des_rate[j] = ((3.0 * a * u + 2.0 * b) * u + c) * rate_per_s
+            rate = knee_rate_deg_s if j == 0 else ankle_rate_deg_s
+            if rate is not None:
+                vel[j] = rate
+            elif not first and prev[j] == prev[j]:
+                vel[j] += w * ((angle - prev[j]) / dt - vel[j])
+            prev[j] = angle
+            a_d = des[j]
             if a_d != a_d:
-                out.append(0.0)
                 continue
-            i = kp * (a_d - angle) + kd * (a_d_dot - self.velocity[j])
-            out.append(lim if i > lim else -lim if i < -lim else i)
-        self.prev_t = t_s
-        self.current_a = out
-        return out[0], out[1]
+            kp, kd, lim = g[3 * j], g[3 * j + 1], g[3 * j + 2]
+            i_cmd = kp * (a_d - angle) + kd * (des_rate[j] - vel[j])
+            i_cmd = lim if i_cmd > lim else -lim if i_cmd < -lim else i_cmd
+            if j == 0:
+                out0 = i_cmd
+            else:
+                out1 = i_cmd
+        self.current_a = out = (out0, out1)
+        return out
 
 
 @dataclass

@@ -35,6 +35,10 @@ from ..schemas import schema
 from . import anthropometry as anth
 
 SIM_COLUMNS = ("knee_sim_deg", "ankle_sim_deg", "knee_current_a", "ankle_current_a")
+#: phase_source=stream: what the device computed, held from its last tick (replace the batch columns)
+STREAM_COLUMNS = ("s_hat", "s_tilde", "phase_rate_per_s", "stage", "knee_desired_deg", "ankle_desired_deg", "heel_strike_rt")
+PHASE_SOURCES = ("batch", "stream")
+HEEL_STRIKE_FROM = ("trigger", "segmentation")
 DEG = math.pi / 180.0
 
 
@@ -106,6 +110,84 @@ def thigh_kinematics(time_s: np.ndarray, thigh_deg: np.ndarray, lowpass_hz: floa
     return th, acc
 
 
+class HeldPhase:
+    """Phase source of ``phase_source: batch``: the job's s_tilde / rate, latest sample at or before each tick."""
+
+    streamed = False
+
+    def __init__(self, time_s, s_tilde, rate_per_s, mode, tick_t):
+        idx = np.clip(np.searchsorted(time_s, tick_t + 1e-12, side="right") - 1, 0, len(time_s) - 1)
+        self.s = np.asarray(s_tilde, dtype=float)[idx].tolist()
+        self.r = np.asarray(rate_per_s, dtype=float)[idx].tolist()
+        self.m = np.asarray(mode, dtype=object)[idx].tolist()
+
+    def phase(self, k: int, t_s: float):
+        return self.s[k], self.r[k], self.m[k]
+
+    def outputs(self, tick_of_sample) -> dict:
+        return {}
+
+
+class StreamedPhase:
+    """Phase source of ``phase_source: stream``: a :class:`gaitexp.streaming.PhaseTracker` on the device.
+
+    The tracker runs at the sensor rate (every recorded sample, fed as soon as its time
+    has come), the controller at its own period reads the tracker's latest output, as on
+    a device whose IMU loop is faster than its command loop. Heel strikes come from the
+    online foot-IMU trigger (``heel_strike_from: trigger``) or from the job's segmentation
+    (``segmentation``: then the streamed phase equals the batch one). The label is the
+    oracle mode of the sample, as in the paper's protocol.
+    """
+
+    streamed = True
+
+    def __init__(self, plant, block, sl, tick_t, estimator, smoother, controller):
+        from ..streaming import FootImpactTrigger, PhaseTracker
+
+        self.t = np.asarray(block["time_s"][sl], dtype=float).tolist()
+        self.thigh = np.asarray(block["thigh_deg"][sl], dtype=float).tolist()
+        self.mode = np.asarray(block["mode"][sl], dtype=object).tolist()
+        n = len(self.t)
+        self.hs: list | None = None
+        trigger = None
+        if plant.heel_strike_from == "trigger":
+            acc = block.get("foot_acc_up_mps2")
+            acc = None if acc is None else np.asarray(acc[sl], dtype=float)
+            if acc is None or not np.isfinite(acc).any():
+                raise ValueError("plant.heel_strike_from=trigger: the trial has no foot_acc_up_mps2 column "
+                                 "(use plant.heel_strike_from=segmentation)")
+            self.acc = acc.tolist()
+            trigger = FootImpactTrigger(**plant.trigger)
+        else:
+            self.acc = [math.nan] * n
+            self.hs = np.asarray(block["heel_strike_detected"][sl], dtype=bool).tolist()
+        self.tracker = PhaseTracker(estimator, smoother, None, trigger=trigger)
+        self.rec = np.full((n, 5), np.nan)
+        self.j = 0  # next sample to feed
+
+    def _feed_until(self, t_s: float) -> None:
+        j, n, tr = self.j, len(self.t), self.tracker
+        while j < n and self.t[j] <= t_s + 1e-12:
+            hs = None if self.hs is None else self.hs[j]
+            ph = tr.update(self.t[j], self.thigh[j], hs, self.mode[j], self.acc[j])
+            self.rec[j] = (ph.s_hat, ph.s_tilde, ph.rate_per_s, ph.stage, ph.heel_strike)
+            j += 1
+        self.j = j
+
+    def phase(self, k: int, t_s: float):
+        self._feed_until(t_s)
+        last = self.tracker.last
+        return last.s_tilde, last.rate_per_s, self.mode[max(self.j - 1, 0)]
+
+    def outputs(self, tick_of_sample) -> dict:
+        self._feed_until(math.inf)  # samples after the last tick
+        r = self.rec
+        return {
+            "s_hat": r[:, 0], "s_tilde": r[:, 1], "phase_rate_per_s": r[:, 2], "stage": r[:, 3],
+            "heel_strike_rt": r[:, 4] > 0,
+        }
+
+
 class ProsthesisPlant:
     """Closed-loop knee/ankle simulation; ``simulate(block, controller, cfg)`` -> extra trace columns."""
 
@@ -121,6 +203,9 @@ class ProsthesisPlant:
         thigh_lowpass_hz: float = 10.0,
         coulomb_velocity_eps_rad_s: float = 0.02,
         velocity_from: str = "encoder",
+        phase_source: str = "batch",
+        heel_strike_from: str = "trigger",
+        trigger: dict | None = None,
         knee: dict | None = None,
         ankle: dict | None = None,
     ):
@@ -133,6 +218,13 @@ class ProsthesisPlant:
         if velocity_from not in ("encoder", "drive"):
             raise ValueError(f"plant.velocity_from={velocity_from!r}: use encoder or drive")
         self.velocity_from = velocity_from
+        if phase_source not in PHASE_SOURCES:
+            raise ValueError(f"plant.phase_source={phase_source!r}: use one of {PHASE_SOURCES}")
+        if heel_strike_from not in HEEL_STRIKE_FROM:
+            raise ValueError(f"plant.heel_strike_from={heel_strike_from!r}: use one of {HEEL_STRIKE_FROM}")
+        self.phase_source = phase_source
+        self.heel_strike_from = heel_strike_from
+        self.trigger = dict(trigger or TriggerConf().__dict__)
         self.knee = Drive(**dict(knee or KneeDriveConf().__dict__))
         self.ankle = Drive(**dict(ankle or AnkleDriveConf().__dict__))
         self.shank = anth.shank_foot(self.body_mass_kg, self.height_m, self.mass_scale)
@@ -150,37 +242,51 @@ class ProsthesisPlant:
         }
 
     def simulate(self, block: dict, controller, cfg=None, **_) -> dict[str, np.ndarray]:
+        """Closed loop over every test trial of the block; returns the columns to merge into the traces."""
         n = len(block["time_s"])
-        out = {c: np.full(n, np.nan) for c in SIM_COLUMNS}
+        stream = self.phase_source == "stream"
+        cols = SIM_COLUMNS + (STREAM_COLUMNS if stream else ())
+        out = {c: np.full(n, np.nan) for c in cols}
+        if stream:
+            out["heel_strike_rt"] = np.zeros(n, dtype=bool)
+            est, sm = self._stream_models(controller, cfg)
         for sl in trial_slices(block):
-            res = self.simulate_trial(
-                np.asarray(block["time_s"][sl], dtype=float),
-                np.asarray(block["thigh_deg"][sl], dtype=float),
-                np.asarray(block["s_tilde"][sl], dtype=float),
-                np.asarray(block["phase_rate_per_s"][sl], dtype=float),
-                np.asarray(block["mode"][sl], dtype=object),
-                controller,
-            )
-            for c in SIM_COLUMNS:
+            t = np.asarray(block["time_s"][sl], dtype=float)
+            thigh = np.asarray(block["thigh_deg"][sl], dtype=float)
+            mode = np.asarray(block["mode"][sl], dtype=object)
+            tick_t = t[0] + controller.control_period_s * np.arange(int(math.floor((t[-1] - t[0]) / controller.control_period_s)) + 1)
+            if stream:
+                source = StreamedPhase(self, block, sl, tick_t, est, sm, controller)
+            else:
+                source = HeldPhase(t, block["s_tilde"][sl], block["phase_rate_per_s"][sl], mode, tick_t)
+            res = self.simulate_trial(t, thigh, controller, source, tick_t)
+            for c in cols:
                 out[c][sl] = res[c]
+        if stream:
+            out["s_tilde_batch"] = np.asarray(block["s_tilde"], dtype=float)
+            out["s_hat_batch"] = np.asarray(block["s_hat"], dtype=float)
         return out
 
-    def simulate_trial(self, time_s, thigh_deg, s_tilde, rate_per_s, mode, controller) -> dict[str, np.ndarray]:
-        """Run one trial's loop; the phase stream (s_tilde, rate) is sample-and-held at the ticks."""
+    def _stream_models(self, controller, cfg):
+        """The estimator and smoother of the job, fitted again on the controller's training profiles."""
+        from hydra.utils import instantiate
+
+        if cfg is None or getattr(controller, "profiles_", None) is None:
+            raise ValueError("plant.phase_source=stream needs the job config and a controller fitted on profiles")
+        return instantiate(cfg.estimator).fit(controller.profiles_), instantiate(cfg.smoother).fit(controller.profiles_)
+
+    def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t) -> dict[str, np.ndarray]:
+        """Run one trial's loop; ``source.phase(k)`` gives (s_tilde, rate, mode) at tick k."""
         period = controller.control_period_s
         n_sub = max(1, int(round(period / self.internal_step_s)))
         h = period / n_sub
-        t0, t_end = float(time_s[0]), float(time_s[-1])
-        n_ticks = int(math.floor((t_end - t0) / period)) + 1
+        t0 = float(time_s[0])
+        n_ticks = len(tick_t)
         n_steps = n_ticks * n_sub
         t_grid = t0 + h * np.arange(n_steps + 1)
         th_s, thdd_s = thigh_kinematics(time_s, thigh_deg, self.thigh_lowpass_hz)
         th_g = np.interp(t_grid, time_s, th_s).tolist()
         thdd_g = np.interp(t_grid, time_s, thdd_s).tolist()
-        # latest sample at or before each tick (sensor sample-and-hold)
-        tick_t = t0 + period * np.arange(n_ticks)
-        idx = np.clip(np.searchsorted(time_s, tick_t + 1e-12, side="right") - 1, 0, len(time_s) - 1)
-        s_tick, r_tick, m_tick = s_tilde[idx].tolist(), rate_per_s[idx].tolist(), mode[idx].tolist()
 
         online = controller.online()
         has_knee = controller.has("knee_deg")
@@ -197,14 +303,11 @@ class ProsthesisPlant:
         inv_eps = 1.0 / self.v_eps
         qk, qa = kd.encoder_step_deg, ad.encoder_step_deg
         drive_rate = self.velocity_from == "drive"
-        # initial state: at rest on the first desired angles
-        first = next((k for k, s in enumerate(s_tick) if s == s), None)
-        a0 = b0 = 0.0
-        if first is not None:
-            spk = online._spline(online._joints[0][0], m_tick[first]) if has_knee else None
-            spa = online._spline(online._joints[1][0], m_tick[first]) if has_ankle else None
-            a0 = spk.value_and_slope(s_tick[first])[0] * DEG if spk else 0.0
-            b0 = spa.value_and_slope(s_tick[first])[0] * DEG if spa else 0.0
+        # initial state: at rest on the first tick's desired angles
+        s0, r0, m0 = source.phase(0, t0)
+        spk, spa = online.splines(m0)
+        a0 = spk.value_and_slope(s0)[0] * DEG if spk is not None and s0 == s0 else 0.0
+        b0 = spa.value_and_slope(s0)[0] * DEG if spa is not None and s0 == s0 else 0.0
         alpha, dalpha, beta, dbeta = a0, 0.0, b0, 0.0
         sim_t = np.empty(n_steps + 1)
         sim_a = np.empty(n_steps + 1)
@@ -213,15 +316,18 @@ class ProsthesisPlant:
         cur_a = np.empty(n_ticks)
         sim_t[0], sim_a[0], sim_b[0] = t0, alpha, beta
         step = 0
+        des_k = np.empty(n_ticks)
+        des_a = np.empty(n_ticks)
         for k in range(n_ticks):
+            t_k = float(tick_t[k])
+            s_k, r_k, m_k = source.phase(k, t_k) if k else (s0, r0, m0)
             enc_k = quantise(alpha / DEG, qk)
             enc_a = quantise(beta / DEG, qa)
             if drive_rate:
-                i_k, i_a = online.step(
-                    t0 + k * period, s_tick[k], r_tick[k], enc_k, enc_a, m_tick[k], dalpha / DEG, dbeta / DEG
-                )
+                i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k, dalpha / DEG, dbeta / DEG)
             else:
-                i_k, i_a = online.step(t0 + k * period, s_tick[k], r_tick[k], enc_k, enc_a, m_tick[k])
+                i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k)
+            des_k[k], des_a[k] = online.desired_deg
             i_k = kd.max_current_a if i_k > kd.max_current_a else -kd.max_current_a if i_k < -kd.max_current_a else i_k
             i_a = ad.max_current_a if i_a > ad.max_current_a else -ad.max_current_a if i_a < -ad.max_current_a else i_a
             cur_k[k], cur_a[k] = i_k, i_a
@@ -244,11 +350,15 @@ class ProsthesisPlant:
         sim_t[:] = t_grid
         tick_of_sample = np.clip(np.searchsorted(tick_t, time_s + 1e-12, side="right") - 1, 0, n_ticks - 1)
         res = {
+            **source.outputs(tick_of_sample),
             "knee_sim_deg": np.interp(time_s, sim_t, sim_a) / DEG,
             "ankle_sim_deg": np.interp(time_s, sim_t, sim_b) / DEG,
             "knee_current_a": cur_k[tick_of_sample],
             "ankle_current_a": cur_a[tick_of_sample],
         }
+        if source.streamed:  # what the device commanded, held from its last tick
+            res["knee_desired_deg"] = des_k[tick_of_sample]
+            res["ankle_desired_deg"] = des_a[tick_of_sample]
         if not has_knee:
             res["knee_sim_deg"][:] = np.nan
         if not has_ankle:
@@ -280,6 +390,13 @@ class AnkleDriveConf:
     encoder_counts_per_rev: int = 16384
 
 
+@dataclass
+class TriggerConf:
+    threshold_mps2: float = 16.0  # foot vertical acceleration crossing (+9.8 at rest)
+    refractory_s: float = 0.4
+    gate_frac: float = 0.15  # thigh above lo + gate_frac (hi - lo) of the previous stride
+
+
 @schema("plant", "prosthesis")
 @dataclass
 class ProsthesisConf:
@@ -291,5 +408,8 @@ class ProsthesisConf:
     thigh_lowpass_hz: float = 10.0  # zero-phase low-pass of the recorded thigh before differentiation
     coulomb_velocity_eps_rad_s: float = 0.02  # Coulomb friction ramps linearly below this speed
     velocity_from: str = "encoder"  # encoder: controller differentiates the encoder | drive: the drive reports it
+    phase_source: str = "batch"  # batch: the job's s_tilde, held at the ticks | stream: PhaseTracker once per tick
+    heel_strike_from: str = "trigger"  # stream only: trigger (online foot-IMU) | segmentation (the job's events)
+    trigger: TriggerConf = field(default_factory=TriggerConf)
     knee: KneeDriveConf = field(default_factory=KneeDriveConf)
     ankle: AnkleDriveConf = field(default_factory=AnkleDriveConf)

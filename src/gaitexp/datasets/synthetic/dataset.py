@@ -26,7 +26,37 @@ ALL_MODES = PAPER_MODES + tuple(LW_PRESETS)
 
 
 class SyntheticDataset(Dataset):
-    """Synthetic thigh/knee/ankle/foot-acceleration trials; see module docstring."""
+    """Synthetic thigh/knee/ankle/foot-acceleration trials; see module docstring.
+
+    Parameters (all have realistic defaults; a default load is ~160 k samples, ~1-3 s)
+    ----------
+    n_subjects, strides_per_mode : simulated subjects (``SYN01``...) and complete strides per
+        mode and subject (steady modes: one trial each; transitions: circuit laps).
+    modes : modes generated (None = the 13 paper modes; ``LW_slow``/``LW_fast`` on request).
+    subjects : restrict to these subject names.
+    rate_hz : sampling rate (any, e.g. 25 as the paper's IMUs, 100, 200).
+    speed_mps : LW speed (selects/interpolates the Bovi speed curves and the cadence; ramps
+        use it too). ``ramp_incline_deg`` scales the ramp offsets (10 deg nominal).
+    retraction_depth : late-swing thigh retraction, 1 = realistic IMU level, 0 = none.
+    seed : everything random derives from it (plus CRC32 of subject/trial names).
+    subject_scale : between-subject variation (personal pattern, timing, cadence; 0 = all
+        subjects identical to the population mean). stride_scale : stride-to-stride shape,
+        timing-warp, amplitude and offset variation. stride_time_cv : stride-time CV of LW
+        (other modes x ``patterns.CV_FACTOR``). tempo_drift : max fractional stride-time change
+        over a trial (speeding up or slowing down). fatigue : max fractional ROM loss over a trial.
+    loops_per_trial : circuit loops per circuit trial file. side : leg label.
+    noise_deg, acc_noise_mps2 : white sensor noise (angles, foot accelerometer).
+    bias_drift_deg_per_sqrt_s : random-walk angle bias (IMU orientation drift; 0 = off).
+    quantization_deg, acc_quantization_mps2 : ADC/angle resolution (0 = off).
+    dropout_rate_hz, dropout_duration_s, dropout_fill : packet dropouts (onsets per second,
+        mean length; ``hold`` repeats the last value, ``nan`` blanks; 0 = off).
+    spike_rate_hz, spike_deg : isolated outlier samples on the angles (0 = off).
+    impact_acc_mps2, impact_delay_s, toe_off_acc_mps2 : foot heel-strike transient amplitude
+        (LW; other modes scaled), its peak delay after contact, push-off bump at toe-off.
+
+    After ``load()``, ``truth_[trial.key]`` holds the exact (continuous-time) heel-strike and
+    toe-off times and stride durations of every trial.
+    """
 
     def __init__(
         self,

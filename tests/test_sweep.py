@@ -1,0 +1,119 @@
+"""Sweeps through the real CLI: parallel safety, failure isolation, resume, determinism.
+
+Every test runs ``gaitexp -m`` in its own folder against a fresh SQLite store
+(``outputs/mlflow.db``) on a tiny synthetic dataset, and checks the store with a real
+MlflowClient.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from gaitexp.tracking.audit import audit_store, job_runs
+from gaitexp.tracking.config_hash import HASH_TAG, config_hash
+
+GAITEXP = Path(sys.executable).parent / "gaitexp"
+TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
+        "figures.enabled=false"]  # fmt: skip
+JOBLIB = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+
+
+def sweep(cwd: Path, args: list[str], name: str, fault: str | None = None, timeout: float = 600):
+    env = {**os.environ, "PYTHONWARNINGS": "ignore", "HYDRA_FULL_ERROR": "0"}
+    env.pop("GAITEXP_FAULT", None)
+    if fault:
+        env["GAITEXP_FAULT"] = fault
+    argv = [str(GAITEXP), "-m", *TINY, *args, f"hydra.sweep.dir={cwd / name}"]
+    proc = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    summary_file = cwd / name / "sweep_summary.json"
+    summary = json.loads(summary_file.read_text()) if summary_file.exists() else None
+    return proc, summary
+
+
+def store(cwd: Path) -> str:
+    return f"sqlite:///{cwd / 'outputs' / 'mlflow.db'}"
+
+
+def children(cwd: Path, parent_id: str) -> list:
+    return [r for r in job_runs(store(cwd), "gaitexp") if r.data.tags.get("mlflow.parentRunId") == parent_id]
+
+
+def check_run_matches_its_job(run) -> None:
+    """No param or tag leaked from another job: the run's seed and hash are its own config's."""
+    out = Path(run.data.tags["gaitexp.output_dir"])
+    cfg = OmegaConf.load(out / "config.yaml")
+    assert run.data.params["seed"] == str(cfg.seed)
+    assert f"seed={cfg.seed}" in run.data.tags["gaitexp.overrides"]
+    assert run.data.tags[HASH_TAG] == config_hash(cfg, exclude=("tracking", "hydra"))
+    assert json.loads((out / "gaitexp_job.json").read_text())["run_id"] == run.info.run_id
+
+
+def test_failing_job_is_isolated_and_resume_runs_only_it(tmp_path):
+    proc, s = sweep(tmp_path, ["seed=0,1,2", *JOBLIB], "first", fault="raise@seed=1")
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    assert "gaitexp sweep summary" in proc.stdout + proc.stderr
+    assert (s["expected"], s["finished"], s["failed"], s["skipped"], s["lost"]) == (3, 2, 1, 0, 0), s
+    assert "InjectedFault" in s["failures"][0]["error"]
+
+    runs = children(tmp_path, s["parent_run_id"])
+    by_status = {r.info.status: [] for r in runs}
+    for r in runs:
+        by_status[r.info.status].append(r)
+    assert sorted((k, len(v)) for k, v in by_status.items()) == [("FAILED", 1), ("FINISHED", 2)]
+    failed = by_status["FAILED"][0]
+    assert failed.data.params["seed"] == "1" and "InjectedFault" in failed.data.tags["gaitexp.error"]
+    assert (Path(failed.data.tags["gaitexp.output_dir"]) / "error.txt").is_file()
+    for r in by_status["FINISHED"]:
+        check_run_matches_its_job(r)
+        assert "s_tilde.rmse.all" in r.data.metrics
+    from mlflow.tracking import MlflowClient
+
+    parent = MlflowClient(tracking_uri=store(tmp_path)).get_run(s["parent_run_id"])
+    assert parent.info.status == "FAILED" and parent.data.metrics["sweep.failed"] == 1
+
+    # the fault is gone: the resumed sweep runs only the failed job
+    proc2, s2 = sweep(tmp_path, ["seed=0,1,2", *JOBLIB], "resume")
+    assert proc2.returncode == 0, proc2.stderr[-2000:]
+    assert (s2["finished"], s2["failed"], s2["skipped"], s2["lost"]) == (1, 0, 2, 0), s2
+    assert (proc2.stdout + proc2.stderr).count("skipped (already finished: ") == 2
+    audit = audit_store(store(tmp_path), "gaitexp")
+    assert audit.finished_hashes == 3 and audit.duplicates == 0 and not audit.unfinished_hashes
+    assert audit.by_status == {"FINISHED": 3, "FAILED": 1}
+
+
+@pytest.mark.slow
+def test_parallel_8_jobs_fresh_store_no_lost_no_mixed_params(tmp_path):
+    proc, s = sweep(tmp_path, ["seed=range(8)", *JOBLIB], "p8")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (s["finished"], s["failed"], s["lost"]) == (8, 0, 0)
+    runs = children(tmp_path, s["parent_run_id"])
+    assert len(runs) == 8 and {r.info.status for r in runs} == {"FINISHED"}
+    assert sorted(int(r.data.params["seed"]) for r in runs) == list(range(8))
+    for r in runs:
+        check_run_matches_its_job(r)
+    audit = audit_store(store(tmp_path), "gaitexp")
+    assert audit.sweeps == 1 and audit.job_runs == 8 and audit.duplicates == 0
+
+
+def _metrics_by_seed(cwd: Path, parent_id: str) -> dict[str, dict[str, float]]:
+    return {r.data.params["seed"]: r.data.metrics for r in children(cwd, parent_id)}
+
+
+@pytest.mark.slow
+def test_same_config_and_seed_same_metrics_with_1_or_2_workers(tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir(), two.mkdir()
+    p1, s1 = sweep(one, ["seed=0,1,2"], "serial")
+    p2, s2 = sweep(two, ["seed=0,1,2", *JOBLIB], "parallel")
+    assert p1.returncode == 0 and p2.returncode == 0, (p1.stderr[-1500:], p2.stderr[-1500:])
+    m1, m2 = _metrics_by_seed(one, s1["parent_run_id"]), _metrics_by_seed(two, s2["parent_run_id"])
+    assert sorted(m1) == ["0", "1", "2"] and m1.keys() == m2.keys()
+    for seed in m1:
+        assert m1[seed] == m2[seed], f"seed {seed}: metrics differ between 1 and 2 workers"
+    assert m1["0"] != m1["1"]  # the seed does change the synthetic data

@@ -146,7 +146,7 @@ def model_figure(traces: pd.DataFrame, models: dict, modes: list[str], out_dir: 
         if r == 0:
             ax.legend(loc="lower left", fontsize=7)
             ax.set_title("thigh angle and the piecewise monotonic model")
-        _example_cycles(axes[r, 1], sel, n_cycles)
+        _example_cycles(axes[r, 1], traces, mode, n_cycles)
         if r == 0:
             axes[r, 1].set_title(f"ŝ and s̃ against the true phase ({n_cycles} cycles)")
             axes[r, 1].legend(loc="upper left", fontsize=7, ncol=3)
@@ -156,19 +156,26 @@ def model_figure(traces: pd.DataFrame, models: dict, modes: list[str], out_dir: 
     return save(fig, out_dir, name)
 
 
-def _example_cycles(ax, sel: pd.DataFrame, n_cycles: int) -> None:
-    tr0 = sel.iloc[np.flatnonzero(np.isfinite(sel["s_true"].to_numpy(float)))[:1]]
-    if tr0.empty:
+def _example_cycles(ax, traces: pd.DataFrame, mode: str, n_cycles: int) -> None:
+    """ŝ, s̃ and s over the first ``n_cycles`` consecutive cycles of ``mode`` in the trial with the
+    most samples of it (other samples masked, so no line bridges a gap)."""
+    scored = traces[(traces["mode"] == mode) & np.isfinite(traces["s_true"])]
+    if scored.empty:
         return
-    one = sel[(sel["trial"] == tr0["trial"].iloc[0]) & (sel["subject"] == tr0["subject"].iloc[0])]
-    st = one["s_true"].to_numpy(float)
-    starts = np.flatnonzero(np.isfinite(st) & ~(np.r_[np.nan, st[:-1]] < st))
+    subj, trial = scored.groupby(["subject", "trial"]).size().idxmax()
+    one = traces[(traces["subject"] == subj) & (traces["trial"] == trial)]
+    if "side" in one:
+        one = one[one["side"] == one.loc[one["mode"] == mode, "side"].iloc[0]]
+    keep = (one["mode"] == mode).to_numpy() & np.isfinite(one["s_true"].to_numpy(float))
+    st = np.where(keep, one["s_true"].to_numpy(float), np.nan)
+    starts = np.flatnonzero(keep & ~(np.r_[np.nan, st[:-1]] < st))
     a = starts[0]
     b = starts[n_cycles] if len(starts) > n_cycles else len(st)
     t = one["time_s"].to_numpy(float)[a:b]
+    mask = lambda col: np.where(keep, one[col].to_numpy(float), np.nan)[a:b] * 100  # noqa: E731
     ax.plot(t, st[a:b] * 100, color="k", ls="-.", lw=1.2, label="true s")
-    ax.plot(t, one["s_hat"].to_numpy(float)[a:b] * 100, color="tab:red", ls="--", lw=1.1, label="estimated ŝ")
-    ax.plot(t, one["s_tilde"].to_numpy(float)[a:b] * 100, color="tab:purple", lw=1.3, label="smoothed s̃")
+    ax.plot(t, mask("s_hat"), color="tab:red", ls="--", lw=1.1, label="estimated ŝ")
+    ax.plot(t, mask("s_tilde"), color="tab:purple", lw=1.3, label="smoothed s̃")
     ax.set_ylabel("gait phase (%)")
     ax.set_ylim(-5, 105)
     ax.grid(alpha=0.3)
@@ -233,7 +240,7 @@ def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: in
     a = starts[0] if len(starts) else 0
     b = starts[min(n_cycles, len(starts) - 1)] if len(starts) > 1 else len(t)
     w = slice(a, b)
-    joints = [j for j in ("knee", "ankle") if f"{j}_desired_deg" in tr]
+    joints = [j for j in ("knee", "ankle") if f"{j}_desired_deg" in tr and np.isfinite(tr[f"{j}_desired_deg"].to_numpy(float)[w]).any()]
     fig, axes = plt.subplots(2 + len(joints), 1, figsize=(10, 1.9 * (2 + len(joints)) + 0.3), sharex=True)
     axes[0].plot(t[w], tr["thigh_deg"].to_numpy(float)[w], color="0.2")
     axes[0].set_ylabel("thigh (deg)")

@@ -39,7 +39,9 @@ class PlannedJob:
     key: str
     facts: dict
     status: str = "pending"  # pending | reused | ran | failed
-    seconds: float = 0.0
+    info: dict = field(default_factory=dict)
+    seconds: float = 0.0  # wall time of the job's computation (when it ran, also for reused jobs)
+    cpu_seconds: float = 0.0
     error: str = ""
 
 
@@ -97,8 +99,8 @@ def execute_job(cfg_container: dict, dest: str, keep: list[str]) -> dict:
     """Run one job and write its cache entry (top level: picklable for a process pool)."""
     from ..job import run_job
 
-    logging.getLogger("gaitexp").setLevel(logging.WARNING)
-    t0 = time.perf_counter()
+    logging.getLogger("gaitexp").setLevel(logging.ERROR)  # per-file skips are counted in summary.json
+    t0, c0 = time.perf_counter(), time.process_time()
     cfg = OmegaConf.create(cfg_container)
     result = run_job(cfg)
     dest = Path(dest)
@@ -123,10 +125,12 @@ def execute_job(cfg_container: dict, dest: str, keep: list[str]) -> dict:
     (tmp / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
     (tmp / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
     seconds = time.perf_counter() - t0
-    (tmp / DONE).write_text(json.dumps({"seconds": seconds, "code": code_version(), "pid": os.getpid()}))
+    info = {"seconds": seconds, "cpu_seconds": time.process_time() - c0, "code": code_version(), "pid": os.getpid(),
+            "n_trials": result.summary.get("n_trials"), "n_trials_scored": result.summary.get("n_trials_scored")}
+    (tmp / DONE).write_text(json.dumps(info))
     shutil.rmtree(dest, ignore_errors=True)
     os.replace(tmp, dest)
-    return {"seconds": seconds}
+    return info
 
 
 def _log_mlflow(pipeline: str, job: PlannedJob, entry: Path) -> None:
@@ -157,6 +161,9 @@ class Progress:
     def tick(self, job: PlannedJob) -> None:
         self.done += 1
         extra = f" ({_fmt_s(job.seconds)})" if job.status == "ran" else ""
+        n, k = job.info.get("n_trials"), job.info.get("n_trials_scored")
+        if n is not None and k is not None and k < n:
+            extra += f" [{k} of {n} trials scored, see summary.json]"
         if job.status == "failed":
             extra = f": {job.error.splitlines()[-1] if job.error else 'failed'}"
         print(
@@ -203,16 +210,18 @@ def run_pipeline(
     for job in planned:
         if not force and cache.has(job.key, keep):
             job.status = "reused"
-            job.seconds = cache.info(job.key).get("seconds", 0.0)
+            info = cache.info(job.key)
+            job.seconds, job.cpu_seconds, job.info = info.get("seconds", 0.0), info.get("cpu_seconds", 0.0), info
             progress.tick(job)
         else:
             pending.setdefault(job.key, []).append(job)  # identical jobs run once
     n_workers = max(1, min(workers or _cpus(), len(pending)))
 
-    def finish(group: list[PlannedJob], seconds: float | None, error: str = "") -> None:
+    def finish(group: list[PlannedJob], info: dict | None, error: str = "") -> None:
         for k, job in enumerate(group):
             job.status = "failed" if error else ("ran" if k == 0 else "reused")
-            job.seconds, job.error = seconds or 0.0, error
+            job.seconds, job.cpu_seconds = (info or {}).get("seconds", 0.0), (info or {}).get("cpu_seconds", 0.0)
+            job.error, job.info = error, info or {}
             if not error and k == 0 and mlflow:
                 try:
                     _log_mlflow(spec.name, job, cache.path(job.key))
@@ -224,7 +233,7 @@ def run_pipeline(
     if n_workers == 1:
         for key, group in pending.items():
             try:
-                finish(group, execute_job(*args[key])["seconds"])
+                finish(group, execute_job(*args[key]))
             except Exception:
                 finish(group, None, traceback.format_exc())
     elif pending:
@@ -233,7 +242,7 @@ def run_pipeline(
             for fut in as_completed(futs):
                 group = pending[futs[fut]]
                 try:
-                    finish(group, fut.result()["seconds"])
+                    finish(group, fut.result())
                 except Exception:
                     finish(group, None, traceback.format_exc())
     out_dir = outputs / spec.name
@@ -279,6 +288,7 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
             "label": j.spec.label,
             "status": j.status,
             "seconds": round(j.seconds, 3),
+            "cpu_seconds": round(j.cpu_seconds, 3),
             "key": j.key,
             "overrides": " ".join(j.spec.overrides),
             "n_input_files": j.facts.get("n_input_files", 0),
@@ -292,6 +302,7 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
         "extra_overrides": list(extra),
         "code": code_version(),
         "seconds": round(report.seconds, 3),
+        "cpu_seconds_of_jobs_run": round(sum(j.cpu_seconds for j in report.jobs if j.status == "ran"), 3),
         "jobs": {"total": len(report.jobs), "ran": report.count("ran"), "reused": report.count("reused"), "missing": len(report.missing)},
         "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],
     }

@@ -1,0 +1,104 @@
+"""Sweep at scale: a 200-job multirun with 2 joblib workers on a fresh SQLite store.
+
+Reports finished / lost / duplicated runs (from the store, not from the sweep's own
+bookkeeping), the sweep's wall time, and the per-job overhead of the sweep machinery
+against a reference measured in the same run: the same 200 job configs computed
+in-process in a loop (compose + ``run_job``, no outputs, no tracking).
+
+    per-job overhead = (workers x sweep wall - loop compute) / jobs
+
+i.e. worker-seconds per job not spent computing (process start-up, Hydra, outputs,
+MLflow, locking, waiting). Target: well under 1 s.
+
+    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--workdir DIR] [--out result.json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
+        "figures.enabled=false"]  # fmt: skip
+
+
+def loop_reference(n_jobs: int) -> tuple[float, float]:
+    """(wall s, compute s) of the same jobs run one after another in this process."""
+    from hydra import compose, initialize_config_dir
+
+    from gaitexp.app import conf_dir
+    from gaitexp.job import run_job
+    from gaitexp.schemas import register_all
+
+    register_all()
+    t0 = time.perf_counter()
+    compute = 0.0
+    with initialize_config_dir(str(conf_dir()), version_base="1.3"):
+        for seed in range(n_jobs):
+            cfg = compose("config", [*TINY, f"seed={seed}"])
+            tc = time.perf_counter()
+            run_job(cfg)
+            compute += time.perf_counter() - tc
+    return time.perf_counter() - t0, compute
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workdir", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
+    work.mkdir(parents=True, exist_ok=True)
+    if (work / "outputs" / "mlflow.db").exists():
+        sys.exit(f"{work}/outputs/mlflow.db exists: the benchmark needs a fresh store")
+    sweep_dir = work / "sweep"
+    gaitexp = Path(sys.executable).parent / "gaitexp"
+    argv = [str(gaitexp), "-m", *TINY, f"seed=range({args.jobs})", "hydra/launcher=joblib",
+            f"hydra.launcher.n_jobs={args.workers}", f"hydra.sweep.dir={sweep_dir}"]  # fmt: skip
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    env.pop("GAITEXP_FAULT", None)
+    print(f"sweep: {args.jobs} jobs, {args.workers} joblib workers, fresh store in {work}", flush=True)
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, cwd=work, capture_output=True, text=True, env=env)
+    sweep_wall = time.perf_counter() - t0
+    (work / "sweep.log").write_text(proc.stdout + proc.stderr)
+
+    from gaitexp.tracking.audit import audit_store
+
+    audit = audit_store(f"sqlite:///{work / 'outputs' / 'mlflow.db'}", "gaitexp")
+    summary = json.loads((sweep_dir / "sweep_summary.json").read_text())
+    print("reference: the same jobs in-process in a loop ...", flush=True)
+    loop_wall, loop_compute = loop_reference(args.jobs)
+
+    finished = audit.by_status.get("FINISHED", 0)
+    result = {
+        "jobs": args.jobs, "workers": args.workers, "exit_code": proc.returncode,
+        "finished_runs": finished, "distinct_finished_configs": audit.finished_hashes,
+        "lost": args.jobs - audit.finished_hashes, "duplicated": finished - audit.finished_hashes,
+        "failed_runs": audit.by_status.get("FAILED", 0), "sweep_parent_runs": audit.sweeps,
+        "sweep_wall_s": sweep_wall, "sweep_reported_wall_s": summary["wall_s"],
+        "in_sweep_compute_s": summary["compute_s_total"], "in_job_tracking_io_s_mean": summary["tracking_s_mean"],
+        "loop_wall_s": loop_wall, "loop_compute_s": loop_compute,
+        "overhead_s_per_job_vs_loop": (args.workers * sweep_wall - loop_compute) / args.jobs,
+        "overhead_s_per_job_in_sweep": summary["overhead_s_per_job"],
+        "speedup_vs_loop": loop_wall / sweep_wall, "load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
+    }  # fmt: skip
+    w = max(len(k) for k in result)
+    for k, v in result.items():
+        print(f"  {k:<{w}}  {v:.3f}" if isinstance(v, float) else f"  {k:<{w}}  {v}")
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=2))
+    ok = result["lost"] == 0 and result["duplicated"] == 0 and proc.returncode == 0
+    print("OK" if ok else "FAIL: runs lost or duplicated (see sweep.log)")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -233,8 +233,9 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
     # toe-off moves with the stride's timing warp: solve w(s) = s_to (one Newton step)
     s_to = to_phase - (_warp(to_phase, c) - to_phase)
     imp = cfg.impact_acc_mps2 * np.array([P.IMPACT_FACTOR[b] for _, b in splits]) * np.exp(rng.normal(0, 0.15, n))
-    lift = np.array([0.5 * (P.FOOT_LIFT[a] + P.FOOT_LIFT[b]) for a, b in splits]) * np.exp(rng.normal(0, 0.1, n))
-    rise = np.array([P.FOOT_RISE[b] for _, b in splits])
+    swing_acc = np.array([0.5 * (P.FOOT_SWING_ACC[a] + P.FOOT_SWING_ACC[b]) for a, b in splits])
+    swing_acc = swing_acc * np.exp(rng.normal(0, 0.1, n))
+    rise = np.array([0.5 * (P.FOOT_RISE[a] + P.FOOT_RISE[b]) for a, b in splits])  # transitions: 1 step
 
     # ---- sample grid ------------------------------------------------------------------------
     rate = float(cfg.rate_hz)
@@ -277,10 +278,11 @@ def generate_trial(person: Person, seq: list[str], rng: np.random.Generator, cfg
         out[jn] = mu + a_k * (v - mu) + sd * shape_noise[j] + (o_k if jn == "thigh" else 0.0)
 
     # ---- foot vertical acceleration ---------------------------------------------------------
-    s0 = s_to[k] - 0.15  # heel rise starts before toe-off
+    s0 = s_to[k] - 0.08  # the foot sensor starts rising shortly before toe-off
     dur = (0.98 - s0) * T[k]
     # foot off the ground from heel rise to contact: lift bump + (stairs) net rise/descent
-    acc = S.swing_acc((s - s0) / (0.98 - s0), lift[k], rise[k], dur)
+    lift = swing_acc[k] * dur**2 / S.LIFT_PEAK_ACC  # height giving that peak acceleration
+    acc = S.swing_acc((s - s0) / (0.98 - s0), lift, rise[k], dur)
     acc += cfg.toe_off_acc_mps2 * np.exp(-0.5 * ((s - s_to[k]) * T[k] / 0.02) ** 2)
     # heel-strike transients, only near the contacts; averaged over one sample period (boxcar,
     # the sensor's anti-alias averaging) with sub-samples every <= 4 ms

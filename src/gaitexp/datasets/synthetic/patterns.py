@@ -59,9 +59,12 @@ TRANSITIONS = {
 CV_FACTOR = {"LW": 1.0, "RA": 1.1, "RD": 1.3, "SA": 1.2, "SD": 1.5}
 #: heel-strike impact scale on the foot accelerometer (descents land harder)
 IMPACT_FACTOR = {"LW": 1.0, "RA": 0.9, "RD": 1.2, "SA": 1.0, "SD": 1.1}
-#: foot-sensor swing height (m) and net rise per stride (m; two 0.17 m steps on stairs); the
-#: resulting swing accelerations stay within about +-1 g (foot IMU, e.g. Mariani 2013)
-FOOT_LIFT = {"LW": 0.07, "RA": 0.08, "RD": 0.06, "SA": 0.02, "SD": 0.03}  # stairs: the step itself
+#: foot-sensor swing: peak upward acceleration (m/s^2) just after push-off; the lift height
+#: follows from the swing duration (``sensors.swing_acc``), so the mid-swing trough is ~-0.95x
+#: and the pre-contact hump ~+0.4x of it whatever the cadence (Xsens foot/shank sensor in
+#: shared/data, LW: ~+6.5 near toe-off, ~-6 mid swing, ~+1..2 m/s^2 before contact)
+FOOT_SWING_ACC = {"LW": 6.5, "RA": 7.0, "RD": 6.0, "SA": 4.0, "SD": 5.0}
+#: net rise per stride (m; two 0.17 m steps on stairs)
 FOOT_RISE = {"LW": 0.0, "RA": 0.0, "RD": 0.0, "SA": 0.34, "SD": -0.34}
 T_LW_REF_S = 1.10
 SPEED_EXP = -0.45

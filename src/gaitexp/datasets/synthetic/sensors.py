@@ -67,17 +67,28 @@ def impact_pulse(tau: np.ndarray, delay: float) -> np.ndarray:
     return np.where(tau >= 0, out, 0.0)
 
 
+#: peak of the second derivative of the unit lift profile u^3 (1-u)^5 / max (at u ~ 0.07)
+LIFT_PEAK_ACC = 37.4
+
+
 def swing_acc(u: np.ndarray, lift: np.ndarray, rise: np.ndarray, dur: np.ndarray) -> np.ndarray:
     """Vertical foot acceleration (m/s^2) of a swing lasting ``dur`` s (u in [0, 1]) with height
-    profile lift*sin^4(pi u) + rise*g(u): ascending (rise > 0) g = smootherstep (the foot is
-    placed on the step at rest); descending g = u^2 (2 - u), so the foot still moves down at
-    contact (~rise/dur, about -0.7 m/s) and the landing impact does the final braking."""
+    profile lift*h(u) + rise*g(u). h = C u^3 (1-u)^5 (peak 1 at u = 0.375): a quick lift after
+    push-off and a slow lowering, so the sharp upward acceleration sits near toe-off and the late
+    swing stays close to 1 g (as on the Xsens foot/shank recordings of shared/data: ~+6 m/s^2
+    near toe-off, a ~-6 m/s^2 trough in mid swing, ~+1-3 m/s^2 before contact). Ascending
+    (rise > 0) g = smootherstep (the foot is placed on the step at rest); descending
+    g = (3u^2 - u^3) / 2, so the foot still moves down at contact (1.5 rise/dur, ~1-1.5 m/s)
+    without a pre-contact braking hump: the landing impact does the braking."""
     inside = (u > 0) & (u < 1)
     uc = np.clip(u, 0, 1)
-    sn = np.sin(np.pi * uc)
-    cs = np.cos(np.pi * uc)
-    f4 = 4 * np.pi**2 * sn**2 * (3 * cs**2 - sn**2)
+    a, b = 3, 5
+    tp = a / (a + b)
+    c = 1.0 / (tp**a * (1 - tp) ** b)
+    v = 1 - uc
+    f4 = c * (a * (a - 1) * uc ** (a - 2) * v**b - 2 * a * b * uc ** (a - 1) * v ** (b - 1)
+              + b * (b - 1) * uc**a * v ** (b - 2))
     up = 60 * uc - 180 * uc**2 + 120 * uc**3
-    down = 4 - 6 * uc
+    down = 3 - 3 * uc  # g = (3u^2 - u^3) / 2
     f5 = np.where(rise > 0, up, down)
     return np.where(inside, (lift * f4 + rise * f5) / dur**2, 0.0)

@@ -133,6 +133,7 @@ def main() -> None:
             if c == 0:
                 ax.set_ylabel(f"per-stride {sig} RMSE (%)")
             ax.grid(alpha=0.3)
+            ax.xaxis.set_major_locator(plt.MaxNLocator(integer=True))
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)

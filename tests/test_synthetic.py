@@ -306,3 +306,18 @@ def test_validate_cli(tmp_path):
     md = (tmp_path / "rep" / "validation.md").read_text()
     assert "| SD | thigh_deg | synthetic |" in md and "Stride time" in md
     assert (tmp_path / "rep" / "SD.png").stat().st_size > 1000
+
+
+def test_personal_pattern_stable_across_trials(trials):
+    steady = stride_curves([t for t in trials if t.trial == "LW"])["LW"]
+    circuit = stride_curves([t for t in trials if t.trial.startswith(("CW", "CCW"))])["LW"]
+    subs = np.unique(steady["subject"])
+
+    def mean_of(d, s):
+        return d["curves"]["thigh_deg"][d["subject"] == s].mean(0)
+
+    a = np.array([mean_of(steady, s) for s in subs])
+    b = np.array([mean_of(circuit, s) for s in subs])
+    dist = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).mean(-1))  # rms between subject means
+    same, other = np.diag(dist), dist[~np.eye(len(subs), dtype=bool)]
+    assert same.max() < np.median(other)

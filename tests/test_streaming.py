@@ -96,6 +96,12 @@ def test_foot_impact_trigger_fires_on_gated_rising_crossings():
     assert fired == pytest.approx([1.02, 2.02, 3.02, 4.02])
     assert not trig.update(4.3, 20.0, 40.0)  # refractory
     assert not trig.update(4.31, 20.0, math.nan)
+    # a slow late-swing hump above the threshold (2 m/s^2 per 10 ms = 200 m/s^3) is not an impact
+    slow = FootImpactTrigger(threshold_mps2=15.0, min_jerk_mps3=300.0)
+    hump = [slow.update(k * 0.01, 20.0 - 40.0 * (k % 2), 9.8) for k in range(10)]  # thigh range seen
+    hump += [slow.update(0.1 + k * 0.01, 19.0, 9.8 + 2.0 * k) for k in range(12)]
+    assert not any(hump)
+    assert FootImpactTrigger(threshold_mps2=15.0, min_jerk_mps3=0.0).update(0.0, 1.0, 20.0) is False  # no thigh range yet
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -15,7 +15,7 @@ defaults:
 
 segmentation:      # batch reference (kept as *_batch columns): no look-ahead, same threshold as the trigger
   mark: crossing
-  threshold_mps2: 16.0
+  threshold_mps2: 18.0
 controller:
   control_period_s: 0.03
 plant:

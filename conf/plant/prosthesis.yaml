@@ -35,6 +35,7 @@ ankle:
 phase_source: batch
 heel_strike_from: trigger   # stream only: trigger (online foot-IMU) | segmentation
 trigger:
-  threshold_mps2: 16.0
+  threshold_mps2: 18.0
   refractory_s: 0.4
-  gate_frac: 0.15
+  gate_frac: 0.3
+  min_jerk_mps3: 300.0

@@ -33,25 +33,30 @@ class FootImpactTrigger:
     """Causal heel-strike detector on the foot (or shank) vertical acceleration, O(1) state.
 
     A heel strike is the first sample at which ``foot_acc_up_mps2`` rises above
-    ``threshold_mps2`` (no look-ahead: the crossing, not the later peak), at least
-    ``refractory_s`` after the previous one, while the thigh is flexed: above
-    ``lo + gate_frac (hi - lo)`` of the thigh range (lo, hi) of the previous stride (before
-    the first event: of everything seen so far). The toe-off impact comes with the thigh
-    near its minimum and is rejected by that gate. This is the online counterpart of
-    ``segmentation=foot_acc`` with ``mark: crossing`` and a stride-long thigh window.
+    ``threshold_mps2`` with an impact-like slope (rise since the previous sample of at
+    least ``min_jerk_mps3``; a slow late-swing hump is not an impact), no look-ahead (the
+    crossing, not the later peak), at least ``refractory_s`` after the previous one, while
+    the thigh is flexed: above ``lo + gate_frac (hi - lo)`` of the thigh range (lo, hi) of
+    the previous stride (before the first event: of everything seen so far). The toe-off
+    impact comes with the thigh near its minimum and is rejected by that gate. This is the
+    online counterpart of ``segmentation=foot_acc`` with ``mark: crossing``.
     """
 
-    __slots__ = ("threshold", "refractory_s", "gate_frac", "last_t", "above", "lo", "hi", "cur_lo", "cur_hi", "n_events")
+    __slots__ = ("threshold", "refractory_s", "gate_frac", "min_jerk", "last_t", "above", "prev_a", "prev_t",
+                 "lo", "hi", "cur_lo", "cur_hi", "n_events")
 
-    def __init__(self, threshold_mps2: float = 16.0, refractory_s: float = 0.4, gate_frac: float = 0.15):
+    def __init__(self, threshold_mps2: float = 18.0, refractory_s: float = 0.4, gate_frac: float = 0.3,
+                 min_jerk_mps3: float = 300.0):
         self.threshold = float(threshold_mps2)
         self.refractory_s = float(refractory_s)
         self.gate_frac = float(gate_frac)
+        self.min_jerk = float(min_jerk_mps3)
         self.reset()
 
     def reset(self) -> None:
         self.last_t = -math.inf
         self.above = False
+        self.prev_a = self.prev_t = math.nan
         self.lo = self.hi = math.nan
         self.cur_lo, self.cur_hi = math.inf, -math.inf
         self.n_events = 0
@@ -64,9 +69,14 @@ class FootImpactTrigger:
             if x > self.cur_hi:
                 self.cur_hi = x
         a = foot_acc_up_mps2
-        rising = a == a and a >= self.threshold and not self.above
-        self.above = a == a and a >= self.threshold
+        over = a == a and a >= self.threshold
+        rising = over and not self.above
+        self.above = over
+        pa, pt = self.prev_a, self.prev_t
+        self.prev_a, self.prev_t = a, t_s
         if not rising or t_s - self.last_t < self.refractory_s:
+            return False
+        if pa == pa and t_s > pt and (a - pa) / (t_s - pt) < self.min_jerk:
             return False
         lo, hi = (self.lo, self.hi) if self.lo == self.lo else (self.cur_lo, self.cur_hi)
         if not (x == x and hi > lo and x >= lo + self.gate_frac * (hi - lo)):

@@ -392,9 +392,10 @@ class AnkleDriveConf:
 
 @dataclass
 class TriggerConf:
-    threshold_mps2: float = 16.0  # foot vertical acceleration crossing (+9.8 at rest)
+    threshold_mps2: float = 18.0  # foot vertical acceleration crossing (+9.8 at rest)
     refractory_s: float = 0.4
-    gate_frac: float = 0.15  # thigh above lo + gate_frac (hi - lo) of the previous stride
+    gate_frac: float = 0.3  # thigh above lo + gate_frac (hi - lo) of the previous stride
+    min_jerk_mps3: float = 300.0  # rise since the previous sample, per second (impact, not a slow hump)
 
 
 @schema("plant", "prosthesis")

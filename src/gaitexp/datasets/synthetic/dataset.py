@@ -90,7 +90,7 @@ class SyntheticDataset(Dataset):
         impact_delay_s: float = 0.01,
         toe_off_acc_mps2: float = 3.0,
     ):
-        modes = list(modes) if modes else list(PAPER_MODES)
+        modes = list(dict.fromkeys(str(m) for m in modes)) if modes else list(PAPER_MODES)
         bad = [m for m in modes if m not in ALL_MODES]
         if bad:
             raise ValueError(f"dataset.modes: unknown mode(s) {bad}; known: {list(ALL_MODES)}")

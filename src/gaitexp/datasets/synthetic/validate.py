@@ -164,6 +164,8 @@ def validation_report(trials, out_dir: str | Path, reference: str | Path | None 
         fig.savefig(out_dir / f"{mode}.png", dpi=90)
         plt.close(fig)
     table = pd.DataFrame(rows)
+    if len(table):
+        table.loc[table["channel"] != "thigh_deg", "retraction"] = np.nan  # thigh-only statistic
     cv_rows = []
     for mode in order:
         cvs = stride_time_cv(gen, mode)

@@ -151,16 +151,18 @@ def per_stride_rmse(s_hat, s_true, resets, n):
 def test_adapts_after_a_mode_switch_without_labels():
     train = synthetic_trial(["LW"] * 12, seed=1)  # prior: level walking only
     profiles = build_profiles([(train, cycles_from_heel_strikes(train))])
-    online = PiecewiseOnlineEstimator().fit(profiles)
+    fast = PiecewiseOnlineEstimator(prior_weight=0.0, n_strides=2, decay=0.5).fit(profiles)
+    default = PiecewiseOnlineEstimator().fit(profiles)  # shrinks towards the prior: adapts less far
     fixed = PiecewiseSigmoidEstimator(model_by="global").fit(profiles)
     tr = synthetic_trial(["LW"] * 4 + ["SD"] * 8, seed=6)
     t, x, resets, s_true = stream([tr])
-    err = per_stride_rmse(online.estimate(t, x, resets).s_hat, s_true, resets, len(t))
-    err_fixed = per_stride_rmse(fixed.estimate(t, x, resets).s_hat, s_true, resets, len(t))
+    err = {k: per_stride_rmse(e.estimate(t, x, resets).s_hat, s_true, resets, len(t)) for k, e in
+           (("fast", fast), ("default", default), ("fixed", fixed))}  # fmt: skip
     first_sd = 4
-    assert err[first_sd] > 2 * err[first_sd + 3]  # prior's calibration on the first SD stride, adapted after
-    assert err[first_sd + 3] < 0.05
-    assert np.nanmean(err[first_sd + 2 :]) < 0.5 * np.nanmean(err_fixed[first_sd + 2 :])
+    assert err["fast"][first_sd] > 3 * err["fast"][first_sd + 2]  # prior on the first SD stride, adapted after 2
+    assert np.nanmax(err["fast"][first_sd + 2 :]) < 0.05
+    assert np.nanmax(err["default"][first_sd + 3 :]) < err["default"][first_sd]
+    assert np.nanmean(err["default"][first_sd + 2 :]) < 0.3 * np.nanmean(err["fixed"][first_sd + 2 :])
 
 
 def test_default_prior_ships_and_loads():

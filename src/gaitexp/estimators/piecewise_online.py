@@ -225,10 +225,11 @@ def stream_breaks(time_s: np.ndarray, max_gap_s: float) -> np.ndarray:
     return brk
 
 
-def invert_stage(x, stage, row, anchor, live: bool):
+def invert_stage(x, stage, row, anchor, live: bool, end_follow: float = 0.0):
     """Phase of thigh angle ``x`` in the active stage of ``row`` (vectorised over samples).
 
-    ``row`` (n, N_ROW) per sample; ``anchor`` the live start value of the active stage.
+    ``row`` (n, N_ROW) per sample; ``anchor`` the live start value of the active stage;
+    ``end_follow`` moves the predicted end value by that fraction of (anchor - predicted start).
     """
     has_re = row[:, ROW_HAS_RE] > 0.5
     s_min, s_max = row[:, F_SMIN], np.where(has_re, row[:, F_SMAX], 1.0)
@@ -237,6 +238,8 @@ def invert_stage(x, stage, row, anchor, live: bool):
     p_pred = np.where(stage == STANCE, row[:, F_PHI0], np.where(stage == SWING, row[:, F_PHIMIN], row[:, F_PHIMAX]))
     p = np.where(np.isfinite(anchor), anchor, p_pred) if live else p_pred
     q = np.where(stage == STANCE, row[:, F_PHIMIN], np.where(stage == SWING, row[:, F_PHIMAX], row[:, F_PHIEND]))
+    if end_follow:
+        q = q + end_follow * (p - p_pred)
     rising = stage == SWING
     span = np.maximum(np.where(rising, q - p, p - q), MIN_STAGE_SPAN_DEG)
     y = np.where(rising, x - p, p - x) / span
@@ -258,11 +261,12 @@ class PiecewiseOnlineEstimator(PhaseEstimator):
         self,
         prior: str = "fit",
         prior_path: str | None = None,
-        n_strides: int = 2,
-        decay: float = 0.5,
-        prior_weight: float = 0.0,
+        n_strides: int = 4,
+        decay: float = 0.7,
+        prior_weight: float = 2.0,
         live_anchor: bool = True,
-        hysteresis_deg: float = 2.0,
+        end_follow: float = 0.0,
+        hysteresis_deg: float = 1.0,
         swing_min_frac: float = 0.25,
         swing_gate: float = 0.0,
         retraction_min_frac: float = 0.55,
@@ -293,6 +297,7 @@ class PiecewiseOnlineEstimator(PhaseEstimator):
         self.decay = float(decay)
         self.prior_weight = float(prior_weight)
         self.live_anchor = bool(live_anchor)
+        self.end_follow = float(end_follow)
         self.hysteresis_deg = float(hysteresis_deg)
         self.swing_min_frac = float(swing_min_frac)
         self.swing_gate = float(swing_gate)
@@ -405,7 +410,7 @@ class PiecewiseOnlineEstimator(PhaseEstimator):
                 out_an[:, k] = np.where(st == STANCE, x0, np.where(st == SWING, a_sw, a_re))
             block.scatter(stage, out_st)
             block.scatter(anchor, out_an)
-        s_hat = invert_stage(phi, stage, rows[seg], anchor, self.live_anchor)
+        s_hat = invert_stage(phi, stage, rows[seg], anchor, self.live_anchor, self.end_follow)
         return EstimateResult(
             s_hat=s_hat,
             stage=stage,
@@ -426,6 +431,7 @@ class OnlinePiecewiseOnline:
         self.cal = e.calibrator()
         self.hyst = e.hysteresis_deg
         self.live = e.live_anchor
+        self.end_follow = e.end_follow if e.live_anchor else 0.0
         self.cap = e.max_stride_samples
         self.buf_t = [0.0] * self.cap  # samples of the current stride (preallocated, fixed size)
         self.buf_x = [0.0] * self.cap
@@ -520,6 +526,8 @@ class OnlinePiecewiseOnline:
         if self.live:
             anchor = self.x0 if stage == STANCE else self.a_sw if stage == SWING else self.a_re
             if anchor == anchor:
+                if self.end_follow:
+                    q = q + self.end_follow * (anchor - p)
                 p = anchor
         if stage == SWING:
             d, y = q - p, x - p
@@ -542,11 +550,12 @@ class PiecewiseOnlineConf:
     _target_: str = "gaitexp.estimators.piecewise_online.PiecewiseOnlineEstimator"
     prior: str = "fit"  # fit: global fit on the training cycles | default: the table shipped with gaitexp
     prior_path: str | None = None  # JSON prior for prior=default (None: the shipped one)
-    n_strides: int = 2  # ring buffer: strides the calibration averages
-    decay: float = 0.5  # weight of a stride k strides old: decay**k
-    prior_weight: float = 0.0  # shrinkage towards the prior (in strides)
+    n_strides: int = 4  # ring buffer: strides the calibration averages
+    decay: float = 0.7  # weight of a stride k strides old: decay**k
+    prior_weight: float = 2.0  # shrinkage towards the prior (in strides)
     live_anchor: bool = True  # stage start values from the current stride
-    hysteresis_deg: float = 2.0
+    end_follow: float = 0.0  # stage end value moves by this fraction of (live start - predicted start)
+    hysteresis_deg: float = 1.0
     swing_min_frac: float = 0.25  # stance -> swing not before this fraction of the predicted stride
     swing_gate: float = 0.0  # ... and only after falling this fraction of the predicted stance drop
     retraction_min_frac: float = 0.55

@@ -193,30 +193,3 @@ def set_retraction(thigh: np.ndarray, mode: str, depth: float, search_from: floa
     th[:-1] += e * (1.0 - smoothstep(S_GRID[:-1] / taper))
     th[-1] = th[0]
     return th
-
-
-def retraction_of(thigh: np.ndarray, search_from: float = 0.55) -> float:
-    i0 = int(search_from * (GRID - 1))
-    return float(np.max(thigh[i0:]) - thigh[-1])
-
-
-def scale_retraction(thigh: np.ndarray, depth: float, search_from: float = 0.55, taper: float = 0.35) -> np.ndarray:
-    """Scale the late-swing thigh retraction (drop from the swing maximum to heel strike).
-
-    With R the retraction of ``thigh`` (closed grid), the part after the swing maximum is
-    ``max + depth * (thigh - max)`` and early stance is raised by ``(1 - depth) * R`` tapering to
-    zero over ``taper`` of the cycle, so the curve stays closed and continuous; ``depth = 0``
-    gives a thigh that is still at its maximum at heel strike (no retraction), 1 leaves it
-    unchanged, > 1 deepens it.
-    """
-    th = np.asarray(thigh, dtype=float).copy()
-    i0 = int(search_from * (GRID - 1))
-    im = i0 + int(np.argmax(th[i0:]))
-    mx = th[im]
-    r = mx - th[-1]
-    if r <= 0 or depth == 1.0:
-        return th
-    th[im:] = mx + depth * (th[im:] - mx)
-    th += (1.0 - depth) * r * (1.0 - smoothstep(S_GRID / taper))
-    th[-1] = th[0]
-    return th

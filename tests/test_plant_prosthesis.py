@@ -164,3 +164,19 @@ def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strik
     assert np.all(np.isfinite(out["knee_desired_deg"]))
     with pytest.raises(ValueError, match="foot_acc_up_mps2"):
         ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, cfg)
+
+
+def test_realtime_experiment_composes():
+    from hydra import compose, initialize_config_dir
+
+    from gaitexp.app import conf_dir
+    from gaitexp.schemas import register_all
+
+    register_all()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=["+experiment=realtime", "controller.control_period_s=0.001"])
+    assert cfg.plant._target_.endswith("ProsthesisPlant") and cfg.plant.phase_source == "stream"
+    assert cfg.plant.heel_strike_from == "trigger" and cfg.controller.control_period_s == 0.001
+    assert cfg.segmentation._target_.endswith("FootAccSegmenter")
+    with pytest.raises(ValueError, match="phase_source"):
+        ProsthesisPlant(phase_source="later")

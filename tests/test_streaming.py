@@ -104,20 +104,27 @@ def test_foot_impact_trigger_fires_on_gated_rising_crossings():
     assert FootImpactTrigger(threshold_mps2=15.0, min_jerk_mps3=0.0).update(0.0, 1.0, 20.0) is False  # no thigh range yet
 
 
+SAMPLE = st.tuples(
+    st.floats(allow_nan=False, allow_infinity=False, width=64),  # thigh angle, any finite value
+    st.floats(min_value=1e-4, max_value=0.2),  # time step
+    st.booleans(),  # heel-strike flag
+    st.floats(min_value=-100.0, max_value=100.0),  # foot acceleration (trigger input)
+)
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(
-    thigh=st.lists(st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=1, max_size=300),
-    dts=st.lists(st.floats(min_value=1e-4, max_value=0.2), min_size=300, max_size=300),
-    hs=st.lists(st.booleans(), min_size=300, max_size=300),
+    stream=st.lists(SAMPLE, min_size=1, max_size=300),
+    use_trigger=st.booleans(),
     mode=st.sampled_from(["LW", "SA", "RD", "XX", None]),
 )
-def test_any_finite_stream_keeps_phase_in_range_and_finite(fitted, thigh, dts, hs, mode):
+def test_any_finite_stream_keeps_phase_in_range_and_finite(fitted, stream, use_trigger, mode):
     _, prof, est, ctl = fitted
-    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl)
+    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, trigger=FootImpactTrigger() if use_trigger else None)
     t = 0.0
-    for i, x in enumerate(thigh):
-        t += dts[i]
-        ph = tracker.update(t, x, heel_strike=hs[i], mode=mode)
+    for x, dt, hs, acc in stream:
+        t += dt
+        ph = tracker.update(t, x, heel_strike=None if use_trigger else hs, mode=mode, foot_acc_up_mps2=acc)
         assert 0.0 <= ph.s_hat <= 1.0 and 0.0 <= ph.s_tilde <= 1.0
         assert math.isfinite(ph.rate_per_s) and ph.stage in (0, 1, 2)
         i_k, i_a = tracker.step(t, 0.0, 0.0)

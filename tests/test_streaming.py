@@ -84,6 +84,15 @@ def test_state_does_not_grow(fitted):
     assert sizes() == before
 
 
+def test_non_increasing_timestamps_are_ignored(fitted):
+    _, prof, est, ctl = fitted
+    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, mode="LW")
+    a = tracker.update(0.00, 10.0)
+    b = tracker.update(0.01, 9.0)
+    assert tracker.update(0.01, 30.0) is b and tracker.update(0.005, 30.0) is b
+    assert tracker.n_ignored == 2 and a is not b
+
+
 def test_foot_impact_trigger_fires_on_gated_rising_crossings():
     trig = FootImpactTrigger(threshold_mps2=15.0, refractory_s=0.4, gate_frac=0.5)
     t = np.arange(0.0, 5.0, 0.01)

@@ -91,7 +91,7 @@ class FootImpactTrigger:
 class PhaseTracker:
     """Estimator + smoother (+ controller) for one leg, one sample at a time."""
 
-    __slots__ = ("est", "sm", "ctl", "trigger", "mode", "started", "last")
+    __slots__ = ("est", "sm", "ctl", "trigger", "mode", "started", "last", "t_prev", "n_ignored")
 
     def __init__(self, estimator, smoother, controller=None, trigger=None, mode=None):
         self.est = estimator.online(mode)
@@ -101,9 +101,19 @@ class PhaseTracker:
         self.mode = mode
         self.started = False
         self.last = PhaseSample(math.nan, math.nan, math.nan, 0, False)
+        self.t_prev = -math.inf
+        self.n_ignored = 0  # samples dropped for a timestamp not after the previous one
 
     def update(self, t_s: float, thigh_deg: float, heel_strike=None, mode=None, foot_acc_up_mps2: float = math.nan) -> PhaseSample:
-        """Feed one thigh sample (and optionally its heel-strike flag / label / foot acceleration)."""
+        """Feed one thigh sample (and optionally its heel-strike flag / label / foot acceleration).
+
+        A sample whose timestamp is not after the previous one is ignored (counted in
+        ``n_ignored``) and the previous output is returned: the recursions need dt > 0.
+        """
+        if not t_s > self.t_prev:
+            self.n_ignored += 1
+            return self.last
+        self.t_prev = t_s
         if mode is None:
             mode = self.mode
         else:

@@ -269,3 +269,19 @@ def test_camargo_unreadable_mat_is_skipped(tmp_path):
     (skip,) = ds.skipped_
     assert skip["file"].endswith("treadmill_02_01.mat") and "unreadable .mat" in skip["problem"]
     assert "\n" not in skip["problem"]
+
+
+def test_spike_repair_leaves_fast_motion_at_25_hz_alone():
+    """Regression: a per-sample threshold 'repaired' genuine knee motion at 25 Hz."""
+    from gaitexp.datasets.repair import repair_spikes
+
+    t = np.arange(0, 10, 1 / 25)
+    knee = 35 - 30 * np.cos(2 * np.pi * t / 1.1) + 10 * np.sin(4 * np.pi * t / 1.1)
+    _, n = repair_spikes(knee, window=5, threshold=5.0)
+    assert n == 0
+    t200 = np.arange(0, 10, 1 / 200)
+    slow = 20 * np.sin(2 * np.pi * t200 / 1.1)
+    slow[[300, 1200]] += [12.0, -9.0]
+    fixed, n = repair_spikes(slow, window=5, threshold=5.0)
+    # replaced by the running median: off by at most about one sample's motion (0.57 deg here)
+    assert n == 2 and np.max(np.abs(fixed - 20 * np.sin(2 * np.pi * t200 / 1.1))) < 1.0

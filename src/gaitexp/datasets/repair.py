@@ -17,8 +17,9 @@ Repairs (names as they appear in ``trial.repairs``):
     an angle column whose range is below :data:`RADIAN_RANGE_LIMIT` is taken as radians
     (``<col>_unit: auto``) and converted (count = 1 per column).
 ``<col>_spikes_repaired``
-    samples further than ``spike_deg`` from the running median (``spike_window`` samples)
-    replaced by that median (isolated 1-2 sample outliers).
+    samples further than ``max(spike_deg, 3 x 1.4826 x local MAD)`` from the running median
+    (``spike_window`` samples; a Hampel filter) replaced by that median (isolated 1-2
+    sample outliers; fast motion at low sampling rates is left alone).
 ``<col>_flatline_samples``
     samples of a run of >= ``flatline_samples`` identical values (a frozen sensor /
     dropout) while walking (between the first and last heel strike, not ``stand``), set to
@@ -107,10 +108,12 @@ def flatline_to_nan(x: np.ndarray, min_run: int, where: np.ndarray | None = None
 
 
 def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndarray, int]:
-    """Replace samples further than ``threshold`` from the running median by the median.
+    """Replace samples further than the Hampel bound from the running median by the median.
 
-    A median of ``window`` (odd) samples removes outliers up to (window-1)/2 samples wide
-    without moving edges; on the real thigh recordings the residual never exceeds 2 deg.
+    The bound is ``max(threshold, 3 x 1.4826 x MAD)`` over the same ``window`` (odd)
+    samples, so fast genuine motion at a low sampling rate (large local spread) is never
+    taken for a spike, while an isolated 1-2 sample outlier on a smooth signal is; on the
+    real thigh recordings the residual never exceeds 2 deg.
     """
     x = np.array(x, dtype=float)
     if threshold is None or window is None or window < 3 or len(x) < window:
@@ -120,7 +123,9 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     # NaN-safe: median over the finite neighbours (fill NaN with nearest for the filter only)
     xf = pd.Series(x).ffill().bfill().to_numpy()
     med = median_filter(xf, size=window, mode="nearest")
-    spikes = finite & (np.abs(x - med) > threshold)
+    dev = np.abs(xf - med)
+    bound = np.maximum(threshold, 3.0 * 1.4826 * median_filter(dev, size=window, mode="nearest"))
+    spikes = finite & (np.abs(x - med) > bound)
     x[spikes] = med[spikes]
     return x, int(spikes.sum())
 

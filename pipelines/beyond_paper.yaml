@@ -4,14 +4,15 @@ description: |
 overrides:
   - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
 jobs:
-  - {label: paper, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=in_sample]}
+  - {label: paper_in_sample, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=in_sample]}
   - {label: paper_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=loso]}
-  - {label: adaptive_smoother_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman_adaptive, evaluation=loso]}
+  - {label: kalman_adaptive_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman_adaptive, evaluation=loso]}
   - {label: piecewise_online_loso, overrides: [estimator=piecewise_online, smoother=kalman, evaluation=loso]}
   - {label: time_based_loso, overrides: [estimator=time_based, smoother=kalman, evaluation=loso]}
   - {label: adaptive_oscillator_loso, overrides: [estimator=adaptive_oscillator, smoother=kalman, evaluation=loso]}
 deps:
   - ${dataset.root}/${dataset.pattern}
 outs:
-  - {kind: compare, name: beyond_s_tilde, signal: s_tilde, title: "Beyond the paper: s̃ per mode"}
-  - {kind: compare, name: beyond_knee, signal: knee, paper_ref: true, figure: false, title: "Beyond the paper: knee virtual constraint"}
+  - {kind: compare, name: beyond_s_tilde, signal: s_tilde, metrics: [RMSE], title: "Beyond the paper: s̃ RMSE per mode"}
+  - {kind: compare, name: beyond_s_tilde_me, signal: s_tilde, metrics: [ME], figure: false, title: "Beyond the paper: s̃ mean error per mode"}
+  - {kind: compare, name: beyond_knee, signal: knee, metrics: [RMSE], figure: false, title: "Beyond the paper: knee virtual constraint RMSE"}

@@ -15,6 +15,10 @@ from .test_sweep import check_run_matches_its_job, children, store, sweep  # noq
 @pytest.mark.slow
 def test_ray_local_cluster_sweep_lands_every_run_in_mlflow(tmp_path):
     proc, s = sweep(tmp_path, ["seed=0,1,2,3", "hydra/launcher=ray_local"], "ray", timeout=900)
+    if proc.returncode != 0 and "timed out during startup" in proc.stderr:
+        # ray.init waits a hard-coded 30 s for its raylet; on an overloaded machine that can pass.
+        # The resume then runs the (lost) jobs, which is itself part of what this test checks.
+        proc, s = sweep(tmp_path, ["seed=0,1,2,3", "hydra/launcher=ray_local"], "ray_retry", timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert (s["expected"], s["finished"], s["failed"], s["lost"]) == (4, 4, 0, 0), s
     runs = children(tmp_path, s["parent_run_id"])

@@ -100,7 +100,10 @@ def main() -> None:
         if abort_active_sweep() is not None:  # a launcher raised mid-multirun
             sys.exit(1)
         raise
-    except BaseException:  # hydra already printed the error; Ctrl-C lands here too
+    except BaseException:  # not reported by hydra (HYDRA_FULL_ERROR=1, Ctrl-C, start-up errors)
+        import traceback
+
+        traceback.print_exc()
         abort_active_sweep()
         sys.exit(1)
     summary = last_summary()

@@ -103,12 +103,22 @@ class MlflowTracker:
             return
         db_path = Path(self.uri.split("sqlite:///", 1)[1])
         db_path.parent.mkdir(parents=True, exist_ok=True)
+        ready = Path(str(db_path) + ".ready")  # the schema exists: opening the store is read-only
+        if ready.exists() and db_path.exists() and self.uri not in _CLIENTS:
+            self._open_store()  # seconds on a busy machine: outside the lock once the schema is there
         with open(str(db_path) + ".lock", "a+") as fh:
             fcntl.flock(fh, fcntl.LOCK_EX)
             try:
+                if not (ready.exists() and db_path.exists()):
+                    self._open_store()  # creates the schema of a fresh store, serialised
+                    ready.touch()
                 yield
             finally:
                 fcntl.flock(fh, fcntl.LOCK_UN)
+
+    def _open_store(self) -> None:
+        """Build the cached client and its store now (MLflow opens the store lazily, on first use)."""
+        _ = self.client()._tracking_client.store
 
     def client(self):
         if self.uri not in _CLIENTS:

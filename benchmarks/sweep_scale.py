@@ -8,9 +8,11 @@ in-process in a loop (compose + ``run_job``, no outputs, no tracking).
     per-job overhead = (workers x sweep wall - loop compute) / jobs
 
 i.e. worker-seconds per job not spent computing (process start-up, Hydra, outputs,
-MLflow, locking, waiting). Target: well under 1 s.
+MLflow, locking, waiting). Target: well under 1 s. ``compose_s_per_job`` (one Hydra compose,
+measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
+before the first job starts.
 
-    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--workdir DIR] [--out result.json]
+    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper quick_check|basic] [--out result.json]
 """
 from __future__ import annotations
 
@@ -27,8 +29,8 @@ TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5
         "figures.enabled=false"]  # fmt: skip
 
 
-def loop_reference(n_jobs: int) -> tuple[float, float]:
-    """(wall s, compute s) of the same jobs run one after another in this process."""
+def loop_reference(n_jobs: int) -> tuple[float, float, float]:
+    """(wall s, compute s, compose s) of the same jobs run one after another in this process."""
     from hydra import compose, initialize_config_dir
 
     from gaitexp.app import conf_dir
@@ -37,14 +39,16 @@ def loop_reference(n_jobs: int) -> tuple[float, float]:
 
     register_all()
     t0 = time.perf_counter()
-    compute = 0.0
+    compute = composing = 0.0
     with initialize_config_dir(str(conf_dir()), version_base="1.3"):
         for seed in range(n_jobs):
-            cfg = compose("config", [*TINY, f"seed={seed}"])
             tc = time.perf_counter()
+            cfg = compose("config", [*TINY, f"seed={seed}"])
+            tr = time.perf_counter()
             run_job(cfg)
-            compute += time.perf_counter() - tc
-    return time.perf_counter() - t0, compute
+            compute += time.perf_counter() - tr
+            composing += tr - tc
+    return time.perf_counter() - t0, compute, composing
 
 
 def main() -> int:
@@ -53,6 +57,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--sweeper", default="quick_check", help="hydra/sweeper entry (basic: composes every job first)")
     args = ap.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
     work.mkdir(parents=True, exist_ok=True)
@@ -61,10 +66,10 @@ def main() -> int:
     sweep_dir = work / "sweep"
     gaitexp = Path(sys.executable).parent / "gaitexp"
     argv = [str(gaitexp), "-m", *TINY, f"seed=range({args.jobs})", "hydra/launcher=joblib",
-            f"hydra.launcher.n_jobs={args.workers}", f"hydra.sweep.dir={sweep_dir}"]  # fmt: skip
+            f"hydra.launcher.n_jobs={args.workers}", f"hydra.sweep.dir={sweep_dir}", f"hydra/sweeper={args.sweeper}"]  # fmt: skip
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     env.pop("GAITEXP_FAULT", None)
-    print(f"sweep: {args.jobs} jobs, {args.workers} joblib workers, fresh store in {work}", flush=True)
+    print(f"sweep: {args.jobs} jobs, {args.workers} joblib workers, sweeper {args.sweeper}, fresh store in {work}", flush=True)
     t0 = time.perf_counter()
     proc = subprocess.run(argv, cwd=work, capture_output=True, text=True, env=env)
     sweep_wall = time.perf_counter() - t0
@@ -75,17 +80,17 @@ def main() -> int:
     audit = audit_store(f"sqlite:///{work / 'outputs' / 'mlflow.db'}", "gaitexp")
     summary = json.loads((sweep_dir / "sweep_summary.json").read_text())
     print("reference: the same jobs in-process in a loop ...", flush=True)
-    loop_wall, loop_compute = loop_reference(args.jobs)
+    loop_wall, loop_compute, loop_compose = loop_reference(args.jobs)
 
     finished = audit.by_status.get("FINISHED", 0)
     result = {
-        "jobs": args.jobs, "workers": args.workers, "exit_code": proc.returncode,
+        "jobs": args.jobs, "workers": args.workers, "sweeper": args.sweeper, "exit_code": proc.returncode,
         "finished_runs": finished, "distinct_finished_configs": audit.finished_hashes,
         "lost": args.jobs - audit.finished_hashes, "duplicated": finished - audit.finished_hashes,
         "failed_runs": audit.by_status.get("FAILED", 0), "sweep_parent_runs": audit.sweeps,
         "sweep_wall_s": sweep_wall, "sweep_reported_wall_s": summary["wall_s"],
         "in_sweep_compute_s": summary["compute_s_total"], "in_job_tracking_io_s_mean": summary["tracking_s_mean"],
-        "loop_wall_s": loop_wall, "loop_compute_s": loop_compute,
+        "loop_wall_s": loop_wall, "loop_compute_s": loop_compute, "compose_s_per_job": loop_compose / args.jobs,
         "overhead_s_per_job_vs_loop": (args.workers * sweep_wall - loop_compute) / args.jobs,
         "overhead_s_per_job_in_sweep": summary["overhead_s_per_job"],
         "speedup_vs_loop": loop_wall / sweep_wall, "load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count(),

@@ -30,7 +30,7 @@ def test_markdown_table_lists_every_mode():
     assert "| LW | 0.2 | 0.05 | 1 | 3.00 | 3.20 | 3.60 |" in md
 
 
-def test_tune_experiment_grid_is_18_jobs_on_training_subjects():
+def test_tune_experiment_grid_is_27_jobs_on_training_subjects():
     from hydra import compose, initialize_config_dir
 
     from gaitexp.app import conf_dir
@@ -42,6 +42,6 @@ def test_tune_experiment_grid_is_18_jobs_on_training_subjects():
     params = cfg.hydra.sweeper.params
     assert sorted(params) == ["smoother.sigma_b", "smoother.sigma_d1", "smoother.sigma_d2"]
     sizes = [len(str(v).split(",")) for v in params.values()]
-    assert sizes[0] * sizes[1] * sizes[2] == 18
+    assert sizes[0] * sizes[1] * sizes[2] == 27
     assert list(cfg.dataset.subjects) == ["SYN01", "SYN02", "SYN03", "SYN04"] and cfg.dataset.n_subjects == 6
     assert cfg.evaluation._target_.endswith("LeaveOneSubjectOut")

@@ -7,7 +7,7 @@
 #   2. best grid point per mode on the training subjects, then those settings (and the
 #      defaults) on the held-out subjects SYN05, SYN06:
 #        python -m gaitexp.tune --sweep-dir outputs/tune_smoother --held-out SYN05,SYN06
-# Resumable like any sweep (tracking.resume). Grid: 3 x 3 x 2 = 18 jobs.
+# Resumable like any sweep (tracking.resume). Grid: 3 x 3 x 3 = 27 jobs.
 defaults:
   - override /dataset: synthetic
   - override /smoother: kalman
@@ -17,7 +17,7 @@ defaults:
 name: tune_smoother
 dataset:
   n_subjects: 6
-  strides_per_mode: 8
+  strides_per_mode: 6
   subjects: [SYN01, SYN02, SYN03, SYN04]   # training subjects only; SYN05, SYN06 held out
 figures:
   enabled: false
@@ -25,6 +25,7 @@ figures:
 hydra:
   sweeper:
     params:
-      smoother.sigma_b: 0.2,0.5,1.5        # process noise of the phase rate (1/s per sqrt(s))
-      smoother.sigma_d1: 0.02,0.05,0.12    # measurement noise of s_hat
-      smoother.sigma_d2: 1.0,3.0           # measurement noise of d s_hat / dt (1/s)
+      # brackets the defaults (0.15 / 2.0 / 7.0) by ~x3 each way
+      smoother.sigma_b: 0.05,0.15,0.5      # process noise of the phase rate (1/s per sqrt(s))
+      smoother.sigma_d1: 0.7,2.0,6.0       # measurement noise of s_hat
+      smoother.sigma_d2: 2.5,7.0,20.0      # measurement noise of d s_hat / dt (1/s)

@@ -8,7 +8,7 @@ subject who walks 10 % slower than the training subjects is predicted 10 % slowe
 mode (the plain mean mixes e.g. 1.0 s SD strides into an LW prediction).
 
 A stride enters the history only if it is complete (starts and ends at a heel strike of a
-continuous recording) and its duration lies within ``[min_ratio, max_ratio]`` x the
+continuous recording; the piece before a recording's first heel strike is not a stride) and its duration lies within ``[min_ratio, max_ratio]`` x the
 prediction made for it (a missed heel strike gives a double stride, which is skipped).
 A recording restarts (history cleared) where time goes backwards or jumps by more than
 ``max_gap_s``: that is how concatenated trials are told apart in the batch stream.
@@ -94,7 +94,7 @@ def predicted_durations(time_s, reset_idx, mode_labels, history: StrideHistory, 
     labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
     pred = np.empty(len(starts))
     history.clear()
-    prev = None  # (start time, mode, prediction) of the running segment
+    prev = None  # (start time, mode, prediction) of the running segment if it began at a heel strike
     for j, a in enumerate(starts):
         mode = None if labels is None else labels[a]
         if brk[a]:
@@ -102,7 +102,7 @@ def predicted_durations(time_s, reset_idx, mode_labels, history: StrideHistory, 
         elif prev is not None:
             history.push(t[a] - prev[0], prev[1], prev[2])
         pred[j] = history.predict(mode)
-        prev = (t[a], mode, pred[j])
+        prev = None if brk[a] else (t[a], mode, pred[j])
     return starts, pred
 
 
@@ -117,6 +117,7 @@ class OnlineStrideClock:
         self.t_start = math.nan
         self.pred_s = math.nan
         self.seg_mode = mode
+        self.from_heel_strike = False
 
     def step(self, t_s: float, heel_strike: bool, mode=None) -> bool:
         """Advance to sample time ``t_s``; returns True when a new segment starts here."""
@@ -128,8 +129,9 @@ class OnlineStrideClock:
             return False
         if brk:
             self.history.clear()
-        elif self.t_start == self.t_start:
+        elif self.from_heel_strike:
             self.history.push(t_s - self.t_start, self.seg_mode, self.pred_s)
+        self.from_heel_strike = not brk  # a recording's first segment is no complete stride
         self.seg_mode = self.mode
         self.t_start = t_s
         self.pred_s = self.history.predict(self.seg_mode)

@@ -145,6 +145,9 @@ def test_figure_outs_write_png_and_pdf(tmp_path):
     assert bins["gaitexp"].map(math.isfinite).all()
     per_mode = (rep.out_dir / "tables" / "ablation_per_mode.md").read_text()
     assert "(1.25)" in per_mode  # the paper's LW s~ RMSE beside both variants
+    # kept traces + fitted models are found again: nothing recomputed
+    rep2 = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), outputs=tmp_path / "o", workers=1, mlflow=False)
+    assert rep2.count("reused") == 2 and rep2.count("ran") == 0
 
 
 def test_cli_run_prints_folder_last_and_reuses(small, capsys):

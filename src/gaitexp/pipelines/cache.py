@@ -25,6 +25,8 @@ from omegaconf.errors import OmegaConfBaseException
 
 NOT_RESULT_KEYS = ("tracking", "name", "figures")
 DONE = "done.json"
+#: kept job output -> its file in a cache entry
+KEPT_FILES = {"traces": "traces.parquet", "models": "models.pkl", "phase_bins": "phase_bins.parquet"}
 
 
 @lru_cache(maxsize=1)
@@ -103,7 +105,7 @@ class JobCache:
         p = self.path(key)
         if not (p / DONE).is_file():
             return False
-        return all((p / f"{k}.parquet").is_file() for k in keep)
+        return all((p / KEPT_FILES.get(k, f"{k}.parquet")).is_file() for k in keep)
 
     def info(self, key: str) -> dict:
         return json.loads((self.path(key) / DONE).read_text())

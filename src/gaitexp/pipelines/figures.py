@@ -280,7 +280,7 @@ def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict, str
 def bars_figure(table: pd.DataFrame, out_dir: Path, name: str, ylabel: str, title: str,
                 reference: pd.Series | None = None, reference_label: str = "paper") -> list[Path]:
     """Grouped bars: index = modes, columns = jobs; ``reference`` (e.g. the paper) as black ticks."""
-    fig, ax = plt.subplots(figsize=(min(14.0, 3.0 + 0.8 * len(table.index)), 4.0))
+    fig, ax = plt.subplots(figsize=(min(15.0, 4.5 + 0.8 * len(table.index)), 4.0))
     n = len(table.columns)
     w = 0.85 / max(n, 1)
     x = np.arange(len(table.index))
@@ -294,6 +294,6 @@ def bars_figure(table: pd.DataFrame, out_dir: Path, name: str, ylabel: str, titl
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(axis="y", alpha=0.3)
-    ax.legend(fontsize=7, ncol=min(n + 1, 4))
+    ax.legend(fontsize=7.5, ncol=1, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     fig.tight_layout()
     return save(fig, out_dir, name)

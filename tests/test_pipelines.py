@@ -127,11 +127,13 @@ def test_end_to_end_tables_and_cache_reuse(small, monkeypatch, capsys):
     monkeypatch.setattr(runner, "execute_job", boom)
     rep2 = runner.run_pipeline(spec, outputs=out, workers=1, mlflow=False)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
+    assert rep2.outs_reused  # same jobs, spec and writers: the tables are not re-rendered
     assert pd.read_csv(out / "small" / "tables" / "table3.csv").equals(long)
     # a changed parameter is a different job
     monkeypatch.undo()
     rep3 = runner.run_pipeline(spec, extra=["dataset.noise_deg=0.6"], outputs=out, workers=1, mlflow=False)
-    assert rep3.count("ran") == 2
+    assert rep3.count("ran") == 2 and not rep3.outs_reused
+    assert not pd.read_csv(out / "small" / "tables" / "table3.csv").equals(long)
 
 
 def test_figure_outs_write_png_and_pdf(tmp_path):

@@ -56,9 +56,10 @@ def _cmd_run(args) -> int:
         )
         reports.append(rep)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
+        outs = "up to date" if rep.outs_reused else "written"
         print(
             f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused{miss}) "
-            f"in {_fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
+            f"in {_fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) {outs} in {rep.out_dir}",
             file=sys.stderr,
         )
     if len(reports) > 1:

@@ -53,6 +53,8 @@ class RunReport:
     missing: list[tuple[str, str]] = field(default_factory=list)
     artefacts: list[Path] = field(default_factory=list)
     seconds: float = 0.0
+    outs_key: str = ""
+    outs_reused: bool = False  # tables/figures were up to date (nothing re-rendered)
 
     def count(self, status: str) -> int:
         return sum(j.status == status for j in self.jobs)
@@ -249,6 +251,8 @@ def run_pipeline(
     report = RunReport(spec.name, out_dir, planned, missing)
     failed = [j for j in planned if j.status == "failed"]
     out_dir.mkdir(parents=True, exist_ok=True)
+    previous = _read_json(out_dir / "pipeline.json")
+    report.outs_key = outs_key(spec, planned, missing)
     _write_manifest(spec, report, extra)
     if failed:
         (out_dir / "errors.txt").write_text("\n\n".join(f"== {j.spec.label}\n{j.error}" for j in failed))
@@ -256,11 +260,37 @@ def run_pipeline(
             f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.spec.label for j in failed)}); "
             f"tracebacks in {out_dir / 'errors.txt'}"
         )
-    records = records_from_cache([(j.spec, j.key) for j in planned], cache)
-    report.artefacts = write_outs(spec, records, out_dir, missing=missing)
+    old = [out_dir / a for a in previous.get("artefacts", [])]
+    if not force and previous.get("outs_key") == report.outs_key and old and all(p.is_file() for p in old):
+        report.artefacts, report.outs_reused = old, True  # same jobs, spec and writers: outs are up to date
+    else:
+        records = records_from_cache([(j.spec, j.key) for j in planned], cache)
+        report.artefacts = write_outs(spec, records, out_dir, missing=missing)
     report.seconds = time.perf_counter() - t0
     _write_manifest(spec, report, extra)
     return report
+
+
+def outs_key(spec: PipelineSpec, planned: list[PlannedJob], missing) -> str:
+    """Fingerprint of what the outs are made from: the spec file, the job keys and labels,
+    the missing jobs and the pipeline machinery's own code (table/figure writers)."""
+    import hashlib
+
+    h = hashlib.sha256(spec.path.read_bytes())
+    for j in planned:
+        h.update(f"{j.spec.label}={j.key};".encode())
+    h.update(repr(list(missing)).encode())
+    for p in sorted(Path(__file__).resolve().parent.rglob("*")):
+        if p.is_file() and p.suffix in (".py", ".csv"):
+            h.update(p.read_bytes())
+    return h.hexdigest()[:20]
+
+
+def _read_json(p: Path) -> dict:
+    try:
+        return json.loads(p.read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def keep_of(spec: PipelineSpec) -> list[str]:
@@ -304,6 +334,8 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
         "seconds": round(report.seconds, 3),
         "cpu_seconds_of_jobs_run": round(sum(j.cpu_seconds for j in report.jobs if j.status == "ran"), 3),
         "jobs": {"total": len(report.jobs), "ran": report.count("ran"), "reused": report.count("reused"), "missing": len(report.missing)},
+        "outs_key": report.outs_key,
+        "outs_reused": report.outs_reused,
         "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],
     }
     (report.out_dir / "pipeline.json").write_text(json.dumps(manifest, indent=2))

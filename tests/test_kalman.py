@@ -56,3 +56,9 @@ def test_batch_equals_streaming_with_nan_and_irregular_time():
     np.testing.assert_allclose(stream[:, 1], batch.rate_per_s, atol=1e-9)
     assert np.all(np.isfinite(batch.s_tilde))
     assert NO_RATE_VAR > 1e6
+
+
+def test_streaming_repeated_timestamp_stays_finite():
+    online = _smoother(1.0).online()
+    out = [online.update(t, s) for t, s in [(0.0, 0.0), (0.01, 0.01), (0.01, 0.012), (0.02, 0.02)]]
+    assert np.all(np.isfinite(np.array(out)))

@@ -157,7 +157,7 @@ class OnlineKalman:
                 self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q
             )
         if s_hat == s_hat:  # finite measurement
-            if self.prev_y == self.prev_y:
+            if self.prev_y == self.prev_y and t_s > self.prev_yt:  # a repeated stamp gives no rate
                 y1, r1 = (s_hat - self.prev_y) / (t_s - self.prev_yt), self.r1
             else:
                 y1, r1 = self.x1, NO_RATE_VAR

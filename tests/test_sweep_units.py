@@ -91,3 +91,25 @@ def test_summary_counts_records_and_lost_jobs(tmp_path):
     assert "FAILED #1: seed=1: ValueError: bad" in table and "lost" in table
     assert json.loads(s.to_json())["lost"] == 1
     assert s.metrics()["sweep.failed"] == 1
+
+
+def test_concurrent_duplicate_is_not_left_finished(tmp_path):
+    """Two jobs with one config: the one that checks last at termination ends KILLED, not FINISHED."""
+    from gaitexp.tracking.audit import audit_store
+    from gaitexp.tracking.mlflow_store import MlflowTracker
+
+    tracker = MlflowTracker(root=str(tmp_path / "outputs"), experiment="dup")
+    first, dup = tracker.log_job_unique("a", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    assert not dup
+    real = tracker._search_hash
+    calls = []
+
+    def blind_at_start(client, exp_id, h):  # the second job started before the first had finished
+        calls.append(h)
+        return None if len(calls) == 1 else real(client, exp_id, h)
+
+    tracker._search_hash = blind_at_start
+    rid, dup = tracker.log_job_unique("b", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    assert (rid, dup) == (first, True) and len(calls) == 2
+    audit = audit_store(tracker.uri, "dup")
+    assert audit.by_status == {"FINISHED": 1, "KILLED": 1} and audit.duplicates == 0

@@ -256,7 +256,7 @@ class MlflowTracker:
         logged again: returns ``(existing run id, True)``; otherwise ``(new run id, False)``."""
         if not self.enabled:
             return None, False
-        from mlflow.entities import Metric, Param, RunTag
+        from mlflow.entities import Metric, Param
 
         tags = {**tags, **_process_tags(), "mlflow.source.git.commit": _git_commit()}
         if config_hash:
@@ -264,35 +264,71 @@ class MlflowTracker:
         if parent_run_id:
             tags["mlflow.parentRunId"] = parent_run_id
         now = int(time.time() * 1000)
+        dedupe = bool(config_hash) and status == "FINISHED"
+        plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
+        mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
+        # 1. locked: create the run (RUNNING) with params, metrics, tags
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
-            if config_hash and status == "FINISHED":
+            if dedupe:
                 existing = self._search_hash(client, exp_id, config_hash)
                 if existing is not None:
                     return existing.info.run_id, True
+            tags["gaitexp.output_dir"] = str(artifact_dir or "")
             run = client.create_run(exp_id, run_name=run_name, tags=tags)
             rid = run.info.run_id
             try:
-                plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
-                mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
                 for i in range(0, max(len(plist), 1), 100):
                     client.log_batch(rid, params=plist[i : i + 100])
                 for i in range(0, len(mlist), 1000):
                     client.log_batch(rid, metrics=mlist[i : i + 1000])
-                client.log_batch(rid, tags=[RunTag("gaitexp.output_dir", str(artifact_dir or ""))])
-                if artifact_dir is not None:
-                    for path in sorted(Path(artifact_dir).rglob("*")):
-                        if path.is_file() and path.name not in skip_artifacts and not path.name.endswith(".log"):
-                            rel = path.parent.relative_to(artifact_dir)
-                            client.log_artifact(rid, str(path), artifact_path=None if str(rel) == "." else str(rel))
-                        elif path.is_file() and path.name.endswith(".log"):
-                            client.log_artifact(rid, str(path), artifact_path="logs")
-                client.set_terminated(rid, status=status)
+                repo = self._artifact_repo(client, rid)
+                if repo is None:  # no direct repository handle: copy under the lock (slower)
+                    self._log_files(lambda f, a: client.log_artifact(rid, f, artifact_path=a), artifact_dir, skip_artifacts)
             except Exception:
                 client.set_terminated(rid, status="FAILED")
                 raise
+        # 2. unlocked: copy the files (artifact repository only, no tracking-store access)
+        try:
+            if repo is not None:
+                self._log_files(repo.log_artifact, artifact_dir, skip_artifacts)
+        except Exception:
+            with self.lock():
+                client.set_terminated(rid, status="FAILED")
+            raise
+        # 3. locked: the last duplicate check and the terminal status, atomically
+        with self.lock():
+            if dedupe:
+                existing = self._search_hash(client, exp_id, config_hash)
+                if existing is not None:  # a concurrent job with the same config finished first
+                    client.set_tag(rid, "gaitexp.duplicate_of", existing.info.run_id)
+                    client.set_terminated(rid, status="KILLED")
+                    return existing.info.run_id, True
+            client.set_terminated(rid, status=status)
         return rid, False
+
+    @staticmethod
+    def _artifact_repo(client, run_id: str):
+        get = getattr(getattr(client, "_tracking_client", None), "_get_artifact_repo", None)
+        try:
+            return get(run_id) if get is not None else None
+        except Exception:
+            return None
+
+    @staticmethod
+    def _log_files(log, artifact_dir: Path | None, skip: tuple[str, ...]) -> None:
+        """``log(local_path, artifact_path)`` for every file of the job folder (``*.log`` under logs/)."""
+        if artifact_dir is None:
+            return
+        for path in sorted(Path(artifact_dir).rglob("*")):
+            if not path.is_file() or path.name in skip:
+                continue
+            if path.name.endswith(".log"):
+                log(str(path), "logs")
+            else:
+                rel = str(path.parent.relative_to(artifact_dir))
+                log(str(path), None if rel == "." else rel)
 
 
 @schema("tracking", "mlflow")

@@ -15,6 +15,7 @@ import pandas as pd
 from hydra.utils import instantiate
 
 from .cycles import CycleTable, cycles_from_heel_strikes
+from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
 from .profiles import build_profiles
 from .trial import PAPER_MODES, Trial, TrialError
@@ -132,7 +133,10 @@ def run_fold(cfg, train: list[Prepared], test: list[Prepared], protocol=None) ->
     for joint in ("knee", "ankle"):
         b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", sm.s_tilde, component_labels(protocol, controller, labels))
     if getattr(plant, "closed_loop", False):
-        b.update(plant.simulate(b, controller, cfg))
+        # the simulated device sees only the labels the protocol lets the controller read
+        seen = component_labels(protocol, controller, labels)
+        hidden = np.full(len(labels), GLOBAL, dtype=object) if seen is None else seen
+        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, cfg))
     return b, {"estimator": estimator, "profiles": profiles}
 
 

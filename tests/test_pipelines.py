@@ -232,3 +232,19 @@ def test_report_from_mlflow(small, tmp_path, capsys):
     cached = pd.read_csv(out / "small" / "tables" / "table3.csv")
     ref = cached[(cached["Mode"] == "LW_slow") & (cached["Method"] == "Ours: φ") & (cached["signal"] == "s_tilde") & (cached["metric"] == "RMSE")]
     assert ours["gaitexp"].iloc[0] == pytest.approx(ref["gaitexp"].iloc[0])
+
+
+def test_table3_keeps_two_jobs_of_one_estimator_apart():
+    from gaitexp.pipelines.results import JobRecord
+    from gaitexp.pipelines.tables import table3
+
+    def rec(label, rmse):
+        m = pd.DataFrame({"mode": ["RA"], "subject": ["all"], "signal": ["s_tilde"], "metric": ["RMSE"], "value": [rmse]})
+        return JobRecord(label, m, choices={"estimator": "piecewise_sigmoid"})
+
+    t = table3([rec("synthetic", 3.0), rec("real", 5.0)])
+    long = t.long()
+    ra = long[(long["Mode"] == "RA") & (long["signal"] == "s_tilde") & (long["metric"] == "RMSE")]
+    assert sorted(ra["gaitexp"]) == [3.0, 5.0]
+    assert set(ra["Method"]) == {"Ours: φ [synthetic]", "Ours: φ [real]"}
+    assert (ra["paper"] == 2.85).all()

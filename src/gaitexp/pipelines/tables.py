@@ -148,12 +148,18 @@ def table3(records: list[JobRecord], title: str | None = None, signals=("s_tilde
     modes = rows_for(records, TABLE3_MODES)
     groups = [Group(SIGNALS_MD[s], SIGNALS_TEX[s], METRICS, s) for s in signals]
     methods = [(r.estimator or r.label, r) for r in records]
-    rows = [(m, PAPER_METHODS.get(name, name)) for m in modes for name, _ in methods]
+    names = [name for name, _ in methods]
+
+    def shown(name: str, rec: JobRecord) -> str:  # several jobs of one estimator: add the job label
+        base = PAPER_METHODS.get(name, name)
+        return base if names.count(name) == 1 else f"{base} [{rec.label}]"
+
+    rows = [(m, shown(name, rec)) for m in modes for name, rec in methods]
     t = CompareTable(title or "Table III: estimators compared, gaitexp vs Chen et al. 2022 Table III", ["Mode", "Method"], rows, groups)
     t.key_tex = {v: PAPER_METHODS_TEX[k] for k, v in PAPER_METHODS.items()}
     for m in modes:
         for name, rec in methods:
-            row = (m, PAPER_METHODS.get(name, name))
+            row = (m, shown(name, rec))
             for gi, g in enumerate(groups):
                 for met in g.metrics:
                     t.set(row, gi, met, value(rec, m, g.signal, met), paper_value("table3", m, g.signal, met, method=name))

@@ -346,15 +346,12 @@ class MlflowConf:
 
 @schema("tracking", "none")
 @dataclass
-class NoTrackingConf:
-    _target_: str = "gaitexp.tracking.mlflow_store.MlflowTracker"
+class NoTrackingConf(MlflowConf):
+    """``tracking=none``: the same tracker switched off (job files are still written)."""
+
     enabled: bool = False
-    uri: str | None = None
-    root: str = "outputs"
-    experiment: str = "${name}"
     log_traces: bool = False
     resume: bool = False
-    hash_exclude: list[str] = field(default_factory=lambda: ["tracking"])
 
 
 def flatten(d, prefix: str = "") -> dict[str, str]:
@@ -367,8 +364,3 @@ def flatten(d, prefix: str = "") -> dict[str, str]:
         else:
             out[key] = v
     return out
-
-
-def env_bool(name: str, default: bool = False) -> bool:
-    v = os.environ.get(name)
-    return default if v is None else v.lower() in ("1", "true", "yes")

@@ -166,34 +166,14 @@ from ...schemas import schema  # noqa: E402
 
 @schema("dataset", "synthetic")
 @dataclass
-class SyntheticConf:
+class SyntheticConf(GenConfig):
+    """Schema of ``dataset=synthetic``: the generator's ``GenConfig`` fields plus the dataset's own."""
+
     _target_: str = "gaitexp.datasets.synthetic.SyntheticDataset"
     n_subjects: int = 4
     strides_per_mode: int = 16
     modes: list[str] | None = None
     subjects: list[str] | None = None
-    rate_hz: float = 100.0
-    speed_mps: float = 1.2
-    ramp_incline_deg: float = 10.0
-    retraction_depth: float = 1.0
     seed: int = 0
-    subject_scale: float = 1.0
-    stride_scale: float = 1.0
-    stride_time_cv: float = 0.02
-    tempo_drift: float = 0.03
-    fatigue: float = 0.02
     loops_per_trial: int = 4
     side: str = "R"
-    noise_deg: float = 0.4
-    acc_noise_mps2: float = 0.2
-    bias_drift_deg_per_sqrt_s: float = 0.0
-    quantization_deg: float = 0.0
-    acc_quantization_mps2: float = 0.0
-    dropout_rate_hz: float = 0.0
-    dropout_duration_s: float = 0.05
-    dropout_fill: str = "hold"
-    spike_rate_hz: float = 0.0
-    spike_deg: float = 8.0
-    impact_acc_mps2: float = 40.0
-    impact_delay_s: float = 0.01
-    toe_off_acc_mps2: float = 3.0

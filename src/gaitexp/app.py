@@ -33,11 +33,13 @@ def conf_dir() -> Path:
 def group_listing() -> str:
     """`gaitexp --help` body: every config group with its entries (schemas hidden)."""
     root = conf_dir()
-    lines = []
-    for group in sorted(p for p in root.iterdir() if p.is_dir()):
-        entries = sorted(f.stem for f in group.glob("*.yaml"))
-        lines.append(f"  {group.name}: {', '.join(entries)}")
-    return "\n".join(lines)
+    groups: dict[str, list[str]] = {}
+    for f in sorted(root.rglob("*.yaml")):
+        group = f.parent.relative_to(root).as_posix()
+        if group != ".":
+            groups.setdefault(group, []).append(f.stem)
+    names = {"experiment": "+experiment (bundles)", "hydra/launcher": "hydra/launcher (gaitexp's own; also joblib, ...)"}
+    return "\n".join(f"  {names.get(g, g)}: {', '.join(e)}" for g, e in sorted(groups.items()))
 
 
 def _register_resolvers() -> None:

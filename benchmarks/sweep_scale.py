@@ -58,6 +58,7 @@ def main() -> int:
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--sweeper", default="quick_check", help="hydra/sweeper entry (basic: composes every job first)")
+    ap.add_argument("overrides", nargs="*", help="extra overrides for the sweep, e.g. hydra.launcher.batch_size=8")
     args = ap.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
     work.mkdir(parents=True, exist_ok=True)
@@ -66,7 +67,7 @@ def main() -> int:
     sweep_dir = work / "sweep"
     gaitexp = Path(sys.executable).parent / "gaitexp"
     argv = [str(gaitexp), "-m", *TINY, f"seed=range({args.jobs})", "hydra/launcher=joblib",
-            f"hydra.launcher.n_jobs={args.workers}", f"hydra.sweep.dir={sweep_dir}", f"hydra/sweeper={args.sweeper}"]  # fmt: skip
+            f"hydra.launcher.n_jobs={args.workers}", f"hydra.sweep.dir={sweep_dir}", f"hydra/sweeper={args.sweeper}", *args.overrides]  # fmt: skip
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     env.pop("GAITEXP_FAULT", None)
     print(f"sweep: {args.jobs} jobs, {args.workers} joblib workers, sweeper {args.sweeper}, fresh store in {work}", flush=True)
@@ -84,7 +85,8 @@ def main() -> int:
 
     finished = audit.by_status.get("FINISHED", 0)
     result = {
-        "jobs": args.jobs, "workers": args.workers, "sweeper": args.sweeper, "exit_code": proc.returncode,
+        "jobs": args.jobs, "workers": args.workers, "sweeper": args.sweeper, "overrides": " ".join(args.overrides),
+        "exit_code": proc.returncode,
         "finished_runs": finished, "distinct_finished_configs": audit.finished_hashes,
         "lost": args.jobs - audit.finished_hashes, "duplicated": finished - audit.finished_hashes,
         "failed_runs": audit.by_status.get("FAILED", 0), "sweep_parent_runs": audit.sweeps,

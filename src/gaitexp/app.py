@@ -60,6 +60,7 @@ def _job_context() -> dict:
 
 
 def write_outputs(result, cfg: DictConfig, out: Path) -> None:
+    from .evaluation.phase_bins import write_phase_bins
     from .figures import phase_vs_truth
 
     out.mkdir(parents=True, exist_ok=True)
@@ -67,8 +68,6 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
-    from .evaluation.phase_bins import write_phase_bins
-
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
@@ -76,9 +75,6 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
             from .figures import realtime_tracking
 
             realtime_tracking(result.traces, out / "realtime_tracking.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
-    extra = getattr(result, "figure_writers", None) or []
-    for writer in extra:
-        writer(out)
 
 
 def task(cfg: DictConfig) -> float:

@@ -314,12 +314,7 @@ class Atan2IntConf:
 
 @schema("estimator", "atan2_dot")
 @dataclass
-class Atan2DotConf:
-    _target_: str = "gaitexp.estimators.atan2.Atan2Estimator"
+class Atan2DotConf(Atan2IntConf):
+    """``atan2_dot`` (phi & phi-dot): the same estimator with the filtered derivative as partner."""
+
     partner: str = "derivative"
-    cutoff_hz: float = 10.0
-    unwrap: bool = True
-    max_phase: float = 0.999
-    max_gap_s: float = 0.5
-    integral_center: str = "none"
-    model_by: str = "mode"

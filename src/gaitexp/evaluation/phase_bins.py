@@ -17,11 +17,15 @@ COLUMNS = ["mode", "signal", "bin", "lo_pct", "hi_pct", "n", "ME", "RMSE", "ME_c
 
 
 def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNALS) -> pd.DataFrame:
-    """Long table ``mode, signal, bin, lo_pct, hi_pct, n, ME, RMSE, ME_circ, RMSE_circ``."""
+    """Long table ``mode, signal, bin, lo_pct, hi_pct, n, ME, RMSE, ME_circ, RMSE_circ``.
+
+    Rows: per signal, the pooled ``all`` then each mode (sorted), each bin that holds samples.
+    """
     s_true = traces["s_true"].to_numpy(dtype=float)
-    modes = traces["mode"].to_numpy(dtype=object)
+    mode_codes, mode_names = pd.factorize(traces["mode"].astype(str), sort=True)
+    labels = [ALL, *mode_names]  # cell i: labels[i // n_bins], bin i % n_bins
     edges = np.linspace(0.0, 100.0, n_bins + 1)
-    rows = []
+    parts = []
     for sig in signals:
         if sig not in traces:
             continue
@@ -30,15 +34,21 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
         b = np.clip((s_true[ok] * n_bins).astype(int), 0, n_bins - 1)
         d = (est[ok] - s_true[ok]) * 100.0
         dc = circular_error(est[ok], s_true[ok]) * 100.0
-        m = modes[ok]
-        frame = pd.DataFrame({"mode": m, "bin": b, "d": d, "d2": d * d, "dc": dc, "dc2": dc * dc})
-        for key, sub in [(ALL, frame)] + [(k, g) for k, g in frame.groupby("mode", sort=True)]:
-            agg = sub.groupby("bin").agg(n=("d", "size"), ME=("d", "mean"), MS=("d2", "mean"),
-                                         ME_circ=("dc", "mean"), MS_circ=("dc2", "mean"))
-            for k, r in agg.iterrows():
-                rows.append((str(key), sig, int(k), edges[k], edges[k + 1], int(r.n), float(r.ME),
-                             float(np.sqrt(r.MS)), float(r.ME_circ), float(np.sqrt(r.MS_circ))))
-    return pd.DataFrame(rows, columns=COLUMNS)
+        cell = np.concatenate([b, b + n_bins * (mode_codes[ok] + 1)])  # pooled cells, then mode cells
+        size = n_bins * (len(mode_names) + 1)
+        n = np.bincount(cell, minlength=size)
+        sums = [np.bincount(cell, weights=np.concatenate([w, w]), minlength=size) for w in (d, d * d, dc, dc * dc)]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            me, ms, me_c, ms_c = (x / n for x in sums)
+        keep = np.flatnonzero(n)
+        parts.append(pd.DataFrame({
+            "mode": np.array([labels[i // n_bins] for i in keep], dtype=object), "signal": sig,
+            "bin": keep % n_bins, "lo_pct": edges[keep % n_bins], "hi_pct": edges[keep % n_bins + 1],
+            "n": n[keep], "ME": me[keep], "RMSE": np.sqrt(ms[keep]), "ME_circ": me_c[keep], "RMSE_circ": np.sqrt(ms_c[keep]),
+        }))  # fmt: skip
+    if not parts:
+        return pd.DataFrame(columns=COLUMNS)
+    return pd.concat(parts, ignore_index=True)[COLUMNS]
 
 
 def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str = "RMSE") -> Path:

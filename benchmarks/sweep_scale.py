@@ -8,11 +8,13 @@ in-process in a loop (compose + ``run_job``, no outputs, no tracking).
     per-job overhead = (workers x sweep wall - loop compute) / jobs
 
 i.e. worker-seconds per job not spent computing (process start-up, Hydra, outputs,
-MLflow, locking, waiting). Target: well under 1 s. ``compose_s_per_job`` (one Hydra compose,
+MLflow, locking, waiting). Target: well under 1 s. ``steady_overhead_s_per_job`` is the same
+between the first and the last job's end: what each additional job costs, without the fixed
+start-up (fresh store, worker imports) and summary. ``compose_s_per_job`` (one Hydra compose,
 measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
 before the first job starts.
 
-    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper quick_check|basic] [--out result.json]
+    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper cached_basic|quick_check|basic] [--out result.json]
 """
 from __future__ import annotations
 
@@ -57,7 +59,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--sweeper", default="quick_check", help="hydra/sweeper entry (basic: composes every job first)")
+    ap.add_argument("--sweeper", default="cached_basic",
+                    help="hydra/sweeper entry: cached_basic (default: compose cache), quick_check, basic (Hydra's own)")  # fmt: skip
     ap.add_argument("overrides", nargs="*", help="extra overrides for the sweep, e.g. hydra.launcher.batch_size=8")
     args = ap.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
@@ -95,6 +98,7 @@ def main() -> int:
         "loop_wall_s": loop_wall, "loop_compute_s": loop_compute, "compose_s_per_job": loop_compose / args.jobs,
         "overhead_s_per_job_vs_loop": (args.workers * sweep_wall - loop_compute) / args.jobs,
         "overhead_s_per_job_in_sweep": summary["overhead_s_per_job"],
+        "steady_overhead_s_per_job": summary.get("steady_overhead_s_per_job"),
         "speedup_vs_loop": loop_wall / sweep_wall, "load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
     }  # fmt: skip
     w = max(len(k) for k in result)

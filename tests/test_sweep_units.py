@@ -93,6 +93,17 @@ def test_summary_counts_records_and_lost_jobs(tmp_path):
     assert s.metrics()["sweep.failed"] == 1
 
 
+def test_steady_state_overhead_leaves_out_start_up():
+    from gaitexp.tracking.sweep_summary import steady_overhead
+
+    # 2 workers; results at 100 s (after a long start-up), then a pair every second
+    recs = [{"ended_unix": 100.0 + i // 2, "compute_s": 0.25} for i in range(10)]
+    assert steady_overhead(recs, 2) == pytest.approx((4.0 * 2 - 9 * 0.25) / 9)
+    assert steady_overhead(recs[:4], 2) is None  # too few results to tell
+    assert steady_overhead(recs, None) is None
+    assert steady_overhead([{"compute_s": 1.0}] * 10, 2) is None  # records without end times
+
+
 def test_concurrent_duplicate_is_not_left_finished(tmp_path):
     """Two jobs with one config: the one that checks last at termination ends KILLED, not FINISHED."""
     from gaitexp.tracking.audit import audit_store
@@ -113,3 +124,21 @@ def test_concurrent_duplicate_is_not_left_finished(tmp_path):
     assert (rid, dup) == (first, True) and len(calls) == 2
     audit = audit_store(tracker.uri, "dup")
     assert audit.by_status == {"FINISHED": 1, "KILLED": 1} and audit.duplicates == 0
+
+
+def test_log_batches_respect_mlflow_limits_and_log_everything_once():
+    from gaitexp.tracking.mlflow_store import _log_batches
+
+    calls = []
+
+    class Client:
+        def log_batch(self, run_id, params, metrics):
+            calls.append((list(params), list(metrics)))
+
+    _log_batches(Client(), "r", [f"p{i}" for i in range(250)], [f"m{i}" for i in range(1950)])
+    assert all(len(p) <= 100 and len(m) <= 1000 and len(p) + len(m) <= 1000 for p, m in calls)
+    assert [x for p, _ in calls for x in p] == [f"p{i}" for i in range(250)]
+    assert [x for _, m in calls for x in m] == [f"m{i}" for i in range(1950)]
+    calls.clear()
+    _log_batches(Client(), "r", [f"p{i}" for i in range(64)], [f"m{i}" for i in range(120)])
+    assert [(len(p), len(m)) for p, m in calls] == [(64, 120)]  # one transaction for a typical job

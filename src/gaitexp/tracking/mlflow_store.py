@@ -34,6 +34,10 @@ from .config_hash import HASH_TAG
 
 log = logging.getLogger(__name__)
 
+# No network traffic of gaitexp's own accord: MLflow 3 sends usage telemetry from a background
+# thread unless told not to. Opt in with MLFLOW_DISABLE_TELEMETRY=false.
+os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
+
 PARENT_RUN_FILE = "mlflow_parent_run.txt"
 _CLIENTS: dict[str, object] = {}
 
@@ -279,10 +283,7 @@ class MlflowTracker:
             run = client.create_run(exp_id, run_name=run_name, tags=tags)
             rid = run.info.run_id
             try:
-                for i in range(0, max(len(plist), 1), 100):
-                    client.log_batch(rid, params=plist[i : i + 100])
-                for i in range(0, len(mlist), 1000):
-                    client.log_batch(rid, metrics=mlist[i : i + 1000])
+                _log_batches(client, rid, plist, mlist)
                 repo = self._artifact_repo(client, rid)
                 if repo is None:  # no direct repository handle: copy under the lock (slower)
                     self._log_files(lambda f, a: client.log_artifact(rid, f, artifact_path=a), artifact_dir, skip_artifacts)
@@ -352,6 +353,15 @@ class NoTrackingConf(MlflowConf):
     enabled: bool = False
     log_traces: bool = False
     resume: bool = False
+
+
+def _log_batches(client, run_id: str, params: list, metrics: list) -> None:
+    """As few ``log_batch`` calls (one transaction each) as MLflow's limits allow:
+    <= 100 params, <= 1000 metrics and <= 1000 entries per call."""
+    while params or metrics:
+        p, params = params[:100], params[100:]
+        m, metrics = metrics[: 1000 - len(p)], metrics[1000 - len(p) :]
+        client.log_batch(run_id, params=p, metrics=m)
 
 
 def flatten(d, prefix: str = "") -> dict[str, str]:

@@ -1,7 +1,7 @@
 """Per-job outcome records and the end-of-multirun summary table.
 
 Every job writes ``gaitexp_job.json`` into its output folder (status finished / failed /
-skipped, run id, config hash, error, compute / io / tracking seconds). The summary reads
+skipped, run id, config hash, error, compute / io / tracking seconds, end time). The summary reads
 these records from the sweep folder, so it also works when the jobs ran in other
 processes or machines (joblib, Ray, SLURM with a shared folder). A job that was expected
 (basic sweeper: the cartesian product of the sweep overrides) but left no record is
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -24,7 +25,7 @@ SUMMARY_TXT = "sweep_summary.txt"
 def write_job_status(out_dir: Path, record: dict) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     tmp = out_dir / (JOB_STATUS_FILE + ".tmp")
-    tmp.write_text(json.dumps(record, indent=2, default=str))
+    tmp.write_text(json.dumps({**record, "ended_unix": record.get("ended_unix", time.time())}, indent=2, default=str))
     os.replace(tmp, out_dir / JOB_STATUS_FILE)  # atomic: a reader never sees half a record
 
 
@@ -80,6 +81,7 @@ class SweepSummary:
     compute_s_total: float
     tracking_s_mean: float
     overhead_s_per_job: float | None
+    steady_overhead_s_per_job: float | None = None  # between the first and the last job's end
     interrupted: bool = False
     failures: list[dict] = field(default_factory=list)
     store_children: dict[str, int] = field(default_factory=dict)
@@ -100,6 +102,8 @@ class SweepSummary:
         }  # fmt: skip
         if self.overhead_s_per_job is not None:
             m["sweep.overhead_s_per_job"] = self.overhead_s_per_job
+        if self.steady_overhead_s_per_job is not None:
+            m["sweep.steady_overhead_s_per_job"] = self.steady_overhead_s_per_job
         return m
 
     def to_json(self) -> str:
@@ -123,11 +127,27 @@ class SweepSummary:
             f"  tracking + io  {self.tracking_s_mean:>9.3f} s/job   (in-job, mean)",
             f"  overhead       {over}",
         ]  # fmt: skip
+        if self.steady_overhead_s_per_job is not None:
+            lines.append(f"    steady state {self.steady_overhead_s_per_job:>9.3f} s/job  (same, from the first to the last job's end:"
+                         " without start-up and summary)")  # fmt: skip
         if self.store_children:
             lines.append("  mlflow runs    " + ", ".join(f"{k} {v}" for k, v in sorted(self.store_children.items())))
         for f in self.failures:
             lines.append(f"  FAILED #{f.get('job_num')}: {f.get('overrides') or '(no overrides)'}: {f.get('error')}")
         return "\n".join(lines)
+
+
+def steady_overhead(recs: list[dict], workers: int | None) -> float | None:
+    """Per-job overhead between the first and the last job's end (n - 1 jobs ran in that span).
+
+    Leaves out the fixed costs of a sweep (driver start-up, store creation, worker start-up
+    up to the first result, the summary), i.e. what each additional job costs.
+    """
+    ends = sorted((float(r["ended_unix"]), float(r.get("compute_s", 0.0))) for r in recs if "ended_unix" in r)
+    if not workers or len(ends) < 2 * workers + 1:
+        return None
+    span = ends[-1][0] - ends[0][0]
+    return (span * workers - sum(c for _, c in ends[1:])) / (len(ends) - 1)
 
 
 def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id: str | None = None,
@@ -143,11 +163,12 @@ def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id:
     track = [float(r.get("tracking_s", 0.0)) + float(r.get("io_s", 0.0)) for r in recs]
     n = len(recs)
     overhead = (wall_s * workers - compute) / n if (workers and n) else None
+    steady = steady_overhead(recs, workers)
     lost = max(0, expected - n) if expected is not None else 0
     failures = [{k: r.get(k) for k in ("job_num", "overrides", "error", "run_id")} for r in recs if r.get("status") == "failed"]
     return SweepSummary(
         sweep_dir=str(sweep_dir), parent_run_id=parent_run_id, expected=expected, finished=count("finished"),
         failed=count("failed"), skipped=count("skipped"), lost=lost, wall_s=float(wall_s), workers=workers,
         compute_s_total=compute, tracking_s_mean=(sum(track) / n) if n else 0.0, overhead_s_per_job=overhead,
-        interrupted=interrupted, failures=failures,
+        steady_overhead_s_per_job=steady, interrupted=interrupted, failures=failures,
     )  # fmt: skip

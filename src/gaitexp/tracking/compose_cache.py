@@ -10,7 +10,7 @@ each distinct set of *defaults-affecting* overrides (config-group choices, ``+gr
 exactly as Hydra's ``ConfigLoaderImpl._load_configuration_impl`` does (same classification
 of overrides, same order, same struct/readonly flags, same ``hydra.overrides`` / ``choices``
 / ``override_dirname`` bookkeeping; ``tests/test_compose_cache.py`` checks the result equals
-Hydra's own compose, errors included).
+Hydra's own compose, errors included). Written against Hydra 1.3 (pinned ``<1.4``).
 
 The cache lives in this module (a loky / Ray worker keeps it across the jobs it runs; the
 loader object itself is pickled per task; not under ``hydra_plugins/``, whose modules Hydra

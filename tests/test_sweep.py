@@ -117,3 +117,19 @@ def test_same_config_and_seed_same_metrics_with_1_or_2_workers(tmp_path):
     for seed in m1:
         assert m1[seed] == m2[seed], f"seed {seed}: metrics differ between 1 and 2 workers"
     assert m1["0"] != m1["1"]  # the seed does change the synthetic data
+
+
+@pytest.mark.slow
+def test_compose_cache_sweep_equals_hydra_compose_sweep(tmp_path):
+    """Group and value overrides through the cached compose give the configs Hydra composes:
+    the same sweep with the cache off finds every job already finished (same config hashes)."""
+    grid = ["estimator=piecewise_sigmoid,atan2_int", "seed=0,1", "smoother.sigma_b=0.2", *JOBLIB]
+    p1, s1 = sweep(tmp_path, grid, "cached")
+    assert p1.returncode == 0 and (s1["finished"], s1["lost"]) == (4, 0), p1.stderr[-2000:]
+    p2, s2 = sweep(tmp_path, [*grid, "hydra.sweeper.compose_cache=false"], "hydra_compose")
+    assert p2.returncode == 0 and (s2["finished"], s2["skipped"], s2["lost"]) == (0, 4, 0), p2.stderr[-2000:]
+    for job in range(4):
+        a, b = (json.loads((tmp_path / d / str(job) / "gaitexp_job.json").read_text()) for d in ("cached", "hydra_compose"))
+        assert (a["overrides"], a["config_hash"]) == (b["overrides"], b["config_hash"]) and b["status"] == "skipped"
+    for r in children(tmp_path, s1["parent_run_id"]):
+        check_run_matches_its_job(r)

@@ -142,3 +142,31 @@ def test_log_batches_respect_mlflow_limits_and_log_everything_once():
     calls.clear()
     _log_batches(Client(), "r", [f"p{i}" for i in range(64)], [f"m{i}" for i in range(120)])
     assert [(len(p), len(m)) for p, m in calls] == [(64, 120)]  # one transaction for a typical job
+
+
+@pytest.mark.parametrize(
+    "multirun, resume, runs_after_two",
+    [(True, True, 1), (True, False, 2), (False, True, 2)],
+    ids=["sweep-resumes", "sweep-resume-off-logs-again", "single-run-always-logged"],
+)
+def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, multirun, resume, runs_after_two):
+    from gaitexp.tracking.audit import audit_store
+    from gaitexp.tracking.job_runner import tracked_job
+
+    cfg = OmegaConf.create({
+        "seed": 1,
+        "tracking": {"_target_": "gaitexp.tracking.mlflow_store.MlflowTracker", "root": str(tmp_path / "outputs"),
+                     "experiment": "rep", "resume": resume},
+    })  # fmt: skip
+    computed = []
+    for i in range(2):
+        ctx = {"output_dir": tmp_path / f"job{i}", "sweep_dir": None, "overrides": "seed=1", "job_num": 0,
+               "multirun": multirun}  # fmt: skip
+        value = tracked_job(cfg, ctx, lambda c: computed.append(c.seed) or 1.5, lambda r, c, o: None,
+                            lambda r: {"s_tilde.rmse.all": r})  # fmt: skip
+        assert value == 1.5
+    status = [json.loads((tmp_path / f"job{i}" / JOB_STATUS_FILE).read_text())["status"] for i in range(2)]
+    audit = audit_store(f"sqlite:///{tmp_path / 'outputs' / 'mlflow.db'}", "rep")
+    assert audit.by_status == {"FINISHED": runs_after_two}
+    assert status == (["finished", "skipped"] if runs_after_two == 1 else ["finished", "finished"])
+    assert len(computed) == (1 if runs_after_two == 1 else 2)  # a skipped job does not compute

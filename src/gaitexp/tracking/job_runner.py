@@ -7,7 +7,10 @@
    job is *skipped* (logged "skipped (already finished: <run id>)", no new run);
 2. the computation and the output files;
 3. one MLflow run (FINISHED with metrics, or FAILED with the error as tag
-   ``gaitexp.error`` and artifact ``error.txt``), deduplicated by hash under the store lock;
+   ``gaitexp.error`` and artifact ``error.txt``); in a resumable multirun deduplicated by
+   hash under the store lock (a concurrent job with the same config finished first). A
+   single run, or a multirun with ``tracking.resume=false``, always logs a new run: the user
+   asked for it, e.g. after changing code the hash does not see;
 4. ``gaitexp_job.json`` in the job folder (status, run id, hash, timings) for the summary.
 
 In a multirun a failing job does not raise (Hydra 1.3's sweepers re-raise the first failed
@@ -51,7 +54,8 @@ def tracked_job(
         "output_dir": str(out), "compute_s": 0.0, "io_s": 0.0, "tracking_s": 0.0,
     }  # fmt: skip
 
-    if multirun and tracker.enabled and tracker.resume:
+    resumable = multirun and tracker.resume
+    if resumable and tracker.enabled:
         existing = tracker.find_finished(chash)
         if existing is not None:
             rid = existing.info.run_id
@@ -76,8 +80,9 @@ def tracked_job(
         metrics = metrics_of(result)
         skip = () if tracker.log_traces else ("traces.parquet",)
         run_id, dup = tracker.log_job_unique(
-            run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash
-        )
+            run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
+            dedupe=resumable,
+        )  # fmt: skip
     except Exception as exc:
         error = f"{type(exc).__name__}: {exc}"[:5000]
         out.mkdir(parents=True, exist_ok=True)

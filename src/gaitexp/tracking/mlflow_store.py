@@ -13,7 +13,7 @@ stateless handle on the store) is cached per process and URI.
 
 Resume: every job run carries the content hash of its composed config
 (``gaitexp.config_hash``). ``find_finished`` looks a hash up; ``log_job_unique`` re-checks
-inside the same locked section that terminates the run FINISHED, so two jobs with the
+inside the same locked section that terminates the run FINISHED, so two sweep jobs with the
 same config can never both leave a FINISHED run in one SQLite store.
 """
 from __future__ import annotations
@@ -255,9 +255,11 @@ class MlflowTracker:
         status: str = "FINISHED",
         skip_artifacts: tuple[str, ...] = (),
         config_hash: str | None = None,
+        dedupe: bool = True,
     ) -> tuple[str | None, bool]:
-        """``log_job``, but a FINISHED job whose ``config_hash`` already has a FINISHED run is not
-        logged again: returns ``(existing run id, True)``; otherwise ``(new run id, False)``."""
+        """``log_job``, but (``dedupe``) a FINISHED job whose ``config_hash`` already has a FINISHED
+        run is not logged again: returns ``(existing run id, True)``; otherwise ``(new run id, False)``.
+        ``dedupe=False`` tags the hash and always logs."""
         if not self.enabled:
             return None, False
         from mlflow.entities import Metric, Param
@@ -268,7 +270,7 @@ class MlflowTracker:
         if parent_run_id:
             tags["mlflow.parentRunId"] = parent_run_id
         now = int(time.time() * 1000)
-        dedupe = bool(config_hash) and status == "FINISHED"
+        dedupe = dedupe and bool(config_hash) and status == "FINISHED"
         plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
         mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
         # 1. locked: create the run (RUNNING) with params, metrics, tags

@@ -122,3 +122,13 @@ def test_wrap_leaves_foreign_loaders_alone(loaders):
     other = Other.__new__(Other)
     assert CachingConfigLoader.wrap(other) is other
     assert type(CachingConfigLoader.wrap(hydra_loader)) is CachingConfigLoader
+
+
+def test_searchpath_override_adds_groups_like_hydra(loaders, tmp_path):
+    (tmp_path / "smoother").mkdir()  # a user's own smoother entry in their own config folder
+    (tmp_path / "smoother" / "my_kalman.yaml").write_text("defaults:\n  - kalman\n  - _self_\nsigma_b: 0.7\n")
+    overrides = [f"hydra.searchpath=[file://{tmp_path}]", "smoother=my_kalman", "smoother.sigma_d1=3.0"]
+    a, b = _both(loaders, overrides)
+    _same(a, b)
+    assert (b.smoother.sigma_b, b.smoother.sigma_d1, b.hydra.runtime.choices.smoother) == (0.7, 3.0, "my_kalman")
+    _same(*_both(loaders, ["seed=3"]))  # and the search path does not leak into the next compose

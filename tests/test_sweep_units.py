@@ -102,6 +102,8 @@ def test_steady_state_overhead_leaves_out_start_up():
     assert steady_overhead(recs[:4], 2) is None  # too few results to tell
     assert steady_overhead(recs, None) is None
     assert steady_overhead([{"compute_s": 1.0}] * 10, 2) is None  # records without end times
+    stale = [{"ended_unix": 10.0, "compute_s": 0.25}]  # left in the folder by an earlier sweep
+    assert steady_overhead(stale + recs, 2, since_unix=99.0) == steady_overhead(recs, 2)
 
 
 def test_concurrent_duplicate_is_not_left_finished(tmp_path):

@@ -137,13 +137,17 @@ class SweepSummary:
         return "\n".join(lines)
 
 
-def steady_overhead(recs: list[dict], workers: int | None) -> float | None:
+def steady_overhead(recs: list[dict], workers: int | None, since_unix: float = 0.0) -> float | None:
     """Per-job overhead between the first and the last job's end (n - 1 jobs ran in that span).
 
     Leaves out the fixed costs of a sweep (driver start-up, store creation, worker start-up
-    up to the first result, the summary), i.e. what each additional job costs.
+    up to the first result, the summary), i.e. what each additional job costs. Records that
+    ended before ``since_unix`` (left in a reused sweep folder by an earlier sweep) are ignored.
     """
-    ends = sorted((float(r["ended_unix"]), float(r.get("compute_s", 0.0))) for r in recs if "ended_unix" in r)
+    ends = sorted(
+        (float(r["ended_unix"]), float(r.get("compute_s", 0.0)))
+        for r in recs if float(r.get("ended_unix", -1.0)) >= since_unix
+    )  # fmt: skip
     if not workers or len(ends) < 2 * workers + 1:
         return None
     span = ends[-1][0] - ends[0][0]
@@ -163,7 +167,7 @@ def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id:
     track = [float(r.get("tracking_s", 0.0)) + float(r.get("io_s", 0.0)) for r in recs]
     n = len(recs)
     overhead = (wall_s * workers - compute) / n if (workers and n) else None
-    steady = steady_overhead(recs, workers)
+    steady = steady_overhead(recs, workers, since_unix=time.time() - wall_s - 1.0)
     lost = max(0, expected - n) if expected is not None else 0
     failures = [{k: r.get(k) for k in ("job_num", "overrides", "error", "run_id")} for r in recs if r.get("status") == "failed"]
     return SweepSummary(

@@ -112,7 +112,7 @@ def test_concurrent_duplicate_is_not_left_finished(tmp_path):
     from gaitexp.tracking.mlflow_store import MlflowTracker
 
     tracker = MlflowTracker(root=str(tmp_path / "outputs"), experiment="dup")
-    first, dup = tracker.log_job_unique("a", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    first, dup = tracker.log_job("a", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
     assert not dup
     real = tracker._search_hash
     calls = []
@@ -122,7 +122,7 @@ def test_concurrent_duplicate_is_not_left_finished(tmp_path):
         return None if len(calls) == 1 else real(client, exp_id, h)
 
     tracker._search_hash = blind_at_start
-    rid, dup = tracker.log_job_unique("b", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    rid, dup = tracker.log_job("b", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
     assert (rid, dup) == (first, True) and len(calls) == 2
     audit = audit_store(tracker.uri, "dup")
     assert audit.by_status == {"FINISHED": 1, "KILLED": 1} and audit.duplicates == 0

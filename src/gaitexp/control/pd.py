@@ -26,7 +26,7 @@ import numpy as np
 
 from ..estimators.base import GLOBAL
 from ..schemas import schema
-from .virtual_constraints import VirtualConstraints
+from .virtual_constraints import VirtualConstraintConf, VirtualConstraints
 
 JOINT_NAMES = ("knee", "ankle")
 
@@ -261,10 +261,10 @@ class AnkleGainsConf:
 
 @schema("controller", "virtual_constraint_pd")
 @dataclass
-class VirtualConstraintPDConf:
+class VirtualConstraintPDConf(VirtualConstraintConf):
+    """The virtual constraints' settings plus the PD loop's."""
+
     _target_: str = "gaitexp.control.pd.VirtualConstraintPD"
-    periodic_tol_deg: float = 3.0
-    model_by: str = "mode"
     control_period_s: float = 0.03  # the paper's real-time experiment: current command every 0.03 s
     velocity_cutoff_hz: float = 50.0  # first-order low-pass on the encoder velocity (0 = off)
     knee: KneeGainsConf = field(default_factory=KneeGainsConf)

@@ -55,6 +55,7 @@ from ..profiles import ModeProfile
 from ..schemas import schema
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 from .piecewise_sigmoid import RETRACTION, STANCE, SWING, PiecewiseModel, fit_piecewise
+from .time_based import stream_breaks
 
 DEFAULT_PRIOR_PATH = Path(__file__).with_name("piecewise_online_prior.json")
 
@@ -215,16 +216,6 @@ class StrideCalibrator:
 
 
 # --------------------------------------------------------------------------- estimator
-def stream_breaks(time_s: np.ndarray, max_gap_s: float) -> np.ndarray:
-    """True where a sample starts a new recording (first sample, time going back, a gap)."""
-    t = np.asarray(time_s, dtype=float)
-    brk = np.ones(len(t), dtype=bool)
-    if len(t) > 1:
-        dt = np.diff(t)
-        brk[1:] = (dt <= 0) | (dt > max_gap_s)
-    return brk
-
-
 def invert_stage(x, stage, row, anchor, live: bool, end_follow: float = 0.0):
     """Phase of thigh angle ``x`` in the active stage of ``row`` (vectorised over samples).
 

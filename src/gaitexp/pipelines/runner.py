@@ -153,7 +153,7 @@ def _log_mlflow(pipeline: str, job: PlannedJob, entry: Path) -> None:
         "gaitexp.cache_key": job.key,
     }
     params = flatten(OmegaConf.to_container(job.cfg, resolve=True))
-    tracker.log_job(job.spec.label, params, metrics, tags, entry, skip_artifacts=("traces.parquet", "models.pkl"))
+    tracker.log_job(job.spec.label, params, metrics, tags, entry, skip_artifacts=("traces.parquet", "models.pkl"))  # no hash: no dedupe
 
 
 class Progress:

@@ -34,13 +34,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batch import cycle_blocks
+from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
 from ..schemas import schema
-from ..estimators.base import GLOBAL
 from .base import SmoothResult
+from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
 
 NOISE_MODELS = ("constant", "profile")
-from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
 
 
 def merge_phase_measurements(y_hat, r_hat, y_t, r_t):

@@ -84,8 +84,9 @@ class CachingConfigLoader(ConfigLoaderImpl):
         repo_key = (search_path, config_name, tuple(hydra_lines))
         if repo_key not in _REPOS:  # only hydra.searchpath overrides shape the repository
             _REPOS[repo_key] = self._parse_overrides_and_create_caching_repo(config_name, hydra_lines)[1]
-        values = [o for o in parsed if _is_value_override(o, _REPOS[repo_key])]
-        shaping = [o for o in parsed if not _is_value_override(o, _REPOS[repo_key])]
+        is_value = [_is_value_override(o, _REPOS[repo_key]) for o in parsed]
+        values = [o for o, v in zip(parsed, is_value) if v]
+        shaping = [o for o, v in zip(parsed, is_value) if not v]
         key = (search_path, config_name, run_mode, tuple(o.input_line for o in shaping))
         hit = _CACHE.get(key)
         if hit is None:

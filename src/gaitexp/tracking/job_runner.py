@@ -79,7 +79,7 @@ def tracked_job(
         t_io = time.perf_counter()
         metrics = metrics_of(result)
         skip = () if tracker.log_traces else ("traces.parquet",)
-        run_id, dup = tracker.log_job_unique(
+        run_id, dup = tracker.log_job(
             run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
             dedupe=resumable,
         )  # fmt: skip
@@ -91,7 +91,7 @@ def tracked_job(
         now = time.perf_counter()
         record.update(status="failed", error=error, run_id=None, compute_s=(t_computed or now) - t_checked)
         try:
-            record["run_id"] = tracker.log_job_unique(
+            record["run_id"] = tracker.log_job(
                 run_name, params, {}, {**tags, "gaitexp.error": error}, out, parent_run_id=parent,
                 status="FAILED", config_hash=chash,
             )[0]  # fmt: skip

@@ -12,7 +12,7 @@ reused worker process (joblib/loky) cannot leak a run into the next job; the cli
 stateless handle on the store) is cached per process and URI.
 
 Resume: every job run carries the content hash of its composed config
-(``gaitexp.config_hash``). ``find_finished`` looks a hash up; ``log_job_unique`` re-checks
+(``gaitexp.config_hash``). ``find_finished`` looks a hash up; ``log_job`` re-checks
 inside the same locked section that terminates the run FINISHED, so two sweep jobs with the
 same config can never both leave a FINISHED run in one SQLite store.
 """
@@ -238,28 +238,14 @@ class MlflowTracker:
         parent_run_id: str | None = None,
         status: str = "FINISHED",
         skip_artifacts: tuple[str, ...] = (),
-    ) -> str | None:
-        """Create, fill and terminate one run in a single locked section; returns its id."""
-        return self.log_job_unique(
-            run_name, params, metrics, tags, artifact_dir, parent_run_id, status, skip_artifacts, config_hash=None
-        )[0]
-
-    def log_job_unique(
-        self,
-        run_name: str,
-        params: dict[str, str],
-        metrics: dict[str, float],
-        tags: dict[str, str],
-        artifact_dir: Path | None,
-        parent_run_id: str | None = None,
-        status: str = "FINISHED",
-        skip_artifacts: tuple[str, ...] = (),
         config_hash: str | None = None,
         dedupe: bool = True,
     ) -> tuple[str | None, bool]:
-        """``log_job``, but (``dedupe``) a FINISHED job whose ``config_hash`` already has a FINISHED
-        run is not logged again: returns ``(existing run id, True)``; otherwise ``(new run id, False)``.
-        ``dedupe=False`` tags the hash and always logs."""
+        """Create, fill and terminate one run; returns ``(run id, False)``.
+
+        With a ``config_hash`` and ``dedupe``, a FINISHED job whose hash already has a FINISHED
+        run is not logged again: returns ``(existing run id, True)``. Without a hash, or with
+        ``dedupe=False`` (the hash is still tagged), it always logs."""
         if not self.enabled:
             return None, False
         from mlflow.entities import Metric, Param

@@ -21,7 +21,7 @@ Model, per simulated subject (a stable "person") and per stride:
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -61,11 +61,6 @@ class GenConfig:
     impact_acc_mps2: float = 40.0
     impact_delay_s: float = 0.01
     toe_off_acc_mps2: float = 3.0
-
-    @classmethod
-    def from_kwargs(cls, **kw) -> "GenConfig":
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in kw.items() if k in names})
 
 
 def stable_hash(*parts) -> int:

@@ -6,7 +6,6 @@ same files are logged to MLflow as one run (a child of the sweep's parent run).
 """
 from __future__ import annotations
 
-import json
 import logging
 import sys
 from pathlib import Path
@@ -59,29 +58,13 @@ def _job_context() -> dict:
     }
 
 
-def write_outputs(result, cfg: DictConfig, out: Path) -> None:
-    from .evaluation.phase_bins import write_phase_bins
-    from .figures import phase_vs_truth
-
-    out.mkdir(parents=True, exist_ok=True)
-    result.traces.to_parquet(out / "traces.parquet", index=False)
-    result.metrics.to_parquet(out / "metrics.parquet", index=False)
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
-    write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
-    if cfg.figures.enabled:
-        phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
-        if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)
-            from .figures import realtime_tracking
-
-            realtime_tracking(result.traces, out / "realtime_tracking.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
-
-
 def task(cfg: DictConfig) -> float:
     """One job; tracking, resume and failure isolation live in ``tracking/job_runner.py``."""
     from .evaluation.metrics import mlflow_metrics
     from .job import run_job
     from .tracking.job_runner import tracked_job
+
+    from .outputs import write_outputs
 
     return tracked_job(cfg, _job_context(), run_job, write_outputs, lambda r: mlflow_metrics(r.metrics))
 

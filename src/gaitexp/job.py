@@ -137,7 +137,7 @@ def run_fold(cfg, train: list[Prepared], test: list[Prepared], protocol=None) ->
         seen = component_labels(protocol, controller, labels)
         hidden = np.full(len(labels), GLOBAL, dtype=object) if seen is None else seen
         b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, cfg))
-    return b, {"estimator": estimator, "profiles": profiles}
+    return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": profiles}
 
 
 def apply_model_by(cfg) -> None:

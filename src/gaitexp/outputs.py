@@ -1,0 +1,25 @@
+"""The files of one job folder, written once: traces, metrics, phase bins, config, summary, figures."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+
+def write_outputs(result, cfg: DictConfig, out: Path) -> None:
+    from .evaluation.phase_bins import write_phase_bins
+    from .figures import phase_vs_truth
+
+    out.mkdir(parents=True, exist_ok=True)
+    result.traces.to_parquet(out / "traces.parquet", index=False)
+    result.metrics.to_parquet(out / "metrics.parquet", index=False)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
+    write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
+    if cfg.figures.enabled:
+        phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
+        if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)
+            from .figures import realtime_tracking
+
+            realtime_tracking(result.traces, out / "realtime_tracking.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)

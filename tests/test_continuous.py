@@ -10,7 +10,8 @@ from hydra import compose, initialize_config_dir
 from gaitexp.app import conf_dir
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.evaluation.continuous import STEADY, TRANSITIONS, Continuous, mode_group
-from gaitexp.job import component_labels, run_job
+from gaitexp.evaluation.protocols import InSample
+from gaitexp.job import run_job
 from gaitexp.schemas import register_all
 
 from .test_piecewise_online import synthetic_trial
@@ -31,7 +32,7 @@ def test_labels_only_reach_the_oracle():
     labels = np.array(["LW", "SD"], dtype=object)
     assert proto.labels_for(PiecewiseSigmoidEstimator(model_by="global"), labels) is None
     assert proto.labels_for(PiecewiseSigmoidEstimator(model_by="mode"), labels) is labels
-    assert component_labels(None, PiecewiseSigmoidEstimator(model_by="global"), labels) is labels  # other protocols
+    assert InSample().labels_for(PiecewiseSigmoidEstimator(model_by="global"), labels) is labels  # other protocols
 
 
 def test_groups_and_scored_modes():
@@ -75,12 +76,12 @@ def test_job_hides_labels_and_adds_pooled_groups(tmp_path: Path, model_by: str):
             ],
         )  # fmt: skip
         result = run_job(cfg)
-    assert len(SEEN) == 2  # one per LOSO fold
+    assert len(SEEN) == result.summary["n_trials_scored"]  # one call per test trial, every trial in one fold
     for seen_by, seen in SEEN:
         assert seen_by == model_by
         assert (seen is None) == (model_by == "global")
-        if seen is not None:
-            assert {"LW-SD", "SD-LW"} <= seen
+    if model_by == "mode":
+        assert {"LW-SD", "SD-LW"} <= set().union(*(seen for _, seen in SEEN))
     m = result.metrics
     pooled = m[(m.subject == "all") & (m.signal == "s_tilde") & (m.metric == "RMSE")].set_index("mode")["value"]
     assert {STEADY, TRANSITIONS, "LW-SD", "SD", "all"} <= set(pooled.index)

@@ -1,11 +1,17 @@
 """One job: dataset -> segmentation -> estimator -> smoother -> controller -> plant -> metrics.
 
-``run_job(cfg)`` is pure computation (no files, no tracking): it returns a ``JobResult``
-with the per-sample traces, the long metrics table and a summary of what was kept,
-rejected and repaired. ``gaitexp.app`` writes the outputs and logs the MLflow run.
+``run_job(cfg)`` builds the stages from a composed config and calls ``evaluate_stages``;
+``gaitexp.evaluate`` calls it on objects built in Python. Both are pure computation (no
+files, no tracking): a ``JobResult`` with the per-sample traces, the long metrics table and a
+summary of what was kept, rejected and repaired. ``gaitexp.tracking.job_runner`` writes the
+outputs once and logs the MLflow run (the one path of every single run, sweep and pipeline).
+
+Stage contracts: :mod:`gaitexp.contracts`. Estimators and smoothers see one trial at a time
+(``run_stream``), so no recursion or history crosses a trial boundary.
 """
 from __future__ import annotations
 
+import copy
 import logging
 import random
 from dataclasses import dataclass, field
@@ -18,7 +24,7 @@ from .cycles import CycleTable, cycles_from_heel_strikes
 from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
 from .profiles import build_profiles
-from .trial import PAPER_MODES, Trial, TrialError
+from .trial import Trial, TrialError
 
 log = logging.getLogger(__name__)
 
@@ -51,12 +57,6 @@ def seed_everything(seed: int) -> None:
     np.random.seed(seed % (2**32))
 
 
-def scored_modes(dataset, trials: list[Trial]) -> list[str]:
-    present = sorted({m for t in trials for m in pd.unique(t.data["mode"])})
-    wanted = dataset.modes if getattr(dataset, "modes", None) else [m for m in present if m in PAPER_MODES or "_" in m]
-    return [m for m in wanted if m in present]
-
-
 def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
     """Keep the true phase only inside valid cycles of the scored modes."""
     table = cycles.table.copy()
@@ -80,7 +80,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
             log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
             skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
             continue
-        for k, v in getattr(segmenter, "report_", {}).items():
+        for k, v in segmenter.report_.items():
             seg_counts[k] = seg_counts.get(k, 0) + v
         detected = cycles_from_heel_strikes(trial, det_idx)
         for v, c in truth.table["verdict"].value_counts().items():
@@ -90,10 +90,11 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
 
 
-def concat_block(items: list[Prepared]) -> dict[str, np.ndarray]:
-    """Concatenate trials into one sample stream; every trial start is a reset."""
+def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Concatenate trials into one sample table; ``trial_starts`` marks each trial's first
+    sample (the boundaries ``run_stream`` never lets state cross); ``resets`` are the detected
+    heel strikes (stream indices). ``signals``: extra trial columns an estimator reads."""
     offs = np.cumsum([0] + [len(p.trial) for p in items])
-    resets = np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])
     cat = lambda f: np.concatenate([f(p) for p in items])  # noqa: E731
     block = {
         "time_s": cat(lambda p: p.trial.time_s),
@@ -104,39 +105,68 @@ def concat_block(items: list[Prepared]) -> dict[str, np.ndarray]:
         "trial": cat(lambda p: np.full(len(p.trial), p.trial.trial, dtype=object)),
         "side": cat(lambda p: np.full(len(p.trial), p.trial.side, dtype=object)),
         "heel_strike_detected": cat(lambda p: np.isin(np.arange(len(p.trial)), p.detected_idx)),
-        "resets": np.unique(resets),
+        "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
+        "trial_starts": offs,
     }
-    for col in ("knee_deg", "ankle_deg", "foot_acc_up_mps2"):
-        block[col] = cat(lambda p: p.trial.column(col) if p.trial.column(col) is not None else np.full(len(p.trial), np.nan))
+    for col in dict.fromkeys(("knee_deg", "ankle_deg", "foot_acc_up_mps2") + tuple(signals)):
+        if col not in block:
+            block[col] = cat(lambda p: p.trial.column(col) if p.trial.column(col) is not None else np.full(len(p.trial), np.nan))
     return block
 
 
-def component_labels(protocol, component, labels):
-    """The mode labels a component may read (protocols with ``labels_for`` can hide them)."""
-    hook = getattr(protocol, "labels_for", None)
-    return labels if hook is None else hook(component, labels)
+def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[str, np.ndarray]:
+    """Estimate and smooth trial by trial (fresh recursions and histories at every trial start)."""
+    offs = block["trial_starts"]
+    n = int(offs[-1])
+    resets = block["resets"]
+    x_all = estimator.select_input(block)
+    out = {"s_hat": np.empty(n), "s_tilde": np.empty(n), "phase_rate_per_s": np.empty(n)}
+    stage = None
+    for a, b in zip(offs[:-1], offs[1:]):
+        sl = slice(int(a), int(b))
+        r = resets[(resets >= a) & (resets < b)] - a
+        x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
+        est = estimator.estimate(block["time_s"][sl], x, r, None if est_labels is None else est_labels[sl])
+        sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, None if sm_labels is None else sm_labels[sl])
+        out["s_hat"][sl], out["s_tilde"][sl], out["phase_rate_per_s"][sl] = est.s_hat, sm.s_tilde, sm.rate_per_s
+        if est.stage is not None:
+            if stage is None:
+                stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
+            stage[sl] = est.stage
+    if stage is not None:
+        out["stage"] = stage
+    return out
 
 
-def run_fold(cfg, train: list[Prepared], test: list[Prepared], protocol=None) -> tuple[dict[str, np.ndarray], dict]:
+@dataclass
+class Stages:
+    """Unfitted stages of a job; ``fresh(name)`` gives a new, unfitted copy for each fold."""
+
+    estimator: object
+    smoother: object
+    controller: object
+    plant: object
+
+    def fresh(self, name: str):
+        return copy.deepcopy(getattr(self, name))
+
+
+def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol) -> tuple[dict[str, np.ndarray], dict]:
     profiles = build_profiles([(p.trial, p.truth) for p in train])
-    estimator = instantiate(cfg.estimator).fit(profiles)
-    smoother = instantiate(cfg.smoother).fit(profiles)
-    controller = instantiate(cfg.controller).fit(profiles)
-    plant = instantiate(cfg.plant)
-    b = concat_block(test)
+    estimator = stages.fresh("estimator").fit(profiles)
+    smoother = stages.fresh("smoother").fit(profiles)
+    controller = stages.fresh("controller").fit(profiles)
+    plant = stages.plant
+    b = concat_block(test, tuple(estimator.signals))
     labels = b["mode"]
-    est = estimator.estimate(b["time_s"], b["thigh_deg"], b["resets"], component_labels(protocol, estimator, labels))
-    sm = smoother.smooth(b["time_s"], est.s_hat, b["resets"], component_labels(protocol, smoother, labels))
-    b["s_hat"], b["s_tilde"], b["phase_rate_per_s"] = est.s_hat, sm.s_tilde, sm.rate_per_s
-    if est.stage is not None:
-        b["stage"] = est.stage
+    b.update(run_stream(estimator, smoother, b, protocol.labels_for(estimator, labels), protocol.labels_for(smoother, labels)))
+    seen = protocol.labels_for(controller, labels)
     for joint in ("knee", "ankle"):
-        b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", sm.s_tilde, component_labels(protocol, controller, labels))
-    if getattr(plant, "closed_loop", False):
+        b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", b["s_tilde"], seen)
+    if plant.closed_loop:
         # the simulated device sees only the labels the protocol lets the controller read
-        seen = component_labels(protocol, controller, labels)
         hidden = np.full(len(labels), GLOBAL, dtype=object) if seen is None else seen
-        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, cfg))
+        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": profiles}
 
 
@@ -152,13 +182,18 @@ def apply_model_by(cfg) -> None:
 
 
 def run_job(cfg) -> JobResult:
+    """One job from a composed config (``gaitexp.compose``/Hydra): build the stages, evaluate."""
     seed_everything(int(cfg.seed))
     apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
     trials = dataset.load()
-    segmenter = instantiate(cfg.segmentation)
-    protocol = instantiate(cfg.evaluation)
-    modes = protocol.scored_modes(dataset, trials) if hasattr(protocol, "scored_modes") else scored_modes(dataset, trials)
+    stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
+    return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset)
+
+
+def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset) -> JobResult:
+    """Segment, split into folds, fit and run every fold, score: the job's computation."""
+    modes = protocol.scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")
     prepared, summary = prepare(trials, segmenter, modes)
@@ -169,25 +204,26 @@ def run_job(cfg) -> JobResult:
     for fold, train_subj, test_subj in folds:
         train = [p for p in prepared if p.trial.subject in train_subj]
         test = [p for p in prepared if p.trial.subject in test_subj]
-        b, fitted = run_fold(cfg, train, test, protocol)
+        b, fitted = run_fold(stages, train, test, protocol)
         b["fold"] = np.full(len(b["time_s"]), fold, dtype=object)
         blocks.append(b)
         models[fold] = fitted
-    cols = [k for k in blocks[0] if k != "resets"]
+    cols = [k for k in blocks[0] if k not in ("resets", "trial_starts")]
     traces = pd.DataFrame({c: np.concatenate([b[c] for b in blocks]) for c in cols})
     for c in ("subject", "trial", "mode", "side", "fold"):
         traces[c] = traces[c].astype(str)
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]
     traces = traces[ordered]
     metrics = compute_metrics(traces)
-    if hasattr(protocol, "extra_metrics"):
-        metrics = pd.concat([metrics, protocol.extra_metrics(traces)], ignore_index=True)
+    extra = protocol.extra_metrics(traces)
+    if len(extra):
+        metrics = pd.concat([metrics, extra], ignore_index=True)
     summary.update(
         {
             "n_trials": len(trials),
             "n_trials_scored": len(prepared),
-            "skipped_files": getattr(dataset, "skipped_", []),
-            "repairs": getattr(dataset, "repairs_", {}),
+            "skipped_files": dataset.skipped_,
+            "repairs": dataset.repairs_,
             "modes": modes,
             "n_folds": len(folds),
             "n_scored_samples": int(np.isfinite(traces["s_true"]).sum()),

@@ -9,7 +9,7 @@ Thigh angle theta in, phase out. With N oscillators (harmonics) and F = theta - 
 
 integrated with explicit Euler at the sample times. The pool runs continuously over a
 recording (heel strikes are not needed; it restarts only where the recording breaks,
-see ``time_based.stream_breaks``) from the initial state of the first segment's mode:
+see ``gaitexp.recording``) from the initial state of the first segment's mode:
 omega = 2 pi / T (mean training stride), a_i and the harmonic phases from the Fourier
 series of the mean thigh profile.
 
@@ -32,7 +32,8 @@ from ..batch import cycle_blocks
 from ..profiles import ModeProfile
 from ..schemas import schema
 from .base import EstimateResult, PhaseEstimator
-from .time_based import starts_with_breaks, stream_breaks
+from ..recording import is_break, stream_breaks
+from .time_based import starts_with_breaks
 
 TWO_PI = 2.0 * math.pi
 MIN_AMPLITUDE_SUM = 1e-3
@@ -209,7 +210,7 @@ class OnlineAdaptiveOscillator:
         est = self.est
         x = float(thigh_deg)
         ok = x == x
-        brk = not (self.prev_t == self.prev_t) or t_s <= self.prev_t or t_s - self.prev_t > est.max_gap_s
+        brk = is_break(self.prev_t, t_s, est.max_gap_s)
         if mode is not None:
             self.mode = mode
         if brk or heel_strike:

@@ -31,9 +31,15 @@ class EstimateResult:
 
 
 class PhaseEstimator:
-    """Base class: keeps the fitted per-mode models in ``models_`` (label -> model)."""
+    """Base class: keeps the fitted per-mode models in ``models_`` (label -> model).
+
+    ``signals`` names the trial columns the estimator reads (``thigh_deg`` by default); the
+    engine and ``PhaseTracker`` hand it ``select_input`` of them, so an estimator reading
+    e.g. ``knee_deg`` needs no change anywhere else.
+    """
 
     name = "base"
+    signals: tuple[str, ...] = ("thigh_deg",)
 
     def __init__(self, model_by: str = "mode"):
         if model_by not in MODEL_BY:
@@ -68,6 +74,13 @@ class PhaseEstimator:
         return [self.model_key(labels[i]) for i in starts]
 
     # estimation ---------------------------------------------------------------
+    def select_input(self, columns):
+        """The estimator's input from ``columns`` (name -> array or float): the one signal
+        itself, or a ``{name: value}`` dict when it reads several."""
+        if len(self.signals) == 1:
+            return columns[self.signals[0]]
+        return {name: columns[name] for name in self.signals}
+
     def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None) -> EstimateResult:  # pragma: no cover
         raise NotImplementedError
 

@@ -55,7 +55,7 @@ from ..profiles import ModeProfile
 from ..schemas import schema
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 from .piecewise_sigmoid import RETRACTION, STANCE, SWING, PiecewiseModel, fit_piecewise
-from .time_based import stream_breaks
+from ..recording import is_break, stream_breaks
 
 DEFAULT_PRIOR_PATH = Path(__file__).with_name("piecewise_online_prior.json")
 
@@ -476,7 +476,7 @@ class OnlinePiecewiseOnline:
         x = float(thigh_deg)
         t_s = float(t_s)
         dt = t_s - self.prev_t
-        brk = not (dt > 0 and dt <= self.est.max_gap_s)  # first sample, time back, or a gap
+        brk = is_break(self.prev_t, t_s, self.est.max_gap_s)  # first sample, time back, or a gap
         self.prev_t = t_s
         if brk:
             if self.est.session_reset:

@@ -11,7 +11,8 @@ A stride enters the history only if it is complete (starts and ends at a heel st
 continuous recording; the piece before a recording's first heel strike is not a stride) and its duration lies within ``[min_ratio, max_ratio]`` x the
 prediction made for it (a missed heel strike gives a double stride, which is skipped).
 A recording restarts (history cleared) where time goes backwards or jumps by more than
-``max_gap_s``: that is how concatenated trials are told apart in the batch stream.
+``max_gap_s`` (:mod:`gaitexp.recording`); the engine hands over one trial at a time, so
+no history crosses a trial boundary.
 
 ``StrideHistory`` is shared with ``smoother=kalman_adaptive`` (the phase-rate prior).
 """
@@ -25,20 +26,11 @@ import numpy as np
 
 from ..batch import segment_starts
 from ..profiles import ModeProfile
+from ..recording import is_break, stream_breaks  # noqa: F401  (stream_breaks re-exported)
 from ..schemas import schema
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 
 DEFAULT_DURATION_S = 1.1
-
-
-def stream_breaks(time_s: np.ndarray, max_gap_s: float) -> np.ndarray:
-    """True where a sample starts a new continuous recording (first sample, time going back, gap)."""
-    t = np.asarray(time_s, dtype=float)
-    brk = np.ones(len(t), dtype=bool)
-    if len(t) > 1:
-        dt = np.diff(t)
-        brk[1:] = (dt <= 0) | (dt > max_gap_s)
-    return brk
 
 
 class StrideHistory:
@@ -121,7 +113,7 @@ class OnlineStrideClock:
 
     def step(self, t_s: float, heel_strike: bool, mode=None) -> bool:
         """Advance to sample time ``t_s``; returns True when a new segment starts here."""
-        brk = not (self.prev_t == self.prev_t) or t_s <= self.prev_t or t_s - self.prev_t > self.max_gap_s
+        brk = is_break(self.prev_t, t_s, self.max_gap_s)
         self.prev_t = t_s
         if mode is not None:
             self.mode = mode

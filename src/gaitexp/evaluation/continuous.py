@@ -24,7 +24,7 @@ import pandas as pd
 from ..schemas import schema
 from ..trial import STEADY_MODES, TRANSITION_MODES
 from .metrics import ALL, METRICS, error_stats, signal_pairs
-from .protocols import InSample, LeaveOneSubjectOut
+from .protocols import EvaluationProtocol, InSample, LeaveOneSubjectOut
 
 STEADY = "steady"
 TRANSITIONS = "transitions"  # pooled group (plural: the source label "transition" keeps its own row)
@@ -41,11 +41,10 @@ def mode_group(label: str) -> str | None:
     return None
 
 
-class Continuous:
+class Continuous(EvaluationProtocol):
     """Whole-recording scoring with hidden labels (see module docstring)."""
 
     name = "continuous"
-    hide_labels = True
 
     def __init__(self, folds: str = "in_sample", score_modes=None, exclude_modes=("stand",)):
         if folds not in FOLDS:

@@ -3,10 +3,38 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import pandas as pd
+
 from ..schemas import schema
+from ..trial import PAPER_MODES
+
+METRIC_COLUMNS = ["mode", "subject", "signal", "metric", "value"]
 
 
-class InSample:
+class EvaluationProtocol:
+    """Base of every protocol: ``splits`` (required) + the optional parts with defaults."""
+
+    name = "base"
+
+    def splits(self, subjects: list[str]) -> list[tuple[str, list[str], list[str]]]:  # pragma: no cover
+        raise NotImplementedError
+
+    def scored_modes(self, dataset, trials) -> list[str]:
+        """The dataset's requested modes present in the trials (default: paper modes and ``X_Y`` labels)."""
+        present = sorted({m for t in trials for m in pd.unique(t.data["mode"])})
+        wanted = dataset.modes if dataset.modes else [m for m in present if m in PAPER_MODES or "_" in m]
+        return [m for m in wanted if m in present]
+
+    def labels_for(self, component, labels):
+        """The mode labels ``component`` may read (default: all of them, the paper's oracle)."""
+        return labels
+
+    def extra_metrics(self, traces: pd.DataFrame) -> pd.DataFrame:
+        """Protocol-specific metric rows beside ``compute_metrics`` (default: none)."""
+        return pd.DataFrame(columns=METRIC_COLUMNS)
+
+
+class InSample(EvaluationProtocol):
     """The paper's protocol: fit on the mean profile of the very cycles that are scored."""
 
     name = "in_sample"
@@ -16,7 +44,7 @@ class InSample:
         return [("all", subjects, subjects)]
 
 
-class LeaveOneSubjectOut:
+class LeaveOneSubjectOut(EvaluationProtocol):
     """Fit on every other subject, score the held-out one; one fold per subject."""
 
     name = "loso"

@@ -4,11 +4,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..schemas import schema
+from .base import Plant
 
 
-class NoPlant:
+class NoPlant(Plant):
     name = "none"
-    closed_loop = False
 
 
 @schema("plant", "none")

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..schemas import schema
 from . import anthropometry as anth
+from .base import Plant
 
 SIM_COLUMNS = ("knee_sim_deg", "ankle_sim_deg", "knee_current_a", "ankle_current_a")
 #: phase_source=stream: what the device computed, held from its last tick (replace the batch columns)
@@ -188,8 +189,8 @@ class StreamedPhase:
         }
 
 
-class ProsthesisPlant:
-    """Closed-loop knee/ankle simulation; ``simulate(block, controller, cfg)`` -> extra trace columns."""
+class ProsthesisPlant(Plant):
+    """Closed-loop knee/ankle simulation; ``simulate(block, controller, estimator, smoother)`` -> extra trace columns."""
 
     name = "prosthesis"
     closed_loop = True
@@ -241,15 +242,20 @@ class ProsthesisPlant:
             "ankle_torque_per_a": self.ankle.torque_per_a,
         }
 
-    def simulate(self, block: dict, controller, cfg=None, **_) -> dict[str, np.ndarray]:
-        """Closed loop over every test trial of the block; returns the columns to merge into the traces."""
+    def simulate(self, block: dict, controller, estimator=None, smoother=None) -> dict[str, np.ndarray]:
+        """Closed loop over every test trial of the block; returns the columns to merge into the traces.
+
+        With ``phase_source=stream`` the fold's fitted ``estimator`` and ``smoother`` run as
+        streaming twins inside the loop."""
         n = len(block["time_s"])
         stream = self.phase_source == "stream"
         cols = SIM_COLUMNS + (STREAM_COLUMNS if stream else ())
         out = {c: np.full(n, np.nan) for c in cols}
         if stream:
             out["heel_strike_rt"] = np.zeros(n, dtype=bool)
-            est, sm = self._stream_models(controller, cfg)
+            if estimator is None or smoother is None:
+                raise ValueError("plant.phase_source=stream needs the fold's fitted estimator and smoother")
+            est, sm = estimator, smoother
         for sl in trial_slices(block):
             t = np.asarray(block["time_s"][sl], dtype=float)
             thigh = np.asarray(block["thigh_deg"][sl], dtype=float)
@@ -266,14 +272,6 @@ class ProsthesisPlant:
             out["s_tilde_batch"] = np.asarray(block["s_tilde"], dtype=float)
             out["s_hat_batch"] = np.asarray(block["s_hat"], dtype=float)
         return out
-
-    def _stream_models(self, controller, cfg):
-        """The estimator and smoother of the job, fitted again on the controller's training profiles."""
-        from hydra.utils import instantiate
-
-        if cfg is None or getattr(controller, "profiles_", None) is None:
-            raise ValueError("plant.phase_source=stream needs the job config and a controller fitted on profiles")
-        return instantiate(cfg.estimator).fit(controller.profiles_), instantiate(cfg.smoother).fit(controller.profiles_)
 
     def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t) -> dict[str, np.ndarray]:
         """Run one trial's loop; ``source.phase(k)`` gives (s_tilde, rate, mode) at tick k."""

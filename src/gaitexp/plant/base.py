@@ -1,0 +1,16 @@
+"""Plant base class: open loop by default; a closed-loop plant simulates the device."""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Plant:
+    """``closed_loop`` plants get ``simulate(block, controller, estimator, smoother)``: the
+    job's test stream and the fold's *fitted* stages (the streaming twins are built from
+    them); they return the columns to merge into the traces."""
+
+    name = "base"
+    closed_loop = False
+
+    def simulate(self, block: dict, controller, estimator, smoother) -> dict[str, np.ndarray]:  # pragma: no cover
+        raise NotImplementedError(f"plant {self.name!r} is open loop")

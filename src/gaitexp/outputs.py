@@ -9,6 +9,7 @@ from omegaconf import DictConfig, OmegaConf
 
 def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     from .evaluation.phase_bins import write_phase_bins
+    from .export.portable import write_fold_models
     from .figures import phase_vs_truth
 
     out.mkdir(parents=True, exist_ok=True)
@@ -16,6 +17,7 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
+    write_fold_models(result, cfg, out)  # models/fold_<name>.json (docs/export.md)
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)

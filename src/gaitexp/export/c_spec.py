@@ -1,0 +1,226 @@
+"""From a portable fold document to the numbers a C tracker needs (mode map, per-mode tables).
+
+Every per-mode lookup the Python twins do at run time (``model_key``, ``prior_rate``,
+``StrideHistory.prior``, ``noise_row``, ``OnlinePD._spline``) is resolved here once per
+mode index, with the same fall-back rules, so the C code only indexes arrays. Derived
+constants (``sigma_b**2``, ``1 / prior rate``, ...) are computed here with the very
+Python expressions of the twins, so the C double build starts from identical doubles.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from .portable import GLOBAL
+
+INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip margin)
+NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman.NO_RATE_VAR
+DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
+
+ESTIMATORS = ("piecewise_sigmoid", "time_based")
+SMOOTHERS = ("kalman", "kalman_adaptive", "none")
+CONTROLLERS = ("virtual_constraint", "virtual_constraint_pd")
+
+
+class ExportError(ValueError):
+    """A configuration or model that cannot be exported (one-line message)."""
+
+
+@dataclass
+class Spline:
+    x: list[float]
+    coef: list[list[float]]  # per interval [a, b, c, d]
+    uniform: bool
+    inv_h: float
+
+
+@dataclass
+class TrackerSpec:
+    fold: str
+    modes: list[str]  # index 0 is GLOBAL ("*"); labels without a model map to it
+    estimator: dict
+    smoother: dict
+    controller: dict
+    mode_idents: list[str] = field(default_factory=list)
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.modes)
+
+
+def _component(doc: dict, kind: str, supported: tuple[str, ...], entry: str | None) -> dict:
+    comp = doc.get(kind)
+    if comp is None:
+        raise ExportError(f"fold {doc.get('fold')!r}: no {kind} in the fold-model file")
+    name = comp.get("name")
+    if name not in supported or comp.get("layout") != name:
+        shown = entry or name
+        raise ExportError(f"{kind} {shown!r} cannot be exported to C (supported: {', '.join(supported)})")
+    return comp
+
+
+def mode_identifiers(modes: list[str]) -> list[str]:
+    """C enum suffixes: GLOBAL for '*', else the label with non-identifier characters as '_' (unique)."""
+    out, seen = [], set()
+    for m in modes:
+        base = "GLOBAL" if m == GLOBAL else re.sub(r"[^A-Za-z0-9_]", "_", m).upper() or "EMPTY"
+        ident, k = base, 2
+        while ident in seen:
+            ident, k = f"{base}_{k}", k + 1
+        seen.add(ident)
+        out.append(ident)
+    return out
+
+
+def _uniform(x: list[float]) -> tuple[bool, float]:
+    """``ScalarSpline``'s test: np.allclose(h, h[0], rtol=1e-12, atol=0) and inv_h = 1 / h[0]."""
+    h = [b - a for a, b in zip(x[:-1], x[1:])]
+    uniform = all(abs(v - h[0]) <= 1e-12 * abs(h[0]) for v in h)
+    return uniform, 1.0 / float(h[0])
+
+
+def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
+    """Check the fold's components are exportable and resolve every per-mode table."""
+    entries = entries or {}
+    est = _component(doc, "estimator", ESTIMATORS, entries.get("estimator"))
+    sm = _component(doc, "smoother", SMOOTHERS, entries.get("smoother"))
+    ctl = _component(doc, "controller", CONTROLLERS, entries.get("controller"))
+    labels: set[str] = set()
+    labels |= set(est.get("models", est.get("priors_s", {})))
+    labels |= set(sm.get("prior_rate_per_s", {})) | set(sm.get("noise_keys", []))
+    for table in ctl.get("constraints", {}).values():
+        labels |= set(table)
+    modes = [GLOBAL] + sorted(labels - {GLOBAL})
+    spec = TrackerSpec(fold=doc.get("fold", "?"), modes=modes, estimator={}, smoother={}, controller={})
+    spec.mode_idents = mode_identifiers(modes)
+    spec.estimator = _estimator(est, modes)
+    spec.smoother = _smoother(sm, modes)
+    spec.controller = _controller(ctl, modes)
+    return spec
+
+
+# estimators -------------------------------------------------------------------------
+def _estimator(est: dict, modes: list[str]) -> dict:
+    st = est["settings"]
+    by_mode = st.get("model_by", "mode") == "mode"
+    if est["name"] == "piecewise_sigmoid":
+        models = est["models"]
+        if GLOBAL not in models:
+            raise ExportError("estimator piecewise_sigmoid: the fold has no global model '*'")
+        keys = list(models)
+        rows = []
+        for key in keys:
+            m = models[key]
+            has_re = m["retraction"] is not None
+            sig = [m["stance"], m["swing"], m["retraction"] if has_re else m["swing"]]
+            bounds = [(0.0, m["s_stance_end"]), (m["s_stance_end"], m["s_swing_end"]), (m["s_swing_end"], 1.0)]
+            stages = []
+            for sg, (lo_s, hi_s) in zip(sig, bounds):
+                h, k, s0, b = (float(sg[n]) for n in ("h", "k", "s0", "b"))
+                stages.append([h, k, s0, b, b + INVERSE_EPS * h, b + h - INVERSE_EPS * h, float(lo_s), float(hi_s)])
+            rows.append({"key": key, "stages": stages, "swing_gate_deg": float(m["swing_gate_deg"]),
+                         "retraction_gate_deg": float(m["retraction_gate_deg"]), "has_retraction": has_re})
+        row_of = [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]
+        return {"name": "piecewise_sigmoid", "rows": rows, "row_of_mode": row_of,
+                "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True))}
+    # time_based
+    priors = {k: float(v) for k, v in est["priors_s"].items()}
+    return {"name": "time_based", "max_phase": float(st["max_phase"]),
+            "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _history_prior(priors: dict, label) -> float:
+    """``StrideHistory.prior``."""
+    p = priors.get(label)
+    if p is None:
+        p = priors.get(GLOBAL, DEFAULT_DURATION_S)
+    return float(p)
+
+
+def _clock(priors: dict, st: dict, by_mode: bool, modes: list[str]) -> dict:
+    """Stride history + stride clock settings shared by time_based and kalman_adaptive."""
+    return {
+        "n_strides": int(st["n_strides"]),
+        "capacity": max(int(st["n_strides"]), 1),
+        "normalise": bool(st["normalise_by_mode"]) and by_mode,
+        "min_ratio": float(st["min_ratio"]),
+        "max_ratio": float(st["max_ratio"]),
+        "max_gap_s": float(st["max_gap_s"]),
+        # labels are hidden from the history when model_by=global (prior(None) -> '*')
+        "prior_s": [_history_prior(priors, m if by_mode else None) for m in modes],
+    }
+
+
+# smoothers --------------------------------------------------------------------------
+def _prior_rate(rates: dict, label, by_mode: bool) -> float:
+    """``PhaseSmoother.prior_rate``."""
+    if not by_mode or label not in rates:
+        label = GLOBAL
+    return float(rates.get(label, 1.0 / 1.1))
+
+
+def _smoother(sm: dict, modes: list[str]) -> dict:
+    st = sm["settings"]
+    by_mode = st.get("model_by", "mode") == "mode"
+    rates = {k: float(v) for k, v in sm["prior_rate_per_s"].items()}
+    out = {"name": sm["name"], "prior_rate": [_prior_rate(rates, m, by_mode) for m in modes]}
+    if sm["name"] == "none":
+        return out
+    out.update(q=st["sigma_b"] ** 2, r0=st["sigma_d1"] ** 2, r1=st["sigma_d2"] ** 2,
+               p00=st["p0_phase"] ** 2, p11=st["p0_rate"] ** 2)
+    if sm["name"] == "kalman":
+        return out
+    priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history()
+    keys = list(sm["noise_keys"])
+    table = [[float(v) for v in row] for row in sm["noise_sigma"]]
+    if not table or not table[0]:
+        raise ExportError("smoother kalman_adaptive: empty noise table in the fold-model file")
+
+    def noise_row(label) -> int:
+        if not by_mode or label not in keys:
+            label = GLOBAL
+        return keys.index(label) if label in keys else 0
+
+    out.update(
+        clock=_clock(priors, st, by_mode, modes),
+        noise=table,
+        noise_row_of_mode=[noise_row(m) for m in modes],
+        sigma_t=float(st["sigma_t"]), sigma_t_per_phase=float(st["sigma_t_per_phase"]),
+        sigma_d2=float(st["sigma_d2"]), gate=float(st["gate"]), rate_gate=float(st["rate_gate"]),
+        monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]),
+    )
+    return out
+
+
+# controller -------------------------------------------------------------------------
+def _controller(ctl: dict, modes: list[str]) -> dict:
+    st = ctl["settings"]
+    by_mode = st.get("model_by", "mode") == "mode"
+    splines: list[Spline] = []
+    joints = {}
+    for joint in ("knee_deg", "ankle_deg"):
+        table = ctl.get("constraints", {}).get(joint, {})
+        keys = list(table)
+        first = len(splines)
+        for key in keys:
+            x = [float(v) for v in table[key]["x"]]
+            uniform, inv_h = _uniform(x)
+            splines.append(Spline(x=x, coef=[[float(v) for v in c] for c in table[key]["coef"]], uniform=uniform, inv_h=inv_h))
+
+        def pick(label):  # OnlinePD._spline
+            if not table:
+                return -1
+            key = GLOBAL if not by_mode else (label if label in table else GLOBAL)
+            return first + keys.index(key) if key in table else -1
+
+        joints[joint] = [pick(m) for m in modes]
+    out = {"name": ctl["name"], "splines": splines, "spline_of_mode": joints, "pd": ctl["name"] == "virtual_constraint_pd"}
+    if out["pd"]:
+        gains = st["gains"]
+        out["gains"] = [[float(gains[j][n]) for n in ("kp_a_per_deg", "kd_a_s_per_deg", "current_limit_a")] for j in ("knee", "ankle")]
+        fc = float(st["velocity_cutoff_hz"])
+        out["velocity_cutoff_hz"] = fc
+        out["velocity_tau_s"] = 1.0 / (2.0 * math.pi * fc) if fc > 0 else 0.0
+        out["control_period_s"] = float(st["control_period_s"])
+    return out

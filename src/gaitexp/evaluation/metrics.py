@@ -74,39 +74,125 @@ def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray
     return pairs
 
 
+def _group_cells(modes, subjects):
+    """Cell code per sample (one cell per mode x subject) and the groups as cell sets.
+
+    Groups, in the row order of the table: pooled ``(all, all)``; per mode (order of first
+    appearance) ``(mode, all)`` then ``(mode, subject)`` for each subject recorded in that
+    mode; then ``(all, subject)`` per subject. Returns (cell, labels, membership) with
+    membership a (n_groups, n_cells) bool matrix.
+    """
+    m_code, m_names = pd.factorize(modes)
+    s_code, s_names = pd.factorize(subjects)
+    n_s = max(len(s_names), 1)
+    cell = m_code.astype(np.int64) * n_s + s_code
+    n_cells = len(m_names) * n_s
+    runs = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]]) if len(cell) else np.zeros(0, dtype=np.int64)
+    present, k = np.unique(cell[runs], return_index=True)  # traces come in runs of one trial
+    first = runs[k]
+    order = present[np.lexsort((first, present // n_s))]  # by mode, then first appearance
+    labels: list[tuple[str, str]] = [(ALL, ALL)]
+    rows: list[np.ndarray] = [present]
+    for mi, m in enumerate(m_names):
+        cells_m = order[order // n_s == mi]
+        labels.append((str(m), ALL))
+        rows.append(cells_m)
+        for c in cells_m:
+            labels.append((str(m), str(s_names[c % n_s])))
+            rows.append(np.array([c]))
+    for si, s in enumerate(s_names):
+        labels.append((ALL, str(s)))
+        rows.append(present[present % n_s == si])
+    member = np.zeros((len(rows), n_cells), dtype=bool)
+    for g, cells in enumerate(rows):
+        member[g, cells] = True
+    return cell, labels, member
+
+
+def _pair_moments(est, ref, cell, n_cells):
+    """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref)."""
+    ok = np.isfinite(est) & np.isfinite(ref)
+    c, e, r = cell[ok], est[ok], ref[ok]
+    n = np.bincount(c, minlength=n_cells).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        me = np.bincount(c, e, n_cells) / n
+        mr = np.bincount(c, r, n_cells) / n
+    ec, rc = e - me[c], r - mr[c]
+    d = e - r
+    return n, me, mr, np.bincount(c, ec * ec, n_cells), np.bincount(c, rc * rc, n_cells), \
+        np.bincount(c, ec * rc, n_cells), np.bincount(c, d, n_cells), np.bincount(c, d * d, n_cells)
+
+
+def _group_error_stats(moments, member):
+    """ME, RMSE, r per group from cell moments (pooled variance formula); n per group."""
+    n, me, mr, m2e, m2r, cer, sd, sdd = moments
+    w = member.astype(float)
+    ng = w @ n
+    nz = np.where(n > 0, n, 0.0)
+    me0, mr0 = np.where(n > 0, me, 0.0), np.where(n > 0, mr, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        gme = (w @ (nz * me0)) / ng
+        gmr = (w @ (nz * mr0)) / ng
+        dev_e = me0[None, :] - gme[:, None]
+        dev_r = mr0[None, :] - gmr[:, None]
+        g_m2e = w @ m2e + (w * nz * dev_e * dev_e).sum(axis=1)
+        g_m2r = w @ m2r + (w * nz * dev_r * dev_r).sum(axis=1)
+        g_cer = w @ cer + (w * nz * dev_e * dev_r).sum(axis=1)
+        mean_d = (w @ sd) / ng
+        rmse = np.sqrt((w @ sdd) / ng)
+        corr = np.where((g_m2e > 0) & (g_m2r > 0), g_cer / np.sqrt(g_m2e * g_m2r), 0.0)
+    return ng, {"ME": mean_d, "RMSE": rmse, "r": np.clip(corr, -1.0, 1.0)}
+
+
+def _group_sums(values, mask, cell, n_cells, member):
+    """n, sum and max of ``values[mask]`` per group."""
+    c, v = cell[mask], values[mask]
+    n = np.bincount(c, minlength=n_cells).astype(float)
+    s2 = np.bincount(c, v * v, n_cells)
+    top = np.full(n_cells, -np.inf)
+    np.maximum.at(top, c, v)
+    w = member.astype(float)
+    gmax = np.where(member, top[None, :], -np.inf).max(axis=1) if n_cells else np.zeros(len(member))
+    return w @ n, w @ s2, gmax
+
+
 def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
-    """Long table ``mode, subject, signal, metric, value`` incl. pooled ``all`` rows."""
+    """Long table ``mode, subject, signal, metric, value`` incl. pooled ``all`` rows.
+
+    One grouped pass: sums per mode x subject cell (``np.bincount``), pooled into the
+    ``all`` groups with the parallel-variance formula (two-pass accuracy, no per-group masks).
+    """
     pairs = pairs if pairs is not None else signal_pairs(traces)
-    modes = traces["mode"].to_numpy(dtype=object)
-    subjects = traces["subject"].to_numpy(dtype=object)
-    groups: list[tuple[str, str, np.ndarray]] = [(ALL, ALL, np.ones(len(traces), dtype=bool))]
-    for m in pd.unique(modes):
-        sel_m = modes == m
-        groups.append((m, ALL, sel_m))
-        for s in pd.unique(subjects[sel_m]):
-            groups.append((m, s, sel_m & (subjects == s)))
-    for s in pd.unique(subjects):
-        groups.append((ALL, s, subjects == s))
+    cell, labels, member = _group_cells(traces["mode"], traces["subject"])
+    n_cells = member.shape[1]
     rows = []
     for sig, (est, ref, scale) in pairs.items():
-        for mode, subj, sel in groups:
-            st = error_stats(est[sel] * scale, ref[sel] * scale)
-            if st is None:
+        ng, st = _group_error_stats(_pair_moments(est * scale, ref * scale, cell, n_cells), member)
+        circ = None
+        if sig in PHASE_SIGNALS:
+            ok = np.isfinite(est) & np.isfinite(ref)
+            c, dv = cell[ok], circular_error(est[ok], ref[ok])
+            w = member.astype(float)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                n_g = w @ np.bincount(c, minlength=n_cells)
+                circ = {"ME_circ": (w @ np.bincount(c, dv, n_cells)) / n_g * scale,
+                        "RMSE_circ": np.sqrt((w @ np.bincount(c, dv * dv, n_cells)) / n_g) * scale}
+        for g, (mode, subj) in enumerate(labels):
+            if ng[g] < MIN_SAMPLES:
                 continue
             for metric in METRICS:
-                rows.append((str(mode), str(subj), sig, metric, st[metric]))
-            if sig in PHASE_SIGNALS:
-                circ = circular_stats(est[sel], ref[sel])
+                rows.append((mode, subj, sig, metric, float(st[metric][g])))
+            if circ is not None:
                 for metric in CIRCULAR_METRICS:
-                    rows.append((str(mode), str(subj), sig, metric, circ[metric] * scale))
+                    rows.append((mode, subj, sig, metric, float(circ[metric][g])))
     scored = np.isfinite(traces["s_true"].to_numpy(dtype=float))
     for sig in (c for c in CURRENT_SIGNALS if c in traces):
         cur = np.abs(traces[sig].to_numpy(dtype=float))
-        for mode, subj, sel in groups:
-            v = cur[sel & scored & np.isfinite(cur)]
-            if len(v) >= MIN_SAMPLES:
-                rows.append((str(mode), str(subj), sig, "peak", float(v.max())))
-                rows.append((str(mode), str(subj), sig, "RMS", float(np.sqrt(np.mean(v * v)))))
+        n, s2, peak = _group_sums(cur, scored & np.isfinite(cur), cell, n_cells, member)
+        for g, (mode, subj) in enumerate(labels):
+            if n[g] >= MIN_SAMPLES:
+                rows.append((mode, subj, sig, "peak", float(peak[g])))
+                rows.append((mode, subj, sig, "RMS", float(np.sqrt(s2[g] / n[g]))))
     return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
 
 

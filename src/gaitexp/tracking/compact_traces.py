@@ -1,0 +1,50 @@
+"""``traces.parquet`` written compactly: the columns a user reads, float32 signals, dictionary strings, zstd.
+
+Kept: everything the figures, pipelines, benchmarks and tests read (time, ids, truth and
+estimated phases, thigh/knee/ankle angles, desired and simulated joints, currents, events,
+stage, fold). Dropped: ``DROPPED_COLUMNS`` (raw segmentation inputs that the dataset already
+holds). Phases, angles, rates and currents are stored as float32 (~1e-7 of a cycle, ~1e-5
+deg: far below any error the metrics report; the metrics are computed from the float64
+traces before writing); ``time_s`` stays float64 (long recordings). String columns are
+dictionary-encoded in the file (they read back as strings); float columns use
+byte-stream-split encoding (no dictionary), which lets zstd compress them ~2x.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+DROPPED_COLUMNS = ("foot_acc_up_mps2",)
+FLOAT64_COLUMNS = ("time_s",)
+COMPRESSION = "zstd"
+COMPRESSION_LEVEL = 3
+
+
+def compact(traces: pd.DataFrame) -> pd.DataFrame:
+    """The table as written: dropped columns out, float32 signals."""
+    out = {}
+    for col in traces.columns:
+        if col in DROPPED_COLUMNS:
+            continue
+        s = traces[col]
+        if pd.api.types.is_float_dtype(s) and col not in FLOAT64_COLUMNS:
+            s = s.astype(np.float32)
+        out[col] = s
+    return pd.DataFrame(out, index=traces.index)
+
+
+def write_traces(traces: pd.DataFrame, path: Path) -> Path:
+    """Write ``compact(traces)`` as zstd Parquet; returns ``path``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(compact(traces), preserve_index=False)
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
+    pq.write_table(
+        table, path, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
+        use_dictionary=[f.name for f in table.schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)],
+        use_byte_stream_split=floats,
+    )  # fmt: skip
+    return path

@@ -23,11 +23,14 @@ def fitted(partner, **kw):
 
 def test_integral_parameters_of_a_cosine():
     m = fitted("integral").models_["LW"]
-    # int Phi = A T / (2 pi) sin(2 pi s): z = 2A / (2 A T / 2 pi) = 2 pi / T, gamma = Gamma = 0
+    # int Phi = A T / (2 pi) sin(2 pi s): z = 2A / (2 A T / 2 pi) = 2 pi / T, gamma = 0; the left
+    # rectangles exceed the exact integral by A dt / 2 at both extremes (where cos = 0): Gamma = -A dt / 2
+    dt = T * (GRID[1] - GRID[0])
     assert m.scale == pytest.approx(2 * np.pi / T, rel=1e-4)
     assert m.phi_offset_deg == pytest.approx(0.0, abs=1e-9)
-    assert m.partner_offset == pytest.approx(0.0, abs=1e-4)
-    assert m.theta0 == pytest.approx(0.0, abs=1e-9) and m.direction == 1.0
+    assert m.partner_offset == pytest.approx(-A * dt / 2, abs=1e-6)
+    assert m.theta0 == pytest.approx(math.atan2(m.scale * m.partner_offset, A), abs=1e-12)
+    assert m.direction == 1.0
 
 
 def test_derivative_parameters_of_a_cosine_turn_clockwise():
@@ -78,8 +81,10 @@ def test_filtered_derivative_hand_computed_step():
 
 
 @pytest.mark.parametrize("partner", ["integral", "derivative"])
-@pytest.mark.parametrize("unwrap,center", [(True, "none"), (False, "none"), (True, "mean")])
-def test_batch_equals_streaming(partner, unwrap, center):
+@pytest.mark.parametrize("unwrap,center,anchor", [
+    (True, "none", "heel_strike"), (False, "none", "heel_strike"), (True, "mean", "heel_strike"),
+    (True, "mean", "profile"), (False, "mean", "profile")])
+def test_batch_equals_streaming(partner, unwrap, center, anchor):
     rng = np.random.default_rng(5)
     t = np.cumsum(rng.uniform(0.004, 0.012, 2400))
     t[1200:] -= t[1200] - 0.002  # second recording
@@ -88,7 +93,7 @@ def test_batch_equals_streaming(partner, unwrap, center):
     phi[[50, 51, 700, 1200, 1201]] = np.nan
     resets = np.flatnonzero(np.diff(s) < 0) + 1
     labels = np.where(np.arange(len(t)) % 700 < 350, "LW", "SD").astype(object)
-    est = fitted(partner, unwrap=unwrap, integral_center=center)
+    est = fitted(partner, unwrap=unwrap, integral_center=center, anchor=anchor)
     b = est.estimate(t, phi, resets, labels)
     on = est.online()
     hs = np.zeros(len(t), bool)

@@ -1,33 +1,63 @@
 """`estimator=atan2_int` (phi & int phi) and `estimator=atan2_dot` (phi & dphi/dt): the paper's baselines.
 
-Paper Sec. III (equations from the works it cites):
+Paper Sec. V (equations from the works it cites), parameters per mode from the mean thigh
+profile Phi:
 
-    atan2_int:  theta = atan2((int phi + Gamma) z, phi + gamma)
-                z = |Phi_max - Phi_min| / |intPhi_max - intPhi_min|,
-                gamma = -(Phi_max + Phi_min) / 2,  Gamma = -(intPhi_max + intPhi_min) / 2
-    atan2_dot:  theta = atan2((dphi + Lambda) k, phi + lambda)
-                k = |Phi_max - Phi_min| / |dPhi_max - dPhi_min|,
-                lambda = -(Phi_max + Phi_min) / 2,  Lambda = -(dPhi_max + dPhi_min) / 2
+    atan2_int:  theta = atan2((I + Gamma) z, phi + gamma),    I = int (phi - c) dt
+                z = |Phi_max - Phi_min| / |I_max - I_min|,
+                gamma = -(Phi_max + Phi_min) / 2,  Gamma = -(I_max + I_min) / 2
+    atan2_dot:  theta = atan2((D + Lambda) k, phi + lambda),  D = dphi/dt
+                k = |Phi_max - Phi_min| / |D_max - D_min|,
+                lambda = -(Phi_max + Phi_min) / 2,  Lambda = -(D_max + D_min) / 2
+    s_hat = direction (theta - theta_hs) / 2 pi,  continuous within the cycle
 
-Per mode, Phi is the mean training thigh profile; its integral and derivative are taken
-over *time*, t = s T with T the mode's mean stride duration (trapezoid integral from 0 at
-heel strike; central-difference derivative). Online, the integral restarts at every heel
-strike (trapezoid rule), and the derivative is a causal first-order low-pass
-(``cutoff_hz``) of the finite difference, continuous across heel strikes and restarted
-only where the recording breaks.
+What the paper leaves open follows the authors' code (github.com/cxxacxx/MPV_modified,
+``Utils/Algo.py``):
 
-``integral_center=mean`` (not in the paper) integrates phi - mean(Phi) instead of phi: with
-an absolute thigh level whose cycle mean is not 0 the raw integral drifts by mean(phi) T
-per cycle and the portrait of the mean profile does not close (on ../shared/data/real it
-turns 1.28 times in LW but only 0.26 times in RA), which the paper's offsets cannot undo.
+* integrand phi - c, c the cycle mean of Phi: ``calc_angle_integration(offset_type=
+  'gait_mean')`` and ``calc_phase_based_on_q_int_q`` subtract the mean thigh angle before
+  integrating (``integral_center=mean``, the default). ``integral_center=none`` integrates
+  the raw angle, which is *not* the authors' procedure: with a thigh level whose cycle mean
+  is not 0 the integral drifts by c T per cycle and the portrait does not close.
+* integral: left-rectangle sum from 0 at heel strike, I_i = I_(i-1) + (phi_(i-1) - c) dt_i
+  (``calc_angle_integration_vec``, the loop of ``calc_phase_based_on_q_int_q``).
+* derivative: backward difference (phi_i - phi_(i-1)) / dt_i (``calc_limit_cycle``,
+  ``calc_phase_based_on_q_dq``). The authors negate it so the portrait turns counter-clockwise;
+  gaitexp keeps its sign and stores the turning direction of the mean profile
+  (``direction`` = +1/-1), which gives the same phase.
+* c, max and min from Phi on s in [0, 1), i.e. the first 100 of the 101 profile samples
+  (``thigh_angle_vec[0:100]`` in ``calc_phase_based_on_q_int_q`` / ``_q_dq``); D's extremes
+  over the backward differences inside those samples.
+* anchor: theta_hs is the angle at the cycle's heel-strike sample (``calc_phase_variable``:
+  ``gait_phase - gait_phase[:, [0]]``), so s_hat = 0 at heel strike; each later sample takes
+  the 2 pi branch nearest to the previous one (``correct_measurement``, the loops of
+  ``calc_phase_based_on_q_*``); s_hat is clipped into [0, max_phase] (their clip to [0, 100]).
 
-Angle to phase. The paper writes s = theta / 2 pi, but theta = 0 is not heel strike, and
-the portrait of (phi, dphi) turns clockwise (theta decreases). Like the cited works, the
-fit stores the mean profile's angle at s = 0 (``theta0``) and its turning direction
-(``direction`` = +1/-1, the sign of its net angle change), and the estimate is
-    u = direction (theta - theta0),  s_hat = u / 2 pi.
-With ``unwrap`` (default) u is unwrapped within each cycle, its first sample taken in
-[-pi, pi), and s_hat clipped into [0, max_phase]; without it s_hat = (u / 2 pi) mod 1.
+Where gaitexp deliberately differs (it must stay causal and streamable, sample by sample):
+
+* c, max and min: the authors' offline evaluation (``calc_angle_integration`` +
+  ``calc_phase_variable``) takes them from each test cycle itself, known only once the cycle
+  has ended. gaitexp takes them once, at fit time, from the mode's training mean profile Phi,
+  as the authors' real-time functions ``calc_phase_based_on_q_*`` do with the profile they
+  are given (the test's own stride never enters them).
+* heel strike: those real-time functions reset at the sample within 0.01 deg of the
+  recording's thigh maximum (needs the whole recording) and leave theta_hs out (the phase
+  jumps from 0 at heel strike to theta / 2 pi on the next sample). gaitexp resets at the
+  heel strikes it is given and anchors as ``calc_phase_variable`` does.
+* time: the authors step the integral by 0.01 and difference per sample (seconds at their
+  100 Hz, phase percent on a profile); gaitexp integrates and differentiates over time, on
+  the stream and on the profile (t = s T, T the mode's mean stride duration), so the
+  estimate does not depend on the sampling rate. At 100 Hz with T = 1 s the two coincide
+  (tests/test_atan2_authors_procedure.py checks this to rounding).
+* derivative filter: the difference is low-passed by a causal first-order filter
+  (``cutoff_hz``; ``estimator.cutoff_hz=inf`` is the authors' raw difference), continuous
+  across heel strikes and restarted only where the recording breaks. The profile's D is
+  not filtered.
+* NaN samples are bridged by holding the last finite angle. ``anchor=profile`` replaces
+  theta_hs by the mean profile's angle at s = 0 (``theta0``); it is also the fallback when a
+  cycle's first angle is not finite.
+
+Without ``unwrap``, s_hat = (direction (theta - theta_hs) / 2 pi) mod 1.
 """
 from __future__ import annotations
 
@@ -38,14 +68,16 @@ import numpy as np
 
 from ..batch import cycle_blocks
 from ..profiles import ModeProfile
-from ..schemas import schema
+from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from .time_based import starts_with_breaks, stream_breaks
 
 TWO_PI = 2.0 * math.pi
 PARTNERS = ("integral", "derivative")
-#: integrand of atan2_int: the raw angle (paper) or the angle minus the mode's mean profile average
-CENTERS = ("none", "mean")
+#: integrand of atan2_int: the angle minus the profile's cycle mean (authors' code) or the raw angle
+CENTERS = ("mean", "none")
+#: angle at s_hat = 0: the cycle's own heel-strike sample (authors' code) or the mean profile's
+ANCHORS = ("heel_strike", "profile")
 
 
 @dataclass(frozen=True)
@@ -55,10 +87,10 @@ class Atan2Model:
     scale: float  # z or k
     phi_offset_deg: float  # gamma or lambda
     partner_offset: float  # Gamma (deg s) or Lambda (deg/s)
-    theta0: float  # angle of the mean profile at heel strike (rad)
+    theta0: float  # angle of the mean profile at s = 0 (rad)
     direction: float  # +1 counter-clockwise portrait, -1 clockwise
     mean_duration_s: float
-    integrand_offset_deg: float = 0.0  # added to phi inside the integral (integral_center=mean)
+    integrand_offset_deg: float = 0.0  # -c, added to phi inside the integral (integral_center=mean)
 
 
 def wrap_pi(x):
@@ -135,20 +167,25 @@ def hold_last_finite(time_s, thigh_deg, max_gap_s: float) -> np.ndarray:
     return np.where(valid, phi[np.maximum(last, 0)], np.nan)
 
 
+@stage("estimator", "atan2_dot", preset={"partner": "derivative"})  # phi & filtered phi-dot
+@stage("estimator", "atan2_int")
 class Atan2Estimator(PhaseEstimator):
     """Phase-portrait estimator; ``partner`` picks the integral or the derivative of the thigh angle."""
 
     name = "atan2"
 
     def __init__(self, partner: str = "integral", cutoff_hz: float = 10.0, unwrap: bool = True,
-                 max_phase: float = 0.999, max_gap_s: float = 0.5, integral_center: str = "none",
-                 model_by: str = "mode"):
+                 max_phase: float = 0.999, max_gap_s: float = 0.5, integral_center: str = "mean",
+                 anchor: str = "heel_strike", model_by: str = "mode"):
         super().__init__(model_by=model_by)
         if partner not in PARTNERS:
             raise ValueError(f"estimator.partner={partner!r}: expected one of {PARTNERS}")
         if integral_center not in CENTERS:
             raise ValueError(f"estimator.integral_center={integral_center!r}: expected one of {CENTERS}")
+        if anchor not in ANCHORS:
+            raise ValueError(f"estimator.anchor={anchor!r}: expected one of {ANCHORS}")
         self.integral_center = integral_center
+        self.anchor = anchor
         self.partner = partner
         self.cutoff_hz = cutoff_hz
         self.unwrap = unwrap
@@ -156,25 +193,34 @@ class Atan2Estimator(PhaseEstimator):
         self.max_gap_s = max_gap_s
 
     # fit ------------------------------------------------------------------------
-    def integrand_offset(self, phi_mean: np.ndarray) -> float:
+    def integrand_offset(self, phi_cycle: np.ndarray) -> float:
+        """-c, the cycle mean of the profile on s in [0, 1), for integral_center=mean; else 0."""
         if self.partner == "integral" and self.integral_center == "mean":
-            return -float(np.mean(phi_mean))
+            return -float(np.mean(phi_cycle))
         return 0.0
 
-    def partner_profile(self, profile: ModeProfile) -> np.ndarray:
-        phi = profile.mean("thigh_deg")
-        t = profile.phase * profile.mean_duration_s
+    def portrait_profile(self, profile: ModeProfile):
+        """(phi, partner, partner samples for the extremes) of the mean profile on s in [0, 1)."""
+        phi_all = profile.mean("thigh_deg")
+        t_all = profile.phase * profile.mean_duration_s
+        cyc = profile.phase < 1.0
+        phi, t = phi_all[cyc], t_all[cyc]
         if self.partner == "integral":
             f = phi + self.integrand_offset(phi)
-            return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
-        return np.gradient(phi, t)
+            q = np.concatenate([[0.0], np.cumsum(f[:-1] * np.diff(t))])  # left rectangles
+            return phi, q, q
+        q = np.empty(len(phi))
+        q[1:] = np.diff(phi) / np.diff(t)  # backward differences inside the cycle
+        # at s = 0 the closing difference, from the last sample before s = 1 to s = 1 (= s = 0)
+        end_deg, end_s = (phi_all[-1], t_all[-1]) if not cyc[-1] else (phi[0], profile.mean_duration_s)
+        q[0] = (end_deg - phi[-1]) / (end_s - t[-1])
+        return phi, q, q[1:]
 
     def fit_mode(self, profile: ModeProfile) -> Atan2Model:
-        phi = profile.mean("thigh_deg")
-        q = self.partner_profile(profile)
-        scale = abs(phi.max() - phi.min()) / max(abs(q.max() - q.min()), 1e-12)
+        phi, q, q_ext = self.portrait_profile(profile)
+        scale = abs(phi.max() - phi.min()) / max(abs(q_ext.max() - q_ext.min()), 1e-12)
         off_phi = -(phi.max() + phi.min()) / 2.0
-        off_q = -(q.max() + q.min()) / 2.0
+        off_q = -(q_ext.max() + q_ext.min()) / 2.0
         theta = np.arctan2(scale * (q + off_q), phi + off_phi)
         net = float(np.sum(wrap_pi(np.diff(theta))))
         return Atan2Model(scale=float(scale), phi_offset_deg=float(off_phi), partner_offset=float(off_q),
@@ -187,9 +233,9 @@ class Atan2Estimator(PhaseEstimator):
         n = len(phi)
         if self.partner == "derivative":
             return filtered_derivative(t, phi, self.cutoff_hz, self.max_gap_s)
-        # trapezoid increments of the held thigh angle, summed within each cycle
+        # left-rectangle increments of the held thigh angle, summed within each cycle
         inc = np.zeros(n)
-        inc[1:] = (0.5 * (ff[1:] + ff[:-1]) + offset[1:]) * np.diff(t)
+        inc[1:] = (ff[:-1] + offset[1:]) * np.diff(t)
         inc[~np.isfinite(inc)] = 0.0
         out = np.empty(n)
         for block in cycle_blocks(n, starts):
@@ -211,7 +257,11 @@ class Atan2Estimator(PhaseEstimator):
         ff = hold_last_finite(t, phi, self.max_gap_s)  # hold the angle over NaN samples
         q = self.partner_signal(t, phi, ff, starts, par[:, 5])
         theta = np.arctan2(par[:, 0] * (q + par[:, 2]), ff + par[:, 1])
-        u_rel = par[:, 4] * (theta - par[:, 3])
+        anchor = par[:, 3]
+        if self.anchor == "heel_strike":
+            th_hs = theta[starts]
+            anchor = np.where(np.isfinite(th_hs), th_hs, anchor[starts])[seg]
+        u_rel = par[:, 4] * (theta - anchor)
         if self.unwrap:
             inc = np.zeros(n)
             inc[1:] = wrap_pi(par[1:, 4] * (theta[1:] - theta[:-1]))
@@ -242,7 +292,7 @@ class OnlineAtan2:
         self.v = 0.0
         self.q_int = 0.0
         self.theta_prev = math.nan
-        self.ff_prev = math.nan
+        self.theta_anchor = math.nan
         self.u = 0.0
 
     def update(self, t_s: float, thigh_deg: float, heel_strike: bool = False, mode=None) -> tuple[float, int]:
@@ -272,17 +322,17 @@ class OnlineAtan2:
         else:
             if new_seg:
                 self.q_int = 0.0
-            elif self.last_phi == self.last_phi:
-                cur = x if ok else self.last_phi
-                self.q_int += (0.5 * (cur + self.ff_prev) + self.model.integrand_offset_deg) * (t_s - prev_t)
+            elif self.last_phi == self.last_phi:  # left rectangle: the previous (held) angle
+                self.q_int += (self.last_phi + self.model.integrand_offset_deg) * (t_s - prev_t)
             q = self.q_int
         if ok:
             self.last_phi, self.last_t = x, t_s
         ff = self.last_phi
-        self.ff_prev = ff
         m = self.model
         theta = math.atan2(m.scale * (q + m.partner_offset), ff + m.phi_offset_deg)
-        u_rel = m.direction * (theta - m.theta0)
+        if new_seg:
+            self.theta_anchor = theta if est.anchor == "heel_strike" and theta == theta else m.theta0
+        u_rel = m.direction * (theta - self.theta_anchor)
         if est.unwrap:
             if new_seg:
                 inc = wrap_pi_scalar(u_rel)
@@ -297,24 +347,3 @@ class OnlineAtan2:
             s = (u_rel / TWO_PI) % 1.0
         self.theta_prev = theta
         return (s if ok else math.nan), 0
-
-
-@schema("estimator", "atan2_int")
-@dataclass
-class Atan2IntConf:
-    _target_: str = "gaitexp.estimators.atan2.Atan2Estimator"
-    partner: str = "integral"
-    cutoff_hz: float = 10.0
-    unwrap: bool = True
-    max_phase: float = 0.999
-    max_gap_s: float = 0.5
-    integral_center: str = "none"
-    model_by: str = "mode"
-
-
-@schema("estimator", "atan2_dot")
-@dataclass
-class Atan2DotConf(Atan2IntConf):
-    """``atan2_dot`` (phi & phi-dot): the same estimator with the filtered derivative as partner."""
-
-    partner: str = "derivative"

@@ -1,0 +1,253 @@
+"""Exported C tracker: compiled with the system cc, it replays trials to the Python numbers.
+
+Double build vs the job's float64 traces (in memory): s_hat and s_tilde within 1e-9, desired
+angles within 1e-6 deg; vs traces.parquet (float32 columns) at float32 precision. Edge
+streams (mode switches, NaN samples, non-increasing stamps, recording gaps, unknown labels)
+against ``PhaseTracker`` directly, controller currents included.
+"""
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from .conftest import require_shared_data
+from gaitexp.app import conf_dir
+from gaitexp.export.cli import main as export_main
+from gaitexp.export.portable import job_fold_models
+from gaitexp.job import run_job
+from gaitexp.outputs import write_outputs
+from gaitexp.schemas import register_all
+from gaitexp.streaming import PhaseTracker
+
+CC = shutil.which("cc")
+needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
+SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[LW,SA,RD]"]
+PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
+
+
+def compose_cfg(overrides):
+    register_all()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["tracking=none", "figures.enabled=false", *overrides])
+    GlobalHydra.instance().clear()
+    return cfg
+
+
+def job_folder(overrides, path):
+    """Run a job in memory and write its folder; returns (result, job dir)."""
+    cfg = compose_cfg(overrides)
+    result = run_job(cfg)
+    write_outputs(result, cfg, path)
+    return result, path
+
+
+def build(job_dir, out, float32=False, fold=None):
+    args = ["c", str(job_dir), "--out", str(out)] + (["--fold", fold] if fold else [])
+    assert export_main(args) == 0
+    exe = out / ("replay32" if float32 else "replay")
+    flags = ["-DGAITEXP_FLOAT32"] if float32 else []
+    proc = subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Werror", *flags, *sorted(map(str, out.glob("*.c"))), "-lm", "-o", str(exe)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    return exe
+
+
+def replay(exe, time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> pd.DataFrame:
+    cols = {"time_s": time_s, "thigh_deg": thigh_deg, "heel_strike": np.asarray(heel_strike).astype(int), "mode": mode}
+    if knee_deg is not None:
+        cols.update(knee_deg=knee_deg, ankle_deg=ankle_deg)
+    csv = pd.DataFrame(cols).to_csv(index=False, float_format="%.17g")
+    proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True, check=True)
+    return pd.read_csv(io.StringIO(proc.stdout))
+
+
+def max_err(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    same_nan = np.isnan(a) & np.isnan(b)
+    err = np.where(same_nan, 0.0, np.abs(a - b))
+    return float(np.nan_to_num(err, nan=np.inf).max()) if len(err) else 0.0
+
+
+def check_replay_equals_job(exe, result, job_dir, max_trials=None):
+    """Replay every trial of the (single-fold) job; compare with the float64 traces and traces.parquet."""
+    mem = result.traces
+    disk = pd.read_parquet(job_dir / "traces.parquet")
+    assert len(disk) == len(mem)
+    worst = {}
+    groups = list(mem.groupby(["fold", "subject", "trial", "side"], sort=False).groups.values())[:max_trials]
+    for idx in groups:
+        d = mem.loc[idx]
+        o = replay(exe, d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(),
+                   d["mode"].to_numpy())
+        assert len(o) == len(d)
+        for col, tol in (("s_hat", PHASE_TOL), ("s_tilde", PHASE_TOL), ("knee_desired_deg", ANGLE_TOL), ("ankle_desired_deg", ANGLE_TOL)):
+            err = max_err(o[col], d[col])
+            worst[col] = max(worst.get(col, 0.0), err)
+            assert err <= tol, f"{col}: C vs Python max |diff| {err:.3g} > {tol} ({d['trial'].iloc[0]})"
+            ref32 = disk.loc[idx, col].to_numpy()
+            if ref32.dtype == np.float32:  # compacted column: compare at float32 precision
+                err32 = max_err(o[col].to_numpy().astype(np.float32), ref32)
+                assert err32 <= 4 * np.finfo(np.float32).eps * max(1.0, np.nanmax(np.abs(ref32), initial=1.0)), (col, err32)
+            else:
+                assert max_err(o[col], ref32) <= tol
+    return worst
+
+
+@pytest.fixture(scope="module")
+def synth_jobs(tmp_path_factory):
+    """Two small synthetic jobs: the paper's default (kalman + virtual_constraint) and the adaptive PD one."""
+    base = tmp_path_factory.mktemp("export_jobs")
+    return {
+        "paper": job_folder(SYNTH, base / "paper"),
+        "adaptive_pd": job_folder(SYNTH + ["estimator.retraction=false", "smoother=kalman_adaptive", "controller=virtual_constraint_pd"],
+                                  base / "adaptive_pd"),
+        "time_based": job_folder(SYNTH + ["estimator=time_based", "smoother=kalman_adaptive", "smoother.noise_model=profile",
+                                          "controller=virtual_constraint_pd"], base / "time_based"),
+    }
+
+
+# portable models ------------------------------------------------------------------------
+def test_fold_models_are_plain_json_with_the_fitted_numbers(synth_jobs):
+    result, job_dir = synth_jobs["adaptive_pd"]
+    raw = json.loads((job_dir / "models" / "fold_all.json").read_text())  # any JSON reader, no gaitexp class
+    assert raw["format"] == "gaitexp-fold-models" and raw["fold"] == "all"
+    fitted = result.models["all"]
+    for key, model in fitted["estimator"].models_.items():
+        assert raw["estimator"]["models"][key]["stance"]["k"] == model.stance.k  # exact doubles
+        assert raw["estimator"]["models"][key]["retraction"] is None  # retraction=false
+    assert raw["smoother"]["prior_rate_per_s"] == pytest.approx(fitted["smoother"].prior_rate_per_s_, rel=0, abs=0)
+    # the documented spline layout evaluates to the controller's virtual constraint
+    sp = raw["controller"]["constraints"]["knee_deg"]["LW"]
+    x, coef = np.array(sp["x"]), np.array(sp["coef"])
+    for s in (0.0, 0.137, 0.5, 0.999):
+        i = min(int(np.searchsorted(x, s, side="right")) - 1, len(coef) - 1)
+        a, b, c, d = coef[i]
+        u = s - x[i]
+        mine = ((a * u + b) * u + c) * u + d
+        assert mine == pytest.approx(fitted["controller"].desired("knee_deg", [s], ["LW"])[0], abs=1e-12)
+    assert set(job_fold_models(job_dir)) == {"all"}
+
+
+# compile and compare ----------------------------------------------------------------------
+@needs_cc
+@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based"])
+def test_c_replay_equals_the_job_traces(synth_jobs, name, tmp_path):
+    result, job_dir = synth_jobs[name]
+    exe = build(job_dir, tmp_path / "c")
+    worst = check_replay_equals_job(exe, result, job_dir)
+    assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
+    readme = (tmp_path / "c" / "README.md").read_text()
+    assert "sizeof(gaitexp_tracker)" in readme and "| double |" in readme
+
+
+def edge_stream(n=900, seed=5):
+    """Thigh-like signal with mid-cycle mode switches, NaN runs, repeated/backward stamps, a gap, unknown labels."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 0.01
+    thigh = 25.0 * np.cos(2 * np.pi * t / 1.1) + rng.normal(0, 0.5, n)
+    hs = np.zeros(n, dtype=bool)
+    hs[::110] = True
+    modes = np.array(["LW"] * n, dtype=object)
+    modes[200:420] = "SA"  # switch mid-cycle (at 200, heel strike at 220)
+    modes[420:470] = "XX"  # a label without a model
+    modes[600:] = "RD"
+    thigh[300:306] = np.nan
+    thigh[333] = np.nan
+    hs[305] = True  # heel strike on a NaN sample
+    t[400] = t[399]  # repeated stamp
+    t[401] = t[398]  # stamp going back
+    t[650:] += 0.8  # a gap longer than max_gap_s (recording break in the stride clocks)
+    knee = 30.0 + 20.0 * np.sin(2 * np.pi * t / 1.1)
+    ankle = 5.0 * np.cos(2 * np.pi * t / 1.1)
+    knee[500:503] = np.nan
+    return t, thigh, hs, modes, knee, ankle
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["adaptive_pd", "time_based"])
+def test_edge_streams_behave_as_phase_tracker(synth_jobs, name, tmp_path):
+    result, job_dir = synth_jobs[name]
+    fitted = result.models["all"]
+    exe = build(job_dir, tmp_path / "c")
+    t, thigh, hs, modes, knee, ankle = edge_stream()
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], fitted["controller"])
+    ref = np.empty((len(t), 6))
+    for i in range(len(t)):
+        ph = tracker.update(float(t[i]), float(thigh[i]), heel_strike=bool(hs[i]), mode=modes[i])
+        i_k, i_a = tracker.step(float(t[i]), float(knee[i]), float(ankle[i]))
+        ref[i] = (ph.s_hat, ph.s_tilde, *tracker.ctl.desired_deg, i_k, i_a)
+    assert tracker.n_ignored == 2
+    o = replay(exe, t, thigh, hs, modes, knee, ankle)
+    cols = ["s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg", "knee_current_a", "ankle_current_a"]
+    for j, col in enumerate(cols):
+        assert max_err(o[col], ref[:, j]) <= (PHASE_TOL if j < 2 else ANGLE_TOL), col
+    nan_thigh = np.isnan(o["s_hat"].to_numpy()[300:306])
+    assert nan_thigh.all() if name == "adaptive_pd" else not nan_thigh.any()  # time_based ignores the thigh
+
+
+@needs_cc
+def test_float32_build_stays_close_to_double(synth_jobs, tmp_path):
+    result, job_dir = synth_jobs["adaptive_pd"]
+    exe64 = build(job_dir, tmp_path / "c")
+    exe32 = build(job_dir, tmp_path / "c", float32=True)
+    d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
+    args = (d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(), d["mode"].to_numpy())
+    a, b = replay(exe64, *args), replay(exe32, *args)
+    assert max_err(a["s_tilde"], b["s_tilde"]) < 1e-3  # single precision, a phase error far below the estimator's
+    assert 0 < max_err(a["s_hat"], b["s_hat"])  # it is a different build
+
+
+def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
+    _, job_dir = job_folder(SYNTH + ["estimator=atan2_dot"], tmp_path / "job")
+    assert export_main(["c", str(job_dir), "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == ("gaitexp-export: estimator 'atan2_dot' cannot be exported to C "
+                   "(supported: piecewise_sigmoid, time_based)")
+    assert not (tmp_path / "c").exists()
+
+
+# real recordings -----------------------------------------------------------------------------
+REAL = [
+    ("xsens_paper", ["dataset.root=../shared/data/real/xsens"]),
+    ("xsens_adaptive_pd", ["dataset.root=../shared/data/real/xsens", "estimator.retraction=false",
+                           "smoother=kalman_adaptive", "controller=virtual_constraint_pd"]),
+    ("hipexo_time_based", ["dataset.root=../shared/data/real/hipexo", "dataset.max_files=4", "estimator=time_based"]),
+]
+
+
+@needs_cc
+@pytest.mark.real_data
+@pytest.mark.parametrize("name,overrides", REAL, ids=[r[0] for r in REAL])
+def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
+    data = require_shared_data()
+    overrides = [o.replace("../shared/data", str(data)) for o in overrides]
+    result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
+    exe = build(job_dir, tmp_path / "c")
+    check_replay_equals_job(exe, result, job_dir)
+
+
+@needs_cc
+@pytest.mark.real_data
+@pytest.mark.slow
+def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
+    """All of ../shared/data/real, leave-one-subject-out: one export per fold."""
+    data = require_shared_data()
+    result, job_dir = job_folder(["dataset=tidy", f"dataset.root={data / 'real'}", "evaluation=loso",
+                                  "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], tmp_path / "job")
+    for k, fold in enumerate(result.models):
+        exe = build(job_dir, tmp_path / f"c{k}", fold=str(fold))
+        sub = result.traces[result.traces["fold"] == str(fold)]
+        one = type(result)(traces=sub.reset_index(drop=True), metrics=result.metrics)
+        disk_dir = tmp_path / f"fold{k}"
+        disk_dir.mkdir()
+        pd.read_parquet(job_dir / "traces.parquet").pipe(lambda df: df[df["fold"] == str(fold)]).reset_index(drop=True).to_parquet(disk_dir / "traces.parquet")
+        check_replay_equals_job(exe, one, disk_dir, max_trials=6)

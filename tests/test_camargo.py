@@ -7,9 +7,17 @@ import numpy as np
 import pytest
 
 from gaitexp.cycles import cycles_from_heel_strikes
-from gaitexp.datasets.camargo2021 import Camargo2021Dataset, map_label, ramp_resets, stride_modes
+from gaitexp.datasets.camargo2021 import (
+    Camargo2021Dataset,
+    excluded_strides,
+    load_mat_tables,
+    map_label,
+    ramp_resets,
+    stride_modes,
+)
 from gaitexp.datasets.testing import camargo_tables, thigh_of_phase, write_camargo_trial, write_subject_info
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
+from gaitexp.trial import PAPER_MODES, TrialError
 
 STRIDE = 1.1
 
@@ -110,10 +118,17 @@ def test_modes_stride_level(loaded):
 
 def test_conditions_resampled_and_mapped():
     assert map_label("walk-stairascent") == "LW-SA" and map_label("idle") == "stand"
-    assert map_label("RampDescent-Walk") == "RD-LW" and map_label("stand-walk") == "transition"
-    assert map_label("turn1") == "unknown" and map_label("turn1", {"turn1": "LW"}) == "LW"
+    assert map_label("RampDescent-Walk") == "RD-LW" and map_label("idle-walk") == "transition"
+    assert map_label("stand-walk") == "stand-LW" and map_label("Walk-Stand") == "LW-stand"
+    # any label containing "turn" is a turn, as in the authors' scripts (contains(label,'turn'))
+    assert {map_label(x) for x in ("turn1", "Turn2", "walk-turn", "turn")} == {"turn"}
+    assert map_label("turn1", {"turn1": "LW"}) == "LW" and map_label("xyz") == "unknown"
     modes = np.array(["LW"] * 5 + ["RA"] * 5 + ["stand"] * 5, dtype=object)
     assert stride_modes(modes, np.array([0, 7, 12])).tolist() == ["LW-RA"] * 7 + ["transition"] * 5 + ["stand"] * 3
+    modes = np.array(["LW"] * 4 + ["turn"] * 3 + ["LW"] * 3 + ["LW-stand"] * 2, dtype=object)
+    hs = np.array([0, 5, 8, 12])
+    assert stride_modes(modes, hs).tolist() == ["turn"] * 8 + ["LW-stand"] * 4
+    assert excluded_strides(stride_modes(modes, hs), hs) == {"strides_excluded_turn": 2, "strides_excluded_LW-stand": 1}
     t = np.arange(10) / 10.0
     r = np.array([np.nan, np.nan, 0.0, 30, 60, 90, 10, 40, 70, 100])
     np.testing.assert_allclose(ramp_resets(t, r), [0.2, 0.6])
@@ -162,3 +177,96 @@ def test_config_entry_instantiates(tree):
     ds = instantiate(cfg.dataset)
     assert isinstance(ds, Camargo2021Dataset)
     assert {t.trial for t in ds.load()} == {"treadmill_01_01"}
+
+
+# robustness on the real dataset's quirks ------------------------------------------------------
+
+def write_old_table_version(path: Path, df) -> None:
+    """A MATLAB table whose properties lack versionSavedFrom (older table versions), which
+    mat-io cannot convert: it warns and returns the table unconverted."""
+    import matio.utils.converters.mattables as mattables
+    from matio import save_to_mat
+
+    current = mattables.make_table_props
+
+    def older_props():
+        props = current()
+        names = [n for n in props.dtype.names if n not in ("versionSavedFrom", "minCompatibleVersion")]
+        old = np.empty((1, 1), dtype=[(n, object) for n in names])
+        for n in names:
+            old[n][0, 0] = props[n][0, 0]
+        return old
+
+    mattables.make_table_props = older_props
+    try:
+        save_to_mat(str(path), {"data": df}, version="v7")
+    finally:
+        mattables.make_table_props = current
+
+
+TURN_LABELS = [(0.0, "idle"), (1.0, "stand-walk"), (2.0, "walk"), (4.5, "turn1"), (5.4, "walk"),
+               (7.8, "walk-stand"), (9.0, "idle")]
+
+
+@pytest.fixture(scope="module")
+def quirks(tmp_path_factory):
+    root = tmp_path_factory.mktemp("camargo_quirks")
+    w = write_camargo_trial
+    date = "12_01_18"
+    w(root, "AB08", date, "levelground", "levelground_ccw_normal_01_01", camargo_tables(seed=11))
+    old_ik = root / "AB08" / date / "levelground" / "ik" / "levelground_ccw_normal_01_01.mat"
+    write_old_table_version(old_ik, camargo_tables(seed=11)["ik"]["data"])
+    # ik only in ik_offset/, with turns and stand <-> walk in the conditions
+    tables = camargo_tables(duration_s=10.0, labels=TURN_LABELS, seed=12)
+    tables["ik_offset"] = tables.pop("ik")
+    w(root, "AB08", date, "levelground", "levelground_cw_normal_01_01", tables)
+    # both ik/ and ik_offset/: ik/ is read (ik_offset's hip angles are 5 deg off)
+    tables = camargo_tables(seed=13)
+    shifted = tables["ik"]["data"].copy()
+    shifted[["hip_flexion_r", "hip_flexion_l"]] += 5.0
+    tables["ik_offset"] = {"data": shifted}
+    w(root, "AB08", date, "ramp", "ramp_1_r_01_01", tables)
+    ds = Camargo2021Dataset(str(root), sides=["R", "L"])
+    return ds, {t.key: t for t in ds.load()}, old_ik
+
+
+def test_unconvertible_table_is_reported_as_such(quirks):
+    ds, trials, old_ik = quirks
+    assert "AB08/levelground_ccw_normal_01_01/R" not in trials
+    (entry,) = [s for s in ds.skipped_ if "ccw" in s["file"]]
+    assert entry["file"] == str(old_ik)
+    problem = entry["problem"]
+    assert "table not convertible" in problem and "versionSavedFrom" in problem and str(old_ik) in problem
+    assert "no MATLAB table inside" not in problem and "\n" not in problem
+    with pytest.raises(TrialError, match="table not convertible"):
+        load_mat_tables(old_ik)
+    assert len(ds.skipped_) == 1
+
+
+def test_ik_offset_read_where_ik_is_absent(quirks):
+    _, trials, _ = quirks
+    tr = trials["AB08/levelground_cw_normal_01_01/R"]
+    assert tr.meta["ik_sensor"] == "ik_offset" and tr.meta["file_stem"] == "levelground_cw_normal_01_01"
+    s = np.mod(tr.time_s / STRIDE, 1.0)
+    np.testing.assert_allclose(tr.thigh_deg, thigh_of_phase(s), atol=0.5)
+    both = trials["AB08/ramp_1_r_01_01/R"]
+    assert both.meta["ik_sensor"] == "ik"
+    np.testing.assert_allclose(both.thigh_deg, thigh_of_phase(np.mod(both.time_s / STRIDE, 1.0)), atol=0.5)
+
+
+def test_turn_and_stand_walk_strides_excluded_and_counted(quirks):
+    ds, trials, _ = quirks
+    def strides(tr):
+        return [str(tr.mode[i]) for i in tr.heel_strike_idx[:-1]]
+    right = trials["AB08/levelground_cw_normal_01_01/R"]
+    # right heel strikes every 1.1 s from 1.1 s; turn from 4.5 to 5.4 s, walk-stand from 7.8 s
+    assert strides(right) == ["stand-LW", "LW", "LW", "turn", "LW", "LW", "LW-stand", "LW-stand"]
+    assert right.repairs["strides_excluded_turn"] == 1
+    assert right.repairs["strides_excluded_stand-LW"] == 1 and right.repairs["strides_excluded_LW-stand"] == 2
+    expected: dict[str, int] = {}
+    for tr in trials.values():
+        for label in strides(tr):
+            if label not in PAPER_MODES:
+                expected[f"strides_excluded_{label}"] = expected.get(f"strides_excluded_{label}", 0) + 1
+    assert expected["strides_excluded_turn"] == 3  # the left leg has two strides with turn samples
+    assert {k: v for k, v in ds.repairs_.items() if k.startswith("strides_excluded_")} == expected

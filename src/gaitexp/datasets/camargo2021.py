@@ -16,7 +16,8 @@ dataset's parts differ in capitalisation (``levelground_ccw_normal_01_01`` vs
 ``LevelGround_...``, ``Ramp_1_L_01_01``, ``Treadmill_01_01``); trial names are reported in
 lower case. One Trial per (trial file, side), ``side`` in ``sides``.
 
-Signals (``ik`` table, degrees, 200 Hz, OpenSim coordinates)
+Signals (``ik`` table, degrees, 200 Hz, OpenSim coordinates; a trial without ``ik/`` is read
+from ``ik_offset/`` when that folder has it, noted in ``trial.meta["ik_sensor"]``)
 
 * **Global thigh angle** = ``pelvis_tilt + hip_flexion_<s>``. OpenSim's ground frame has
   x forward, y up, z to the right; ``pelvis_tilt`` is the pelvis rotation about z and
@@ -40,12 +41,17 @@ Signals (``ik`` table, degrees, 200 Hz, OpenSim coordinates)
 * **Mode labels**: ``conditions`` holds a ``Label`` table (often at another rate), resampled
   onto the ``ik`` time base (``label_resample: previous`` = sample-and-hold, or
   ``nearest``), mapped with :data:`LABEL_MAP` (walk -> LW, rampascent -> RA, ...,
-  walk-stairascent -> LW-SA, idle/stand -> stand; other labels -> unknown, or
-  ``label_map`` in config), then made **stride-level**: a stride (heel strike to next
-  heel strike of this leg) that contains a transition label gets that transition's
-  name, a stride whose labels change between two steady modes A and B gets ``A-B``, any
-  other change (e.g. stand <-> walk) ``transition``. Treadmill trials carry a
-  ``speed`` table instead: label ``LW`` and column ``speed_mps``.
+  walk-stairascent -> LW-SA, idle/stand -> stand, stand-walk -> stand-LW, walk-stand ->
+  LW-stand; any label containing ``turn`` -> turn, as the authors' scripts test it with
+  ``contains(label,'turn')``; other labels -> unknown, or ``label_map`` in config, which
+  wins), then made **stride-level**: a stride (heel strike to next heel strike of this
+  leg) with any turn sample is ``turn``; one that contains a transition label gets that
+  transition's name, one whose labels change between two steady modes A and B gets
+  ``A-B``, any other change (e.g. stand <-> walk) ``transition``. Strides whose label is
+  not a paper mode (turn, stand-LW, LW-stand, transition, stand, unknown) are not
+  scored; their number per label is counted in the trial's repairs as
+  ``strides_excluded_<label>`` (summed in the dataset's ``repairs_`` and the job summary).
+  Treadmill trials carry a ``speed`` table instead: label ``LW`` and column ``speed_mps``.
 * ``foot_acc_up_mps2`` (when the ``imu`` table exists and has ``<imu_segment>_Accel_*``
   for this side; the dataset's IMUs are on one leg, ``imu_side``): the accelerometer (in
   g, times 9.80665) projected on its mean direction over the trial, i.e. on the sensor's
@@ -55,7 +61,9 @@ Signals (``ik`` table, degrees, 200 Hz, OpenSim coordinates)
   ``trial.meta`` when present.
 
 Missing sensors or trials are reported in ``skipped_`` and skipped (a missing ``gcLeft``
-drops only the left side); every trial goes through
+drops only the left side). A ``.mat`` whose MATLAB table mat-io cannot convert (older table
+versions lack ``versionSavedFrom``; mat-io then returns an unconverted object) is reported
+as "table not convertible", naming the file and mat-io's reason. Every trial goes through
 :func:`gaitexp.datasets.repair.clean_trial_frame` (see docs/bad_input.md).
 """
 from __future__ import annotations
@@ -63,13 +71,14 @@ from __future__ import annotations
 import fnmatch
 import logging
 import re
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..trial import STEADY_MODES, Trial, TrialError
+from ..trial import PAPER_MODES, STEADY_MODES, Trial, TrialError
 from .base import Dataset
 from .repair import G, clean_trial_frame
 
@@ -87,7 +96,13 @@ LABEL_MAP = {
     "stairdescent": "SD",
     "idle": "stand",
     "stand": "stand",
+    "stand-walk": "stand-LW",  # gait initiation
+    "walk-stand": "LW-stand",  # gait termination
 }
+#: any Camargo label containing this is a turn (the authors' scripts: ``contains(label,'turn')``)
+TURN = "turn"
+#: MATLAB classes mat-io converts to a DataFrame (an unconverted one comes back as an opaque object)
+TABLE_CLASSES = ("table", "timetable")
 
 
 def map_label(raw: str, extra: dict | None = None) -> str:
@@ -95,6 +110,8 @@ def map_label(raw: str, extra: dict | None = None) -> str:
     lab = str(raw).strip().lower()
     if extra and lab in extra:
         return extra[lab]
+    if TURN in lab:
+        return TURN
     if lab in LABEL_MAP:
         return LABEL_MAP[lab]
     if "-" in lab:
@@ -114,7 +131,9 @@ def stride_modes(modes: np.ndarray, hs: np.ndarray) -> np.ndarray:
         if len(uniq) == 1:
             continue
         trans = [u for u in uniq if "-" in u]
-        if trans:
+        if TURN in uniq:
+            label = TURN
+        elif trans:
             label = trans[0]
         else:
             steady = [u for u in uniq if u in STEADY_MODES]
@@ -123,6 +142,17 @@ def stride_modes(modes: np.ndarray, hs: np.ndarray) -> np.ndarray:
             else:
                 label = "transition"
         out[a:b] = label
+    return out
+
+
+def excluded_strides(modes: np.ndarray, hs: np.ndarray) -> dict[str, int]:
+    """``strides_excluded_<label>``: strides of stride-level ``modes`` whose label is not a paper mode."""
+    out: dict[str, int] = {}
+    for a in hs[:-1]:
+        label = str(modes[a])
+        if label not in PAPER_MODES:
+            key = f"strides_excluded_{label}"
+            out[key] = out.get(key, 0) + 1
     return out
 
 
@@ -162,11 +192,23 @@ def load_mat_tables(path: Path) -> dict[str, pd.DataFrame]:
     from matio import load_from_mat
 
     try:
-        contents = load_from_mat(str(path))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            contents = load_from_mat(str(path))
     except Exception as exc:  # noqa: BLE001 - matio raises many types on corrupt files
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise TrialError(f"{path}: unreadable .mat file (truncated or not a MATLAB table?): {msg}") from exc
-    tables = {k: v for k, v in contents.items() if isinstance(v, pd.DataFrame) and not k.startswith("_")}
+    variables = {k: v for k, v in contents.items() if not k.startswith("_")}
+    tables = {k: v for k, v in variables.items() if isinstance(v, pd.DataFrame)}
+    unconverted = [k for k, v in variables.items() if getattr(v, "classname", None) in TABLE_CLASSES]
+    if unconverted:
+        reasons = [str(w.message).split(" instead: ", 1)[-1] for w in caught if "Failed to convert" in str(w.message)]
+        why = "; ".join(dict.fromkeys(reasons)) or "returned unconverted"
+        msg = (f"{path}: table not convertible by mat-io (variable {', '.join(unconverted)}: {why}; "
+               "older MATLAB table version? re-save the file with a recent MATLAB)")
+        if not tables:
+            raise TrialError(msg)
+        log.warning("%s; using the other tables", msg)
     if not tables:
         raise TrialError(f"{path}: no MATLAB table inside (variables: {', '.join(contents) or 'none'})")
     return tables
@@ -178,6 +220,11 @@ def load_table(path: Path, prefer: tuple[str, ...] = ("data",)) -> pd.DataFrame:
         if k in tables:
             return tables[k]
     return next(iter(tables.values()))
+
+
+def ik_file(files: dict[str, Path]) -> Path | None:
+    """The trial's ``ik`` table, or ``ik_offset`` where ``ik/`` has none."""
+    return files.get("ik") or files.get("ik_offset")
 
 
 def _col(df: pd.DataFrame, name: str, where: Path) -> np.ndarray:
@@ -314,7 +361,7 @@ class Camargo2021Dataset(Dataset):
             try:
                 new = self.read_trial(e, info.get(e["subject"], {}))
             except (TrialError, OSError, ValueError, KeyError) as exc:
-                self._skip(str(e["files"].get("ik", e["name"])), str(exc))
+                self._skip(str(ik_file(e["files"]) or e["name"]), str(exc))
                 continue
             for tr in new:
                 if tr.key in seen:  # same trial name on two dates
@@ -333,7 +380,7 @@ class Camargo2021Dataset(Dataset):
         if where is None:
             if e["ambulation"] == "treadmill":
                 return np.full(len(t), "LW", dtype=object), None
-            raise TrialError(f"{Path(files['ik']).parent.parent / 'conditions' / (e['name'] + '.mat')}: missing (sensor conditions)")
+            raise TrialError(f"{ik_file(files).parent.parent / 'conditions' / (e['name'] + '.mat')}: missing (sensor conditions)")
         tables = load_mat_tables(where)
         speed = None
         lab_df = None
@@ -391,10 +438,10 @@ class Camargo2021Dataset(Dataset):
 
     def read_trial(self, e: dict, subject_meta: dict | None = None) -> list[Trial]:
         files = e["files"]
-        ik_path = files.get("ik")
+        ik_path = ik_file(files)
         if ik_path is None:
             some = next(iter(files.values()))
-            raise TrialError(f"{some.parent.parent / 'ik' / (e['name'] + '.mat')}: missing (sensor ik)")
+            raise TrialError(f"{some.parent.parent / 'ik' / (e['name'] + '.mat')}: missing (sensor ik or ik_offset)")
         ik = load_table(ik_path)
         t = _col(ik, "Header", ik_path)
         labels, speed = self._labels(e, t)
@@ -423,6 +470,7 @@ class Camargo2021Dataset(Dataset):
                     ksign = -1.0 if np.nanmedian(knee_raw) < 0 else 1.0
                 else:
                     ksign = float(self.knee_sign)
+                modes = stride_modes(labels, hs)
                 hs_flag = np.zeros(len(t), dtype=bool)
                 hs_flag[hs] = True
                 to_flag = np.zeros(len(t), dtype=bool)
@@ -435,7 +483,7 @@ class Camargo2021Dataset(Dataset):
                         "ankle_deg": _col(ik, f"ankle_angle_{s}", ik_path),
                         "heel_strike": hs_flag,
                         "toe_off": to_flag,
-                        "mode": stride_modes(labels, hs),
+                        "mode": modes,
                     }
                 )
                 if speed is not None:
@@ -446,6 +494,8 @@ class Camargo2021Dataset(Dataset):
                 df, repairs = clean_trial_frame(
                     df, where, units={"thigh_deg": "deg", "knee_deg": "deg", "ankle_deg": "deg"}, **self.clean_kw
                 )
+                hs_clean = np.flatnonzero(df["heel_strike"].to_numpy(dtype=bool))
+                repairs.update(excluded_strides(df["mode"].to_numpy(dtype=object), hs_clean))
             except TrialError as exc:
                 self._skip(where, str(exc))
                 continue
@@ -453,6 +503,7 @@ class Camargo2021Dataset(Dataset):
                 "date": e["date"],
                 "ambulation": e["ambulation"],
                 "file_stem": ik_path.stem,
+                "ik_sensor": ik_path.parent.name,
                 "knee_sign": ksign,
                 **{k: v for k, v in (subject_meta or {}).items()},
             }

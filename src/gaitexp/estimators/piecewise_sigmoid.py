@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import cycle_blocks, segment_id, segment_starts
+from ..batch import segment_starts
 from ..profiles import ModeProfile
 from ..schemas import schema
 from .base import EstimateResult, PhaseEstimator
@@ -127,57 +127,17 @@ class PiecewiseSigmoidEstimator(PhaseEstimator):
 
     # batch --------------------------------------------------------------------
     def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None) -> EstimateResult:
-        phi = np.asarray(thigh_deg, dtype=float)
-        n = len(phi)
-        starts = segment_starts(n, reset_idx)
-        keys = self.segment_models(mode_labels, starts)
-        models = [self.models_[k] for k in keys]
-        seg = segment_id(n, reset_idx)
-        # per-segment switching parameters
-        gate_sw = np.array([m.swing_gate_deg for m in models])
-        gate_re = np.array([m.retraction_gate_deg for m in models])
-        has_re = np.array([m.has_retraction for m in models])
-        hyst = self.hysteresis_deg
-        stage = np.zeros(n, dtype=np.int8)
-        for block in cycle_blocks(n, reset_idx):
-            x_all = block.gather(phi)
-            rows = block.segments
-            g_sw, g_re, h_re = gate_sw[rows], gate_re[rows], has_re[rows]
-            m = len(rows)
-            st = np.zeros(m, dtype=np.int8)
-            run_min = np.full(m, np.inf)
-            run_max = np.full(m, -np.inf)
-            out = np.zeros_like(x_all, dtype=np.int8)
-            for k in range(x_all.shape[1]):
-                x = x_all[:, k]
-                ok = np.isfinite(x)
-                in_st = (st == STANCE) & ok
-                run_min = np.where(in_st, np.minimum(run_min, x), run_min)
-                go_sw = in_st & (x > run_min + hyst) & (x < g_sw)
-                st = np.where(go_sw, SWING, st)
-                run_max = np.where(go_sw, x, run_max)
-                in_sw = (st == SWING) & ok & ~go_sw
-                run_max = np.where(in_sw, np.maximum(run_max, x), run_max)
-                go_re = in_sw & h_re & (x < run_max - hyst) & (x > g_re)
-                st = np.where(go_re, RETRACTION, st).astype(np.int8)
-                out[:, k] = st
-            block.scatter(stage, out)
-        s_hat = self._invert(phi, stage, seg, models)
-        return EstimateResult(s_hat=s_hat, stage=stage, extra={"segment_models": keys})
+        """One compiled pass over the samples (``piecewise_kernel``), the streaming twin's arithmetic."""
+        from .piecewise_kernel import run_piecewise
 
-    @staticmethod
-    def _invert(phi, stage, seg, models) -> np.ndarray:
-        # per-sample sigmoid parameters of the active stage
-        par = np.array([[(sg.h, sg.k, sg.s0, sg.b) for sg in m.sigmoids()] for m in models])  # (nseg, 3, 4)
-        bnd = np.array([m.bounds() for m in models])  # (nseg, 3, 2)
-        p = par[seg, stage]
-        lo_s, hi_s = bnd[seg, stage, 0], bnd[seg, stage, 1]
-        h, k, s0, b = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
-        x = np.clip(phi, b + INVERSE_EPS * h, b + h - INVERSE_EPS * h)
-        s = s0 - np.log(h / (x - b) - 1.0) / k
-        s = np.clip(s, lo_s, hi_s)
-        s[~np.isfinite(phi)] = np.nan
-        return s
+        phi = np.asarray(thigh_deg, dtype=float)
+        starts = segment_starts(len(phi), reset_idx)
+        keys = self.segment_models(mode_labels, starts)
+        names = list(dict.fromkeys(keys))
+        code = {k: i for i, k in enumerate(names)}
+        seg_model = np.fromiter((code[k] for k in keys), dtype=np.int64, count=len(keys))
+        s_hat, stage = run_piecewise(phi, starts, seg_model, [self.models_[k] for k in names], self.hysteresis_deg, INVERSE_EPS)
+        return EstimateResult(s_hat=s_hat, stage=stage, extra={"segment_models": keys})
 
     # streaming ----------------------------------------------------------------
     def online(self, mode=None) -> "OnlinePiecewiseSigmoid":

@@ -14,8 +14,9 @@ of AB01-AB03 of ../shared/data/real (in-sample, piecewise_sigmoid), checked on A
 + xsens (docs/results_issue5.md). The tuned filter barely trusts the phase measurement
 and lives on the rate measurement (the finite difference of s_hat).
 
-``kf_predict`` / ``kf_update`` are plain arithmetic, so the batch path (arrays, vectorised
-over cycles) and the streaming path (floats) run the very same maths.
+``kf_predict`` / ``kf_update`` are plain float arithmetic: the streaming path calls them per
+sample, the batch path runs them compiled over a whole trial (``kalman_kernel``), the very
+same maths.
 """
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import cycle_blocks, segment_starts
+from ..batch import segment_starts
 from ..schemas import schema
 from .base import PhaseSmoother, SmoothResult
 
@@ -78,50 +79,18 @@ class KalmanSmoother(PhaseSmoother):
         return np.array([self.prior_rate(None if mode_labels is None else mode_labels[i]) for i in starts])
 
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
-        t = np.asarray(time_s, dtype=float)
-        y = np.asarray(s_hat, dtype=float)
+        """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic."""
+        from .kalman_kernel import kalman_loop
+
+        t = np.ascontiguousarray(time_s, dtype=float)
+        y = np.ascontiguousarray(s_hat, dtype=float)
         n = len(y)
         starts = segment_starts(n, reset_idx)
-        rate0 = self.initial_rates(t, starts, mode_labels)
-        q, r0 = self.sigma_b**2, self.sigma_d1**2
-        r1 = self.sigma_d2**2
-        s_out = np.empty(n)
-        rate_out = np.empty(n)
-        for block in cycle_blocks(n, reset_idx):
-            tb = block.gather(t)
-            yb = block.gather(y)
-            m, L = tb.shape
-            x0 = np.zeros(m)
-            x1 = rate0[block.segments].astype(float)
-            p00 = np.full(m, self.p0_phase**2)
-            p01 = np.zeros(m)
-            p11 = np.full(m, self.p0_rate**2)
-            prev_y = np.full(m, np.nan)  # last finite measurement and its time
-            prev_yt = np.full(m, np.nan)
-            prev_t = tb[:, 0]
-            so = np.empty((m, L))
-            ro = np.empty((m, L))
-            for k in range(L):
-                tk, yk = tb[:, k], yb[:, k]
-                if k > 0:
-                    live = np.isfinite(tk)
-                    dt = np.where(live, tk - prev_t, 0.0)
-                    x0, x1, p00, p01, p11 = kf_predict(x0, x1, p00, p01, p11, dt, q)
-                    prev_t = np.where(live, tk, prev_t)
-                has_y = np.isfinite(yk)
-                has_rate = has_y & np.isfinite(prev_y)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    y1 = np.where(has_rate, (yk - prev_y) / (tk - prev_yt), x1)
-                r1k = np.where(has_rate, r1, NO_RATE_VAR)
-                u = kf_update(x0, x1, p00, p01, p11, np.where(has_y, yk, x0), y1, r0, r1k)
-                x0, x1, p00, p01, p11 = (np.where(has_y, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
-                prev_y = np.where(has_y, yk, prev_y)
-                prev_yt = np.where(has_y, tk, prev_yt)
-                so[:, k] = x0
-                ro[:, k] = x1
-            block.scatter(s_out, so)
-            block.scatter(rate_out, ro)
-        return SmoothResult(s_tilde=np.clip(s_out, 0.0, 1.0), rate_per_s=rate_out)
+        rate0 = np.asarray(self.initial_rates(t, starts, mode_labels), dtype=float)
+        s_out, rate_out = np.empty(n), np.empty(n)
+        kalman_loop(t, y, starts, rate0, self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2,
+                    self.sigma_d2**2, s_out, rate_out)
+        return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineKalman":
         return OnlineKalman(self, mode)

@@ -24,7 +24,7 @@ Same state [s_tilde, rate] and ``kf_predict``/``kf_update`` as ``smoother=kalman
 4. Monotone output: s_tilde is the running maximum of the clipped state within a cycle
    (``monotone``), in [0, ``max_phase``].
 
-Batch (vectorised over cycles) and streaming (``online``) run the same arithmetic.
+Batch (one compiled pass, ``kalman_kernel``) and streaming (``online``) run the same arithmetic.
 """
 from __future__ import annotations
 
@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import cycle_blocks
 from ..estimators.base import GLOBAL
-from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
+from ..estimators.time_based import OnlineStrideClock, StrideHistory, starts_with_breaks
+from ..recording import stream_breaks
 from ..schemas import schema
 from .base import SmoothResult
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
@@ -150,73 +150,41 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         return None if self.model_by == "global" else mode_labels
 
     def predicted(self, time_s, starts, mode_labels):
-        return predicted_durations(time_s, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
+        """Stride duration predicted at each segment start (compiled twin of ``predicted_durations``)."""
+        from .kalman_kernel import stride_predictions
+
+        t = np.asarray(time_s, dtype=float)
+        starts = starts_with_breaks(t, starts, self.max_gap_s)
+        hist = self.history()
+        labels = self._labels(mode_labels)
+        seg_labels = [None] * len(starts) if labels is None else np.asarray(labels, dtype=object)[starts]
+        prior = {}
+        seg_prior = np.array([prior[m] if m in prior else prior.setdefault(m, hist.prior(m)) for m in seg_labels], dtype=float)
+        return stride_predictions(t[starts], stream_breaks(t, self.max_gap_s)[starts], seg_prior, hist.n_strides,
+                                  bool(hist.normalise_by_mode), float(hist.min_ratio), float(hist.max_ratio))
 
     def initial_rates(self, time_s, starts, mode_labels) -> np.ndarray:
         return 1.0 / self.predicted(time_s, starts, mode_labels)
 
     # batch --------------------------------------------------------------------
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
-        t = np.asarray(time_s, dtype=float)
-        y = np.asarray(s_hat, dtype=float)
+        """One compiled pass over the samples (``kalman_kernel.adaptive_loop``), the streaming twin's arithmetic."""
+        from .kalman_kernel import adaptive_loop
+
+        t = np.ascontiguousarray(time_s, dtype=float)
+        y = np.ascontiguousarray(s_hat, dtype=float)
         n = len(y)
         starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
-        blocks = cycle_blocks(n, starts)
-        pred = self.predicted(t, starts, mode_labels)
-        rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=int)
-        table = self.noise_table_
-        g_last = table.shape[1] - 1
-        q, r1 = self.sigma_b**2, self.sigma_d2**2
-        s_out = np.empty(n)
-        rate_out = np.empty(n)
-        for block in blocks:
-            tb = block.gather(t)
-            yb = block.gather(y)
-            m, L = tb.shape
-            t_hs = tb[:, 0]
-            T = pred[block.segments]
-            row = rows[block.segments]
-            x0 = np.zeros(m)
-            x1 = 1.0 / T
-            p00 = np.full(m, self.p0_phase**2)
-            p01 = np.zeros(m)
-            p11 = np.full(m, self.p0_rate**2)
-            prev_y = np.full(m, np.nan)
-            prev_yt = np.full(m, np.nan)
-            prev_t = t_hs.copy()
-            top = np.zeros(m)
-            so = np.empty((m, L))
-            ro = np.empty((m, L))
-            for k in range(L):
-                tk, yk = tb[:, k], yb[:, k]
-                live = np.isfinite(tk)
-                if k > 0:
-                    dt = np.where(live, tk - prev_t, 0.0)
-                    x0, x1, p00, p01, p11 = kf_predict(x0, x1, p00, p01, p11, dt, q)
-                    prev_t = np.where(live, tk, prev_t)
-                has_y = np.isfinite(yk)
-                has_rate = has_y & np.isfinite(prev_y)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    y1 = np.where(has_rate, (yk - prev_y) / (tk - prev_yt), x1)
-                    gi = np.floor(np.clip(x0, 0.0, 1.0) * g_last + 0.5).astype(int)
-                    sd1 = table[row, gi]
-                    r0k = np.where(has_y, huber_var(sd1 * sd1, np.where(has_y, yk, x0) - x0, self.gate, sd1), np.inf)
-                    y_t = np.where(live, (tk - t_hs) / T, 0.0)
-                    sdt = self.sigma_t_at(y_t)
-                    ys, rs = merge_phase_measurements(np.where(has_y, yk, 0.0), r0k, y_t, sdt * sdt)
-                r1k = np.where(has_rate, huber_var(r1, y1 - x1, self.rate_gate, self.sigma_d2), NO_RATE_VAR)
-                u = kf_update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
-                x0, x1, p00, p01, p11 = (np.where(live, a, b) for a, b in zip(u, (x0, x1, p00, p01, p11)))
-                prev_y = np.where(has_y, yk, prev_y)
-                prev_yt = np.where(has_y, tk, prev_yt)
-                c = np.clip(x0, 0.0, self.max_phase)
-                if self.monotone:
-                    top = np.maximum(top, c)
-                    c = top
-                so[:, k] = c
-                ro[:, k] = x1
-            block.scatter(s_out, so)
-            block.scatter(rate_out, ro)
+        pred = np.asarray(self.predicted(t, starts, mode_labels), dtype=float)
+        labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
+        row_of: dict = {}
+        rows = np.array([row_of[m] if m in row_of else row_of.setdefault(m, self.noise_row(m))
+                         for m in ([None] * len(starts) if labels is None else labels[starts])], dtype=np.int64)
+        s_out, rate_out = np.empty(n), np.empty(n)
+        adaptive_loop(t, y, starts, pred, rows, np.ascontiguousarray(self.noise_table_, dtype=float),
+                      self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d2**2, self.sigma_d2,
+                      self.gate, self.rate_gate, self.sigma_t, self.sigma_t_per_phase, self.max_phase,
+                      bool(self.monotone), s_out, rate_out)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineAdaptiveKalman":

@@ -1,0 +1,134 @@
+"""Compiled sample loops of ``smoother=kalman`` and ``smoother=kalman_adaptive`` (batch paths).
+
+Each loop runs the streaming twin's per-sample arithmetic (``kf_predict`` / ``kf_update`` of
+:mod:`gaitexp.smoothers.kalman`, compiled from the very same Python functions) over a whole
+trial in one Numba pass (``cache=True``: compiled once per machine, loaded from
+``__pycache__`` afterwards): O(n) with a small constant, no per-cycle Python work.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .kalman import NO_RATE_VAR, kf_predict, kf_update
+
+_predict = njit(cache=True, inline="always")(kf_predict)
+_update = njit(cache=True, inline="always")(kf_update)
+
+
+@njit(cache=True, nogil=True)
+def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
+    """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1."""
+    n = t.shape[0]
+    n_seg = starts.shape[0]
+    for j in range(n_seg):
+        a = starts[j]
+        e = starts[j + 1] if j + 1 < n_seg else n
+        x0, x1 = 0.0, rate0[j]
+        p00, p01, p11 = p00_0, 0.0, p11_0
+        prev_t, prev_y, prev_yt = t[a], math.nan, math.nan
+        for i in range(a, e):
+            tk, yk = t[i], y[i]
+            if i > a:
+                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
+                prev_t = tk
+            if yk == yk:  # a finite measurement (batch input is never inf)
+                if prev_y == prev_y and tk > prev_yt:
+                    y1, r1k = (yk - prev_y) / (tk - prev_yt), r1
+                else:
+                    y1, r1k = x1, NO_RATE_VAR
+                x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, yk, y1, r0, r1k)
+                prev_y, prev_yt = yk, tk
+            s_out[i] = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
+            rate_out[i] = x1
+
+
+@njit(cache=True, nogil=True)
+def adaptive_loop(t, y, starts, pred_s, rows, table, p00_0, p11_0, q, r1, sigma_d2, gate, rate_gate,
+                  sigma_t, sigma_t_per_phase, max_phase, monotone, s_out, rate_out):
+    """Adaptive smoother: stride-time seeding + fusion, noise table, Huber gates, monotone output."""
+    n = t.shape[0]
+    n_seg = starts.shape[0]
+    g_last = table.shape[1] - 1
+    for j in range(n_seg):
+        a = starts[j]
+        e = starts[j + 1] if j + 1 < n_seg else n
+        t_hs, T, row = t[a], pred_s[j], rows[j]
+        x0, x1 = 0.0, 1.0 / T
+        p00, p01, p11 = p00_0, 0.0, p11_0
+        prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
+        top = 0.0
+        for i in range(a, e):
+            tk, yk = t[i], y[i]
+            if i > a:
+                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
+                prev_t = tk
+            y_t = (tk - t_hs) / T
+            sdt = sigma_t + sigma_t_per_phase * y_t
+            w_t = 1.0 / (sdt * sdt)
+            if yk == yk:
+                xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
+                sd1 = table[row, int(math.floor(xc * g_last + 0.5))]
+                ae, lim = abs(yk - x0), gate * sd1
+                r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
+                w_hat = 1.0 / r0k
+                rs = 1.0 / (w_hat + w_t)
+                ys = (yk * w_hat + y_t * w_t) * rs
+                if prev_y == prev_y:
+                    y1 = (yk - prev_y) / (tk - prev_yt)
+                    ae, lim = abs(y1 - x1), rate_gate * sigma_d2
+                    r1k = r1 * (ae / lim if ae > lim else 1.0)
+                else:
+                    y1, r1k = x1, NO_RATE_VAR
+                prev_y, prev_yt = yk, tk
+            else:
+                rs = 1.0 / (0.0 + w_t)
+                ys = (0.0 * 0.0 + y_t * w_t) * rs
+                y1, r1k = x1, NO_RATE_VAR
+            x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
+            c = 0.0 if x0 < 0.0 else max_phase if x0 > max_phase else x0
+            if monotone:
+                if c > top:
+                    top = c
+                c = top
+            s_out[i] = c
+            rate_out[i] = x1
+
+
+@njit(cache=True, nogil=True)
+def stride_predictions(seg_t, seg_break, seg_prior_s, n_strides, normalise, min_ratio, max_ratio):
+    """Compiled twin of ``time_based.predicted_durations`` given per-segment start time, break
+    flag and mode prior: the same ``StrideHistory`` pushes and predictions, in the same order
+    (a ring buffer of the last ``n_strides`` accepted strides, summed oldest first)."""
+    n_seg = seg_t.shape[0]
+    cap = max(n_strides, 1)
+    buf = np.empty(cap)
+    head, size = 0, 0  # oldest entry at buf[head]
+    pred = np.empty(n_seg)
+    have_prev = False
+    for j in range(n_seg):
+        if seg_break[j]:
+            size = 0
+            head = 0
+        elif have_prev:
+            dur, p_prev = seg_t[j] - seg_t[j - 1], pred[j - 1]
+            if min_ratio * p_prev <= dur <= max_ratio * p_prev:
+                v = dur / seg_prior_s[j - 1] if normalise else dur
+                if size < cap:
+                    buf[(head + size) % cap] = v
+                    size += 1
+                else:
+                    buf[head] = v
+                    head = (head + 1) % cap
+        if n_strides <= 0 or size == 0:
+            pred[j] = seg_prior_s[j]
+        else:
+            acc = 0.0
+            for k in range(size):
+                acc += buf[(head + k) % cap]
+            mean = acc / size
+            pred[j] = mean * seg_prior_s[j] if normalise else mean
+        have_prev = not seg_break[j]
+    return pred

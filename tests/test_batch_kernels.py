@@ -1,0 +1,107 @@
+"""Compiled batch loops (piecewise_kernel, kalman_kernel) == the streaming twins / Python references."""
+import numpy as np
+import pytest
+
+from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
+from gaitexp.estimators.time_based import StrideHistory, predicted_durations
+from gaitexp.profiles import ModeProfile
+from gaitexp.smoothers.kalman import KalmanSmoother
+from gaitexp.smoothers.kalman_adaptive import AdaptiveKalmanSmoother
+
+GRID = np.linspace(0, 1, 101)
+
+
+def lw_thigh(s, amp=1.0):
+    s = np.asarray(s, float)
+    return amp * np.where(s < 0.55, 22 - 37 * np.sin(np.pi / 2 * s / 0.55) ** 2,
+                          np.where(s < 0.86, -15 + 43 * np.sin(np.pi / 2 * (s - 0.55) / 0.31) ** 2,
+                                   28 - 6 * np.sin(np.pi / 2 * (s - 0.86) / 0.14) ** 2))
+
+
+def profiles():
+    rng = np.random.default_rng(1)
+    out = {}
+    for mode, amp, dur in (("LW", 1.0, 1.1), ("SA", 1.3, 1.3), ("*", 1.1, 1.2)):
+        curves = np.vstack([lw_thigh(GRID, amp) + rng.normal(0, 1.0, len(GRID)) for _ in range(6)])
+        out[mode] = ModeProfile(mode=mode, phase=GRID, curves={"thigh_deg": curves}, duration_s=rng.normal(dur, 0.05, 6))
+    return out
+
+
+def stream(seed=0, n_cyc=40, rate_hz=100.0):
+    """Mixed-mode stream with NaN runs, a time gap (recording break), a missed and an extra heel strike."""
+    rng = np.random.default_rng(seed)
+    dur = rng.normal(1.15, 0.08, n_cyc)
+    modes = rng.choice(["LW", "SA", "RD"], n_cyc)  # RD has no model: global fallback
+    t_parts, x_parts, lab_parts, hs = [], [], [], []
+    t0 = 0.0
+    for k in range(n_cyc):
+        n = int(dur[k] * rate_hz)
+        tk = t0 + np.arange(n) / rate_hz
+        hs.append(sum(len(p) for p in t_parts))
+        t_parts.append(tk)
+        x_parts.append(lw_thigh(np.arange(n) / n, 1.3 if modes[k] == "SA" else 1.0) + rng.normal(0, 0.4, n))
+        lab_parts.append(np.full(n, modes[k], dtype=object))
+        t0 = tk[-1] + 1 / rate_hz + (0.8 if k == 20 else 0.0)  # one gap > max_gap_s
+    t, x, labels = np.concatenate(t_parts), np.concatenate(x_parts), np.concatenate(lab_parts)
+    x[150:154] = np.nan
+    x[900] = np.nan
+    resets = np.array(sorted(set(hs) - {hs[7]} | {hs[12] + 40}))  # a missed and an extra heel strike
+    return t, x, labels, resets
+
+
+def run_online(twin_of, t, x, labels, resets):
+    hs = np.zeros(len(t), dtype=bool)
+    hs[resets] = True
+    on = twin_of.online(labels[0])
+    return np.array([on.update(float(t[i]), float(x[i]), bool(hs[i]), labels[i]) for i in range(len(t))])
+
+
+@pytest.mark.parametrize("retraction", [True, False])
+def test_piecewise_kernel_equals_streaming(retraction):
+    est = PiecewiseSigmoidEstimator(retraction=retraction).fit(profiles())
+    t, x, labels, resets = stream()
+    b = est.estimate(t, x, resets, labels)
+    on = run_online(est, t, x, labels, resets)
+    np.testing.assert_allclose(b.s_hat, on[:, 0], atol=1e-12, rtol=0)
+    assert np.array_equal(b.stage, on[:, 1].astype(np.int8))
+    assert np.isnan(b.s_hat[150:154]).all() and set(np.unique(b.stage)) == ({0, 1, 2} if retraction else {0, 1})
+
+
+def test_kalman_kernel_equals_streaming():
+    est = PiecewiseSigmoidEstimator().fit(profiles())
+    sm = KalmanSmoother().fit(profiles())
+    t, x, labels, resets = stream(seed=2)
+    s_hat = est.estimate(t, x, resets, labels).s_hat
+    b = sm.smooth(t, s_hat, resets, labels)
+    on = run_online(sm, t, s_hat, labels, resets)
+    np.testing.assert_allclose(b.s_tilde, on[:, 0], atol=1e-12, rtol=0)
+    np.testing.assert_allclose(b.rate_per_s, on[:, 1], atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("kw", [
+    {},
+    {"gate": 1.5, "rate_gate": 2.0, "sigma_t": 0.05, "sigma_t_per_phase": 0.1, "monotone": False},
+    {"noise_model": "profile", "n_strides": 1, "normalise_by_mode": False},
+    {"n_strides": 0, "model_by": "global"},
+])  # fmt: skip
+def test_adaptive_kernel_equals_streaming(kw):
+    est = PiecewiseSigmoidEstimator().fit(profiles())
+    sm = AdaptiveKalmanSmoother(**kw).fit(profiles())
+    t, x, labels, resets = stream(seed=4)
+    s_hat = est.estimate(t, x, resets, labels).s_hat
+    b = sm.smooth(t, s_hat, resets, labels)
+    on = run_online(sm, t, s_hat, labels, resets)
+    np.testing.assert_allclose(b.s_tilde, on[:, 0], atol=1e-12, rtol=0)
+    np.testing.assert_allclose(b.rate_per_s, on[:, 1], atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("n_strides,normalise", [(8, True), (3, False), (1, True), (0, True)])
+def test_stride_predictions_equal_python_history(n_strides, normalise):
+    sm = AdaptiveKalmanSmoother(n_strides=n_strides, normalise_by_mode=normalise).fit(profiles())
+    t, _, labels, resets = stream(seed=5)
+    priors = {k: 1.0 / r for k, r in sm.prior_rate_per_s_.items()}
+    hist = StrideHistory(priors, n_strides, normalise, sm.min_ratio, sm.max_ratio)
+    want = predicted_durations(t, resets, labels, hist, sm.max_gap_s)[1]
+    got = sm.predicted(t, resets, labels)
+    assert len(got) == len(want) == 40
+    np.testing.assert_array_equal(got, want)

@@ -1,4 +1,4 @@
-"""gaitexp-pipeline: format, job cache, tables beside the paper, report command."""
+"""gaitexp-pipeline: format, jobs run by the engine (reused from the store), tables beside the paper, report command."""
 from __future__ import annotations
 
 import math
@@ -10,11 +10,10 @@ import pytest
 
 from gaitexp import pipeline_cli
 from gaitexp.pipelines import runner
-from gaitexp.pipelines.cache import job_key
 from gaitexp.pipelines.paper import HERE, paper_table, paper_value
 from gaitexp.pipelines.spec import PipelineError, available, load_spec, pipelines_dir
 
-TINY = "dataset=synthetic dataset.n_subjects=2 dataset.strides_per_mode=5 tracking=none figures.enabled=false"
+TINY = "dataset=synthetic dataset.n_subjects=2 dataset.strides_per_mode=5 figures.enabled=false"
 
 SMALL = f"""
 description: tiny Table III
@@ -50,6 +49,11 @@ def small(tmp_path):
     return load_spec(d / "small.yaml"), tmp_path / "out"
 
 
+def store(tmp_path) -> list[str]:
+    """Overrides putting a test's MLflow runs in its own SQLite store."""
+    return [f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"]
+
+
 def test_paper_tables_transcribed():
     t2, t3 = paper_table("table2"), paper_table("table3")
     assert len(t2) == 13 * 4 * 3 and len(t3) == 6 * 3 * 3 * 3
@@ -61,13 +65,17 @@ def test_paper_tables_transcribed():
         assert (HERE / f"{name}.csv").read_text().startswith("# Chen X")  # citation header
 
 
-def test_spec_expand_sweep_times_jobs(tmp_path):
+def test_spec_job_sets_are_hydra_sweeps(tmp_path):
     p = tmp_path / "x.yaml"
     p.write_text("overrides: [a=1]\njobs: [{label: j1, overrides: [b=2]}, {label: j2}]\nsweep: {estimator: [e1, e2]}\n")
-    jobs = load_spec(p).expand(["dataset=tidy"])
-    assert [j.label for j in jobs] == ["j1,e1", "j1,e2", "j2,e1", "j2,e2"]
-    assert jobs[0].overrides == ("a=1", "b=2", "estimator=e1", "dataset=tidy")
-    assert jobs[3].choices == {"estimator": "e2"}
+    spec = load_spec(p)
+    sets = spec.job_sets(["dataset=tidy"])
+    assert [js.overrides for js in sets] == [
+        ("a=1", "b=2", "estimator=e1,e2", "dataset=tidy"), ("a=1", "estimator=e1,e2", "dataset=tidy"),
+    ]  # fmt: skip
+    jobs = [(js, ov) for js in sets for ov in runner.set_jobs(js)]  # Hydra's basic sweeper expands them
+    assert [js.job_label(ov) for js, ov in jobs] == ["j1,e1", "j1,e2", "j2,e1", "j2,e2"] and spec.n_jobs() == 4
+    assert jobs[0][1] == ["a=1", "b=2", "estimator=e1", "dataset=tidy"]
 
 
 def test_spec_rejects_unknown_keys_and_kinds(tmp_path):
@@ -93,16 +101,14 @@ def test_list_shows_every_pipeline(capsys):
 def test_repo_pipelines_compose_or_name_the_missing_entry():
     """Typos in a pipeline fail here; an entry that has not landed yet must be named."""
     for name, path in available().items():
-        spec = load_spec(path)
-        composed, missing = runner.compose_jobs(spec, spec.expand(), skip_missing=True)
-        for label, msg in missing:
-            assert "Could not find" in msg, f"{name}/{label}: {msg}"
-        assert len(composed) + len(missing) == len(spec.expand())
+        for js in load_spec(path).job_sets():
+            for msg in runner.uncomposable(runner.set_jobs(js)).values():
+                assert "Could not find" in msg, f"{name}/{js.label}: {msg}"
 
 
-def test_end_to_end_tables_and_cache_reuse(small, monkeypatch, capsys):
+def test_end_to_end_tables_and_reuse_from_the_store(small, tmp_path, monkeypatch, capsys):
     spec, out = small
-    rep = runner.run_pipeline(spec, outputs=out, workers=1, mlflow=False)
+    rep = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     assert rep.count("ran") == 2 and rep.out_dir == out / "small"
     md = (out / "small" / "tables" / "table3.md").read_text()
     # rows of the tiny run, with the paper's numbers beside gaitexp's
@@ -120,25 +126,50 @@ def test_end_to_end_tables_and_cache_reuse(small, monkeypatch, capsys):
     t2 = pd.read_csv(out / "small" / "tables" / "table2.csv")
     assert t2["Mode"].tolist()[:13 * 12 : 12] == list(paper_table("table2")["mode"].unique())
 
-    # second run: unchanged config and inputs -> every job reused, no job computed
-    def boom(*a, **k):
-        raise AssertionError("a cached job was recomputed")
+    # second run: same jobs, same code -> every job reused from its FINISHED run, none computed
+    import gaitexp.job
 
-    monkeypatch.setattr(runner, "execute_job", boom)
-    rep2 = runner.run_pipeline(spec, outputs=out, workers=1, mlflow=False)
+    def boom(*a, **k):
+        raise AssertionError("a finished job was recomputed")
+
+    monkeypatch.setattr(gaitexp.job, "run_job", boom)
+    rep2 = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
-    assert rep2.outs_reused  # same jobs, spec and writers: the tables are not re-rendered
     assert pd.read_csv(out / "small" / "tables" / "table3.csv").equals(long)
     # a changed parameter is a different job
     monkeypatch.undo()
-    rep3 = runner.run_pipeline(spec, extra=["dataset.noise_deg=0.6"], outputs=out, workers=1, mlflow=False)
-    assert rep3.count("ran") == 2 and not rep3.outs_reused
+    rep3 = runner.run_pipeline(spec, extra=[*store(tmp_path), "dataset.noise_deg=0.6"], outputs=out, workers=1)
+    assert rep3.count("ran") == 2
     assert not pd.read_csv(out / "small" / "tables" / "table3.csv").equals(long)
+
+
+@pytest.mark.slow
+def test_cli_sweep_after_a_pipeline_skips_its_jobs(tmp_path):
+    """`gaitexp-pipeline run paper_table3` then the equivalent `gaitexp -m`: nothing recomputed."""
+    import json
+
+    from gaitexp.app import run_cli
+    from gaitexp.tracking.audit import audit_store
+
+    tiny = ["dataset.n_subjects=2", "dataset.strides_per_mode=4", "figures.enabled=false", *store(tmp_path)]
+    spec = load_spec(pipelines_dir() / "paper_table3.yaml")
+    rep = runner.run_pipeline(spec, extra=tiny, outputs=tmp_path / "pl", workers=1)
+    assert rep.count("ran") == 3
+    sweep = [*spec.overrides, "estimator=piecewise_sigmoid,atan2_int,atan2_dot", *tiny, f"hydra.sweep.dir={tmp_path / 'sweep'}"]
+    summary = run_cli(["-m", *sweep])
+    assert summary.skipped == 3 and summary.finished == 0
+    assert json.loads((tmp_path / "sweep" / "sweep_summary.json").read_text())["skipped"] == 3
+    # a pipeline run after the sweep recomputes none of them either
+    rep2 = runner.run_pipeline(spec, extra=tiny, outputs=tmp_path / "pl", workers=1)
+    assert rep2.count("reused") == 3 and rep2.count("ran") == 0
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    finished = sum(audit_store(uri, name).by_status.get("FINISHED", 0) for name in ("paper_table3", "gaitexp"))
+    assert finished == 3  # each configuration's FINISHED run once
 
 
 def test_figure_outs_write_png_and_pdf(tmp_path):
     (tmp_path / "figs.yaml").write_text(FIGS)
-    rep = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), outputs=tmp_path / "o", workers=1, mlflow=False)
+    rep = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), extra=store(tmp_path), outputs=tmp_path / "o", workers=1)
     figs = rep.out_dir / "figures"
     for name in ("ablation", "model", "curves"):
         assert (figs / f"{name}.png").stat().st_size > 10_000 and (figs / f"{name}.pdf").is_file()
@@ -147,50 +178,46 @@ def test_figure_outs_write_png_and_pdf(tmp_path):
     assert bins["gaitexp"].map(math.isfinite).all()
     per_mode = (rep.out_dir / "tables" / "ablation_per_mode.md").read_text()
     assert "(1.25)" in per_mode  # the paper's LW s~ RMSE beside both variants
-    # kept traces + fitted models are found again: nothing recomputed
-    rep2 = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), outputs=tmp_path / "o", workers=1, mlflow=False)
+    # traces + fitted models are found again from the finished runs: nothing recomputed
+    rep2 = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), extra=store(tmp_path), outputs=tmp_path / "o", workers=1)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
+    assert (figs / "model.png").stat().st_size > 10_000
 
 
-def test_cli_run_prints_folder_last_and_reuses(small, capsys):
+def test_cli_run_prints_folder_last_and_reuses(small, tmp_path, capsys):
     spec, out = small
-    args = ["--pipelines-dir", str(spec.path.parent), "run", "small", "--outputs", str(out), "-j", "1", "--no-mlflow"]
+    args = ["--pipelines-dir", str(spec.path.parent), "run", "small", *store(tmp_path), "--outputs", str(out), "-j", "1"]
     assert pipeline_cli.main(args) == 0
     first = capsys.readouterr()
     assert first.out.strip().splitlines()[-1] == str((out / "small").resolve())
-    assert "2 ran, 0 reused" in first.err and "[2/2]" in first.err
+    assert "2 ran, 0 reused" in first.err
     assert pipeline_cli.main(args) == 0
-    second = capsys.readouterr()
-    assert "0 ran, 2 reused" in second.err
+    assert "0 ran, 2 reused" in capsys.readouterr().err
+    assert pipeline_cli.main([*args, "--no-mlflow"]) == 0  # no store: nothing to reuse
+    assert "2 ran, 0 reused" in capsys.readouterr().err
 
 
-def test_input_files_are_part_of_the_key(tmp_path):
-    from hydra import compose, initialize_config_dir
+def test_input_files_are_part_of_the_job_identity(tmp_path):
+    from gaitexp.api import compose
+    from gaitexp.tracking.config_hash import config_hash, input_fingerprints
 
-    from gaitexp.app import conf_dir
-    from gaitexp.schemas import register_all
-
-    register_all()
     data = tmp_path / "data"
     data.mkdir()
     f = data / "AB01_LW_L.csv"
     f.write_text("time_s,thigh_deg\n0,1\n")
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        cfg = compose("config", overrides=["dataset=tidy", f"dataset.root={data}"])
-        cfg_syn = compose("config", overrides=["dataset=synthetic"])
-    deps = ["${dataset.root}/${dataset.pattern}"]
-    k1, facts = job_key(cfg, deps)
-    assert facts["n_input_files"] == 1
-    assert job_key(cfg, deps)[0] == k1
+    cfg = compose(["dataset=tidy", f"dataset.root={data}"])
+    key = lambda c: config_hash(c, inputs=input_fingerprints(c))  # noqa: E731
+    k1 = key(cfg)
+    assert len(input_fingerprints(cfg)) == 1 and key(cfg) == k1
     f.write_text("time_s,thigh_deg\n0,1\n0.01,2\n")
-    assert job_key(cfg, deps)[0] != k1
-    # tracking / name do not change results, hence not the key
-    k2 = job_key(cfg, deps)[0]
+    k2 = key(cfg)
+    assert k2 != k1
+    # where results go (tracking, name, hydra) and figure settings do not change results
     cfg.name = "other"
-    cfg.tracking.enabled = False
-    assert job_key(cfg, deps)[0] == k2
-    # the synthetic dataset has no root: the dep does not apply
-    assert job_key(cfg_syn, deps)[1]["n_input_files"] == 0
+    cfg.tracking.uri = "http://127.0.0.1:1"
+    cfg.figures.dpi = 50
+    assert key(cfg) == k2
+    assert input_fingerprints(compose(["dataset=synthetic"])) == []  # generated data: no files
 
 
 def test_missing_entry_fails_clearly_or_is_marked(tmp_path):
@@ -203,7 +230,7 @@ def test_missing_entry_fails_clearly_or_is_marked(tmp_path):
     with pytest.raises(PipelineError, match=r"no_such_estimator.*(\n.*)*--skip-missing"):
         runner.run_pipeline(spec, outputs=tmp_path / "o", workers=1, mlflow=False)
     rep = runner.run_pipeline(spec, outputs=tmp_path / "o", workers=1, mlflow=False, skip_missing=True)
-    assert rep.count("ran") == 1 and rep.missing[0][0] == "no_such_estimator"
+    assert rep.count("ran") == 1 and rep.missing[0].label == "no_such_estimator"
     md = (tmp_path / "o" / "m" / "tables" / "table3.md").read_text()
     assert "Not run: job 'no_such_estimator'" in md
     assert "missing" in (tmp_path / "o" / "m" / "jobs.csv").read_text()
@@ -212,7 +239,7 @@ def test_missing_entry_fails_clearly_or_is_marked(tmp_path):
 def test_report_from_results_folder(small, capsys):
     spec, out = small
     runner.run_pipeline(spec, outputs=out, workers=1, mlflow=False)
-    assert pipeline_cli.main(["report", "--results", str(out / ".cache"), "--out", str(out / "rep")]) == 0
+    assert pipeline_cli.main(["report", "--results", str(out / "small" / "jobs"), "--out", str(out / "rep")]) == 0
     assert capsys.readouterr().out.strip().endswith("rep")
     t3 = pd.read_csv(out / "rep" / "tables" / "table3.csv")
     assert {"Ours: φ", "φ & ∫φ"} <= set(t3["Method"])
@@ -223,8 +250,7 @@ def test_report_from_results_folder(small, capsys):
 def test_report_from_mlflow(small, tmp_path, capsys):
     spec, out = small
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
-    extra = ["tracking=mlflow", f"tracking.uri={uri}", f"tracking.root={tmp_path}"]
-    runner.run_pipeline(spec, extra=extra, outputs=out, workers=1, mlflow=True)
+    runner.run_pipeline(spec, extra=[f"tracking.uri={uri}"], outputs=out, workers=1)
     args = ["report", "--experiment", "small", "--tracking-uri", uri, "--out", str(tmp_path / "rep")]
     assert pipeline_cli.main(args) == 0
     t3 = pd.read_csv(tmp_path / "rep" / "tables" / "table3.csv")

@@ -50,7 +50,7 @@ def check_run_matches_its_job(run) -> None:
     cfg = OmegaConf.load(out / "config.yaml")
     assert run.data.params["seed"] == str(cfg.seed)
     assert f"seed={cfg.seed}" in run.data.tags["gaitexp.overrides"]
-    assert run.data.tags[HASH_TAG] == config_hash(cfg, exclude=("tracking", "hydra"))
+    assert run.data.tags[HASH_TAG] == config_hash(cfg)
     assert json.loads((out / "gaitexp_job.json").read_text())["run_id"] == run.info.run_id
 
 

@@ -6,7 +6,7 @@ import json
 import pytest
 from omegaconf import OmegaConf
 
-from gaitexp.tracking import faults
+from gaitexp import faults
 from gaitexp.tracking.config_hash import config_hash, hashable_config
 from gaitexp.tracking.sweep_summary import (
     JOB_STATUS_FILE, expected_jobs, n_workers, read_job_records, summarise, write_job_status,
@@ -151,9 +151,13 @@ def test_log_batches_respect_mlflow_limits_and_log_everything_once():
     [(True, True, 1), (True, False, 2), (False, True, 2)],
     ids=["sweep-resumes", "sweep-resume-off-logs-again", "single-run-always-logged"],
 )
-def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, multirun, resume, runs_after_two):
+def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, monkeypatch, multirun, resume, runs_after_two):
+    import pandas as pd
+
+    import gaitexp.job
+    from gaitexp.job import JobResult
     from gaitexp.tracking.audit import audit_store
-    from gaitexp.tracking.job_runner import tracked_job
+    from gaitexp.tracking.job_runner import execute_job
 
     cfg = OmegaConf.create({
         "seed": 1,
@@ -161,11 +165,12 @@ def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, multirun, r
                      "experiment": "rep", "resume": resume},
     })  # fmt: skip
     computed = []
+    metrics = pd.DataFrame([{"mode": "all", "subject": "all", "signal": "s_tilde", "metric": "RMSE", "value": 1.5}])
+    monkeypatch.setattr(gaitexp.job, "run_job", lambda c: computed.append(c.seed) or JobResult(pd.DataFrame(), metrics))
     for i in range(2):
         ctx = {"output_dir": tmp_path / f"job{i}", "sweep_dir": None, "overrides": "seed=1", "job_num": 0,
                "multirun": multirun}  # fmt: skip
-        value = tracked_job(cfg, ctx, lambda c: computed.append(c.seed) or 1.5, lambda r, c, o: None,
-                            lambda r: {"s_tilde.rmse.all": r})  # fmt: skip
+        value = execute_job(cfg, ctx, lambda r, c, o: None).pooled
         assert value == 1.5
     status = [json.loads((tmp_path / f"job{i}" / JOB_STATUS_FILE).read_text())["status"] for i in range(2)]
     audit = audit_store(f"sqlite:///{tmp_path / 'outputs' / 'mlflow.db'}", "rep")

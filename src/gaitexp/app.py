@@ -60,34 +60,45 @@ def _job_context() -> dict:
 
 def task(cfg: DictConfig) -> float:
     """One job; tracking, resume and failure isolation live in ``tracking/job_runner.py``."""
-    from .evaluation.metrics import mlflow_metrics
-    from .job import run_job
     from .tracking.job_runner import tracked_job
 
-    from .outputs import write_outputs
-
-    return tracked_job(cfg, _job_context(), run_job, write_outputs, lambda r: mlflow_metrics(r.metrics))
+    return tracked_job(cfg, _job_context())
 
 
-def main() -> None:
+def run_cli(argv: list[str]):
+    """``gaitexp ARGV`` in this process (the shell command's code path); returns the multirun's
+    ``SweepSummary`` (None for a single run). Raises ``SystemExit`` where the command would exit."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    from .tracking.callbacks import abort_active_sweep, last_summary
+
     register_all()
     _register_resolvers()
     app = hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")(task)
-    from .tracking.callbacks import abort_active_sweep, last_summary
-
+    saved = sys.argv
+    sys.argv = ["gaitexp", *argv]
     try:
+        if GlobalHydra.instance().is_initialized():
+            GlobalHydra.instance().clear()
         app()
     except SystemExit:
         if abort_active_sweep() is not None:  # a launcher raised mid-multirun
-            sys.exit(1)
+            raise SystemExit(1) from None
         raise
     except BaseException:  # not reported by hydra (HYDRA_FULL_ERROR=1, Ctrl-C, start-up errors)
         import traceback
 
         traceback.print_exc()
         abort_active_sweep()
-        sys.exit(1)
-    summary = last_summary()
+        raise SystemExit(1) from None
+    finally:
+        sys.argv = saved
+        GlobalHydra.instance().clear()
+    return last_summary()
+
+
+def main() -> None:
+    summary = run_cli(sys.argv[1:])
     if summary is not None and not summary.ok:
         print(f"gaitexp: sweep incomplete: {summary.failed} failed, {summary.lost} lost job(s)", file=sys.stderr)
         sys.exit(1)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -11,13 +12,16 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     from .evaluation.phase_bins import write_phase_bins
     from .export.portable import write_fold_models
     from .figures import phase_vs_truth
+    from .tracking.compact_traces import write_traces
 
     out.mkdir(parents=True, exist_ok=True)
-    result.traces.to_parquet(out / "traces.parquet", index=False)
+    write_traces(result.traces, out / "traces.parquet")  # compact: float32, zstd (tracking/compact_traces.py)
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
     write_fold_models(result, cfg, out)  # models/fold_<name>.json (docs/export.md)
+    with open(out / "models.pkl", "wb") as fh:  # the fitted stages per fold, for figures and notebooks
+        pickle.dump(result.models, fh)
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)

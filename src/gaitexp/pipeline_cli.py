@@ -26,7 +26,7 @@ def _cmd_list(args) -> int:
     width = max(len(n) for n in specs)
     for name, path in specs.items():
         spec = load_spec(path)
-        n = len(spec.expand())
+        n = spec.n_jobs()
         desc = " ".join(spec.description.split())
         desc = desc if len(desc) <= 100 else desc[:97] + "..."
         print(f"{name:<{width}}  {n:>2} job(s)  {desc}")
@@ -36,11 +36,11 @@ def _cmd_list(args) -> int:
 def _cmd_run(args) -> int:
     import time
 
-    from .pipelines.runner import _fmt_s, keep_of, run_pipeline
+    from .pipelines.runner import fmt_s, run_pipeline
     from .pipelines.spec import available, find_spec, load_spec
 
-    if args.name == "all":  # pipelines keeping the most (traces, models) first, so the others reuse their jobs
-        specs = sorted((load_spec(p) for p in available(args.pipelines_dir).values()), key=lambda s: -len(keep_of(s)))
+    if args.name == "all":
+        specs = [load_spec(p) for p in available(args.pipelines_dir).values()]
     else:
         specs = [find_spec(args.name, args.pipelines_dir)]
     t0, reports = time.perf_counter(), []
@@ -56,15 +56,15 @@ def _cmd_run(args) -> int:
         )
         reports.append(rep)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
-        outs = "up to date" if rep.outs_reused else "written"
         print(
-            f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused{miss}) "
-            f"in {_fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) {outs} in {rep.out_dir}",
+            f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
+            f"from earlier runs{miss}) in {fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
             file=sys.stderr,
         )
     if len(reports) > 1:
         ran = sum(r.count("ran") for r in reports)
-        print(f"{len(reports)} pipelines, {ran} job(s) computed, in {_fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
+        reused = sum(r.count("reused") for r in reports)
+        print(f"{len(reports)} pipelines, {ran} job(s) computed, {reused} reused, in {fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
         print(Path(args.outputs).resolve())
     else:
         print(reports[0].out_dir.resolve())
@@ -109,14 +109,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pipelines-dir", default=None, help="folder of pipeline YAML files (default: the project's pipelines/)")
     sub = p.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the pipelines")
-    r = sub.add_parser("run", help="run a pipeline (cached jobs are reused)")
+    r = sub.add_parser("run", help="run a pipeline (jobs with a FINISHED run in the store are reused)")
     r.add_argument("name", help="pipeline name (see `list`), a path to a pipeline YAML, or 'all'")
     r.add_argument("overrides", nargs="*", help="Hydra overrides appended to every job, e.g. dataset=tidy")
-    r.add_argument("--outputs", default="outputs/pipelines", help="root of pipeline outputs and the job cache")
-    r.add_argument("-j", "--jobs", type=int, default=None, help="parallel worker processes (default: CPUs)")
-    r.add_argument("--force", action="store_true", help="recompute every job even if cached")
+    r.add_argument("--outputs", default="outputs/pipelines", help="root of pipeline outputs (job folders, tables, figures)")
+    r.add_argument("-j", "--jobs", type=int, default=None, help="parallel joblib workers (default: CPUs; 1 = in this process)")
+    r.add_argument("--force", action="store_true", help="recompute every job even if the store has it (tracking.resume=false)")
     r.add_argument("--skip-missing", action="store_true", help="run the jobs that compose, mark the others missing")
-    r.add_argument("--no-mlflow", action="store_true", help="do not log newly computed jobs to MLflow")
+    r.add_argument("--no-mlflow", action="store_true", help="tracking=none: no MLflow runs (so nothing is reused either)")
     rp = sub.add_parser("report", help="tables from an MLflow experiment or a folder of job outputs")
     rp.add_argument("--experiment", help="MLflow experiment name")
     rp.add_argument("--tracking-uri", default=None, help="MLflow tracking URI (default sqlite:///outputs/mlflow.db)")

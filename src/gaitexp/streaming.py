@@ -91,9 +91,11 @@ class FootImpactTrigger:
 class PhaseTracker:
     """Estimator + smoother (+ controller) for one leg, one sample at a time."""
 
-    __slots__ = ("est", "sm", "ctl", "trigger", "mode", "started", "last", "t_prev", "n_ignored")
+    __slots__ = ("est", "sm", "ctl", "trigger", "mode", "started", "last", "t_prev", "n_ignored", "estimator", "thigh_only")
 
     def __init__(self, estimator, smoother, controller=None, trigger=None, mode=None):
+        self.estimator = estimator
+        self.thigh_only = tuple(estimator.signals) == ("thigh_deg",)
         self.est = estimator.online(mode)
         self.sm = smoother.online(mode)
         self.ctl = controller.online(mode) if controller is not None else None
@@ -104,8 +106,12 @@ class PhaseTracker:
         self.t_prev = -math.inf
         self.n_ignored = 0  # samples dropped for a timestamp not after the previous one
 
-    def update(self, t_s: float, thigh_deg: float, heel_strike=None, mode=None, foot_acc_up_mps2: float = math.nan) -> PhaseSample:
+    def update(self, t_s: float, thigh_deg: float = math.nan, heel_strike=None, mode=None,
+               foot_acc_up_mps2: float = math.nan, **signals: float) -> PhaseSample:
         """Feed one thigh sample (and optionally its heel-strike flag / label / foot acceleration).
+
+        An estimator reading other signals (``estimator.signals``) gets them by name, e.g.
+        ``update(t_s, heel_strike=hs, knee_deg=k)``.
 
         A sample whose timestamp is not after the previous one is ignored (counted in
         ``n_ignored``) and the previous output is returned: the recursions need dt > 0.
@@ -122,7 +128,8 @@ class PhaseTracker:
             heel_strike = self.trigger.update(t_s, thigh_deg, foot_acc_up_mps2) if self.trigger is not None else False
         if not self.started:
             heel_strike = self.started = True
-        s_hat, stage = self.est.update(t_s, thigh_deg, heel_strike, mode)
+        x = thigh_deg if self.thigh_only else self.estimator.select_input({"thigh_deg": thigh_deg, **signals})
+        s_hat, stage = self.est.update(t_s, x, heel_strike, mode)
         s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode)
         out = self.last = _new_tuple(PhaseSample, (s_hat, s_tilde, rate, stage, heel_strike is True or bool(heel_strike)))
         return out

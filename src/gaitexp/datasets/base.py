@@ -26,6 +26,11 @@ class Dataset:
     def load(self) -> list[Trial]:  # pragma: no cover - interface
         raise NotImplementedError
 
+    def input_files(self) -> list:
+        """The files ``load`` reads (their path, size and mtime are part of a job's identity);
+        none for generated data."""
+        return []
+
     # helpers for subclasses ---------------------------------------------------
     def _skip(self, file: str, problem: str) -> None:
         log.warning("skipping %s: %s", file, problem)

@@ -32,12 +32,15 @@ from __future__ import annotations
 import json
 import logging
 import re
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
+from ..schemas import stage
 from ..trial import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, Trial, TrialError
 from .base import Dataset
 from .repair import clean_trial_frame
@@ -112,6 +115,7 @@ def _norm_side(s) -> str | None:
     return {"LEFT": "L", "RIGHT": "R", "L": "L", "R": "R"}.get(s)
 
 
+@stage("dataset", "tidy")
 class TidyDataset(Dataset):
     """Read every ``*.parquet`` / ``*.csv`` under ``root`` matching ``pattern`` as one Trial each."""
 
@@ -122,19 +126,20 @@ class TidyDataset(Dataset):
         modes: list[str] | None = None,
         subjects: list[str] | None = None,
         max_files: int | None = None,
-        columns: dict[str, str] | None = None,
-        thigh_unit: str = "auto",
+        # {canonical name (thigh, knee, ankle, time, heel_strike, mode, foot_acc, ...): column in the file}
+        columns: Mapping[str, str] = MappingProxyType({}),
+        thigh_unit: str = "auto",  # deg | rad | auto (range < 3.5 -> radians, counted repair)
         knee_unit: str = "auto",
         ankle_unit: str = "auto",
-        time_unit: str = "s",
-        default_mode: str | None = None,
+        time_unit: str = "s",  # s | ms
+        default_mode: str | None = None,  # label for files without a mode column
         default_side: str = "R",
-        subject_regex: str | None = None,
-        side_regex: str | None = DEFAULT_SIDE_RE,
-        max_nan_run: int = 10,
-        spike_window: int = 5,
-        spike_deg: float | None = 5.0,
-        flatline_samples: int | None = 8,
+        subject_regex: str | None = None,  # searched in the path relative to root; group 1 = subject
+        side_regex: str | None = DEFAULT_SIDE_RE,  # searched in the file stem
+        max_nan_run: int = 10,  # NaN runs up to this many samples are interpolated
+        spike_window: int = 5,  # running-median width (samples) of the spike repair
+        spike_deg: float | None = 5.0,  # |x - median| above this is a spike (None: off)
+        flatline_samples: int | None = 8,  # >= this many identical samples = frozen sensor -> NaN (None: off)
     ):
         super().__init__(modes=modes, subjects=subjects)
         self.root = root
@@ -152,6 +157,9 @@ class TidyDataset(Dataset):
         self.clean_kw = dict(
             max_nan_run=max_nan_run, spike_window=spike_window, spike_deg=spike_deg, flatline_samples=flatline_samples
         )
+
+    def input_files(self) -> list[Path]:
+        return self.files()
 
     def files(self) -> list[Path]:
         root = Path(self.root).expanduser()
@@ -263,33 +271,3 @@ class TidyDataset(Dataset):
             meta={k: v for k, v in meta.items() if isinstance(v, (str, int, float))},
             repairs=repairs,
         )
-
-
-from dataclasses import dataclass, field  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("dataset", "tidy")
-@dataclass
-class TidyConf:
-    _target_: str = "gaitexp.datasets.tidy.TidyDataset"
-    root: str = "../shared/data/real"
-    pattern: str = "**/*"
-    modes: list[str] | None = None
-    subjects: list[str] | None = None
-    max_files: int | None = None
-    # {canonical name (thigh, knee, ankle, time, heel_strike, mode, foot_acc, ...): column in the file}
-    columns: dict[str, str] = field(default_factory=dict)
-    thigh_unit: str = "auto"  # deg | rad | auto (range < 3.5 -> radians, counted repair)
-    knee_unit: str = "auto"
-    ankle_unit: str = "auto"
-    time_unit: str = "s"  # s | ms
-    default_mode: str | None = None  # label for files without a mode column
-    default_side: str = "R"
-    subject_regex: str | None = None  # searched in the path relative to root; group 1 = subject
-    side_regex: str | None = r"(?:^|[_\-\s.])(L|R|left|right)$"  # searched in the file stem
-    max_nan_run: int = 10  # NaN runs up to this many samples are interpolated
-    spike_window: int = 5  # running-median width (samples) of the spike repair
-    spike_deg: float | None = 5.0  # |x - median| above this is a spike (None: off)
-    flatline_samples: int | None = 8  # >= this many identical samples = frozen sensor -> NaN (None: off)

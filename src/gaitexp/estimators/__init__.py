@@ -1,4 +1,12 @@
-"""Phase estimators (batch + streaming twins); see ``base.PhaseEstimator``."""
+"""Phase estimators (batch + streaming twins); see ``base.PhaseEstimator`` and ``gaitexp.contracts``."""
+from .adaptive_oscillator import AdaptiveOscillatorEstimator
+from .atan2 import Atan2Estimator
 from .base import GLOBAL, EstimateResult, PhaseEstimator
+from .piecewise_online import PiecewiseOnlineEstimator
+from .piecewise_sigmoid import PiecewiseSigmoidEstimator
+from .time_based import TimeBasedEstimator
 
-__all__ = ["GLOBAL", "EstimateResult", "PhaseEstimator"]
+__all__ = [
+    "GLOBAL", "EstimateResult", "PhaseEstimator", "PiecewiseSigmoidEstimator", "Atan2Estimator",
+    "TimeBasedEstimator", "AdaptiveOscillatorEstimator", "PiecewiseOnlineEstimator",
+]  # fmt: skip

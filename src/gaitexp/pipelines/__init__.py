@@ -1,7 +1,6 @@
-"""Declarative paper pipelines: sweeps of jobs, a job cache, and the tables/figures they write.
-
-See ``docs/pipelines.md``; entry point ``gaitexp-pipeline`` (:mod:`gaitexp.pipeline_cli`).
+"""Declarative paper pipelines: named sets of jobs (run by the one engine) and the tables/figures
+built from their results. See ``docs/pipelines.md``; entry point ``gaitexp-pipeline``.
 """
-from .spec import JobSpec, PipelineError, PipelineSpec, find_spec, load_spec
+from .spec import JobSet, PipelineError, PipelineSpec, find_spec, load_spec
 
-__all__ = ["PipelineSpec", "JobSpec", "PipelineError", "load_spec", "find_spec"]
+__all__ = ["PipelineSpec", "JobSet", "PipelineError", "load_spec", "find_spec"]

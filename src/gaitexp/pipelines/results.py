@@ -1,4 +1,4 @@
-"""Job results as records, from the pipeline cache, a folder of job outputs, or MLflow.
+"""Job results as records, from a pipeline's jobs, a folder of job outputs, or MLflow.
 
 A :class:`JobRecord` is what every table and figure writer reads: a label, the long metrics
 table (``mode, subject, signal, metric, value``), the job's config choices and, when kept,
@@ -15,7 +15,6 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from .cache import JobCache
 
 
 @dataclass
@@ -26,17 +25,24 @@ class JobRecord:
     config: dict = field(default_factory=dict)
     summary: dict = field(default_factory=dict)
     dir: Path | None = None
+    alt_dirs: list = field(default_factory=list)  # where files the main folder lacks may be (a run's job folder)
     _lookup: dict | None = field(default=None, repr=False, compare=False)
 
+    def file(self, name: str) -> Path | None:
+        """The job's file ``name`` (in its folder, else in an alternative folder), or None."""
+        for d in [self.dir, *self.alt_dirs]:
+            if d is not None and (Path(d) / name).is_file():
+                return Path(d) / name
+        return None
+
     def frame(self, name: str) -> pd.DataFrame | None:
-        """``<name>.parquet`` of the job (traces, phase_bins, ...), or None if not kept."""
-        if self.dir is None or not (self.dir / f"{name}.parquet").is_file():
-            return None
-        return pd.read_parquet(self.dir / f"{name}.parquet")
+        """``<name>.parquet`` of the job (traces, phase_bins, ...), or None if it has none."""
+        p = self.file(f"{name}.parquet")
+        return None if p is None else pd.read_parquet(p)
 
     def models(self) -> dict | None:
-        p = self.dir / "models.pkl" if self.dir else None
-        if p is None or not p.is_file():
+        p = self.file("models.pkl")
+        if p is None:
             return None
         with open(p, "rb") as fh:
             return pickle.load(fh)
@@ -112,25 +118,6 @@ def choices_from_overrides(overrides) -> dict:
     return out
 
 
-def records_from_cache(jobs, cache: JobCache) -> list[JobRecord]:
-    records = []
-    for js, key in jobs:
-        d = cache.path(key)
-        cfg = yaml.safe_load((d / "config.yaml").read_text()) if (d / "config.yaml").is_file() else {}
-        choices = {**choices_from_overrides(js.overrides), **js.choices}
-        records.append(
-            JobRecord(
-                label=js.label,
-                metrics=pd.read_parquet(d / "metrics.parquet"),
-                choices=choices,
-                config=cfg,
-                summary=_read_json(d / "summary.json"),
-                dir=d,
-            )
-        )
-    return records
-
-
 def records_from_folder(root: Path) -> list[JobRecord]:
     """Every job folder under ``root`` holding a ``metrics.parquet`` (Hydra run/multirun outputs)."""
     root = Path(root)
@@ -146,7 +133,7 @@ def records_from_folder(root: Path) -> list[JobRecord]:
         overrides = yaml.safe_load(ov_file.read_text()) if ov_file.is_file() else []
         label = ",".join(overrides) if overrides else (str(d.relative_to(root)) if d != root else d.name)
         records.append(
-            JobRecord(label, pd.read_parquet(mp), choices_from_overrides(overrides), cfg or {}, _read_json(d / "summary.json"), d)
+            JobRecord(label, pd.read_parquet(mp), choices_from_overrides(overrides), cfg or {}, read_json(d / "summary.json"), d)
         )
     return records
 
@@ -209,7 +196,7 @@ def _unflatten(params: dict) -> dict:
     return out
 
 
-def _read_json(p: Path) -> dict:
+def read_json(p: Path) -> dict:
     try:
         return json.loads(p.read_text())
     except (OSError, ValueError):

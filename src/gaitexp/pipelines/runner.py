@@ -1,179 +1,130 @@
-"""Run a pipeline: compose every job, reuse cached ones, run the rest, then write the outs.
+"""Run a pipeline through the one engine: each job set is a Hydra multirun of ``gaitexp``.
 
-Jobs run in-process through Hydra's compose API (``run_job(cfg)``); with ``workers > 1``
-pending jobs run in a process pool (spawned workers). Every job's outputs go to the job
-cache (see :mod:`.cache`); the pipeline folder ``<outputs>/NAME/`` gets ``jobs.csv``,
-``pipeline.json``, ``tables/`` and ``figures/``.
+``run_pipeline`` hands every job set of the spec (``PipelineSpec.job_sets``) to
+``gaitexp.app.run_cli(["-m", ...])`` -- the code path of ``gaitexp -m`` on the shell, under
+any Hydra launcher (``-j N`` = joblib with N workers). Each job is an MLflow run; a job whose
+identity (config hash + code version) already has a FINISHED run in the store -- from an
+earlier pipeline, a CLI sweep or an interrupted run -- is *skipped* and its files are read
+from that run. The pipeline folder ``<outputs>/NAME/`` gets ``jobs/<set>/`` (the Hydra sweep
+folders), ``jobs.csv``, ``pipeline.json``, ``tables/`` and ``figures/``.
 """
 from __future__ import annotations
 
 import json
 import logging
 import os
-import pickle
-import shutil
 import sys
 import time
-import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 import pandas as pd
-from omegaconf import OmegaConf
+import yaml
 
-from .cache import DONE, JobCache, code_version, job_key
-from .spec import JobSpec, PipelineError, PipelineSpec
+from .results import JobRecord, choices_from_overrides, read_json
+from .spec import JobSet, PipelineError, PipelineSpec
 
 log = logging.getLogger(__name__)
 
 DEFAULT_OUTPUTS = Path("outputs/pipelines")
-KEEPABLE = {"traces", "models", "phase_bins"}  # phase_bins is always written (it is small)
 
 
 @dataclass
-class PlannedJob:
-    spec: JobSpec
-    cfg: object  # composed DictConfig
-    key: str
-    facts: dict
-    status: str = "pending"  # pending | reused | ran | failed
-    info: dict = field(default_factory=dict)
-    seconds: float = 0.0  # wall time of the job's computation (when it ran, also for reused jobs)
-    cpu_seconds: float = 0.0
+class PipelineJob:
+    label: str
+    status: str  # ran | reused | failed | missing
+    record: dict = field(default_factory=dict)  # the job's gaitexp_job.json
+    overrides: list[str] = field(default_factory=list)
     error: str = ""
+
+    @property
+    def seconds(self) -> float:
+        return float(self.record.get("compute_s", 0.0))
 
 
 @dataclass
 class RunReport:
     name: str
     out_dir: Path
-    jobs: list[PlannedJob]
-    missing: list[tuple[str, str]] = field(default_factory=list)
+    jobs: list[PipelineJob]
     artefacts: list[Path] = field(default_factory=list)
     seconds: float = 0.0
-    outs_key: str = ""
-    outs_reused: bool = False  # tables/figures were up to date (nothing re-rendered)
 
     def count(self, status: str) -> int:
         return sum(j.status == status for j in self.jobs)
 
+    @property
+    def missing(self) -> list[PipelineJob]:
+        return [j for j in self.jobs if j.status == "missing"]
 
-def _fmt_s(sec: float) -> str:
+
+def fmt_s(sec: float) -> str:
     return f"{sec:.1f} s" if sec < 90 else f"{int(sec // 60)} min {sec % 60:02.0f} s"
 
 
-def compose_jobs(spec: PipelineSpec, jobs: list[JobSpec], skip_missing: bool = False):
-    """Compose every job config up front, so a missing config entry fails before any work."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from ..app import _register_resolvers, conf_dir
-    from ..schemas import register_all
-
-    register_all()
-    _register_resolvers()
-    composed, missing = [], []
-    if GlobalHydra.instance().is_initialized():
-        GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        for js in jobs:
-            try:
-                cfg = compose("config", overrides=list(js.overrides))
-                OmegaConf.to_container(cfg, resolve=True)  # resolution errors surface here
-            except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
-                msg = " ".join(str(exc).split())
-                missing.append((js.label, msg))
-                continue
-            composed.append((js, cfg))
-    if missing and not skip_missing:
-        lines = "\n".join(f"  - job {label!r}: {msg}" for label, msg in missing)
-        raise PipelineError(
-            f"pipeline {spec.name}: {len(missing)} of {len(jobs)} job(s) cannot be composed:\n{lines}\n"
-            f"(a config entry it names does not exist yet? see `ls conf/*/`; "
-            f"--skip-missing runs the others and marks these as missing in the tables)"
-        )
-    return composed, missing
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - non-Linux
+        return os.cpu_count() or 1
 
 
-def execute_job(cfg_container: dict, dest: str, keep: list[str]) -> dict:
-    """Run one job and write its cache entry (top level: picklable for a process pool)."""
-    from ..job import run_job
+def set_jobs(js: JobSet) -> list[list[str]]:
+    """The override list of every job of a set, as Hydra's basic sweeper expands it."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    logging.getLogger("gaitexp").setLevel(logging.ERROR)  # per-file skips are counted in summary.json
-    t0, c0 = time.perf_counter(), time.process_time()
-    cfg = OmegaConf.create(cfg_container)
-    result = run_job(cfg)
-    dest = Path(dest)
-    tmp = dest.with_name(f"{dest.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    result.metrics.to_parquet(tmp / "metrics.parquet", index=False)
-    if "traces" in keep:
-        result.traces.to_parquet(tmp / "traces.parquet", index=False)
-    try:  # per-phase-bin error profile, as `gaitexp` writes it
-        from ..evaluation.phase_bins import phase_bin_errors
-
-        phase_bin_errors(result.traces).to_parquet(tmp / "phase_bins.parquet", index=False)
-    except ImportError:  # pragma: no cover - older gaitexp
-        pass
-    for name, value in vars(result).items():  # other DataFrames other stages add to the result
-        if isinstance(value, pd.DataFrame) and name not in ("traces", "metrics"):
-            value.to_parquet(tmp / f"{name}.parquet", index=False)
-    if "models" in keep:
-        with open(tmp / "models.pkl", "wb") as fh:
-            pickle.dump(result.models, fh)
-    (tmp / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
-    (tmp / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
-    seconds = time.perf_counter() - t0
-    info = {"seconds": seconds, "cpu_seconds": time.process_time() - c0, "code": code_version(), "pid": os.getpid(),
-            "n_trials": result.summary.get("n_trials"), "n_trials_scored": result.summary.get("n_trials_scored")}
-    (tmp / DONE).write_text(json.dumps(info))
-    shutil.rmtree(dest, ignore_errors=True)
-    os.replace(tmp, dest)
-    return info
+    parsed = OverridesParser.create().parse_overrides(list(js.overrides))
+    return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
-def _log_mlflow(pipeline: str, job: PlannedJob, entry: Path) -> None:
-    """Log a newly computed job as an MLflow run (if the job's tracking is enabled)."""
-    from hydra.utils import instantiate
+def uncomposable(jobs: list[list[str]]) -> dict[int, str]:
+    """Index -> one-line reason of the jobs whose config cannot be composed."""
+    from omegaconf import OmegaConf
 
-    from ..evaluation.metrics import mlflow_metrics
-    from ..tracking.mlflow_store import flatten
+    from ..api import compose
 
-    tracker = instantiate(job.cfg.tracking)
-    if not getattr(tracker, "enabled", False):
-        return
-    metrics = mlflow_metrics(pd.read_parquet(entry / "metrics.parquet"))
-    tags = {
-        "gaitexp.pipeline": pipeline,
-        "gaitexp.method": job.spec.label,
-        "gaitexp.overrides": " ".join(job.spec.overrides),
-        "gaitexp.cache_key": job.key,
-    }
-    params = flatten(OmegaConf.to_container(job.cfg, resolve=True))
-    tracker.log_job(job.spec.label, params, metrics, tags, entry, skip_artifacts=("traces.parquet", "models.pkl"))  # no hash: no dedupe
+    bad = {}
+    for i, ov in enumerate(jobs):
+        try:
+            OmegaConf.to_container(compose(ov), resolve=True)
+        except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
+            bad[i] = " ".join(str(exc).split())
+    return bad
 
 
-class Progress:
-    def __init__(self, total: int, stream=None):
-        self.total, self.done, self.t0, self.stream = total, 0, time.perf_counter(), stream or sys.stderr
+def engine_overrides(js: JobSet, sweep_dir: Path, workers: int, n_jobs: int, force: bool, mlflow: bool) -> list[str]:
+    """The set's overrides plus where the sweep goes, its launcher and tracking switches."""
+    ov = list(js.overrides) + [f"hydra.sweep.dir={sweep_dir}"]
+    if workers > 1 and n_jobs > 1 and not any(o.startswith("hydra/launcher=") for o in ov):
+        ov += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={min(workers, n_jobs)}"]
+    if not mlflow:
+        ov.append("tracking=none")
+    elif force:
+        ov.append("tracking.resume=false")
+    return ov
 
-    def tick(self, job: PlannedJob) -> None:
-        self.done += 1
-        extra = f" ({_fmt_s(job.seconds)})" if job.status == "ran" else ""
-        n, k = job.info.get("n_trials"), job.info.get("n_trials_scored")
-        if n is not None and k is not None and k < n:
-            extra += f" [{k} of {n} trials scored, see summary.json]"
-        if job.status == "failed":
-            extra = f": {job.error.splitlines()[-1] if job.error else 'failed'}"
-        print(
-            f"[{self.done}/{self.total}] {job.status:<6} {job.spec.label}{extra} | elapsed "
-            f"{_fmt_s(time.perf_counter() - self.t0)}",
-            file=self.stream,
-            flush=True,
-        )
+
+def run_set(js: JobSet, sweep_dir: Path, overrides: list[str]) -> list[PipelineJob]:
+    """One Hydra multirun of ``gaitexp`` (in this process); its jobs' outcomes."""
+    from ..app import run_cli
+    from ..tracking.sweep_summary import read_job_records
+
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    for old in sweep_dir.rglob("gaitexp_job.json"):  # a job's record is this run's, never a previous one's
+        old.unlink()
+    try:
+        run_cli(["-m", *overrides])
+    except SystemExit as exc:
+        if exc.code not in (0, None):
+            log.warning("job set %r: gaitexp -m exited with %s", js.label, exc.code)
+    jobs = []
+    for rec in read_job_records(sweep_dir):
+        ov_file = Path(rec["output_dir"]) / ".hydra" / "overrides.yaml"
+        ov = yaml.safe_load(ov_file.read_text()) if ov_file.is_file() else rec.get("overrides", "").split()
+        status = {"finished": "ran", "skipped": "reused"}.get(rec.get("status"), "failed")
+        jobs.append(PipelineJob(js.job_label(ov), status, rec, ov, rec.get("error", "")))
+    return jobs
 
 
 def run_pipeline(
@@ -187,144 +138,112 @@ def run_pipeline(
     stream=None,
 ) -> RunReport:
     from .outs import validate_outs, write_outs
-    from .results import records_from_cache
 
     stream = stream or sys.stderr
     t0 = time.perf_counter()
     validate_outs(spec)
-    keep = keep_of(spec)
-    bad = set(keep) - KEEPABLE
-    if bad:
-        raise PipelineError(f"pipeline {spec.name}: keep {sorted(bad)} unknown (use {sorted(KEEPABLE)})")
     if not any(o.split("=", 1)[0].lstrip("+") == "name" for o in extra):
         extra = [*extra, f"name={spec.name}"]  # MLflow experiment of the pipeline's runs
-    jobs = spec.expand(extra)
-    composed, missing = compose_jobs(spec, jobs, skip_missing=skip_missing)
-    outputs = Path(outputs)
-    cache = JobCache(outputs / ".cache")
-    planned = []
-    for js, cfg in composed:
-        key, facts = job_key(cfg, spec.deps)
-        planned.append(PlannedJob(js, cfg, key, facts))
-    progress = Progress(len(planned), stream)
-    print(f"pipeline {spec.name}: {len(planned)} job(s), code {code_version()}", file=stream, flush=True)
-    pending: dict[str, list[PlannedJob]] = {}
-    for job in planned:
-        if not force and cache.has(job.key, keep):
-            job.status = "reused"
-            info = cache.info(job.key)
-            job.seconds, job.cpu_seconds, job.info = info.get("seconds", 0.0), info.get("cpu_seconds", 0.0), info
-            progress.tick(job)
-        else:
-            pending.setdefault(job.key, []).append(job)  # identical jobs run once
-    n_workers = max(1, min(workers or _cpus(), len(pending)))
-
-    def finish(group: list[PlannedJob], info: dict | None, error: str = "") -> None:
-        for k, job in enumerate(group):
-            job.status = "failed" if error else ("ran" if k == 0 else "reused")
-            job.seconds, job.cpu_seconds = (info or {}).get("seconds", 0.0), (info or {}).get("cpu_seconds", 0.0)
-            job.error, job.info = error, info or {}
-            if not error and k == 0 and mlflow:
-                try:
-                    _log_mlflow(spec.name, job, cache.path(job.key))
-                except Exception as exc:  # tracking must never lose a computed job
-                    print(f"  (mlflow logging failed: {type(exc).__name__}: {exc})", file=stream)
-            progress.tick(job)
-
-    args = {key: (OmegaConf.to_container(g[0].cfg, resolve=True), str(cache.path(key)), keep) for key, g in pending.items()}
-    if n_workers == 1:
-        for key, group in pending.items():
-            try:
-                finish(group, execute_job(*args[key]))
-            except Exception:
-                finish(group, None, traceback.format_exc())
-    elif pending:
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn")) as pool:
-            futs = {pool.submit(execute_job, *args[key]): key for key in pending}
-            for fut in as_completed(futs):
-                group = pending[futs[fut]]
-                try:
-                    finish(group, fut.result())
-                except Exception:
-                    finish(group, None, traceback.format_exc())
-    out_dir = outputs / spec.name
-    report = RunReport(spec.name, out_dir, planned, missing)
-    failed = [j for j in planned if j.status == "failed"]
-    out_dir.mkdir(parents=True, exist_ok=True)
-    previous = _read_json(out_dir / "pipeline.json")
-    report.outs_key = outs_key(spec, planned, missing)
-    _write_manifest(spec, report, extra)
-    if failed:
-        (out_dir / "errors.txt").write_text("\n\n".join(f"== {j.spec.label}\n{j.error}" for j in failed))
+    out_dir = Path(outputs) / spec.name
+    workers = _cpus() if workers is None else max(1, int(workers))
+    sets = spec.job_sets(extra)
+    print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
+    jobs: list[PipelineJob] = []
+    planned = [(js, set_jobs(js)) for js in sets]
+    bad_of = {js.label: uncomposable(expanded) for js, expanded in planned}  # before any work is done
+    if any(bad_of.values()) and not skip_missing:
+        lines = "\n".join(f"  - job {js.job_label(ex[i])!r}: {msg}" for js, ex in planned for i, msg in bad_of[js.label].items())
         raise PipelineError(
-            f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.spec.label for j in failed)}); "
-            f"tracebacks in {out_dir / 'errors.txt'}"
+            f"pipeline {spec.name}: {sum(map(len, bad_of.values()))} of {spec.n_jobs()} job(s) cannot be composed:\n"
+            f"{lines}\n(a config entry it names does not exist yet? see `ls conf/*/`; "
+            f"--skip-missing runs the others and marks these as missing in the tables)"
         )
-    old = [out_dir / a for a in previous.get("artefacts", [])]
-    if not force and previous.get("outs_key") == report.outs_key and old and all(p.is_file() for p in old):
-        report.artefacts, report.outs_reused = old, True  # same jobs, spec and writers: outs are up to date
-    else:
-        records = records_from_cache([(j.spec, j.key) for j in planned], cache)
-        report.artefacts = write_outs(spec, records, out_dir, missing=missing)
+    for js, expanded in planned:
+        bad = bad_of[js.label]
+        label = js.label or "sweep"
+        if bad:  # run the composable jobs one by one, mark the others missing
+            for i, ov in enumerate(expanded):
+                if i in bad:
+                    jobs.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
+                    continue
+                one = JobSet(js.label, tuple(ov), js.sweep_keys)
+                sweep_dir = out_dir / "jobs" / f"{label}-{i}"
+                jobs += run_set(one, sweep_dir, engine_overrides(one, sweep_dir, 1, 1, force, mlflow))
+        else:
+            sweep_dir = out_dir / "jobs" / label
+            jobs += run_set(js, sweep_dir, engine_overrides(js, sweep_dir, workers, len(expanded), force, mlflow))
+    report = RunReport(spec.name, out_dir, jobs)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _write_manifest(spec, report, extra)
+    failed = [j for j in jobs if j.status == "failed"]
+    if failed:
+        (out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in failed))
+        raise PipelineError(
+            f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.label for j in failed)}); "
+            f"errors in {out_dir / 'errors.txt'} and each job folder's error.txt"
+        )
+    records = [job_record(j) for j in jobs if j.status in ("ran", "reused")]
+    missing = [(j.label, j.error) for j in report.missing]
+    report.artefacts = write_outs(spec, records, out_dir, missing=missing)
     report.seconds = time.perf_counter() - t0
     _write_manifest(spec, report, extra)
     return report
 
 
-def outs_key(spec: PipelineSpec, planned: list[PlannedJob], missing) -> str:
-    """Fingerprint of what the outs are made from: the spec file, the job keys and labels,
-    the missing jobs and the pipeline machinery's own code (table/figure writers)."""
-    import hashlib
-
-    h = hashlib.sha256(spec.path.read_bytes())
-    for j in planned:
-        h.update(f"{j.spec.label}={j.key};".encode())
-    h.update(repr(list(missing)).encode())
-    for p in sorted(Path(__file__).resolve().parent.rglob("*")):
-        if p.is_file() and p.suffix in (".py", ".csv"):
-            h.update(p.read_bytes())
-    return h.hexdigest()[:20]
-
-
-def _read_json(p: Path) -> dict:
-    try:
-        return json.loads(p.read_text())
-    except (OSError, ValueError):
-        return {}
+def job_record(job: PipelineJob) -> JobRecord:
+    """The job's files: its own folder when it ran; for a reused job, the finished run's
+    artifacts and, as a fallback for files not logged (traces), that run's job folder."""
+    dirs = [Path(job.record["output_dir"])] if job.status == "ran" else run_dirs(job.record)
+    d = next((p for p in dirs if (p / "metrics.parquet").is_file()), None)
+    if d is None:
+        raise PipelineError(f"job {job.label!r}: no metrics.parquet in {', '.join(map(str, dirs)) or 'its run'}")
+    cfg_file = d / "config.yaml"
+    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    return JobRecord(
+        label=job.label,
+        metrics=pd.read_parquet(d / "metrics.parquet"),
+        choices=choices_from_overrides(job.overrides),
+        config=cfg or {},
+        summary=read_json(d / "summary.json"),
+        dir=d,
+        alt_dirs=[p for p in dirs if p != d],
+    )
 
 
-def keep_of(spec: PipelineSpec) -> list[str]:
-    """Job outputs the pipeline keeps: its ``keep`` plus what its outs need."""
-    return sorted(set(spec.keep) | {k for o in spec.outs for k in _needs(o)})
+def run_dirs(record: dict) -> list[Path]:
+    """Local folders holding a finished run's files: its artifact folder, then its job folder."""
+    from mlflow.tracking import MlflowClient
 
+    from ..tracking.job_runner import OUTPUT_DIR_TAG
 
-def _needs(out: dict) -> list[str]:
-    from .outs import WRITERS
-
-    w = WRITERS.get(out["kind"])
-    return list(getattr(w, "needs", ())) if w else []
-
-
-def _cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - non-Linux
-        return os.cpu_count() or 1
+    uri = record.get("tracking_uri")
+    run = MlflowClient(tracking_uri=uri).get_run(record["run_id"])
+    out = []
+    art = run.info.artifact_uri or ""
+    if art.startswith("file://"):
+        art = art[len("file://") :]
+    if art and "://" not in art:
+        out.append(Path(art))
+    if run.data.tags.get(OUTPUT_DIR_TAG):
+        out.append(Path(run.data.tags[OUTPUT_DIR_TAG]))
+    return out
 
 
 def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
+    from ..tracking.config_hash import code_version
+
     rows = [
         {
-            "label": j.spec.label,
+            "label": j.label,
             "status": j.status,
             "seconds": round(j.seconds, 3),
-            "cpu_seconds": round(j.cpu_seconds, 3),
-            "key": j.key,
-            "overrides": " ".join(j.spec.overrides),
-            "n_input_files": j.facts.get("n_input_files", 0),
+            "run_id": j.record.get("run_id", ""),
+            "config_hash": j.record.get("config_hash", ""),
+            "output_dir": j.record.get("output_dir", ""),
+            "overrides": " ".join(j.overrides),
         }
         for j in report.jobs
-    ] + [{"label": label, "status": "missing", "seconds": 0.0, "key": "", "overrides": msg} for label, msg in report.missing]
+    ]
     pd.DataFrame(rows).to_csv(report.out_dir / "jobs.csv", index=False)
     manifest = {
         "pipeline": spec.name,
@@ -332,10 +251,7 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
         "extra_overrides": list(extra),
         "code": code_version(),
         "seconds": round(report.seconds, 3),
-        "cpu_seconds_of_jobs_run": round(sum(j.cpu_seconds for j in report.jobs if j.status == "ran"), 3),
-        "jobs": {"total": len(report.jobs), "ran": report.count("ran"), "reused": report.count("reused"), "missing": len(report.missing)},
-        "outs_key": report.outs_key,
-        "outs_reused": report.outs_reused,
+        "jobs": {k: report.count(k) for k in ("ran", "reused", "failed", "missing")} | {"total": len(report.jobs)},
         "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],
     }
     (report.out_dir / "pipeline.json").write_text(json.dumps(manifest, indent=2))

@@ -7,7 +7,7 @@
       - dataset.modes=[LW_slow,LW_fast,LW,RA,RD,SA,SD]
     sweep:                # multirun axes, expanded as a cartesian product (like `gaitexp -m`)
       estimator: [piecewise_sigmoid, atan2_int, atan2_dot]
-    jobs:                 # and/or explicit override sets, one job each (label optional)
+    jobs:                 # and/or explicit override sets (label optional), each crossed with the sweep
       - {label: no_retraction, overrides: [estimator.retraction=false]}
     deps:                 # input files fingerprinted for the cache; ${...} = the job's config
       - ${dataset.root}/${dataset.pattern}
@@ -15,12 +15,14 @@
     outs:                 # tables/figures written under outputs/pipelines/NAME/
       - {kind: table3, name: table3}
 
-With both ``sweep`` and ``jobs``, every job is crossed with every sweep point. Command-line
-overrides (``gaitexp-pipeline run NAME dataset=tidy ...``) are appended to every job.
+A pipeline is not a second executor: each job set becomes one Hydra multirun of the
+``gaitexp`` app (``job_sets``: the set's overrides + ``key=v1,v2`` sweep strings; Hydra's
+sweeper expands them), so every job is an MLflow run with the same identity as the same job
+of a CLI sweep. Command-line overrides (``gaitexp-pipeline run NAME dataset=tidy ...``) are
+appended to every job.
 """
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,11 +36,22 @@ class PipelineError(ValueError):
 
 
 @dataclass(frozen=True)
-class JobSpec:
+class JobSet:
+    """One explicit job set of a pipeline as Hydra multirun overrides (sweeps as ``k=v1,v2``)."""
+
     label: str
     overrides: tuple[str, ...]
-    # the sweep choices of this job, e.g. {"estimator": "atan2_int"} (for table labels)
-    choices: dict = field(default_factory=dict, hash=False, compare=False)
+    sweep_keys: tuple[str, ...]
+
+    def job_label(self, job_overrides: list[str]) -> str:
+        """Label of one job of this set: the set label + its sweep values (``k=v`` with several axes)."""
+        values = {}
+        for ov in job_overrides:
+            key, _, value = ov.partition("=")
+            if key in self.sweep_keys:
+                values[key] = value
+        parts = [self.label] + [values.get(k, "") if len(self.sweep_keys) == 1 else f"{k}={values.get(k, '')}" for k in self.sweep_keys]
+        return ",".join(p for p in parts if p) or "default"
 
 
 @dataclass
@@ -53,25 +66,24 @@ class PipelineSpec:
     keep: list[str] = field(default_factory=list)
     outs: list[dict] = field(default_factory=list)
 
-    def expand(self, extra: list[str] | tuple[str, ...] = ()) -> list[JobSpec]:
-        """All jobs: (explicit job sets or one empty set) x sweep product, + extra overrides."""
-        base = list(self.overrides)
+    def job_sets(self, extra: list[str] | tuple[str, ...] = ()) -> list[JobSet]:
+        """Every job set as Hydra overrides: base + the set's own + sweep strings + ``extra``."""
+        sweep = [f"{k}={','.join(_fmt(v) for v in vals)}" for k, vals in self.sweep.items()]
         sets = self.jobs or [{"label": "", "overrides": []}]
-        axes = list(self.sweep.items())
-        points = list(itertools.product(*[[(k, _fmt(v)) for v in vals] for k, vals in axes])) or [()]
-        out, seen = [], set()
-        for js in sets:
-            for point in points:
-                sweep_ov = [f"{k}={v}" for k, v in point]
-                label_parts = [js.get("label", "")] + [v if len(axes) == 1 else f"{k}={v}" for k, v in point]
-                label = ",".join(p for p in label_parts if p) or "default"
-                if label in seen:
-                    raise PipelineError(f"pipeline {self.name}: two jobs are labelled {label!r}")
-                seen.add(label)
-                ov = tuple(base + list(js.get("overrides", [])) + sweep_ov + list(extra))
-                choices = {**js.get("choices", {}), **dict(point)}
-                out.append(JobSpec(label=label, overrides=ov, choices=choices))
-        return out
+        labels = [str(js.get("label", "")) for js in sets]
+        if len(set(labels)) != len(labels):
+            raise PipelineError(f"pipeline {self.name}: two job sets share a label ({labels})")
+        return [
+            JobSet(lab, tuple(self.overrides + [str(o) for o in js.get("overrides", [])] + sweep + list(extra)), tuple(self.sweep))
+            for lab, js in zip(labels, sets)
+        ]
+
+    def n_jobs(self) -> int:
+        """Number of jobs (job sets x sweep points)."""
+        n = max(len(self.jobs), 1)
+        for vals in self.sweep.values():
+            n *= len(vals)
+        return n
 
 
 def _fmt(v) -> str:

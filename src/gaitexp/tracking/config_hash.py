@@ -1,30 +1,76 @@
 """Content hash of a job's composed config: the identity a resumed sweep matches jobs by.
 
-The hash covers the resolved task config (every stage, seed, name, figures) minus the
-top-level keys that only say *where* results go (``tracking`` by default: store URI,
-experiment, resume switch). Hydra's own node (runtime, output dirs, job number) is not
-part of the task config at all, so the same job hashes the same in any sweep, in any
-position, on any launcher.
+The hash covers the resolved task config (every stage, seed) minus ``NOT_RESULT_KEYS``,
+the top-level keys that cannot change a job's numbers: ``tracking`` (store URI, resume
+switch), ``hydra`` (runtime, output dirs, launcher), ``name`` (the MLflow experiment) and
+``figures`` (plot settings). The same job hashes the same in any sweep, pipeline or
+single run, in any position, on any launcher: this is the one job identity of gaitexp.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+from functools import lru_cache
+from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
 #: tag holding the hash on every job run
 HASH_TAG = "gaitexp.config_hash"
-DEFAULT_EXCLUDE = ("tracking", "hydra")
+NOT_RESULT_KEYS = ("tracking", "hydra", "name", "figures")
 
 
-def hashable_config(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = DEFAULT_EXCLUDE) -> dict:
+def hashable_config(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS) -> dict:
     """The resolved config as plain data, without the excluded top-level keys."""
     data = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     return {k: v for k, v in data.items() if k not in set(exclude)}
 
 
-def config_hash(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = DEFAULT_EXCLUDE) -> str:
-    """sha256 (hex, 64 chars) of the canonical JSON of ``hashable_config(cfg)``."""
-    text = json.dumps(hashable_config(cfg, exclude), sort_keys=True, separators=(",", ":"), default=str)
+def config_hash(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS, code: str | None = None,
+                inputs: list | None = None) -> str:
+    """sha256 (hex, 64 chars) of the canonical JSON of ``hashable_config(cfg)``, the code
+    version (default: :func:`code_version`) and the input files' fingerprints (see
+    :func:`input_fingerprints`): a code change or a changed data file is a new job."""
+    data = {"config": hashable_config(cfg, exclude), "code": code_version() if code is None else code}
+    if inputs:
+        data["inputs"] = [list(x) for x in inputs]
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+#: parts of the package that cannot change a job's numbers (bookkeeping, reports, export)
+NOT_RESULT_CODE = ("pipelines", "tracking", "export", "pipeline_cli.py", "api.py", "app.py")
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """Package version + short content hash of the code that computes a job and the config tree."""
+    import gaitexp
+
+    pkg = Path(gaitexp.__file__).resolve().parent
+    conf = pkg.parents[1] / "conf"
+    h = hashlib.sha256(gaitexp.__version__.encode())
+    files = [p for p in sorted(pkg.rglob("*.py")) if p.relative_to(pkg).parts[0] not in NOT_RESULT_CODE]
+    files += sorted(conf.rglob("*.yaml")) if conf.is_dir() else []
+    files += sorted(pkg.rglob("*.json"))
+    for p in files:
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return f"{gaitexp.__version__}+{h.hexdigest()[:12]}"
+
+
+def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
+    """(absolute path, size, mtime_ns) of every file the job's dataset reads."""
+    import os
+
+    from hydra.utils import instantiate
+
+    try:
+        files = instantiate(cfg.dataset).input_files()
+    except Exception:  # e.g. a missing folder: the job itself fails with the dataset's message
+        return []
+    rows = []
+    for f in files:
+        st = os.stat(f)
+        rows.append((str(Path(f).resolve()), int(st.st_size), int(st.st_mtime_ns)))
+    return sorted(rows)

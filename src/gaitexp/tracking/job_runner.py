@@ -23,35 +23,54 @@ import logging
 import time
 import traceback
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from . import faults
-from .config_hash import config_hash
+from .. import faults
+from .config_hash import code_version, config_hash, input_fingerprints
 from .mlflow_store import flatten
+from .run_names import current_job_name, hydra_choices, job_name, stage_params
 from .sweep_summary import write_job_status
 
 log = logging.getLogger("gaitexp")
 POOLED_KEY = "s_tilde.rmse.all"
+OUTPUT_DIR_TAG = "gaitexp.output_dir"  # the job folder a run's files were written to
+CODE_TAG = "gaitexp.code_version"
 
 
-def tracked_job(
-    cfg: DictConfig,
-    ctx: dict,
-    compute: Callable[[DictConfig], object],
-    write: Callable[[object, DictConfig, Path], None],
-    metrics_of: Callable[[object], dict[str, float]],
-) -> float:
-    t_start = time.perf_counter()
+@dataclass
+class JobOutcome:
+    """What one job left: its result (None when skipped or failed), status record, pooled s̃ RMSE."""
+
+    result: object
+    record: dict
+    pooled: float
+
+
+def tracked_job(cfg: DictConfig, ctx: dict) -> float:
+    """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun)."""
+    from ..outputs import write_outputs
+
+    return execute_job(cfg, ctx, write_outputs).pooled
+
+
+def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None]) -> JobOutcome:
+    """Run one job: resume check, ``run_job``, ``write`` the job folder, one MLflow run, status record."""
+    from ..job import run_job
+    from .headline_metrics import job_metrics
+
+    t_start, wall_start = time.perf_counter(), time.time()
     out: Path = ctx["output_dir"]
     multirun = bool(ctx["multirun"])
     tracker = instantiate(cfg.tracking)
-    chash = config_hash(cfg, exclude=tuple(tracker.hash_exclude) + ("hydra",))
+    chash = config_hash(cfg, inputs=input_fingerprints(cfg))
     record = {
         "job_num": ctx["job_num"], "overrides": ctx["overrides"], "config_hash": chash,
         "output_dir": str(out), "compute_s": 0.0, "io_s": 0.0, "tracking_s": 0.0,
+        "tracking_uri": getattr(tracker, "uri", None) if tracker.enabled else None,
     }  # fmt: skip
 
     resumable = multirun and tracker.resume
@@ -63,26 +82,31 @@ def tracked_job(
             log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
             write_job_status(out, record)
-            return value
+            return JobOutcome(None, record, value)
     t_checked = time.perf_counter()
 
-    params = flatten(OmegaConf.to_container(cfg, resolve=True))
-    tags = {"gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"])}
+    choices = ctx.get("choices") or hydra_choices()
+    params = {**flatten(OmegaConf.to_container(cfg, resolve=True)), **stage_params(cfg, choices)}
+    tags = {
+        "gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"]),
+        OUTPUT_DIR_TAG: str(Path(out).resolve()), CODE_TAG: code_version(),
+    }  # fmt: skip
     parent = tracker.parent_of(ctx["sweep_dir"])
-    run_name = ctx["overrides"] or "default"
+    run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"
     t_computed = t_io = None
     try:
-        result = compute(cfg)
+        result = run_job(cfg)
         t_computed = time.perf_counter()
         faults.maybe_inject(cfg)
         write(result, cfg, out)
         t_io = time.perf_counter()
-        metrics = metrics_of(result)
+        metrics = job_metrics(result.metrics)
         skip = () if tracker.log_traces else ("traces.parquet",)
         run_id, dup = tracker.log_job(
             run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
-            dedupe=resumable,
+            dedupe=resumable, start_time=wall_start + (t_checked - t_start), end_time=wall_start + (t_io - t_start),
         )  # fmt: skip
+        tracker.refresh_parent_soon(parent, ctx["sweep_dir"])
     except Exception as exc:
         error = f"{type(exc).__name__}: {exc}"[:5000]
         out.mkdir(parents=True, exist_ok=True)
@@ -93,14 +117,14 @@ def tracked_job(
         try:
             record["run_id"] = tracker.log_job(
                 run_name, params, {}, {**tags, "gaitexp.error": error}, out, parent_run_id=parent,
-                status="FAILED", config_hash=chash,
+                status="FAILED", config_hash=chash, start_time=wall_start + (t_checked - t_start),
             )[0]  # fmt: skip
         except Exception as track_exc:  # the store itself is the problem: the record still tells
             log.error("job #%s: could not log the FAILED run: %s", ctx["job_num"], track_exc)
         record["tracking_s"] = time.perf_counter() - now + (t_checked - t_start)
         write_job_status(out, record)
         if multirun:
-            return float("nan")
+            return JobOutcome(None, record, float("nan"))
         raise
     t_end = time.perf_counter()
     record.update(
@@ -113,4 +137,6 @@ def tracked_job(
         log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", ctx["job_num"], ctx["overrides"], run_id)
     else:
         log.info("s_tilde RMSE (all) = %.2f %%  |  outputs: %s  |  mlflow run %s", pooled, out, run_id)
-    return pooled
+        if not multirun and tracker.enabled:
+            log.info("mlflow ui: %s", tracker.experiment_link())
+    return JobOutcome(result, record, pooled)

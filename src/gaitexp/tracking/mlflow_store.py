@@ -1,8 +1,15 @@
 """MLflow tracking: one run per job, a parent run per multirun, safe under parallel jobs.
 
-Default store: SQLite ``<root>/mlflow.db`` with artifacts under ``<root>/mlartifacts``
-(``root`` = ``outputs`` of the working directory). ``tracking.uri`` points elsewhere
-(another SQLite file, or an ``http://`` server).
+Default store: SQLite ``<root>/mlflow.db`` (``root`` = ``outputs`` of the working
+directory). ``tracking.uri`` points elsewhere (another SQLite file, or an ``http://``
+server). Artifacts of a SQLite store live beside it, in ``<folder of mlflow.db>/mlartifacts``
+(``tracking.artifacts`` names another folder or URI); a server keeps its own artifact store.
+The location is fixed when the experiment is created.
+
+The experiment is set up for MLflow's UI (``mlflow.experimentKind`` = custom model
+development, a description); runs carry their true start/end times, a readable name
+(``run_names.py``), source/user/git tags, and a sweep's parent run shows the sweep's
+results table (``sweep_table.py``) as its description.
 
 Parallel safety: two processes opening a fresh SQLite store race on schema creation and
 SQLite allows one writer at a time, so every store access of a job happens inside an
@@ -19,17 +26,21 @@ same config can never both leave a FINISHED run in one SQLite store.
 from __future__ import annotations
 
 import contextlib
-import fcntl
+import math
 import functools
+import getpass
 import logging
 import os
+import shlex
 import socket
 import subprocess
+import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..schemas import schema
+from filelock import FileLock
+
+from ..schemas import stage
 from .config_hash import HASH_TAG
 
 log = logging.getLogger(__name__)
@@ -39,11 +50,50 @@ log = logging.getLogger(__name__)
 os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 
 PARENT_RUN_FILE = "mlflow_parent_run.txt"
+PARENT_TABLE_STAMP = ".mlflow_parent_table.stamp"  # mtime: the parent's table was last written
+REFRESH_EVERY_S = 5.0
 _CLIENTS: dict[str, object] = {}
+_EXPERIMENTS: dict[tuple[str, str], str] = {}  # (uri, name) -> id, set up for the UI in this process
+EXPERIMENT_KIND = "custom_model_development"  # MLflow 3 UI: opens the "Model training" runs view
+UI_BASE = "http://127.0.0.1:5000"  # `mlflow ui` default address
+EXPERIMENT_DESCRIPTION = (
+    "gaitexp: gait-phase estimation experiments. One run per job (dataset -> estimator -> smoother -> "
+    "controller -> metrics); a sweep is a parent run whose description is its results table, best first.\n\n"
+    "Key metric: `s_tilde.rmse.all` (smoothed phase RMSE, % of the gait cycle, pooled; lower is better). "
+    "Per-mode: `s_tilde.rmse.<mode>`. Params `estimator`, `smoother`, ... name each stage's entry. "
+    "Full tables: each run's `metrics.parquet`; traces: `traces.parquet`; figures: `*.png`."
+)
 
 
 def _process_tags() -> dict[str, str]:
     return {"gaitexp.host": socket.gethostname(), "gaitexp.pid": str(os.getpid())}
+
+
+def _user() -> str:
+    try:
+        return getpass.getuser()
+    except Exception:
+        return "unknown"
+
+
+def command_line() -> str:
+    """The command this process runs, as typed (``gaitexp -m estimator=...``)."""
+    argv = list(sys.argv)
+    if argv:
+        argv[0] = Path(argv[0]).name
+    return " ".join(shlex.quote(a) for a in argv)
+
+
+def source_tags() -> dict[str, str]:
+    """What fills the UI's "Source", "User" and "Version" columns."""
+    return {
+        "mlflow.source.name": "gaitexp", "mlflow.source.type": "LOCAL", "mlflow.user": _user(),
+        "mlflow.source.git.commit": _git_commit(),
+    }  # fmt: skip
+
+
+def _ms(t: float | None) -> int:
+    return int((time.time() if t is None else t) * 1000)
 
 
 def _pid_alive(pid: int) -> bool:
@@ -68,6 +118,8 @@ def _git_commit() -> str:
         return "unknown"
 
 
+@stage("tracking", "none", preset={"enabled": False, "log_traces": False, "resume": False})  # job files only
+@stage("tracking", "mlflow")
 class MlflowTracker:
     """Logs finished jobs to MLflow. ``enabled=False`` turns tracking off (files are still written)."""
 
@@ -77,13 +129,13 @@ class MlflowTracker:
         uri: str | None = None,
         root: str = "outputs",
         experiment: str = "gaitexp",
-        log_traces: bool = True,
-        resume: bool = True,
-        hash_exclude: tuple[str, ...] | list[str] = ("tracking",),
+        log_traces: bool = True,  # log traces.parquet (per-sample phases/angles, ~6 MB per 10^6 samples)
+        resume: bool = True,  # multirun: skip a job whose config hash already has a FINISHED run
+        artifacts: str | None = None,  # artifact folder/URI of a new experiment (default: beside a SQLite store)
     ):
         self.enabled = enabled
+        self.artifacts = artifacts
         self.resume = resume
-        self.hash_exclude = tuple(hash_exclude)
         self.root = Path(root).expanduser().resolve()
         self.uri = uri or f"sqlite:///{self.root / 'mlflow.db'}"
         self.experiment = experiment
@@ -94,8 +146,25 @@ class MlflowTracker:
         return self.uri.startswith("sqlite:")
 
     @property
+    def db_path(self) -> Path | None:
+        return Path(self.uri.split("sqlite:///", 1)[1]) if self.is_sqlite else None
+
+    @property
     def artifact_location(self) -> str | None:
-        return (self.root / "mlartifacts").as_uri() if self.is_sqlite else None
+        """Where a new experiment keeps its artifacts: ``tracking.artifacts``, else beside the SQLite file."""
+        if self.artifacts:
+            a = str(self.artifacts)
+            return a if "://" in a else Path(a).expanduser().resolve().as_uri()
+        return (self.db_path.resolve().parent / "mlartifacts").as_uri() if self.is_sqlite else None
+
+    def ui_base(self) -> str:
+        """The UI that shows this store: the server itself, else `mlflow ui`'s default address."""
+        return self.uri.rstrip("/") if self.uri.startswith(("http://", "https://")) else UI_BASE
+
+    def ui_link(self, exp_id: str) -> str:
+        """Opens the experiment's "Model training" runs table, best ``s_tilde.rmse.all`` first."""
+        return (f"{self.ui_base()}/#/experiments/{exp_id}/runs?workflowType=machine_learning"
+                "&orderByKey=metrics.%60s_tilde.rmse.all%60&orderByAsc=true")  # fmt: skip
 
     @contextlib.contextmanager
     def lock(self):
@@ -105,20 +174,16 @@ class MlflowTracker:
         if not self.is_sqlite:
             yield
             return
-        db_path = Path(self.uri.split("sqlite:///", 1)[1])
+        db_path = self.db_path
         db_path.parent.mkdir(parents=True, exist_ok=True)
         ready = Path(str(db_path) + ".ready")  # the schema exists: opening the store is read-only
         if ready.exists() and db_path.exists() and self.uri not in _CLIENTS:
             self._open_store()  # seconds on a busy machine: outside the lock once the schema is there
-        with open(str(db_path) + ".lock", "a+") as fh:
-            fcntl.flock(fh, fcntl.LOCK_EX)
-            try:
-                if not (ready.exists() and db_path.exists()):
-                    self._open_store()  # creates the schema of a fresh store, serialised
-                    ready.touch()
-                yield
-            finally:
-                fcntl.flock(fh, fcntl.LOCK_UN)
+        with FileLock(str(db_path) + ".lock"):  # blocks until no other process holds it
+            if not (ready.exists() and db_path.exists()):
+                self._open_store()  # creates the schema of a fresh store, serialised
+                ready.touch()
+            yield
 
     def _open_store(self) -> None:
         """Build the cached client and its store now (MLflow opens the store lazily, on first use)."""
@@ -132,23 +197,121 @@ class MlflowTracker:
         return _CLIENTS[self.uri]
 
     def experiment_id(self, client) -> str:
+        """The experiment's id; created (or, made by an older gaitexp, tagged) for the UI once per process."""
+        key = (self.uri, self.experiment)
+        if key in _EXPERIMENTS:
+            return _EXPERIMENTS[key]
+        tags = {"mlflow.experimentKind": EXPERIMENT_KIND, "mlflow.note.content": EXPERIMENT_DESCRIPTION}
         exp = client.get_experiment_by_name(self.experiment)
-        if exp is not None:
-            return exp.experiment_id
-        return client.create_experiment(self.experiment, artifact_location=self.artifact_location)
+        if exp is None:
+            exp_id = client.create_experiment(self.experiment, artifact_location=self.artifact_location, tags=tags)
+        else:
+            exp_id = exp.experiment_id
+            for k, v in tags.items():
+                if k not in exp.tags:
+                    client.set_experiment_tag(exp_id, k, v)
+        _EXPERIMENTS[key] = exp_id
+        return exp_id
 
     # parent runs --------------------------------------------------------------
-    def start_parent(self, sweep_dir: Path, tags: dict[str, str]) -> str | None:
+    def start_parent(
+        self, sweep_dir: Path, tags: dict[str, str], params: dict[str, str] | None = None,
+        start_time: float | None = None, name: str | None = None,
+    ) -> str | None:  # fmt: skip
+        """Create the sweep's parent run (``start_time``: the sweep's start, Unix seconds)."""
         if not self.enabled:
             return None
+        from mlflow.entities import Param
+
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
-            tags = {**tags, **_process_tags(), "gaitexp.kind": "sweep"}
-            run = client.create_run(exp_id, run_name=f"sweep {sweep_dir.name}", tags=tags)
+            tags = {
+                **tags, **_process_tags(), **source_tags(), "gaitexp.kind": "sweep", "gaitexp.command": command_line(),
+                "mlflow.note.content": f"**{name or 'sweep'}** — sweep in progress; its results table appears here as jobs finish.",
+            }  # fmt: skip
+            run = client.create_run(exp_id, start_time=_ms(start_time), run_name=name or f"sweep {sweep_dir.name}", tags=tags)
+            if params:
+                _log_batches(client, run.info.run_id, [Param(k, str(v)[:6000]) for k, v in params.items()], [])
         sweep_dir.mkdir(parents=True, exist_ok=True)
         (sweep_dir / PARENT_RUN_FILE).write_text(run.info.run_id)
         return run.info.run_id
+
+    def refresh_parent(self, parent_run_id: str, extra_run_ids: tuple[str, ...] = (), final: bool = False,
+                       out_dir: Path | None = None, skipped_ids: set[str] = frozenset()) -> list:  # fmt: skip
+        """Write the sweep's results table into the parent's description (and, ``final``, its artifacts).
+
+        Rows: the parent's children plus ``extra_run_ids`` (earlier runs a resumed sweep skipped).
+        Returns the rows (``sweep_table.ChildRow``)."""
+        if not self.enabled or not parent_run_id:
+            return []
+        from . import sweep_table as T
+
+        with self.lock():
+            client = self.client()
+            exp_id = self.experiment_id(client)
+            runs = self._children_runs(client, exp_id, parent_run_id)
+            have = {r.info.run_id for r in runs}
+            for rid in [r for r in dict.fromkeys(extra_run_ids) if r and r not in have]:
+                try:
+                    runs.append(client.get_run(rid))
+                except Exception as exc:  # a deleted run: the table says so in the log only
+                    log.warning("sweep table: run %s not found: %s", rid, exc)
+            parent = client.get_run(parent_run_id)
+            rows = T.rows_from_runs(runs, set(skipped_ids))
+            title = parent.info.run_name or "sweep"
+            client.set_tag(parent_run_id, "mlflow.note.content", T.markdown(rows, exp_id, title, complete=final))
+            if rows and math.isfinite(rows[0].pooled):
+                client.set_tag(parent_run_id, "gaitexp.best_run_id", rows[0].run_id)
+                client.set_tag(parent_run_id, "gaitexp.best_run_name", rows[0].name)
+        if final and out_dir is not None and rows:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            files = [out_dir / T.RESULTS_CSV, out_dir / T.RESULTS_MD]
+            files[0].write_text(T.to_csv(rows))
+            files[1].write_text(T.markdown(rows, exp_id, title, complete=True))
+            fig = T.comparison_figure(rows, out_dir / T.COMPARISON_PNG)
+            with self.lock():
+                for f in files + ([fig] if fig else []):
+                    self.client().log_artifact(parent_run_id, str(f))
+        return rows
+
+    def refresh_parent_soon(self, parent_run_id: str | None, sweep_dir: Path | None) -> None:
+        """After a child finished: refresh the parent's table, at most every ``REFRESH_EVERY_S`` per sweep.
+
+        Never raises (the table is complete at the end of the sweep anyway)."""
+        if not self.enabled or not parent_run_id or sweep_dir is None:
+            return
+        stamp = Path(sweep_dir) / PARENT_TABLE_STAMP
+        try:
+            if stamp.exists() and time.time() - stamp.stat().st_mtime < REFRESH_EVERY_S:
+                return
+            stamp.touch()
+            self.refresh_parent(parent_run_id)
+        except Exception as exc:
+            log.warning("sweep table: could not update the parent run %s: %s", parent_run_id, exc)
+
+    def experiment_link(self) -> str | None:
+        """UI link of this tracker's experiment (None when tracking is off or the store cannot be read)."""
+        if not self.enabled:
+            return None
+        exp_id = _EXPERIMENTS.get((self.uri, self.experiment))
+        if exp_id is None:
+            try:
+                with self.lock():
+                    exp_id = self.experiment_id(self.client())
+            except Exception:
+                return None
+        return self.ui_link(exp_id)
+
+    def _children_runs(self, client, exp_id: str, parent_run_id: str) -> list:
+        runs, token, out = None, None, []
+        while runs is None or token:
+            runs = client.search_runs(
+                [exp_id], filter_string=f"tags.`mlflow.parentRunId` = '{parent_run_id}'", max_results=1000, page_token=token
+            )
+            out += list(runs)
+            token = runs.token
+        return out
 
     def end_parent(
         self, sweep_dir: Path, status: str = "FINISHED", metrics: dict | None = None, artifacts: tuple[Path, ...] = ()
@@ -167,7 +330,7 @@ class MlflowTracker:
             for path in artifacts:
                 if Path(path).is_file():
                     client.log_artifact(run_id, str(path))
-            client.set_terminated(run_id, status=status)
+            client.set_terminated(run_id, status=status, end_time=_ms(None))
 
     # resume -------------------------------------------------------------------
     def _search_hash(self, client, exp_id: str, config_hash: str):
@@ -179,13 +342,17 @@ class MlflowTracker:
         return runs[0] if runs else None
 
     def find_finished(self, config_hash: str):
-        """The FINISHED run of this experiment with this config hash (an mlflow ``Run``), or None."""
+        """A FINISHED run with this job identity in any experiment of the store (an mlflow
+        ``Run``), or None: a pipeline's job and the same job of a CLI sweep are found alike."""
         if not self.enabled:
             return None
         with self.lock():
             client = self.client()
-            exp = client.get_experiment_by_name(self.experiment)
-            return None if exp is None else self._search_hash(client, exp.experiment_id, config_hash)
+            for exp in client.search_experiments():
+                run = self._search_hash(client, exp.experiment_id, config_hash)
+                if run is not None:
+                    return run
+            return None
 
     def children(self, parent_run_id: str) -> dict[str, int]:
         """Status -> number of child runs of a sweep's parent run."""
@@ -240,8 +407,13 @@ class MlflowTracker:
         skip_artifacts: tuple[str, ...] = (),
         config_hash: str | None = None,
         dedupe: bool = True,
+        start_time: float | None = None,
+        end_time: float | None = None,
     ) -> tuple[str | None, bool]:
         """Create, fill and terminate one run; returns ``(run id, False)``.
+
+        ``start_time`` / ``end_time`` (Unix seconds): the job's own start and end (default: now),
+        so the run's duration is the job's, not the few ms of logging at its end.
 
         With a ``config_hash`` and ``dedupe``, a FINISHED job whose hash already has a FINISHED
         run is not logged again: returns ``(existing run id, True)``. Without a hash, or with
@@ -250,7 +422,7 @@ class MlflowTracker:
             return None, False
         from mlflow.entities import Metric, Param
 
-        tags = {**tags, **_process_tags(), "mlflow.source.git.commit": _git_commit()}
+        tags = {**source_tags(), **tags, **_process_tags()}
         if config_hash:
             tags[HASH_TAG] = config_hash
         if parent_run_id:
@@ -268,7 +440,7 @@ class MlflowTracker:
                 if existing is not None:
                     return existing.info.run_id, True
             tags["gaitexp.output_dir"] = str(artifact_dir or "")
-            run = client.create_run(exp_id, run_name=run_name, tags=tags)
+            run = client.create_run(exp_id, start_time=_ms(start_time), run_name=run_name, tags=tags)
             rid = run.info.run_id
             try:
                 _log_batches(client, rid, plist, mlist)
@@ -294,7 +466,7 @@ class MlflowTracker:
                     client.set_tag(rid, "gaitexp.duplicate_of", existing.info.run_id)
                     client.set_terminated(rid, status="KILLED")
                     return existing.info.run_id, True
-            client.set_terminated(rid, status=status)
+            client.set_terminated(rid, status=status, end_time=_ms(end_time))
         return rid, False
 
     @staticmethod
@@ -318,29 +490,6 @@ class MlflowTracker:
             else:
                 rel = str(path.parent.relative_to(artifact_dir))
                 log(str(path), None if rel == "." else rel)
-
-
-@schema("tracking", "mlflow")
-@dataclass
-class MlflowConf:
-    _target_: str = "gaitexp.tracking.mlflow_store.MlflowTracker"
-    enabled: bool = True
-    uri: str | None = None
-    root: str = "outputs"
-    experiment: str = "${name}"
-    log_traces: bool = True
-    resume: bool = True  # multirun: skip a job whose config hash already has a FINISHED run
-    hash_exclude: list[str] = field(default_factory=lambda: ["tracking"])  # top-level keys outside the hash
-
-
-@schema("tracking", "none")
-@dataclass
-class NoTrackingConf(MlflowConf):
-    """``tracking=none``: the same tracker switched off (job files are still written)."""
-
-    enabled: bool = False
-    log_traces: bool = False
-    resume: bool = False
 
 
 def _log_batches(client, run_id: str, params: list, metrics: list) -> None:

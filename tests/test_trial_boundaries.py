@@ -1,0 +1,60 @@
+"""Trial identity through the stream: no recursion or history crosses a trial boundary.
+
+Trial B gives the same ŝ and s̃ whether its clock touches trial A's (continues 0.01 s after
+A's last sample) or starts 100 s later, for every estimator x smoother entry (equal up to
+the rounding of the shifted timestamps, 1e-9; leaked stride history shifts ŝ by ~0.1).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hydra.utils import instantiate
+
+from gaitexp.api import compose
+from gaitexp.datasets.synthetic import SyntheticDataset
+from gaitexp.job import concat_block, prepare, run_stream
+from gaitexp.profiles import build_profiles
+from gaitexp.segmentation import EventSegmenter
+from gaitexp.trial import Trial
+
+ESTIMATORS = ["piecewise_sigmoid", "atan2_int", "atan2_dot", "time_based", "adaptive_oscillator", "piecewise_online"]
+SMOOTHERS = ["none", "kalman", "kalman_adaptive"]
+MODES = ["LW", "SA"]
+
+
+@pytest.fixture(scope="module")
+def two_trials():
+    trials = SyntheticDataset(n_subjects=2, strides_per_mode=6, modes=MODES, seed=3).load()
+    train = [t for t in trials if t.subject == trials[0].subject]
+    a, b = [t for t in trials if t.subject != trials[0].subject][:2]
+    prep_train, _ = prepare(train, EventSegmenter(), MODES)
+    return build_profiles([(p.trial, p.truth) for p in prep_train]), a, b
+
+
+def shifted(trial: Trial, t0_s: float) -> Trial:
+    data = trial.data.copy()
+    data["time_s"] = data["time_s"] - data["time_s"].iloc[0] + t0_s
+    return Trial(data, trial.subject, trial.trial, trial.side, trial.source, trial.rate_hz)
+
+
+def stream_of_b(estimator, smoother, a: Trial, b: Trial, gap_s: float) -> dict[str, np.ndarray]:
+    b = shifted(b, float(a.time_s[-1]) + gap_s)
+    prepared, _ = prepare([a, b], EventSegmenter(), MODES)
+    block = concat_block(prepared, tuple(estimator.signals))
+    out = run_stream(estimator, smoother, block, block["mode"], block["mode"])
+    n_a = len(a)
+    return {k: v[n_a:] for k, v in out.items()}
+
+
+@pytest.mark.parametrize("smoother_name", SMOOTHERS)
+@pytest.mark.parametrize("estimator_name", ESTIMATORS)
+def test_trial_b_is_the_same_whatever_its_clock(two_trials, estimator_name, smoother_name):
+    profiles, a, b = two_trials
+    cfg = compose([f"estimator={estimator_name}", f"smoother={smoother_name}"])
+    estimator = instantiate(cfg.estimator).fit(profiles)
+    smoother = instantiate(cfg.smoother).fit(profiles)
+    touching = stream_of_b(estimator, smoother, a, b, 0.01)
+    apart = stream_of_b(estimator, smoother, a, b, 100.0)
+    assert np.isfinite(touching["s_hat"]).mean() > 0.9
+    for key in ("s_hat", "s_tilde", "phase_rate_per_s"):
+        np.testing.assert_allclose(touching[key], apart[key], rtol=0, atol=1e-9, err_msg=f"{estimator_name}+{smoother_name}: {key}")

@@ -23,6 +23,7 @@ from hydra.utils import instantiate
 from .cycles import CycleTable, cycles_from_heel_strikes
 from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
+from . import prepared_cache
 from .profiles import build_profiles
 from .trial import Trial, TrialError
 
@@ -186,7 +187,7 @@ def run_job(cfg) -> JobResult:
     seed_everything(int(cfg.seed))
     apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
-    trials = dataset.load()
+    trials = prepared_cache.load_trials(cfg, dataset)  # dataset.load(), shared across a sweep's jobs
     stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
     return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset)
 
@@ -196,7 +197,7 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     modes = protocol.scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")
-    prepared, summary = prepare(trials, segmenter, modes)
+    prepared, summary = prepared_cache.prepare(trials, segmenter, modes, prepare)
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
     folds = protocol.splits([p.trial.subject for p in prepared])

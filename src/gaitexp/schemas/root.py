@@ -15,6 +15,12 @@ class FiguresConf:
 
 
 @dataclass
+class CacheConf:
+    prepared: bool = True  # reuse loaded + segmented data across jobs (gaitexp.prepared_cache)
+    dir: str = "outputs/cache"
+
+
+@dataclass
 class RootConf:
     seed: int = 0
     name: str = "gaitexp"  # MLflow experiment name
@@ -27,6 +33,7 @@ class RootConf:
     evaluation: Any = MISSING
     tracking: Any = MISSING
     figures: FiguresConf = field(default_factory=FiguresConf)
+    cache: CacheConf = field(default_factory=CacheConf)
     model_by: Optional[str] = None  # mode | global: sets estimator/smoother/controller.model_by at once
 
 

@@ -3,7 +3,7 @@
 The hash covers the resolved task config (every stage, seed) minus ``NOT_RESULT_KEYS``,
 the top-level keys that cannot change a job's numbers: ``tracking`` (store URI, resume
 switch), ``hydra`` (runtime, output dirs, launcher), ``name`` (the MLflow experiment) and
-``figures`` (plot settings). The same job hashes the same in any sweep, pipeline or
+``figures`` (plot settings), ``cache`` (the prepared-data cache gives equal results). The same job hashes the same in any sweep, pipeline or
 single run, in any position, on any launcher: this is the one job identity of gaitexp.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 
 #: tag holding the hash on every job run
 HASH_TAG = "gaitexp.config_hash"
-NOT_RESULT_KEYS = ("tracking", "hydra", "name", "figures")
+NOT_RESULT_KEYS = ("tracking", "hydra", "name", "figures", "cache")
 
 
 def hashable_config(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS) -> dict:

@@ -1,0 +1,96 @@
+"""Prepared-data cache: a hit equals a fresh computation; a changed file, config or code version misses."""
+import os
+
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from gaitexp import prepared_cache
+from gaitexp.app import conf_dir
+from gaitexp.datasets.cli import write_tidy
+from gaitexp.datasets.synthetic import SyntheticDataset
+from gaitexp.job import run_job
+from gaitexp.schemas import register_all
+
+
+@pytest.fixture(scope="module")
+def tidy_root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tidy")
+    write_tidy(SyntheticDataset(n_subjects=2, strides_per_mode=4, modes=["LW", "SA"], seed=5).load(), root)
+    return root
+
+
+def job_cfg(tmp_path, root, *extra):
+    register_all()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[
+            "dataset=tidy", f"dataset.root={root}", "tracking=none", f"cache.dir={tmp_path / 'cache'}", *extra])
+    GlobalHydra.instance().clear()
+    return cfg
+
+
+def fresh(monkeypatch):
+    """Forget the in-process entries so a lookup goes to disk."""
+    monkeypatch.setattr(prepared_cache, "_memory", {})
+    prepared_cache.stats.update(hits=0, misses=0)
+
+
+def test_hit_equals_no_cache_and_serves_other_stages(tmp_path, tidy_root, monkeypatch):
+    fresh(monkeypatch)
+    off = run_job(job_cfg(tmp_path, tidy_root, "cache.prepared=false"))
+    assert prepared_cache.stats == {"hits": 0, "misses": 0}
+    first = run_job(job_cfg(tmp_path, tidy_root))
+    assert prepared_cache.stats == {"hits": 0, "misses": 2}  # trials + prepared stored
+    fresh(monkeypatch)  # as in another worker process: read from disk
+    second = run_job(job_cfg(tmp_path, tidy_root))
+    assert prepared_cache.stats == {"hits": 2, "misses": 0}
+    for r in (first, second):
+        pd.testing.assert_frame_equal(r.metrics, off.metrics)
+        pd.testing.assert_frame_equal(r.traces, off.traces)
+        assert r.summary == off.summary
+    other = run_job(job_cfg(tmp_path, tidy_root, "smoother=kalman_adaptive"))  # another stage: still a hit
+    assert prepared_cache.stats["misses"] == 0 and not other.metrics.equals(off.metrics)
+    assert len([p for p in (tmp_path / "cache" / "prepared").iterdir() if p.is_dir()]) == 2
+
+
+def test_changed_file_config_or_code_misses(tmp_path, tidy_root, monkeypatch):
+    fresh(monkeypatch)
+    run_job(job_cfg(tmp_path, tidy_root))
+    assert prepared_cache.stats["misses"] == 2
+    fresh(monkeypatch)
+    run_job(job_cfg(tmp_path, tidy_root, "segmentation=thigh"))  # same trials, new segmentation
+    assert prepared_cache.stats == {"hits": 1, "misses": 1}
+    fresh(monkeypatch)
+    run_job(job_cfg(tmp_path, tidy_root, "dataset.spike_deg=8.0"))  # repair config: both miss
+    assert prepared_cache.stats == {"hits": 0, "misses": 2}
+    f = sorted(tidy_root.glob("*.parquet"))[0]
+    st = f.stat()
+    os.utime(f, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # touched input file
+    fresh(monkeypatch)
+    run_job(job_cfg(tmp_path, tidy_root))
+    assert prepared_cache.stats == {"hits": 0, "misses": 2}
+    fresh(monkeypatch)
+    monkeypatch.setattr(prepared_cache, "code_version", lambda: "0.0.0+other")  # new code version
+    run_job(job_cfg(tmp_path, tidy_root))
+    assert prepared_cache.stats == {"hits": 0, "misses": 2}
+
+
+def test_unreadable_entry_is_recomputed(tmp_path, tidy_root, monkeypatch):
+    fresh(monkeypatch)
+    want = run_job(job_cfg(tmp_path, tidy_root)).metrics
+    for p in (tmp_path / "cache" / "prepared").rglob("*.pkl"):
+        p.write_bytes(b"torn")
+    fresh(monkeypatch)
+    got = run_job(job_cfg(tmp_path, tidy_root)).metrics
+    assert prepared_cache.stats == {"hits": 0, "misses": 2}
+    pd.testing.assert_frame_equal(got, want)
+
+
+def test_datasets_without_a_file_list_are_not_cached():
+    class Opaque:  # reads files it cannot list
+        pass
+
+    assert prepared_cache.input_fingerprints(Opaque()) is None
+    assert prepared_cache.input_fingerprints(SyntheticDataset(n_subjects=1)) == []

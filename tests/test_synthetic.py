@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy.signal import find_peaks
 
-from gaitexp.datasets.synthetic import SyntheticConf, SyntheticDataset
+from gaitexp.datasets.synthetic import SyntheticDataset
 from gaitexp.datasets.synthetic.validate import curve_stats, load_bovi, stride_curves
 from gaitexp.trial import PAPER_MODES, STEADY_MODES
 
@@ -59,17 +59,6 @@ def test_strides_per_mode(curves):
     for m in PAPER_MODES:
         n_per_subject = pd.Series(curves[m]["subject"]).value_counts()
         assert len(n_per_subject) == 4 and n_per_subject.min() >= 16, m
-
-
-def test_schema_matches_constructor():
-    import inspect
-
-    params = set(inspect.signature(SyntheticDataset.__init__).parameters) - {"self"}
-    fields = set(SyntheticConf.__dataclass_fields__) - {"_target_"}
-    assert params == fields
-    for name in params:
-        default = inspect.signature(SyntheticDataset.__init__).parameters[name].default
-        assert getattr(SyntheticConf(), name) == default, name
 
 
 def test_hydra_entry_composes():

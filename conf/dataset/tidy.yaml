@@ -2,18 +2,9 @@
 # Lab exports: map column names and units here, e.g.
 #   columns: {thigh: ThighAngle, time: Time, heel_strike: HS, mode: Activity}
 #   thigh_unit: rad        # deg | rad | auto (auto: range < 3.5 -> radians, counted repair)
+# Other parameters and their defaults: TidyDataset's signature (`gaitexp dataset=tidy --cfg job`).
 # Bad input (NaN runs, spikes, duplicate stamps, ...): see docs/bad_input.md
 defaults:
   - base_tidy
   - _self_
 root: ../shared/data/real
-pattern: "**/*"
-columns: {}
-thigh_unit: auto
-knee_unit: auto
-ankle_unit: auto
-time_unit: s
-default_mode: null
-max_nan_run: 10
-spike_deg: 5.0
-flatline_samples: 8

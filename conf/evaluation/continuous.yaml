@@ -5,6 +5,3 @@
 defaults:
   - base_continuous
   - _self_
-folds: in_sample
-score_modes: null
-exclude_modes: [stand]

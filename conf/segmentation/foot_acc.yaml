@@ -4,13 +4,3 @@
 defaults:
   - base_foot_acc
   - _self_
-threshold_mps2: 13.5
-refractory_s: 0.4
-mark: peak
-peak_window_s: 0.03
-gate: thigh_peak
-after_s: 0.4
-min_swing_deg: 15.0
-gate_drop_deg: 1.0
-top_frac: 0.9
-fallback: null

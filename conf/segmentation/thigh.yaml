@@ -3,9 +3,3 @@
 defaults:
   - base_thigh
   - _self_
-min_swing_deg: 15.0
-drop_deg: 2.0
-delay_s: 0.14
-refractory_s: 0.4
-causal: true
-lowpass_hz: null

@@ -1,3 +1,4 @@
 defaults:
   - base_none
   - _self_
+experiment: ${name}  # the MLflow experiment follows the run name

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..estimators.base import GLOBAL
-from ..schemas import schema
-from .virtual_constraints import VirtualConstraintConf, VirtualConstraints
+from ..schemas import as_dict, stage
+from .virtual_constraints import PERIODIC_TOL_DEG, VirtualConstraints
 
 JOINT_NAMES = ("knee", "ankle")
 
@@ -81,6 +81,21 @@ def pd_current(kp, kd, limit, alpha_d, alpha_d_dot, alpha, alpha_dot):
     return np.clip(i, -limit, limit)
 
 
+@dataclass
+class KneeGainsConf:
+    kp_a_per_deg: float = 1.0
+    kd_a_s_per_deg: float = 0.07
+    current_limit_a: float = 15.0
+
+
+@dataclass
+class AnkleGainsConf:
+    kp_a_per_deg: float = 0.12
+    kd_a_s_per_deg: float = 0.008
+    current_limit_a: float = 15.0
+
+
+@stage("controller", "virtual_constraint_pd")
 class VirtualConstraintPD:
     """Virtual constraints + PD current law; ``fit``/``desired``/``desired_rate`` as VirtualConstraints."""
 
@@ -88,12 +103,12 @@ class VirtualConstraintPD:
 
     def __init__(
         self,
-        periodic_tol_deg: float = 3.0,
+        periodic_tol_deg: float = PERIODIC_TOL_DEG,
         model_by: str = "mode",
-        control_period_s: float = 0.03,
-        velocity_cutoff_hz: float = 50.0,
-        knee: dict | None = None,
-        ankle: dict | None = None,
+        control_period_s: float = 0.03,  # the paper's real-time experiment: current command every 0.03 s
+        velocity_cutoff_hz: float = 50.0,  # first-order low-pass on the encoder velocity (0 = off)
+        knee: KneeGainsConf = KneeGainsConf(),  # read only (copied), so one shared default is safe
+        ankle: AnkleGainsConf = AnkleGainsConf(),
     ):
         if control_period_s <= 0:
             raise ValueError(f"controller.control_period_s={control_period_s}: must be > 0")
@@ -102,8 +117,8 @@ class VirtualConstraintPD:
         self.control_period_s = float(control_period_s)
         self.velocity_cutoff_hz = float(velocity_cutoff_hz)
         self.gains = {
-            "knee": JointGains(**dict(knee or KneeGainsConf().__dict__)),
-            "ankle": JointGains(**dict(ankle or AnkleGainsConf().__dict__)),
+            "knee": JointGains(**as_dict(knee)),
+            "ankle": JointGains(**as_dict(ankle)),
         }
         self.tables_: dict[str, dict[str, ScalarSpline]] = {}
 
@@ -243,29 +258,3 @@ class OnlinePD:
                 out1 = i_cmd
         self.current_a = out = (out0, out1)
         return out
-
-
-@dataclass
-class KneeGainsConf:
-    kp_a_per_deg: float = 1.0
-    kd_a_s_per_deg: float = 0.07
-    current_limit_a: float = 15.0
-
-
-@dataclass
-class AnkleGainsConf:
-    kp_a_per_deg: float = 0.12
-    kd_a_s_per_deg: float = 0.008
-    current_limit_a: float = 15.0
-
-
-@schema("controller", "virtual_constraint_pd")
-@dataclass
-class VirtualConstraintPDConf(VirtualConstraintConf):
-    """The virtual constraints' settings plus the PD loop's."""
-
-    _target_: str = "gaitexp.control.pd.VirtualConstraintPD"
-    control_period_s: float = 0.03  # the paper's real-time experiment: current command every 0.03 s
-    velocity_cutoff_hz: float = 50.0  # first-order low-pass on the encoder velocity (0 = off)
-    knee: KneeGainsConf = field(default_factory=KneeGainsConf)
-    ankle: AnkleGainsConf = field(default_factory=AnkleGainsConf)

@@ -12,8 +12,10 @@ from scipy.interpolate import CubicSpline
 
 from ..estimators.base import GLOBAL
 from ..profiles import ModeProfile
+from ..schemas import stage
 
 JOINTS = ("knee_deg", "ankle_deg")
+PERIODIC_TOL_DEG = 3.0  # default: mean curve closing within this -> periodic spline
 
 
 def fit_constraint(phase: np.ndarray, mean_deg: np.ndarray, periodic_tol_deg: float) -> CubicSpline:
@@ -24,10 +26,11 @@ def fit_constraint(phase: np.ndarray, mean_deg: np.ndarray, periodic_tol_deg: fl
     return CubicSpline(phase, y, bc_type="not-a-knot")
 
 
+@stage("controller", "virtual_constraint")
 class VirtualConstraints:
     """``fit(profiles)`` then ``desired(joint, s, labels)`` / ``desired_rate(joint, s, rate, labels)``."""
 
-    def __init__(self, periodic_tol_deg: float = 3.0, model_by: str = "mode"):
+    def __init__(self, periodic_tol_deg: float = PERIODIC_TOL_DEG, model_by: str = "mode"):
         self.periodic_tol_deg = periodic_tol_deg
         self.model_by = model_by
         self.splines_: dict[str, dict[str, CubicSpline]] = {}
@@ -73,16 +76,3 @@ class VirtualConstraints:
     def desired_rate(self, joint: str, s, rate_per_s, labels=None) -> np.ndarray:
         """Desired angular velocity (deg/s) = spline derivative x phase rate."""
         return self._apply(joint, s, labels, 1) * np.asarray(rate_per_s, dtype=float)
-
-
-from dataclasses import dataclass  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("controller", "virtual_constraint")
-@dataclass
-class VirtualConstraintConf:
-    _target_: str = "gaitexp.control.virtual_constraints.VirtualConstraints"
-    periodic_tol_deg: float = 3.0
-    model_by: str = "mode"

@@ -73,11 +73,14 @@ import logging
 import re
 import warnings
 from collections import defaultdict
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pandas as pd
 
+from ..schemas import stage
 from ..trial import PAPER_MODES, STEADY_MODES, Trial, TrialError
 from .base import Dataset
 from .repair import G, clean_trial_frame
@@ -238,25 +241,26 @@ def _wanted(name: str, patterns: list[str]) -> bool:
     return any(fnmatch.fnmatch(name.lower(), p.lower()) for p in patterns)
 
 
+@stage("dataset", "camargo2021")
 class Camargo2021Dataset(Dataset):
     """Trials of the Camargo 2021 folder tree (see the module docstring)."""
 
     def __init__(
         self,
-        root: str,
-        subjects: list[str] | None = None,
-        modes: list[str] | None = None,
-        ambulation: list[str] | None = None,
-        trials: list[str] | None = None,
-        exclude: list[str] | None = None,
-        sides: list[str] | None = None,
-        knee_sign: str | int = "auto",
-        pelvis_tilt_sign: int = 1,
-        label_resample: str = "previous",
-        label_map: dict[str, str] | None = None,
-        imu_segment: str = "foot",
-        imu_side: str = "R",
-        imu_up_axis: str = "auto",
+        root: str,  # folder holding AB06/, AB07/, ... (and SubjectInfo.mat)
+        subjects: list[str] | None = None,  # e.g. [AB06, AB07, AB08]; None = all found
+        modes: list[str] | None = None,  # paper labels scored (LW, RA, ..., LW-RA, ...); None = all
+        ambulation: tuple[str, ...] = AMBULATION,  # folders read
+        trials: tuple[str, ...] = ("*",),  # trial-name globs, case-insensitive
+        exclude: tuple[str, ...] = (),  # globs on <trial> or <subject>/<trial>
+        sides: tuple[str, ...] = ("R", "L"),
+        knee_sign: str = "auto",  # auto | 1 | -1 (OpenSim knee_angle is negative in flexion)
+        pelvis_tilt_sign: int = 1,  # thigh = pelvis_tilt_sign * pelvis_tilt + hip_flexion
+        label_resample: str = "previous",  # previous (sample-and-hold) | nearest
+        label_map: Mapping[str, str] = MappingProxyType({}),  # extra Camargo label -> paper label
+        imu_segment: str = "foot",  # foot | shank: source of foot_acc_up_mps2
+        imu_side: str = "R",  # leg that carries the IMUs (unsided column names)
+        imu_up_axis: str = "auto",  # auto (mean direction) | X | -Y | ...
         max_trials: int | None = None,
         max_nan_run: int = 10,
         spike_window: int = 5,
@@ -521,33 +525,3 @@ class Camargo2021Dataset(Dataset):
                 )
             )
         return out
-
-
-from dataclasses import dataclass, field  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("dataset", "camargo2021")
-@dataclass
-class Camargo2021Conf:
-    _target_: str = "gaitexp.datasets.camargo2021.Camargo2021Dataset"
-    root: str = "../data/camargo2021"  # folder holding AB06/, AB07/, ... (and SubjectInfo.mat)
-    subjects: list[str] | None = None  # e.g. [AB06, AB07, AB08]; None = all found
-    modes: list[str] | None = None  # paper labels scored (LW, RA, ..., LW-RA, ...); None = all
-    ambulation: list[str] = field(default_factory=lambda: list(AMBULATION))  # folders read
-    trials: list[str] = field(default_factory=lambda: ["*"])  # trial-name globs, case-insensitive
-    exclude: list[str] = field(default_factory=list)  # globs on <trial> or <subject>/<trial>
-    sides: list[str] = field(default_factory=lambda: ["R", "L"])
-    knee_sign: str = "auto"  # auto | 1 | -1 (OpenSim knee_angle is negative in flexion)
-    pelvis_tilt_sign: int = 1  # thigh = pelvis_tilt_sign * pelvis_tilt + hip_flexion
-    label_resample: str = "previous"  # previous (sample-and-hold) | nearest
-    label_map: dict[str, str] = field(default_factory=dict)  # extra Camargo label -> paper label
-    imu_segment: str = "foot"  # foot | shank: source of foot_acc_up_mps2
-    imu_side: str = "R"  # leg that carries the IMUs (unsided column names)
-    imu_up_axis: str = "auto"  # auto (mean direction) | X | -Y | ...
-    max_trials: int | None = None
-    max_nan_run: int = 10
-    spike_window: int = 5
-    spike_deg: float | None = 5.0
-    flatline_samples: int | None = 8

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..batch import cycle_blocks
 from ..profiles import ModeProfile
-from ..schemas import schema
+from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from ..recording import is_break, stream_breaks
 from .time_based import starts_with_breaks
@@ -107,6 +107,7 @@ def wrap_half(u):
     return (u + 0.5) % 1.0 - 0.5
 
 
+@stage("estimator", "adaptive_oscillator")
 class AdaptiveOscillatorEstimator(PhaseEstimator):
     name = "adaptive_oscillator"
 
@@ -232,19 +233,3 @@ class OnlineAdaptiveOscillator:
         else:
             s = ((p - self.model.offset) / TWO_PI) % 1.0
         return (s if ok else math.nan), 0
-
-
-@schema("estimator", "adaptive_oscillator")
-@dataclass
-class AdaptiveOscillatorConf:
-    _target_: str = "gaitexp.estimators.adaptive_oscillator.AdaptiveOscillatorEstimator"
-    n_harmonics: int = 3
-    nu_phi: float = 5.0
-    nu_omega: float = 2.0
-    eta: float = 2.0
-    unwrap: bool = True
-    max_phase: float = 0.999
-    max_gap_s: float = 0.5
-    fit_cycles: int = 30
-    fit_rate_hz: float = 200.0
-    model_by: str = "mode"

@@ -68,7 +68,7 @@ import numpy as np
 
 from ..batch import cycle_blocks
 from ..profiles import ModeProfile
-from ..schemas import schema
+from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from .time_based import starts_with_breaks, stream_breaks
 
@@ -167,6 +167,8 @@ def hold_last_finite(time_s, thigh_deg, max_gap_s: float) -> np.ndarray:
     return np.where(valid, phi[np.maximum(last, 0)], np.nan)
 
 
+@stage("estimator", "atan2_dot", preset={"partner": "derivative"})  # phi & filtered phi-dot
+@stage("estimator", "atan2_int")
 class Atan2Estimator(PhaseEstimator):
     """Phase-portrait estimator; ``partner`` picks the integral or the derivative of the thigh angle."""
 
@@ -345,25 +347,3 @@ class OnlineAtan2:
             s = (u_rel / TWO_PI) % 1.0
         self.theta_prev = theta
         return (s if ok else math.nan), 0
-
-
-@schema("estimator", "atan2_int")
-@dataclass
-class Atan2IntConf:
-    _target_: str = "gaitexp.estimators.atan2.Atan2Estimator"
-    partner: str = "integral"
-    cutoff_hz: float = 10.0
-    unwrap: bool = True
-    max_phase: float = 0.999
-    max_gap_s: float = 0.5
-    integral_center: str = "mean"
-    anchor: str = "heel_strike"
-    model_by: str = "mode"
-
-
-@schema("estimator", "atan2_dot")
-@dataclass
-class Atan2DotConf(Atan2IntConf):
-    """``atan2_dot`` (phi & phi-dot): the same estimator with the filtered derivative as partner."""
-
-    partner: str = "derivative"

@@ -52,7 +52,7 @@ import numpy as np
 
 from ..batch import cycle_blocks, segment_id, segment_starts
 from ..profiles import ModeProfile
-from ..schemas import schema
+from ..schemas import stage
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 from .piecewise_sigmoid import RETRACTION, STANCE, SWING, PiecewiseModel, fit_piecewise
 from ..recording import is_break, stream_breaks
@@ -243,6 +243,7 @@ def invert_stage(x, stage, row, anchor, live: bool, end_follow: float = 0.0):
     return np.where(np.isfinite(x), s, np.nan)
 
 
+@stage("estimator", "piecewise_online")
 class PiecewiseOnlineEstimator(PhaseEstimator):
     """Self-calibrating piecewise-sigmoid estimator (see module docstring); labels are ignored."""
 
@@ -250,28 +251,28 @@ class PiecewiseOnlineEstimator(PhaseEstimator):
 
     def __init__(
         self,
-        prior: str = "fit",
-        prior_path: str | None = None,
-        n_strides: int = 4,
-        decay: float = 0.7,
-        prior_weight: float = 2.0,
-        live_anchor: bool = True,
-        end_follow: float = 0.0,
+        prior: str = "fit",  # fit: global fit on the training cycles | default: the table shipped with gaitexp
+        prior_path: str | None = None,  # JSON prior for prior=default (None: the shipped one)
+        n_strides: int = 4,  # ring buffer: strides the calibration averages
+        decay: float = 0.7,  # weight of a stride k strides old: decay**k
+        prior_weight: float = 2.0,  # shrinkage towards the prior (in strides)
+        live_anchor: bool = True,  # stage start values from the current stride
+        end_follow: float = 0.0,  # stage end value moves by this fraction of (live start - predicted start)
         hysteresis_deg: float = 1.0,
-        swing_min_frac: float = 0.25,
-        swing_gate: float = 0.0,
+        swing_min_frac: float = 0.25,  # stance -> swing not before this fraction of the predicted stride
+        swing_gate: float = 0.0,  # ... and only after falling this fraction of the predicted stance drop
         retraction_min_frac: float = 0.55,
-        retraction_gate: float = 0.3,
+        retraction_gate: float = 0.3,  # swing -> retraction after rising this fraction of the predicted swing rise
         min_retraction_deg: float = 1.0,
         grid_points: int = 101,
-        min_stride_s: float = 0.55,
+        min_stride_s: float = 0.55,  # plausible stride: duration and thigh range bounds
         max_stride_s: float = 2.2,
         min_range_deg: float = 10.0,
         max_range_deg: float = 120.0,
-        on_implausible: str = "prior",
+        on_implausible: str = "prior",  # prior | hold
         clear_after: int = 3,
-        max_gap_s: float = 0.1,
-        session_reset: bool = False,
+        max_gap_s: float = 0.1,  # a larger time step starts a new recording
+        session_reset: bool = False,  # new recording -> back to the prior
         max_stride_samples: int = 1024,
         model_by: str = "global",
     ):
@@ -533,36 +534,6 @@ class OnlinePiecewiseOnline:
     def state_nbytes(self) -> int:
         """Memory held by the streaming state (constant: ring + stride buffer + row)."""
         return int(8 * (len(self.buf_t) + len(self.buf_x) + len(self.row)) + self.cal.ring.nbytes + self.cal.row.nbytes)
-
-
-@schema("estimator", "piecewise_online")
-@dataclass
-class PiecewiseOnlineConf:
-    _target_: str = "gaitexp.estimators.piecewise_online.PiecewiseOnlineEstimator"
-    prior: str = "fit"  # fit: global fit on the training cycles | default: the table shipped with gaitexp
-    prior_path: str | None = None  # JSON prior for prior=default (None: the shipped one)
-    n_strides: int = 4  # ring buffer: strides the calibration averages
-    decay: float = 0.7  # weight of a stride k strides old: decay**k
-    prior_weight: float = 2.0  # shrinkage towards the prior (in strides)
-    live_anchor: bool = True  # stage start values from the current stride
-    end_follow: float = 0.0  # stage end value moves by this fraction of (live start - predicted start)
-    hysteresis_deg: float = 1.0
-    swing_min_frac: float = 0.25  # stance -> swing not before this fraction of the predicted stride
-    swing_gate: float = 0.0  # ... and only after falling this fraction of the predicted stance drop
-    retraction_min_frac: float = 0.55
-    retraction_gate: float = 0.3  # swing -> retraction after rising this fraction of the predicted swing rise
-    min_retraction_deg: float = 1.0
-    grid_points: int = 101
-    min_stride_s: float = 0.55  # plausible stride: duration and thigh range bounds
-    max_stride_s: float = 2.2
-    min_range_deg: float = 10.0
-    max_range_deg: float = 120.0
-    on_implausible: str = "prior"  # prior | hold
-    clear_after: int = 3
-    max_gap_s: float = 0.1  # a larger time step starts a new recording
-    session_reset: bool = False  # new recording -> back to the prior
-    max_stride_samples: int = 1024
-    model_by: str = "global"
 
 
 def build_default_prior(root: str | Path) -> OnlinePrior:

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..batch import segment_starts
 from ..profiles import ModeProfile
-from ..schemas import schema
+from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from .sigmoid import INVERSE_EPS, Sigmoid, fit_sigmoid
 
@@ -97,6 +97,7 @@ def fit_piecewise(
     )
 
 
+@stage("estimator", "piecewise_sigmoid")
 class PiecewiseSigmoidEstimator(PhaseEstimator):
     name = "piecewise_sigmoid"
 
@@ -191,15 +192,3 @@ class OnlinePiecewiseSigmoid:
         s = self._sig[self.stage].inverse_scalar(x)
         s = lo if s < lo else hi if s > hi else s
         return s, self.stage
-
-
-@schema("estimator", "piecewise_sigmoid")
-@dataclass
-class PiecewiseSigmoidConf:
-    _target_: str = "gaitexp.estimators.piecewise_sigmoid.PiecewiseSigmoidEstimator"
-    retraction: bool = True
-    hysteresis_deg: float = 2.0
-    swing_gate: float = 0.5
-    retraction_gate: float = 0.5
-    min_retraction_deg: float = 1.0
-    model_by: str = "mode"

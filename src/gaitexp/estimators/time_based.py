@@ -20,14 +20,13 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..batch import segment_starts
 from ..profiles import ModeProfile
 from ..recording import is_break, stream_breaks  # noqa: F401  (stream_breaks re-exported)
-from ..schemas import schema
+from ..schemas import stage
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 
 DEFAULT_DURATION_S = 1.1
@@ -134,6 +133,7 @@ def mode_priors(profiles: dict[str, ModeProfile]) -> dict[str, float]:
     return {k: p.mean_duration_s for k, p in profiles.items() if p.n_cycles}
 
 
+@stage("estimator", "time_based")
 class TimeBasedEstimator(PhaseEstimator):
     name = "time_based"
 
@@ -190,16 +190,3 @@ class OnlineTimeBased:
         self.clock.step(t_s, heel_strike, self.est._labels_one(mode))
         s = (t_s - self.clock.t_start) / self.clock.pred_s
         return (0.0 if s < 0.0 else self.est.max_phase if s > self.est.max_phase else s), 0
-
-
-@schema("estimator", "time_based")
-@dataclass
-class TimeBasedConf:
-    _target_: str = "gaitexp.estimators.time_based.TimeBasedEstimator"
-    n_strides: int = 3
-    normalise_by_mode: bool = True
-    min_ratio: float = 0.6
-    max_ratio: float = 1.67
-    max_phase: float = 0.999
-    max_gap_s: float = 0.5
-    model_by: str = "mode"

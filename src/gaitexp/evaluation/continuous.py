@@ -16,12 +16,10 @@ Folds: ``folds=in_sample`` (fit on all subjects, as the paper) or ``folds=loso``
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 import pandas as pd
 
-from ..schemas import schema
+from ..schemas import stage
 from ..trial import STEADY_MODES, TRANSITION_MODES
 from .metrics import ALL, METRICS, error_stats, signal_pairs
 from .protocols import EvaluationProtocol, InSample, LeaveOneSubjectOut
@@ -41,12 +39,18 @@ def mode_group(label: str) -> str | None:
     return None
 
 
+@stage("evaluation", "continuous")
 class Continuous(EvaluationProtocol):
     """Whole-recording scoring with hidden labels (see module docstring)."""
 
     name = "continuous"
 
-    def __init__(self, folds: str = "in_sample", score_modes=None, exclude_modes=("stand",)):
+    def __init__(
+        self,
+        folds: str = "in_sample",  # in_sample | loso
+        score_modes: list[str] | None = None,  # None: every label present except exclude_modes
+        exclude_modes: tuple[str, ...] = ("stand",),
+    ):
         if folds not in FOLDS:
             raise ValueError(f"evaluation.folds={folds!r}: expected one of {sorted(FOLDS)}")
         self.folds = folds
@@ -84,12 +88,3 @@ class Continuous(EvaluationProtocol):
                         continue
                     rows.extend((g, str(subj), sig, metric, st[metric]) for metric in METRICS)
         return pd.DataFrame(rows, columns=["mode", "subject", "signal", "metric", "value"])
-
-
-@schema("evaluation", "continuous")
-@dataclass
-class ContinuousConf:
-    _target_: str = "gaitexp.evaluation.continuous.Continuous"
-    folds: str = "in_sample"  # in_sample | loso
-    score_modes: list | None = None  # None: every label present except exclude_modes
-    exclude_modes: list = field(default_factory=lambda: ["stand"])

@@ -1,11 +1,9 @@
 """Evaluation protocols: which subjects' cycles a fold fits on and which it scores."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import pandas as pd
 
-from ..schemas import schema
+from ..schemas import stage
 from ..trial import PAPER_MODES
 
 METRIC_COLUMNS = ["mode", "subject", "signal", "metric", "value"]
@@ -34,6 +32,7 @@ class EvaluationProtocol:
         return pd.DataFrame(columns=METRIC_COLUMNS)
 
 
+@stage("evaluation", "in_sample")
 class InSample(EvaluationProtocol):
     """The paper's protocol: fit on the mean profile of the very cycles that are scored."""
 
@@ -44,6 +43,7 @@ class InSample(EvaluationProtocol):
         return [("all", subjects, subjects)]
 
 
+@stage("evaluation", "loso")
 class LeaveOneSubjectOut(EvaluationProtocol):
     """Fit on every other subject, score the held-out one; one fold per subject."""
 
@@ -54,15 +54,3 @@ class LeaveOneSubjectOut(EvaluationProtocol):
         if len(subjects) < 2:
             raise ValueError(f"evaluation=loso needs >= 2 subjects, the dataset has {subjects}")
         return [(s, [o for o in subjects if o != s], [s]) for s in subjects]
-
-
-@schema("evaluation", "in_sample")
-@dataclass
-class InSampleConf:
-    _target_: str = "gaitexp.evaluation.protocols.InSample"
-
-
-@schema("evaluation", "loso")
-@dataclass
-class LosoConf:
-    _target_: str = "gaitexp.evaluation.protocols.LeaveOneSubjectOut"

@@ -1,17 +1,10 @@
 """`plant=none`: open-loop evaluation; the 'actual' joint angles are the recorded ones."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from ..schemas import schema
+from ..schemas import stage
 from .base import Plant
 
 
+@stage("plant", "none")
 class NoPlant(Plant):
     name = "none"
-
-
-@schema("plant", "none")
-@dataclass
-class NoPlantConf:
-    _target_: str = "gaitexp.plant.none.NoPlant"

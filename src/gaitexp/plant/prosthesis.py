@@ -27,11 +27,11 @@ at its first desired angle. The simulated angles are reported at the recorded sa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..schemas import schema
+from ..schemas import as_dict, stage
 from . import anthropometry as anth
 from .base import Plant
 
@@ -189,6 +189,39 @@ class StreamedPhase:
         }
 
 
+@dataclass
+class KneeDriveConf:
+    kt_nm_per_a: float = 0.04  # motor torque constant (brushless DC, ~200 W class)
+    gear_ratio: float = 150.0
+    efficiency: float = 0.8
+    rotor_inertia_kgm2: float = 3.0e-6  # reflected: x gear_ratio^2 = 0.068 kg m^2
+    max_current_a: float = 20.0  # driver saturation
+    viscous_nms_per_rad: float = 0.5  # joint-side viscous friction
+    coulomb_nm: float = 1.0  # joint-side Coulomb friction
+    encoder_counts_per_rev: int = 16384  # 14-bit joint encoder: 0.022 deg
+
+
+@dataclass
+class AnkleDriveConf:
+    kt_nm_per_a: float = 0.04
+    gear_ratio: float = 120.0
+    efficiency: float = 0.8
+    rotor_inertia_kgm2: float = 3.0e-6
+    max_current_a: float = 20.0
+    viscous_nms_per_rad: float = 0.3
+    coulomb_nm: float = 0.5
+    encoder_counts_per_rev: int = 16384
+
+
+@dataclass
+class TriggerConf:
+    threshold_mps2: float = 18.0  # foot vertical acceleration crossing (+9.8 at rest)
+    refractory_s: float = 0.4
+    gate_frac: float = 0.3  # thigh above lo + gate_frac (hi - lo) of the previous stride
+    min_jerk_mps3: float = 300.0  # rise since the previous sample, per second (impact, not a slow hump)
+
+
+@stage("plant", "prosthesis")
 class ProsthesisPlant(Plant):
     """Closed-loop knee/ankle simulation; ``simulate(block, controller, estimator, smoother)`` -> extra trace columns."""
 
@@ -199,16 +232,16 @@ class ProsthesisPlant(Plant):
         self,
         body_mass_kg: float = 75.0,
         height_m: float = 1.75,
-        mass_scale: float = 1.0,
-        internal_step_s: float = 0.0005,
-        thigh_lowpass_hz: float = 10.0,
-        coulomb_velocity_eps_rad_s: float = 0.02,
-        velocity_from: str = "encoder",
-        phase_source: str = "batch",
-        heel_strike_from: str = "trigger",
-        trigger: dict | None = None,
-        knee: dict | None = None,
-        ankle: dict | None = None,
+        mass_scale: float = 1.0,  # scales the anatomical segment masses (a prosthesis is lighter)
+        internal_step_s: float = 0.0005,  # integration step (the control period is a multiple of it)
+        thigh_lowpass_hz: float = 10.0,  # zero-phase low-pass of the recorded thigh before differentiation
+        coulomb_velocity_eps_rad_s: float = 0.02,  # Coulomb friction ramps linearly below this speed
+        velocity_from: str = "encoder",  # encoder: controller differentiates the encoder | drive: the drive reports it
+        phase_source: str = "batch",  # batch: the job's s_tilde, held at the ticks | stream: PhaseTracker once per tick
+        heel_strike_from: str = "trigger",  # stream only: trigger (online foot-IMU) | segmentation (the job's events)
+        trigger: TriggerConf = TriggerConf(),  # read only (copied), so one shared default is safe
+        knee: KneeDriveConf = KneeDriveConf(),
+        ankle: AnkleDriveConf = AnkleDriveConf(),
     ):
         self.body_mass_kg = float(body_mass_kg)
         self.height_m = float(height_m)
@@ -225,9 +258,9 @@ class ProsthesisPlant(Plant):
             raise ValueError(f"plant.heel_strike_from={heel_strike_from!r}: use one of {HEEL_STRIKE_FROM}")
         self.phase_source = phase_source
         self.heel_strike_from = heel_strike_from
-        self.trigger = dict(trigger or TriggerConf().__dict__)
-        self.knee = Drive(**dict(knee or KneeDriveConf().__dict__))
-        self.ankle = Drive(**dict(ankle or AnkleDriveConf().__dict__))
+        self.trigger = as_dict(trigger)
+        self.knee = Drive(**as_dict(knee))
+        self.ankle = Drive(**as_dict(ankle))
         self.shank = anth.shank_foot(self.body_mass_kg, self.height_m, self.mass_scale)
         self.foot = anth.foot(self.body_mass_kg, self.height_m, self.mass_scale)
 
@@ -362,53 +395,3 @@ class ProsthesisPlant(Plant):
         if not has_ankle:
             res["ankle_sim_deg"][:] = np.nan
         return res
-
-
-@dataclass
-class KneeDriveConf:
-    kt_nm_per_a: float = 0.04  # motor torque constant (brushless DC, ~200 W class)
-    gear_ratio: float = 150.0
-    efficiency: float = 0.8
-    rotor_inertia_kgm2: float = 3.0e-6  # reflected: x gear_ratio^2 = 0.068 kg m^2
-    max_current_a: float = 20.0  # driver saturation
-    viscous_nms_per_rad: float = 0.5  # joint-side viscous friction
-    coulomb_nm: float = 1.0  # joint-side Coulomb friction
-    encoder_counts_per_rev: int = 16384  # 14-bit joint encoder: 0.022 deg
-
-
-@dataclass
-class AnkleDriveConf:
-    kt_nm_per_a: float = 0.04
-    gear_ratio: float = 120.0
-    efficiency: float = 0.8
-    rotor_inertia_kgm2: float = 3.0e-6
-    max_current_a: float = 20.0
-    viscous_nms_per_rad: float = 0.3
-    coulomb_nm: float = 0.5
-    encoder_counts_per_rev: int = 16384
-
-
-@dataclass
-class TriggerConf:
-    threshold_mps2: float = 18.0  # foot vertical acceleration crossing (+9.8 at rest)
-    refractory_s: float = 0.4
-    gate_frac: float = 0.3  # thigh above lo + gate_frac (hi - lo) of the previous stride
-    min_jerk_mps3: float = 300.0  # rise since the previous sample, per second (impact, not a slow hump)
-
-
-@schema("plant", "prosthesis")
-@dataclass
-class ProsthesisConf:
-    _target_: str = "gaitexp.plant.prosthesis.ProsthesisPlant"
-    body_mass_kg: float = 75.0
-    height_m: float = 1.75
-    mass_scale: float = 1.0  # scales the anatomical segment masses (a prosthesis is lighter)
-    internal_step_s: float = 0.0005  # integration step (the control period is a multiple of it)
-    thigh_lowpass_hz: float = 10.0  # zero-phase low-pass of the recorded thigh before differentiation
-    coulomb_velocity_eps_rad_s: float = 0.02  # Coulomb friction ramps linearly below this speed
-    velocity_from: str = "encoder"  # encoder: controller differentiates the encoder | drive: the drive reports it
-    phase_source: str = "batch"  # batch: the job's s_tilde, held at the ticks | stream: PhaseTracker once per tick
-    heel_strike_from: str = "trigger"  # stream only: trigger (online foot-IMU) | segmentation (the job's events)
-    trigger: TriggerConf = field(default_factory=TriggerConf)
-    knee: KneeDriveConf = field(default_factory=KneeDriveConf)
-    ankle: AnkleDriveConf = field(default_factory=AnkleDriveConf)

@@ -1,17 +1,16 @@
 """Typed config schemas: every config entry's dataclass, registered in Hydra's ConfigStore.
 
-Implementation modules declare their schema next to the class it builds::
+A stage class declares its entry; the schema is generated from its ``__init__`` signature, so
+each parameter and its default are written once::
 
-    @schema("estimator", "piecewise_sigmoid")
-    @dataclass
-    class PiecewiseSigmoidConf:
-        _target_: str = "gaitexp.estimators.piecewise_sigmoid.PiecewiseSigmoidEstimator"
-        retraction: bool = True
+    @stage("estimator", "piecewise_sigmoid")
+    class PiecewiseSigmoidEstimator(PhaseEstimator):
+        def __init__(self, retraction: bool = True, ...): ...
 
 and the YAML entry ``conf/estimator/piecewise_sigmoid.yaml`` starts with
 ``defaults: [base_piecewise_sigmoid, _self_]``, so a mistyped key or a wrong type fails
-at compose time with a message naming it.
+at compose time with a message naming it (``Key 'retracton' not in 'PiecewiseSigmoidConf'``).
 """
-from .registry import register_all, schema
+from .registry import as_dict, register_all, schema, stage, stages
 
-__all__ = ["schema", "register_all"]
+__all__ = ["stage", "stages", "as_dict", "schema", "register_all"]

@@ -3,10 +3,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schemas import stage
 from ..trial import Trial
 from .base import Segmenter
 
 
+@stage("segmentation", "events")
 class EventSegmenter(Segmenter):
     name = "events"
 
@@ -14,14 +16,3 @@ class EventSegmenter(Segmenter):
         idx = trial.heel_strike_idx
         self.report_ = {"n_detected": int(len(idx))}
         return idx
-
-
-from dataclasses import dataclass  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("segmentation", "events")
-@dataclass
-class EventsConf:
-    _target_: str = "gaitexp.segmentation.events.EventSegmenter"

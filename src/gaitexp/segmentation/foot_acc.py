@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schemas import stage
 from ..trial import Trial, TrialError
 from .base import Segmenter
 from .thigh import ThighSegmenter, thigh_events
@@ -55,25 +56,26 @@ def _running_extremes(t: np.ndarray, x: np.ndarray, window_s: float) -> tuple[np
     return r.min().to_numpy(), r.max().to_numpy()
 
 
+@stage("segmentation", "foot_acc")
 class FootAccSegmenter(Segmenter):
     name = "foot_acc"
 
     def __init__(
         self,
         column: str = "foot_acc_up_mps2",
-        threshold_mps2: float = 13.5,
-        refractory_s: float = 0.4,
-        mark: str = "peak",
+        threshold_mps2: float = 13.5,  # impact: vertical acceleration above this (+9.8 at rest)
+        refractory_s: float = 0.4,  # ignore crossings this soon after a heel strike
+        mark: str = "peak",  # peak (look-ahead peak_window_s) | crossing (no look-ahead)
         peak_window_s: float = 0.03,
-        gate: str = "thigh_peak",
-        gate_frac: float = 0.5,
+        gate: str = "thigh_peak",  # thigh_peak (causal) | thigh_level (causal) | thigh_max (offline) | none
+        gate_frac: float = 0.5,  # thigh_level: thigh above lo + gate_frac * (hi - lo) of the past window
         gate_window_s: float = 1.5,
-        before_s: float = 0.05,
-        after_s: float = 0.4,
-        min_swing_deg: float = 15.0,
-        gate_drop_deg: float = 1.0,
-        top_frac: float = 0.9,
-        fallback: str | None = None,
+        before_s: float = 0.05,  # thigh_max: window [max - before_s, max + after_s]
+        after_s: float = 0.4,  # thigh_peak / thigh_max: gate open this long after the thigh maximum
+        min_swing_deg: float = 15.0,  # thigh_peak: swing rise that arms the thigh-maximum detector
+        gate_drop_deg: float = 1.0,  # thigh_peak: fall below the maximum that confirms it
+        top_frac: float = 0.9,  # thigh_peak: also open while the thigh is in the top 10 % of its range
+        fallback: str | None = None,  # None: error without the column | thigh
     ) -> None:
         super().__init__()
         if mark not in ("peak", "crossing"):
@@ -172,28 +174,3 @@ class FootAccSegmenter(Segmenter):
         }
         self.lookahead_s_ = {"lookahead_s_max": self.peak_window_s if self.mark == "peak" else 0.0}
         return np.asarray(events, dtype=int)
-
-
-from dataclasses import dataclass  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("segmentation", "foot_acc")
-@dataclass
-class FootAccConf:
-    _target_: str = "gaitexp.segmentation.foot_acc.FootAccSegmenter"
-    column: str = "foot_acc_up_mps2"
-    threshold_mps2: float = 13.5  # impact: vertical acceleration above this (+9.8 at rest)
-    refractory_s: float = 0.4  # ignore crossings this soon after a heel strike
-    mark: str = "peak"  # peak (look-ahead peak_window_s) | crossing (no look-ahead)
-    peak_window_s: float = 0.03
-    gate: str = "thigh_peak"  # thigh_peak (causal) | thigh_level (causal) | thigh_max (offline) | none
-    gate_frac: float = 0.5  # thigh_level: thigh above lo + gate_frac * (hi - lo) of the past window
-    gate_window_s: float = 1.5
-    before_s: float = 0.05  # thigh_max: window [max - before_s, max + after_s]
-    after_s: float = 0.4  # thigh_peak / thigh_max: gate open this long after the thigh maximum
-    min_swing_deg: float = 15.0  # thigh_peak: swing rise that arms the thigh-maximum detector
-    gate_drop_deg: float = 1.0  # thigh_peak: fall below the maximum that confirms it
-    top_frac: float = 0.9  # thigh_peak: also open while the thigh is in the top 10 % of its range
-    fallback: str | None = None  # null: error without the column | thigh

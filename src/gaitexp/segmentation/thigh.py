@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schemas import stage
 from ..trial import Trial
 from .base import Segmenter
 
@@ -124,6 +125,7 @@ def thigh_events(
     return np.asarray(events, dtype=int), info
 
 
+@stage("segmentation", "thigh")
 class ThighSegmenter(Segmenter):
     """Heel strike = thigh swing maximum + ``delay_s`` (causal: not before its confirmation)."""
 
@@ -131,12 +133,12 @@ class ThighSegmenter(Segmenter):
 
     def __init__(
         self,
-        min_swing_deg: float = 15.0,
-        drop_deg: float = 2.0,
-        delay_s: float = 0.14,
-        refractory_s: float = 0.4,
-        causal: bool = True,
-        lowpass_hz: float | None = None,
+        min_swing_deg: float = 15.0,  # rise above the last minimum that arms the detector (swing)
+        drop_deg: float = 2.0,  # fall below the running maximum that confirms it
+        delay_s: float = 0.14,  # heel strike = thigh maximum + delay_s
+        refractory_s: float = 0.4,  # minimum time between two heel strikes of one leg
+        causal: bool = True,  # never place an event before its confirmation (no look-ahead)
+        lowpass_hz: float | None = None,  # causal 2nd-order Butterworth before detection
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -161,20 +163,3 @@ class ThighSegmenter(Segmenter):
         self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}
         return idx
-
-
-from dataclasses import dataclass  # noqa: E402
-
-from ..schemas import schema  # noqa: E402
-
-
-@schema("segmentation", "thigh")
-@dataclass
-class ThighConf:
-    _target_: str = "gaitexp.segmentation.thigh.ThighSegmenter"
-    min_swing_deg: float = 15.0  # rise above the last minimum that arms the detector (swing)
-    drop_deg: float = 2.0  # fall below the running maximum that confirms it
-    delay_s: float = 0.14  # heel strike = thigh maximum + delay_s
-    refractory_s: float = 0.4  # minimum time between two heel strikes of one leg
-    causal: bool = True  # never place an event before its confirmation (no look-ahead)
-    lowpass_hz: float | None = None  # causal 2nd-order Butterworth before detection

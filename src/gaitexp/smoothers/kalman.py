@@ -21,12 +21,11 @@ same maths.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..batch import segment_starts
-from ..schemas import schema
+from ..schemas import stage
 from .base import PhaseSmoother, SmoothResult
 
 
@@ -55,6 +54,7 @@ def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
 NO_RATE_VAR = 1e12
 
 
+@stage("smoother", "kalman")
 class KalmanSmoother(PhaseSmoother):
     name = "kalman"
 
@@ -137,15 +137,3 @@ class OnlineKalman:
         self.prev_t = t_s
         s = self.x0
         return (0.0 if s < 0.0 else 1.0 if s > 1.0 else s), self.x1
-
-
-@schema("smoother", "kalman")
-@dataclass
-class KalmanConf:
-    _target_: str = "gaitexp.smoothers.kalman.KalmanSmoother"
-    sigma_b: float = 0.15
-    sigma_d1: float = 2.0
-    sigma_d2: float = 7.0
-    p0_phase: float = 0.02
-    p0_rate: float = 0.2
-    model_by: str = "mode"

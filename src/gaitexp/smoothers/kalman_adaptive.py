@@ -29,14 +29,13 @@ Batch (one compiled pass, ``kalman_kernel``) and streaming (``online``) run the 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, starts_with_breaks
 from ..recording import stream_breaks
-from ..schemas import schema
+from ..schemas import stage
 from .base import SmoothResult
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
 
@@ -59,6 +58,7 @@ def huber_var(r0, e, gate, sigma):
     return r0 * (a / lim if a > lim else 1.0)
 
 
+@stage("smoother", "kalman_adaptive")
 class AdaptiveKalmanSmoother(KalmanSmoother):
     name = "kalman_adaptive"
 
@@ -244,29 +244,3 @@ class OnlineAdaptiveKalman:
             self.top = max(self.top, c)
             c = self.top
         return c, self.x1
-
-
-@schema("smoother", "kalman_adaptive")
-@dataclass
-class AdaptiveKalmanConf:
-    _target_: str = "gaitexp.smoothers.kalman_adaptive.AdaptiveKalmanSmoother"
-    sigma_b: float = 0.2
-    sigma_d1: float = 2.0
-    sigma_d2: float = 10.0
-    sigma_t: float = 1000.0
-    p0_phase: float = 0.02
-    p0_rate: float = 0.2
-    gate: float = 1e9
-    n_strides: int = 8
-    normalise_by_mode: bool = True
-    min_ratio: float = 0.6
-    max_ratio: float = 1.67
-    max_gap_s: float = 0.5
-    monotone: bool = True
-    max_phase: float = 0.999
-    sigma_t_per_phase: float = 0.0
-    noise_model: str = "constant"
-    profile_noise_scale: float = 1.0
-    sigma_d1_max: float = 1.0
-    rate_gate: float = 1e9
-    model_by: str = "mode"

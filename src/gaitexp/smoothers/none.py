@@ -2,15 +2,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..batch import segment_starts
-from ..schemas import schema
+from ..schemas import stage
 from .base import PhaseSmoother, SmoothResult
 
 
+@stage("smoother", "none")
 class NoSmoother(PhaseSmoother):
     name = "none"
 
@@ -41,10 +41,3 @@ class OnlineNoSmoother:
             rate = (s_hat - self.prev_s) / (t_s - self.prev_t)
         self.prev_t, self.prev_s = t_s, s_hat
         return s_hat, rate
-
-
-@schema("smoother", "none")
-@dataclass
-class NoSmootherConf:
-    _target_: str = "gaitexp.smoothers.none.NoSmoother"
-    model_by: str = "mode"

@@ -1,4 +1,4 @@
 """Synthetic gait generator, the embedded default dataset (``dataset=synthetic``)."""
-from .dataset import SyntheticConf, SyntheticDataset
+from .dataset import SyntheticDataset
 
-__all__ = ["SyntheticDataset", "SyntheticConf"]
+__all__ = ["SyntheticDataset"]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 
+from ...schemas import stage
 from ...trial import PAPER_MODES, STEADY_MODES, Trial
 from ..base import Dataset
 from .generator import CIRCUITS, LW_PRESETS, GenConfig, generate_trial, make_person, rng_for
@@ -25,6 +26,7 @@ from .generator import CIRCUITS, LW_PRESETS, GenConfig, generate_trial, make_per
 ALL_MODES = PAPER_MODES + tuple(LW_PRESETS)
 
 
+@stage("dataset", "synthetic", target="gaitexp.datasets.synthetic.SyntheticDataset")
 class SyntheticDataset(Dataset):
     """Synthetic thigh/knee/ankle/foot-acceleration trials; see module docstring.
 
@@ -157,23 +159,3 @@ class SyntheticDataset(Dataset):
                 self.truth_[trial.key] = truth
                 trials.append(trial)
         return trials
-
-
-from dataclasses import dataclass  # noqa: E402
-
-from ...schemas import schema  # noqa: E402
-
-
-@schema("dataset", "synthetic")
-@dataclass
-class SyntheticConf(GenConfig):
-    """Schema of ``dataset=synthetic``: the generator's ``GenConfig`` fields plus the dataset's own."""
-
-    _target_: str = "gaitexp.datasets.synthetic.SyntheticDataset"
-    n_subjects: int = 4
-    strides_per_mode: int = 16
-    modes: list[str] | None = None
-    subjects: list[str] | None = None
-    seed: int = 0
-    loops_per_trial: int = 4
-    side: str = "R"

@@ -39,28 +39,30 @@ CIRCUITS = {
 
 @dataclass
 class GenConfig:
-    rate_hz: float = 100.0
-    speed_mps: float = 1.2
-    ramp_incline_deg: float = 10.0
-    retraction_depth: float = 1.0
-    subject_scale: float = 1.0
-    stride_scale: float = 1.0
-    stride_time_cv: float = 0.02
-    tempo_drift: float = 0.03
-    fatigue: float = 0.02
-    noise_deg: float = 0.4
-    acc_noise_mps2: float = 0.2
-    bias_drift_deg_per_sqrt_s: float = 0.0
-    quantization_deg: float = 0.0
-    acc_quantization_mps2: float = 0.0
-    dropout_rate_hz: float = 0.0
-    dropout_duration_s: float = 0.05
-    dropout_fill: str = "hold"
-    spike_rate_hz: float = 0.0
-    spike_deg: float = 8.0
-    impact_acc_mps2: float = 40.0
-    impact_delay_s: float = 0.01
-    toe_off_acc_mps2: float = 3.0
+    """Generator settings; their defaults are ``SyntheticDataset``'s parameters."""
+
+    rate_hz: float
+    speed_mps: float
+    ramp_incline_deg: float
+    retraction_depth: float
+    subject_scale: float
+    stride_scale: float
+    stride_time_cv: float
+    tempo_drift: float
+    fatigue: float
+    noise_deg: float
+    acc_noise_mps2: float
+    bias_drift_deg_per_sqrt_s: float
+    quantization_deg: float
+    acc_quantization_mps2: float
+    dropout_rate_hz: float
+    dropout_duration_s: float
+    dropout_fill: str
+    spike_rate_hz: float
+    spike_deg: float
+    impact_acc_mps2: float
+    impact_delay_s: float
+    toe_off_acc_mps2: float
 
 
 def stable_hash(*parts) -> int:

@@ -7,10 +7,8 @@ against ``PhaseTracker`` directly, controller currents included.
 """
 from __future__ import annotations
 
-import io
 import json
 import shutil
-import subprocess
 
 import numpy as np
 import pandas as pd
@@ -22,6 +20,7 @@ from .conftest import require_shared_data
 from gaitexp.app import conf_dir
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
+from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, trial_groups
 from gaitexp.job import run_job
 from gaitexp.outputs import write_outputs
 from gaitexp.schemas import register_all
@@ -53,28 +52,7 @@ def job_folder(overrides, path):
 def build(job_dir, out, float32=False, fold=None):
     args = ["c", str(job_dir), "--out", str(out)] + (["--fold", fold] if fold else [])
     assert export_main(args) == 0
-    exe = out / ("replay32" if float32 else "replay")
-    flags = ["-DGAITEXP_FLOAT32"] if float32 else []
-    proc = subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Werror", *flags, *sorted(map(str, out.glob("*.c"))), "-lm", "-o", str(exe)],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    return exe
-
-
-def replay(exe, time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> pd.DataFrame:
-    cols = {"time_s": time_s, "thigh_deg": thigh_deg, "heel_strike": np.asarray(heel_strike).astype(int), "mode": mode}
-    if knee_deg is not None:
-        cols.update(knee_deg=knee_deg, ankle_deg=ankle_deg)
-    csv = pd.DataFrame(cols).to_csv(index=False, float_format="%.17g")
-    proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True, check=True)
-    return pd.read_csv(io.StringIO(proc.stdout))
-
-
-def max_err(a, b) -> float:
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    same_nan = np.isnan(a) & np.isnan(b)
-    err = np.where(same_nan, 0.0, np.abs(a - b))
-    return float(np.nan_to_num(err, nan=np.inf).max()) if len(err) else 0.0
+    return compile_replay(out, float32=float32, cc=CC)
 
 
 def check_replay_equals_job(exe, result, job_dir, max_trials=None):
@@ -83,7 +61,7 @@ def check_replay_equals_job(exe, result, job_dir, max_trials=None):
     disk = pd.read_parquet(job_dir / "traces.parquet")
     assert len(disk) == len(mem)
     worst = {}
-    groups = list(mem.groupby(["fold", "subject", "trial", "side"], sort=False).groups.values())[:max_trials]
+    groups = list(trial_groups(mem).groups.values())[:max_trials]
     for idx in groups:
         d = mem.loc[idx]
         o = replay(exe, d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(),

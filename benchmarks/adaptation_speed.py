@@ -2,7 +2,7 @@
 
 Usage::
 
-    /work/venv/bin/python benchmarks/adaptation_speed.py online=RUN_DIR global=RUN_DIR oracle=RUN_DIR \
+    python benchmarks/adaptation_speed.py online=RUN_DIR global=RUN_DIR oracle=RUN_DIR \
         [--signal s_hat s_tilde] [--out docs/img/adaptation_speed.png]
 
 ``RUN_DIR`` is a job's output folder (its ``traces.parquet``), e.g. of

@@ -2,7 +2,7 @@
 
 Usage::
 
-    /work/venv/bin/python benchmarks/batch_estimation.py [--samples 1000000] [--loop-samples 1000000]
+    python benchmarks/batch_estimation.py [--samples 1000000] [--loop-samples 1000000]
         [--estimator piecewise_sigmoid] [--smoother kalman]
 
 The input is a synthetic 200 Hz thigh-angle stream (a Bovi-like LW shape with stride-to-

@@ -2,7 +2,7 @@
 
 Usage::
 
-    /work/venv/bin/python benchmarks/online_estimator.py [--data ../shared/data/real] [--files 40]
+    python benchmarks/online_estimator.py [--data ../shared/data/real] [--files 40]
 
 Streams the first ``--files`` real recordings (hipexo + xsens; a synthetic stream when the
 data is absent) sample by sample through each estimator's ``online()`` twin and times every

@@ -2,7 +2,7 @@
 
 Usage::
 
-    /work/venv/bin/python benchmarks/synthetic.py [--subjects 10] [--strides 20] [--rate-hz 100] [--repeat 3]
+    python benchmarks/synthetic.py [--subjects 10] [--strides 20] [--rate-hz 100] [--repeat 3]
 
 Target: < 5 s. The reference measured in the same run is the time numpy needs to draw the
 same number of samples x channels of Gaussian noise and assemble them into pandas frames of

@@ -1,5 +1,5 @@
 # @package _global_
-# Real-time replay (issue 6): every test trial is replayed through the streaming path
+# Real-time replay: every test trial is replayed through the streaming path
 # (gaitexp.streaming.PhaseTracker at the sensor rate, heel strikes from the online foot-IMU
 # trigger; the controller reads its latest output every control period) closing the loop on the simulated prosthesis (plant=prosthesis).
 #   gaitexp +experiment=realtime                                   # paper period, 0.03 s

@@ -1,8 +1,8 @@
-"""Markdown tables of an estimator x smoother x evaluation multirun (docs/results_issue5.md).
+"""Markdown tables of an estimator x smoother x evaluation multirun (docs/results/estimators_smoothers_protocols.md).
 
 Usage::
 
-    /work/venv/bin/python benchmarks/issue5_tables.py SWEEP_DIR [--train AB01,AB02,AB03] [--bins]
+    python benchmarks/multirun_tables.py SWEEP_DIR [--train AB01,AB02,AB03] [--bins]
 
 Reads every job folder's ``traces.parquet`` (+ ``.hydra/overrides.yaml``) and prints, per
 evaluation protocol, the smoothed-phase (s_tilde) RMSE in % of the cycle per mode and
@@ -67,7 +67,7 @@ def main() -> None:
     ap.add_argument("--bins", action="store_true")
     args = ap.parse_args()
     df, bins = job_rows(args.sweep, set(args.train.split(",")))
-    df.to_csv(args.sweep / "issue5_table.csv", index=False)
+    df.to_csv(args.sweep / "multirun_table.csv", index=False)
     ident = [k for k in KEYS if k != "evaluation" and df[k].astype(bool).any()]
     for ev, g in df.groupby("evaluation", sort=False):
         g = g.sort_values("all")

@@ -1,0 +1,341 @@
+"""`smoother=kalman_fused`: thigh-based phase and time since heel strike fused in one Kalman filter.
+
+State [s_tilde, rate] and ``kf_predict``/``kf_update`` as ``smoother=kalman``; restart at
+each heel strike at [0, 1 / T_pred] (T_pred: moving average of the previous strides,
+``StrideHistory`` as in ``estimator=time_based``). Every sample brings three measurements:
+
+* the estimator's phase s_hat with standard deviation sigma_thigh(mode, s),
+* the stride-time phase s_T = (t - t_hs) / T_pred with sigma_time(mode, s_T),
+* the phase rate d s_hat / dt (finite difference) with sigma_rate(mode, s).
+
+The two phase measurements are merged by inverse-variance weighting (one 2x2 update).
+The variances are *learned in* ``fit(profiles)`` from the training cycles only, per mode
+(the global entry ``*`` for labels without a profile):
+
+* sigma_thigh(mode, s): RMS error, per phase bin, of ``thigh_estimator`` (the estimator of
+  the job, e.g. ``thigh_estimator: ${estimator}``, fitted on the same profiles) run over
+  every training cycle; without a ``thigh_estimator`` the first-order propagation
+  std_cycles(thigh)(s) / |d mean thigh / ds| of the profile. Smoothed over
+  ``smooth_bins`` bins, scaled by ``thigh_noise_scale`` and clipped into
+  [sigma_thigh_min, sigma_thigh_max]. It is large where the thigh model is uninformative
+  (flat thigh, stage switches, stair descent), so the filter leans on timing there.
+* sigma_time(mode, s_T) = sigma_time0 + time_noise_scale * cv(mode) * s_T, with cv the
+  coefficient of variation of the training stride durations of the mode: a stride-duration
+  error of cv makes the time-based phase wrong by cv * s at phase s.
+* sigma_rate(mode, s) = max(sigma_d2, rate_noise_scale * RMS rate error of
+  ``thigh_estimator`` on the training cycles) (the finite difference on the profile grid,
+  hence the scale); ``rate_noise_scale: 0`` (or no ``thigh_estimator``) uses sigma_d2.
+
+The thigh phase innovation is Huber-gated (``gate`` x its sigma), the rate innovation with
+``rate_gate`` x sigma_d2; ``monotone`` keeps the running maximum within a cycle.
+Batch (``fused_loop``, one compiled pass over the stream) and streaming (``online``) run the
+same per-sample arithmetic.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..estimators.base import GLOBAL
+from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
+from ..schemas import stage
+from .base import SmoothResult
+from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
+from .kalman_adaptive import huber_var, merge_phase_measurements
+from .kalman_kernel import _predict, _update
+
+
+def cycle_stream(profile, signal: str = "thigh_deg"):
+    """The training cycles of a profile laid end to end: (time_s, signal, phase, reset_idx).
+
+    Each cycle is its grid without the closing point (phase 1 = the next cycle's 0), at
+    times phase x duration; every cycle start is a reset.
+    """
+    curves = profile.curves[signal][:, :-1]
+    phase = profile.phase[:-1]
+    m, g = curves.shape
+    dur = profile.duration_s
+    t0 = np.concatenate([[0.0], np.cumsum(dur)[:-1]])
+    time_s = (t0[:, None] + phase[None, :] * dur[:, None]).ravel()
+    return time_s, curves.ravel(), np.tile(phase, m), np.arange(m) * g
+
+
+def estimator_error_rms(estimator, profile, key) -> tuple[np.ndarray, np.ndarray]:
+    """RMS phase error and RMS rate error (1/s, finite difference) per grid point of
+    ``estimator`` over the profile's training cycles."""
+    t, x, phase, resets = cycle_stream(profile)
+    labels = np.full(len(t), key, dtype=object)
+    s_hat = np.asarray(estimator.estimate(t, x, resets, labels).s_hat, dtype=float)
+    g = len(profile.phase) - 1
+    s_hat = s_hat.reshape(-1, g)
+    err = s_hat - phase.reshape(-1, g)
+    step_s = (profile.phase[1] - profile.phase[0]) * profile.duration_s[:, None]
+    rate_err = np.diff(s_hat, axis=1) / step_s - 1.0 / profile.duration_s[:, None]
+    with np.errstate(invalid="ignore"):
+        rms = np.sqrt(np.nanmean(err * err, axis=0))
+        rate_rms = np.sqrt(np.nanmean(rate_err * rate_err, axis=0))
+    rate_rms = np.concatenate([[rate_rms[0]], rate_rms, [rate_rms[-1]]])  # grid point k: diff k-1 -> k
+    return np.append(rms, rms[0]), rate_rms  # phase 1 closes the cycle like phase 0
+
+
+def slope_error(profile) -> np.ndarray:
+    """First-order phase error of a thigh reading: std_cycles / |d mean / ds| per grid point."""
+    mean = profile.mean("thigh_deg")
+    spread = profile.std("thigh_deg") if profile.n_cycles > 1 else np.zeros(len(mean))
+    slope = np.abs(np.gradient(mean, profile.phase))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return spread / slope
+
+
+@njit(cache=True, nogil=True)
+def fused_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
+               rate_gate, max_phase, monotone, s_out, rate_out):
+    """Batch path: the streaming twin's per-sample arithmetic over a whole stream (compiled)."""
+    n = t.shape[0]
+    n_seg = starts.shape[0]
+    g_last = table.shape[1] - 1
+    for j in range(n_seg):
+        a = starts[j]
+        e = starts[j + 1] if j + 1 < n_seg else n
+        t_hs, T, row = t[a], pred_s[j], rows[j]
+        x0, x1 = 0.0, 1.0 / T
+        p00, p01, p11 = p00_0, 0.0, p11_0
+        prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
+        top = 0.0
+        for i in range(a, e):
+            tk, yk = t[i], y[i]
+            if i > a:
+                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
+                prev_t = tk
+            y_t = (tk - t_hs) / T
+            sdt = sigma_time0 + time_slope[row] * y_t
+            w_t = 1.0 / (sdt * sdt)
+            if yk == yk:
+                xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
+                gi = int(math.floor(xc * g_last + 0.5))
+                sd1, sd2 = table[row, gi], rtable[row, gi]
+                ae, lim = abs(yk - x0), gate * sd1
+                r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
+                w_hat = 1.0 / r0k
+                rs = 1.0 / (w_hat + w_t)
+                ys = (yk * w_hat + y_t * w_t) * rs
+                if prev_y == prev_y:
+                    y1 = (yk - prev_y) / (tk - prev_yt)
+                    ae, lim = abs(y1 - x1), rate_gate * sd2
+                    r1k = sd2 * sd2 * (ae / lim if ae > lim else 1.0)
+                else:
+                    y1, r1k = x1, NO_RATE_VAR
+                prev_y, prev_yt = yk, tk
+            else:
+                rs = 1.0 / (0.0 + w_t)
+                ys = (0.0 * 0.0 + y_t * w_t) * rs
+                y1, r1k = x1, NO_RATE_VAR
+            x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
+            c = 0.0 if x0 < 0.0 else max_phase if x0 > max_phase else x0
+            if monotone:
+                if c > top:
+                    top = c
+                c = top
+            s_out[i] = c
+            rate_out[i] = x1
+
+
+@stage("smoother", "kalman_fused")
+class FusedKalmanSmoother(KalmanSmoother):
+    name = "kalman_fused"
+
+    def __init__(
+        self,
+        thigh_estimator: Any = None,  # e.g. ${estimator}: whose training-cycle error gives sigma_thigh
+        sigma_b: float = 0.2,
+        sigma_d2: float = 10.0,
+        thigh_noise_scale: float = 2.0,
+        sigma_thigh_min: float = 0.02,
+        sigma_thigh_max: float = 1.0,
+        smooth_bins: int = 5,
+        time_noise_scale: float = 1.5,
+        sigma_time0: float = 0.01,
+        rate_noise_scale: float = 0.0,
+        p0_phase: float = 0.02,
+        p0_rate: float = 0.2,
+        gate: float = 1.0,
+        rate_gate: float = 1e9,
+        n_strides: int = 8,
+        normalise_by_mode: bool = True,
+        min_ratio: float = 0.6,
+        max_ratio: float = 1.67,
+        max_gap_s: float = 0.5,
+        monotone: bool = True,
+        max_phase: float = 0.999,
+        model_by: str = "mode",
+    ):
+        super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
+                         p0_rate=p0_rate, model_by=model_by)
+        if sigma_thigh_min <= 0 or sigma_thigh_max < sigma_thigh_min:
+            raise ValueError(f"smoother: need 0 < sigma_thigh_min <= sigma_thigh_max, got {sigma_thigh_min}, {sigma_thigh_max}")
+        if not sigma_time0 > 0:
+            raise ValueError(f"smoother.sigma_time0={sigma_time0}: must be > 0 (the stride-time phase is never exact)")
+        self.thigh_estimator = thigh_estimator
+        self.thigh_noise_scale = thigh_noise_scale
+        self.sigma_thigh_min = sigma_thigh_min
+        self.sigma_thigh_max = sigma_thigh_max
+        self.smooth_bins = int(smooth_bins)
+        self.time_noise_scale = time_noise_scale
+        self.sigma_time0 = sigma_time0
+        self.rate_noise_scale = rate_noise_scale
+        self.gate = gate
+        self.rate_gate = rate_gate
+        self.n_strides = n_strides
+        self.normalise_by_mode = normalise_by_mode
+        self.min_ratio = min_ratio
+        self.max_ratio = max_ratio
+        self.max_gap_s = max_gap_s
+        self.monotone = monotone
+        self.max_phase = max_phase
+        self.noise_keys_: list[str] = []
+        self.thigh_sigma_ = np.full((1, 2), sigma_thigh_max)
+        self.rate_sigma_ = np.full((1, 2), sigma_d2)
+        self.duration_cv_ = np.zeros(1)
+
+    # fitting ------------------------------------------------------------------
+    def fit(self, profiles) -> "FusedKalmanSmoother":
+        super().fit(profiles)
+        est = self.thigh_estimator
+        if est is not None:
+            if isinstance(est, dict) or hasattr(est, "keys"):
+                from hydra.utils import instantiate
+
+                est = instantiate(est)
+            est = est.fit(profiles)
+        keys, sig, rsig, cv = [], [], [], []
+        for key, prof in profiles.items():
+            if not prof.n_cycles:
+                continue
+            keys.append(key)
+            a, b = self.noise_profiles(prof, key, est)
+            sig.append(a)
+            rsig.append(b)
+            d = prof.duration_s
+            cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
+        if keys:
+            self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
+            self.thigh_sigma_, self.rate_sigma_ = np.vstack(sig), np.vstack(rsig)
+        return self
+
+    def _circular_mean(self, raw: np.ndarray) -> np.ndarray:
+        w = max(self.smooth_bins, 1)
+        if w == 1:
+            return raw
+        pad = np.concatenate([raw[-w:], raw, raw[:w]])  # the cycle wraps
+        return np.convolve(pad, np.ones(w) / w, mode="same")[w:-w]
+
+    def noise_profiles(self, prof, key, estimator) -> tuple[np.ndarray, np.ndarray]:
+        """sigma_thigh and sigma_rate on the profile's phase grid (learned from its cycles)."""
+        n = len(prof.phase)
+        rate = np.full(n, self.sigma_d2)
+        if not prof.has("thigh_deg"):
+            return np.full(n, self.sigma_thigh_max), rate
+        if estimator is not None:
+            raw, raw_rate = estimator_error_rms(estimator, prof, key)
+            if self.rate_noise_scale > 0:
+                raw_rate = self._circular_mean(np.nan_to_num(raw_rate, nan=0.0, posinf=0.0))
+                rate = np.maximum(self.sigma_d2, self.rate_noise_scale * raw_rate)
+        else:
+            raw = slope_error(prof)
+        raw = self._circular_mean(np.nan_to_num(raw, nan=self.sigma_thigh_max, posinf=self.sigma_thigh_max))
+        return np.clip(self.thigh_noise_scale * raw, self.sigma_thigh_min, self.sigma_thigh_max), rate
+
+    def noise_row(self, label) -> int:
+        if self.model_by == "global" or label not in self.noise_keys_:
+            label = GLOBAL
+        return self.noise_keys_.index(label) if label in self.noise_keys_ else 0
+
+    def sigma_time(self, row, s_t):
+        return self.sigma_time0 + self.time_noise_scale * self.duration_cv_[row] * s_t
+
+    # stride-time prior ----------------------------------------------------------
+    def history(self) -> StrideHistory:
+        priors = {k: 1.0 / r for k, r in self.prior_rate_per_s_.items()}
+        return StrideHistory(priors, self.n_strides, self.normalise_by_mode and self.model_by == "mode",
+                             self.min_ratio, self.max_ratio)
+
+    def _labels(self, mode_labels):
+        return None if self.model_by == "global" else mode_labels
+
+    # batch --------------------------------------------------------------------
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
+        t = np.ascontiguousarray(time_s, dtype=float)
+        y = np.ascontiguousarray(s_hat, dtype=float)
+        n = len(y)
+        starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
+        pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
+        rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
+        s_out = np.empty(n)
+        rate_out = np.empty(n)
+        fused_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
+                   self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
+                   self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
+        return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
+
+    def online(self, mode=None) -> "OnlineFusedKalman":
+        return OnlineFusedKalman(self, mode)
+
+
+class OnlineFusedKalman:
+    """Streaming twin of ``FusedKalmanSmoother.smooth``: O(1) per sample."""
+
+    def __init__(self, smoother: FusedKalmanSmoother, mode=None):
+        self.sm = smoother
+        self.q = smoother.sigma_b**2
+        self.table, self.rtable = smoother.thigh_sigma_, smoother.rate_sigma_
+        self.g_last = self.table.shape[1] - 1
+        self.row = smoother.noise_row(mode)
+        self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
+
+    def restart(self, t_s: float) -> None:
+        self.x0, self.x1 = 0.0, 1.0 / self.clock.pred_s
+        self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
+        self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
+        self.top = 0.0
+
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
+        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+        sm = self.sm
+        if self.clock.step(t_s, heel_strike, sm._labels(mode)):
+            self.row = sm.noise_row(self.clock.seg_mode)
+            self.restart(t_s)
+        else:
+            dt = t_s - self.prev_t
+            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
+                self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
+            self.prev_t = t_s
+        y_t = (t_s - self.clock.t_start) / self.clock.pred_s
+        sdt = float(sm.sigma_time(self.row, y_t))
+        rt = sdt * sdt
+        if s_hat == s_hat:
+            xc = min(max(self.x0, 0.0), 1.0)
+            gi = int(math.floor(xc * self.g_last + 0.5))
+            sd1 = float(self.table[self.row, gi])
+            sd2 = float(self.rtable[self.row, gi])
+            r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
+            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
+            if self.prev_y == self.prev_y:
+                y1 = (s_hat - self.prev_y) / (t_s - self.prev_yt)
+                r1 = huber_var(sd2 * sd2, y1 - self.x1, sm.rate_gate, sd2)
+            else:
+                y1, r1 = self.x1, NO_RATE_VAR
+            self.prev_y, self.prev_yt = s_hat, t_s
+        else:
+            ys, rs = merge_phase_measurements(0.0, math.inf, y_t, rt)
+            y1, r1 = self.x1, NO_RATE_VAR
+        self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
+            self.x0, self.x1, self.p00, self.p01, self.p11, ys, y1, rs, r1)
+        c = min(max(self.x0, 0.0), sm.max_phase)
+        if sm.monotone:
+            self.top = max(self.top, c)
+            c = self.top
+        return c, self.x1
+

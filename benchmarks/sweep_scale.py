@@ -14,7 +14,7 @@ start-up (fresh store, worker imports) and summary. ``compose_s_per_job`` (one H
 measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
 before the first job starts.
 
-    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper cached_basic|quick_check|basic] [--out result.json]
+    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
 """
 from __future__ import annotations
 
@@ -59,8 +59,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--sweeper", default="cached_basic",
-                    help="hydra/sweeper entry: cached_basic (default: compose cache), quick_check, basic (Hydra's own)")  # fmt: skip
+    ap.add_argument("--sweeper", default="basic",
+                    help="hydra/sweeper entry: basic (Hydra's, the default), quick_check (first job of a batch checked up front)")  # fmt: skip
     ap.add_argument("overrides", nargs="*", help="extra overrides for the sweep, e.g. hydra.launcher.batch_size=8")
     args = ap.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))

@@ -9,7 +9,6 @@ defaults:
   - plant: none
   - evaluation: in_sample
   - tracking: mlflow
-  - override hydra/sweeper: cached_basic   # Hydra's basic sweeper + a per-process compose cache
   - _self_
 
 seed: 0

@@ -120,16 +120,16 @@ def test_same_config_and_seed_same_metrics_with_1_or_2_workers(tmp_path):
 
 
 @pytest.mark.slow
-def test_compose_cache_sweep_equals_hydra_compose_sweep(tmp_path):
-    """Group and value overrides through the cached compose give the configs Hydra composes:
-    the same sweep with the cache off finds every job already finished (same config hashes)."""
+def test_quick_check_sweep_runs_the_jobs_basic_runs(tmp_path):
+    """hydra/sweeper=quick_check (first job checked up front) launches the jobs Hydra's basic
+    sweeper does: the same sweep under basic finds every job already finished (same hashes)."""
     grid = ["estimator=piecewise_sigmoid,atan2_int", "seed=0,1", "smoother.sigma_b=0.2", *JOBLIB]
-    p1, s1 = sweep(tmp_path, grid, "cached")
+    p1, s1 = sweep(tmp_path, [*grid, "hydra/sweeper=quick_check"], "quick")
     assert p1.returncode == 0 and (s1["finished"], s1["lost"]) == (4, 0), p1.stderr[-2000:]
-    p2, s2 = sweep(tmp_path, [*grid, "hydra.sweeper.compose_cache=false"], "hydra_compose")
+    p2, s2 = sweep(tmp_path, grid, "basic")
     assert p2.returncode == 0 and (s2["finished"], s2["skipped"], s2["lost"]) == (0, 4, 0), p2.stderr[-2000:]
     for job in range(4):
-        a, b = (json.loads((tmp_path / d / str(job) / "gaitexp_job.json").read_text()) for d in ("cached", "hydra_compose"))
+        a, b = (json.loads((tmp_path / d / str(job) / "gaitexp_job.json").read_text()) for d in ("quick", "basic"))
         assert (a["overrides"], a["config_hash"]) == (b["overrides"], b["config_hash"]) and b["status"] == "skipped"
     for r in children(tmp_path, s1["parent_run_id"]):
         check_run_matches_its_job(r)

@@ -42,7 +42,7 @@ def read_job_records(sweep_dir: Path) -> list[dict]:
 def expected_jobs(config: DictConfig) -> int | None:
     """Number of jobs the basic sweeper launches for this multirun (None for other sweepers)."""
     target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
-    if not target.endswith("BasicSweeper"):
+    if not target.endswith(("BasicSweeper", "QuickCheckSweeper")):  # both expand overrides the basic way
         return None
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser

@@ -1,2 +1,1 @@
-"""Hydra plugin shipped with gaitexp: ``hydra/sweeper=cached_basic`` (the default) and
-``hydra/sweeper=quick_check`` (see ``cached_basic.py``)."""
+"""Hydra plugin shipped with gaitexp: ``hydra/sweeper=quick_check`` (see ``quick_check.py``)."""

@@ -15,6 +15,7 @@ MAX_RELATIVE_DURATION = 1.67
 GAP_FACTOR = 3.0
 
 VERDICTS = ("ok", "too_short", "too_long", "gap", "nan", "mode_change")
+TABLE_COLUMNS = ["start", "end", "t_start_s", "duration_s", "mode", "verdict"]
 
 
 @dataclass
@@ -37,41 +38,44 @@ class CycleTable:
 def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = None) -> CycleTable:
     """Split a trial at heel strikes (default: the recorded ones) and judge every cycle.
 
-    The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1.
+    The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1. One vectorised
+    pass: per-cycle gap / NaN / mode-change checks are ``np.*.reduceat`` over the samples.
     """
     t = trial.time_s
     n = len(t)
     hs = trial.heel_strike_idx if heel_strike_idx is None else np.asarray(heel_strike_idx, dtype=int)
     s_true = np.full(n, np.nan)
     cycle_id = np.full(n, -1, dtype=np.int64)
-    rows = []
-    if len(hs) >= 2:
-        thigh = trial.thigh_deg
-        modes = trial.mode
-        dt_med = float(np.median(np.diff(t)))
-        durations = t[hs[1:]] - t[hs[:-1]]
-        med = float(np.median(durations))
-        for k, (a, b) in enumerate(zip(hs[:-1], hs[1:])):
-            dur = t[b] - t[a]
-            seg_modes = modes[a:b]
-            mode = seg_modes[0]
-            if dur < MIN_RELATIVE_DURATION * med:
-                verdict = "too_short"
-            elif dur > MAX_RELATIVE_DURATION * med:
-                verdict = "too_long"
-            elif np.any(np.diff(t[a : b + 1]) > GAP_FACTOR * dt_med):
-                verdict = "gap"
-            elif not np.all(np.isfinite(thigh[a:b])):
-                verdict = "nan"
-            elif np.any(seg_modes != mode):
-                verdict = "mode_change"
-            else:
-                verdict = "ok"
-            rows.append((int(a), int(b), float(t[a]), float(dur), str(mode), verdict))
-            if verdict == "ok":
-                s_true[a:b] = (t[a:b] - t[a]) / dur
-                cycle_id[a:b] = k
-    table = pd.DataFrame(rows, columns=["start", "end", "t_start_s", "duration_s", "mode", "verdict"])
+    if len(hs) < 2:
+        return CycleTable(table=pd.DataFrame(columns=TABLE_COLUMNS), s_true=s_true, cycle_id=cycle_id)
+    codes, names = pd.factorize(trial.data["mode"], use_na_sentinel=False)
+    a, b = hs[:-1], hs[1:]
+    dt = np.diff(t)
+    dt_med = float(np.median(dt))
+    dur = t[b] - t[a]
+    med = float(np.median(dur))
+    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step
+    big_step = (dt > GAP_FACTOR * dt_med).astype(np.int64)
+    csum = np.concatenate([[0], np.cumsum(big_step)])
+    gap = (csum[b] - csum[a]) > 0
+    bad = np.concatenate([[0], np.cumsum(~np.isfinite(trial.thigh_deg))])
+    has_nan = (bad[b] - bad[a]) > 0
+    change = np.concatenate([[0], np.cumsum(codes[1:] != codes[:-1])])
+    mode_change = (change[b - 1] - change[a]) > 0  # a label differs inside samples a..b-1
+    verdict = np.select(
+        [dur < MIN_RELATIVE_DURATION * med, dur > MAX_RELATIVE_DURATION * med, gap, has_nan, mode_change],
+        ["too_short", "too_long", "gap", "nan", "mode_change"], default="ok").astype(object)
+    ok = np.flatnonzero(verdict == "ok")
+    if len(ok):
+        lengths = b[ok] - a[ok]
+        idx = np.repeat(a[ok] - np.cumsum(np.r_[0, lengths[:-1]]), lengths) + np.arange(lengths.sum())
+        start = np.repeat(a[ok], lengths)
+        s_true[idx] = (t[idx] - t[start]) / np.repeat(dur[ok], lengths)
+        cycle_id[idx] = np.repeat(ok, lengths)
+    table = pd.DataFrame({
+        "start": a.astype(int), "end": b.astype(int), "t_start_s": t[a].astype(float), "duration_s": dur.astype(float),
+        "mode": np.asarray(names, dtype=object)[codes[a]].astype(str).astype(object), "verdict": verdict,
+    })  # fmt: skip
     return CycleTable(table=table, s_true=s_true, cycle_id=cycle_id)
 
 

@@ -65,9 +65,10 @@ def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
     table.loc[off, "verdict"] = "mode_not_scored"
     s_true = cycles.s_true.copy()
     cid = cycles.cycle_id.copy()
-    for row in table[off].itertuples():
-        s_true[row.start : row.end] = np.nan
-        cid[row.start : row.end] = -1
+    off_k = off.to_numpy(dtype=bool)  # cycle_id k is the table row of cycle k
+    drop = (cid >= 0) & off_k[np.maximum(cid, 0)] if len(off_k) else np.zeros(len(cid), dtype=bool)
+    s_true[drop] = np.nan
+    cid[drop] = -1
     return CycleTable(table=table, s_true=s_true, cycle_id=cid)
 
 

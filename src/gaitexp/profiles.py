@@ -55,16 +55,16 @@ def build_profiles(
     for trial, cycles in items:
         t = trial.time_s
         signals = {s: trial.column(s) for s in SIGNALS}
-        for row in cycles.valid.itertuples():
-            keys = [row.mode, "*"] if add_global else [row.mode]
-            for key in keys:
+        missing = np.full(len(phase_grid), np.nan)
+        valid = cycles.valid
+        for start, end, mode, dur in zip(valid["start"].to_numpy(), valid["end"].to_numpy(), valid["mode"].to_numpy(dtype=object),
+                                         valid["duration_s"].to_numpy()):
+            curves = {s: missing if v is None else resample_cycle(v, t, start, end, phase_grid) for s, v in signals.items()}
+            for key in ([mode, "*"] if add_global else [mode]):  # resampled once, shared by both keys
                 a = acc.setdefault(key, {"curves": {s: [] for s in SIGNALS}, "dur": [], "subj": []})
-                for s, v in signals.items():
-                    if v is None:
-                        a["curves"][s].append(np.full(len(phase_grid), np.nan))
-                    else:
-                        a["curves"][s].append(resample_cycle(v, t, row.start, row.end, phase_grid))
-                a["dur"].append(row.duration_s)
+                for s in SIGNALS:
+                    a["curves"][s].append(curves[s])
+                a["dur"].append(float(dur))
                 a["subj"].append(trial.subject)
     return {
         mode: ModeProfile(

@@ -8,6 +8,7 @@ fit ``"*"``.
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from ..estimators.base import GLOBAL
@@ -59,13 +60,14 @@ class VirtualConstraints:
         out = np.full(s.shape, np.nan)
         if not self.has(joint):
             return out
+        finite = np.isfinite(s)
         if labels is None or self.model_by == "global":
-            groups = {GLOBAL: np.ones(s.shape, dtype=bool)}
-        else:
-            labels = np.asarray(labels, dtype=object)
-            groups = {u: labels == u for u in np.unique(labels)}
-        for label, sel in groups.items():
-            ok = sel & np.isfinite(s)
+            out[finite] = self.spline(joint, GLOBAL)(np.clip(s[finite], 0.0, 1.0), nu)
+            return out
+        codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
+        codes = np.where(finite, codes, -1)
+        for c, label in enumerate(names):
+            ok = codes == c
             out[ok] = self.spline(joint, label)(np.clip(s[ok], 0.0, 1.0), nu)
         return out
 

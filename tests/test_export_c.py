@@ -116,14 +116,23 @@ def test_fold_models_are_plain_json_with_the_fitted_numbers(synth_jobs):
 
 
 # compile and compare ----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def built(synth_jobs, tmp_path_factory):
+    """Each synthetic job exported and its double replay compiled once: name -> (exe, source dir)."""
+    if CC is None:
+        pytest.skip("no C compiler (cc) on PATH: the exported C tracker cannot be built")
+    base = tmp_path_factory.mktemp("export_c")
+    return {name: (build(job_dir, base / name), base / name) for name, (_, job_dir) in synth_jobs.items()}
+
+
 @needs_cc
 @pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based"])
-def test_c_replay_equals_the_job_traces(synth_jobs, name, tmp_path):
+def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     result, job_dir = synth_jobs[name]
-    exe = build(job_dir, tmp_path / "c")
+    exe, src = built[name]
     worst = check_replay_equals_job(exe, result, job_dir)
     assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
-    readme = (tmp_path / "c" / "README.md").read_text()
+    readme = (src / "README.md").read_text()
     assert "sizeof(gaitexp_tracker)" in readme and "| double |" in readme
 
 
@@ -152,10 +161,10 @@ def edge_stream(n=900, seed=5):
 
 @needs_cc
 @pytest.mark.parametrize("name", ["adaptive_pd", "time_based"])
-def test_edge_streams_behave_as_phase_tracker(synth_jobs, name, tmp_path):
-    result, job_dir = synth_jobs[name]
+def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
+    result, _ = synth_jobs[name]
     fitted = result.models["all"]
-    exe = build(job_dir, tmp_path / "c")
+    exe, _ = built[name]
     t, thigh, hs, modes, knee, ankle = edge_stream()
     tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], fitted["controller"])
     ref = np.empty((len(t), 6))
@@ -173,10 +182,10 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, name, tmp_path):
 
 
 @needs_cc
-def test_float32_build_stays_close_to_double(synth_jobs, tmp_path):
-    result, job_dir = synth_jobs["adaptive_pd"]
-    exe64 = build(job_dir, tmp_path / "c")
-    exe32 = build(job_dir, tmp_path / "c", float32=True)
+def test_float32_build_stays_close_to_double(synth_jobs, built):
+    result, _ = synth_jobs["adaptive_pd"]
+    exe64, src = built["adaptive_pd"]
+    exe32 = compile_replay(src, float32=True, cc=CC)
     d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
     args = (d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(), d["mode"].to_numpy())
     a, b = replay(exe64, *args), replay(exe32, *args)
@@ -196,15 +205,16 @@ def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
 # real recordings -----------------------------------------------------------------------------
 REAL = [
     ("xsens_paper", ["dataset.root=../shared/data/real/xsens"]),
-    ("xsens_adaptive_pd", ["dataset.root=../shared/data/real/xsens", "estimator.retraction=false",
-                           "smoother=kalman_adaptive", "controller=virtual_constraint_pd"]),
-    ("hipexo_time_based", ["dataset.root=../shared/data/real/hipexo", "dataset.max_files=4", "estimator=time_based"]),
+    pytest.param("xsens_adaptive_pd", ["dataset.root=../shared/data/real/xsens", "estimator.retraction=false",
+                                       "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], marks=pytest.mark.slow),
+    pytest.param("hipexo_time_based", ["dataset.root=../shared/data/real/hipexo", "dataset.max_files=4", "estimator=time_based"],
+                 marks=pytest.mark.slow),
 ]
 
 
 @needs_cc
 @pytest.mark.real_data
-@pytest.mark.parametrize("name,overrides", REAL, ids=[r[0] for r in REAL])
+@pytest.mark.parametrize("name,overrides", REAL, ids=["xsens_paper", "xsens_adaptive_pd", "hipexo_time_based"])
 def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
     data = require_shared_data()
     overrides = [o.replace("../shared/data", str(data)) for o in overrides]

@@ -1,0 +1,49 @@
+"""Run names: a sweep's varying values, a single run's choices; never tracking/hydra keys; distinct."""
+from omegaconf import OmegaConf
+
+from gaitexp.tracking.run_names import (
+    distinct_names, model_by_in_force, run_name, stage_params, sweep_axes, varying_keys,
+)  # fmt: skip
+
+URI = r"tracking.uri=sqlite\:////tmp/x/mlflow.db"
+
+
+def test_sweep_child_named_by_its_varying_values():
+    axes = sweep_axes(["estimator=atan2_int,atan2_dot", "smoother=kalman,kalman_adaptive", "dataset.n_subjects=2", URI])
+    assert axes["varying"] == ["estimator", "smoother"]
+    assert axes["fixed"] == {"dataset.n_subjects": "2"}
+    name = run_name(["estimator=atan2_int", "smoother=kalman_adaptive", "dataset.n_subjects=2", URI], varying=axes["varying"])
+    assert name == "atan2_int · kalman_adaptive"
+
+
+def test_single_run_named_by_its_choices_and_overrides():
+    choices = {"estimator": "piecewise_sigmoid", "smoother": "kalman", "dataset": "synthetic"}
+    assert run_name([], choices) == "piecewise_sigmoid · kalman"
+    assert run_name([URI], choices) == "piecewise_sigmoid · kalman"
+    named = run_name(["dataset=tidy", "dataset.root=../shared/data/real", "hydra.run.dir=/x"], choices)
+    assert named == "piecewise_sigmoid · kalman · tidy · root=real"
+
+
+def test_value_axes_keep_their_key_and_clashing_keys_stay_full():
+    jobs = [["estimator.retraction=true", "smoother.retraction=false"], ["estimator.retraction=false", "smoother.retraction=false"],
+            ["estimator.retraction=true", "smoother.retraction=true"]]  # fmt: skip
+    assert varying_keys(jobs) == ["estimator.retraction", "smoother.retraction"]
+    names = distinct_names(jobs)
+    assert names[0] == "estimator.retraction=true · smoother.retraction=false"
+    assert len(set(names)) == 3
+
+
+def test_names_made_distinct_when_values_collide():
+    jobs = [["dataset.root=/a/real"], ["dataset.root=/b/real"]]  # same file name, different folders
+    names = distinct_names(jobs)
+    assert names == ["root=real", "root=real #2"]
+
+
+def test_stage_params_and_model_by_in_force():
+    cfg = OmegaConf.create({"model_by": None, "estimator": {"model_by": "mode"}, "smoother": {"model_by": "mode"}})
+    assert model_by_in_force(cfg) == "mode"
+    cfg.smoother.model_by = "global"
+    assert model_by_in_force(cfg) == "estimator:mode smoother:global"
+    cfg.model_by = "global"
+    p = stage_params(cfg, {"estimator": "atan2_int", "smoother": "kalman", "hydra/launcher": "basic"})
+    assert p == {"estimator": "atan2_int", "smoother": "kalman", "model_by": "global"}

@@ -2,14 +2,16 @@
 
 Usage::
 
-    /work/venv/bin/python benchmarks/segmentation_accuracy.py [--data ../shared/data/real] [--tol 0.2]
+    python benchmarks/segmentation_accuracy.py [--data ../shared/data/real] [--tol 0.2] [--subjects AB01,AB02,AB03]
 
 For every labelled *steady* stride (mode LW/RA/RD/SA/SD, heel strike h to the next one of
 the same leg) the stride's opening heel strike h counts as **hit** when a detection lies
 within ``[h - tol, h + tol]``; the lag is the nearest such detection minus h (positive =
 detected late). **False** detections are detections inside a steady stride farther than
 ``tol`` from both its heel strikes (i.e. extra heel strikes mid-stride); **double** counts
-windows holding more than one detection. The labelled heel strikes are themselves
+windows holding more than one detection. ``reset err %`` is the RMS of lag / stride duration
+over the hits: the circular phase error the detector puts into every phase reset (the phase
+restarts at 0 that much too early or late). The labelled heel strikes are themselves
 estimates (pelvis IMU for hipexo, shank gyro for xsens; see shared/data/README.md).
 
 Prints a Markdown table per (segmenter, source, mode) and writes it, with a CSV, to
@@ -55,6 +57,7 @@ def match(trial: Trial, det: np.ndarray, tol: float) -> list[dict]:
                 "double": len(near) > 1,
                 "false": int(len(inside)),
                 "lag_s": lag,
+                "lag_pct": 100.0 * lag / float(t[b] - t[a]),
                 "stride_s": float(t[b] - t[a]),
             }
         )
@@ -73,6 +76,7 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
                 "false_per_100": 100.0 * g["false"].sum() / len(g),
                 "double": int(g["double"].sum()),
                 "lag_median_ms": 1000 * lag.median() if len(lag) else np.nan,
+                "reset_err_pct": float(np.sqrt(np.mean(g["lag_pct"].dropna() ** 2))) if len(lag) else np.nan,
                 "lag_iqr_ms": 1000 * (q3 - q1),
                 "lag_q1_ms": 1000 * q1,
                 "lag_q3_ms": 1000 * q3,
@@ -88,14 +92,14 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
 
 def to_markdown(s: pd.DataFrame) -> str:
     lines = [
-        "| segmenter | source | mode | strides | hit % | false (per 100) | double | lag median ms | lag IQR ms [q1, q3] |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|",
+        "| segmenter | source | mode | strides | hit % | false (per 100) | double | lag median ms | lag IQR ms [q1, q3] | reset err % |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for d in s.to_dict("records"):
         lines.append(
             f"| {d['segmenter']} | {d['source']} | {d['mode']} | {d['strides']} | {d['hit_%']:.1f} | "
             f"{d['false']} ({d['false_per_100']:.1f}) | {d['double']} | {d['lag_median_ms']:.0f} | "
-            f"{d['lag_iqr_ms']:.0f} [{d['lag_q1_ms']:.0f}, {d['lag_q3_ms']:.0f}] |"
+            f"{d['lag_iqr_ms']:.0f} [{d['lag_q1_ms']:.0f}, {d['lag_q3_ms']:.0f}] | {d['reset_err_pct']:.1f} |"
         )
     return "\n".join(lines)
 
@@ -103,6 +107,8 @@ def to_markdown(s: pd.DataFrame) -> str:
 def segmenters() -> dict[str, object]:
     return {
         "thigh": ThighSegmenter(),
+        # the detector before the swing-dependent delay and the retraction-end event
+        "thigh(fixed delay)": ThighSegmenter(delay_s=0.14, delay_s_per_deg=0.0, turn_deg=0.0),
         "foot_acc": FootAccSegmenter(),
         "foot_acc(crossing)": FootAccSegmenter(mark="crossing"),
     }
@@ -113,13 +119,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", default=str(DEFAULT_DATA))
     ap.add_argument("--tol", type=float, default=0.2, help="hit window half-width, s")
     ap.add_argument("--out", default=str(HERE.parents[1] / "outputs"))
+    ap.add_argument("--subjects", default="", help="comma-separated subjects (default: all)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not Path(args.data).is_dir():
         print(f"no data at {args.data}", file=sys.stderr)
         return 1
     t0 = time.time()
-    ds = TidyDataset(args.data)
+    ds = TidyDataset(args.data, subjects=[s for s in args.subjects.split(",") if s] or None)
     trials = ds.load()
     rows = []
     for tr in trials:
@@ -137,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
         f"# Heel-strike detection accuracy on {args.data}\n\n"
         f"{len(trials)} trials (skipped {len(ds.skipped_)}), hit window +-{args.tol:.2f} s around each labelled "
         "heel strike opening a steady stride; lag = detection - label (+ = late). Defaults of "
-        "conf/segmentation/{thigh,foot_acc}.yaml; `foot_acc(crossing)` = `mark: crossing` (no look-ahead).\n\n"
+        "conf/segmentation/{thigh,foot_acc}.yaml; `foot_acc(crossing)` = `mark: crossing` (no look-ahead); "
+        "`thigh(fixed delay)` = the thigh detector with a fixed 0.14 s delay and no retraction-end event.\n\n"
     )
     print(header + md)
     out = Path(args.out)

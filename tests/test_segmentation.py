@@ -133,3 +133,81 @@ def test_real_data_hit_rates():
         assert hit >= 0.95, (name, hit)
     lag = np.nanmedian([x["lag_s"] for x in rows["foot_acc"]])
     assert 0.0 < lag < 0.05
+
+
+def _swing(amp_deg, rate_hz=200.0, n=6, stride_s=1.0, plateau=False):
+    """Thigh with one swing maximum of ``amp_deg`` per stride (raised cosine), optionally a
+    small rise after the retraction (the stair-descent contact bump)."""
+    t = np.arange(0, n * stride_s, 1 / rate_hz)
+    s = np.mod(t / stride_s, 1.0)
+    x = amp_deg / 2 * np.cos(2 * np.pi * (s - 0.8))  # maximum at s = 0.8
+    if plateau:
+        x += 8.0 * np.exp(-(((s - 0.98) / 0.03) ** 2))
+    return t, x
+
+
+def _event_delays(t, x, **kw):
+    from gaitexp.segmentation.thigh import thigh_events
+
+    base = dict(min_swing_deg=15.0, drop_deg=2.0, delay_s=0.2, refractory_s=0.4, causal=True)
+    idx, _ = thigh_events(t, x, **{**base, **kw})
+    d = t[idx] - (np.floor(t[idx] - 0.8) + 0.8)  # time after the preceding maximum
+    return d[1:]  # the first swing starts mid-stride (smaller swing)
+
+
+def test_thigh_delay_shrinks_with_the_swing():
+    small = _event_delays(*_swing(25.0), delay_s_per_deg=0.01, ref_swing_deg=45.0)
+    large = _event_delays(*_swing(65.0), delay_s_per_deg=0.01, ref_swing_deg=45.0)
+    fixed = _event_delays(*_swing(65.0), delay_s_per_deg=0.0)
+    # 0.2 s at a 45 deg swing, +-0.01 s per deg: 25 deg -> 0.4 s, 65 deg -> 0 (clipped; causal floor)
+    assert np.allclose(small, 0.4, atol=0.01)
+    assert np.all(large < 0.1) and np.allclose(fixed, 0.2, atol=0.01)
+
+
+def test_thigh_retraction_end_fires_before_the_delay():
+    t, x = _swing(30.0, plateau=True)
+    late = _event_delays(t, x, delay_s=0.3, turn_deg=0.0)
+    turn = _event_delays(t, x, delay_s=0.3, turn_deg=1.0)
+    assert np.allclose(late, 0.3, atol=0.01)
+    # the thigh rose 1 deg after the retraction (contact); the last late event falls past the end
+    assert len(turn) == len(late) + 1 and np.all(turn[: len(late)] < late - 0.02)
+    from gaitexp.segmentation.thigh import retraction_end
+
+    y = np.array([5.0, 4.0, 3.0, 3.5, 4.1, 6.0])
+    assert retraction_end(y, 0, 6, 1.0) == 4 and retraction_end(y, 0, 4, 1.0) == 4
+    assert retraction_end(np.array([3.0, np.nan, 2.0, 2.5]), 0, 4, 1.0) == 4
+
+
+def test_thigh_new_defaults_stay_causal_and_prefix_invariant():
+    df = gait_frame(duration_s=10)
+    seg = ThighSegmenter()
+    assert seg.turn_deg > 0 and seg.delay_s_per_deg > 0
+    full = seg.detect(trial_of(df))
+    assert seg.lookahead_s_["lookahead_s_max"] <= 1e-9
+    for cut in (700, 1111, 1500):
+        part = ThighSegmenter().detect(trial_of(df.iloc[:cut].copy()))
+        assert np.array_equal(part, full[full < cut][: len(part)])
+
+
+@pytest.mark.slow
+@pytest.mark.real_data
+def test_real_data_thigh_hits_every_steady_mode():
+    root = DATA / "real"
+    if not root.is_dir():
+        pytest.skip("../shared/data absent")
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from segmentation_accuracy import match
+
+    from gaitexp.datasets.tidy import TidyDataset
+
+    rows = []
+    for tr in TidyDataset(str(root / "hipexo")).load():
+        rows += match(tr, ThighSegmenter().detect(tr), 0.2)
+    by_mode = {}
+    for r in rows:
+        by_mode.setdefault(r["mode"], []).append(r["hit"])
+    rates = {m: float(np.mean(h)) for m, h in by_mode.items()}
+    assert set(rates) == {"LW", "RA", "RD", "SA", "SD"}
+    assert min(rates.values()) >= 0.95, rates

@@ -13,22 +13,32 @@ Detector (a causal state machine, one pass over the samples)
    last event (swing flexion; this also rejects small bumps in stance);
 2. while armed, track the running maximum (sample ``i_max``);
 3. the maximum is *confirmed* when the thigh has fallen ``drop_deg`` below it;
-4. the heel strike is placed at ``i_max + delay_s``. With ``causal: true`` (default) it is
-   never placed before the confirmation sample, i.e. it is ``max(i_max + delay_s,
-   confirmation)``, so the detector needs **no look-ahead**: a device knows the event at
-   the sample it is reported. With ``causal: false`` the event may lie before its
-   confirmation (offline use); ``lookahead_s_["lookahead_s_max"]`` says by how much.
-   ``report_`` holds counts only (the job sums them over trials).
+4. the heel strike is placed ``delay`` after the maximum, ``delay = max(0, delay_s -
+   delay_s_per_deg * (swing - ref_swing_deg))`` with swing = maximum - the minimum before it
+   (known at confirmation): small swings (descents, 25-30 deg) strike 0.2-0.35 s after their
+   maximum, large ones (ascents, 60-65 deg) at once. With ``turn_deg > 0`` it comes earlier
+   where the thigh, after the confirmation, has risen ``turn_deg`` above its running minimum
+   (the retraction ended: in stair descent the foot lands and the thigh bounces back). With
+   ``causal: true`` (default) it is never placed before the confirmation sample, so the
+   detector needs **no look-ahead**: a device knows the event at the sample it is reported
+   (the retraction-end test reads samples only up to the one it marks). With ``causal:
+   false`` the event may lie before its confirmation (offline use);
+   ``lookahead_s_["lookahead_s_max"]`` says by how much. ``report_`` holds counts only (the
+   job sums them over trials). ``delay_s_per_deg: 0, turn_deg: 0, delay_s: 0.14`` is the
+   earlier fixed-delay detector.
 5. events closer than ``refractory_s`` to the previous one are dropped.
 
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
 
-Measured with the defaults on ``shared/data/real`` (``benchmarks/segmentation_accuracy.py``,
-hit window +-0.2 s, lag = detection - label, median [IQR] ms): HipExo LW 98.5 % hits,
--45 [-60, -25]; RA 95.2 %, +105 [40, 140]; RD 99.3 %, -75 [-90, -56]; SA 100 %,
-+85 [55, 105]; SD 88.1 %, -95 [-125, -55] (SD labels are themselves probably 5-10 % late);
-Xsens LW 99.1 %, -82 [-102, -62]. The lag depends on the mode because the thigh maximum
-sits at a different phase in each mode; a fixed ``delay_s`` cannot remove that.
+Defaults (delay_s 0.2, delay_s_per_deg 0.01, ref_swing_deg 45, turn_deg 1) were chosen on
+AB01-AB03 only. Measured on all of ``shared/data/real`` (``benchmarks/segmentation_accuracy.py``,
+hit window +-0.2 s, lag = detection - label, median [IQR] ms; fixed-delay detector in
+brackets): HipExo LW 97.7 % hits, -5 [-45, 40] (98.5 %, -45); RA 96.5 %, +40 [0, 85] (95.2 %,
++105); RD 99.1 %, +10 [-25, 45] (99.3 %, -75); SA 100 %, +30 [-5, 60] (100 %, +85); SD 95.9 %,
++80 [10, 120] (88.1 %, -95); Xsens LW 99.1 %, -72 [-122, -51] (99.1 %, -82). The median lags
+are closer to 0 in every mode but the level-walking lag spreads more (IQR 85 vs 35 ms) and
+there are more mid-stride detections (3.4 vs 2.6 per 100 steady strides); see
+docs/results/thigh_segmentation.md.
 """
 from __future__ import annotations
 
@@ -61,6 +71,22 @@ def causal_lowpass(x: np.ndarray, rate_hz: float, cutoff_hz: float | None) -> np
     return y
 
 
+def retraction_end(x: np.ndarray, start: int, stop: int, turn_deg: float) -> int:
+    """First sample in [start, stop) where x has risen ``turn_deg`` above its running minimum
+    since ``start`` (the retraction is over); ``stop`` when it never does. Reads no sample
+    after the one it returns."""
+    lo = np.inf
+    for j in range(start, min(stop, len(x))):
+        v = x[j]
+        if not np.isfinite(v):
+            continue
+        if v < lo:
+            lo = v
+        elif v - lo >= turn_deg:
+            return j
+    return stop
+
+
 def thigh_events(
     t: np.ndarray,
     x: np.ndarray,
@@ -71,6 +97,9 @@ def thigh_events(
     refractory_s: float,
     causal: bool,
     max_nan_s: float = 0.1,
+    delay_s_per_deg: float = 0.0,
+    ref_swing_deg: float = 45.0,
+    turn_deg: float = 0.0,
 ) -> tuple[np.ndarray, dict]:
     """Run the state machine; returns (event indices, counts)."""
     n = len(x)
@@ -81,6 +110,7 @@ def thigh_events(
     run_min = np.inf
     run_max = -np.inf
     i_max = 0
+    swing_min = np.inf
     last_t = -np.inf
     last_finite_t = t[0] if n else 0.0
     for i in range(n):
@@ -94,17 +124,22 @@ def thigh_events(
             if xi < run_min:
                 run_min = xi
             if xi - run_min >= min_swing_deg:
-                armed, run_max, i_max = True, xi, i
+                armed, run_max, i_max, swing_min = True, xi, i, run_min
             continue
         if xi > run_max:
             run_max, i_max = xi, i
             continue
         if run_max - xi >= drop_deg:
             n_confirmed += 1
-            t_event = t[i_max] + delay_s
+            # the swing (maximum - preceding minimum) is known here: small swings (descents)
+            # strike later after their maximum than large ones (ascents)
+            delay = max(0.0, delay_s - delay_s_per_deg * (run_max - swing_min - ref_swing_deg))
+            t_event = t[i_max] + delay
             if causal:
                 t_event = max(t_event, t[i])
             k = int(np.searchsorted(t, t_event - 1e-9))
+            if turn_deg > 0 and k > i:  # end of retraction (thigh turning up again) before that
+                k = min(k, retraction_end(x, i, k, turn_deg))
             if k >= n:  # the event would fall after the end of the recording
                 armed, run_min = False, xi
                 continue
@@ -135,10 +170,13 @@ class ThighSegmenter(Segmenter):
         self,
         min_swing_deg: float = 15.0,  # rise above the last minimum that arms the detector (swing)
         drop_deg: float = 2.0,  # fall below the running maximum that confirms it
-        delay_s: float = 0.14,  # heel strike = thigh maximum + delay_s
+        delay_s: float = 0.2,  # heel strike = thigh maximum + delay_s (for a swing of ref_swing_deg)
         refractory_s: float = 0.4,  # minimum time between two heel strikes of one leg
         causal: bool = True,  # never place an event before its confirmation (no look-ahead)
         lowpass_hz: float | None = None,  # causal 2nd-order Butterworth before detection
+        delay_s_per_deg: float = 0.01,  # delay shortened by this per deg of swing above ref_swing_deg
+        ref_swing_deg: float = 45.0,  # swing (maximum - preceding minimum) at which the delay is delay_s
+        turn_deg: float = 1.0,  # earlier event where the thigh rises this much after its maximum (0: off)
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -147,6 +185,9 @@ class ThighSegmenter(Segmenter):
         self.refractory_s = float(refractory_s)
         self.causal = bool(causal)
         self.lowpass_hz = lowpass_hz
+        self.delay_s_per_deg = float(delay_s_per_deg)
+        self.ref_swing_deg = float(ref_swing_deg)
+        self.turn_deg = float(turn_deg)
 
     def detect(self, trial: Trial) -> np.ndarray:
         t = trial.time_s
@@ -159,6 +200,9 @@ class ThighSegmenter(Segmenter):
             delay_s=self.delay_s,
             refractory_s=self.refractory_s,
             causal=self.causal,
+            delay_s_per_deg=self.delay_s_per_deg,
+            ref_swing_deg=self.ref_swing_deg,
+            turn_deg=self.turn_deg,
         )
         self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}

@@ -1,5 +1,7 @@
-# Heel strikes from the thigh angle alone (no foot sensor): thigh swing maximum + delay_s,
-# causal (never before the maximum is confirmed by a drop of drop_deg). See gaitexp.segmentation.thigh.
+# Heel strikes from the thigh angle alone (no foot sensor): thigh swing maximum + a delay that
+# shrinks with the swing (delay_s at ref_swing_deg, -delay_s_per_deg per deg), or earlier where
+# the thigh turns up again after its retraction (turn_deg); causal (never before the maximum is
+# confirmed by a drop of drop_deg). See gaitexp.segmentation.thigh.
 defaults:
   - base_thigh
   - _self_

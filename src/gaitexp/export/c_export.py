@@ -10,7 +10,7 @@ from pathlib import Path
 import yaml
 
 from .c_source import render_header, render_replay, render_source
-from .c_spec import CONTROLLERS, ESTIMATORS, SMOOTHERS, ExportError, TrackerSpec, build_spec
+from .c_spec import ExportError, TrackerSpec, build_spec
 from .portable import job_fold_models
 
 FILES = ("gaitexp_tracker.h", "gaitexp_tracker.c", "gaitexp_replay.c")
@@ -194,5 +194,3 @@ gaitexp_command cmd = gaitexp_controller_step(&tr, t_s, knee_deg, ankle_deg);
 ```
 """
 
-
-SUPPORTED = {"estimator": ESTIMATORS, "smoother": SMOOTHERS, "controller": CONTROLLERS}

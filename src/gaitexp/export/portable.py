@@ -77,7 +77,11 @@ def spline_doc(spline) -> dict:
 
 
 def _component_name(obj) -> str:
-    return getattr(obj, "name", None) if getattr(obj, "name", "base") != "base" else CONTROLLER_NAMES.get(type(obj).__name__, type(obj).__name__)
+    """The component's registry name (``name`` attribute; the two controllers by class)."""
+    name = getattr(obj, "name", None)
+    if name in (None, "base"):
+        return CONTROLLER_NAMES.get(type(obj).__name__, type(obj).__name__)
+    return name
 
 
 # per component ----------------------------------------------------------------------

@@ -1,6 +1,8 @@
 """Smoother tuning: per-mode selection on training results, and the experiment's grid."""
 from __future__ import annotations
 
+import pytest
+
 from gaitexp.tune import select_per_mode, to_markdown
 
 
@@ -45,3 +47,25 @@ def test_tune_experiment_grid_is_27_jobs_on_training_subjects():
     assert sizes[0] * sizes[1] * sizes[2] == 27
     assert list(cfg.dataset.subjects) == ["SYN01", "SYN02", "SYN03", "SYN04"] and cfg.dataset.n_subjects == 6
     assert cfg.evaluation._target_.endswith("LeaveOneSubjectOut")
+
+
+@pytest.mark.slow
+def test_tuner_end_to_end_through_the_engine(tmp_path):
+    """Grid = a Hydra multirun; the held-out re-runs are multiruns of gaitexp too (logged runs)."""
+    import json
+
+    from gaitexp.app import run_cli
+    from gaitexp.tune import main
+
+    store = f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"
+    grid = ["+experiment=tune_smoother", "dataset.strides_per_mode=3", "dataset.modes=[LW,SA]",
+            "smoother.sigma_b=0.05,0.5", "smoother.sigma_d1=2.0",  # the command line beats the grid's params
+            "smoother.sigma_d2=7.0", store, f"hydra.sweep.dir={tmp_path / 'grid'}"]  # fmt: skip
+    assert run_cli(["-m", *grid]).finished == 2
+    assert main(["--sweep-dir", str(tmp_path / "grid"), "--held-out", "SYN05,SYN06"]) == 0
+    result = json.loads((tmp_path / "grid" / "tune_result.json").read_text())
+    assert result["grid_jobs"] == 2 and {r["mode"] for r in result["per_mode"]} == {"LW", "SA"}
+    for r in result["per_mode"]:
+        assert r["held_out_rmse_tuned"] > 0 and r["held_out_rmse_default"] > 0
+    held = sorted(p.name for p in (tmp_path / "grid" / "held_out").iterdir())
+    assert "defaults" in held and len(held) >= 2  # each setting ran as its own multirun

@@ -55,6 +55,11 @@ def _cmd_run(args) -> int:
             mlflow=not args.no_mlflow,
         )
         reports.append(rep)
+        if args.publish:
+            from .pipelines.runner import publish
+
+            published = publish(rep, Path(args.publish), args.overrides)
+            print(f"pipeline {spec.name}: {len(published)} table file(s) published to {Path(args.publish) / spec.name}", file=sys.stderr)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
         print(
             f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
@@ -116,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-j", "--jobs", type=int, default=None, help="parallel joblib workers (default: CPUs; 1 = in this process)")
     r.add_argument("--force", action="store_true", help="recompute every job even if the store has it (tracking.resume=false)")
     r.add_argument("--skip-missing", action="store_true", help="run the jobs that compose, mark the others missing")
+    r.add_argument("--publish", default=None, metavar="DIR",
+                   help="also copy the tables (Markdown + CSV) to DIR/<pipeline>/ for results pages (e.g. docs/results/tables)")
     r.add_argument("--no-mlflow", action="store_true", help="tracking=none: no MLflow runs (so nothing is reused either)")
     rp = sub.add_parser("report", help="tables from an MLflow experiment or a folder of job outputs")
     rp.add_argument("--experiment", help="MLflow experiment name")

@@ -8,9 +8,10 @@ After the grid sweep of ``+experiment=tune_smoother`` (see that file):
    run ids in the jobs' ``gaitexp_job.json``), i.e. ``s_tilde.rmse.<mode>`` on the
    training subjects for each grid point;
 2. per mode, the grid point with the lowest training RMSE;
-3. re-runs each selected setting, and the sweep's base setting (smoother defaults), on all
-   subjects with the sweep's protocol and reads the held-out subjects' rows of the metrics
-   table (mean over held-out subjects of s_tilde RMSE, %).
+3. runs each selected setting, and the sweep's base setting (smoother defaults), on all
+   subjects with the sweep's protocol -- each a Hydra multirun of ``gaitexp`` under
+   ``<sweep-dir>/held_out/`` (the engine every sweep uses, resumable, logged) -- and reads the
+   held-out subjects' rows of the metrics table (mean over held-out subjects of s_tilde RMSE, %).
 
 Writes ``tune_result.json`` and ``tune_result.md`` into the sweep folder and prints the table.
 """
@@ -58,19 +59,39 @@ def select_per_mode(rows: list[dict]) -> dict[str, dict]:
     return best
 
 
-def held_out_rmse(sweep_cfg, params: dict[str, float] | None, held_out: list[str]) -> dict[str, float]:
-    """mode -> mean over held-out subjects of s_tilde RMSE (%), all subjects in the dataset."""
-    from hydra.utils import instantiate  # noqa: F401  (instantiate happens inside run_job)
+def held_out_rmse(sweep_dir: Path, sweep_cfg, params: dict[str, float] | None, held_out: list[str]) -> dict[str, float]:
+    """mode -> mean over held-out subjects of s_tilde RMSE (%), all subjects in the dataset.
 
-    from .job import run_job
+    The setting runs as a one-job Hydra multirun of ``gaitexp`` (the engine every sweep
+    uses): the grid sweep's own overrides, ``dataset.subjects=null`` and ``params`` (which
+    take precedence over the experiment's ``hydra.sweeper.params``); resumable like any
+    sweep, logged as an MLflow run."""
+    import pandas as pd
 
-    cfg = OmegaConf.masked_copy(sweep_cfg, [k for k in sweep_cfg if k != "hydra"])
-    cfg.dataset.subjects = None
-    for key, value in (params or {}).items():
-        OmegaConf.update(cfg, key, value)
-    m = run_job(cfg).metrics
+    from .app import run_cli
+    from .tracking.sweep_summary import read_job_records
+
+    keep = [o for o in sweep_cfg.hydra.overrides.task if o.split("=", 1)[0].lstrip("+~") not in (*TUNED, "dataset.subjects")]
+    setting = [f"{k}={v}" for k, v in (params or {}).items()]
+    tag = "defaults" if not params else "_".join(f"{k.split('.')[-1]}{v:g}" for k, v in params.items())
+    out = Path(sweep_dir) / "held_out" / tag
+    run_cli(["-m", *keep, "dataset.subjects=null", *setting, f"hydra.sweep.dir={out}"])
+    rec = next((r for r in read_job_records(out) if r.get("status") in ("finished", "skipped")), None)
+    if rec is None:
+        raise SystemExit(f"held-out run {out} did not finish (see its error.txt)")
+    m = pd.read_parquet(Path(rec["output_dir"]) / "metrics.parquet") if rec["status"] == "finished" else _run_metrics(rec)
     sel = m[(m["signal"] == SIGNAL) & (m["metric"] == METRIC) & m["subject"].isin(held_out) & (m["mode"] != "all")]
     return {mode: float(g["value"].mean()) for mode, g in sel.groupby("mode")}
+
+
+def _run_metrics(rec: dict):
+    """metrics.parquet of the FINISHED run a skipped job was matched to."""
+    import pandas as pd
+
+    from .pipelines.runner import run_dirs
+
+    d = next(p for p in run_dirs(rec) if (p / "metrics.parquet").is_file())
+    return pd.read_parquet(d / "metrics.parquet")
 
 
 def tune(sweep_dir: Path, held_out: list[str]) -> dict:
@@ -78,13 +99,13 @@ def tune(sweep_dir: Path, held_out: list[str]) -> dict:
     if not rows:
         raise SystemExit(f"{sweep_dir}: no finished grid job found")
     best = select_per_mode(rows)
-    base = held_out_rmse(cfg, None, held_out)
+    base = held_out_rmse(sweep_dir, cfg, None, held_out)
     cache: dict[tuple, dict[str, float]] = {}
     table = []
     for mode, b in best.items():
         key = tuple(b["params"][k] for k in TUNED)
         if key not in cache:
-            cache[key] = held_out_rmse(cfg, b["params"], held_out)
+            cache[key] = held_out_rmse(sweep_dir, cfg, b["params"], held_out)
         table.append({
             "mode": mode, **{k.split(".")[-1]: v for k, v in b["params"].items()}, "train_rmse": b["train_rmse"],
             "held_out_rmse_tuned": cache[key].get(mode, float("nan")), "held_out_rmse_default": base.get(mode, float("nan")),

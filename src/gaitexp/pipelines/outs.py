@@ -4,12 +4,17 @@ Kinds (parameters beside ``kind``/``name``):
 
 ``table2``    one job vs paper Table II (``job``: label, default the first job)
 ``table3``    every job (``jobs``: labels) vs paper Table III, one row per mode x estimator
+              (``figure: true``: s̃ RMSE bars per mode, the paper's beside)
 ``compare``   jobs side by side on one ``signal`` (``metrics``, ``paper_ref``, ``modes``: table2|table3,
               ``figure``: grouped RMSE bars)
 ``curves``    phase / knee / ankle mean ± SD over the cycle per job (``subject``, ``modes``)
 ``model``     thigh with the stages shaded + fitted model, ŝ/s̃ vs truth (``job``, ``modes``)
 ``ablation``  jobs per mode and per true-phase bin (``jobs``, ``n_bins``), table + figure
 ``realtime``  closed-loop traces figure + metrics table (``job``, ``n_cycles``)
+``summary``   one row per job set x one column per sweep value: a pooled metric (``signal``,
+              ``metric``, ``mode``, ``labels``: row label -> text)
+``claims``    the paper's claims, one row each, with a verdict per evaluation (``evaluations``:
+              evaluation -> {role: job label, not_run: {role: reason}}, ``late_swing_from_pct``)
 """
 from __future__ import annotations
 
@@ -23,7 +28,8 @@ from .results import JobRecord
 from .spec import PipelineError, PipelineSpec
 from .tables import SIGNALS_MD, CompareTable, Group, compare, table2, table3, value
 
-MODE_SETS = {"table2": TABLE2_MODES, "table3": TABLE3_MODES, "steady": TABLE2_MODES[:5]}
+MODE_SETS = {"table2": TABLE2_MODES, "table3": TABLE3_MODES, "steady": TABLE2_MODES[:5],
+             "table3_scored": ("LW_slow", "LW_fast", "LW", "RA", "RD", "SA", "SD")}
 
 
 def _select(records: list[JobRecord], labels) -> list[JobRecord]:
@@ -58,7 +64,22 @@ def w_table2(out, records, out_dir, missing=()):
 
 
 def w_table3(out, records, out_dir, missing=()):
-    return table3(_select(records, out.get("jobs")), missing=missing).write(out_dir / "tables", out.get("name", "table3"))
+    recs = _select(records, out.get("jobs"))
+    name = out.get("name", "table3")
+    paths = table3(recs, missing=missing).write(out_dir / "tables", name)
+    if out.get("figure", False):  # per-mode s̃ RMSE bars per estimator, the paper's Table III beside
+        from .paper import PAPER_METHODS
+
+        modes = [m for m in _modes(out, "table3_scored") if any(value(r, m, "s_tilde", "RMSE") is not None
+                                                                or paper_value("table3", m, "s_tilde", "RMSE", method=r.estimator) is not None for r in recs)]
+        shown = {r.label: PAPER_METHODS.get(r.estimator or r.label, r.label) for r in recs}
+        ours = pd.DataFrame({shown[r.label]: [value(r, m, "s_tilde", "RMSE") for m in modes] for r in recs}, index=modes, dtype=float)
+        paper = pd.DataFrame({shown[r.label]: [paper_value("table3", m, "s_tilde", "RMSE", method=r.estimator) for m in modes]
+                              for r in recs}, index=modes, dtype=float)
+        colors = {shown[r.label]: F.color_for(r.estimator or "", i) for i, r in enumerate(recs)}
+        paths += F.paired_bars_figure(ours, paper, out_dir / "figures", name, "s̃ RMSE (% of cycle)",
+                                      "Table III: s̃ RMSE per mode, gaitexp (solid) vs the paper (hatched)", colors)
+    return paths
 
 
 def w_compare(out, records, out_dir, missing=()):
@@ -160,6 +181,70 @@ def w_realtime(out, records, out_dir, missing=()):
                                      out.get("subject"), mode=mode)
 
 
+def w_claims(out, records, out_dir, missing=()):
+    """The paper's claims (``claims.py``) on the paper's numbers and on each evaluation's jobs."""
+    from .claims import JobSource, claims_table
+
+    by = {r.label: r for r in records}
+    not_run = dict(missing)
+    sources, used = {}, []
+    for ev, roles in (out.get("evaluations") or {}).items():
+        roles = dict(roles)
+        reasons = dict(roles.pop("not_run", None) or {})
+        recs = {}
+        for role, label in roles.items():
+            if label in by:
+                recs[role] = by[label]
+                used.append(by[label])
+            elif label in not_run:
+                reasons[role] = f"job {label!r} not run ({not_run[label][:160]})"
+            else:
+                raise PipelineError(f"claims: unknown job label {label!r} (role {role!r}, {ev}); jobs are {list(by)}")
+        sources[ev] = JobSource(ev, recs, reasons)
+    if not sources:
+        raise PipelineError("claims: give 'evaluations' (evaluation -> {role: job label})")
+    dataset = _dataset_text(used[0]) if used else "no jobs"
+    notes = ["Verdicts follow each row's rule; the paper's own numbers run through the same rule in the "
+             "third column (Tables II and III, Sec. III-C). Jobs: "
+             + "; ".join(f"{ev}: " + ", ".join(f"{role} = {lab}" for role, lab in roles.items() if role != "not_run")
+                         for ev, roles in out["evaluations"].items()) + "."]
+    t = claims_table(out.get("title", f"The paper's claims checked on {dataset}"), sources,
+                     float(out.get("late_swing_from_pct", 85.0)), notes)
+    return t.write(out_dir / "tables", out.get("name", "claims"))
+
+
+def _dataset_text(rec: JobRecord) -> str:
+    ds = rec.config.get("dataset", {}) if isinstance(rec.config, dict) else {}
+    name = rec.choice("dataset") or "dataset"
+    return f"{name} ({ds['root']})" if isinstance(ds, dict) and ds.get("root") else f"{name} (default)"
+
+
+def w_summary(out, records, out_dir, missing=()):
+    """One row per job set, one column per value of the sweep axis (e.g. ``evaluation``): the
+    pooled ``metric`` of ``signal`` on ``mode`` (default s̃ RMSE, ``all``)."""
+    signal, metric, mode = out.get("signal", "s_tilde"), out.get("metric", "RMSE"), out.get("mode", "all")
+    rows: dict[str, dict[str, float | None]] = {}
+    for r in records:
+        row, _, col = r.label.rpartition(",") if "," in r.label else (r.label, "", "value")
+        rows.setdefault(row, {})[col] = value(r, mode, signal, metric)
+    cols = list(dict.fromkeys(c for v in rows.values() for c in v))
+    labels = dict(out.get("labels") or {})
+    head = out.get("row_title", "configuration")
+    frame = pd.DataFrame([{head: labels.get(k, k), **v} for k, v in rows.items()], columns=[head, *cols])
+    name = out.get("name", "summary")
+    tdir = out_dir / "tables"
+    tdir.mkdir(parents=True, exist_ok=True)
+    fmt = lambda x: "-" if x is None or pd.isna(x) else f"{x:.2f}"  # noqa: E731
+    lines = [f"**{out.get('title', name)}** ({SIGNALS_MD.get(signal, signal)} {metric}, mode {mode})", "",
+             "| " + " | ".join([head, *cols]) + " |", "|" + "---|" * (len(cols) + 1)]
+    lines += ["| " + " | ".join([row[head], *[fmt(row[c]) for c in cols]]) + " |" for _, row in frame.iterrows()]
+    for label, msg in missing:
+        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
+    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
+    frame.to_csv(tdir / f"{name}.csv", index=False)
+    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+
+
 w_curves.needs = ("traces",)
 w_model.needs = ("traces", "models")
 w_ablation.needs = ("phase_bins",)
@@ -173,6 +258,8 @@ WRITERS = {
     "model": w_model,
     "ablation": w_ablation,
     "realtime": w_realtime,
+    "claims": w_claims,
+    "summary": w_summary,
 }
 
 

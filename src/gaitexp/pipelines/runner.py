@@ -13,6 +13,8 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -146,6 +148,8 @@ def run_pipeline(
         extra = [*extra, f"name={spec.name}"]  # MLflow experiment of the pipeline's runs
     out_dir = Path(outputs) / spec.name
     workers = _cpus() if workers is None else max(1, int(workers))
+    if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
+        extra = [*extra, "tracking.log_traces=true"]  # a reused job's traces come from its run's artifacts
     sets = spec.job_sets(extra)
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
     jobs: list[PipelineJob] = []
@@ -160,7 +164,7 @@ def run_pipeline(
         )
     for js, expanded in planned:
         bad = bad_of[js.label]
-        label = js.label or "sweep"
+        label = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
         if bad:  # run the composable jobs one by one, mark the others missing
             for i, ov in enumerate(expanded):
                 if i in bad:
@@ -188,6 +192,34 @@ def run_pipeline(
     report.seconds = time.perf_counter() - t0
     _write_manifest(spec, report, extra)
     return report
+
+
+def needs_traces(spec: PipelineSpec) -> bool:
+    from .outs import WRITERS
+
+    return "traces" in spec.keep or any("traces" in getattr(WRITERS.get(o["kind"]), "needs", ()) for o in spec.outs)
+
+
+def publish(report: RunReport, dest: Path, extra) -> list[Path]:
+    """Copy the run's tables (Markdown + CSV) to ``dest/<pipeline>/`` with a provenance note,
+    for results pages to include (``gaitexp-pipeline run NAME ... --publish docs/results/tables``)."""
+    from ..tracking.config_hash import code_version
+
+    target = Path(dest) / report.name
+    target.mkdir(parents=True, exist_ok=True)
+    extra = [o for o in extra if not o.startswith(("name=", "tracking.", "hydra."))]
+    note = (f"<!-- written by `gaitexp-pipeline run {report.name} {' '.join(extra)}`, gaitexp {code_version()}; "
+            f"jobs: {report.count('ran')} ran, {report.count('reused')} reused -->\n")
+    out = []
+    for p in sorted((report.out_dir / "tables").glob("*")):
+        if p.suffix == ".md":
+            (target / p.name).write_text(note + p.read_text())
+        elif p.suffix == ".csv":
+            shutil.copyfile(p, target / p.name)
+        else:
+            continue
+        out.append(target / p.name)
+    return out
 
 
 def job_record(job: PipelineJob) -> JobRecord:

@@ -18,6 +18,8 @@ from hydra.core.global_hydra import GlobalHydra
 
 from .conftest import require_shared_data
 from gaitexp.app import conf_dir
+from gaitexp.export.c_export import pick_fold
+from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
 from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, trial_groups
@@ -200,6 +202,17 @@ def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
     assert err == ("gaitexp-export: estimator 'atan2_dot' cannot be exported to C "
                    "(supported: piecewise_sigmoid, time_based)")
     assert not (tmp_path / "c").exists()
+    est = json.loads((job_dir / "models" / "fold_all.json").read_text())["estimator"]
+    assert est["layout"] == "generic" and est["settings"]["partner"] == "derivative" and "models_" in est["fitted"]
+
+
+def test_fold_choice_by_name_or_index_and_multi_fold_jobs_need_one():
+    docs = {"AB01": {"fold": "AB01"}, "AB02": {"fold": "AB02"}}
+    assert pick_fold(docs, "AB02")["fold"] == "AB02" and pick_fold(docs, "0")["fold"] == "AB01"
+    with pytest.raises(ExportError, match=r"2 folds \(AB01, AB02\): pick one with --fold"):
+        pick_fold(docs, None)
+    with pytest.raises(ExportError, match="--fold AB09: no such fold"):
+        pick_fold(docs, "AB09")
 
 
 # real recordings -----------------------------------------------------------------------------

@@ -10,4 +10,4 @@ sweep:
 deps:
   - ${dataset.root}/${dataset.pattern}
 outs:
-  - {kind: table3, name: table3}
+  - {kind: table3, name: table3, figure: true}   # + figures/table3.png|.pdf: s̃ RMSE bars, the paper beside

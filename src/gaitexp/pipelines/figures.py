@@ -297,3 +297,29 @@ def bars_figure(table: pd.DataFrame, out_dir: Path, name: str, ylabel: str, titl
     ax.legend(fontsize=7.5, ncol=1, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     fig.tight_layout()
     return save(fig, out_dir, name)
+
+
+def paired_bars_figure(ours: pd.DataFrame, paper: pd.DataFrame, out_dir: Path, name: str, ylabel: str, title: str,
+                       colors: dict | None = None) -> list[Path]:
+    """Grouped bars per mode (index): for each method (column) gaitexp solid, the paper's value
+    beside it hatched in the same colour (NaN = no bar)."""
+    fig, ax = plt.subplots(figsize=(min(15.0, 4.5 + 1.1 * len(ours.index)), 4.0))
+    cols = list(ours.columns)
+    n = 2 * len(cols)
+    w = 0.85 / max(n, 1)
+    x = np.arange(len(ours.index))
+    for i, c in enumerate(cols):
+        col = (colors or {}).get(c, CYCLE[i % len(CYCLE)])
+        off = (2 * i - (n - 1) / 2) * w
+        ax.bar(x + off, ours[c].to_numpy(float), w, color=col, label=f"{c} (gaitexp)")
+        if c in paper:
+            ax.bar(x + off + w, paper[c].reindex(ours.index).to_numpy(float), w, facecolor="white", edgecolor=col,
+                   hatch="///", lw=0.8, label=f"{c} (paper)")
+    ax.set_xticks(x, ours.index, rotation=0)
+    ax.set_xlim(-0.6, len(x) - 0.4)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    fig.tight_layout()
+    return save(fig, out_dir, name)

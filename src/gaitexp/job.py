@@ -35,6 +35,19 @@ TRACE_COLUMNS = [
 ]  # fmt: skip
 
 
+LABEL_COLUMNS = ("subject", "trial", "mode", "side", "fold")
+
+
+def label_column(values: np.ndarray) -> pd.Categorical:
+    """Labels as a categorical of their str values (1-2 B/sample instead of one str per sample)."""
+    codes, uniq = pd.factorize(values, use_na_sentinel=False)
+    names = [str(u) for u in uniq]
+    if len(set(names)) < len(names):  # distinct values with equal str (1 and "1"): merge them
+        codes, names = pd.factorize(np.array(names, dtype=object)[codes])
+        names = list(names)
+    return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(pd.Index(names, dtype=object)))
+
+
 @dataclass
 class Prepared:
     """A trial with its ground-truth cycles and the detected heel strikes."""
@@ -211,9 +224,13 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
         blocks.append(b)
         models[fold] = fitted
     cols = [k for k in blocks[0] if k not in ("resets", "trial_starts")]
-    traces = pd.DataFrame({c: np.concatenate([b[c] for b in blocks]) for c in cols})
-    for c in ("subject", "trial", "mode", "side", "fold"):
-        traces[c] = traces[c].astype(str)
+    columns = {}
+    for c in cols:  # popped column by column so the fold blocks are freed as the table is built
+        parts = [b.pop(c) for b in blocks]
+        col = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        columns[c] = label_column(col) if c in LABEL_COLUMNS else col
+    del blocks
+    traces = pd.DataFrame(columns, copy=False)
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]
     traces = traces[ordered]
     metrics = compute_metrics(traces)

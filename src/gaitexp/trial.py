@@ -79,7 +79,9 @@ class Trial:
 
     @property
     def mode(self) -> np.ndarray:
-        return self.data["mode"].to_numpy(dtype=object)
+        """Labels as an object array whose elements share one str per distinct label (8 B/sample)."""
+        codes, names = pd.factorize(self.data["mode"], use_na_sentinel=False)
+        return np.asarray(names, dtype=object)[codes]
 
     @property
     def heel_strike_idx(self) -> np.ndarray:

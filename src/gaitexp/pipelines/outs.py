@@ -245,6 +245,47 @@ def w_summary(out, records, out_dir, missing=()):
     return [tdir / f"{name}.md", tdir / f"{name}.csv"]
 
 
+def w_columns(out, records, out_dir, missing=()):
+    """One row per job, one column per ``columns`` entry ``{signal, metric, mode, head, digits}``
+    (missing keys default to the out's ``signal``/``metric``/``mode``; a plain string entry is a
+    mode). ``jobs``: labels (default all), ``labels``: job label -> row text, ``sort``: sort rows
+    by the first column (ascending)."""
+    recs = _select(records, out.get("jobs"))
+    base = {"signal": out.get("signal", "s_tilde"), "metric": out.get("metric", "RMSE"), "mode": out.get("mode", "all")}
+    cols = []
+    for c in out.get("columns") or [base["mode"]]:
+        c = {**base, "mode": c} if isinstance(c, str) else {**base, **dict(c)}
+        c.setdefault("head", f"{c['mode']}" if (c["signal"], c["metric"]) == (base["signal"], base["metric"])
+                     else f"{SIGNALS_MD.get(c['signal'], c['signal'])} {c['metric']} {c['mode']}")
+        cols.append(c)
+    head = out.get("row_title", "job")
+    labels = dict(out.get("labels") or {})
+    rows = [{head: labels.get(r.label, r.label), **{c["head"]: value(r, c["mode"], c["signal"], c["metric"]) for c in cols}}
+            for r in recs]
+    frame = pd.DataFrame(rows, columns=[head, *[c["head"] for c in cols]])
+    if out.get("sort", False):
+        frame = frame.sort_values(cols[0]["head"], kind="stable", na_position="last")
+    name = out.get("name", "columns")
+    tdir = out_dir / "tables"
+    tdir.mkdir(parents=True, exist_ok=True)
+
+    def fmt(x, digits):
+        return "-" if x is None or pd.isna(x) else f"{x:.{digits}f}".replace("-", "−")
+
+    title = f"{out.get('title', name)} ({SIGNALS_MD.get(base['signal'], base['signal'])} {base['metric']}, unless a column says otherwise)"
+    lines = [f"**{title}**", "", "| " + " | ".join([head, *[c["head"] for c in cols]]) + " |",
+             "|---|" + "--:|" * len(cols)]
+    for _, row in frame.iterrows():
+        lines.append("| " + " | ".join([str(row[head]), *[fmt(row[c["head"]], int(c.get("digits", 2))) for c in cols]]) + " |")
+    for note in out.get("notes", ()):
+        lines += ["", str(note)]
+    for label, msg in missing:
+        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
+    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
+    frame.to_csv(tdir / f"{name}.csv", index=False)
+    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+
+
 w_curves.needs = ("traces",)
 w_model.needs = ("traces", "models")
 w_ablation.needs = ("phase_bins",)
@@ -260,6 +301,7 @@ WRITERS = {
     "realtime": w_realtime,
     "claims": w_claims,
     "summary": w_summary,
+    "columns": w_columns,
 }
 
 

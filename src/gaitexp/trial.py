@@ -61,8 +61,10 @@ class Trial:
         if not np.isfinite(self.rate_hz):
             self.rate_hz = float(1.0 / np.median(np.diff(t)))
         self.data = self.data.reset_index(drop=True)
-        self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
-        self.data["mode"] = self.data["mode"].astype(str)
+        if self.data["heel_strike"].dtype != bool:
+            self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
+        if str(self.data["mode"].dtype) != "str":  # pandas' default str dtype (NaN as missing)
+            self.data["mode"] = self.data["mode"].astype(str)
 
     # convenient typed views -------------------------------------------------
     @property

@@ -167,7 +167,7 @@ def fix_time(df: pd.DataFrame, where: str, repairs: dict) -> pd.DataFrame:
             df, t = df.iloc[:first], t[:first]
         else:
             raise TrialError(f"{where}: column time_s: missing/non-numeric timestamp at row {first}")
-    df = df.copy()
+    df = df.copy(deep=False)  # copy-on-write: the caller's frame is never modified
     df["time_s"] = t
     if len(df) == 0:
         raise TrialError(f"{where}: column time_s: no samples (empty file)")
@@ -244,13 +244,16 @@ def clean_trial_frame(
     mode = df["mode"]
     n_nan = int(mode.isna().sum())
     _bump(repairs, "mode_missing_as_unknown", n_nan)
-    df["mode"] = mode.astype(object).where(mode.notna(), "unknown").astype(str)
+    if n_nan:
+        mode = mode.astype(object).where(mode.notna(), "unknown")
+    if n_nan or str(mode.dtype) != "str":  # already pandas' default str dtype: keep
+        df["mode"] = mode.astype(str)
     t = df["time_s"].to_numpy(dtype=float)
     units = units or {}
     hs_idx = np.flatnonzero(df["heel_strike"].to_numpy())
     walking = np.zeros(len(df), dtype=bool)
     walking[hs_idx[0] : hs_idx[-1] + 1] = True
-    walking &= df["mode"].to_numpy(dtype=str) != "stand"
+    walking &= (df["mode"] != "stand").to_numpy(dtype=bool)
     for col in SIGNAL_COLUMNS:
         if col not in df.columns:
             continue

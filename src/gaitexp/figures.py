@@ -11,10 +11,15 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
+def first_scored_row(traces: pd.DataFrame) -> pd.Series:
+    """The first row with a true phase (else row 0), without copying the scored part of the table."""
+    ok = np.flatnonzero(np.isfinite(traces["s_true"].to_numpy(dtype=float)))
+    return traces.iloc[int(ok[0]) if len(ok) else 0]
+
+
 def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int = 110) -> Path:
     """Thigh angle, s_true, s_hat and s_tilde over the first ``n_cycles`` scored cycles of one trial."""
-    scored = traces[np.isfinite(traces["s_true"])]
-    first = scored.iloc[0] if len(scored) else traces.iloc[0]
+    first = first_scored_row(traces)
     tr = traces[(traces["trial"] == first["trial"]) & (traces["subject"] == first["subject"])]
     if "side" in traces:
         tr = tr[tr["side"] == first.get("side", tr["side"].iloc[0])]
@@ -47,8 +52,7 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
     Actual = the simulated prosthesis joint (``*_sim_deg``); the recorded able-bodied angle
     is drawn thin for reference. One trial, the first ``n_cycles`` scored cycles.
     """
-    scored = traces[np.isfinite(traces["s_true"])]
-    first = scored.iloc[0] if len(scored) else traces.iloc[0]
+    first = first_scored_row(traces)
     tr = traces[(traces["trial"] == first["trial"]) & (traces["subject"] == first["subject"])]
     if "side" in traces:
         tr = tr[tr["side"] == first["side"]]

@@ -564,7 +564,7 @@ def _controller_code(ctl: dict) -> str:
 """ if has_splines else "        c->desired_deg[j] = GX_NAN;\n        continue;\n"
     unused = "" if has_splines else "    (void)s_tilde; (void)rate_per_s; (void)mode;\n"
     sp_decl = "        int sp;\n" if has_splines else ""
-    angle_decl = "        gaitexp_real angle = j == 0 ? knee_deg : ankle_deg;\n" if (has_splines or True) else ""
+    angle_decl = "        gaitexp_real angle = j == 0 ? knee_deg : ankle_deg;\n"
     return f"""
 /* OnlinePD.step (control/pd.py){'' if ctl['pd'] else ': virtual_constraint has no current law, currents stay 0'} */
 static void ctl_step(gaitexp_controller_state *c, gaitexp_time t_s, gaitexp_real s_tilde, gaitexp_real rate_per_s,

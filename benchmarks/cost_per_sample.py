@@ -1,0 +1,177 @@
+"""End-to-end cost per sample of one job: wall time, CPU time and peak memory against dataset size.
+
+Usage::
+
+    python benchmarks/cost_per_sample.py [--copies 1,2,4,8] [--files 0] [--src after=src]
+        [--src before=/path/to/other/checkout/src] [--out results.json] [--plot docs/img/cost_per_sample.png]
+
+Builds, in a temporary folder, a tidy dataset of N copies of the shared recordings
+(``../shared/data/real``; copy k renames every subject to ``<subject>c<k>``, so the copies
+are distinct subjects) and runs ``gaitexp dataset=tidy dataset.root=... dataset.pattern=...
+tracking=none`` once per N as a subprocess, for each ``--src`` (a package source folder put
+first on ``PYTHONPATH``, e.g. a ``git worktree`` of an older commit, so "before" and
+"after" are measured in the same run on the same machine). Per job: wall time, CPU time
+(user + system) and peak RSS of that process (``os.wait4``). The marginal cost is the slope
+of a least-squares line against the number of samples (µs/sample, bytes/sample); the
+intercept is the fixed cost (imports, Hydra). ``--files K`` uses the first K recordings
+per copy (0 = all 264) to keep a run small. Before the measured jobs, one small warm-up job
+per source compiles/loads Numba kernels (its wall time is printed: the one-off first-call
+cost on a fresh machine). The prepared-data cache is pointed at a fresh folder per job, so
+every measured job loads, repairs and segments from the files (a cache miss, incl. writing
+the entry). The last line is a one-line summary.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE.parent.parent / "shared" / "data" / "real"
+
+
+def build_copies(dest: Path, n_copies: int, n_files: int) -> int:
+    """Write ``c<k>/<relpath>`` for k < n_copies with renamed subjects; returns files per copy."""
+    import pyarrow.parquet as pq
+
+    files = sorted(DATA.rglob("*.parquet"))
+    files = files[:n_files] if n_files else files
+    for k in range(n_copies):
+        for f in files:
+            out = dest / f"c{k}" / f.relative_to(DATA)
+            if out.is_file():
+                continue
+            out.parent.mkdir(parents=True, exist_ok=True)
+            table = pq.read_table(f)
+            md = dict(table.schema.metadata or {})
+            cur = json.loads(md.get(b"curation", b"{}"))
+            cur["subject"] = f"{cur.get('subject', f.stem.split('_')[0])}c{k}"
+            md[b"curation"] = json.dumps(cur).encode()
+            pq.write_table(table.replace_schema_metadata(md), out)
+    return len(files)
+
+
+def run_job(src: str, args: list[str], cwd: Path) -> dict:
+    """One gaitexp job as a subprocess; wall, CPU and peak RSS of that process."""
+    env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "HYDRA_FULL_ERROR": "1"}
+    cmd = [sys.executable, "-c", "from gaitexp.app import main; main()", *args]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    err = proc.stderr.read()
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise SystemExit(f"job failed ({' '.join(args)}):\n{err[-2000:]}")
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_bytes": ru.ru_maxrss * 1024}
+
+
+def samples_of(run_dir: Path) -> int:
+    import pyarrow.parquet as pq
+
+    return pq.ParquetFile(run_dir / "traces.parquet").metadata.num_rows
+
+
+def supports_cache_switch(src: str) -> bool:
+    return (Path(src) / "gaitexp" / "prepared_cache.py").is_file()
+
+
+def fit(x, y) -> tuple[float, float]:
+    slope, intercept = np.polyfit(np.asarray(x, float), np.asarray(y, float), 1)
+    return float(slope), float(intercept)
+
+
+def plot(results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    keys = (("wall_s", "wall time (s)", 1.0), ("cpu_s", "CPU time (s)", 1.0), ("peak_rss_bytes", "peak memory (GB)", 1e-9))
+    for ax, (key, label, scale) in zip(axes, keys):
+        for name, rows in results.items():
+            x = np.array([r["samples"] for r in rows]) / 1e6
+            y = np.array([r[key] for r in rows]) * scale
+            slope, icpt = fit(x, y)
+            line = ax.plot(x, y, "o", label=name)[0]
+            xx = np.linspace(0, x.max(), 20)
+            unit = "µs/sample" if key != "peak_rss_bytes" else "B/sample"
+            per = slope if key != "peak_rss_bytes" else slope * 1e3
+            ax.plot(xx, icpt + slope * xx, "-", color=line.get_color(), lw=1, label=f"{name}: {per:.2f} {unit}")
+        ax.set_xlabel("samples (millions)")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("gaitexp job cost vs dataset size (tidy copies of the shared recordings, tracking=none)", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--copies", default="1,2,4,8")
+    ap.add_argument("--files", type=int, default=0, help="recordings per copy (0 = all)")
+    ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
+    ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    ap.add_argument("--plot", type=Path, default=None, help="write the cost-vs-samples figure (PNG)")
+    ap.add_argument("--workdir", type=Path, default=None, help="keep the copies and job folders here")
+    args = ap.parse_args()
+    copies = [int(c) for c in args.copies.split(",")]
+    srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
+    if not DATA.is_dir():
+        raise SystemExit(f"no shared recordings at {DATA}")
+    work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_cost_"))
+    n_files = build_copies(work / "data", max(copies), args.files)
+    print(f"data: {max(copies)} copies x {n_files} recordings in {work / 'data'}")
+    results: dict[str, list[dict]] = {}
+    for name, src in srcs.items():
+        warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
+                             f"hydra.run.dir={work / f'warm_{name}'}"], work)
+        print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
+    for n in copies:  # interleave sources per N so machine load drifts hit both alike
+        for name, src in srcs.items():
+            run_dir = work / f"run_{name}_{n}"
+            extra = [f"cache.dir={work / f'cache_{name}_{n}'}"] if supports_cache_switch(src) else []
+            pattern = f"c[0-{n - 1}]/**/*" if n <= 10 else "**/*"
+            r = run_job(src, ["dataset=tidy", f"dataset.root={work / 'data'}", f"dataset.pattern='{pattern}'",
+                              "tracking=none", f"hydra.run.dir={run_dir}", *extra], work)
+            r.update(copies=n, samples=samples_of(run_dir))
+            results.setdefault(name, []).append(r)
+            print(f"[{name}] N={n}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
+                  f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, load {os.getloadavg()[0]:.1f}", flush=True)
+    summary = {}
+    for name, rows in results.items():
+        x = [r["samples"] for r in rows]
+        sw, iw = fit(x, [r["wall_s"] for r in rows])
+        sc, ic = fit(x, [r["cpu_s"] for r in rows])
+        sm, im = fit(x, [r["peak_rss_bytes"] for r in rows])
+        big = rows[-1]
+        summary[name] = {"wall_us_per_sample": sw * 1e6, "cpu_us_per_sample": sc * 1e6, "bytes_per_sample": sm,
+                         "fixed_wall_s": iw, "fixed_cpu_s": ic, "fixed_bytes": im,
+                         "end_to_end_wall_us_per_sample": big["wall_s"] / big["samples"] * 1e6,
+                         "end_to_end_bytes_per_sample": big["peak_rss_bytes"] / big["samples"]}
+        s = summary[name]
+        print(f"[{name}] marginal: wall {s['wall_us_per_sample']:.2f} µs/sample, CPU {s['cpu_us_per_sample']:.2f} µs/sample, "
+              f"memory {s['bytes_per_sample']:.0f} B/sample; fixed: wall {iw:.1f} s, CPU {ic:.1f} s, {im / 1e6:.0f} MB; "
+              f"end to end at {big['samples']:,} samples: {s['end_to_end_wall_us_per_sample']:.2f} µs/sample, "
+              f"{s['end_to_end_bytes_per_sample']:.0f} B/sample")
+    if args.out:
+        args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files}, indent=2))
+    if args.plot:
+        plot(results, args.plot)
+    line = "; ".join(f"{k} {v['cpu_us_per_sample']:.2f} µs CPU + {v['bytes_per_sample']:.0f} B per sample" for k, v in summary.items())
+    print(f"SUMMARY marginal cost per sample: {line}")
+
+
+if __name__ == "__main__":
+    main()

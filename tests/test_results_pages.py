@@ -86,3 +86,11 @@ def test_claim_verdicts_follow_the_numbers():
     src.records["table2"] = _record("t2", hat + _rmse({"LW": 1.0, "RA": 1.0, "RD": 4.0, "SA": 1.0, "SD": 1.0}))
     k = evaluate(next(c for c in claims() if c.key == "kalman_smoother"), src)
     assert k.verdict == FAILS and "not: RD" in k.text
+
+
+def test_majority_rules_need_three_modes():
+    """Two scored modes are too few for a 'more than half of the modes' verdict."""
+    two = {"LW": 2.0, "RA": 2.0}
+    src = JobSource("loso", {"piecewise": _record("p", _rmse(two)), "atan2_int": _record("i", _rmse({"LW": 5.0, "RA": 5.0}))})
+    out = evaluate(next(c for c in claims() if c.key == "beats_int"), src)
+    assert out.verdict == UNTESTABLE and "only 2 modes" in out.reason

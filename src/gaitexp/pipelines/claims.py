@@ -121,7 +121,13 @@ def common_modes(src, roles, candidates, signal="s_tilde", metric="RMSE") -> lis
     return out
 
 
-def majority(k: int, n: int) -> str:
+#: a "more than half of the modes" rule needs at least this many modes (or mode x joint cells)
+MIN_CELLS = 3
+
+
+def majority(k: int, n: int, what: str = "modes") -> str:
+    if n < MIN_CELLS:
+        raise Missing(f"only {n} {what} scored (a majority rule needs >= {MIN_CELLS})")
     return HOLDS if 2 * k > n else FAILS
 
 
@@ -166,7 +172,7 @@ def dot_worst(src) -> Outcome:
 def joints_better(src) -> Outcome:
     roles = ["piecewise", "atan2_int", "atan2_dot"]
     n = k = 0
-    worse = []
+    worse, cells = [], []
     for joint in ("knee", "ankle"):
         try:
             modes = common_modes(src, roles, TABLE3_SCORED, signal=joint)
@@ -175,14 +181,16 @@ def joints_better(src) -> Outcome:
         for m in modes:
             ours = src.value("piecewise", m, joint, "RMSE")
             n += 1
+            cells.append(f"{m} {joint}")
             if all(ours < src.value(b, m, joint, "RMSE") for b in ("atan2_int", "atan2_dot")):
                 k += 1
             else:
                 worse.append(f"{m} {joint}")
     if n == 0:
         raise Missing("no knee/ankle angles in the data")
+    verdict = majority(k, n, f"mode × joint cell(s) ({', '.join(cells)})")
     return Outcome(f"lowest in {k}/{n} mode × joint cells" + (f" (not: {', '.join(worse)})" if worse else ""),
-                   k / n, majority(k, n))
+                   k / n, verdict)
 
 
 def kalman(src) -> Outcome:
@@ -254,17 +262,17 @@ def claims(late_swing_from_pct: float = 85.0) -> list[Claim]:
     t3 = "Table III modes (LW_slow, LW_fast, RA, RD, SA, SD; LW when the data has no speed split)"
     return [
         Claim("beats_int", "piecewise (Ours: φ) estimates the phase better than φ & ∫φ", "Sec. III-B, Table III",
-              f"s̃ RMSE per mode over the {t3}; holds if piecewise's is lower in more than half of them", beats("atan2_int")),
+              f"s̃ RMSE per mode over the {t3}; holds if piecewise's is lower in more than half of them (≥ 3 modes)", beats("atan2_int")),
         Claim("beats_dot", "piecewise (Ours: φ) estimates the phase better than φ & φ̇", "Sec. III-B, Table III",
               f"as above, against φ & φ̇", beats("atan2_dot")),
         Claim("reduction_37_6", "s̃ RMSE up to 37.6 % lower than the other two methods", "Sec. I, Sec. IV",
               "per Table III mode 100·(RMSE_piecewise / min(RMSE_∫φ, RMSE_φ̇) − 1), the most negative mode "
               "(the paper's: LW_slow, 4.44 vs φ & ∫φ 7.12); holds if it is ≤ −37.6 %", reduction),
         Claim("dot_worst", "φ & φ̇ is the worst of the three", "Sec. III-B",
-              "s̃ RMSE per Table III mode; holds if φ & φ̇'s is the largest of the three in more than half of them", dot_worst),
+              "s̃ RMSE per Table III mode; holds if φ & φ̇'s is the largest of the three in more than half of them (≥ 3 modes)", dot_worst),
         Claim("joints_better", "the desired joint angles are more accurate with piecewise", "Sec. III-B, Table III",
               "knee and ankle virtual-constraint RMSE per Table III mode; holds if piecewise's is below both "
-              "baselines' in more than half of the mode × joint cells", joints_better),
+              "baselines' in more than half of the mode × joint cells (≥ 3 cells)", joints_better),
         Claim("kalman_smoother", "the Kalman smoother brings s̃ closer to s than ŝ, in every mode", "Sec. III-A, Table II",
               "piecewise_sigmoid + kalman on the 13 Table II modes; holds if s̃ RMSE < ŝ RMSE in every mode scored", kalman),
         Claim("retraction_late_swing", "the retraction stage removes the late-swing saturation of the phase",

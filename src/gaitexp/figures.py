@@ -10,6 +10,20 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+# one colour per estimator entry, the same in every job's figures (matplotlib's tab10 order)
+ESTIMATOR_COLOURS = {
+    "piecewise_sigmoid": "tab:purple", "atan2_int": "tab:orange", "atan2_dot": "tab:green",
+    "adaptive_oscillator": "tab:brown", "time_based": "tab:pink", "piecewise_online": "tab:cyan",
+}  # fmt: skip
+
+
+def job_style() -> tuple[str, str]:
+    """(configuration name, s̃ colour) of the running job: its MLflow run name and its estimator's colour."""
+    from .tracking.run_names import current_job_name, hydra_choices
+
+    est = hydra_choices().get("estimator", "")
+    return current_job_name(), ESTIMATOR_COLOURS.get(est, "tab:purple")
+
 
 def first_scored_row(traces: pd.DataFrame) -> pd.Series:
     """The first row with a true phase (else row 0), without copying the scored part of the table."""
@@ -32,10 +46,11 @@ def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int
     fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True, height_ratios=[1, 1.4])
     ax0.plot(t[win], tr["thigh_deg"].to_numpy()[win], color="0.2", lw=1.2)
     ax0.set_ylabel("thigh angle (deg)")
-    ax0.set_title(f"{first['subject']} / {first['trial']}: phase estimate vs truth")
+    name, colour = job_style()
+    ax0.set_title((f"{name}\n" if name else "") + f"{first['subject']} / {first['trial']}: phase estimate vs truth", fontsize=10)
     ax1.plot(t[win], st[win], "k-", lw=1.5, label="true s")
-    ax1.plot(t[win], tr["s_hat"].to_numpy()[win], color="tab:red", lw=0.9, alpha=0.8, label="estimated ŝ")
-    ax1.plot(t[win], tr["s_tilde"].to_numpy()[win], color="tab:purple", lw=1.3, label="smoothed s̃")
+    ax1.plot(t[win], tr["s_hat"].to_numpy()[win], color="0.5", lw=0.9, alpha=0.8, label="estimated ŝ")
+    ax1.plot(t[win], tr["s_tilde"].to_numpy()[win], color=colour, lw=1.3, label="smoothed s̃")
     ax1.set_ylabel("gait phase (0-1)")
     ax1.set_xlabel("time (s)")
     ax1.set_ylim(-0.05, 1.05)
@@ -67,9 +82,11 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
     fig, axes = plt.subplots(2 + len(joints), 1, figsize=(9, 2.2 * (2 + len(joints))), sharex=True)
     axes[0].plot(t[win], tr["thigh_deg"].to_numpy()[win], color="0.2", lw=1.2)
     axes[0].set_ylabel("thigh (deg)")
-    axes[0].set_title(f"{first['subject']} / {first['trial']}: closed loop (simulated prosthesis)")
+    name, colour = job_style()
+    axes[0].set_title((f"{name}\n" if name else "") + f"{first['subject']} / {first['trial']}: closed loop (simulated prosthesis)",
+                      fontsize=10)  # fmt: skip
     axes[1].plot(t[win], st[win], "k-", lw=1.4, label="true s")
-    axes[1].plot(t[win], tr["s_tilde"].to_numpy()[win], color="tab:purple", lw=1.2, label="smoothed s̃")
+    axes[1].plot(t[win], tr["s_tilde"].to_numpy()[win], color=colour, lw=1.2, label="smoothed s̃")
     axes[1].set_ylabel("gait phase")
     axes[1].set_ylim(-0.05, 1.05)
     axes[1].legend(loc="upper left", ncol=2, fontsize=8)

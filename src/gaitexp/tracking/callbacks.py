@@ -5,6 +5,14 @@ wall time, per-job overhead) is printed, written to ``sweep_summary.{txt,json}``
 sweep folder and logged to the parent run (metrics ``sweep.*`` + the two files). The
 parent ends FINISHED when every job finished or was skipped, FAILED otherwise.
 
+The parent run reads like the sweep's results table: named by the sweep's axes, params =
+the axes (``estimator`` = ``atan2_int,atan2_dot``) and the fixed overrides, start = the
+sweep's start; its description is the table of children, best first (updated as children
+finish, complete at the end, incl. the earlier runs a resumed sweep skipped), with the
+same table as CSV / Markdown and a comparison figure as artifacts. The varying keys are
+written to ``gaitexp_sweep_axes.json`` in the sweep folder, where each job reads them to
+name its run (``run_names.py``).
+
 Hydra 1.3 has no "multirun failed" hook: when a launcher raises (a killed joblib worker
 surfaces as ``TerminatedWorkerError``) or the user presses Ctrl-C, ``on_multirun_end`` is
 never called. ``gaitexp.app.main`` then calls ``abort_active_sweep()``, which writes the
@@ -20,14 +28,25 @@ from pathlib import Path
 
 from hydra.experimental.callback import Callback
 from hydra.utils import instantiate
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
-from .sweep_summary import SUMMARY_JSON, SUMMARY_TXT, SweepSummary, summarise
+from .run_names import sweep_axes, write_sweep_axes
+from .sweep_summary import SUMMARY_JSON, SUMMARY_TXT, SweepSummary, read_job_records, summarise
 
 log = logging.getLogger(__name__)
 
 _ACTIVE: dict = {}  # the multirun in progress in this (driver) process
 _LAST: dict = {}
+
+
+def _process_start() -> float:
+    """When this (driver) process started, Unix seconds: the sweep's true start."""
+    try:
+        import psutil
+
+        return float(psutil.Process().create_time())
+    except Exception:
+        return time.time()
 
 
 def last_summary() -> SweepSummary | None:
@@ -50,6 +69,14 @@ def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
     (sweep_dir / SUMMARY_JSON).write_text(summary.to_json())
     print(summary.table(), file=sys.stderr if not summary.ok else sys.stdout, flush=True)
     status = "KILLED" if interrupted else ("FINISHED" if summary.failed == 0 and summary.lost == 0 else "FAILED")
+    if parent:
+        try:
+            recs = read_job_records(sweep_dir)
+            skipped = {r["run_id"] for r in recs if r.get("status") == "skipped" and r.get("run_id")}
+            extra = tuple(r["run_id"] for r in recs if r.get("run_id"))
+            tracker.refresh_parent(parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped)
+        except Exception as exc:
+            log.error("sweep summary: cannot write the results table of parent run %s: %s", parent, exc)
     try:
         tracker.end_parent(
             sweep_dir, status=status, metrics=summary.metrics(),
@@ -57,6 +84,9 @@ def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
         )  # fmt: skip
     except Exception as exc:
         log.error("sweep summary: cannot close the mlflow parent run %s: %s", parent, exc)
+    link = tracker.experiment_link() if parent else None
+    if link:
+        print(f"mlflow ui: {link}", flush=True)
     _LAST["summary"] = summary
     _ACTIVE.clear()
     return summary
@@ -69,13 +99,24 @@ class MlflowSweepCallback(Callback):
         tracker = instantiate(config.tracking)
         sweep_dir = Path(config.hydra.sweep.dir)
         overrides = " ".join(config.hydra.overrides.task)
+        axes = {"varying": [], "swept": {}, "fixed": {}}
+        try:
+            params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
+            axes = sweep_axes(list(config.hydra.overrides.task), dict(params))
+        except Exception as exc:  # an unusual sweeper: jobs then name their runs by all their overrides
+            log.warning("could not read the sweep's axes: %s", exc)
+        write_sweep_axes(sweep_dir, axes)
         try:
             reaped = tracker.reap_stale()
             if reaped:
                 log.info("marked %d stale RUNNING run(s) of dead processes KILLED", reaped)
         except Exception as exc:
             log.warning("could not check for stale runs: %s", exc)
-        self.parent_id = tracker.start_parent(sweep_dir, {"gaitexp.overrides": overrides})
+        name = "sweep: " + (" × ".join(axes["varying"]) or "one job")
+        self.parent_id = tracker.start_parent(
+            sweep_dir, {"gaitexp.overrides": overrides}, params={**axes["fixed"], **axes["swept"]},
+            start_time=_process_start(), name=name,
+        )  # fmt: skip
         log.info("sweep %s: mlflow parent run %s", sweep_dir, self.parent_id)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:

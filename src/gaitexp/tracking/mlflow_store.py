@@ -29,6 +29,7 @@ import contextlib
 import math
 import functools
 import getpass
+import json
 import logging
 import os
 import shlex
@@ -56,6 +57,16 @@ _CLIENTS: dict[str, object] = {}
 _EXPERIMENTS: dict[tuple[str, str], str] = {}  # (uri, name) -> id, set up for the UI in this process
 EXPERIMENT_KIND = "custom_model_development"  # MLflow 3 UI: opens the "Model training" runs view
 UI_BASE = "http://127.0.0.1:5000"  # `mlflow ui` default address
+# A saved view of the runs table (MLflow's "shared view": an experiment tag the UI reads when the
+# URL names its key): best s_tilde.rmse.all first, with the headline metric and stage columns shown.
+RESULTS_VIEW_KEY = "gaitexp-results"
+RESULTS_VIEW = {
+    "searchFilter": "", "orderByKey": "metrics.`s_tilde.rmse.all`", "orderByAsc": True,
+    "selectedColumns": [
+        "attributes.`Source`", "metrics.`s_tilde.rmse.all`", "metrics.`s_hat.rmse.all`", "metrics.`knee.rmse.all`",
+        "params.`estimator`", "params.`smoother`", "params.`dataset`", "params.`model_by`",
+    ],
+}  # fmt: skip
 EXPERIMENT_DESCRIPTION = (
     "gaitexp: gait-phase estimation experiments. One run per job (dataset -> estimator -> smoother -> "
     "controller -> metrics); a sweep is a parent run whose description is its results table, best first.\n\n"
@@ -162,9 +173,8 @@ class MlflowTracker:
         return self.uri.rstrip("/") if self.uri.startswith(("http://", "https://")) else UI_BASE
 
     def ui_link(self, exp_id: str) -> str:
-        """Opens the experiment's "Model training" runs table, best ``s_tilde.rmse.all`` first."""
-        return (f"{self.ui_base()}/#/experiments/{exp_id}/runs?workflowType=machine_learning"
-                "&orderByKey=metrics.%60s_tilde.rmse.all%60&orderByAsc=true")  # fmt: skip
+        """Opens the experiment's "Model training" runs table, best ``s_tilde.rmse.all`` first, headline columns."""
+        return f"{self.ui_base()}/#/experiments/{exp_id}/runs?workflowType=machine_learning&viewStateShareKey={RESULTS_VIEW_KEY}"
 
     @contextlib.contextmanager
     def lock(self):
@@ -201,7 +211,10 @@ class MlflowTracker:
         key = (self.uri, self.experiment)
         if key in _EXPERIMENTS:
             return _EXPERIMENTS[key]
-        tags = {"mlflow.experimentKind": EXPERIMENT_KIND, "mlflow.note.content": EXPERIMENT_DESCRIPTION}
+        tags = {
+            "mlflow.experimentKind": EXPERIMENT_KIND, "mlflow.note.content": EXPERIMENT_DESCRIPTION,
+            f"mlflow.sharedViewState.{RESULTS_VIEW_KEY}": json.dumps(RESULTS_VIEW),
+        }  # fmt: skip
         exp = client.get_experiment_by_name(self.experiment)
         if exp is None:
             exp_id = client.create_experiment(self.experiment, artifact_location=self.artifact_location, tags=tags)

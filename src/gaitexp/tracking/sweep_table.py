@@ -58,7 +58,7 @@ def _num(v: float) -> str:
 
 
 def run_link(exp_id: str, run_id: str) -> str:
-    return f"#/experiments/{exp_id}/runs/{run_id}"
+    return f"#/experiments/{exp_id}/runs/{run_id}?workflowType=machine_learning"  # the "Model training" view
 
 
 def markdown(rows: list[ChildRow], exp_id: str, title: str, complete: bool, notes: list[str] = ()) -> str:

@@ -15,8 +15,8 @@ Detector (a causal state machine, one pass over the samples)
 3. the maximum is *confirmed* when the thigh has fallen ``drop_deg`` below it;
 4. the heel strike is placed ``delay`` after the maximum, ``delay = max(0, delay_s -
    delay_s_per_deg * (swing - ref_swing_deg))`` with swing = maximum - the minimum before it
-   (known at confirmation): small swings (descents, 25-30 deg) strike 0.2-0.35 s after their
-   maximum, large ones (ascents, 60-65 deg) at once. With ``turn_deg > 0`` it comes earlier
+   (known at confirmation): small swings (descents, 25-30 deg; their labelled heel strike
+   comes 0.2-0.35 s after the maximum) get 0.35-0.4 s, large ones (ascents, 60-65 deg) 0. With ``turn_deg > 0`` it comes earlier
    where the thigh, after the confirmation, has risen ``turn_deg`` above its running minimum
    (the retraction ended: in stair descent the foot lands and the thigh bounces back). With
    ``causal: true`` (default) it is never placed before the confirmation sample, so the

@@ -141,11 +141,6 @@ class VirtualConstraintPD:
     def desired_rate(self, joint: str, s, rate_per_s, labels=None) -> np.ndarray:
         return self.constraints.desired_rate(joint, s, rate_per_s, labels)
 
-    def current(self, joint: str, alpha_d, alpha_d_dot, alpha, alpha_dot):
-        """Saturated motor current (A) of ``joint`` ('knee' or 'ankle')."""
-        g = self.gains[joint]
-        return pd_current(g.kp_a_per_deg, g.kd_a_s_per_deg, g.current_limit_a, alpha_d, alpha_d_dot, alpha, alpha_dot)
-
     def velocity_alpha(self, dt_s: float) -> float:
         """Weight of the new difference in the first-order velocity filter for a tick of dt_s."""
         if self.velocity_cutoff_hz <= 0:

@@ -178,7 +178,6 @@ class StrideCalibrator:
         self.count = 0  # strides in the ring (<= len(ring))
         self.head = 0  # next write position
         self.n_bad = 0
-        self.use_prior = True
         self.row = self.prior_row.copy()
 
     def plausible(self, f: np.ndarray) -> bool:

@@ -26,7 +26,6 @@ from .base import EstimateResult, PhaseEstimator
 from .sigmoid import INVERSE_EPS, Sigmoid, fit_sigmoid
 
 STANCE, SWING, RETRACTION = 0, 1, 2
-STAGE_NAMES = ("stance", "swing", "retraction")
 
 
 @dataclass(frozen=True)

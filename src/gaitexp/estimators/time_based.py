@@ -129,10 +129,6 @@ class OnlineStrideClock:
         return True
 
 
-def mode_priors(profiles: dict[str, ModeProfile]) -> dict[str, float]:
-    return {k: p.mean_duration_s for k, p in profiles.items() if p.n_cycles}
-
-
 @stage("estimator", "time_based")
 class TimeBasedEstimator(PhaseEstimator):
     name = "time_based"

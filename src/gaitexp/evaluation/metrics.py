@@ -24,7 +24,6 @@ CLOSED_LOOP_SIGNALS = {
     for tag, ref in (("desired", f"{j}_desired_deg"), ("ref", f"{j}_deg"))
 }
 CURRENT_SIGNALS = ("knee_current_a", "ankle_current_a")
-CURRENT_METRICS = ("peak", "RMS")
 CIRCULAR_METRICS = ("ME_circ", "RMSE_circ")
 ALL = "all"
 MIN_SAMPLES = 3

@@ -264,17 +264,6 @@ class ProsthesisPlant(Plant):
         self.shank = anth.shank_foot(self.body_mass_kg, self.height_m, self.mass_scale)
         self.foot = anth.foot(self.body_mass_kg, self.height_m, self.mass_scale)
 
-    def describe(self) -> dict:
-        """Physical parameters actually simulated (for the summary / docs)."""
-        return {
-            "shank_foot": self.shank.__dict__,
-            "foot": self.foot.__dict__,
-            "knee_total_inertia_kgm2": self.shank.inertia_kgm2 + self.knee.reflected_inertia_kgm2,
-            "ankle_total_inertia_kgm2": self.foot.inertia_kgm2 + self.ankle.reflected_inertia_kgm2,
-            "knee_torque_per_a": self.knee.torque_per_a,
-            "ankle_torque_per_a": self.ankle.torque_per_a,
-        }
-
     def simulate(self, block: dict, controller, estimator=None, smoother=None) -> dict[str, np.ndarray]:
         """Closed loop over every test trial of the block; returns the columns to merge into the traces.
 

@@ -20,7 +20,7 @@ _CAMARGO = {"knee_deg": "knee_flexion", "ankle_deg": "ankle_angle"}
 NORMATIVE_TASK = {"LW": "LW", "SA": "SA", "SD": "SD", "LW_fast": "LW"}
 
 
-def stride_curves(trials, channels=CHANNELS, n_pts: int = N_PTS, sources_from=None) -> dict:
+def stride_curves(trials, channels=CHANNELS, n_pts: int = N_PTS) -> dict:
     """{mode: {"curves": {ch: (n, n_pts)}, "duration": (n,), "subject": (n,)}} over complete strides."""
     out: dict = {}
     grid = np.linspace(0, 1, n_pts)

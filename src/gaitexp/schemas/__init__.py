@@ -11,6 +11,6 @@ and the YAML entry ``conf/estimator/piecewise_sigmoid.yaml`` starts with
 ``defaults: [base_piecewise_sigmoid, _self_]``, so a mistyped key or a wrong type fails
 at compose time with a message naming it (``Key 'retracton' not in 'PiecewiseSigmoidConf'``).
 """
-from .registry import as_dict, register_all, schema, stage, stages
+from .registry import as_dict, register_all, stage, stages
 
-__all__ = ["stage", "stages", "as_dict", "schema", "register_all"]
+__all__ = ["stage", "stages", "as_dict", "register_all"]

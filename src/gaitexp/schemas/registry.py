@@ -144,16 +144,6 @@ def as_dict(group) -> dict:
     return dict(group)
 
 
-def schema(group: str, name: str):
-    """Class decorator for a hand-written schema dataclass (prefer ``@stage`` on the class it builds)."""
-
-    def deco(cls):
-        _SCHEMAS[(group, name)] = cls
-        return cls
-
-    return deco
-
-
 def stages() -> dict[tuple[str, str], tuple[type, dict]]:
     """Every ``@stage`` entry: (group, name) -> (class, preset); imports the stage modules."""
     _import_all()

@@ -66,7 +66,20 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
         exp = rest(base, "/api/2.0/mlflow/experiments/get-by-name?experiment_name=gaitexp")["experiment"]
         runs = rest(base, "/api/2.0/mlflow/runs/search", {"experiment_ids": [exp["experiment_id"]]}, "POST")["runs"]
         assert len(runs) == 1
+        info = runs[0]["info"]
+        assert info["run_name"] == "piecewise_sigmoid · kalman"  # its choices, never tracking.*/hydra.* overrides
+        tags = {t["key"]: t["value"] for t in exp.get("tags", [])}
+        assert tags.get("mlflow.experimentKind") == "custom_model_development"  # the UI opens "Model training"
+        run_tags = {t["key"]: t["value"] for t in runs[0]["data"]["tags"]}
+        assert run_tags.get("mlflow.source.name") == "gaitexp" and run_tags.get("mlflow.user")
+        params = {p["key"]: p["value"] for p in runs[0]["data"]["params"]}
+        assert params["estimator"] == "piecewise_sigmoid" and params["smoother"] == "kalman"
+        # the run lasts as long as the job's computation and outputs, not the logging at its end
+        job = json.loads(next((tmp_path / "outputs" / "runs").rglob("gaitexp_job.json")).read_text())
+        duration_s = (int(info["end_time"]) - int(info["start_time"])) / 1000
+        assert duration_s == pytest.approx(job["compute_s"] + job["io_s"], rel=0.05, abs=0.05)
         metrics = {m["key"]: m["value"] for m in runs[0]["data"]["metrics"]}
+        assert len(metrics) <= 80  # the headline set; the full table is metrics.parquet
         assert "s_tilde.rmse.all" in metrics and 0 < metrics["s_tilde.rmse.all"] < 50
         assert "s_tilde.rmse.LW" in metrics
         arts = rest(base, f"/api/2.0/mlflow/artifacts/list?run_id={runs[0]['info']['run_id']}")

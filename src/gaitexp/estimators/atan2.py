@@ -1,6 +1,6 @@
 """`estimator=atan2_int` (phi & int phi) and `estimator=atan2_dot` (phi & dphi/dt): the paper's baselines.
 
-Paper Sec. V (equations from the works it cites), parameters per mode from the mean thigh
+Paper Sec. III-B (equations from the works it cites), parameters per mode from the mean thigh
 profile Phi:
 
     atan2_int:  theta = atan2((I + Gamma) z, phi + gamma),    I = int (phi - c) dt

@@ -20,7 +20,13 @@ outs:
     name: tracking_lw
     title: "Closed loop, level walking (LW): phase, virtual-constraint tracking and current per run (angles in °, currents in A)"
     mode: LW
-    row_title: "phase source, control period (s)"
+    caption: ""
+    row_title: &row "phase source, control period"
+    labels: &runs
+      "batch_phase,0.03": "batch phase, recorded heel strikes, 0.03 s"
+      "batch_phase,0.001": "batch phase, recorded heel strikes, 1 ms"
+      "streaming,0.03": "streaming (`+experiment=realtime`, foot-IMU trigger), 0.03 s"
+      "streaming,0.001": "streaming (`+experiment=realtime`, foot-IMU trigger), 1 ms"
     columns:
       - {signal: s_tilde, head: "s̃ RMSE %"}
       - {signal: knee_sim_vs_desired, head: knee sim−des RMSE}
@@ -37,12 +43,16 @@ outs:
     name: knee_tracking_per_mode
     title: "Knee tracking of the virtual constraint per mode"
     signal: knee_sim_vs_desired
-    row_title: "phase source, control period (s)"
+    caption: "knee sim−des RMSE, °"
+    row_title: *row
+    labels: *runs
     columns: [LW, RA, RD, SA, SD, all]
   - kind: columns
     name: ankle_tracking_per_mode
     title: "Ankle tracking of the virtual constraint per mode"
     signal: ankle_sim_vs_desired
-    row_title: "phase source, control period (s)"
+    caption: "ankle sim−des RMSE, °"
+    row_title: *row
+    labels: *runs
     columns: [LW, RA, RD, SA, SD, all]
   - {kind: realtime, name: streaming_vs_paper, job: "streaming,0.03", n_cycles: 6, modes: [LW_slow, LW]}

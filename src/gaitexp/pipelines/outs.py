@@ -249,7 +249,8 @@ def w_columns(out, records, out_dir, missing=()):
     """One row per job, one column per ``columns`` entry ``{signal, metric, mode, head, digits}``
     (missing keys default to the out's ``signal``/``metric``/``mode``; a plain string entry is a
     mode). ``jobs``: labels (default all), ``labels``: job label -> row text, ``sort``: sort rows
-    by the first column (ascending)."""
+    by the first column (ascending), ``caption``: text after the title (default: the signal and
+    metric; empty = none), ``notes``: lines below the table."""
     recs = _select(records, out.get("jobs"))
     base = {"signal": out.get("signal", "s_tilde"), "metric": out.get("metric", "RMSE"), "mode": out.get("mode", "all")}
     cols = []
@@ -272,7 +273,8 @@ def w_columns(out, records, out_dir, missing=()):
     def fmt(x, digits):
         return "-" if x is None or pd.isna(x) else f"{x:.{digits}f}".replace("-", "−")
 
-    title = f"{out.get('title', name)} ({SIGNALS_MD.get(base['signal'], base['signal'])} {base['metric']}, unless a column says otherwise)"
+    caption = out.get("caption", f"{SIGNALS_MD.get(base['signal'], base['signal'])} {base['metric']}, unless a column says otherwise")
+    title = f"{out.get('title', name)} ({caption})" if caption else out.get("title", name)
     lines = [f"**{title}**", "", "| " + " | ".join([head, *[c["head"] for c in cols]]) + " |",
              "|---|" + "--:|" * len(cols)]
     for _, row in frame.iterrows():

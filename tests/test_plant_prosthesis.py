@@ -135,16 +135,10 @@ def test_missing_joint_is_not_simulated():
 
 
 def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strikes():
-    from omegaconf import OmegaConf
-
     from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
     from gaitexp.smoothers.kalman import KalmanSmoother
 
     prof = profiles()
-    cfg = OmegaConf.create({
-        "estimator": {"_target_": "gaitexp.estimators.piecewise_sigmoid.PiecewiseSigmoidEstimator"},
-        "smoother": {"_target_": "gaitexp.smoothers.kalman.KalmanSmoother"},
-    })
     t = np.arange(0.0, 6.0, 0.01)
     s_true = t % 1.0
     thigh = 20.0 * np.cos(2 * np.pi * s_true) + np.random.default_rng(0).normal(0, 0.3, len(t))
@@ -157,13 +151,15 @@ def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strik
     hs[resets] = True
     b = block_for(t, thigh, smo.s_tilde, smo.rate_per_s, mode="*", s_hat=e.s_hat, heel_strike_detected=hs)
     ctl = VirtualConstraintPD(control_period_s=0.03).fit(prof)
-    out = ProsthesisPlant(phase_source="stream", heel_strike_from="segmentation").simulate(b, ctl, cfg)
+    out = ProsthesisPlant(phase_source="stream", heel_strike_from="segmentation").simulate(b, ctl, est, sm)  # the fold's fitted stages
     assert np.allclose(out["s_tilde"], smo.s_tilde, atol=1e-9) and np.allclose(out["s_hat"], e.s_hat, atol=1e-9)
     assert np.array_equal(np.flatnonzero(out["heel_strike_rt"]), resets)
     # the device's desired angle is the one of its last tick: a staircase over the samples
     assert np.all(np.isfinite(out["knee_desired_deg"]))
     with pytest.raises(ValueError, match="foot_acc_up_mps2"):
-        ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, cfg)
+        ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, est, sm)
+    with pytest.raises(ValueError, match="fitted estimator and smoother"):
+        ProsthesisPlant(phase_source="stream", heel_strike_from="segmentation").simulate(b, ctl)
 
 
 def test_realtime_experiment_composes():

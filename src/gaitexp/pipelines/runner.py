@@ -208,7 +208,8 @@ def publish(report: RunReport, dest: Path, extra) -> list[Path]:
     target = Path(dest) / report.name
     target.mkdir(parents=True, exist_ok=True)
     extra = [o for o in extra if not o.startswith(("name=", "tracking.", "hydra."))]
-    note = (f"<!-- written by `gaitexp-pipeline run {report.name} {' '.join(extra)}`, gaitexp {code_version()}; "
+    code = read_json(report.out_dir / "pipeline.json").get("code") or code_version()  # the code the jobs ran
+    note = (f"<!-- written by `gaitexp-pipeline run {report.name} {' '.join(extra)}`, gaitexp {code}; "
             f"jobs: {report.count('ran')} ran, {report.count('reused')} reused -->\n")
     out = []
     for p in sorted((report.out_dir / "tables").glob("*")):
@@ -281,7 +282,7 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
         "pipeline": spec.name,
         "spec": str(spec.path),
         "extra_overrides": list(extra),
-        "code": code_version(),
+        "code": ",".join(sorted({j.record.get("code_version", "") for j in report.jobs} - {""})) or code_version(),
         "seconds": round(report.seconds, 3),
         "jobs": {k: report.count(k) for k in ("ran", "reused", "failed", "missing")} | {"total": len(report.jobs)},
         "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],

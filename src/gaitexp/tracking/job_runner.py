@@ -71,6 +71,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
         "job_num": ctx["job_num"], "overrides": ctx["overrides"], "config_hash": chash,
         "output_dir": str(out), "compute_s": 0.0, "io_s": 0.0, "tracking_s": 0.0,
         "tracking_uri": getattr(tracker, "uri", None) if tracker.enabled else None,
+        "code_version": code_version(),
     }  # fmt: skip
 
     resumable = multirun and tracker.resume

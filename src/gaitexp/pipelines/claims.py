@@ -187,7 +187,7 @@ def joints_better(src) -> Outcome:
             else:
                 worse.append(f"{m} {joint}")
     if n == 0:
-        raise Missing("no knee/ankle angles in the data")
+        raise Missing("no knee/ankle virtual-constraint error scored by these jobs")
     verdict = majority(k, n, f"mode × joint cell(s) ({', '.join(cells)})")
     return Outcome(f"lowest in {k}/{n} mode × joint cells" + (f" (not: {', '.join(worse)})" if worse else ""),
                    k / n, verdict)

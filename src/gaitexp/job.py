@@ -108,24 +108,36 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
 def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Concatenate trials into one sample table; ``trial_starts`` marks each trial's first
     sample (the boundaries ``run_stream`` never lets state cross); ``resets`` are the detected
-    heel strikes (stream indices). ``signals``: extra trial columns an estimator reads."""
+    heel strikes (stream indices). ``signals``: extra trial columns an estimator reads.
+    Each column is filled trial by trial into one preallocated array (no per-trial copies)."""
     offs = np.cumsum([0] + [len(p.trial) for p in items])
-    cat = lambda f: np.concatenate([f(p) for p in items])  # noqa: E731
+    spans = list(zip(items, offs[:-1].tolist(), offs[1:].tolist()))
+
+    def fill(get, dtype=float):
+        out = np.empty(int(offs[-1]), dtype=dtype)
+        for p, a, b in spans:
+            out[a:b] = get(p)
+        return out
+
+    detected = np.zeros(int(offs[-1]), dtype=bool)
+    for p, a, b in spans:
+        d = p.detected_idx[(p.detected_idx >= 0) & (p.detected_idx < b - a)]
+        detected[d + a] = True
     block = {
-        "time_s": cat(lambda p: p.trial.time_s),
-        "thigh_deg": cat(lambda p: p.trial.thigh_deg),
-        "mode": cat(lambda p: p.trial.mode),
-        "s_true": cat(lambda p: p.truth.s_true),
-        "subject": cat(lambda p: np.full(len(p.trial), p.trial.subject, dtype=object)),
-        "trial": cat(lambda p: np.full(len(p.trial), p.trial.trial, dtype=object)),
-        "side": cat(lambda p: np.full(len(p.trial), p.trial.side, dtype=object)),
-        "heel_strike_detected": cat(lambda p: np.isin(np.arange(len(p.trial)), p.detected_idx)),
+        "time_s": fill(lambda p: p.trial.time_s),
+        "thigh_deg": fill(lambda p: p.trial.thigh_deg),
+        "mode": fill(lambda p: p.trial.mode, object),
+        "s_true": fill(lambda p: p.truth.s_true),
+        "subject": fill(lambda p: p.trial.subject, object),
+        "trial": fill(lambda p: p.trial.trial, object),
+        "side": fill(lambda p: p.trial.side, object),
+        "heel_strike_detected": detected,
         "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
         "trial_starts": offs,
     }
     for col in dict.fromkeys(("knee_deg", "ankle_deg", "foot_acc_up_mps2") + tuple(signals)):
         if col not in block:
-            block[col] = cat(lambda p: p.trial.column(col) if p.trial.column(col) is not None else np.full(len(p.trial), np.nan))
+            block[col] = fill(lambda p: p.trial.column(col) if col in p.trial.data.columns else np.nan)
     return block
 
 

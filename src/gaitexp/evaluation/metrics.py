@@ -84,7 +84,7 @@ def _group_cells(modes, subjects):
     m_code, m_names = pd.factorize(modes)
     s_code, s_names = pd.factorize(subjects)
     n_s = max(len(s_names), 1)
-    cell = m_code.astype(np.int64) * n_s + s_code
+    cell = (m_code.astype(np.int64) * n_s + s_code).astype(np.int32 if len(m_names) * n_s < 2**31 else np.int64)
     n_cells = len(m_names) * n_s
     runs = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]]) if len(cell) else np.zeros(0, dtype=np.int64)
     present, k = np.unique(cell[runs], return_index=True)  # traces come in runs of one trial
@@ -108,18 +108,37 @@ def _group_cells(modes, subjects):
     return cell, labels, member
 
 
-def _pair_moments(est, ref, cell, n_cells):
-    """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref)."""
-    ok = np.isfinite(est) & np.isfinite(ref)
-    c, e, r = cell[ok], est[ok], ref[ok]
-    n = np.bincount(c, minlength=n_cells).astype(float)
+#: samples per pass of the grouped sums (bounds their temporaries at a few MB)
+CHUNK = 1 << 18
+
+
+def _finite_chunks(est, ref, cell, scale=1.0):
+    """(cell codes, est * scale, ref * scale) of the finite pairs, ``CHUNK`` samples at a time."""
+    for i in range(0, len(cell), CHUNK):
+        e, r = est[i : i + CHUNK], ref[i : i + CHUNK]
+        ok = np.isfinite(e) & np.isfinite(r)
+        yield cell[i : i + CHUNK][ok], e[ok] * scale, r[ok] * scale
+
+
+def _pair_moments(est, ref, cell, n_cells, scale=1.0):
+    """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref);
+    two passes (means, then centred sums) over chunks of the samples, est and ref scaled by ``scale``."""
+    n, se, sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
+    for c, e, r in _finite_chunks(est, ref, cell, scale):
+        n += np.bincount(c, minlength=n_cells)
+        se += np.bincount(c, e, n_cells)
+        sr += np.bincount(c, r, n_cells)
     with np.errstate(invalid="ignore", divide="ignore"):
-        me = np.bincount(c, e, n_cells) / n
-        mr = np.bincount(c, r, n_cells) / n
-    ec, rc = e - me[c], r - mr[c]
-    d = e - r
-    return n, me, mr, np.bincount(c, ec * ec, n_cells), np.bincount(c, rc * rc, n_cells), \
-        np.bincount(c, ec * rc, n_cells), np.bincount(c, d, n_cells), np.bincount(c, d * d, n_cells)
+        me, mr = se / n, sr / n
+    m2e, m2r, cer, sd, sdd = (np.zeros(n_cells) for _ in range(5))
+    for c, e, r in _finite_chunks(est, ref, cell, scale):
+        ec, rc, d = e - me[c], r - mr[c], e - r
+        m2e += np.bincount(c, ec * ec, n_cells)
+        m2r += np.bincount(c, rc * rc, n_cells)
+        cer += np.bincount(c, ec * rc, n_cells)
+        sd += np.bincount(c, d, n_cells)
+        sdd += np.bincount(c, d * d, n_cells)
+    return n, me, mr, m2e, m2r, cer, sd, sdd
 
 
 def _group_error_stats(moments, member):
@@ -166,16 +185,19 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     n_cells = member.shape[1]
     rows = []
     for sig, (est, ref, scale) in pairs.items():
-        ng, st = _group_error_stats(_pair_moments(est * scale, ref * scale, cell, n_cells), member)
+        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale), member)
         circ = None
         if sig in PHASE_SIGNALS:
-            ok = np.isfinite(est) & np.isfinite(ref)
-            c, dv = cell[ok], circular_error(est[ok], ref[ok])
+            n_c, s1, s2 = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
+            for c, e, r in _finite_chunks(est, ref, cell):
+                dv = circular_error(e, r)
+                n_c += np.bincount(c, minlength=n_cells)
+                s1 += np.bincount(c, dv, n_cells)
+                s2 += np.bincount(c, dv * dv, n_cells)
             w = member.astype(float)
             with np.errstate(invalid="ignore", divide="ignore"):
-                n_g = w @ np.bincount(c, minlength=n_cells)
-                circ = {"ME_circ": (w @ np.bincount(c, dv, n_cells)) / n_g * scale,
-                        "RMSE_circ": np.sqrt((w @ np.bincount(c, dv * dv, n_cells)) / n_g) * scale}
+                n_g = w @ n_c
+                circ = {"ME_circ": (w @ s1) / n_g * scale, "RMSE_circ": np.sqrt((w @ s2) / n_g) * scale}
         for g, (mode, subj) in enumerate(labels):
             if ng[g] < MIN_SAMPLES:
                 continue

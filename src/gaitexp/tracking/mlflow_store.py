@@ -140,7 +140,7 @@ class MlflowTracker:
         uri: str | None = None,
         root: str = "outputs",
         experiment: str = "gaitexp",
-        log_traces: bool = True,  # log traces.parquet (per-sample phases/angles, ~6 MB per 10^6 samples)
+        log_traces: bool = True,  # log traces.parquet (per-sample table; float32 + zstd: ~15-25 MB per 10^6 samples)
         resume: bool = True,  # multirun: skip a job whose config hash already has a FINISHED run
         artifacts: str | None = None,  # artifact folder/URI of a new experiment (default: beside a SQLite store)
     ):

@@ -1,4 +1,5 @@
-"""Markdown tables of an estimator x smoother x evaluation multirun (docs/results/estimators_smoothers_protocols.md).
+"""Markdown tables of an estimator x smoother x evaluation multirun, for exploring a CLI sweep
+(the results page docs/results/estimators_by_smoother.md comes from pipelines/estimators_by_smoother.yaml).
 
 Usage::
 

@@ -3,8 +3,8 @@ description: |
   the 8 labelled transitions: estimator x smoother grid of pooled s̃ RMSE, the per-mode s̃ RMSE
   of each combination, and the 3-stage (retraction) vs 2-stage piecewise model per phase bin.
   Real data: gaitexp-pipeline run estimators_by_smoother dataset=tidy dataset.root=../shared/data/real --publish docs/results/tables
-  Synthetic: gaitexp-pipeline run estimators_by_smoother --publish docs/results/tables/synthetic
-  Results and reading: docs/results/estimators_smoothers_protocols.md.
+  Synthetic default: gaitexp-pipeline run estimators_by_smoother
+  Results and reading: docs/results/estimators_by_smoother.md.
 overrides:
   - evaluation=loso
   - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]

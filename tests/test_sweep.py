@@ -50,7 +50,8 @@ def check_run_matches_its_job(run) -> None:
     cfg = OmegaConf.load(out / "config.yaml")
     assert run.data.params["seed"] == str(cfg.seed)
     assert f"seed={cfg.seed}" in run.data.tags["gaitexp.overrides"]
-    assert run.data.tags[HASH_TAG] == config_hash(cfg)
+    # the code version the run computed with (the tests may run while the source tree changes)
+    assert run.data.tags[HASH_TAG] == config_hash(cfg, code=run.data.tags["gaitexp.code_version"])
     assert json.loads((out / "gaitexp_job.json").read_text())["run_id"] == run.info.run_id
 
 
@@ -85,6 +86,16 @@ def test_failing_job_is_isolated_and_resume_runs_only_it(tmp_path):
     audit = audit_store(store(tmp_path), "gaitexp")
     assert audit.finished_hashes == 3 and audit.duplicates == 0 and not audit.unfinished_hashes
     assert audit.by_status == {"FINISHED": 3, "FAILED": 1}
+    # the parents read like results tables: children named by the varying seed, the failed one last;
+    # the resumed sweep's table also lists the two earlier runs it skipped
+    table1 = parent.data.tags["mlflow.note.content"]
+    rows1 = [line for line in table1.splitlines() if line.startswith("| ") and "](#/experiments/" in line]
+    assert len(rows1) == 3 and "[seed=1]" in rows1[-1] and rows1[-1].rstrip(" |").endswith("FAILED")
+    parent2 = MlflowClient(tracking_uri=store(tmp_path)).get_run(s2["parent_run_id"])
+    rows2 = [line for line in parent2.data.tags["mlflow.note.content"].splitlines() if "](#/experiments/" in line and line.startswith("| ")]
+    assert sorted(r.split("[")[1].split("]")[0] for r in rows2) == ["seed=0", "seed=1", "seed=2"]
+    assert sum("earlier run, skipped" in r for r in rows2) == 2
+    assert parent2.data.params["seed"] == "0,1,2"
 
 
 @pytest.mark.slow

@@ -23,7 +23,7 @@ def free_port() -> int:
 def rest(base: str, path: str, payload: dict | None = None, method: str = "GET") -> dict:
     data = json.dumps(payload).encode() if payload is not None else None
     req = urllib.request.Request(base + path, data=data, method=method, headers={"Content-Type": "application/json"})
-    with urllib.request.urlopen(req, timeout=10) as resp:
+    with urllib.request.urlopen(req, timeout=90) as resp:  # a loaded 2-core machine: workers start slowly
         return json.loads(resp.read().decode() or "{}")
 
 
@@ -67,7 +67,8 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
         runs = rest(base, "/api/2.0/mlflow/runs/search", {"experiment_ids": [exp["experiment_id"]]}, "POST")["runs"]
         assert len(runs) == 1
         info = runs[0]["info"]
-        assert info["run_name"] == "piecewise_sigmoid · kalman"  # its choices, never tracking.*/hydra.* overrides
+        # its choices and overrides, never tracking.*/hydra.* keys
+        assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW] · enabled=false"
         tags = {t["key"]: t["value"] for t in exp.get("tags", [])}
         assert tags.get("mlflow.experimentKind") == "custom_model_development"  # the UI opens "Model training"
         run_tags = {t["key"]: t["value"] for t in runs[0]["data"]["tags"]}

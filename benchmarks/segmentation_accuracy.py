@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/segmentation_accuracy.py [--data ../shared/data/real] [--tol 0.2] [--subjects AB01,AB02,AB03]
+    python benchmarks/segmentation_accuracy.py --publish docs/results/tables   # for docs/results/thigh_segmentation.md
 
 For every labelled *steady* stride (mode LW/RA/RD/SA/SD, heel strike h to the next one of
 the same leg) the stride's opening heel strike h counts as **hit** when a detection lies
@@ -14,8 +15,15 @@ over the hits: the circular phase error the detector puts into every phase reset
 restarts at 0 that much too early or late). The labelled heel strikes are themselves
 estimates (pelvis IMU for hipexo, shank gyro for xsens; see shared/data/README.md).
 
-Prints a Markdown table per (segmenter, source, mode) and writes it, with a CSV, to
-``outputs/segmentation_accuracy.{md,csv}``.
+A second table sets the thigh detector beside its fixed-delay variant, and a third gives,
+per mode, the time from the thigh's swing maximum to the labelled heel strike and the swing
+amplitude (the maximum minus the minimum before it), which is why the delay depends on the swing.
+
+Prints the Markdown tables and writes them, with a CSV of the per-(segmenter, source, mode)
+summary, to ``outputs/segmentation_accuracy.{md,csv}``. ``--publish DIR`` also writes them to
+``DIR/segmentation_accuracy/NAME.{md,csv}`` (NAME = ``segmentation_accuracy``, or
+``segmentation_accuracy_<subjects>`` with ``--subjects``), the Markdown file starting with a
+provenance note naming this command, for the results pages to copy.
 """
 from __future__ import annotations
 
@@ -97,11 +105,81 @@ def to_markdown(s: pd.DataFrame) -> str:
     ]
     for d in s.to_dict("records"):
         lines.append(
-            f"| {d['segmenter']} | {d['source']} | {d['mode']} | {d['strides']} | {d['hit_%']:.1f} | "
-            f"{d['false']} ({d['false_per_100']:.1f}) | {d['double']} | {d['lag_median_ms']:.0f} | "
+            f"| {d['segmenter']} | {d['source']} | {d['mode']} | {int(d['strides'])} | {d['hit_%']:.1f} | "
+            f"{int(d['false'])} ({d['false_per_100']:.1f}) | {int(d['double'])} | {d['lag_median_ms']:.0f} | "
             f"{d['lag_iqr_ms']:.0f} [{d['lag_q1_ms']:.0f}, {d['lag_q3_ms']:.0f}] | {d['reset_err_pct']:.1f} |"
         )
     return "\n".join(lines)
+
+
+def compare_markdown(s: pd.DataFrame, new: str = "thigh", old: str = "thigh(fixed delay)") -> str:
+    """The thigh detector beside its fixed-delay variant, one row per (source, mode)."""
+    lines = [
+        "| source | mode | strides | hit % thigh (fixed 0.14 s) | false /100 thigh (fixed) | "
+        "lag ms thigh, median [q1, q3] | lag ms fixed, median [q1, q3] | reset err % thigh (fixed) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    a = s[s["segmenter"] == new].set_index(["source", "mode"])
+    b = s[s["segmenter"] == old].set_index(["source", "mode"])
+    for key in a.index:
+        if key not in b.index:
+            continue
+        x, y = a.loc[key], b.loc[key]
+        lag = lambda d: f"{d['lag_median_ms']:+.0f} [{d['lag_q1_ms']:+.0f}, {d['lag_q3_ms']:+.0f}]"
+        lines.append(
+            f"| {key[0]} | {key[1]} | {int(x['strides'])} | {x['hit_%']:.1f} ({y['hit_%']:.1f}) | "
+            f"{x['false_per_100']:.1f} ({y['false_per_100']:.1f}) | {lag(x)} | {lag(y)} | "
+            f"{x['reset_err_pct']:.1f} ({y['reset_err_pct']:.1f}) |"
+        )
+    return "\n".join(lines)
+
+
+def swing_to_heel_strike(trial: Trial) -> list[dict]:
+    """Per labelled heel strike opening a steady stride whose previous stride has the same mode:
+    the time from the thigh maximum of that previous stride's second half (to 10 % of the stride
+    past the heel strike) to the heel strike, and the swing = that maximum minus the minimum
+    between the previous heel strike and the maximum."""
+    t, th, hs, modes = trial.time_s, trial.thigh_deg, trial.heel_strike_idx, trial.mode
+    rows = []
+    for prev, h, nxt in zip(hs[:-2], hs[1:-1], hs[2:]):
+        mode = str(modes[h])
+        if mode not in STEADY_MODES or str(modes[prev]) != mode:
+            continue
+        n = h - prev
+        lo, hi = prev + int(0.4 * n), min(len(th), h + int(0.1 * n) + 1)
+        k = lo + int(np.nanargmax(th[lo:hi]))
+        swing = float(th[k] - np.nanmin(th[prev:k + 1]))
+        rows.append({"mode": mode, "after_max_s": float(t[h] - t[k]), "swing_deg": swing})
+    return rows
+
+
+def swing_markdown(df: pd.DataFrame) -> str:
+    lines = [
+        "| source | mode | strides | time from thigh maximum to heel strike, median s | 90th percentile s | swing median deg |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for (src, mode), g in df.groupby(["source", "mode"], sort=True):
+        lines.append(
+            f"| {src} | {mode} | {len(g)} | {g['after_max_s'].median():.3f} | {g['after_max_s'].quantile(0.9):.3f} | "
+            f"{g['swing_deg'].median():.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def command_line(argv: list[str]) -> str:
+    """This run's command for the provenance note, without where it wrote its files."""
+    keep, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        if a in ("--publish", "--out"):
+            skip = True
+            continue
+        if a.startswith(("--publish=", "--out=")):
+            continue
+        keep.append(a)
+    return " ".join(["python benchmarks/segmentation_accuracy.py", *keep])
 
 
 def segmenters() -> dict[str, object]:
@@ -120,6 +198,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tol", type=float, default=0.2, help="hit window half-width, s")
     ap.add_argument("--out", default=str(HERE.parents[1] / "outputs"))
     ap.add_argument("--subjects", default="", help="comma-separated subjects (default: all)")
+    ap.add_argument("--publish", default="", metavar="DIR",
+                    help="also write the tables to DIR/segmentation_accuracy/ with a provenance note (e.g. docs/results/tables)")
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     if not Path(args.data).is_dir():
@@ -128,9 +209,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.time()
     ds = TidyDataset(args.data, subjects=[s for s in args.subjects.split(",") if s] or None)
     trials = ds.load()
-    rows = []
+    rows, swings = [], []
     for tr in trials:
         src = tr.source.replace("xsens_tum", "xsens")
+        swings += [{"source": src, **r} for r in swing_to_heel_strike(tr)]
         for name, seg in segmenters().items():
             if name.startswith("foot_acc") and tr.column("foot_acc_up_mps2") is None:
                 continue
@@ -139,9 +221,17 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append({"segmenter": name, "source": src, **r})
     df = pd.DataFrame(rows)
     s = summarise(df)
-    md = to_markdown(s)
+    subjects = sorted({tr.subject for tr in trials})
+    md = (
+        "**The thigh detector (`segmentation=thigh`) vs its fixed 0.14 s delay**, steady strides\n\n"
+        + compare_markdown(s)
+        + "\n\n**Every detector**, steady strides\n\n"
+        + to_markdown(s)
+        + "\n\n**Time from the thigh's swing maximum to the labelled heel strike**, steady strides\n\n"
+        + swing_markdown(pd.DataFrame(swings))
+    )
     header = (
-        f"# Heel-strike detection accuracy on {args.data}\n\n"
+        f"# Heel-strike detection accuracy on {Path(args.data).name}/ ({', '.join(subjects)})\n\n"
         f"{len(trials)} trials (skipped {len(ds.skipped_)}), hit window +-{args.tol:.2f} s around each labelled "
         "heel strike opening a steady stride; lag = detection - label (+ = late). Defaults of "
         "conf/segmentation/{thigh,foot_acc}.yaml; `foot_acc(crossing)` = `mark: crossing` (no look-ahead); "
@@ -152,6 +242,16 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "segmentation_accuracy.md").write_text(header + md + "\n")
     s.to_csv(out / "segmentation_accuracy.csv", index=False)
+    if args.publish:
+        from gaitexp.tracking.config_hash import code_version
+
+        target = Path(args.publish) / "segmentation_accuracy"
+        target.mkdir(parents=True, exist_ok=True)
+        stem = "segmentation_accuracy" + ("_" + "_".join(x for x in args.subjects.split(",") if x) if args.subjects else "")
+        note = f"<!-- written by `{command_line(argv)}`, gaitexp {code_version()} -->\n"
+        (target / f"{stem}.md").write_text(note + header + md + "\n")
+        s.to_csv(target / f"{stem}.csv", index=False)
+        print(f"published {target / stem}.md|csv", file=sys.stderr)
     print(f"\nwrote {out / 'segmentation_accuracy.md'} ({time.time() - t0:.1f} s)", file=sys.stderr)
     return 0
 

@@ -1,6 +1,6 @@
 """Every numeric table on a results page (docs/results/*.md) is a verbatim copy of a table a
 pipeline published under docs/results/tables/ (`gaitexp-pipeline run NAME ... --publish
-docs/results/tables`). No exemptions: a table typed in by hand or left over from a side
+docs/results/tables`, or a benchmark's `python benchmarks/X.py ... --publish docs/results/tables`). No exemptions: a table typed in by hand or left over from a side
 script fails here, with the page, its line and the table's first row."""
 from __future__ import annotations
 
@@ -64,12 +64,41 @@ def test_results_page_tables_are_published_pipeline_tables(page):
     )
 
 
+_PROVENANCE = re.compile(r"<!-- written by `(gaitexp-pipeline run [a-z0-9_]+|python benchmarks/[a-z0-9_]+\.py)[ `]")
+
+
+def names_its_command(text: str) -> bool:
+    """The first line is the note `gaitexp-pipeline run NAME ... --publish` or a benchmark's
+    `--publish` writes: `<!-- written by `gaitexp-pipeline run NAME ...` or `python benchmarks/X.py ...`."""
+    first = text.split("\n", 1)[0]
+    return bool(_PROVENANCE.match(first)) and first.endswith("-->")
+
+
 def test_published_tables_name_the_command_that_wrote_them():
     """Each published Markdown file starts with the provenance note `--publish` writes."""
     files = sorted(PUBLISHED.rglob("*.md"))
     assert files, "no published tables under docs/results/tables/"
-    bare = [p.relative_to(ROOT) for p in files if not p.read_text().startswith("<!-- written by `gaitexp-pipeline run ")]
+    bare = [p.relative_to(ROOT) for p in files if not names_its_command(p.read_text())]
     assert not bare, f"published tables without the provenance note: {bare}"
+
+
+def test_provenance_check_accepts_only_the_publish_notes():
+    ok = [
+        "<!-- written by `gaitexp-pipeline run at_a_glance dataset=tidy`, gaitexp 0.1.0+abc; jobs: 1 ran, 0 reused -->\n| a |",
+        "<!-- written by `python benchmarks/segmentation_accuracy.py --subjects AB01`, gaitexp 0.1.0+abc -->\n# t",
+        "<!-- written by `python benchmarks/segmentation_accuracy.py`, gaitexp 0.1.0+abc -->\n",
+    ]
+    bad = [
+        "| a | b |\n",  # no note
+        "<!-- typed in by hand -->\n",
+        "<!-- written by `python scripts/x.py` -->\n",  # not a benchmark
+        "<!-- written by `python benchmarks/../x.py` -->\n",
+        "<!-- written by `gaitexp run x` -->\n",
+        "\n<!-- written by `python benchmarks/x.py` -->\n",  # not the first line
+        "<!-- written by `python benchmarks/x.py`\n",  # unclosed
+    ]
+    assert all(names_its_command(t) for t in ok)
+    assert not any(names_its_command(t) for t in bad)
 
 
 def test_checker_catches_a_changed_or_hand_typed_table():

@@ -1,0 +1,18 @@
+description: |
+  The three jobs of best_vs_time_based on the subjects the +experiment=best smoother scales were
+  chosen on (AB01-AB03), leave-one-subject-out within those three (3 folds): what the tuning
+  criterion (beat time_based + kalman_adaptive on every mode, then the lowest pooled s̃ RMSE) saw.
+  Run on the real data: gaitexp-pipeline run best_vs_time_based_tuning_subjects dataset=tidy dataset.root=../shared/data/real
+  Results and reading: docs/results/accuracy_by_mode.md.
+overrides:
+  - evaluation=loso
+  - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
+  - dataset.subjects=[AB01,AB02,AB03]
+jobs:
+  - {label: best, overrides: [+experiment=best]}
+  - {label: time_based_kalman_adaptive, overrides: [estimator=time_based, smoother=kalman_adaptive]}
+  - {label: piecewise_sigmoid_kalman_adaptive, overrides: [estimator=piecewise_sigmoid, smoother=kalman_adaptive]}
+deps:
+  - ${dataset.root}/${dataset.pattern}
+outs:
+  - {kind: compare, name: tuning_subjects_s_tilde, signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "Best vs time-based on the tuning subjects AB01-AB03 (LOSO within them): s̃ RMSE per mode"}

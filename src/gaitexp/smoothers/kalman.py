@@ -11,7 +11,7 @@ adaptive smoother replaces rate0 by a moving average of the previous strides).
 Defaults (sigma_b 0.15, sigma_d1 2.0, sigma_d2 7.0; the first version had 0.5 / 0.05 / 2.0)
 were tuned subject-wise for a fair baseline: coordinate descent on the pooled s_tilde RMSE
 of AB01-AB03 of ../shared/data/real (in-sample, piecewise_sigmoid), checked on AB04-AB06
-+ xsens (docs/results/estimators_smoothers_protocols.md). The tuned filter barely trusts the phase measurement
++ xsens (docs/results/estimators_by_smoother.md). The tuned filter barely trusts the phase measurement
 and lives on the rate measurement (the finite difference of s_hat).
 
 ``kf_predict`` / ``kf_update`` are plain float arithmetic: the streaming path calls them per

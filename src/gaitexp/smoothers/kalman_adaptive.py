@@ -209,6 +209,14 @@ class OnlineAdaptiveKalman:
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.top = 0.0
 
+    def timing_sigma(self, y_t: float) -> float:
+        """Std of the stride-time phase measurement at its value ``y_t``."""
+        return self.sm.sigma_t_at(y_t)
+
+    def rate_noise(self, phase_bin: int) -> tuple[float, float]:
+        """(variance, std) of the rate measurement in ``phase_bin`` of the noise table."""
+        return self.r1, self.sm.sigma_d2
+
     def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
         """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
         sm = self.sm
@@ -221,16 +229,18 @@ class OnlineAdaptiveKalman:
                 self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
             self.prev_t = t_s
         y_t = (t_s - self.clock.t_start) / self.clock.pred_s
-        sdt = sm.sigma_t_at(y_t)
+        sdt = self.timing_sigma(y_t)
         rt = sdt * sdt
         if s_hat == s_hat:
             xc = min(max(self.x0, 0.0), 1.0)
-            sd1 = float(self.table[self.row, int(math.floor(xc * self.g_last + 0.5))])
+            gi = int(math.floor(xc * self.g_last + 0.5))
+            sd1 = float(self.table[self.row, gi])
             r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
             ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
             if self.prev_y == self.prev_y:
                 y1 = (s_hat - self.prev_y) / (t_s - self.prev_yt)
-                r1 = huber_var(self.r1, y1 - self.x1, sm.rate_gate, sm.sigma_d2)
+                var1, sd2 = self.rate_noise(gi)
+                r1 = huber_var(var1, y1 - self.x1, sm.rate_gate, sd2)
             else:
                 y1, r1 = self.x1, NO_RATE_VAR
             self.prev_y, self.prev_yt = s_hat, t_s

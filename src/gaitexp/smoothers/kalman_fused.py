@@ -43,8 +43,8 @@ from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
-from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
-from .kalman_adaptive import huber_var, merge_phase_measurements
+from .kalman import NO_RATE_VAR, KalmanSmoother
+from .kalman_adaptive import OnlineAdaptiveKalman
 from .kalman_kernel import _predict, _update
 
 
@@ -284,8 +284,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         return OnlineFusedKalman(self, mode)
 
 
-class OnlineFusedKalman:
-    """Streaming twin of ``FusedKalmanSmoother.smooth``: O(1) per sample."""
+class OnlineFusedKalman(OnlineAdaptiveKalman):
+    """Streaming twin of ``FusedKalmanSmoother.smooth``: O(1) per sample. The recursion is the
+    adaptive smoother's; the stride-time noise and the rate noise come from the learned tables."""
 
     def __init__(self, smoother: FusedKalmanSmoother, mode=None):
         self.sm = smoother
@@ -295,47 +296,9 @@ class OnlineFusedKalman:
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
 
-    def restart(self, t_s: float) -> None:
-        self.x0, self.x1 = 0.0, 1.0 / self.clock.pred_s
-        self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
-        self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
-        self.top = 0.0
+    def timing_sigma(self, y_t: float) -> float:
+        return float(self.sm.sigma_time(self.row, y_t))
 
-    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
-        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
-        sm = self.sm
-        if self.clock.step(t_s, heel_strike, sm._labels(mode)):
-            self.row = sm.noise_row(self.clock.seg_mode)
-            self.restart(t_s)
-        else:
-            dt = t_s - self.prev_t
-            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
-                self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
-            self.prev_t = t_s
-        y_t = (t_s - self.clock.t_start) / self.clock.pred_s
-        sdt = float(sm.sigma_time(self.row, y_t))
-        rt = sdt * sdt
-        if s_hat == s_hat:
-            xc = min(max(self.x0, 0.0), 1.0)
-            gi = int(math.floor(xc * self.g_last + 0.5))
-            sd1 = float(self.table[self.row, gi])
-            sd2 = float(self.rtable[self.row, gi])
-            r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
-            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
-            if self.prev_y == self.prev_y:
-                y1 = (s_hat - self.prev_y) / (t_s - self.prev_yt)
-                r1 = huber_var(sd2 * sd2, y1 - self.x1, sm.rate_gate, sd2)
-            else:
-                y1, r1 = self.x1, NO_RATE_VAR
-            self.prev_y, self.prev_yt = s_hat, t_s
-        else:
-            ys, rs = merge_phase_measurements(0.0, math.inf, y_t, rt)
-            y1, r1 = self.x1, NO_RATE_VAR
-        self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
-            self.x0, self.x1, self.p00, self.p01, self.p11, ys, y1, rs, r1)
-        c = min(max(self.x0, 0.0), sm.max_phase)
-        if sm.monotone:
-            self.top = max(self.top, c)
-            c = self.top
-        return c, self.x1
-
+    def rate_noise(self, phase_bin: int) -> tuple[float, float]:
+        sd2 = float(self.rtable[self.row, phase_bin])
+        return sd2 * sd2, sd2

@@ -117,3 +117,26 @@ def test_checker_catches_a_changed_or_hand_typed_table():
     assert unpublished(fenced, published) == []
     cut = "| a | b |\n|---|--:|\n| x | 1.25 |\n"  # a subset of the rows is not a verbatim copy
     assert unpublished(cut, published) == [(1, "| a | b |")]
+
+
+def test_columns_out_one_row_per_job_one_column_per_signal_metric_mode(tmp_path):
+    """The `columns` out kind: rows = jobs (sorted by the first column), columns = entries."""
+    import pandas as pd
+
+    from gaitexp.pipelines.outs import WRITERS
+    from gaitexp.pipelines.results import JobRecord
+
+    def rec(label, lw, all_, knee_peak):
+        rows = [("LW", "s_tilde", "RMSE", lw), ("all", "s_tilde", "RMSE", all_), ("LW", "knee_current_a", "peak", knee_peak)]
+        m = pd.DataFrame(rows, columns=["mode", "signal", "metric", "value"]).assign(subject="all")
+        return JobRecord(label, m[["mode", "subject", "signal", "metric", "value"]])
+
+    out = {"kind": "columns", "name": "t", "title": "T", "sort": True, "labels": {"b": "job B"},
+           "columns": ["all", "LW", {"signal": "knee_current_a", "metric": "peak", "mode": "LW", "head": "peak A"},
+                       {"mode": "SD"}]}
+    paths = WRITERS["columns"](out, [rec("a", 3.0, 4.5, 15.0), rec("b", 2.0, -1.25, 9.5)], tmp_path)
+    lines = paths[0].read_text().splitlines()
+    assert lines[0] == "**T (s̃ (%) RMSE, unless a column says otherwise)**"
+    assert lines[2] == "| job | all | LW | peak A | SD |"
+    assert lines[4:6] == ["| job B | −1.25 | 2.00 | 9.50 | - |", "| a | 4.50 | 3.00 | 15.00 | - |"]
+    assert pd.read_csv(paths[1])["job"].tolist() == ["job B", "a"]

@@ -117,6 +117,28 @@ def plot(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def publish(results: dict, summary: dict, dest: Path, argv: str) -> Path:
+    """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md."""
+    names = list(results)
+    lines = [f"<!-- written by `python benchmarks/cost_per_sample.py {argv}` -->", "",
+             "| samples | " + " | ".join(f"{n}: wall / CPU / peak" for n in names) + " |", "|---|" + "---|" * len(names)]
+    for i, row in enumerate(results[names[0]]):
+        cells = [f"{r['wall_s']:.1f} s / {r['cpu_s']:.1f} s / {r['peak_rss_bytes'] / 1e9:.2f} GB" for r in (results[n][i] for n in names)]
+        lines.append(f"| {row['samples']:,} (N={row['copies']}) | " + " | ".join(cells) + " |")
+    s = [summary[n] for n in names]
+    lines += ["", "| per sample | " + " | ".join(names) + " |", "|---|" + "---|" * len(names),
+              "| marginal CPU time | " + " | ".join(f"{x['cpu_us_per_sample']:.1f} µs" for x in s) + " |",
+              "| marginal wall time | " + " | ".join(f"{x['wall_us_per_sample']:.1f} µs" for x in s) + " |",
+              "| marginal peak memory | " + " | ".join(f"{x['bytes_per_sample']:.0f} B" for x in s) + " |",
+              f"| end to end at {results[names[0]][-1]['samples'] / 1e6:.1f} M samples (wall, memory) | "
+              + " | ".join(f"{x['end_to_end_wall_us_per_sample']:.1f} µs, {x['end_to_end_bytes_per_sample']:.0f} B" for x in s) + " |",
+              "| fixed cost (CPU, memory) | " + " | ".join(f"{x['fixed_cpu_s']:.1f} s, {x['fixed_bytes'] / 1e6:.0f} MB" for x in s) + " |"]
+    out = Path(dest) / "cost_per_sample" / "cost_per_sample.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--copies", default="1,2,4,8")
@@ -125,7 +147,18 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--plot", type=Path, default=None, help="write the cost-vs-samples figure (PNG)")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the copies and job folders here")
+    ap.add_argument("--publish", type=Path, default=None, metavar="DIR",
+                    help="write the tables as Markdown to DIR/cost_per_sample/ (with a provenance note)")
+    ap.add_argument("--from-json", type=Path, default=None, metavar="FILE",
+                    help="no measuring: re-render the tables (--publish, --plot) from a saved --out FILE")
     args = ap.parse_args()
+    if args.from_json:
+        saved = json.loads(args.from_json.read_text())
+        if args.plot:
+            plot(saved["results"], args.plot)
+        if args.publish:
+            publish(saved["results"], saved["summary"], args.publish, f"--from-json {args.from_json.name}")
+        return
     copies = [int(c) for c in args.copies.split(",")]
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
     if not DATA.is_dir():
@@ -169,6 +202,8 @@ def main() -> None:
         args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files}, indent=2))
     if args.plot:
         plot(results, args.plot)
+    if args.publish:
+        publish(results, summary, args.publish, " ".join(sys.argv[1:]))
     line = "; ".join(f"{k} {v['cpu_us_per_sample']:.2f} µs CPU + {v['bytes_per_sample']:.0f} B per sample" for k, v in summary.items())
     print(f"SUMMARY marginal cost per sample: {line}")
 

@@ -54,7 +54,7 @@ def test_default_job_writes_outputs_and_mlflow_run(tmp_path: Path):
     assert run.info.status == "FINISHED"
     pooled = metrics.query("mode == 'all' and subject == 'all' and signal == 's_tilde' and metric == 'RMSE'")
     assert run.data.metrics["s_tilde.rmse.all"] == pytest.approx(float(pooled["value"].iloc[0]))
-    assert {"s_tilde.rmse.LW", "s_hat.me.RA", "knee.r.SD"} <= set(run.data.metrics)
+    assert {"s_tilde.rmse.LW", "s_hat.me.RA", "knee.rmse.SD"} <= set(run.data.metrics)  # headline set (tracking/headline_metrics.py)
     assert run.data.params["estimator.retraction"] == "True"
     assert run.data.tags["gaitexp.overrides"].startswith("dataset.n_subjects=2")
     assert "mlflow.source.git.commit" in run.data.tags

@@ -20,8 +20,9 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))
     write_fold_models(result, cfg, out)  # models/fold_<name>.json (docs/export.md)
-    with open(out / "models.pkl", "wb") as fh:  # the fitted stages per fold, for figures and notebooks
-        pickle.dump(result.models, fh)
+    fitted = {fold: {k: v for k, v in m.items() if k != "profiles"} for fold, m in result.models.items()}
+    with open(out / "models.pkl", "wb") as fh:  # the fitted stages per fold (not the per-cycle training profiles)
+        pickle.dump(fitted, fh)
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)

@@ -124,7 +124,6 @@ class VirtualConstraintPD:
 
     # batch ---------------------------------------------------------------------
     def fit(self, profiles) -> "VirtualConstraintPD":
-        self.profiles_ = profiles  # kept so a streaming replay can fit its own estimator twin
         self.constraints.fit(profiles)
         self.tables_ = {
             joint: {mode: ScalarSpline(sp) for mode, sp in self.constraints.splines_.get(f"{joint}_deg", {}).items()}

@@ -181,10 +181,11 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         rows = np.array([row_of[m] if m in row_of else row_of.setdefault(m, self.noise_row(m))
                          for m in ([None] * len(starts) if labels is None else labels[starts])], dtype=np.int64)
         s_out, rate_out = np.empty(n), np.empty(n)
-        adaptive_loop(t, y, starts, pred, rows, np.ascontiguousarray(self.noise_table_, dtype=float),
-                      self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d2**2, self.sigma_d2,
-                      self.gate, self.rate_gate, self.sigma_t, self.sigma_t_per_phase, self.max_phase,
-                      bool(self.monotone), s_out, rate_out)
+        table = np.ascontiguousarray(self.noise_table_, dtype=float)
+        adaptive_loop(t, y, starts, pred, rows, table, np.full(table.shape, float(self.sigma_d2)),
+                      np.full(table.shape[0], float(self.sigma_t_per_phase)), float(self.sigma_t),
+                      self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.gate, self.rate_gate,
+                      self.max_phase, bool(self.monotone), s_out, rate_out)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineAdaptiveKalman":

@@ -28,24 +28,22 @@ The variances are *learned in* ``fit(profiles)`` from the training cycles only, 
 
 The thigh phase innovation is Huber-gated (``gate`` x its sigma), the rate innovation with
 ``rate_gate`` x sigma_d2; ``monotone`` keeps the running maximum within a cycle.
-Batch (``fused_loop``, one compiled pass over the stream) and streaming (``online``) run the
+Batch (``kalman_kernel.adaptive_loop``, one compiled pass over the stream) and streaming (``online``) run the
 same per-sample arithmetic.
 """
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
-from .kalman import NO_RATE_VAR, KalmanSmoother
+from .kalman import KalmanSmoother
 from .kalman_adaptive import OnlineAdaptiveKalman
-from .kalman_kernel import _predict, _update
+from .kalman_kernel import adaptive_loop
 
 
 def cycle_stream(profile, signal: str = "thigh_deg"):
@@ -88,59 +86,6 @@ def slope_error(profile) -> np.ndarray:
     slope = np.abs(np.gradient(mean, profile.phase))
     with np.errstate(divide="ignore", invalid="ignore"):
         return spread / slope
-
-
-@njit(cache=True, nogil=True)
-def fused_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
-               rate_gate, max_phase, monotone, s_out, rate_out):
-    """Batch path: the streaming twin's per-sample arithmetic over a whole stream (compiled)."""
-    n = t.shape[0]
-    n_seg = starts.shape[0]
-    g_last = table.shape[1] - 1
-    for j in range(n_seg):
-        a = starts[j]
-        e = starts[j + 1] if j + 1 < n_seg else n
-        t_hs, T, row = t[a], pred_s[j], rows[j]
-        x0, x1 = 0.0, 1.0 / T
-        p00, p01, p11 = p00_0, 0.0, p11_0
-        prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
-        top = 0.0
-        for i in range(a, e):
-            tk, yk = t[i], y[i]
-            if i > a:
-                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
-                prev_t = tk
-            y_t = (tk - t_hs) / T
-            sdt = sigma_time0 + time_slope[row] * y_t
-            w_t = 1.0 / (sdt * sdt)
-            if yk == yk:
-                xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
-                gi = int(math.floor(xc * g_last + 0.5))
-                sd1, sd2 = table[row, gi], rtable[row, gi]
-                ae, lim = abs(yk - x0), gate * sd1
-                r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
-                w_hat = 1.0 / r0k
-                rs = 1.0 / (w_hat + w_t)
-                ys = (yk * w_hat + y_t * w_t) * rs
-                if prev_y == prev_y:
-                    y1 = (yk - prev_y) / (tk - prev_yt)
-                    ae, lim = abs(y1 - x1), rate_gate * sd2
-                    r1k = sd2 * sd2 * (ae / lim if ae > lim else 1.0)
-                else:
-                    y1, r1k = x1, NO_RATE_VAR
-                prev_y, prev_yt = yk, tk
-            else:
-                rs = 1.0 / (0.0 + w_t)
-                ys = (0.0 * 0.0 + y_t * w_t) * rs
-                y1, r1k = x1, NO_RATE_VAR
-            x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
-            c = 0.0 if x0 < 0.0 else max_phase if x0 > max_phase else x0
-            if monotone:
-                if c > top:
-                    top = c
-                c = top
-            s_out[i] = c
-            rate_out[i] = x1
 
 
 @stage("smoother", "kalman_fused")
@@ -275,9 +220,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
         s_out = np.empty(n)
         rate_out = np.empty(n)
-        fused_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
-                   self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
-                   self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
+        adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
+                      self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
+                      self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineFusedKalman":

@@ -46,9 +46,12 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
 
 
 @njit(cache=True, nogil=True)
-def adaptive_loop(t, y, starts, pred_s, rows, table, p00_0, p11_0, q, r1, sigma_d2, gate, rate_gate,
-                  sigma_t, sigma_t_per_phase, max_phase, monotone, s_out, rate_out):
-    """Adaptive smoother: stride-time seeding + fusion, noise table, Huber gates, monotone output."""
+def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
+                  rate_gate, max_phase, monotone, s_out, rate_out):
+    """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
+    ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
+    monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
+    with constant rate noise and slope, ``smoother=kalman_fused`` with learned ones)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     g_last = table.shape[1] - 1
@@ -66,11 +69,12 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, p00_0, p11_0, q, r1, sigma_
                 x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
                 prev_t = tk
             y_t = (tk - t_hs) / T
-            sdt = sigma_t + sigma_t_per_phase * y_t
+            sdt = sigma_time0 + time_slope[row] * y_t
             w_t = 1.0 / (sdt * sdt)
             if yk == yk:
                 xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
-                sd1 = table[row, int(math.floor(xc * g_last + 0.5))]
+                gi = int(math.floor(xc * g_last + 0.5))
+                sd1, sd2 = table[row, gi], rtable[row, gi]
                 ae, lim = abs(yk - x0), gate * sd1
                 r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
                 w_hat = 1.0 / r0k
@@ -78,8 +82,8 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, p00_0, p11_0, q, r1, sigma_
                 ys = (yk * w_hat + y_t * w_t) * rs
                 if prev_y == prev_y:
                     y1 = (yk - prev_y) / (tk - prev_yt)
-                    ae, lim = abs(y1 - x1), rate_gate * sigma_d2
-                    r1k = r1 * (ae / lim if ae > lim else 1.0)
+                    ae, lim = abs(y1 - x1), rate_gate * sd2
+                    r1k = sd2 * sd2 * (ae / lim if ae > lim else 1.0)
                 else:
                     y1, r1k = x1, NO_RATE_VAR
                 prev_y, prev_yt = yk, tk

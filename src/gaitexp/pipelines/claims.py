@@ -348,15 +348,9 @@ class ClaimsTable:
         return pd.DataFrame(rows)
 
     def write(self, out_dir, name: str) -> list:
-        from pathlib import Path
+        from .tables import write_table_files
 
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        paths = [out_dir / f"{name}.md", out_dir / f"{name}.tex", out_dir / f"{name}.csv"]
-        paths[0].write_text(self.markdown())
-        paths[1].write_text(self.latex())
-        self.long().to_csv(paths[2], index=False)
-        return paths
+        return write_table_files(self, out_dir, name)
 
 
 def verdict_text(o: Outcome) -> str:

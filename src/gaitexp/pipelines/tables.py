@@ -100,12 +100,18 @@ class CompareTable:
         return pd.DataFrame(recs)
 
     def write(self, out_dir: Path, name: str) -> list[Path]:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        paths = [out_dir / f"{name}.md", out_dir / f"{name}.tex", out_dir / f"{name}.csv"]
-        paths[0].write_text(self.markdown())
-        paths[1].write_text(self.latex())
-        self.long().to_csv(paths[2], index=False)
-        return paths
+        return write_table_files(self, out_dir, name)
+
+
+def write_table_files(table, out_dir, name: str) -> list[Path]:
+    """``name``.md / .tex / .csv of a table with ``markdown()``, ``latex()`` and ``long()``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [out_dir / f"{name}.md", out_dir / f"{name}.tex", out_dir / f"{name}.csv"]
+    paths[0].write_text(table.markdown())
+    paths[1].write_text(table.latex())
+    table.long().to_csv(paths[2], index=False)
+    return paths
 
 
 def _num(v):

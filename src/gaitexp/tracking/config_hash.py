@@ -60,17 +60,13 @@ def code_version() -> str:
 
 
 def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
-    """(absolute path, size, mtime_ns) of every file the job's dataset reads."""
-    import os
-
+    """(absolute path, size, mtime_ns) of every file the job's dataset reads, JSON side-cars
+    included (the prepared-data cache's fingerprints); none for generated data."""
     from hydra.utils import instantiate
 
+    from ..prepared_cache import input_fingerprints as dataset_fingerprints
+
     try:
-        files = instantiate(cfg.dataset).input_files()
+        return dataset_fingerprints(instantiate(cfg.dataset)) or []
     except Exception:  # e.g. a missing folder: the job itself fails with the dataset's message
         return []
-    rows = []
-    for f in files:
-        st = os.stat(f)
-        rows.append((str(Path(f).resolve()), int(st.st_size), int(st.st_mtime_ns)))
-    return sorted(rows)

@@ -55,7 +55,6 @@ class Prepared:
     trial: Trial
     truth: CycleTable  # from the recorded heel strikes, scored modes only
     detected_idx: np.ndarray
-    detected: CycleTable
 
 
 @dataclass
@@ -97,11 +96,10 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
             continue
         for k, v in segmenter.report_.items():
             seg_counts[k] = seg_counts.get(k, 0) + v
-        detected = cycles_from_heel_strikes(trial, det_idx)
         for v, c in truth.table["verdict"].value_counts().items():
             verdicts[v] = verdicts.get(v, 0) + int(c)
         if np.isfinite(truth.s_true).any():
-            prepared.append(Prepared(trial, truth, det_idx, detected))
+            prepared.append(Prepared(trial, truth, det_idx))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
 
 

@@ -114,3 +114,36 @@ def test_real_data_loads_without_repairs():
     assert len(trials) >= 10 and not ds.skipped_
     assert ds.repairs_ == {}  # clean curated data: no spikes/flatlines flagged
     assert {t.source for t in trials} >= {"hipexo"}
+
+
+def test_trials_keep_only_trial_columns_unless_asked(tmp_path):
+    df = gait_frame()
+    df["hip_deg"] = np.linspace(0.0, 1.0, len(df), dtype=np.float32)
+    df["mode_code"] = np.int8(1)
+    df.to_parquet(tmp_path / "S01_walk_L.parquet")
+    (plain,) = TidyDataset(str(tmp_path)).load()
+    assert "hip_deg" not in plain.data and "mode_code" not in plain.data
+    assert str(plain.data["mode"].dtype) == "str" and plain.data["thigh_deg"].dtype == np.float64
+    (kept,) = TidyDataset(str(tmp_path), keep_columns=["hip_deg"]).load()
+    np.testing.assert_array_equal(kept.column("hip_deg"), df["hip_deg"].to_numpy(dtype=float))
+    np.testing.assert_array_equal(kept.thigh_deg, plain.thigh_deg)
+
+
+def test_duplicate_stamp_compares_columns_not_loaded(tmp_path):
+    """A repeated row that differs only in a column the trials do not keep is still an error."""
+    import pandas as pd
+
+    from gaitexp.trial import TrialError
+
+    df = gait_frame()
+    df["hip_deg"] = np.arange(len(df), dtype=float)
+    dup = df.iloc[[400]].copy()
+    dup["hip_deg"] += 1.0
+    pd.concat([df.iloc[:401], dup, df.iloc[401:]], ignore_index=True).to_parquet(tmp_path / "S01_walk_L.parquet")
+    ds = TidyDataset(str(tmp_path))
+    with pytest.raises(TrialError):
+        ds.load()
+    assert "duplicated timestamp" in ds.skipped_[0]["problem"]
+    pd.concat([df.iloc[:401], df.iloc[[400]], df.iloc[401:]], ignore_index=True).to_parquet(tmp_path / "S01_walk_L.parquet")
+    (tr,) = TidyDataset(str(tmp_path)).load()
+    assert tr.repairs["duplicate_rows_dropped"] == 1 and len(tr) == len(df)

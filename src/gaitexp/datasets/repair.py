@@ -121,7 +121,7 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     window = int(window) | 1
     finite = np.isfinite(x)
     # NaN-safe: median over the finite neighbours (fill NaN with nearest for the filter only)
-    xf = pd.Series(x).ffill().bfill().to_numpy()
+    xf = x if finite.all() else pd.Series(x).ffill().bfill().to_numpy()
     med = median_filter(xf, size=window, mode="nearest")
     dev = np.abs(xf - med)
     bound = np.maximum(threshold, 3.0 * 1.4826 * median_filter(dev, size=window, mode="nearest"))
@@ -154,34 +154,123 @@ def angle_to_degrees(x: np.ndarray, unit: str, where: str, col: str, repairs: di
     raise TrialError(f"{where}: column {col}: unknown unit {unit!r} (deg, rad or auto)")
 
 
-def fix_time(df: pd.DataFrame, where: str, repairs: dict) -> pd.DataFrame:
-    """Time stamps: drop trailing rows without time and exact duplicate rows; else error."""
-    if "time_s" not in df.columns:
+class Labels:
+    """A label column as integer codes into ``names`` (code -1: missing), e.g. ``mode``."""
+
+    __slots__ = ("codes", "names")
+
+    def __init__(self, codes: np.ndarray, names):
+        self.codes = np.asarray(codes)
+        self.names = list(names)
+
+    @classmethod
+    def of(cls, values) -> "Labels":
+        """Codes of any label column (NumPy/pandas/Arrow array; missing values get -1)."""
+        if isinstance(values, Labels):
+            return values
+        if hasattr(values, "dictionary_encode"):  # pyarrow (chunked) array: encoded in C
+            import pyarrow as pa
+
+            enc = values if pa.types.is_dictionary(values.type) else values.dictionary_encode()
+            if isinstance(enc, pa.ChunkedArray):
+                enc = enc.combine_chunks() if enc.num_chunks != 1 else enc.chunk(0)
+            if isinstance(enc, pa.ChunkedArray) or not hasattr(enc, "indices"):  # empty chunked array
+                return cls(np.zeros(0, dtype=np.int32), [])
+            codes = enc.indices.fill_null(-1).to_numpy(zero_copy_only=False).astype(np.int32)
+            return cls(codes, enc.dictionary.to_pylist())
+        codes, names = pd.factorize(pd.Series(values, copy=False), use_na_sentinel=True)
+        return cls(codes.astype(np.int32), list(names))
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+    def __getitem__(self, idx) -> "Labels":
+        return Labels(self.codes[idx], self.names)
+
+    def isna(self) -> np.ndarray:
+        return self.codes < 0
+
+    def as_str(self, missing: str = "unknown") -> "Labels":
+        """Every name as ``str`` (merging names with equal str, e.g. 1 and "1"), missing -> ``missing``."""
+        names = [str(n) if not isinstance(n, str) else n for n in self.names]
+        codes = self.codes
+        if (codes < 0).any():
+            names, codes = names + [missing], np.where(codes < 0, len(names), codes)
+        if len(set(names)) < len(names):
+            uniq = list(dict.fromkeys(names))
+            codes = np.asarray([uniq.index(n) for n in names], dtype=np.int32)[codes]
+            names = uniq
+        return Labels(codes, names)
+
+    def series(self) -> pd.Series:
+        """The labels as a pandas ``str`` column (Arrow strings, built without one str per sample)."""
+        import pyarrow as pa
+
+        lab = self.as_str()
+        arr = pa.array(lab.names, pa.string()).take(pa.array(lab.codes.astype(np.int32)))
+        return pd.Series(pd.array(arr, dtype="str"))
+
+
+def _isna(x) -> np.ndarray:
+    return x.isna() if isinstance(x, Labels) else pd.isna(x) if x.dtype == object else (
+        np.isnan(x) if x.dtype.kind == "f" else np.zeros(len(x), dtype=bool))
+
+
+def _to_float(x) -> np.ndarray:
+    """``pd.to_numeric(x, errors="coerce")`` as float64 (non-numeric -> NaN)."""
+    x = np.asarray(x)
+    if x.dtype.kind in "fiub":
+        return x.astype(float)
+    return pd.to_numeric(pd.Series(x, copy=False), errors="coerce").to_numpy(dtype=float)
+
+
+def _take(cols: dict, idx) -> dict:
+    return {k: v[idx] for k, v in cols.items()}
+
+
+def _same_as_previous(x) -> np.ndarray:
+    """Per sample: equal to the previous sample (or both missing); False for sample 0."""
+    if isinstance(x, Labels):
+        x = x.codes
+    na = _isna(x)
+    same = (x[1:] == x[:-1]) | (na[1:] & na[:-1])
+    return np.concatenate([[False], np.asarray(same, dtype=bool)])
+
+
+def fix_time_columns(cols: dict, where: str, repairs: dict, others=None) -> dict:
+    """Time stamps: drop trailing rows without time and exact duplicate rows; else error.
+
+    ``cols``: name -> 1-D array (``mode`` may be :class:`Labels`); ``others``: optional
+    callable returning the file's other columns, compared only when a duplicate time stamp
+    needs the whole row."""
+    if "time_s" not in cols:
         raise TrialError(f"{where}: column time_s: missing")
-    t = pd.to_numeric(df["time_s"], errors="coerce").to_numpy(dtype=float)
+    t = _to_float(cols["time_s"])
+    cols = dict(cols)
     bad = ~np.isfinite(t)
     if bad.any():
         first = int(np.argmax(bad))
         if bad[first:].all():  # only at the end: a truncated file
             _bump(repairs, "trailing_rows_dropped", int(bad.sum()))
-            df, t = df.iloc[:first], t[:first]
+            cols, t = _take(cols, slice(0, first)), t[:first]
         else:
             raise TrialError(f"{where}: column time_s: missing/non-numeric timestamp at row {first}")
-    df = df.copy(deep=False)  # copy-on-write: the caller's frame is never modified
-    df["time_s"] = t
-    if len(df) == 0:
+    cols["time_s"] = t
+    if len(t) == 0:
         raise TrialError(f"{where}: column time_s: no samples (empty file)")
     dt = np.diff(t)
     if np.any(dt <= 0):
         dup = np.concatenate([[False], dt == 0])
         if dup.any():
-            prev = df.shift(1)
-            same_row = (df.eq(prev) | (df.isna() & prev.isna())).all(axis=1).to_numpy()
+            same_row = np.ones(len(t), dtype=bool)
+            rest = {k: v[: len(t)] for k, v in (others() if others is not None else {}).items()}
+            for x in list(cols.values()) + list(rest.values()):
+                same_row &= _same_as_previous(x)
             exact = dup & same_row
             if exact.any():
                 _bump(repairs, "duplicate_rows_dropped", int(exact.sum()))
-                df = df.loc[~exact]
-                t = df["time_s"].to_numpy(dtype=float)
+                cols = _take(cols, ~exact)
+                t = cols["time_s"]
                 dt = np.diff(t)
         if np.any(dt <= 0):
             i = int(np.argmax(dt <= 0)) + 1
@@ -189,14 +278,51 @@ def fix_time(df: pd.DataFrame, where: str, repairs: dict) -> pd.DataFrame:
             raise TrialError(
                 f"{where}: column time_s: {kind} timestamp at row {i} (t={t[i]:.6g} s after {t[i - 1]:.6g} s)"
             )
-    if len(df) >= 3:
+    if len(t) >= 3:
         med = float(np.median(dt))
         _bump(repairs, "time_gaps", int(np.sum(dt > GAP_FACTOR * med)))
-    return df.reset_index(drop=True)
+    return cols
 
 
-def clean_trial_frame(
-    df: pd.DataFrame,
+def fix_time(df: pd.DataFrame, where: str, repairs: dict) -> pd.DataFrame:
+    """:func:`fix_time_columns` on a frame (returns a new frame, index reset)."""
+    if "time_s" not in df.columns:
+        raise TrialError(f"{where}: column time_s: missing")
+    cols = fix_time_columns(_frame_columns(df), where, repairs)
+    return _columns_frame(cols)
+
+
+def _frame_columns(df: pd.DataFrame) -> dict:
+    return {str(c) if not isinstance(c, str) else c: (Labels.of(df[c]) if c == "mode" else df[c].to_numpy())
+            for c in df.columns}  # fmt: skip
+
+
+def _columns_frame(cols: dict) -> pd.DataFrame:
+    return pd.DataFrame({k: v.series() if isinstance(v, Labels) else v for k, v in cols.items()}, copy=False)
+
+
+def _heel_strike_flags(x) -> np.ndarray:
+    """Event flags as bool: strings ``1/true/t/yes/1.0`` (any case), numbers != 0; NaN is False."""
+    x = np.asarray(x)
+    if x.dtype == object or x.dtype.kind in "US":
+        s = pd.Series(x, dtype=object).astype(str).str.strip().str.lower()
+        return s.isin(("1", "true", "t", "yes", "1.0")).to_numpy(dtype=bool)
+    if x.dtype == bool:
+        return x.copy()
+    v = _to_float(x)
+    return (v != 0) & ~np.isnan(v)
+
+
+def clean_trial_frame(df: pd.DataFrame, where: str, **kw) -> tuple[pd.DataFrame, dict[str, int]]:
+    """:func:`clean_trial_columns` on a frame with the Trial columns; returns (frame, repairs)."""
+    if df is None or len(df.columns) == 0:
+        raise TrialError(f"{where}: no columns (empty file)")
+    cols, repairs = clean_trial_columns(_frame_columns(df), where, **kw)
+    return _columns_frame(cols), repairs
+
+
+def clean_trial_columns(
+    cols: dict,
     where: str,
     *,
     units: dict[str, str] | None = None,
@@ -206,63 +332,60 @@ def clean_trial_frame(
     flatline_samples: int | None = 8,
     min_heel_strikes: int = 2,
     min_samples: int = 10,
-) -> tuple[pd.DataFrame, dict[str, int]]:
-    """Check and repair a frame with the Trial columns; returns (frame, repairs).
+    others=None,
+) -> tuple[dict, dict[str, int]]:
+    """Check and repair the Trial columns (name -> 1-D NumPy array; ``mode`` as :class:`Labels`
+    or any array); returns (columns, repairs) with ``time_s`` and the signals float64,
+    ``heel_strike`` bool and ``mode`` as :class:`Labels` of str.
 
     Order: required columns -> time stamps -> events/labels -> units -> flatlines -> spikes
     -> NaN runs. Raises :class:`TrialError` (one line, naming file and column) when the
-    trial cannot be used.
+    trial cannot be used. ``others``: see :func:`fix_time_columns`.
     """
     repairs: dict[str, int] = {}
-    if df is None or len(df.columns) == 0:
+    if not cols:
         raise TrialError(f"{where}: no columns (empty file)")
-    missing = [c for c in ("time_s", "thigh_deg", "heel_strike", "mode") if c not in df.columns]
+    missing = [c for c in ("time_s", "thigh_deg", "heel_strike", "mode") if c not in cols]
     if missing:
-        raise TrialError(f"{where}: column {', '.join(missing)}: missing (have {', '.join(map(str, df.columns))})")
-    if len(df) == 0:
+        raise TrialError(f"{where}: column {', '.join(missing)}: missing (have {', '.join(map(str, cols))})")
+    if len(cols["time_s"]) == 0:
         raise TrialError(f"{where}: column time_s: no samples (empty file)")
-    df = fix_time(df, where, repairs)
-    if len(df) and df[["thigh_deg", "heel_strike", "mode"]].iloc[-1].isna().any():
+    cols = {k: (Labels.of(v) if k == "mode" else np.asarray(v)) for k, v in cols.items()}
+    cols = fix_time_columns(cols, where, repairs, others)
+    if len(cols["time_s"]) and any(_isna(cols[c][-1:])[0] for c in ("thigh_deg", "heel_strike", "mode")):
         # a truncated CSV's last line: time present, the other fields cut off
         _bump(repairs, "trailing_rows_dropped", 1)
-        df = df.iloc[:-1].reset_index(drop=True)
-    if len(df) < min_samples:
-        raise TrialError(f"{where}: column time_s: only {len(df)} samples (truncated file?)")
-    hs_raw = df["heel_strike"]
-    n_nan = int(hs_raw.isna().sum())
-    _bump(repairs, "heel_strike_nan_as_false", n_nan)
-    if hs_raw.dtype == object or str(hs_raw.dtype) in ("string", "str"):
-        hs = hs_raw.astype(str).str.strip().str.lower().isin(("1", "true", "t", "yes", "1.0"))
-    else:
-        hs = pd.to_numeric(hs_raw, errors="coerce").fillna(0).to_numpy() != 0
-    df["heel_strike"] = np.asarray(hs, dtype=bool)
-    n_hs = int(df["heel_strike"].sum())
+        cols = _take(cols, slice(0, -1))
+    n_samples = len(cols["time_s"])
+    if n_samples < min_samples:
+        raise TrialError(f"{where}: column time_s: only {n_samples} samples (truncated file?)")
+    hs_raw = cols["heel_strike"]
+    _bump(repairs, "heel_strike_nan_as_false", int(_isna(hs_raw).sum()))
+    hs = cols["heel_strike"] = _heel_strike_flags(hs_raw)
+    n_hs = int(hs.sum())
     if n_hs < min_heel_strikes:
         raise TrialError(
             f"{where}: column heel_strike: {n_hs} heel strike(s), need >= {min_heel_strikes} for one complete cycle"
         )
-    mode = df["mode"]
-    n_nan = int(mode.isna().sum())
-    _bump(repairs, "mode_missing_as_unknown", n_nan)
-    if n_nan:
-        mode = mode.astype(object).where(mode.notna(), "unknown")
-    if n_nan or str(mode.dtype) != "str":  # already pandas' default str dtype: keep
-        df["mode"] = mode.astype(str)
-    t = df["time_s"].to_numpy(dtype=float)
+    mode = cols["mode"]
+    _bump(repairs, "mode_missing_as_unknown", int(mode.isna().sum()))
+    mode = cols["mode"] = mode.as_str("unknown")
+    t = cols["time_s"]
     units = units or {}
-    hs_idx = np.flatnonzero(df["heel_strike"].to_numpy())
-    walking = np.zeros(len(df), dtype=bool)
+    hs_idx = np.flatnonzero(hs)
+    walking = np.zeros(n_samples, dtype=bool)
     walking[hs_idx[0] : hs_idx[-1] + 1] = True
-    walking &= (df["mode"] != "stand").to_numpy(dtype=bool)
+    if "stand" in mode.names:
+        walking &= mode.codes != mode.names.index("stand")
     for col in SIGNAL_COLUMNS:
-        if col not in df.columns:
+        if col not in cols:
             continue
-        x = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+        x = _to_float(cols[col])
         if not np.isfinite(x).any():
             if col == "thigh_deg":
                 raise TrialError(f"{where}: column {col}: no finite value")
             log.warning("%s: column %s has no finite value, dropped", where, col)
-            df = df.drop(columns=[col])
+            del cols[col]
             _bump(repairs, f"{col}_dropped_all_nan", 1)
             continue
         if col in ANGLE_COLUMNS:
@@ -274,5 +397,5 @@ def clean_trial_frame(
         x, n, long_runs = fill_short_nan_runs(x, t, max_nan_run)
         _bump(repairs, f"{col}_nan_interpolated", n)
         _bump(repairs, f"{col}_nan_long_runs", long_runs)
-        df[col] = x
-    return df, repairs
+        cols[col] = x
+    return cols, repairs

@@ -23,9 +23,11 @@ to ``root`` (without suffix). Subject and side come, in this order, from a
 side-car), the folder/file name via ``subject_regex``/``side_regex``, else the first
 ``_``-separated token of the file name and ``default_side``.
 
-Every file goes through :func:`gaitexp.datasets.repair.clean_trial_frame` (NaN runs,
+Every file goes through :func:`gaitexp.datasets.repair.clean_trial_columns` (NaN runs,
 spikes, duplicate stamps, units, ...); a file that fails is reported in ``skipped_`` and
-the others still load.
+the others still load. Only the Trial columns (``gaitexp.trial``) plus ``keep_columns`` are
+read into the trials (Parquet files: only those columns are decoded); the file's other
+columns are read only when a duplicated time stamp needs the whole row compared.
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ import pyarrow.parquet as pq
 from ..schemas import stage
 from ..trial import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, Trial, TrialError
 from .base import Dataset
-from .repair import clean_trial_frame
+from .repair import Labels, clean_trial_columns
 
 log = logging.getLogger(__name__)
 
@@ -73,7 +75,7 @@ def canonical_name(key: str) -> str:
     return k
 
 
-def _read_metadata(path: Path) -> dict:
+def _read_metadata(path: Path, schema_metadata: dict | None = None) -> dict:
     meta: dict = {}
     side_car = path.with_suffix(".json")
     if side_car.is_file():
@@ -82,7 +84,7 @@ def _read_metadata(path: Path) -> dict:
         except ValueError as exc:
             raise TrialError(f"{side_car}: unreadable JSON side-car ({exc})") from exc
     if path.suffix == ".parquet":
-        md = pq.read_schema(path).metadata or {}
+        md = schema_metadata if schema_metadata is not None else (pq.read_schema(path).metadata or {})
         raw = md.get(b"curation")
         if raw:
             try:
@@ -90,6 +92,11 @@ def _read_metadata(path: Path) -> dict:
             except ValueError:
                 log.warning("%s: curation metadata is not JSON, ignored", path)
     return meta
+
+
+def _unreadable(path: Path, exc: Exception) -> TrialError:
+    msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return TrialError(f"{path}: unreadable {path.suffix[1:]} file (truncated or corrupt?): {msg}")
 
 
 def read_table(path: Path) -> pd.DataFrame:
@@ -100,12 +107,54 @@ def read_table(path: Path) -> pd.DataFrame:
         return pd.read_csv(path, comment="#")
     except pd.errors.EmptyDataError as exc:
         raise TrialError(f"{path}: empty file (no header, no rows)") from exc
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise TrialError(f"{path}: unreadable {path.suffix[1:]} file (truncated or corrupt?): {msg}") from exc
-    except Exception as exc:  # pyarrow raises its own error types
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise TrialError(f"{path}: unreadable {path.suffix[1:]} file (truncated or corrupt?): {msg}") from exc
+    except Exception as exc:  # OSError, ValueError, ParserError; pyarrow raises its own error types
+        raise _unreadable(path, exc) from exc
+
+
+def _arrow_values(col) -> np.ndarray:
+    """An Arrow column as a NumPy array (as pandas reads it: nulls NaN/None)."""
+    import pyarrow as pa
+
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks() if col.num_chunks != 1 else col.chunk(0)
+    return col.to_numpy(zero_copy_only=False)
+
+
+class FileColumns:
+    """The columns of one trial file, decoded on demand (Parquet: only the requested ones)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.schema_metadata: dict = {}
+        try:
+            if path.suffix == ".parquet":
+                self._pf = pq.ParquetFile(path)
+                schema = self._pf.schema_arrow
+                self.schema_metadata = schema.metadata or {}
+                self.names = [n for n in schema.names if not n.startswith("__index_level_")]
+            else:
+                self._pf = None
+                self._df = read_table(path)
+                self.names = [str(c) for c in self._df.columns]
+        except TrialError:
+            raise
+        except Exception as exc:
+            raise _unreadable(path, exc) from exc
+
+    def read(self, names: list[str]) -> dict:
+        """``{name: array}`` (``mode`` as :class:`Labels`) of the file columns ``names``."""
+        if self._pf is None:
+            return {n: Labels.of(self._df[n]) if n == "mode" else self._df[n].to_numpy() for n in names}
+        try:
+            table = self._pf.read(columns=names, use_pandas_metadata=False)
+        except Exception as exc:
+            raise _unreadable(self.path, exc) from exc
+        return {n: table.column(n) for n in names}
+
+
+def _first_value(x):
+    v = x[0] if not hasattr(x, "slice") else x.slice(0, 1).to_pylist()[0]
+    return np.nan if v is None else v
 
 
 def _norm_side(s) -> str | None:
@@ -140,6 +189,7 @@ class TidyDataset(Dataset):
         spike_window: int = 5,  # running-median width (samples) of the spike repair
         spike_deg: float | None = 5.0,  # |x - median| above this is a spike (None: off)
         flatline_samples: int | None = 8,  # >= this many identical samples = frozen sensor -> NaN (None: off)
+        keep_columns: list[str] | None = None,  # file columns kept besides the Trial columns (e.g. an estimator's signals)
     ):
         super().__init__(modes=modes, subjects=subjects)
         self.root = root
@@ -154,6 +204,7 @@ class TidyDataset(Dataset):
         self.default_side = default_side
         self.subject_regex = re.compile(subject_regex) if subject_regex else None
         self.side_regex = re.compile(side_regex, re.IGNORECASE) if side_regex else None
+        self.keep_columns = [str(c) for c in keep_columns] if keep_columns else []
         self.clean_kw = dict(
             max_nan_run=max_nan_run, spike_window=spike_window, spike_deg=spike_deg, flatline_samples=flatline_samples
         )
@@ -200,26 +251,26 @@ class TidyDataset(Dataset):
         return trials
 
     # ------------------------------------------------------------------------------
-    def _rename(self, df: pd.DataFrame, where: str) -> pd.DataFrame:
+    def _renamed(self, names: list[str], where: str) -> dict[str, str | None]:
+        """File column -> its name in the trial (``dataset.columns`` applied; None: dropped)."""
         if not self.columns:
-            return df
-        absent = [f"{k} <- {v}" for k, v in self.columns.items() if v not in df.columns]
+            return {n: n for n in names}
+        absent = [f"{k} <- {v}" for k, v in self.columns.items() if v not in names]
         required_absent = [a for a in absent if a.split(" <- ")[0] in REQUIRED_COLUMNS]
         if required_absent:
             raise TrialError(
                 f"{where}: column {', '.join(a.split(' <- ')[1] for a in required_absent)}: missing "
-                f"(mapped by dataset.columns; have {', '.join(map(str, df.columns))})"
+                f"(mapped by dataset.columns; have {', '.join(map(str, names))})"
             )
-        mapping = {v: k for k, v in self.columns.items() if v in df.columns}
-        clash = [k for k in mapping.values() if k in df.columns and k not in mapping]
-        df = df.drop(columns=clash)
-        return df.rename(columns=mapping)
+        mapping = {v: k for k, v in self.columns.items() if v in names}
+        clash = {k for k in mapping.values() if k in names and k not in mapping}
+        return {n: mapping.get(n, None if n in clash else n) for n in names}
 
-    def _identity(self, path: Path, df: pd.DataFrame, meta: dict) -> tuple[str, str]:
+    def _identity(self, path: Path, first: dict, meta: dict) -> tuple[str, str]:
         rel = str(path.relative_to(Path(self.root).expanduser())) if Path(self.root).is_dir() else path.name
         subject = None
-        if "subject" in df.columns and len(df):
-            subject = str(df["subject"].iloc[0])
+        if "subject" in first:
+            subject = str(first["subject"])
         elif meta.get("subject") is not None:
             subject = str(meta["subject"])
         elif self.subject_regex is not None:
@@ -229,8 +280,8 @@ class TidyDataset(Dataset):
         if subject is None:
             subject = path.stem.split("_")[0]
         side = None
-        if "side" in df.columns and len(df):
-            side = _norm_side(df["side"].iloc[0])
+        if "side" in first:
+            side = _norm_side(first["side"])
         if side is None:
             side = _norm_side(meta.get("side"))
         if side is None and self.side_regex is not None:
@@ -241,27 +292,47 @@ class TidyDataset(Dataset):
 
     def read_trial(self, path: Path) -> Trial | None:
         where = str(path)
-        df = read_table(path)
-        meta = _read_metadata(path)
-        df = self._rename(df, where)
-        subject, side = self._identity(path, df, meta)
+        src = FileColumns(path)
+        meta = _read_metadata(path, src.schema_metadata)
+        renamed = self._renamed(src.names, where)
+        wanted = _KNOWN | set(self.keep_columns)
+        use = {f: n for f, n in renamed.items() if n in wanted}
+        cols = {use[f]: v for f, v in src.read(list(use)).items()}
+        rest = [f for f, n in renamed.items() if n is not None and n not in wanted]
+
+        def others() -> dict:  # compared only for a duplicated time stamp
+            return {f: v if isinstance(v, (np.ndarray, Labels)) else Labels.of(v) for f, v in src.read(rest).items()}
+
+        n_rows = len(next(iter(cols.values()))) if cols else 0
+        first = {k: _first_value(cols[k]) for k in ("subject", "side") if k in cols and n_rows}
+        subject, side = self._identity(path, first, meta)
         if not self._wants_subject(subject):
             return None
-        if "mode" not in df.columns and self.default_mode is not None:
-            df["mode"] = self.default_mode
-        if self.time_unit == "ms" and "time_s" in df.columns:
-            df["time_s"] = pd.to_numeric(df["time_s"], errors="coerce") / 1000.0
-        df, repairs = clean_trial_frame(df, where, units=self.units, **self.clean_kw)
-        df = df.drop(columns=[c for c in ("subject", "side") if c in df.columns])
-        if self.modes is not None and not np.isin(df["mode"].to_numpy(dtype=str), self.modes).any():
+        cols = {k: v if k == "mode" or isinstance(v, np.ndarray) else _arrow_values(v) for k, v in cols.items()}
+        if "mode" not in cols and self.default_mode is not None and cols:
+            cols["mode"] = Labels(np.zeros(n_rows, dtype=np.int32), [self.default_mode])
+        have = [n for n in renamed.values() if n is not None] + (["mode"] if "mode" in cols and "mode" not in renamed.values() else [])
+        if not have:
+            raise TrialError(f"{where}: no columns (empty file)")
+        missing = [c for c in ("time_s", "thigh_deg", "heel_strike", "mode") if c not in cols]
+        if missing:
+            raise TrialError(f"{where}: column {', '.join(missing)}: missing (have {', '.join(have)})")
+        if self.time_unit == "ms" and "time_s" in cols:
+            cols["time_s"] = pd.to_numeric(pd.Series(cols["time_s"]), errors="coerce").to_numpy(dtype=float) / 1000.0
+        cols, repairs = clean_trial_columns(cols, where, units=self.units, others=others if rest else None, **self.clean_kw)
+        for c in ("subject", "side"):
+            cols.pop(c, None)
+        mode = cols["mode"]
+        if self.modes is not None and not set(self.modes) & {mode.names[c] for c in np.unique(mode.codes)}:
             log.info("%s: none of the modes %s, not loaded", where, self.modes)
             return None
         name = path.stem
         rate = float(meta.get("rate_hz", np.nan)) if isinstance(meta.get("rate_hz"), (int, float)) else np.nan
         for k, v in repairs.items():
             log.info("%s: repair %s x%d", where, k, v)
+        data = pd.DataFrame({k: v.series() if isinstance(v, Labels) else v for k, v in cols.items()}, copy=False)
         return Trial(
-            data=df,
+            data=data,
             subject=subject,
             trial=name,
             side=side,

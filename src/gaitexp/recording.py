@@ -26,3 +26,31 @@ def stream_breaks(time_s: np.ndarray, max_gap_s: float = MAX_GAP_S) -> np.ndarra
 def is_break(prev_t_s: float, t_s: float, max_gap_s: float = MAX_GAP_S) -> bool:
     """Streaming twin of :func:`stream_breaks` for one sample (``prev_t_s`` NaN before the first)."""
     return not (t_s > prev_t_s and t_s - prev_t_s <= max_gap_s)
+
+
+def segments_with_breaks(time_s: np.ndarray, reset_idx, max_gap_s: float = MAX_GAP_S) -> tuple[np.ndarray, np.ndarray]:
+    """Segment starts (sample 0, every reset, every recording break) and, per segment, whether
+    it starts at a recording break (:func:`stream_breaks` evaluated once)."""
+    brk = stream_breaks(time_s, max_gap_s)
+    n = len(brk)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+    r = np.asarray(reset_idx, dtype=np.int64)
+    r = r[(r > 0) & (r < n)]
+    starts = np.unique(np.concatenate([np.zeros(1, dtype=np.int64), r, np.flatnonzero(brk)]))
+    return starts, brk[starts]
+
+
+def segment_labels(labels, starts: np.ndarray):
+    """The label at each segment's first sample (``None`` when there are no labels)."""
+    return None if labels is None else np.asarray(labels)[starts]
+
+
+def per_label(seg_labels, n_seg: int, value_of, dtype) -> np.ndarray:
+    """``value_of(label)`` per segment, evaluated once per distinct label (``value_of(None)``
+    for every segment when there are no labels)."""
+    if seg_labels is None:
+        return np.full(n_seg, value_of(None), dtype=dtype)
+    cache: dict = {}
+    return np.fromiter((cache[m] if m in cache else cache.setdefault(m, value_of(m)) for m in seg_labels),
+                       dtype=dtype, count=len(seg_labels))

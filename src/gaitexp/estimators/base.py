@@ -70,8 +70,9 @@ class PhaseEstimator:
         """Model key of every segment, chosen by the label at the segment's first sample."""
         if mode_labels is None or self.model_by == "global":
             return [GLOBAL] * len(starts)
-        labels = np.asarray(mode_labels, dtype=object)
-        return [self.model_key(labels[i]) for i in starts]
+        cache: dict = {}
+        return [cache[m] if m in cache else cache.setdefault(m, self.model_key(m))
+                for m in np.asarray(mode_labels)[np.asarray(starts, dtype=np.int64)]]
 
     # estimation ---------------------------------------------------------------
     def select_input(self, columns):

@@ -35,11 +35,11 @@ def kf_predict(x0, x1, p00, p01, p11, dt, q):
 
 def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
     s00, s01, s11 = p00 + r0, p01, p11 + r1
-    det = s00 * s11 - s01 * s01
-    k00 = (p00 * s11 - p01 * s01) / det
-    k01 = (p01 * s00 - p00 * s01) / det
-    k10 = (p01 * s11 - p11 * s01) / det
-    k11 = (p11 * s00 - p01 * s01) / det
+    inv_det = 1.0 / (s00 * s11 - s01 * s01)  # one division, four products: shorter chain
+    k00 = (p00 * s11 - p01 * s01) * inv_det
+    k01 = (p01 * s00 - p00 * s01) * inv_det
+    k10 = (p01 * s11 - p11 * s01) * inv_det
+    k11 = (p11 * s00 - p01 * s01) * inv_det
     e0, e1 = y0 - x0, y1 - x1
     return (
         x0 + k00 * e0 + k01 * e1,

@@ -33,8 +33,8 @@ import math
 import numpy as np
 
 from ..estimators.base import GLOBAL
-from ..estimators.time_based import OnlineStrideClock, StrideHistory, starts_with_breaks
-from ..recording import stream_breaks
+from ..estimators.time_based import OnlineStrideClock, StrideHistory
+from ..recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
@@ -151,17 +151,17 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
 
     def predicted(self, time_s, starts, mode_labels):
         """Stride duration predicted at each segment start (compiled twin of ``predicted_durations``)."""
+        t = np.asarray(time_s, dtype=float)
+        starts, seg_break = segments_with_breaks(t, starts, self.max_gap_s)
+        return self._predicted(t, starts, seg_break, segment_labels(self._labels(mode_labels), starts))
+
+    def _predicted(self, t, starts, seg_break, seg_labels):
         from .kalman_kernel import stride_predictions
 
-        t = np.asarray(time_s, dtype=float)
-        starts = starts_with_breaks(t, starts, self.max_gap_s)
         hist = self.history()
-        labels = self._labels(mode_labels)
-        seg_labels = [None] * len(starts) if labels is None else np.asarray(labels, dtype=object)[starts]
-        prior = {}
-        seg_prior = np.array([prior[m] if m in prior else prior.setdefault(m, hist.prior(m)) for m in seg_labels], dtype=float)
-        return stride_predictions(t[starts], stream_breaks(t, self.max_gap_s)[starts], seg_prior, hist.n_strides,
-                                  bool(hist.normalise_by_mode), float(hist.min_ratio), float(hist.max_ratio))
+        seg_prior = per_label(seg_labels, len(starts), hist.prior, dtype=float)
+        return stride_predictions(t[starts], seg_break, seg_prior, hist.n_strides, bool(hist.normalise_by_mode),
+                                  float(hist.min_ratio), float(hist.max_ratio))
 
     def initial_rates(self, time_s, starts, mode_labels) -> np.ndarray:
         return 1.0 / self.predicted(time_s, starts, mode_labels)
@@ -174,12 +174,11 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         t = np.ascontiguousarray(time_s, dtype=float)
         y = np.ascontiguousarray(s_hat, dtype=float)
         n = len(y)
-        starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
-        pred = np.asarray(self.predicted(t, starts, mode_labels), dtype=float)
-        labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
-        row_of: dict = {}
-        rows = np.array([row_of[m] if m in row_of else row_of.setdefault(m, self.noise_row(m))
-                         for m in ([None] * len(starts) if labels is None else labels[starts])], dtype=np.int64)
+        starts, seg_break = segments_with_breaks(t, reset_idx, self.max_gap_s)
+        seg_labels = segment_labels(mode_labels, starts)
+        pred = np.asarray(self._predicted(t, starts, seg_break, None if self._labels(mode_labels) is None else seg_labels),
+                          dtype=float)
+        rows = per_label(seg_labels, len(starts), self.noise_row, dtype=np.int64)
         s_out, rate_out = np.empty(n), np.empty(n)
         table = np.ascontiguousarray(self.noise_table_, dtype=float)
         adaptive_loop(t, y, starts, pred, rows, table, np.full(table.shape, float(self.sigma_d2)),

@@ -1,8 +1,8 @@
 """Compiled sample loops of ``smoother=kalman`` and ``smoother=kalman_adaptive`` (batch paths).
 
 Each loop runs the streaming twin's per-sample arithmetic (``kf_predict`` / ``kf_update`` of
-:mod:`gaitexp.smoothers.kalman`, compiled from the very same Python functions) over a whole
-trial in one Numba pass (``cache=True``: compiled once per machine, loaded from
+:mod:`gaitexp.smoothers.kalman`, compiled from the very same Python functions, with fused
+multiply-adds) over a whole trial in one Numba pass (``cache=True``: compiled once per machine, loaded from
 ``__pycache__`` afterwards): O(n) with a small constant, no per-cycle Python work.
 """
 from __future__ import annotations
@@ -14,11 +14,17 @@ from numba import njit
 
 from .kalman import NO_RATE_VAR, kf_predict, kf_update
 
+#: the one fast-math flag used: fuse a*b+c into one rounding (FMA); no NaN/inf assumptions,
+#: no reassociation. It shortens the filter's dependency chain (~20 % faster); the phases
+#: move from the Python streaming twin's by rounding only (2.2e-16 on the 10^6-sample stream
+#: of ``benchmarks/batch_estimation.py``; tests hold batch == streaming to 1e-12).
+FMA = {"contract"}
+
 _predict = njit(cache=True, inline="always")(kf_predict)
 _update = njit(cache=True, inline="always")(kf_update)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=FMA)
 def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
     """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1."""
     n = t.shape[0]
@@ -45,20 +51,33 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
             rate_out[i] = x1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
                   rate_gate, max_phase, monotone, s_out, rate_out):
     """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
     ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
     monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
-    with constant rate noise and slope, ``smoother=kalman_fused`` with learned ones)."""
+    with constant rate noise and slope, ``smoother=kalman_fused`` with learned ones).
+
+    A table row that is constant along the phase is not looked up per sample (the same
+    values): that takes the state out of the noise computation's dependency chain, which
+    otherwise bounds the loop's speed (state -> table index -> two divisions -> state)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     g_last = table.shape[1] - 1
+    n_rows = table.shape[0]
+    row_const = np.empty(n_rows, dtype=np.bool_)
+    for r in range(n_rows):
+        row_const[r] = True
+        for g in range(g_last + 1):
+            if table[r, g] != table[r, 0] or rtable[r, g] != rtable[r, 0]:
+                row_const[r] = False
+                break
     for j in range(n_seg):
         a = starts[j]
         e = starts[j + 1] if j + 1 < n_seg else n
         t_hs, T, row = t[a], pred_s[j], rows[j]
+        const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
         x0, x1 = 0.0, 1.0 / T
         p00, p01, p11 = p00_0, 0.0, p11_0
         prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
@@ -72,9 +91,12 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             sdt = sigma_time0 + time_slope[row] * y_t
             w_t = 1.0 / (sdt * sdt)
             if yk == yk:
-                xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
-                gi = int(math.floor(xc * g_last + 0.5))
-                sd1, sd2 = table[row, gi], rtable[row, gi]
+                if const:
+                    sd1, sd2 = c_sd1, c_sd2
+                else:
+                    xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
+                    gi = int(math.floor(xc * g_last + 0.5))
+                    sd1, sd2 = table[row, gi], rtable[row, gi]
                 ae, lim = abs(yk - x0), gate * sd1
                 r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
                 w_hat = 1.0 / r0k

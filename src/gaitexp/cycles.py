@@ -1,8 +1,6 @@
 """Gait cycles: heel strike to next heel strike of the same leg, true phase, validity verdicts."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pandas as pd
 
@@ -18,21 +16,54 @@ VERDICTS = ("ok", "too_short", "too_long", "gap", "nan", "mode_change")
 TABLE_COLUMNS = ["start", "end", "t_start_s", "duration_s", "mode", "verdict"]
 
 
-@dataclass
 class CycleTable:
-    """Cycles of one trial: one row per cycle, plus the per-sample true phase."""
+    """Cycles of one trial: one row per cycle (NumPy columns), plus the per-sample true phase.
 
-    table: pd.DataFrame  # start, end (exclusive), t_start_s, duration_s, mode, verdict
-    s_true: np.ndarray  # per sample, NaN outside valid cycles
-    cycle_id: np.ndarray  # per sample, -1 outside valid cycles
+    ``table`` may be given as a DataFrame or a mapping of the ``TABLE_COLUMNS``; it is kept as
+    one array per column (``columns``), and ``table`` builds a new DataFrame of them."""
+
+    __slots__ = ("columns", "s_true", "cycle_id")
+
+    def __init__(self, table, s_true: np.ndarray, cycle_id: np.ndarray):
+        get = (lambda c: table[c].to_numpy()) if isinstance(table, pd.DataFrame) else (lambda c: np.asarray(table[c]))
+        n = len(table) if isinstance(table, pd.DataFrame) else len(table["start"])
+        self.columns = {c: get(c) if n else np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}
+        self.s_true = s_true  # per sample, NaN outside valid cycles
+        self.cycle_id = cycle_id  # per sample, -1 outside valid cycles
+
+    def __len__(self) -> int:
+        return len(self.columns["start"])
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """start, end (exclusive), t_start_s, duration_s, mode, verdict (a new frame per call)."""
+        return pd.DataFrame({c: v.copy() for c, v in self.columns.items()})
+
+    @property
+    def verdict(self) -> np.ndarray:
+        return self.columns["verdict"]
+
+    def valid_columns(self) -> dict[str, np.ndarray]:
+        """The columns of the cycles with verdict ``ok``."""
+        ok = self.columns["verdict"] == "ok"
+        return {c: v[ok] for c, v in self.columns.items()}
 
     @property
     def valid(self) -> pd.DataFrame:
-        return self.table[self.table["verdict"] == "ok"]
+        return self.table[self.columns["verdict"] == "ok"]
+
+    def verdict_counts(self) -> dict[str, int]:
+        """{verdict: number of cycles} of the verdicts present, most frequent first."""
+        names, counts = np.unique(self.columns["verdict"].astype(str), return_counts=True)
+        order = np.argsort(-counts, kind="stable")
+        return {str(names[i]): int(counts[i]) for i in order}
 
     def counts(self) -> dict[str, int]:
-        vc = self.table["verdict"].value_counts()
+        vc = self.verdict_counts()
         return {v: int(vc.get(v, 0)) for v in VERDICTS}
+
+
+_DTYPES = {"start": np.int64, "end": np.int64, "t_start_s": float, "duration_s": float, "mode": object, "verdict": object}
 
 
 def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = None) -> CycleTable:
@@ -47,7 +78,7 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     s_true = np.full(n, np.nan)
     cycle_id = np.full(n, -1, dtype=np.int64)
     if len(hs) < 2:
-        return CycleTable(table=pd.DataFrame(columns=TABLE_COLUMNS), s_true=s_true, cycle_id=cycle_id)
+        return CycleTable(table={c: np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}, s_true=s_true, cycle_id=cycle_id)
     codes, names = pd.factorize(trial.data["mode"], use_na_sentinel=False)
     a, b = hs[:-1], hs[1:]
     dt = np.diff(t)
@@ -72,10 +103,10 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
         start = np.repeat(a[ok], lengths)
         s_true[idx] = (t[idx] - t[start]) / np.repeat(dur[ok], lengths)
         cycle_id[idx] = np.repeat(ok, lengths)
-    table = pd.DataFrame({
+    table = {
         "start": a.astype(int), "end": b.astype(int), "t_start_s": t[a].astype(float), "duration_s": dur.astype(float),
-        "mode": np.asarray(names, dtype=object)[codes[a]].astype(str).astype(object), "verdict": verdict,
-    })  # fmt: skip
+        "mode": np.asarray([str(m) for m in names], dtype=object)[codes[a]], "verdict": verdict,
+    }  # fmt: skip
     return CycleTable(table=table, s_true=s_true, cycle_id=cycle_id)
 
 

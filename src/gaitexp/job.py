@@ -72,12 +72,13 @@ def seed_everything(seed: int) -> None:
 
 def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
     """Keep the true phase only inside valid cycles of the scored modes."""
-    table = cycles.table.copy()
-    off = (table["verdict"] == "ok") & ~table["mode"].isin(modes)
-    table.loc[off, "verdict"] = "mode_not_scored"
+    table = dict(cycles.columns)
+    verdict = table["verdict"]
+    off_k = (verdict == "ok") & ~np.isin(table["mode"].astype(str), np.asarray(list(modes), dtype=str))
+    table["verdict"] = np.where(off_k, "mode_not_scored", verdict).astype(object)
     s_true = cycles.s_true.copy()
     cid = cycles.cycle_id.copy()
-    off_k = off.to_numpy(dtype=bool)  # cycle_id k is the table row of cycle k
+    # cycle_id k is the table row of cycle k
     drop = (cid >= 0) & off_k[np.maximum(cid, 0)] if len(off_k) else np.zeros(len(cid), dtype=bool)
     s_true[drop] = np.nan
     cid[drop] = -1
@@ -96,8 +97,8 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
             continue
         for k, v in segmenter.report_.items():
             seg_counts[k] = seg_counts.get(k, 0) + v
-        for v, c in truth.table["verdict"].value_counts().items():
-            verdicts[v] = verdicts.get(v, 0) + int(c)
+        for v, c in truth.verdict_counts().items():
+            verdicts[v] = verdicts.get(v, 0) + c
         if np.isfinite(truth.s_true).any():
             prepared.append(Prepared(trial, truth, det_idx))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}

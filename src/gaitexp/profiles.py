@@ -56,9 +56,8 @@ def build_profiles(
         t = trial.time_s
         signals = {s: trial.column(s) for s in SIGNALS}
         missing = np.full(len(phase_grid), np.nan)
-        valid = cycles.valid
-        for start, end, mode, dur in zip(valid["start"].to_numpy(), valid["end"].to_numpy(), valid["mode"].to_numpy(dtype=object),
-                                         valid["duration_s"].to_numpy()):
+        valid = cycles.valid_columns()
+        for start, end, mode, dur in zip(valid["start"], valid["end"], valid["mode"], valid["duration_s"]):
             curves = {s: missing if v is None else resample_cycle(v, t, start, end, phase_grid) for s, v in signals.items()}
             for key in ([mode, "*"] if add_global else [mode]):  # resampled once, shared by both keys
                 a = acc.setdefault(key, {"curves": {s: [] for s in SIGNALS}, "dur": [], "subj": []})

@@ -1,14 +1,13 @@
-"""Job figures (PNG): phase estimate vs truth over a few cycles."""
+"""Job figures (PNG): phase estimate vs truth over a few cycles.
+
+Drawn on ``matplotlib.figure.Figure`` objects (no ``pyplot``: its import costs ~0.7 s and
+it is imported only when a figure is drawn)."""
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np
+import pandas as pd
 
 # one colour per estimator entry, the same in every job's figures (matplotlib's tab10 order)
 ESTIMATOR_COLOURS = {
@@ -23,6 +22,14 @@ def job_style() -> tuple[str, str]:
 
     est = hydra_choices().get("estimator", "")
     return current_job_name(), ESTIMATOR_COLOURS.get(est, "tab:purple")
+
+
+def new_figure(nrows: int, ncols: int = 1, figsize=(9, 5.5), **kw):
+    """(figure, axes) like ``pyplot.subplots``, without pyplot (saved with ``fig.savefig``)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kw)
 
 
 def first_scored_row(traces: pd.DataFrame) -> pd.Series:
@@ -43,7 +50,7 @@ def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int
     t0 = t[starts[0]] if len(starts) else t[0]
     t1 = t[starts[min(n_cycles, len(starts) - 1)]] if len(starts) > 1 else t[-1]
     win = (t >= t0) & (t <= t1)
-    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True, height_ratios=[1, 1.4])
+    fig, (ax0, ax1) = new_figure(2, 1, figsize=(9, 5.5), sharex=True, height_ratios=[1, 1.4])
     ax0.plot(t[win], tr["thigh_deg"].to_numpy()[win], color="0.2", lw=1.2)
     ax0.set_ylabel("thigh angle (deg)")
     name, colour = job_style()
@@ -57,7 +64,6 @@ def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int
     ax1.legend(loc="upper left", ncol=3, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path
 
 
@@ -79,7 +85,7 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
     t1 = t[starts[min(n_cycles, len(starts) - 1)]] if len(starts) > 1 else t[-1]
     win = (t >= t0) & (t <= t1)
     joints = [j for j in ("knee", "ankle") if f"{j}_sim_deg" in tr and np.isfinite(tr[f"{j}_sim_deg"]).any()]
-    fig, axes = plt.subplots(2 + len(joints), 1, figsize=(9, 2.2 * (2 + len(joints))), sharex=True)
+    fig, axes = new_figure(2 + len(joints), 1, figsize=(9, 2.2 * (2 + len(joints))), sharex=True)
     axes[0].plot(t[win], tr["thigh_deg"].to_numpy()[win], color="0.2", lw=1.2)
     axes[0].set_ylabel("thigh (deg)")
     name, colour = job_style()
@@ -100,5 +106,4 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path

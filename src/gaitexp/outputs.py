@@ -11,7 +11,6 @@ from omegaconf import DictConfig, OmegaConf
 def write_outputs(result, cfg: DictConfig, out: Path) -> None:
     from .evaluation.phase_bins import write_phase_bins
     from .export.portable import write_fold_models
-    from .figures import phase_vs_truth
     from .tracking.compact_traces import write_traces
 
     out.mkdir(parents=True, exist_ok=True)
@@ -25,6 +24,8 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
         pickle.dump(fitted, fh)
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
+        from .figures import phase_vs_truth
+
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
         if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)
             from .figures import realtime_tracking

@@ -16,13 +16,29 @@ from .metrics import ALL, PHASE_SIGNALS, circular_error
 COLUMNS = ["mode", "signal", "bin", "lo_pct", "hi_pct", "n", "ME", "RMSE", "ME_circ", "RMSE_circ"]
 
 
+def sorted_label_codes(labels: pd.Series) -> tuple[np.ndarray, list[str]]:
+    """``pd.factorize(labels.astype(str), sort=True)``; a categorical of str labels is coded from
+    its categories (no str per sample)."""
+    if isinstance(labels.dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in labels.cat.categories):
+        codes = labels.cat.codes.to_numpy()
+        if len(codes) and codes.min() >= 0:
+            cats = np.asarray(labels.cat.categories, dtype=object)
+            used = np.flatnonzero(np.bincount(codes, minlength=len(cats)))
+            order = np.argsort(cats[used].astype(str), kind="stable")
+            remap = np.full(len(cats), -1, dtype=np.int64)
+            remap[used[order]] = np.arange(len(used))
+            return remap[codes], [str(c) for c in cats[used[order]]]
+    codes, names = pd.factorize(labels.astype(str), sort=True)
+    return codes, list(names)
+
+
 def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNALS) -> pd.DataFrame:
     """Long table ``mode, signal, bin, lo_pct, hi_pct, n, ME, RMSE, ME_circ, RMSE_circ``.
 
     Rows: per signal, the pooled ``all`` then each mode (sorted), each bin that holds samples.
     """
     s_true = traces["s_true"].to_numpy(dtype=float)
-    mode_codes, mode_names = pd.factorize(traces["mode"].astype(str), sort=True)
+    mode_codes, mode_names = sorted_label_codes(traces["mode"])
     labels = [ALL, *mode_names]  # cell i: labels[i // n_bins], bin i % n_bins
     edges = np.linspace(0.0, 100.0, n_bins + 1)
     parts = []
@@ -42,7 +58,7 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
             me, ms, me_c, ms_c = (x / n for x in sums)
         keep = np.flatnonzero(n)
         parts.append(pd.DataFrame({
-            "mode": np.array([labels[i // n_bins] for i in keep], dtype=object), "signal": sig,
+            "mode": np.asarray(labels, dtype=object)[keep // n_bins], "signal": sig,
             "bin": keep % n_bins, "lo_pct": edges[keep % n_bins], "hi_pct": edges[keep % n_bins + 1],
             "n": n[keep], "ME": me[keep], "RMSE": np.sqrt(ms[keep]), "ME_circ": me_c[keep], "RMSE_circ": np.sqrt(ms_c[keep]),
         }))  # fmt: skip
@@ -53,16 +69,15 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
 
 def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str = "RMSE") -> Path:
     """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
-    import matplotlib
+    from matplotlib import colormaps
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..figures import new_figure
 
     sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
-    fig, axes = plt.subplots(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
+    fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
     for ax, sig in zip(axes[0], sigs):
         sub = bins[bins["signal"] == sig]
-        colours = iter(plt.cm.tab20(np.linspace(0, 1, 20)))
+        colours = iter(colormaps["tab20"](np.linspace(0, 1, 20)))
         for mode, g in sub.groupby("mode"):
             mid = 0.5 * (g["lo_pct"] + g["hi_pct"])
             if mode == ALL:
@@ -77,7 +92,6 @@ def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str
     axes[0][-1].legend(fontsize=7, ncol=2, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path
 
 

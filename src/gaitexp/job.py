@@ -39,8 +39,17 @@ LABEL_COLUMNS = ("subject", "trial", "mode", "side", "fold")
 
 
 def label_column(values: np.ndarray) -> pd.Categorical:
-    """Labels as a categorical of their str values (1-2 B/sample instead of one str per sample)."""
-    codes, uniq = pd.factorize(values, use_na_sentinel=False)
+    """Labels as a categorical of their str values (1-2 B/sample instead of one str per sample).
+
+    Traces hold labels in runs (one trial, one cycle), so only the first sample of each run is
+    hashed (same codes and order as ``pd.factorize`` of every sample)."""
+    values = np.asarray(values)
+    if len(values) > 1:
+        heads = np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
+        head_codes, uniq = pd.factorize(values[heads], use_na_sentinel=False)
+        codes = np.repeat(head_codes, np.diff(np.r_[heads, len(values)]))
+    else:
+        codes, uniq = pd.factorize(values, use_na_sentinel=False)
     names = [str(u) for u in uniq]
     if len(set(names)) < len(names):  # distinct values with equal str (1 and "1"): merge them
         codes, names = pd.factorize(np.array(names, dtype=object)[codes])

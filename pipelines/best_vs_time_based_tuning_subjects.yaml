@@ -4,6 +4,7 @@ description: |
   criterion (beat time_based + kalman_adaptive on every mode, then the lowest pooled s̃ RMSE) saw.
   Run on the real data: gaitexp-pipeline run best_vs_time_based_tuning_subjects dataset=tidy dataset.root=../shared/data/real
   Results and reading: docs/results/accuracy_by_mode.md.
+datasets: [tidy, camargo2021]  # the real subjects AB01-AB03 (run all skips it on the synthetic default)
 overrides:
   - evaluation=loso
   - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]

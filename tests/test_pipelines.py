@@ -274,3 +274,19 @@ def test_table3_keeps_two_jobs_of_one_estimator_apart():
     assert sorted(ra["gaitexp"]) == [3.0, 5.0]
     assert set(ra["Method"]) == {"Ours: φ [synthetic]", "Ours: φ [real]"}
     assert (ra["paper"] == 2.85).all()
+
+
+def test_pipeline_for_real_subjects_is_skipped_by_run_all_on_the_synthetic_default(tmp_path, capsys):
+    d = tmp_path / "pipelines"
+    d.mkdir()
+    (d / "real_only.yaml").write_text(
+        f"datasets: [tidy]\noverrides: [{', '.join(TINY.split())}, 'dataset.modes=[LW]']\nouts: [{{kind: compare, figure: false}}]\n"
+    )
+    args = ["--pipelines-dir", str(d), "run"]
+    tail = [*store(tmp_path), "--outputs", str(tmp_path / "out"), "-j", "1"]
+    assert pipeline_cli.main([*args, "all", *tail]) == 0
+    assert "pipeline real_only is for dataset=tidy, not dataset=synthetic: skipped" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "real_only").exists()
+    assert pipeline_cli.main([*args, "real_only", *tail]) == 2  # asked for by name: a clear error
+    assert "add e.g. dataset=tidy" in capsys.readouterr().err
+    assert load_spec(d / "real_only.yaml").unsuited_dataset(["dataset=tidy"]) is None

@@ -45,6 +45,14 @@ def _cmd_run(args) -> int:
         specs = [find_spec(args.name, args.pipelines_dir)]
     t0, reports = time.perf_counter(), []
     for spec in specs:
+        unsuited = spec.unsuited_dataset(args.overrides)
+        if unsuited is not None:
+            why = f"pipeline {spec.name} is for dataset={'|'.join(spec.datasets)}, not dataset={unsuited}"
+            if args.name != "all":
+                print(f"gaitexp-pipeline: error: {why} (add e.g. dataset=tidy dataset.root=../shared/data/real)", file=sys.stderr)
+                return 2
+            print(f"{why}: skipped", file=sys.stderr)
+            continue
         rep = run_pipeline(
             spec,
             extra=args.overrides,
@@ -71,7 +79,7 @@ def _cmd_run(args) -> int:
         reused = sum(r.count("reused") for r in reports)
         print(f"{len(reports)} pipelines, {ran} job(s) computed, {reused} reused, in {fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
         print(Path(args.outputs).resolve())
-    else:
+    elif reports:
         print(reports[0].out_dir.resolve())
     return 0
 

@@ -14,6 +14,8 @@
     keep: [traces]        # job outputs kept beyond metrics (traces: for curve figures)
     outs:                 # tables/figures written under outputs/pipelines/NAME/
       - {kind: table3, name: table3}
+    datasets: [tidy]      # optional: the dataset entries it is meant for (e.g. named real
+                          # subjects); `run all` skips it on any other dataset
 
 A pipeline is not a second executor: each job set becomes one Hydra multirun of the
 ``gaitexp`` app (``job_sets``: the set's overrides + ``key=v1,v2`` sweep strings; Hydra's
@@ -28,7 +30,7 @@ from pathlib import Path
 
 import yaml
 
-KNOWN_KEYS = {"description", "overrides", "sweep", "jobs", "deps", "keep", "outs"}
+KNOWN_KEYS = {"description", "overrides", "sweep", "jobs", "deps", "keep", "outs", "datasets"}
 
 
 class PipelineError(ValueError):
@@ -65,6 +67,18 @@ class PipelineSpec:
     deps: list[str] = field(default_factory=list)
     keep: list[str] = field(default_factory=list)
     outs: list[dict] = field(default_factory=list)
+    datasets: list[str] = field(default_factory=list)
+
+    def unsuited_dataset(self, extra: list[str] | tuple[str, ...] = ()) -> str | None:
+        """The dataset entry the jobs would use, when the pipeline is not meant for it (else None)."""
+        if not self.datasets:
+            return None
+        chosen = default_dataset()
+        for ov in list(self.overrides) + list(extra):
+            key, sep, value = ov.partition("=")
+            if sep and key.lstrip("+~") == "dataset":
+                chosen = value
+        return None if chosen in self.datasets else chosen
 
     def job_sets(self, extra: list[str] | tuple[str, ...] = ()) -> list[JobSet]:
         """Every job set as Hydra overrides: base + the set's own + sweep strings + ``extra``."""
@@ -128,7 +142,18 @@ def load_spec(path: Path) -> PipelineSpec:
         deps=[str(x) for x in raw.get("deps") or []],
         keep=[str(x) for x in raw.get("keep") or []],
         outs=outs,
+        datasets=[str(x) for x in raw.get("datasets") or []],
     )
+
+
+def default_dataset() -> str:
+    """The ``dataset`` entry of ``conf/config.yaml``'s defaults list."""
+    from ..app import conf_dir
+
+    for entry in yaml.safe_load((conf_dir() / "config.yaml").read_text()).get("defaults", []):
+        if isinstance(entry, dict) and "dataset" in entry:
+            return str(entry["dataset"])
+    return "synthetic"
 
 
 def pipelines_dir() -> Path:

@@ -20,6 +20,8 @@ DROPPED_COLUMNS = ("foot_acc_up_mps2",)
 FLOAT64_COLUMNS = ("time_s",)
 COMPRESSION = "zstd"
 COMPRESSION_LEVEL = 3
+#: rows per Parquet row group (bounds the memory of the float32 copy written)
+ROW_GROUP_ROWS = 1 << 18
 
 
 def compact(traces: pd.DataFrame) -> pd.DataFrame:
@@ -35,16 +37,26 @@ def compact(traces: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, index=traces.index)
 
 
-def write_traces(traces: pd.DataFrame, path: Path) -> Path:
-    """Write ``compact(traces)`` as zstd Parquet; returns ``path``."""
+def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GROUP_ROWS) -> Path:
+    """Write ``compact(traces)`` as zstd Parquet, one row group of ``row_group_rows`` at a time
+    (the compact float32 copy and its Arrow table exist for one row group only); returns ``path``."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pandas(compact(traces), preserve_index=False)
-    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
-    pq.write_table(
-        table, path, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
-        use_dictionary=[f.name for f in table.schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)],
-        use_byte_stream_split=floats,
-    )  # fmt: skip
+    n = len(traces)
+    step = max(int(row_group_rows), 1)
+    first = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False)
+    schema = first.schema
+    floats = [f.name for f in schema if pa.types.is_floating(f.type)]
+    strings = [f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)
+               or pa.types.is_dictionary(f.type)]  # fmt: skip
+    with pq.ParquetWriter(
+        path, schema, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
+        use_dictionary=strings, use_byte_stream_split=floats,
+    ) as writer:  # fmt: skip
+        writer.write_table(first, row_group_size=step)
+        del first
+        for a in range(step, n, step):
+            chunk = pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False)
+            writer.write_table(chunk, row_group_size=step)
     return path

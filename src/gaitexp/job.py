@@ -43,6 +43,8 @@ def label_column(values: np.ndarray) -> pd.Categorical:
 
     Traces hold labels in runs (one trial, one cycle), so only the first sample of each run is
     hashed (same codes and order as ``pd.factorize`` of every sample)."""
+    if isinstance(values, pd.Categorical) and all(isinstance(c, str) for c in values.categories):
+        return values  # already str labels (concat_block's per-trial columns)
     values = np.asarray(values)
     if len(values) > 1:
         heads = np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
@@ -117,7 +119,8 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
     """Concatenate trials into one sample table; ``trial_starts`` marks each trial's first
     sample (the boundaries ``run_stream`` never lets state cross); ``resets`` are the detected
     heel strikes (stream indices). ``signals``: extra trial columns an estimator reads.
-    Each column is filled trial by trial into one preallocated array (no per-trial copies)."""
+    Each column is filled trial by trial into one preallocated array (no per-trial copies);
+    ``subject``, ``trial`` and ``side`` are categoricals (as :func:`label_column` makes them)."""
     offs = np.cumsum([0] + [len(p.trial) for p in items])
     spans = list(zip(items, offs[:-1].tolist(), offs[1:].tolist()))
 
@@ -126,6 +129,10 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         for p, a, b in spans:
             out[a:b] = get(p)
         return out
+
+    def per_trial(get) -> pd.Categorical:  # one label per trial: integer codes, not one object per sample
+        cat = label_column(np.array([get(p) for p in items] + [None], dtype=object)[:-1])
+        return pd.Categorical.from_codes(np.repeat(cat.codes, np.diff(offs)), dtype=cat.dtype)
 
     detected = np.zeros(int(offs[-1]), dtype=bool)
     for p, a, b in spans:
@@ -136,9 +143,9 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         "thigh_deg": fill(lambda p: p.trial.thigh_deg),
         "mode": fill(lambda p: p.trial.mode, object),
         "s_true": fill(lambda p: p.truth.s_true),
-        "subject": fill(lambda p: p.trial.subject, object),
-        "trial": fill(lambda p: p.trial.trial, object),
-        "side": fill(lambda p: p.trial.side, object),
+        "subject": per_trial(lambda p: p.trial.subject),
+        "trial": per_trial(lambda p: p.trial.trial),
+        "side": per_trial(lambda p: p.trial.side),
         "heel_strike_detected": detected,
         "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
         "trial_starts": offs,

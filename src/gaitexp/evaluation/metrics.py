@@ -54,23 +54,44 @@ def circular_stats(est: np.ndarray, ref: np.ndarray) -> dict[str, float] | None:
     return {"ME_circ": float(d.mean()), "RMSE_circ": float(np.sqrt(np.mean(d * d)))}
 
 
-def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """signal -> (estimate, reference, scale) for every signal the traces can score."""
-    pairs = {}
+def iter_signal_pairs(traces: pd.DataFrame):
+    """(signal, (estimate, reference, scale)) for every signal the traces can score, one at a
+    time (a joint's masked estimate exists only while it is scored)."""
     s_true = traces["s_true"].to_numpy(dtype=float)
     for sig in PHASE_SIGNALS:
         if sig in traces:
-            pairs[sig] = (traces[sig].to_numpy(dtype=float), s_true, 100.0)
+            yield sig, (traces[sig].to_numpy(dtype=float), s_true, 100.0)
     for sig, (des, act) in JOINT_SIGNALS.items():
         if des in traces and act in traces:
             scored = np.isfinite(s_true)
             d = np.where(scored, traces[des].to_numpy(dtype=float), np.nan)
-            pairs[sig] = (d, traces[act].to_numpy(dtype=float), 1.0)
+            yield sig, (d, traces[act].to_numpy(dtype=float), 1.0)
     for sig, (sim, ref) in CLOSED_LOOP_SIGNALS.items():
         if sim in traces and ref in traces:
             d = np.where(np.isfinite(s_true), traces[sim].to_numpy(dtype=float), np.nan)
-            pairs[sig] = (d, traces[ref].to_numpy(dtype=float), 1.0)
-    return pairs
+            yield sig, (d, traces[ref].to_numpy(dtype=float), 1.0)
+
+
+def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
+    """signal -> (estimate, reference, scale) for every signal the traces can score."""
+    return dict(iter_signal_pairs(traces))
+
+
+def codes_by_appearance(labels) -> tuple[np.ndarray, list]:
+    """``pd.factorize(labels)`` (codes in order of first appearance); a categorical without
+    missing values is coded from its integer codes (int32, no hashing of every sample)."""
+    cat = labels.array if isinstance(labels, pd.Series) else labels
+    if isinstance(cat, pd.Categorical) and len(cat):
+        c = cat.codes
+        if c.min() >= 0:
+            heads = c[np.flatnonzero(np.r_[True, c[1:] != c[:-1]])]  # labels come in runs
+            present, first = np.unique(heads, return_index=True)
+            order = present[np.argsort(first, kind="stable")]
+            remap = np.full(len(cat.categories), -1, dtype=np.int32)
+            remap[order] = np.arange(len(order), dtype=np.int32)
+            return remap[c], list(cat.categories[order])
+    codes, names = pd.factorize(labels)
+    return codes, list(names)
 
 
 def _group_cells(modes, subjects):
@@ -81,10 +102,11 @@ def _group_cells(modes, subjects):
     mode; then ``(all, subject)`` per subject. Returns (cell, labels, membership) with
     membership a (n_groups, n_cells) bool matrix.
     """
-    m_code, m_names = pd.factorize(modes)
-    s_code, s_names = pd.factorize(subjects)
+    m_code, m_names = codes_by_appearance(modes)
+    s_code, s_names = codes_by_appearance(subjects)
     n_s = max(len(s_names), 1)
-    cell = (m_code.astype(np.int64) * n_s + s_code).astype(np.int32 if len(m_names) * n_s < 2**31 else np.int64)
+    wide = len(m_names) * n_s >= 2**31
+    cell = (m_code.astype(np.int64 if wide else np.int32) * n_s + s_code).astype(np.int64 if wide else np.int32, copy=False)
     n_cells = len(m_names) * n_s
     runs = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]]) if len(cell) else np.zeros(0, dtype=np.int64)
     present, k = np.unique(cell[runs], return_index=True)  # traces come in runs of one trial
@@ -180,11 +202,10 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     One grouped pass: sums per mode x subject cell (``np.bincount``), pooled into the
     ``all`` groups with the parallel-variance formula (two-pass accuracy, no per-group masks).
     """
-    pairs = pairs if pairs is not None else signal_pairs(traces)
     cell, labels, member = _group_cells(traces["mode"], traces["subject"])
     n_cells = member.shape[1]
     rows = []
-    for sig, (est, ref, scale) in pairs.items():
+    for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces)):
         ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale), member)
         circ = None
         if sig in PHASE_SIGNALS:

@@ -273,7 +273,8 @@ def test_cli_synth_roundtrip(tmp_path):
     for t in ref:
         u = back[(t.subject, t.trial)]
         assert u.source == "synthetic" and u.side == "R" and u.rate_hz == 50
-        pd.testing.assert_frame_equal(u.data, t.data, check_exact=True)
+        assert isinstance(u.data["mode"].dtype, pd.CategoricalDtype)  # tidy loads labels as a categorical of str
+        pd.testing.assert_frame_equal(u.data.assign(mode=u.data["mode"].astype(str)), t.data, check_exact=True)
 
 
 def test_continuous_across_heel_strikes():

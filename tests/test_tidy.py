@@ -117,13 +117,16 @@ def test_real_data_loads_without_repairs():
 
 
 def test_trials_keep_only_trial_columns_unless_asked(tmp_path):
+    import pandas as pd
+
     df = gait_frame()
     df["hip_deg"] = np.linspace(0.0, 1.0, len(df), dtype=np.float32)
     df["mode_code"] = np.int8(1)
     df.to_parquet(tmp_path / "S01_walk_L.parquet")
     (plain,) = TidyDataset(str(tmp_path)).load()
     assert "hip_deg" not in plain.data and "mode_code" not in plain.data
-    assert str(plain.data["mode"].dtype) == "str" and plain.data["thigh_deg"].dtype == np.float64
+    assert isinstance(plain.data["mode"].dtype, pd.CategoricalDtype) and plain.data["thigh_deg"].dtype == np.float64
+    assert plain.data["mode"].astype(str).tolist() == df["mode"].astype(str).tolist()
     (kept,) = TidyDataset(str(tmp_path), keep_columns=["hip_deg"]).load()
     np.testing.assert_array_equal(kept.column("hip_deg"), df["hip_deg"].to_numpy(dtype=float))
     np.testing.assert_array_equal(kept.thigh_deg, plain.thigh_deg)

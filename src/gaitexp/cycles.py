@@ -76,7 +76,7 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     n = len(t)
     hs = trial.heel_strike_idx if heel_strike_idx is None else np.asarray(heel_strike_idx, dtype=int)
     s_true = np.full(n, np.nan)
-    cycle_id = np.full(n, -1, dtype=np.int64)
+    cycle_id = np.full(n, -1, dtype=np.int32)
     if len(hs) < 2:
         return CycleTable(table={c: np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}, s_true=s_true, cycle_id=cycle_id)
     codes, names = pd.factorize(trial.data["mode"], use_na_sentinel=False)

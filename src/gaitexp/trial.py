@@ -6,7 +6,8 @@ Required columns
     time_s        float64, strictly increasing seconds
     thigh_deg     float64, global sagittal thigh angle, flexion (knee forward) positive
     heel_strike   bool, True at each *recorded* heel strike of this leg (ground truth)
-    mode          str, per-sample locomotion label (LW, RA, RD, SA, SD, LW-RA, ..., stand, unknown)
+    mode          str, per-sample locomotion label (LW, RA, RD, SA, SD, LW-RA, ..., stand, unknown);
+                  pandas' str dtype or a categorical of str (as the dataset loaders make it)
 Optional columns
     knee_deg, ankle_deg        joint angles (knee flexion +, ankle dorsiflexion +)
     foot_acc_up_mps2           foot (or shank) vertical acceleration, +9.8 at rest
@@ -26,6 +27,12 @@ OPTIONAL_COLUMNS = ("knee_deg", "ankle_deg", "foot_acc_up_mps2", "toe_off", "spe
 STEADY_MODES = ("LW", "RA", "RD", "SA", "SD")
 TRANSITION_MODES = ("LW-RA", "RA-LW", "LW-RD", "RD-LW", "LW-SA", "SA-LW", "LW-SD", "SD-LW")
 PAPER_MODES = STEADY_MODES + TRANSITION_MODES
+
+
+def _str_categorical(col: pd.Series) -> bool:
+    """A categorical column whose categories are all str, without missing values (1 B/sample labels)."""
+    return (isinstance(col.dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in col.cat.categories)
+            and not (col.cat.codes.to_numpy() < 0).any())  # fmt: skip
 
 
 class TrialError(ValueError):
@@ -63,8 +70,9 @@ class Trial:
         self.data = self.data.reset_index(drop=True)
         if self.data["heel_strike"].dtype != bool:
             self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
-        if str(self.data["mode"].dtype) != "str":  # pandas' default str dtype (NaN as missing)
-            self.data["mode"] = self.data["mode"].astype(str)
+        mode = self.data["mode"]
+        if str(mode.dtype) != "str" and not _str_categorical(mode):  # pandas' str dtype, or a categorical of str
+            self.data["mode"] = mode.astype(str)
 
     # convenient typed views -------------------------------------------------
     @property

@@ -56,6 +56,7 @@ def _dataset_from(args):
 
 def write_tidy(trials, out: str | Path, params: dict | None = None) -> list[Path]:
     """Write trials as ``<subject>_<trial>_<side>.parquet`` with JSON ``curation`` metadata."""
+    import pandas as pd
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -63,7 +64,10 @@ def write_tidy(trials, out: str | Path, params: dict | None = None) -> list[Path
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for tr in trials:
-        table = pa.Table.from_pandas(tr.data, preserve_index=False)
+        data = tr.data
+        if isinstance(data["mode"].dtype, pd.CategoricalDtype):  # the file format's mode is a string column
+            data = data.assign(mode=data["mode"].astype(str))
+        table = pa.Table.from_pandas(data, preserve_index=False)
         meta = {"subject": tr.subject, "trial": tr.trial, "side": tr.side, "source": tr.source,
                 "rate_hz": tr.rate_hz, **{k: v for k, v in tr.meta.items() if isinstance(v, (str, int, float))}}
         if params is not None:

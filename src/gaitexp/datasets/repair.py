@@ -203,12 +203,16 @@ class Labels:
         return Labels(codes, names)
 
     def series(self) -> pd.Series:
-        """The labels as a pandas ``str`` column (Arrow strings, built without one str per sample)."""
-        import pyarrow as pa
-
+        """The labels as a categorical column of their str values (1-2 B/sample; categories in
+        order of first appearance in the file)."""
         lab = self.as_str()
-        arr = pa.array(lab.names, pa.string()).take(pa.array(lab.codes.astype(np.int32)))
-        return pd.Series(pd.array(arr, dtype="str"))
+        used = np.zeros(len(lab.names), dtype=bool)
+        used[np.unique(lab.codes)] = True
+        if not used.all():  # names of dropped rows only (e.g. a truncated last row): not a category
+            remap = np.cumsum(used) - 1
+            lab = Labels(remap[lab.codes], [n for n, u in zip(lab.names, used) if u])
+        dtype = pd.CategoricalDtype(pd.Index(lab.names, dtype=object))
+        return pd.Series(pd.Categorical.from_codes(lab.codes, dtype=dtype))
 
 
 def _isna(x) -> np.ndarray:

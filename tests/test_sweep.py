@@ -144,3 +144,26 @@ def test_quick_check_sweep_runs_the_jobs_basic_runs(tmp_path):
         assert (a["overrides"], a["config_hash"]) == (b["overrides"], b["config_hash"]) and b["status"] == "skipped"
     for r in children(tmp_path, s1["parent_run_id"]):
         check_run_matches_its_job(r)
+
+
+def test_job_list_sweep_runs_heterogeneous_jobs_in_one_multirun(tmp_path):
+    """hydra/sweeper=job_list: jobs no cartesian product expresses, side by side on joblib; each
+    job's run is named by what varies between the jobs; the same job as a basic sweep is skipped."""
+    import yaml
+
+    jobs = [["estimator=atan2_int", "seed=3", "hydra.sweep.subdir=a/0"],
+            ["estimator=piecewise_sigmoid", "smoother=none", "seed=0", "hydra.sweep.subdir=b/0"]]  # fmt: skip
+    (tmp_path / "jobs.yaml").write_text(yaml.safe_dump(jobs))
+    args = ["hydra/sweeper=job_list", f"hydra.sweeper.jobs_file={tmp_path / 'jobs.yaml'}", *JOBLIB]
+    proc, s = sweep(tmp_path, args, "listed")
+    assert proc.returncode == 0 and (s["expected"], s["finished"], s["lost"]) == (2, 2, 0), proc.stderr[-2000:]
+    recs = [json.loads((tmp_path / "listed" / d / "0" / "gaitexp_job.json").read_text()) for d in ("a", "b")]
+    assert ["estimator=atan2_int" in r["overrides"] and "seed=3" in r["overrides"] for r in recs] == [True, False]
+    runs = {r.data.tags["mlflow.runName"]: r for r in children(tmp_path, s["parent_run_id"])}
+    assert len(runs) == 2 and all("estimator" in n or "atan2" in n or "piecewise" in n for n in runs), list(runs)
+    for r in runs.values():
+        check_run_matches_its_job(r)
+    p2, s2 = sweep(tmp_path, ["estimator=atan2_int", "seed=3"], "basic")  # the first job, as a CLI sweep
+    assert p2.returncode == 0 and (s2["finished"], s2["skipped"]) == (0, 1), p2.stderr[-2000:]
+    bad, _ = sweep(tmp_path, ["hydra/sweeper=job_list", "seed=1,2"], "sweep_axis")
+    assert bad.returncode != 0 and "job_list" in bad.stderr

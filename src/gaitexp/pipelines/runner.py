@@ -1,12 +1,13 @@
-"""Run a pipeline through the one engine: each job set is a Hydra multirun of ``gaitexp``.
+"""Run a pipeline through the one engine: its jobs are one Hydra multirun of ``gaitexp``.
 
-``run_pipeline`` hands every job set of the spec (``PipelineSpec.job_sets``) to
-``gaitexp.app.run_cli(["-m", ...])`` -- the code path of ``gaitexp -m`` on the shell, under
-any Hydra launcher (``-j N`` = joblib with N workers). Each job is an MLflow run; a job whose
+``run_pipeline`` expands every job set of the spec (``PipelineSpec.job_sets``) as Hydra's
+basic sweeper would and hands the whole list to ``gaitexp.app.run_cli(["-m", ...,
+"hydra/sweeper=job_list"])`` -- the code path of ``gaitexp -m`` on the shell, under any Hydra
+launcher (``-j N`` = joblib with N workers), so all jobs of a pipeline share the workers. Each job is an MLflow run; a job whose
 identity (config hash + code version) already has a FINISHED run in the store -- from an
 earlier pipeline, a CLI sweep or an interrupted run -- is *skipped* and its files are read
-from that run. The pipeline folder ``<outputs>/NAME/`` gets ``jobs/<set>/`` (the Hydra sweep
-folders), ``jobs.csv``, ``pipeline.json``, ``tables/`` and ``figures/``.
+from that run. The pipeline folder ``<outputs>/NAME/`` gets ``jobs/`` (the Hydra sweep
+folders, one per job: ``<set>/<i>``), ``jobs.yaml`` (the job list), ``jobs.csv``, ``pipeline.json``, ``tables/`` and ``figures/``.
 """
 from __future__ import annotations
 
@@ -95,10 +96,11 @@ def uncomposable(jobs: list[list[str]]) -> dict[int, str]:
     return bad
 
 
-def engine_overrides(js: JobSet, sweep_dir: Path, workers: int, n_jobs: int, force: bool, mlflow: bool) -> list[str]:
-    """The set's overrides plus where the sweep goes, its launcher and tracking switches."""
-    ov = list(js.overrides) + [f"hydra.sweep.dir={sweep_dir}"]
-    if workers > 1 and n_jobs > 1 and not any(o.startswith("hydra/launcher=") for o in ov):
+def engine_overrides(sweep_dir: Path, jobs_file: Path, workers: int, n_jobs: int, force: bool, mlflow: bool,
+                     common: list[str]) -> list[str]:
+    """The multirun's own overrides: the job list, where the sweep goes, its launcher, tracking switches."""
+    ov = list(common) + ["hydra/sweeper=job_list", f"hydra.sweeper.jobs_file={jobs_file}", f"hydra.sweep.dir={sweep_dir}"]
+    if workers > 1 and n_jobs > 1:
         ov += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={min(workers, n_jobs)}"]
     if not mlflow:
         ov.append("tracking=none")
@@ -107,23 +109,29 @@ def engine_overrides(js: JobSet, sweep_dir: Path, workers: int, n_jobs: int, for
     return ov
 
 
-def run_set(js: JobSet, sweep_dir: Path, overrides: list[str]) -> list[PipelineJob]:
-    """One Hydra multirun of ``gaitexp`` (in this process); its jobs' outcomes."""
+def run_jobs(listed: list[tuple[JobSet, list[str], str]], sweep_dir: Path, overrides: list[str]) -> list[PipelineJob]:
+    """All listed jobs (set, overrides, job folder under ``sweep_dir``) as one Hydra multirun of
+    ``gaitexp`` in this process (``hydra/sweeper=job_list``); their outcomes."""
     from ..app import run_cli
     from ..tracking.sweep_summary import read_job_records
 
     sweep_dir.mkdir(parents=True, exist_ok=True)
     for old in sweep_dir.rglob("gaitexp_job.json"):  # a job's record is this run's, never a previous one's
         old.unlink()
+    jobs_file = next(o.split("=", 1)[1] for o in overrides if o.startswith("hydra.sweeper.jobs_file="))
+    Path(jobs_file).write_text(yaml.safe_dump([[*ov, f"hydra.sweep.subdir={sub}"] for _, ov, sub in listed]))
     try:
         run_cli(["-m", *overrides])
     except SystemExit as exc:
         if exc.code not in (0, None):
-            log.warning("job set %r: gaitexp -m exited with %s", js.label, exc.code)
+            log.warning("pipeline jobs in %s: gaitexp -m exited with %s", sweep_dir, exc.code)
+    by_num = {int(r.get("job_num", -1)): r for r in read_job_records(sweep_dir)}
     jobs = []
-    for rec in read_job_records(sweep_dir):
-        ov_file = Path(rec["output_dir"]) / ".hydra" / "overrides.yaml"
-        ov = yaml.safe_load(ov_file.read_text()) if ov_file.is_file() else rec.get("overrides", "").split()
+    for num, (js, ov, _) in enumerate(listed):
+        rec = by_num.get(num)
+        if rec is None:  # no record: the job never ran to its end (its worker died)
+            jobs.append(PipelineJob(js.job_label(ov), "failed", {}, ov, "no job record (worker killed or sweep interrupted)"))
+            continue
         status = {"finished": "ran", "skipped": "reused"}.get(rec.get("status"), "failed")
         jobs.append(PipelineJob(js.job_label(ov), status, rec, ov, rec.get("error", "")))
     return jobs
@@ -151,6 +159,7 @@ def run_pipeline(
     if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
         extra = [*extra, "tracking.log_traces=true"]  # a reused job's traces come from its run's artifacts
     sets = spec.job_sets(extra)
+    common = [o for o in extra if o.split("=", 1)[0].lstrip("+") == "name"]  # the multirun's own (MLflow experiment)
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
     jobs: list[PipelineJob] = []
     planned = [(js, set_jobs(js)) for js in sets]
@@ -162,20 +171,19 @@ def run_pipeline(
             f"{lines}\n(a config entry it names does not exist yet? see `ls conf/*/`; "
             f"--skip-missing runs the others and marks these as missing in the tables)"
         )
+    listed = []  # every composable job: (set, overrides, folder under jobs/)
     for js, expanded in planned:
         bad = bad_of[js.label]
         label = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
-        if bad:  # run the composable jobs one by one, mark the others missing
-            for i, ov in enumerate(expanded):
-                if i in bad:
-                    jobs.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
-                    continue
-                one = JobSet(js.label, tuple(ov), js.sweep_keys)
-                sweep_dir = out_dir / "jobs" / f"{label}-{i}"
-                jobs += run_set(one, sweep_dir, engine_overrides(one, sweep_dir, 1, 1, force, mlflow))
-        else:
-            sweep_dir = out_dir / "jobs" / label
-            jobs += run_set(js, sweep_dir, engine_overrides(js, sweep_dir, workers, len(expanded), force, mlflow))
+        for i, ov in enumerate(expanded):
+            if i in bad:
+                jobs.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
+            else:
+                listed.append((js, [o for o in ov if o not in common], f"{label}/{i}"))
+    if listed:
+        sweep_dir = out_dir / "jobs"
+        jobs += run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, out_dir / "jobs.yaml", workers, len(listed), force,
+                                                             mlflow, common))
     report = RunReport(spec.name, out_dir, jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_manifest(spec, report, extra)

@@ -30,7 +30,7 @@ from hydra.experimental.callback import Callback
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from .run_names import sweep_axes, write_sweep_axes
+from .run_names import job_list_axes, sweep_axes, write_sweep_axes
 from .sweep_summary import SUMMARY_JSON, SUMMARY_TXT, SweepSummary, read_job_records, summarise
 
 log = logging.getLogger(__name__)
@@ -102,7 +102,14 @@ class MlflowSweepCallback(Callback):
         axes = {"varying": [], "swept": {}, "fixed": {}}
         try:
             params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
-            axes = sweep_axes(list(config.hydra.overrides.task), dict(params))
+            jobs_file = OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)
+            if jobs_file:  # hydra/sweeper=job_list: the listed jobs + the command line's overrides
+                from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
+
+                common = list(config.hydra.overrides.task)
+                axes = job_list_axes([j + common for j in read_jobs(jobs_file)])
+            else:
+                axes = sweep_axes(list(config.hydra.overrides.task), dict(params))
         except Exception as exc:  # an unusual sweeper: jobs then name their runs by all their overrides
             log.warning("could not read the sweep's axes: %s", exc)
         write_sweep_axes(sweep_dir, axes)

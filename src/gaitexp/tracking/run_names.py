@@ -158,6 +158,17 @@ def sweep_axes(task_overrides: Sequence[str], sweeper_params: Mapping[str, str] 
     return {"varying": varying, "swept": swept, "fixed": {k: v for k, v in fixed.items() if k not in swept}}
 
 
+def job_list_axes(jobs: Sequence[Sequence[str]]) -> dict:
+    """:func:`sweep_axes` of an explicit job list (``hydra/sweeper=job_list``): the keys whose
+    value differs between the jobs vary; the others are fixed."""
+    varying = [k for k in varying_keys(jobs) if not hidden(k)] if len(jobs) > 1 else []
+    fixed: dict[str, str] = {}
+    if jobs:
+        first = parse_overrides(jobs[0])
+        fixed = {k: v for k, v in first.items() if k not in varying and not hidden(k)}
+    return {"varying": varying, "swept": {}, "fixed": fixed}
+
+
 def write_sweep_axes(sweep_dir: Path, axes: dict) -> None:
     sweep_dir.mkdir(parents=True, exist_ok=True)
     (sweep_dir / SWEEP_AXES_FILE).write_text(json.dumps(axes, indent=2))

@@ -42,6 +42,10 @@ def read_job_records(sweep_dir: Path) -> list[dict]:
 def expected_jobs(config: DictConfig) -> int | None:
     """Number of jobs the basic sweeper launches for this multirun (None for other sweepers)."""
     target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
+    if target.endswith("JobListSweeper"):
+        from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
+
+        return len(read_jobs(OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)))
     if not target.endswith(("BasicSweeper", "QuickCheckSweeper")):  # both expand overrides the basic way
         return None
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper

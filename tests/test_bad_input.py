@@ -285,3 +285,37 @@ def test_spike_repair_leaves_fast_motion_at_25_hz_alone():
     fixed, n = repair_spikes(slow, window=5, threshold=5.0)
     # replaced by the running median: off by at most about one sample's motion (0.57 deg here)
     assert n == 2 and np.max(np.abs(fixed - 20 * np.sin(2 * np.pi * t200 / 1.1))) < 1.0
+
+
+def test_spike_repair_equals_two_running_medians():
+    """The Hampel repair (MAD taken only near candidates) equals running median + running MAD everywhere."""
+    from scipy.ndimage import median_filter
+
+    from gaitexp.datasets.repair import repair_spikes
+
+    def reference(x, window, threshold):
+        x = np.array(x, dtype=float)
+        window = int(window) | 1
+        finite = np.isfinite(x)
+        xf = pd.Series(x).ffill().bfill().to_numpy()
+        med = median_filter(xf, size=window, mode="nearest")
+        bound = np.maximum(threshold, 3.0 * 1.4826 * median_filter(np.abs(xf - med), size=window, mode="nearest"))
+        spikes = finite & (np.abs(x - med) > bound)
+        x[spikes] = med[spikes]
+        return x, int(spikes.sum())
+
+    rng = np.random.default_rng(1)
+    n_spikes = 0
+    for _ in range(300):
+        n = int(rng.integers(12, 300))
+        x = np.cumsum(rng.normal(0, rng.choice([0.1, 2.0, 8.0]), n))
+        k = int(rng.integers(0, 6))
+        x[rng.integers(0, n, k)] += rng.normal(0, 30, k)
+        if rng.random() < 0.3:
+            x[rng.integers(0, n, 3)] = np.nan
+        window, threshold = int(rng.choice([3, 4, 5, 7, 9])), float(rng.choice([0.0, 0.5, 5.0]))
+        got, want = repair_spikes(x, window, threshold), reference(x, window, threshold)
+        assert got[1] == want[1]
+        np.testing.assert_array_equal(got[0], want[0])
+        n_spikes += got[1]
+    assert n_spikes > 100

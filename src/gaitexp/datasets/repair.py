@@ -42,7 +42,6 @@ import logging
 
 import numpy as np
 import pandas as pd
-from scipy.ndimage import median_filter
 
 from ..cycles import GAP_FACTOR
 from ..trial import TrialError
@@ -118,16 +117,25 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     x = np.array(x, dtype=float)
     if threshold is None or window is None or window < 3 or len(x) < window:
         return x, 0
+    from scipy.ndimage import median_filter  # imported when a file is repaired (not on a prepared-cache hit)
+
     window = int(window) | 1
     finite = np.isfinite(x)
     # NaN-safe: median over the finite neighbours (fill NaN with nearest for the filter only)
     xf = x if finite.all() else pd.Series(x).ffill().bfill().to_numpy()
     med = median_filter(xf, size=window, mode="nearest")
+    # the bound is >= threshold: only samples further than it from the median can be spikes, so
+    # the MAD (running median of |x - med|, edges repeated as mode="nearest") is taken there only
+    cand = np.flatnonzero(finite & (np.abs(x - med) > threshold))
+    if not len(cand):
+        return x, 0
     dev = np.abs(xf - med)
-    bound = np.maximum(threshold, 3.0 * 1.4826 * median_filter(dev, size=window, mode="nearest"))
-    spikes = finite & (np.abs(x - med) > bound)
+    half = window // 2
+    win = np.clip(cand[:, None] + np.arange(-half, half + 1), 0, len(x) - 1)
+    bound = np.maximum(threshold, 3.0 * 1.4826 * np.median(dev[win], axis=1))
+    spikes = cand[np.abs(x[cand] - med[cand]) > bound]
     x[spikes] = med[spikes]
-    return x, int(spikes.sum())
+    return x, int(len(spikes))
 
 
 def angle_to_degrees(x: np.ndarray, unit: str, where: str, col: str, repairs: dict) -> np.ndarray:
@@ -206,8 +214,7 @@ class Labels:
         """The labels as a categorical column of their str values (1-2 B/sample; categories in
         order of first appearance in the file)."""
         lab = self.as_str()
-        used = np.zeros(len(lab.names), dtype=bool)
-        used[np.unique(lab.codes)] = True
+        used = np.bincount(lab.codes, minlength=len(lab.names)) > 0
         if not used.all():  # names of dropped rows only (e.g. a truncated last row): not a category
             remap = np.cumsum(used) - 1
             lab = Labels(remap[lab.codes], [n for n, u in zip(lab.names, used) if u])

@@ -13,6 +13,8 @@ import pandas as pd
 
 from .metrics import ALL, PHASE_SIGNALS, circular_error
 
+#: samples per pass (bounds the temporaries at a few MB)
+CHUNK = 1 << 18
 COLUMNS = ["mode", "signal", "bin", "lo_pct", "hi_pct", "n", "ME", "RMSE", "ME_circ", "RMSE_circ"]
 
 
@@ -25,7 +27,7 @@ def sorted_label_codes(labels: pd.Series) -> tuple[np.ndarray, list[str]]:
             cats = np.asarray(labels.cat.categories, dtype=object)
             used = np.flatnonzero(np.bincount(codes, minlength=len(cats)))
             order = np.argsort(cats[used].astype(str), kind="stable")
-            remap = np.full(len(cats), -1, dtype=np.int64)
+            remap = np.full(len(cats), -1, dtype=np.int32)
             remap[used[order]] = np.arange(len(used))
             return remap[codes], [str(c) for c in cats[used[order]]]
     codes, names = pd.factorize(labels.astype(str), sort=True)
@@ -46,14 +48,20 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
         if sig not in traces:
             continue
         est = traces[sig].to_numpy(dtype=float)
-        ok = np.isfinite(est) & np.isfinite(s_true)
-        b = np.clip((s_true[ok] * n_bins).astype(int), 0, n_bins - 1)
-        d = (est[ok] - s_true[ok]) * 100.0
-        dc = circular_error(est[ok], s_true[ok]) * 100.0
-        cell = np.concatenate([b, b + n_bins * (mode_codes[ok] + 1)])  # pooled cells, then mode cells
         size = n_bins * (len(mode_names) + 1)
-        n = np.bincount(cell, minlength=size)
-        sums = [np.bincount(cell, weights=np.concatenate([w, w]), minlength=size) for w in (d, d * d, dc, dc * dc)]
+        n, sums = np.zeros(size, dtype=np.int64), [np.zeros(size) for _ in range(4)]
+        for a in range(0, len(s_true), CHUNK):  # bounded temporaries; np.add.at adds in sample order
+            e, r = est[a : a + CHUNK], s_true[a : a + CHUNK]
+            ok = np.isfinite(e) & np.isfinite(r)
+            e, r = e[ok], r[ok]
+            b = np.clip((r * n_bins).astype(int), 0, n_bins - 1)  # pooled cell
+            m = b + n_bins * (mode_codes[a : a + CHUNK][ok] + 1)  # mode cell
+            d = (e - r) * 100.0
+            dc = circular_error(e, r) * 100.0
+            for cells in (b, m):  # each cell is fed by one of the two: the sums of one bincount over all
+                n += np.bincount(cells, minlength=size)
+                for acc, w in zip(sums, (d, d * d, dc, dc * dc)):
+                    np.add.at(acc, cells, w)
         with np.errstate(invalid="ignore", divide="ignore"):
             me, ms, me_c, ms_c = (x / n for x in sums)
         keep = np.flatnonzero(n)

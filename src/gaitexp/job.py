@@ -247,7 +247,8 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
         train = [p for p in prepared if p.trial.subject in train_subj]
         test = [p for p in prepared if p.trial.subject in test_subj]
         b, fitted = run_fold(stages, train, test, protocol)
-        b["fold"] = np.full(len(b["time_s"]), fold, dtype=object)
+        b["fold"] = np.empty(len(b["time_s"]), dtype=object)
+        b["fold"].fill(fold)  # one shared object (np.full(n, "name", object) makes a new str per sample)
         blocks.append(b)
         models[fold] = fitted
     cols = [k for k in blocks[0] if k not in ("resets", "trial_starts")]

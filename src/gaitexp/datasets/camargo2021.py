@@ -241,6 +241,13 @@ def _wanted(name: str, patterns: list[str]) -> bool:
     return any(fnmatch.fnmatch(name.lower(), p.lower()) for p in patterns)
 
 
+
+def _constant_labels(n: int, label: str) -> np.ndarray:
+    """``n`` references to one label (``np.full(n, label, object)`` would make a new str per sample)."""
+    out = np.empty(n, dtype=object)
+    out.fill(label)
+    return out
+
 @stage("dataset", "camargo2021")
 class Camargo2021Dataset(Dataset):
     """Trials of the Camargo 2021 folder tree (see the module docstring)."""
@@ -383,7 +390,7 @@ class Camargo2021Dataset(Dataset):
         where = files.get("conditions")
         if where is None:
             if e["ambulation"] == "treadmill":
-                return np.full(len(t), "LW", dtype=object), None
+                return _constant_labels(len(t), "LW"), None
             raise TrialError(f"{ik_file(files).parent.parent / 'conditions' / (e['name'] + '.mat')}: missing (sensor conditions)")
         tables = load_mat_tables(where)
         speed = None
@@ -396,7 +403,7 @@ class Camargo2021Dataset(Dataset):
                 lab_df = df
         if lab_df is None:
             if e["ambulation"] == "treadmill" or speed is not None:
-                return np.full(len(t), "LW", dtype=object), speed
+                return _constant_labels(len(t), "LW"), speed
             raise TrialError(f"{where}: column Label: missing (no label table in conditions)")
         t_lab = _col(lab_df, "Header", where)
         raw = lab_df[next(c for c in lab_df.columns if str(c).lower() == "label")].astype(str).to_numpy()

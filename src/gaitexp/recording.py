@@ -18,8 +18,9 @@ def stream_breaks(time_s: np.ndarray, max_gap_s: float = MAX_GAP_S) -> np.ndarra
     t = np.asarray(time_s, dtype=float)
     brk = np.ones(len(t), dtype=bool)
     if len(t) > 1:
-        dt = np.diff(t)
-        brk[1:] = (dt <= 0) | (dt > max_gap_s)
+        dt = np.subtract(t[1:], t[:-1])
+        np.less_equal(dt, 0.0, out=brk[1:])
+        brk[1:] |= dt > max_gap_s
     return brk
 
 
@@ -31,12 +32,13 @@ def is_break(prev_t_s: float, t_s: float, max_gap_s: float = MAX_GAP_S) -> bool:
 def segments_with_breaks(time_s: np.ndarray, reset_idx, max_gap_s: float = MAX_GAP_S) -> tuple[np.ndarray, np.ndarray]:
     """Segment starts (sample 0, every reset, every recording break) and, per segment, whether
     it starts at a recording break (:func:`stream_breaks` evaluated once)."""
-    brk = stream_breaks(time_s, max_gap_s)
-    n = len(brk)
+    t = np.asarray(time_s, dtype=float)
+    n = len(t)
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
     r = np.asarray(reset_idx, dtype=np.int64)
     r = r[(r > 0) & (r < n)]
+    brk = stream_breaks(t, max_gap_s)
     starts = np.unique(np.concatenate([np.zeros(1, dtype=np.int64), r, np.flatnonzero(brk)]))
     return starts, brk[starts]
 

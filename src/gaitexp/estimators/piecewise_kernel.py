@@ -66,14 +66,19 @@ def phase_from_log(starts, seg_model, par, bnd, stage, log_arg, s_out):
     n = s_out.shape[0]
     n_seg = starts.shape[0]
     for j in range(n_seg):
-        a = starts[j]
         e = starts[j + 1] if j + 1 < n_seg else n
         m = seg_model[j]
-        for i in range(a, e):
-            st = stage[i]
-            s = par[m, st, 2] - log_arg[i] / par[m, st, 1]
-            lo_s, hi_s = bnd[m, st, 0], bnd[m, st, 1]
-            s_out[i] = lo_s if s < lo_s else hi_s if s > hi_s else s
+        a = starts[j]
+        while a < e:  # a run of one stage (at most three per segment): constants, a SIMD loop
+            st = stage[a]
+            r = a + 1
+            while r < e and stage[r] == st:
+                r += 1
+            s0, k, lo_s, hi_s = par[m, st, 2], par[m, st, 1], bnd[m, st, 0], bnd[m, st, 1]
+            for i in range(a, r):
+                s = s0 - log_arg[i] / k
+                s_out[i] = lo_s if s < lo_s else hi_s if s > hi_s else s
+            a = r
 
 
 def run_piecewise(phi: np.ndarray, starts: np.ndarray, seg_model: np.ndarray, models: list, hyst: float, eps: float):

@@ -78,6 +78,11 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         e = starts[j + 1] if j + 1 < n_seg else n
         t_hs, T, row = t[a], pred_s[j], rows[j]
         const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
+        slope = time_slope[row]
+        fixed = const and slope == 0.0  # both noises constant: weights precomputed (same values)
+        w_t0 = 1.0 / (sigma_time0 * sigma_time0)
+        w_hat0 = 1.0 / (c_sd1 * c_sd1 * 1.0)
+        rs0 = 1.0 / (w_hat0 + w_t0)
         x0, x1 = 0.0, 1.0 / T
         p00, p01, p11 = p00_0, 0.0, p11_0
         prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
@@ -88,8 +93,11 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
                 x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
                 prev_t = tk
             y_t = (tk - t_hs) / T
-            sdt = sigma_time0 + time_slope[row] * y_t
-            w_t = 1.0 / (sdt * sdt)
+            if slope == 0.0:
+                w_t = w_t0
+            else:
+                sdt = sigma_time0 + slope * y_t
+                w_t = 1.0 / (sdt * sdt)
             if yk == yk:
                 if const:
                     sd1, sd2 = c_sd1, c_sd2
@@ -98,9 +106,12 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
                     gi = int(math.floor(xc * g_last + 0.5))
                     sd1, sd2 = table[row, gi], rtable[row, gi]
                 ae, lim = abs(yk - x0), gate * sd1
-                r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
-                w_hat = 1.0 / r0k
-                rs = 1.0 / (w_hat + w_t)
+                if fixed and not ae > lim:
+                    w_hat, rs = w_hat0, rs0
+                else:
+                    r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
+                    w_hat = 1.0 / r0k
+                    rs = 1.0 / (w_hat + w_t)
                 ys = (yk * w_hat + y_t * w_t) * rs
                 if prev_y == prev_y:
                     y1 = (yk - prev_y) / (tk - prev_yt)

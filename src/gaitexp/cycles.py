@@ -66,6 +66,16 @@ class CycleTable:
 _DTYPES = {"start": np.int64, "end": np.int64, "t_start_s": float, "duration_s": float, "mode": object, "verdict": object}
 
 
+def label_codes(col: pd.Series) -> tuple[np.ndarray, list]:
+    """Integer codes and names of a label column (a categorical's own codes; else factorized)."""
+    if isinstance(col.dtype, pd.CategoricalDtype):
+        codes = col.cat.codes.to_numpy()
+        if len(codes) and codes.min() >= 0:
+            return codes, list(col.cat.categories)
+    codes, names = pd.factorize(col, use_na_sentinel=False)
+    return codes, list(names)
+
+
 def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = None) -> CycleTable:
     """Split a trial at heel strikes (default: the recorded ones) and judge every cycle.
 
@@ -79,7 +89,7 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     cycle_id = np.full(n, -1, dtype=np.int32)
     if len(hs) < 2:
         return CycleTable(table={c: np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}, s_true=s_true, cycle_id=cycle_id)
-    codes, names = pd.factorize(trial.data["mode"], use_na_sentinel=False)
+    codes, names = label_codes(trial.data["mode"])
     a, b = hs[:-1], hs[1:]
     dt = np.diff(t)
     dt_med = float(np.median(dt))

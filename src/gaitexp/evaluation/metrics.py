@@ -142,18 +142,23 @@ def _finite_chunks(est, ref, cell, scale=1.0):
         yield cell[i : i + CHUNK][ok], e[ok] * scale, r[ok] * scale
 
 
-def _pair_moments(est, ref, cell, n_cells, scale=1.0):
+def _pair_moments(est, ref, cell, n_cells, scale=1.0, chunks=None):
     """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref);
-    two passes (means, then centred sums) over chunks of the samples, est and ref scaled by ``scale``."""
+    two passes (means, then centred sums) over chunks of the samples, est and ref scaled by ``scale``.
+    ``chunks``: the unscaled ``_finite_chunks(est, ref, cell)`` already gathered (reused by both passes)."""
+    if chunks is None:
+        chunks = list(_finite_chunks(est, ref, cell))
     n, se, sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
-    for c, e, r in _finite_chunks(est, ref, cell, scale):
+    for c, e, r in chunks:
+        e, r = e * scale, r * scale
         n += np.bincount(c, minlength=n_cells)
         se += np.bincount(c, e, n_cells)
         sr += np.bincount(c, r, n_cells)
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = se / n, sr / n
     m2e, m2r, cer, sd, sdd = (np.zeros(n_cells) for _ in range(5))
-    for c, e, r in _finite_chunks(est, ref, cell, scale):
+    for c, e, r in chunks:
+        e, r = e * scale, r * scale
         ec, rc, d = e - me[c], r - mr[c], e - r
         m2e += np.bincount(c, ec * ec, n_cells)
         m2r += np.bincount(c, rc * rc, n_cells)
@@ -206,11 +211,12 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     n_cells = member.shape[1]
     rows = []
     for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces)):
-        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale), member)
+        chunks = list(_finite_chunks(est, ref, cell))  # the finite pairs, gathered once per signal
+        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale, chunks), member)
         circ = None
         if sig in PHASE_SIGNALS:
             n_c, s1, s2 = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
-            for c, e, r in _finite_chunks(est, ref, cell):
+            for c, e, r in chunks:
                 dv = circular_error(e, r)
                 n_c += np.bincount(c, minlength=n_cells)
                 s1 += np.bincount(c, dv, n_cells)

@@ -81,19 +81,30 @@ def set_jobs(js: JobSet) -> list[list[str]]:
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
-def uncomposable(jobs: list[list[str]]) -> dict[int, str]:
-    """Index -> one-line reason of the jobs whose config cannot be composed."""
+def compose_error(overrides: list[str]) -> str | None:
+    """One-line reason why the job's config cannot be composed (None when it can)."""
     from omegaconf import OmegaConf
 
     from ..api import compose
 
-    bad = {}
-    for i, ov in enumerate(jobs):
-        try:
-            OmegaConf.to_container(compose(ov), resolve=True)
-        except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
-            bad[i] = " ".join(str(exc).split())
-    return bad
+    try:
+        OmegaConf.to_container(compose(list(overrides)), resolve=True)
+    except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
+        return " ".join(str(exc).split())
+    return None
+
+
+def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
+    """Index -> one-line reason of the jobs whose config cannot be composed. With ``workers``
+    > 1 the jobs are composed in that many joblib (loky) processes, the pool Hydra's joblib
+    launcher then reuses for the jobs themselves (warm: imports done)."""
+    if workers > 1 and len(jobs) > 1:
+        from joblib import Parallel, delayed
+
+        errors = Parallel(n_jobs=min(workers, len(jobs)), backend="loky")(delayed(compose_error)(ov) for ov in jobs)
+    else:
+        errors = [compose_error(ov) for ov in jobs]
+    return {i: e for i, e in enumerate(errors) if e is not None}
 
 
 def engine_overrides(sweep_dir: Path, jobs_file: Path, workers: int, n_jobs: int, force: bool, mlflow: bool,
@@ -163,7 +174,11 @@ def run_pipeline(
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
     jobs: list[PipelineJob] = []
     planned = [(js, set_jobs(js)) for js in sets]
-    bad_of = {js.label: uncomposable(expanded) for js, expanded in planned}  # before any work is done
+    flat = [(js.label, i) for js, expanded in planned for i in range(len(expanded))]
+    errors = uncomposable([ov for _, expanded in planned for ov in expanded], workers)  # before any work is done
+    bad_of = {js.label: {} for js, _ in planned}
+    for k, msg in errors.items():
+        bad_of[flat[k][0]][flat[k][1]] = msg
     if any(bad_of.values()) and not skip_missing:
         lines = "\n".join(f"  - job {js.job_label(ex[i])!r}: {msg}" for js, ex in planned for i, msg in bad_of[js.label].items())
         raise PipelineError(

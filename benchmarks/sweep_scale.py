@@ -12,7 +12,9 @@ MLflow, locking, waiting). Target: well under 1 s. ``steady_overhead_s_per_job``
 between the first and the last job's end: what each additional job costs, without the fixed
 start-up (fresh store, worker imports) and summary. ``compose_s_per_job`` (one Hydra compose,
 measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
-before the first job starts.
+before the first job starts, and what every worker spends per job before it computes;
+``bare_hydra_compose_s`` is the same for a one-key Hydra app (Hydra's own config only): the
+floor of the per-job compose any Hydra launcher pays.
 
     python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
 """
@@ -53,6 +55,21 @@ def loop_reference(n_jobs: int) -> tuple[float, float, float]:
     return time.perf_counter() - t0, compute, composing
 
 
+def bare_hydra_compose_s(n: int = 20) -> float:
+    """Seconds per compose of a one-key Hydra app (Hydra's own config only), with its
+    ``hydra`` node as a launcher's worker composes it: the floor of any per-job compose."""
+    from hydra import compose, initialize_config_dir
+
+    with tempfile.TemporaryDirectory() as d:
+        (Path(d) / "config.yaml").write_text("a: 1\n")
+        with initialize_config_dir(d, version_base="1.3"):
+            compose("config", [], return_hydra_config=True)
+            t0 = time.perf_counter()
+            for seed in range(n):
+                compose("config", [f"+seed={seed}"], return_hydra_config=True)
+            return (time.perf_counter() - t0) / n
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=200)
@@ -85,6 +102,7 @@ def main() -> int:
     summary = json.loads((sweep_dir / "sweep_summary.json").read_text())
     print("reference: the same jobs in-process in a loop ...", flush=True)
     loop_wall, loop_compute, loop_compose = loop_reference(args.jobs)
+    bare_compose = bare_hydra_compose_s()
 
     finished = audit.by_status.get("FINISHED", 0)
     result = {
@@ -96,6 +114,7 @@ def main() -> int:
         "sweep_wall_s": sweep_wall, "sweep_reported_wall_s": summary["wall_s"],
         "in_sweep_compute_s": summary["compute_s_total"], "in_job_tracking_io_s_mean": summary["tracking_s_mean"],
         "loop_wall_s": loop_wall, "loop_compute_s": loop_compute, "compose_s_per_job": loop_compose / args.jobs,
+        "bare_hydra_compose_s": bare_compose,
         "overhead_s_per_job_vs_loop": (args.workers * sweep_wall - loop_compute) / args.jobs,
         "overhead_s_per_job_in_sweep": summary["overhead_s_per_job"],
         "steady_overhead_s_per_job": summary.get("steady_overhead_s_per_job"),

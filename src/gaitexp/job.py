@@ -207,7 +207,10 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         b[f"{joint}_desired_deg"] = controller.desired(f"{joint}_deg", b["s_tilde"], seen)
     if plant.closed_loop:
         # the simulated device sees only the labels the protocol lets the controller read
-        hidden = np.full(len(labels), GLOBAL, dtype=object) if seen is None else seen
+        hidden = seen
+        if seen is None:
+            hidden = np.empty(len(labels), dtype=object)
+            hidden.fill(GLOBAL)  # one shared str (np.full(n, str, object) makes one per sample)
         b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": profiles}
 

@@ -65,7 +65,8 @@ def estimator_error_rms(estimator, profile, key) -> tuple[np.ndarray, np.ndarray
     """RMS phase error and RMS rate error (1/s, finite difference) per grid point of
     ``estimator`` over the profile's training cycles."""
     t, x, phase, resets = cycle_stream(profile)
-    labels = np.full(len(t), key, dtype=object)
+    labels = np.empty(len(t), dtype=object)
+    labels.fill(key)
     s_hat = np.asarray(estimator.estimate(t, x, resets, labels).s_hat, dtype=float)
     g = len(profile.phase) - 1
     s_hat = s_hat.reshape(-1, g)

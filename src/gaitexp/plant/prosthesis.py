@@ -118,12 +118,12 @@ class HeldPhase:
 
     def __init__(self, time_s, s_tilde, rate_per_s, mode, tick_t):
         idx = np.clip(np.searchsorted(time_s, tick_t + 1e-12, side="right") - 1, 0, len(time_s) - 1)
-        self.s = np.asarray(s_tilde, dtype=float)[idx].tolist()
-        self.r = np.asarray(rate_per_s, dtype=float)[idx].tolist()
-        self.m = np.asarray(mode, dtype=object)[idx].tolist()
+        self.s_tick = np.asarray(s_tilde, dtype=float)[idx]
+        self.rate_tick = np.asarray(rate_per_s, dtype=float)[idx]
+        self.mode_tick = np.asarray(mode, dtype=object)[idx]
 
     def phase(self, k: int, t_s: float):
-        return self.s[k], self.r[k], self.m[k]
+        return float(self.s_tick[k]), float(self.rate_tick[k]), self.mode_tick[k]
 
     def outputs(self, tick_of_sample) -> dict:
         return {}
@@ -295,8 +295,15 @@ class ProsthesisPlant(Plant):
             out["s_hat_batch"] = np.asarray(block["s_hat"], dtype=float)
         return out
 
-    def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t) -> dict[str, np.ndarray]:
-        """Run one trial's loop; ``source.phase(k)`` gives (s_tilde, rate, mode) at tick k."""
+    def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t, compiled: bool | None = None) -> dict[str, np.ndarray]:
+        """Run one trial's loop; ``source.phase(k)`` gives (s_tilde, rate, mode) at tick k.
+
+        ``compiled`` (default: when the source is batch) runs the loop in one Numba pass
+        (:mod:`gaitexp.plant.prosthesis_kernel`, same traces bit for bit), else in Python."""
+        if compiled is None:
+            compiled = not source.streamed
+        if compiled and source.streamed:
+            raise ValueError("simulate_trial: the compiled loop needs a batch phase source (HeldPhase)")
         period = controller.control_period_s
         n_sub = max(1, int(round(period / self.internal_step_s)))
         h = period / n_sub
@@ -305,8 +312,8 @@ class ProsthesisPlant(Plant):
         n_steps = n_ticks * n_sub
         t_grid = t0 + h * np.arange(n_steps + 1)
         th_s, thdd_s = thigh_kinematics(time_s, thigh_deg, self.thigh_lowpass_hz)
-        th_g = np.interp(t_grid, time_s, th_s).tolist()
-        thdd_g = np.interp(t_grid, time_s, thdd_s).tolist()
+        th_g = np.interp(t_grid, time_s, th_s)
+        thdd_g = np.interp(t_grid, time_s, thdd_s)
 
         online = controller.online()
         has_knee = controller.has("knee_deg")
@@ -338,35 +345,50 @@ class ProsthesisPlant(Plant):
         step = 0
         des_k = np.empty(n_ticks)
         des_a = np.empty(n_ticks)
-        for k in range(n_ticks):
-            t_k = float(tick_t[k])
-            s_k, r_k, m_k = source.phase(k, t_k) if k else (s0, r0, m0)
-            enc_k = quantise(alpha / DEG, qk)
-            enc_a = quantise(beta / DEG, qa)
-            if drive_rate:
-                i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k, dalpha / DEG, dbeta / DEG)
-            else:
-                i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k)
-            des_k[k], des_a[k] = online.desired_deg
-            i_k = kd.max_current_a if i_k > kd.max_current_a else -kd.max_current_a if i_k < -kd.max_current_a else i_k
-            i_a = ad.max_current_a if i_a > ad.max_current_a else -ad.max_current_a if i_a < -ad.max_current_a else i_a
-            cur_k[k], cur_a[k] = i_k, i_a
-            tau_k, tau_a = ck * i_k, ca * i_a
-            for _ in range(n_sub):
-                th, thdd = th_g[step], thdd_g[step]
-                zk = dalpha * inv_eps
-                zk = 1.0 if zk > 1.0 else -1.0 if zk < -1.0 else zk
-                acc_k = mk_inv * (tau_k + ik * thdd + gk * math.sin(th - alpha) - bk * dalpha - fk * zk)
-                psi = th - alpha
-                za = dbeta * inv_eps
-                za = 1.0 if za > 1.0 else -1.0 if za < -1.0 else za
-                acc_a = ma_inv * (tau_a - i_f * (thdd - acc_k) - gf * math.cos(psi + beta) - ba * dbeta - fa * za)
-                dalpha += h * acc_k
-                alpha += h * dalpha
-                dbeta += h * acc_a
-                beta += h * dbeta
-                step += 1
-                sim_a[step], sim_b[step] = alpha, beta
+        if compiled:
+            from .prosthesis_kernel import closed_loop_batch, tick_splines
+
+            spl_tick, table = tick_splines(online, source.mode_tick)
+            tau = 1.0 / (2.0 * math.pi * controller.velocity_cutoff_hz) if controller.velocity_cutoff_hz > 0 else -1.0
+            closed_loop_batch(
+                np.asarray(tick_t, dtype=float), source.s_tick, source.rate_tick, spl_tick, *table,
+                np.array([getattr(controller.gains[j], g) for j in ("knee", "ankle")
+                          for g in ("kp_a_per_deg", "kd_a_s_per_deg", "current_limit_a")], dtype=float), tau, drive_rate, kd.max_current_a, ad.max_current_a,
+                th_g, thdd_g, n_sub, h, alpha, beta,
+                mk_inv, ma_inv, ik, i_f, gk, gf, ck, ca, bk, ba, fk, fa, inv_eps, qk, qa,
+                sim_a, sim_b, cur_k, cur_a, des_k, des_a,
+            )
+        else:
+            th_g, thdd_g = th_g.tolist(), thdd_g.tolist()
+            for k in range(n_ticks):
+                t_k = float(tick_t[k])
+                s_k, r_k, m_k = source.phase(k, t_k) if k else (s0, r0, m0)
+                enc_k = quantise(alpha / DEG, qk)
+                enc_a = quantise(beta / DEG, qa)
+                if drive_rate:
+                    i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k, dalpha / DEG, dbeta / DEG)
+                else:
+                    i_k, i_a = online.step(t_k, s_k, r_k, enc_k, enc_a, m_k)
+                des_k[k], des_a[k] = online.desired_deg
+                i_k = kd.max_current_a if i_k > kd.max_current_a else -kd.max_current_a if i_k < -kd.max_current_a else i_k
+                i_a = ad.max_current_a if i_a > ad.max_current_a else -ad.max_current_a if i_a < -ad.max_current_a else i_a
+                cur_k[k], cur_a[k] = i_k, i_a
+                tau_k, tau_a = ck * i_k, ca * i_a
+                for _ in range(n_sub):
+                    th, thdd = th_g[step], thdd_g[step]
+                    zk = dalpha * inv_eps
+                    zk = 1.0 if zk > 1.0 else -1.0 if zk < -1.0 else zk
+                    acc_k = mk_inv * (tau_k + ik * thdd + gk * math.sin(th - alpha) - bk * dalpha - fk * zk)
+                    psi = th - alpha
+                    za = dbeta * inv_eps
+                    za = 1.0 if za > 1.0 else -1.0 if za < -1.0 else za
+                    acc_a = ma_inv * (tau_a - i_f * (thdd - acc_k) - gf * math.cos(psi + beta) - ba * dbeta - fa * za)
+                    dalpha += h * acc_k
+                    alpha += h * dalpha
+                    dbeta += h * acc_a
+                    beta += h * dbeta
+                    step += 1
+                    sim_a[step], sim_b[step] = alpha, beta
         sim_t[:] = t_grid
         tick_of_sample = np.clip(np.searchsorted(tick_t, time_s + 1e-12, side="right") - 1, 0, n_ticks - 1)
         res = {

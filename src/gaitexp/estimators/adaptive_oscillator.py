@@ -28,7 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import cycle_blocks
 from ..profiles import ModeProfile
 from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
@@ -84,6 +83,22 @@ def oscillator_step(theta, dt, ph, om, a0, amps, nu_phi, nu_omega, eta, ok):
     return new_ph, new_om, new_a0, new_amps
 
 
+def run_pool(dt_s, theta_deg, rec_starts, models, est) -> tuple[np.ndarray, np.ndarray]:
+    """(phi_1, omega) after every sample: the pool restarted at each ``rec_starts`` from its model (compiled)."""
+    from .adaptive_oscillator_kernel import oscillator_pool
+
+    n_h = est.n_harmonics
+    phi1, omega = np.empty(len(theta_deg)), np.empty(len(theta_deg))
+    oscillator_pool(
+        np.asarray(dt_s, dtype=float), np.asarray(theta_deg, dtype=float), np.asarray(rec_starts, dtype=np.int64),
+        np.array([m.phases0[:n_h] for m in models], dtype=float).reshape(-1, n_h),
+        np.array([m.omega0 for m in models], dtype=float), np.array([m.a0 for m in models], dtype=float),
+        np.array([m.amplitudes[:n_h] for m in models], dtype=float).reshape(-1, n_h),
+        float(est.nu_phi), float(est.nu_omega), float(est.eta), phi1, omega,
+    )
+    return phi1, omega
+
+
 def _sin(x):
     return np.sin(x) if isinstance(x, np.ndarray) else math.sin(x)
 
@@ -134,21 +149,15 @@ class AdaptiveOscillatorEstimator(PhaseEstimator):
         dt = 1.0 / self.fit_rate_hz
         t = np.arange(0.0, self.fit_cycles * T, dt)
         theta = np.interp((t / T) % 1.0, s, phi)
-        state = ([p + 0.0 for p in ph0], TWO_PI / T, a0, list(amps))
-        hs_phase = []
-        k_prev = 0
-        for k, th in enumerate(theta):
-            if k > 0:
-                state = oscillator_step(th, dt, *state, self.nu_phi, self.nu_omega, self.eta, True)
-            cyc = int(t[k] // T)
-            if cyc != k_prev:
-                k_prev = cyc
-                if cyc >= self.fit_cycles // 2:
-                    # phi_1 at the heel strike, interpolated back to t = cyc T
-                    back = t[k] - cyc * T
-                    hs_phase.append(state[0][0] - back * state[1])
-        if hs_phase:
-            z = np.mean(np.exp(1j * np.asarray(hs_phase)))
+        phi1, omega = run_pool(np.full(len(t), dt), theta, np.zeros(1, dtype=np.int64), [OscillatorModel(
+            omega0=TWO_PI / T, a0=a0, amplitudes=amps, phases0=ph0, offset=0.0, mean_duration_s=T)], self)
+        # heel strikes of the last half: first sample of each new cycle, phi_1 interpolated back to t = cyc T
+        cyc = (t // T).astype(np.int64)
+        hs = np.flatnonzero(cyc != np.r_[0, cyc[:-1]])
+        hs = hs[cyc[hs] >= self.fit_cycles // 2]
+        hs_phase = phi1[hs] - (t[hs] - cyc[hs] * T) * omega[hs]
+        if len(hs_phase):
+            z = np.mean(np.exp(1j * hs_phase))
             offset = float(np.angle(z))
         else:
             offset = ph0[0]
@@ -165,24 +174,9 @@ class AdaptiveOscillatorEstimator(PhaseEstimator):
         models = [self.models_[k] for k in keys]
         seg = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, n)))
         rec_starts = np.flatnonzero(stream_breaks(t, self.max_gap_s))
-        phi1 = np.empty(n)
-        for block in cycle_blocks(n, rec_starts):
-            tb, xb = block.gather(t), block.gather(theta)
-            first = [models[seg[i]] for i in block.index[:, 0]]
-            ph = [np.array([m.phases0[i] for m in first]) for i in range(self.n_harmonics)]
-            om = np.array([m.omega0 for m in first])
-            a0 = np.array([m.a0 for m in first])
-            amps = [np.array([m.amplitudes[i] for m in first]) for i in range(self.n_harmonics)]
-            out = np.empty(tb.shape)
-            out[:, 0] = ph[0]
-            for k in range(1, tb.shape[1]):
-                live = block.mask[:, k]
-                dt = np.where(live, tb[:, k] - tb[:, k - 1], 0.0)
-                ok = live & np.isfinite(xb[:, k])
-                ph, om, a0, amps = oscillator_step(np.where(ok, xb[:, k], 0.0), dt, ph, om, a0, amps,
-                                                   self.nu_phi, self.nu_omega, self.eta, ok)
-                out[:, k] = ph[0]
-            block.scatter(phi1, out)
+        dt = np.zeros(n)
+        np.subtract(t[1:], t[:-1], out=dt[1:])
+        phi1 = run_pool(dt, theta, rec_starts, [models[seg[i]] for i in rec_starts], self)[0]
         off = np.array([m.offset for m in models])[seg]
         if self.unwrap:
             p_start = phi1[starts][seg]

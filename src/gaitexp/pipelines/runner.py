@@ -101,7 +101,10 @@ def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
     if workers > 1 and len(jobs) > 1:
         from joblib import Parallel, delayed
 
-        errors = Parallel(n_jobs=min(workers, len(jobs)), backend="loky")(delayed(compose_error)(ov) for ov in jobs)
+        # Hydra's joblib launcher passes max_nbytes=None, mmap_mode="r": with other memmapping
+        # arguments loky shuts these workers down and starts new ones for the jobs (~2 s each time)
+        pool = Parallel(n_jobs=min(workers, len(jobs)), backend="loky", max_nbytes=None, mmap_mode="r")
+        errors = pool(delayed(compose_error)(ov) for ov in jobs)
     else:
         errors = [compose_error(ov) for ov in jobs]
     return {i: e for i, e in enumerate(errors) if e is not None}

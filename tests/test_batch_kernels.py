@@ -105,3 +105,37 @@ def test_stride_predictions_equal_python_history(n_strides, normalise):
     got = sm.predicted(t, resets, labels)
     assert len(got) == len(want) == 40
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 57, 150, 260, 400])
+def test_adaptive_two_lanes_equal_streaming_on_short_streams(n):
+    """The interleaved lanes of ``adaptive_loop`` (split at the segment start nearest n/2, the
+    longer lane's rest alone) on streams of one sample, one, two and several segments."""
+    est = PiecewiseSigmoidEstimator().fit(profiles())
+    sm = AdaptiveKalmanSmoother(gate=1.5, noise_model="profile").fit(profiles())
+    t, x, labels, resets = stream(seed=6)
+    t, x, labels = t[:n], x[:n], labels[:n]
+    resets = resets[resets < n]
+    s_hat = est.estimate(t, x, resets, labels).s_hat
+    b = sm.smooth(t, s_hat, resets, labels)
+    on = run_online(sm, t, s_hat, labels, resets)
+    np.testing.assert_allclose(b.s_tilde, on[:, 0], atol=1e-12, rtol=0)
+    np.testing.assert_allclose(b.rate_per_s, on[:, 1], atol=1e-12, rtol=0)
+
+
+def test_segments_with_breaks_equal_numpy_reference():
+    from gaitexp.recording import segments_with_breaks, stream_breaks
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n = int(rng.integers(0, 300))
+        steps = rng.choice([0.01, 0.0, -0.02, 0.9, np.nan], n, p=[0.85, 0.04, 0.04, 0.04, 0.03])
+        t = np.cumsum(steps)
+        r = rng.integers(-3, n + 3, int(rng.integers(0, 20)))  # unsorted, duplicates, out of range
+        brk = stream_breaks(t, 0.5)
+        rr = r[(r > 0) & (r < n)]
+        want = np.unique(np.concatenate([np.zeros(min(n, 1), dtype=np.int64), rr, np.flatnonzero(brk)])).astype(np.int64)
+        starts, seg_break = segments_with_breaks(t, r, 0.5)
+        assert starts.dtype == np.int64 and seg_break.dtype == bool
+        np.testing.assert_array_equal(starts, want)
+        np.testing.assert_array_equal(seg_break, brk[want])

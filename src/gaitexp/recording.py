@@ -31,16 +31,66 @@ def is_break(prev_t_s: float, t_s: float, max_gap_s: float = MAX_GAP_S) -> bool:
 
 def segments_with_breaks(time_s: np.ndarray, reset_idx, max_gap_s: float = MAX_GAP_S) -> tuple[np.ndarray, np.ndarray]:
     """Segment starts (sample 0, every reset, every recording break) and, per segment, whether
-    it starts at a recording break (:func:`stream_breaks` evaluated once)."""
+    it starts at a recording break (:func:`stream_breaks`'s test). One compiled pass over the
+    timestamps merging the sorted resets (no per-sample temporaries, no sort of the starts)."""
     t = np.asarray(time_s, dtype=float)
     n = len(t)
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
-    r = np.asarray(reset_idx, dtype=np.int64)
+    r = np.asarray(reset_idx, dtype=np.int64).ravel()
     r = r[(r > 0) & (r < n)]
-    brk = stream_breaks(t, max_gap_s)
-    starts = np.unique(np.concatenate([np.zeros(1, dtype=np.int64), r, np.flatnonzero(brk)]))
-    return starts, brk[starts]
+    if len(r) > 1 and not (r[1:] > r[:-1]).all():
+        r = np.unique(r)
+    return _breaks_kernel()(t, r, float(max_gap_s))
+
+
+def _segments_with_breaks(t, r, max_gap_s):
+    """Compiled body of :func:`segments_with_breaks` (``r``: sorted unique resets in 1..n-1):
+    a branch-free pass counting the breaks, one collecting them, then a merge with the resets."""
+    n = t.shape[0]
+    n_brk = 0
+    for i in range(1, n):
+        d = t[i] - t[i - 1]
+        n_brk += (d <= 0.0) | (d > max_gap_s)  # NaN: no break, as in stream_breaks
+    at = np.empty(n_brk, dtype=np.int64)
+    m = 0
+    if n_brk:
+        for i in range(1, n):
+            d = t[i] - t[i - 1]
+            if d <= 0.0 or d > max_gap_s:
+                at[m] = i
+                m += 1
+    n_r = r.shape[0]
+    starts = np.empty(1 + n_brk + n_r, dtype=np.int64)
+    brk = np.empty(1 + n_brk + n_r, dtype=np.bool_)
+    starts[0] = 0
+    brk[0] = True
+    m, i, k = 1, 0, 0
+    while i < n_brk or k < n_r:
+        if k == n_r or (i < n_brk and at[i] <= r[k]):
+            starts[m] = at[i]
+            brk[m] = True
+            if k < n_r and r[k] == at[i]:
+                k += 1
+            i += 1
+        else:
+            starts[m] = r[k]
+            brk[m] = False
+            k += 1
+        m += 1
+    return starts[:m].copy(), brk[:m].copy()
+
+
+_KERNEL = []
+
+
+def _breaks_kernel():
+    """:func:`_segments_with_breaks` compiled on first use (``cache=True``; NumPy-only import of this module)."""
+    if not _KERNEL:
+        from numba import njit
+
+        _KERNEL.append(njit(cache=True, nogil=True)(_segments_with_breaks))
+    return _KERNEL[0]
 
 
 def segment_labels(labels, starts: np.ndarray):

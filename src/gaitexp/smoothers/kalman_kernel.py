@@ -51,6 +51,71 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
             rate_out[i] = x1
 
 
+@njit(cache=True, inline="always")
+def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0):
+    """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample."""
+    n = t.shape[0]
+    a = starts[j]
+    e = starts[j + 1] if j + 1 < starts.shape[0] else n
+    t_hs, T, row = t[a], pred_s[j], rows[j]
+    const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
+    slope = time_slope[row]
+    fixed = const and slope == 0.0  # both noises constant: weights precomputed (same values)
+    w_t0 = 1.0 / (sigma_time0 * sigma_time0)
+    w_hat0 = 1.0 / (c_sd1 * c_sd1 * 1.0)
+    rs0 = 1.0 / (w_hat0 + w_t0)
+    seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0)
+    # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top
+    return seg, (0.0, 1.0 / T, p00_0, 0.0, p11_0, t_hs, math.nan, math.nan, 0.0)
+
+
+@njit(cache=True, inline="always", fastmath=FMA)
+def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, w_t0, sigma_time0, table, rtable,
+                      g_last, gate, rate_gate, max_phase, monotone):
+    """The measurement half of one sample of ``adaptive_loop`` (after the predict): noise,
+    Huber gates, stride-time fusion, update, clipped monotone output ``c``."""
+    _, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0 = seg
+    y_t = (tk - t_hs) / T
+    if slope == 0.0:
+        w_t = w_t0
+    else:
+        sdt = sigma_time0 + slope * y_t
+        w_t = 1.0 / (sdt * sdt)
+    if yk == yk:
+        if const:
+            sd1, sd2 = c_sd1, c_sd2
+        else:
+            xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
+            gi = int(math.floor(xc * g_last + 0.5))
+            sd1, sd2 = table[row, gi], rtable[row, gi]
+        ae, lim = abs(yk - x0), gate * sd1
+        if fixed and not ae > lim:
+            w_hat, rs = w_hat0, rs0
+        else:
+            r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
+            w_hat = 1.0 / r0k
+            rs = 1.0 / (w_hat + w_t)
+        ys = (yk * w_hat + y_t * w_t) * rs
+        if prev_y == prev_y:
+            y1 = (yk - prev_y) / (tk - prev_yt)
+            ae, lim = abs(y1 - x1), rate_gate * sd2
+            r1k = sd2 * sd2 * (ae / lim if ae > lim else 1.0)
+        else:
+            y1, r1k = x1, NO_RATE_VAR
+        prev_y, prev_yt = yk, tk
+    else:
+        rs = 1.0 / (0.0 + w_t)
+        ys = (0.0 * 0.0 + y_t * w_t) * rs
+        y1, r1k = x1, NO_RATE_VAR
+    x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
+    c = 0.0 if x0 < 0.0 else max_phase if x0 > max_phase else x0
+    if monotone:
+        if c > top:
+            top = c
+        c = top
+    return x0, x1, p00, p01, p11, prev_y, prev_yt, top, c
+
+
 @njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
                   rate_gate, max_phase, monotone, s_out, rate_out):
@@ -60,10 +125,18 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     with constant rate noise and slope, ``smoother=kalman_fused`` with learned ones).
 
     A table row that is constant along the phase is not looked up per sample (the same
-    values): that takes the state out of the noise computation's dependency chain, which
-    otherwise bounds the loop's speed (state -> table index -> two divisions -> state)."""
+    values): that takes the state out of the noise computation's dependency chain.
+
+    Two lanes: the segments are independent, so lane A (segments before the segment start
+    nearest n/2) and lane B (the rest) run interleaved, one sample of each per iteration,
+    each lane restarting at its own segment starts; the longer lane's rest then runs alone.
+    The loop is bound by the latency of the covariance recursion (predict -> the update's
+    division -> next predict, ~40 cycles a sample), which two independent chains overlap.
+    Each lane runs the single-lane arithmetic unchanged (the same values)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
+    if n_seg == 0:
+        return
     g_last = table.shape[1] - 1
     n_rows = table.shape[0]
     row_const = np.empty(n_rows, dtype=np.bool_)
@@ -73,65 +146,72 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             if table[r, g] != table[r, 0] or rtable[r, g] != rtable[r, 0]:
                 row_const[r] = False
                 break
-    for j in range(n_seg):
-        a = starts[j]
-        e = starts[j + 1] if j + 1 < n_seg else n
-        t_hs, T, row = t[a], pred_s[j], rows[j]
-        const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
-        slope = time_slope[row]
-        fixed = const and slope == 0.0  # both noises constant: weights precomputed (same values)
-        w_t0 = 1.0 / (sigma_time0 * sigma_time0)
-        w_hat0 = 1.0 / (c_sd1 * c_sd1 * 1.0)
-        rs0 = 1.0 / (w_hat0 + w_t0)
-        x0, x1 = 0.0, 1.0 / T
-        p00, p01, p11 = p00_0, 0.0, p11_0
-        prev_t, prev_y, prev_yt = t_hs, math.nan, math.nan
-        top = 0.0
-        for i in range(a, e):
-            tk, yk = t[i], y[i]
-            if i > a:
-                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
-                prev_t = tk
-            y_t = (tk - t_hs) / T
-            if slope == 0.0:
-                w_t = w_t0
-            else:
-                sdt = sigma_time0 + slope * y_t
-                w_t = 1.0 / (sdt * sdt)
-            if yk == yk:
-                if const:
-                    sd1, sd2 = c_sd1, c_sd2
-                else:
-                    xc = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
-                    gi = int(math.floor(xc * g_last + 0.5))
-                    sd1, sd2 = table[row, gi], rtable[row, gi]
-                ae, lim = abs(yk - x0), gate * sd1
-                if fixed and not ae > lim:
-                    w_hat, rs = w_hat0, rs0
-                else:
-                    r0k = sd1 * sd1 * (ae / lim if ae > lim else 1.0)
-                    w_hat = 1.0 / r0k
-                    rs = 1.0 / (w_hat + w_t)
-                ys = (yk * w_hat + y_t * w_t) * rs
-                if prev_y == prev_y:
-                    y1 = (yk - prev_y) / (tk - prev_yt)
-                    ae, lim = abs(y1 - x1), rate_gate * sd2
-                    r1k = sd2 * sd2 * (ae / lim if ae > lim else 1.0)
-                else:
-                    y1, r1k = x1, NO_RATE_VAR
-                prev_y, prev_yt = yk, tk
-            else:
-                rs = 1.0 / (0.0 + w_t)
-                ys = (0.0 * 0.0 + y_t * w_t) * rs
-                y1, r1k = x1, NO_RATE_VAR
-            x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, ys, y1, rs, r1k)
-            c = 0.0 if x0 < 0.0 else max_phase if x0 > max_phase else x0
-            if monotone:
-                if c > top:
-                    top = c
-                c = top
-            s_out[i] = c
-            rate_out[i] = x1
+    w_t0 = 1.0 / (sigma_time0 * sigma_time0)
+    half = (starts[0] + n) // 2
+    jb = int(np.searchsorted(starts, half))  # lane B's first segment (n_seg: no lane B)
+    if jb >= n_seg or (jb > 0 and half - starts[jb - 1] < starts[jb] - half):
+        jb -= 1
+    if jb <= 0:
+        jb = n_seg
+    mid = starts[jb] if jb < n_seg else n
+    # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
+    seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
+                                  p00_0, p11_0)
+    x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
+    seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa
+    ia, ja, ea = starts[0], -1, starts[0]
+    ib, jb, eb = mid, jb - 1, mid
+    for _ in range(min(mid - ia, n - mid)):
+        if ia == ea:
+            ja += 1
+            seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
+                                          sigma_time0, p00_0, p11_0)
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
+            ea = seg_a[0]
+        else:
+            x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
+            pta = t[ia]
+        if ib == eb:
+            jb += 1
+            seg_b, st = _adaptive_segment(jb, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
+                                          sigma_time0, p00_0, p11_0)
+            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = st
+            eb = seg_b[0]
+        else:
+            x0b, x1b, p00b, p01b, p11b = _predict(x0b, x1b, p00b, p01b, p11b, t[ib] - ptb, q)
+            ptb = t[ib]
+        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
+            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
+            g_last, gate, rate_gate, max_phase, monotone)
+        x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, cb = _adaptive_measure(
+            t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, seg_b, w_t0, sigma_time0, table, rtable,
+            g_last, gate, rate_gate, max_phase, monotone)
+        s_out[ia] = ca
+        rate_out[ia] = x1a
+        s_out[ib] = cb
+        rate_out[ib] = x1b
+        ia += 1
+        ib += 1
+    end = mid
+    if ib < n:  # lane B is the longer one: its rest runs in lane A's variables
+        ia, ja, ea, end = ib, jb, eb, n
+        seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb
+    while ia < end:
+        if ia == ea:
+            ja += 1
+            seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
+                                          sigma_time0, p00_0, p11_0)
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
+            ea = seg_a[0]
+        else:
+            x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
+            pta = t[ia]
+        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
+            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
+            g_last, gate, rate_gate, max_phase, monotone)
+        s_out[ia] = ca
+        rate_out[ia] = x1a
+        ia += 1
 
 
 @njit(cache=True, nogil=True)

@@ -68,14 +68,30 @@ def test_compiled_loop_non_uniform_knots_and_missing_joint():
     assert np.all(nb["ankle_current_a"] == 0.0)
 
 
-def test_compiled_loop_rejects_a_streamed_source():
-    class Streamed:
-        streamed = True
+@pytest.mark.parametrize("heel_strike_from", ["segmentation", "trigger"])
+@pytest.mark.parametrize("period_s", [0.03, 0.001])
+def test_compiled_loop_equals_python_loop_on_the_streamed_phase(heel_strike_from, period_s):
+    from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
+    from gaitexp.plant.prosthesis import STREAM_COLUMNS, StreamedPhase
+    from gaitexp.smoothers.kalman import KalmanSmoother
 
-    ctl = VirtualConstraintPD().fit(profiles())
-    t = np.arange(0.0, 1.0, 0.01)
-    with pytest.raises(ValueError, match="batch phase source"):
-        ProsthesisPlant().simulate_trial(t, np.zeros_like(t), ctl, Streamed(), t[:3], compiled=True)
+    prof = profiles()
+    t, thigh, _, _, mode = _trial(seed=4)
+    s_true = (t / 1.1) % 1.0
+    thigh = 20.0 * np.cos(2 * np.pi * s_true) + np.random.default_rng(0).normal(0, 0.3, len(t))
+    hs = np.r_[True, np.diff(s_true) < 0]
+    acc = np.where(hs, 30.0, 9.8)  # foot impact at every heel strike (the trigger's threshold is 18)
+    est, sm = PiecewiseSigmoidEstimator().fit(prof), KalmanSmoother().fit(prof)
+    b = block_for(t, thigh, s_true, np.ones_like(t), heel_strike_detected=hs, foot_acc_up_mps2=acc)
+    b["mode"] = mode
+    ctl = VirtualConstraintPD(control_period_s=period_s).fit(prof)
+    plant = ProsthesisPlant(phase_source="stream", heel_strike_from=heel_strike_from)
+    tick_t = t[0] + period_s * np.arange(int(math.floor((t[-1] - t[0]) / period_s)) + 1)
+    py, nb = (plant.simulate_trial(t, thigh, ctl, StreamedPhase(plant, b, slice(0, len(t)), tick_t, est, sm, ctl),
+                                   tick_t, compiled=c) for c in (False, True))
+    for c in COLUMNS + STREAM_COLUMNS:
+        assert np.array_equal(py[c], nb[c], equal_nan=True), c
+    assert np.isfinite(nb["s_tilde"]).mean() > 0.5 and nb["heel_strike_rt"].sum() > 3
 
 
 def test_simulate_uses_the_compiled_loop_by_default():

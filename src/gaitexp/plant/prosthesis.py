@@ -125,6 +125,10 @@ class HeldPhase:
     def phase(self, k: int, t_s: float):
         return float(self.s_tick[k]), float(self.rate_tick[k]), self.mode_tick[k]
 
+    def tick_phase(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(s_tilde, rate, mode) of every tick, for the compiled loop."""
+        return self.s_tick, self.rate_tick, self.mode_tick
+
     def outputs(self, tick_of_sample) -> dict:
         return {}
 
@@ -165,6 +169,7 @@ class StreamedPhase:
         self.tracker = PhaseTracker(estimator, smoother, None, trigger=trigger)
         self.rec = np.full((n, 5), np.nan)
         self.j = 0  # next sample to feed
+        self.tick_t = np.asarray(tick_t, dtype=float)
 
     def _feed_until(self, t_s: float) -> None:
         j, n, tr = self.j, len(self.t), self.tracker
@@ -179,6 +184,16 @@ class StreamedPhase:
         self._feed_until(t_s)
         last = self.tracker.last
         return last.s_tilde, last.rate_per_s, self.mode[max(self.j - 1, 0)]
+
+    def tick_phase(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(s_tilde, rate, mode) the controller reads at every tick, for the compiled loop.
+
+        The tracker is fed the recorded signals only (never the simulated joints), so its
+        outputs do not depend on the loop: run it over the whole trial first, then hold its
+        latest output at each tick (the same samples :meth:`phase` would have fed by then)."""
+        self._feed_until(math.inf)
+        idx = np.clip(np.searchsorted(np.asarray(self.t), self.tick_t + 1e-12, side="right") - 1, 0, len(self.t) - 1)
+        return self.rec[idx, 1], self.rec[idx, 2], np.asarray(self.mode, dtype=object)[idx]
 
     def outputs(self, tick_of_sample) -> dict:
         self._feed_until(math.inf)  # samples after the last tick
@@ -295,15 +310,12 @@ class ProsthesisPlant(Plant):
             out["s_hat_batch"] = np.asarray(block["s_hat"], dtype=float)
         return out
 
-    def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t, compiled: bool | None = None) -> dict[str, np.ndarray]:
+    def simulate_trial(self, time_s, thigh_deg, controller, source, tick_t, compiled: bool = True) -> dict[str, np.ndarray]:
         """Run one trial's loop; ``source.phase(k)`` gives (s_tilde, rate, mode) at tick k.
 
-        ``compiled`` (default: when the source is batch) runs the loop in one Numba pass
-        (:mod:`gaitexp.plant.prosthesis_kernel`, same traces bit for bit), else in Python."""
-        if compiled is None:
-            compiled = not source.streamed
-        if compiled and source.streamed:
-            raise ValueError("simulate_trial: the compiled loop needs a batch phase source (HeldPhase)")
+        ``compiled`` (default) runs the loop in one Numba pass on the phase of every tick
+        (``source.tick_phase()``; :mod:`gaitexp.plant.prosthesis_kernel`, same traces bit for
+        bit), else in Python, calling ``source.phase`` tick by tick."""
         period = controller.control_period_s
         n_sub = max(1, int(round(period / self.internal_step_s)))
         h = period / n_sub
@@ -348,10 +360,11 @@ class ProsthesisPlant(Plant):
         if compiled:
             from .prosthesis_kernel import closed_loop_batch, tick_splines
 
-            spl_tick, table = tick_splines(online, source.mode_tick)
+            s_tick, rate_tick, mode_tick = source.tick_phase()
+            spl_tick, table = tick_splines(online, mode_tick)
             tau = 1.0 / (2.0 * math.pi * controller.velocity_cutoff_hz) if controller.velocity_cutoff_hz > 0 else -1.0
             closed_loop_batch(
-                np.asarray(tick_t, dtype=float), source.s_tick, source.rate_tick, spl_tick, *table,
+                np.asarray(tick_t, dtype=float), s_tick, rate_tick, spl_tick, *table,
                 np.array([getattr(controller.gains[j], g) for j in ("knee", "ankle")
                           for g in ("kp_a_per_deg", "kd_a_s_per_deg", "current_limit_a")], dtype=float), tau, drive_rate, kd.max_current_a, ad.max_current_a,
                 th_g, thdd_g, n_sub, h, alpha, beta,

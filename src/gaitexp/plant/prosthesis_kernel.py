@@ -1,12 +1,13 @@
-"""Compiled closed loop of ``plant=prosthesis`` with ``phase_source: batch`` (one Numba pass per trial).
+"""Compiled closed loop of ``plant=prosthesis`` (one Numba pass per trial).
 
-With a batch phase source the phase, rate and mode of every tick are known before the loop
-runs, so the whole trial (controller tick + semi-implicit Euler substeps) runs in one
-compiled loop. The tick is :meth:`gaitexp.control.pd.OnlinePD.step` line by line (same
-operations in the same order, no fast-math), the substeps are
-:meth:`ProsthesisPlant.simulate_trial`'s: the traces equal the Python loop's bit for bit
-(``tests/test_prosthesis_kernel.py``). ``cache=True``: compiled once per machine.
-The streaming phase source keeps the Python loop (the tracker runs between ticks).
+The phase, rate and mode the controller reads at every tick are known before the loop
+runs (``phase_source: batch``: the job's, held; ``stream``: the tracker is fed the recorded
+signals only, so it runs over the trial first), so the whole trial (controller tick +
+semi-implicit Euler substeps) runs in one compiled loop. The tick is
+:meth:`gaitexp.control.pd.OnlinePD.step` line by line (same operations in the same order,
+no fast-math), the substeps are :meth:`ProsthesisPlant.simulate_trial`'s: the traces equal
+the Python loop's bit for bit (``tests/test_prosthesis_kernel.py``). ``cache=True``:
+compiled once per machine. OnlinePD stays the device API (one tick at a time).
 """
 from __future__ import annotations
 

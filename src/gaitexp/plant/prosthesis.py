@@ -366,10 +366,11 @@ class ProsthesisPlant(Plant):
             closed_loop_batch(
                 np.asarray(tick_t, dtype=float), s_tick, rate_tick, spl_tick, *table,
                 np.array([getattr(controller.gains[j], g) for j in ("knee", "ankle")
-                          for g in ("kp_a_per_deg", "kd_a_s_per_deg", "current_limit_a")], dtype=float), tau, drive_rate, kd.max_current_a, ad.max_current_a,
-                th_g, thdd_g, n_sub, h, alpha, beta,
-                mk_inv, ma_inv, ik, i_f, gk, gf, ck, ca, bk, ba, fk, fa, inv_eps, qk, qa,
-                sim_a, sim_b, cur_k, cur_a, des_k, des_a,
+                          for g in ("kp_a_per_deg", "kd_a_s_per_deg", "current_limit_a")], dtype=float),
+                float(tau), bool(drive_rate), float(kd.max_current_a), float(ad.max_current_a),
+                th_g, thdd_g, int(n_sub), float(h), float(alpha), float(beta),
+                *(float(v) for v in (mk_inv, ma_inv, ik, i_f, gk, gf, ck, ca, bk, ba, fk, fa, inv_eps, qk, qa)),
+                sim_a, sim_b, cur_k, cur_a, des_k, des_a,  # one signature whatever the config's number types
             )
         else:
             th_g, thdd_g = th_g.tolist(), thdd_g.tolist()

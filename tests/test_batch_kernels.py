@@ -139,3 +139,24 @@ def test_segments_with_breaks_equal_numpy_reference():
         assert starts.dtype == np.int64 and seg_break.dtype == bool
         np.testing.assert_array_equal(starts, want)
         np.testing.assert_array_equal(seg_break, brk[want])
+
+
+def test_segment_model_codes_equal_per_segment_lookup():
+    """Label -> model key per segment (runs of equal labels looked up once) == one lookup per segment."""
+    from gaitexp.recording import per_label
+
+    rng = np.random.default_rng(8)
+    est = PiecewiseSigmoidEstimator().fit(profiles())
+    pool = np.array(["LW", "SA", "RD", None, np.nan, "*"], dtype=object)
+    for k in range(60):
+        n = int(rng.integers(0, 120))
+        labels = (np.array(rng.choice(["LW", "SA", "XX"], n)) if k % 3 == 0 else
+                  np.repeat(pool[rng.integers(0, len(pool), 12)], 10)[:n] if k % 3 == 1 else
+                  pool[rng.integers(0, len(pool), n)])
+        starts = np.unique(np.concatenate([[0], rng.integers(0, max(n, 1), 15)])) if n else np.zeros(0, np.int64)
+        want = [est.model_key(m) for m in labels[starts]]
+        assert est.segment_models(labels, starts) == want
+        codes, names = est.segment_model_codes(labels, starts)
+        assert names == list(dict.fromkeys(want)) and [names[c] for c in codes] == want
+        got = per_label(labels[starts], len(starts), lambda m: float(len(str(m))), float)
+        np.testing.assert_array_equal(got, [float(len(str(m))) for m in labels[starts]])

@@ -98,11 +98,51 @@ def segment_labels(labels, starts: np.ndarray):
     return None if labels is None else np.asarray(labels)[starts]
 
 
+def label_codes(labels) -> tuple[np.ndarray, list]:
+    """(code per element, distinct labels in order of first appearance): ``labels[i] ==
+    distinct[codes[i]]``. One dict lookup per run of equal consecutive labels (a trial's
+    segments share a few long runs), not per element."""
+    lab = np.asarray(labels)
+    n = len(lab)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), []
+    heads = None
+    if n > 1:
+        try:
+            chg = np.asarray(lab[1:] != lab[:-1], dtype=bool)
+            if chg.shape == (n - 1,):
+                heads = np.concatenate([np.zeros(1, dtype=np.int64), np.flatnonzero(chg) + 1])
+        except (TypeError, ValueError):  # labels without an elementwise !=: one lookup each
+            pass
+    if heads is None:
+        heads = np.arange(n, dtype=np.int64)
+    cache: dict = {}
+    distinct: list = []
+    head_codes = np.empty(len(heads), dtype=np.int64)
+    for k, h in enumerate(heads.tolist()):
+        m = lab[h]
+        if m in cache:
+            head_codes[k] = cache[m]
+        else:
+            head_codes[k] = cache[m] = len(distinct)
+            distinct.append(m)
+    return np.repeat(head_codes, np.diff(np.append(heads, n))), distinct
+
+
 def per_label(seg_labels, n_seg: int, value_of, dtype) -> np.ndarray:
     """``value_of(label)`` per segment, evaluated once per distinct label (``value_of(None)``
     for every segment when there are no labels)."""
     if seg_labels is None:
         return np.full(n_seg, value_of(None), dtype=dtype)
-    cache: dict = {}
-    return np.fromiter((cache[m] if m in cache else cache.setdefault(m, value_of(m)) for m in seg_labels),
-                       dtype=dtype, count=len(seg_labels))
+    codes, distinct = label_codes(seg_labels)
+    return np.fromiter((value_of(m) for m in distinct), dtype=dtype, count=len(distinct))[codes]
+
+
+def reset_starts(n: int, reset_idx) -> np.ndarray:
+    """Segment starts between resets (sample 0 and every reset in 1..n-1, sorted, unique):
+    ``batch.segment_starts`` without its sort when the resets are already increasing."""
+    r = np.asarray(reset_idx, dtype=np.int64).ravel()
+    r = r[(r > 0) & (r < n)]
+    if len(r) > 1 and not (r[1:] > r[:-1]).all():
+        r = np.unique(r)
+    return np.concatenate([np.zeros(1, dtype=np.int64), r])

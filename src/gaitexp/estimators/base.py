@@ -68,11 +68,22 @@ class PhaseEstimator:
 
     def segment_models(self, mode_labels, starts: np.ndarray) -> list[str]:
         """Model key of every segment, chosen by the label at the segment's first sample."""
+        codes, names = self.segment_model_codes(mode_labels, starts)
+        return np.array(names + [None], dtype=object)[:-1][codes].tolist()
+
+    def segment_model_codes(self, mode_labels, starts: np.ndarray) -> tuple[np.ndarray, list[str]]:
+        """(code per segment, model keys): segment j uses ``names[codes[j]]``, the model of the
+        label at its first sample; ``names`` in order of first use."""
+        n_seg = len(starts)
         if mode_labels is None or self.model_by == "global":
-            return [GLOBAL] * len(starts)
-        cache: dict = {}
-        return [cache[m] if m in cache else cache.setdefault(m, self.model_key(m))
-                for m in np.asarray(mode_labels)[np.asarray(starts, dtype=np.int64)]]
+            return np.zeros(n_seg, dtype=np.int64), [GLOBAL] if n_seg else []
+        from ..recording import label_codes
+
+        codes, distinct = label_codes(np.asarray(mode_labels)[np.asarray(starts, dtype=np.int64)])
+        keys = [self.model_key(m) for m in distinct]
+        names = list(dict.fromkeys(keys))
+        pos = {k: i for i, k in enumerate(names)}
+        return np.array([pos[k] for k in keys], dtype=np.int64)[codes] if keys else codes, names
 
     # estimation ---------------------------------------------------------------
     def select_input(self, columns):

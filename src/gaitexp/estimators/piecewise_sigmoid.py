@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import segment_starts
+from ..recording import reset_starts
 from ..profiles import ModeProfile
 from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
@@ -131,12 +131,10 @@ class PiecewiseSigmoidEstimator(PhaseEstimator):
         from .piecewise_kernel import run_piecewise
 
         phi = np.asarray(thigh_deg, dtype=float)
-        starts = segment_starts(len(phi), reset_idx)
-        keys = self.segment_models(mode_labels, starts)
-        names = list(dict.fromkeys(keys))
-        code = {k: i for i, k in enumerate(names)}
-        seg_model = np.fromiter((code[k] for k in keys), dtype=np.int64, count=len(keys))
+        starts = reset_starts(len(phi), reset_idx)
+        seg_model, names = self.segment_model_codes(mode_labels, starts)
         s_hat, stage = run_piecewise(phi, starts, seg_model, [self.models_[k] for k in names], self.hysteresis_deg, INVERSE_EPS)
+        keys = np.array(names + [None], dtype=object)[:-1][seg_model].tolist()
         return EstimateResult(s_hat=s_hat, stage=stage, extra={"segment_models": keys})
 
     # streaming ----------------------------------------------------------------

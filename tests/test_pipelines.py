@@ -135,6 +135,7 @@ def test_end_to_end_tables_and_reuse_from_the_store(small, tmp_path, monkeypatch
     monkeypatch.setattr(gaitexp.job, "run_job", boom)
     rep2 = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
+    assert [j.record["run_id"] for j in rep2.jobs] == [j.record["run_id"] for j in rep.jobs]  # the first run's runs
     assert pd.read_csv(out / "small" / "tables" / "table3.csv").equals(long)
     # a changed parameter is a different job
     monkeypatch.undo()
@@ -181,6 +182,7 @@ def test_figure_outs_write_png_and_pdf(tmp_path):
     # traces + fitted models are found again from the finished runs: nothing recomputed
     rep2 = runner.run_pipeline(load_spec(tmp_path / "figs.yaml"), extra=store(tmp_path), outputs=tmp_path / "o", workers=1)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
+    assert [j.record["run_id"] for j in rep2.jobs] == [j.record["run_id"] for j in rep.jobs]  # the first run's runs
     assert (figs / "model.png").stat().st_size > 10_000
 
 

@@ -83,31 +83,61 @@ def set_jobs(js: JobSet) -> list[list[str]]:
 
 def compose_error(overrides: list[str]) -> str | None:
     """One-line reason why the job's config cannot be composed (None when it can)."""
+    return job_status(overrides, look_up=False)[1] or None
+
+
+def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]:
+    """What the engine would do with this job, decided before anything is launched:
+    ``("error", reason)`` when its config cannot be composed; ``("finished", record)`` when the
+    store already holds a FINISHED run of its identity (the check ``execute_job`` makes: the
+    same config hash, so the job would be skipped); else ``("todo", "")``."""
+    from hydra.utils import instantiate
     from omegaconf import OmegaConf
 
     from ..api import compose
 
     try:
-        OmegaConf.to_container(compose(list(overrides)), resolve=True)
+        cfg = compose(list(overrides))
+        OmegaConf.to_container(cfg, resolve=True)
     except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
-        return " ".join(str(exc).split())
-    return None
+        return "error", " ".join(str(exc).split())
+    if not look_up:
+        return "todo", ""
+    try:
+        from ..tracking.config_hash import code_version, config_hash, input_fingerprints
+        from ..tracking.job_runner import OUTPUT_DIR_TAG
+
+        tracker = instantiate(cfg.tracking)
+        if not (tracker.enabled and tracker.resume):
+            return "todo", ""
+        chash = config_hash(cfg, inputs=input_fingerprints(cfg))
+        run = tracker.find_finished(chash)
+    except Exception:  # a store or input problem: the job itself reports it when it runs
+        return "todo", ""
+    if run is None:
+        return "todo", ""
+    return "finished", {
+        "status": "skipped", "run_id": run.info.run_id, "config_hash": chash, "tracking_uri": tracker.uri,
+        "code_version": code_version(), "output_dir": run.data.tags.get(OUTPUT_DIR_TAG, ""), "compute_s": 0.0,
+    }  # fmt: skip
 
 
-def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
-    """Index -> one-line reason of the jobs whose config cannot be composed. With ``workers``
-    > 1 the jobs are composed in that many joblib (loky) processes, the pool Hydra's joblib
-    launcher then reuses for the jobs themselves (warm: imports done)."""
+def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True) -> list[tuple[str, object]]:
+    """:func:`job_status` of every job; with ``workers`` > 1 in that many joblib (loky)
+    processes, the pool Hydra's joblib launcher then reuses for the jobs (warm: imports done)."""
     if workers > 1 and len(jobs) > 1:
         from joblib import Parallel, delayed
 
         # Hydra's joblib launcher passes max_nbytes=None, mmap_mode="r": with other memmapping
         # arguments loky shuts these workers down and starts new ones for the jobs (~2 s each time)
         pool = Parallel(n_jobs=min(workers, len(jobs)), backend="loky", max_nbytes=None, mmap_mode="r")
-        errors = pool(delayed(compose_error)(ov) for ov in jobs)
-    else:
-        errors = [compose_error(ov) for ov in jobs]
-    return {i: e for i, e in enumerate(errors) if e is not None}
+        return pool(delayed(job_status)(ov, look_up) for ov in jobs)
+    return [job_status(ov, look_up) for ov in jobs]
+
+
+def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
+    """Index -> one-line reason of the jobs whose config cannot be composed."""
+    return {i: msg for i, (kind, msg) in enumerate(job_statuses(jobs, workers, look_up=False)) if kind == "error"}
 
 
 def engine_overrides(sweep_dir: Path, jobs_file: Path, workers: int, n_jobs: int, force: bool, mlflow: bool,
@@ -175,13 +205,14 @@ def run_pipeline(
     sets = spec.job_sets(extra)
     common = [o for o in extra if o.split("=", 1)[0].lstrip("+") == "name"]  # the multirun's own (MLflow experiment)
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
-    jobs: list[PipelineJob] = []
     planned = [(js, set_jobs(js)) for js in sets]
     flat = [(js.label, i) for js, expanded in planned for i in range(len(expanded))]
-    errors = uncomposable([ov for _, expanded in planned for ov in expanded], workers)  # before any work is done
+    # before any work is done: every job composed, and looked up in the store (skipped jobs are not launched)
+    statuses = job_statuses([ov for _, expanded in planned for ov in expanded], workers, look_up=mlflow and not force)
     bad_of = {js.label: {} for js, _ in planned}
-    for k, msg in errors.items():
-        bad_of[flat[k][0]][flat[k][1]] = msg
+    done_of = {js.label: {} for js, _ in planned}
+    for k, (kind, payload) in enumerate(statuses):
+        {"error": bad_of, "finished": done_of}.get(kind, {}).setdefault(flat[k][0], {})[flat[k][1]] = payload
     if any(bad_of.values()) and not skip_missing:
         lines = "\n".join(f"  - job {js.job_label(ex[i])!r}: {msg}" for js, ex in planned for i, msg in bad_of[js.label].items())
         raise PipelineError(
@@ -189,19 +220,25 @@ def run_pipeline(
             f"{lines}\n(a config entry it names does not exist yet? see `ls conf/*/`; "
             f"--skip-missing runs the others and marks these as missing in the tables)"
         )
-    listed = []  # every composable job: (set, overrides, folder under jobs/)
+    slots: list[PipelineJob | None] = []  # every job in the spec's order; None: launched below
+    listed = []  # every job to launch: (set, overrides, folder under jobs/)
     for js, expanded in planned:
-        bad = bad_of[js.label]
+        bad, done = bad_of[js.label], done_of[js.label]
         label = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
         for i, ov in enumerate(expanded):
             if i in bad:
-                jobs.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
+                slots.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
+            elif i in done:  # the store has it FINISHED: read from that run, not launched
+                slots.append(PipelineJob(js.job_label(ov), "reused", done[i], ov))
             else:
+                slots.append(None)
                 listed.append((js, [o for o in ov if o not in common], f"{label}/{i}"))
+    launched = iter(())
     if listed:
         sweep_dir = out_dir / "jobs"
-        jobs += run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, out_dir / "jobs.yaml", workers, len(listed), force,
-                                                             mlflow, common))
+        launched = iter(run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, out_dir / "jobs.yaml", workers, len(listed),
+                                                                     force, mlflow, common)))
+    jobs = [job if job is not None else next(launched) for job in slots]
     report = RunReport(spec.name, out_dir, jobs)
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_manifest(spec, report, extra)

@@ -160,3 +160,17 @@ def test_segment_model_codes_equal_per_segment_lookup():
         assert names == list(dict.fromkeys(want)) and [names[c] for c in codes] == want
         got = per_label(labels[starts], len(starts), lambda m: float(len(str(m))), float)
         np.testing.assert_array_equal(got, [float(len(str(m))) for m in labels[starts]])
+
+
+@pytest.mark.parametrize("n", [1, 2, 57, 150, 260, 400])
+def test_kalman_two_lanes_equal_streaming_on_short_streams(n):
+    est = PiecewiseSigmoidEstimator().fit(profiles())
+    sm = KalmanSmoother().fit(profiles())
+    t, x, labels, resets = stream(seed=9)
+    t, x, labels = t[:n], x[:n], labels[:n]
+    resets = resets[resets < n]
+    s_hat = est.estimate(t, x, resets, labels).s_hat
+    b = sm.smooth(t, s_hat, resets, labels)
+    on = run_online(sm, t, s_hat, labels, resets)
+    np.testing.assert_allclose(b.s_tilde, on[:, 0], atol=1e-12, rtol=0)
+    np.testing.assert_allclose(b.rate_per_s, on[:, 1], atol=1e-12, rtol=0)

@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from ..batch import segment_starts
+from ..recording import per_label, segment_labels
 from ..schemas import stage
 from .base import PhaseSmoother, SmoothResult
 
@@ -76,7 +77,7 @@ class KalmanSmoother(PhaseSmoother):
 
     # the restart rate of every cycle; the adaptive smoother overrides this
     def initial_rates(self, time_s: np.ndarray, starts: np.ndarray, mode_labels) -> np.ndarray:
-        return np.array([self.prior_rate(None if mode_labels is None else mode_labels[i]) for i in starts])
+        return per_label(segment_labels(mode_labels, starts), len(starts), self.prior_rate, dtype=float)
 
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
         """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic."""

@@ -24,31 +24,90 @@ _predict = njit(cache=True, inline="always")(kf_predict)
 _update = njit(cache=True, inline="always")(kf_update)
 
 
+@njit(cache=True, inline="always")
+def _lane_split(starts, n):
+    """(first segment of lane B, its first sample): the segment start nearest the middle of
+    the samples; (n_seg, n) when there is no second lane (one segment)."""
+    n_seg = starts.shape[0]
+    half = (starts[0] + n) // 2
+    jb = int(np.searchsorted(starts, half))
+    if jb >= n_seg or (jb > 0 and half - starts[jb - 1] < starts[jb] - half):
+        jb -= 1
+    if jb <= 0:
+        jb = n_seg
+    return jb, starts[jb] if jb < n_seg else n
+
+
+@njit(cache=True, inline="always", fastmath=FMA)
+def _kalman_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, r0, r1):
+    """The measurement half of one sample of ``kalman_loop`` (after the predict)."""
+    if yk == yk:  # a finite measurement (batch input is never inf)
+        if prev_y == prev_y and tk > prev_yt:
+            y1, r1k = (yk - prev_y) / (tk - prev_yt), r1
+        else:
+            y1, r1k = x1, NO_RATE_VAR
+        x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, yk, y1, r0, r1k)
+        prev_y, prev_yt = yk, tk
+    return x0, x1, p00, p01, p11, prev_y, prev_yt
+
+
 @njit(cache=True, nogil=True, fastmath=FMA)
 def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
-    """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1."""
+    """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1.
+
+    Two lanes interleaved, as in ``adaptive_loop`` (the segments before / from the segment
+    start nearest n/2; the longer lane's rest alone): each lane the same values."""
     n = t.shape[0]
     n_seg = starts.shape[0]
-    for j in range(n_seg):
-        a = starts[j]
-        e = starts[j + 1] if j + 1 < n_seg else n
-        x0, x1 = 0.0, rate0[j]
-        p00, p01, p11 = p00_0, 0.0, p11_0
-        prev_t, prev_y, prev_yt = t[a], math.nan, math.nan
-        for i in range(a, e):
-            tk, yk = t[i], y[i]
-            if i > a:
-                x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, tk - prev_t, q)
-                prev_t = tk
-            if yk == yk:  # a finite measurement (batch input is never inf)
-                if prev_y == prev_y and tk > prev_yt:
-                    y1, r1k = (yk - prev_y) / (tk - prev_yt), r1
-                else:
-                    y1, r1k = x1, NO_RATE_VAR
-                x0, x1, p00, p01, p11 = _update(x0, x1, p00, p01, p11, yk, y1, r0, r1k)
-                prev_y, prev_yt = yk, tk
-            s_out[i] = 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
-            rate_out[i] = x1
+    if n_seg == 0:
+        return
+    jb, mid = _lane_split(starts, n)
+    x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, 0.0, p00_0, 0.0, p11_0, 0.0, math.nan, math.nan
+    x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = x0a, x1a, p00a, p01a, p11a, pta, pya, pyta
+    ia, ja, ea = starts[0], -1, starts[0]  # lane sample, its segment, the segment's end (reached: restart)
+    ib, jb, eb = mid, jb - 1, mid
+    for _ in range(min(mid - ia, n - mid)):
+        if ia == ea:
+            ja += 1
+            ea = starts[ja + 1] if ja + 1 < n_seg else n
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+        else:
+            x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
+            pta = t[ia]
+        if ib == eb:
+            jb += 1
+            eb = starts[jb + 1] if jb + 1 < n_seg else n
+            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = 0.0, rate0[jb], p00_0, 0.0, p11_0, t[ib], math.nan, math.nan
+        else:
+            x0b, x1b, p00b, p01b, p11b = _predict(x0b, x1b, p00b, p01b, p11b, t[ib] - ptb, q)
+            ptb = t[ib]
+        x0a, x1a, p00a, p01a, p11a, pya, pyta = _kalman_measure(t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta,
+                                                                r0, r1)
+        x0b, x1b, p00b, p01b, p11b, pyb, pytb = _kalman_measure(t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb,
+                                                                r0, r1)
+        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        rate_out[ia] = x1a
+        s_out[ib] = 0.0 if x0b < 0.0 else 1.0 if x0b > 1.0 else x0b
+        rate_out[ib] = x1b
+        ia += 1
+        ib += 1
+    end = mid
+    if ib < n:  # lane B is the longer one: its rest runs in lane A's variables
+        ia, ja, ea, end = ib, jb, eb, n
+        x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb
+    while ia < end:
+        if ia == ea:
+            ja += 1
+            ea = starts[ja + 1] if ja + 1 < n_seg else n
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+        else:
+            x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
+            pta = t[ia]
+        x0a, x1a, p00a, p01a, p11a, pya, pyta = _kalman_measure(t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta,
+                                                                r0, r1)
+        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        rate_out[ia] = x1a
+        ia += 1
 
 
 @njit(cache=True, inline="always")
@@ -147,13 +206,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
                 row_const[r] = False
                 break
     w_t0 = 1.0 / (sigma_time0 * sigma_time0)
-    half = (starts[0] + n) // 2
-    jb = int(np.searchsorted(starts, half))  # lane B's first segment (n_seg: no lane B)
-    if jb >= n_seg or (jb > 0 and half - starts[jb - 1] < starts[jb] - half):
-        jb -= 1
-    if jb <= 0:
-        jb = n_seg
-    mid = starts[jb] if jb < n_seg else n
+    jb, mid = _lane_split(starts, n)
     # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
     seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
                                   p00_0, p11_0)

@@ -36,48 +36,48 @@ def _cmd_list(args) -> int:
 def _cmd_run(args) -> int:
     import time
 
-    from .pipelines.runner import fmt_s, run_pipeline
-    from .pipelines.spec import available, find_spec, load_spec
+    from .pipelines.runner import fmt_s, run_pipeline_jobs, write_all_outs
+    from .pipelines.spec import PipelineError, available, find_spec, load_spec
 
     if args.name == "all":
         specs = [load_spec(p) for p in available(args.pipelines_dir).values()]
     else:
         specs = [find_spec(args.name, args.pipelines_dir)]
-    t0, reports = time.perf_counter(), []
-    for spec in specs:
-        unsuited = spec.unsuited_dataset(args.overrides)
-        if unsuited is not None:
-            why = f"pipeline {spec.name} is for dataset={'|'.join(spec.datasets)}, not dataset={unsuited}"
-            if args.name != "all":
-                print(f"gaitexp-pipeline: error: {why} (add e.g. dataset=tidy dataset.root=../shared/data/real)", file=sys.stderr)
-                return 2
-            print(f"{why}: skipped", file=sys.stderr)
-            continue
-        rep = run_pipeline(
-            spec,
-            extra=args.overrides,
-            outputs=Path(args.outputs),
-            workers=args.jobs,
-            skip_missing=args.skip_missing,
-            force=args.force,
-            mlflow=not args.no_mlflow,
-        )
-        reports.append(rep)
+    t0, ran = time.perf_counter(), []
+    try:
+        for spec in specs:  # the jobs, pipeline by pipeline (each one multirun)
+            unsuited = spec.unsuited_dataset(args.overrides)
+            if unsuited is not None:
+                why = f"pipeline {spec.name} is for dataset={'|'.join(spec.datasets)}, not dataset={unsuited}"
+                if args.name != "all":
+                    print(f"gaitexp-pipeline: error: {why} (add e.g. dataset=tidy dataset.root=../shared/data/real)", file=sys.stderr)
+                    return 2
+                print(f"{why}: skipped", file=sys.stderr)
+                continue
+            ran.append(run_pipeline_jobs(
+                spec, extra=args.overrides, outputs=Path(args.outputs), workers=args.jobs,
+                skip_missing=args.skip_missing, force=args.force, mlflow=not args.no_mlflow,
+            ))  # fmt: skip
+    except PipelineError:
+        write_all_outs(ran, args.jobs)  # the pipelines whose jobs all ran still get their tables
+        raise
+    reports = write_all_outs(ran, args.jobs)  # tables and figures of every pipeline, side by side
+    for rep in reports:
         if args.publish:
             from .pipelines.runner import publish
 
             published = publish(rep, Path(args.publish), args.overrides)
-            print(f"pipeline {spec.name}: {len(published)} table file(s) published to {Path(args.publish) / spec.name}", file=sys.stderr)
+            print(f"pipeline {rep.name}: {len(published)} table file(s) published to {Path(args.publish) / rep.name}", file=sys.stderr)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
         print(
-            f"pipeline {spec.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
+            f"pipeline {rep.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
             f"from earlier runs{miss}) in {fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
             file=sys.stderr,
         )
     if len(reports) > 1:
-        ran = sum(r.count("ran") for r in reports)
+        ran_n = sum(r.count("ran") for r in reports)
         reused = sum(r.count("reused") for r in reports)
-        print(f"{len(reports)} pipelines, {ran} job(s) computed, {reused} reused, in {fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
+        print(f"{len(reports)} pipelines, {ran_n} job(s) computed, {reused} reused, in {fmt_s(time.perf_counter() - t0)}; outputs in", file=sys.stderr)
         print(Path(args.outputs).resolve())
     elif reports:
         print(reports[0].out_dir.resolve())

@@ -43,6 +43,8 @@ def plain(value):
         v = float(value)
         return v if math.isfinite(v) else None
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "iub" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # Python ints / bools / finite floats, nested as the array (one C pass)
         return plain(value.tolist())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
@@ -73,7 +75,7 @@ def spline_doc(spline) -> dict:
     value = ((a u + b) u + c) u + d with u = s - x[i] (scipy's ``c[:, i]`` order)."""
     x = np.asarray(spline.x, dtype=float)
     c = np.asarray(spline.c, dtype=float)
-    return {"x": plain(x), "coef": [plain(c[:, i]) for i in range(c.shape[1])]}
+    return {"x": plain(x), "coef": plain(c.T)}  # row i = interval i's [a, b, c, d]
 
 
 def _component_name(obj) -> str:
@@ -173,7 +175,7 @@ def write_fold_models(result, cfg, out_dir) -> list[Path]:
     paths = []
     for fold, fitted in models.items():
         path = folder / fold_file_name(fold)
-        path.write_text(json.dumps(fold_doc(fold, fitted), indent=1, allow_nan=False))
+        path.write_text(json.dumps(fold_doc(fold, fitted), separators=(",", ":"), allow_nan=False))  # C encoder: no indent
         paths.append(path)
     return paths
 

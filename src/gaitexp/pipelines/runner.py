@@ -52,6 +52,8 @@ class RunReport:
     jobs: list[PipelineJob]
     artefacts: list[Path] = field(default_factory=list)
     seconds: float = 0.0
+    spec: PipelineSpec | None = None  # what the outs are made from (set by run_pipeline_jobs)
+    extra: list[str] = field(default_factory=list)  # the overrides every job got
 
     def count(self, status: str) -> int:
         return sum(j.status == status for j in self.jobs)
@@ -126,13 +128,20 @@ def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True) 
     """:func:`job_status` of every job; with ``workers`` > 1 in that many joblib (loky)
     processes, the pool Hydra's joblib launcher then reuses for the jobs (warm: imports done)."""
     if workers > 1 and len(jobs) > 1:
-        from joblib import Parallel, delayed
+        from joblib import delayed
 
-        # Hydra's joblib launcher passes max_nbytes=None, mmap_mode="r": with other memmapping
-        # arguments loky shuts these workers down and starts new ones for the jobs (~2 s each time)
-        pool = Parallel(n_jobs=min(workers, len(jobs)), backend="loky", max_nbytes=None, mmap_mode="r")
-        return pool(delayed(job_status)(ov, look_up) for ov in jobs)
+        return launcher_pool(min(workers, len(jobs)))(delayed(job_status)(ov, look_up) for ov in jobs)
     return [job_status(ov, look_up) for ov in jobs]
+
+
+def launcher_pool(n_workers: int):
+    """A joblib Parallel on the loky workers Hydra's joblib launcher uses (and reuses) for the jobs.
+
+    Same memmapping arguments as the launcher (max_nbytes=None, mmap_mode="r"): with other
+    ones loky shuts the workers down and starts new ones (~2 s each time)."""
+    from joblib import Parallel
+
+    return Parallel(n_jobs=n_workers, backend="loky", max_nbytes=None, mmap_mode="r")
 
 
 def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
@@ -191,7 +200,23 @@ def run_pipeline(
     mlflow: bool = True,
     stream=None,
 ) -> RunReport:
-    from .outs import validate_outs, write_outs
+    """The pipeline's jobs (:func:`run_pipeline_jobs`), then its tables and figures (:func:`write_pipeline_outs`)."""
+    return write_pipeline_outs(run_pipeline_jobs(spec, extra, outputs, workers, skip_missing, force, mlflow, stream))
+
+
+def run_pipeline_jobs(
+    spec: PipelineSpec,
+    extra: list[str] | tuple[str, ...] = (),
+    outputs: Path = DEFAULT_OUTPUTS,
+    workers: int | None = None,
+    skip_missing: bool = False,
+    force: bool = False,
+    mlflow: bool = True,
+    stream=None,
+) -> RunReport:
+    """Compose, look up and run the pipeline's jobs (one multirun); ``jobs.csv`` and
+    ``pipeline.json`` written, no tables or figures yet. Raises PipelineError when a job failed."""
+    from .outs import validate_outs
 
     stream = stream or sys.stderr
     t0 = time.perf_counter()
@@ -239,7 +264,7 @@ def run_pipeline(
         launched = iter(run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, out_dir / "jobs.yaml", workers, len(listed),
                                                                      force, mlflow, common)))
     jobs = [job if job is not None else next(launched) for job in slots]
-    report = RunReport(spec.name, out_dir, jobs)
+    report = RunReport(spec.name, out_dir, jobs, spec=spec, extra=list(extra))
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_manifest(spec, report, extra)
     failed = [j for j in jobs if j.status == "failed"]
@@ -249,12 +274,32 @@ def run_pipeline(
             f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.label for j in failed)}); "
             f"errors in {out_dir / 'errors.txt'} and each job folder's error.txt"
         )
-    records = [job_record(j) for j in jobs if j.status in ("ran", "reused")]
-    missing = [(j.label, j.error) for j in report.missing]
-    report.artefacts = write_outs(spec, records, out_dir, missing=missing)
     report.seconds = time.perf_counter() - t0
-    _write_manifest(spec, report, extra)
     return report
+
+
+def write_pipeline_outs(report: RunReport) -> RunReport:
+    """The tables and figures of a pipeline whose jobs have run (:func:`run_pipeline_jobs`)."""
+    from .outs import write_outs
+
+    t0 = time.perf_counter()
+    records = [job_record(j) for j in report.jobs if j.status in ("ran", "reused")]
+    missing = [(j.label, j.error) for j in report.missing]
+    report.artefacts = write_outs(report.spec, records, report.out_dir, missing=missing)
+    report.seconds += time.perf_counter() - t0
+    _write_manifest(report.spec, report, report.extra)
+    return report
+
+
+def write_all_outs(reports: list[RunReport], workers: int | None = None) -> list[RunReport]:
+    """:func:`write_pipeline_outs` of several pipelines, side by side in ``workers`` joblib
+    (loky) processes: the pool the jobs ran in (imports done, store open)."""
+    workers = _cpus() if workers is None else max(1, int(workers))
+    if workers > 1 and len(reports) > 1:
+        from joblib import delayed
+
+        return launcher_pool(min(workers, len(reports)))(delayed(write_pipeline_outs)(r) for r in reports)
+    return [write_pipeline_outs(r) for r in reports]
 
 
 def needs_traces(spec: PipelineSpec) -> bool:

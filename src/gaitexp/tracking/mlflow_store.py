@@ -346,9 +346,9 @@ class MlflowTracker:
             client.set_terminated(run_id, status=status, end_time=_ms(None))
 
     # resume -------------------------------------------------------------------
-    def _search_hash(self, client, exp_id: str, config_hash: str):
+    def _search_hash(self, client, exp_id: str | list[str], config_hash: str):
         runs = client.search_runs(
-            [exp_id],
+            [exp_id] if isinstance(exp_id, str) else exp_id,
             filter_string=f"tags.`{HASH_TAG}` = '{config_hash}' and attributes.status = 'FINISHED'",
             max_results=1,
         )
@@ -361,11 +361,8 @@ class MlflowTracker:
             return None
         with self.lock():
             client = self.client()
-            for exp in client.search_experiments():
-                run = self._search_hash(client, exp.experiment_id, config_hash)
-                if run is not None:
-                    return run
-            return None
+            exp_ids = [exp.experiment_id for exp in client.search_experiments()]
+            return self._search_hash(client, exp_ids, config_hash) if exp_ids else None  # one query
 
     def children(self, parent_run_id: str) -> dict[str, int]:
         """Status -> number of child runs of a sweep's parent run."""

@@ -292,3 +292,36 @@ def test_pipeline_for_real_subjects_is_skipped_by_run_all_on_the_synthetic_defau
     assert pipeline_cli.main([*args, "real_only", *tail]) == 2  # asked for by name: a clear error
     assert "add e.g. dataset=tidy" in capsys.readouterr().err
     assert load_spec(d / "real_only.yaml").unsuited_dataset(["dataset=tidy"]) is None
+
+
+def test_run_all_is_one_multirun_and_a_shared_job_runs_once(tmp_path, capsys):
+    """Several pipelines: one multirun for all their jobs; a job two pipelines share is computed
+    once; each job's run lands in its pipeline's experiment, the parent lists them all."""
+    import json
+
+    import mlflow
+
+    d = tmp_path / "pipelines"
+    d.mkdir()
+    common = f"overrides: [{', '.join(TINY.split())}, 'dataset.modes=[LW_slow,RA]']\nouts: [{{kind: compare, figure: false}}]\n"
+    (d / "first.yaml").write_text(common + "sweep:\n  estimator: [piecewise_sigmoid, atan2_int]\n")
+    (d / "second.yaml").write_text(common + "sweep:\n  estimator: [piecewise_sigmoid, atan2_dot]\n")
+    out = tmp_path / "out"
+    args = ["--pipelines-dir", str(d), "run", "all", *store(tmp_path), "--outputs", str(out), "-j", "1"]
+    assert pipeline_cli.main(args) == 0
+    assert "2 pipelines, 3 job(s) computed, 1 reused" in capsys.readouterr().err
+    first, second = (pd.read_csv(out / n / "jobs.csv") for n in ("first", "second"))
+    assert list(first["status"]) == ["ran", "ran"] and list(second["status"]) == ["reused", "ran"]
+    assert first["run_id"][0] == second["run_id"][0]  # the shared job: one run
+    assert (out / "first" / "tables").is_dir() and (out / "second" / "tables").is_dir()
+    summary = json.loads((out / "jobs" / "sweep_summary.json").read_text())  # the one multirun
+    assert summary["finished"] == 3 and summary["lost"] == 0
+    client = mlflow.tracking.MlflowClient(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    exp = {e.name: e.experiment_id for e in client.search_experiments()}
+    runs = client.search_runs(list(exp.values()), "attributes.status = 'FINISHED'")
+    parents = [r for r in runs if r.data.tags.get("gaitexp.kind") == "sweep"]
+    assert len(parents) == 1 and parents[0].info.experiment_id == exp["pipelines"]
+    children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
+    assert sorted(client.get_experiment(r.info.experiment_id).name for r in children) == ["first", "first", "second"]
+    note = parents[0].data.tags["mlflow.note.content"]  # the parent's table links each child in its experiment
+    assert all(f"#/experiments/{r.info.experiment_id}/runs/{r.info.run_id}" in note for r in children)

@@ -36,32 +36,32 @@ def _cmd_list(args) -> int:
 def _cmd_run(args) -> int:
     import time
 
-    from .pipelines.runner import fmt_s, run_pipeline_jobs, write_all_outs
-    from .pipelines.spec import PipelineError, available, find_spec, load_spec
+    from .pipelines.runner import fmt_s, raise_failed, run_pipelines_jobs, write_all_outs
+    from .pipelines.spec import available, find_spec, load_spec
 
     if args.name == "all":
         specs = [load_spec(p) for p in available(args.pipelines_dir).values()]
     else:
         specs = [find_spec(args.name, args.pipelines_dir)]
-    t0, ran = time.perf_counter(), []
-    try:
-        for spec in specs:  # the jobs, pipeline by pipeline (each one multirun)
-            unsuited = spec.unsuited_dataset(args.overrides)
-            if unsuited is not None:
-                why = f"pipeline {spec.name} is for dataset={'|'.join(spec.datasets)}, not dataset={unsuited}"
-                if args.name != "all":
-                    print(f"gaitexp-pipeline: error: {why} (add e.g. dataset=tidy dataset.root=../shared/data/real)", file=sys.stderr)
-                    return 2
-                print(f"{why}: skipped", file=sys.stderr)
-                continue
-            ran.append(run_pipeline_jobs(
-                spec, extra=args.overrides, outputs=Path(args.outputs), workers=args.jobs,
-                skip_missing=args.skip_missing, force=args.force, mlflow=not args.no_mlflow,
-            ))  # fmt: skip
-    except PipelineError:
-        write_all_outs(ran, args.jobs)  # the pipelines whose jobs all ran still get their tables
-        raise
-    reports = write_all_outs(ran, args.jobs)  # tables and figures of every pipeline, side by side
+    t0, suited = time.perf_counter(), []
+    for spec in specs:
+        unsuited = spec.unsuited_dataset(args.overrides)
+        if unsuited is None:
+            suited.append(spec)
+            continue
+        why = f"pipeline {spec.name} is for dataset={'|'.join(spec.datasets)}, not dataset={unsuited}"
+        if args.name != "all":
+            print(f"gaitexp-pipeline: error: {why} (add e.g. dataset=tidy dataset.root=../shared/data/real)", file=sys.stderr)
+            return 2
+        print(f"{why}: skipped", file=sys.stderr)
+    if not suited:
+        return 0
+    ran = run_pipelines_jobs(  # the jobs of every pipeline: one multirun
+        suited, extra=args.overrides, outputs=Path(args.outputs), workers=args.jobs,
+        skip_missing=args.skip_missing, force=args.force, mlflow=not args.no_mlflow,
+    )  # fmt: skip
+    ok = [r for r in ran if not any(j.status == "failed" for j in r.jobs)]
+    reports = write_all_outs(ok, args.jobs)  # tables and figures of every pipeline, side by side
     for rep in reports:
         if args.publish:
             from .pipelines.runner import publish
@@ -69,11 +69,14 @@ def _cmd_run(args) -> int:
             published = publish(rep, Path(args.publish), args.overrides)
             print(f"pipeline {rep.name}: {len(published)} table file(s) published to {Path(args.publish) / rep.name}", file=sys.stderr)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
+        took = "" if len(ran) > 1 else f" in {fmt_s(rep.seconds)}"  # several: one multirun for all, timed below
         print(
             f"pipeline {rep.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
-            f"from earlier runs{miss}) in {fmt_s(rep.seconds)}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
+            f"from earlier runs{miss}){took}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
             file=sys.stderr,
         )
+    for rep in ran:
+        raise_failed(rep)  # after the others' tables: exit 1 naming the failed jobs
     if len(reports) > 1:
         ran_n = sum(r.count("ran") for r in reports)
         reused = sum(r.count("reused") for r in reports)

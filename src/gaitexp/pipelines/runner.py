@@ -85,14 +85,16 @@ def set_jobs(js: JobSet) -> list[list[str]]:
 
 def compose_error(overrides: list[str]) -> str | None:
     """One-line reason why the job's config cannot be composed (None when it can)."""
-    return job_status(overrides, look_up=False)[1] or None
+    kind, msg = job_status(overrides, look_up=False)
+    return msg if kind == "error" else None
 
 
 def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]:
     """What the engine would do with this job, decided before anything is launched:
     ``("error", reason)`` when its config cannot be composed; ``("finished", record)`` when the
     store already holds a FINISHED run of its identity (the check ``execute_job`` makes: the
-    same config hash, so the job would be skipped); else ``("todo", "")``."""
+    same config hash, so the job would be skipped); else ``("todo", config hash)`` (the hash
+    is "" when the job's input files cannot be read: the job itself reports that)."""
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
 
@@ -103,21 +105,24 @@ def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]
         OmegaConf.to_container(cfg, resolve=True)
     except Exception as exc:  # hydra: MissingConfigException, ConfigCompositionException, ...
         return "error", " ".join(str(exc).split())
-    if not look_up:
-        return "todo", ""
-    try:
-        from ..tracking.config_hash import code_version, config_hash, input_fingerprints
-        from ..tracking.job_runner import OUTPUT_DIR_TAG
+    from ..tracking.config_hash import code_version, config_hash, input_fingerprints
+    from ..tracking.job_runner import OUTPUT_DIR_TAG
 
+    try:
+        chash = config_hash(cfg, inputs=input_fingerprints(cfg))
+    except Exception:
+        return "todo", ""
+    if not look_up:
+        return "todo", chash
+    try:
         tracker = instantiate(cfg.tracking)
         if not (tracker.enabled and tracker.resume):
-            return "todo", ""
-        chash = config_hash(cfg, inputs=input_fingerprints(cfg))
+            return "todo", chash
         run = tracker.find_finished(chash)
-    except Exception:  # a store or input problem: the job itself reports it when it runs
-        return "todo", ""
+    except Exception:  # a store problem: the job itself reports it when it runs
+        return "todo", chash
     if run is None:
-        return "todo", ""
+        return "todo", chash
     return "finished", {
         "status": "skipped", "run_id": run.info.run_id, "config_hash": chash, "tracking_uri": tracker.uri,
         "code_version": code_version(), "output_dir": run.data.tags.get(OUTPUT_DIR_TAG, ""), "compute_s": 0.0,
@@ -216,66 +221,139 @@ def run_pipeline_jobs(
 ) -> RunReport:
     """Compose, look up and run the pipeline's jobs (one multirun); ``jobs.csv`` and
     ``pipeline.json`` written, no tables or figures yet. Raises PipelineError when a job failed."""
+    report = run_pipelines_jobs([spec], extra, outputs, workers, skip_missing, force, mlflow, stream)[0]
+    raise_failed(report)
+    return report
+
+
+@dataclass
+class _Plan:
+    spec: PipelineSpec
+    extra: list[str]  # the overrides of every job: the CLI's + name=<pipeline> (+ tracking.log_traces)
+    out_dir: Path
+    planned: list[tuple[JobSet, list[list[str]]]]  # each job set and its jobs' override lists
+
+
+def _plan(spec: PipelineSpec, extra, outputs: Path, stream) -> _Plan:
     from .outs import validate_outs
 
+    validate_outs(spec)
+    extra = list(extra)
+    if not any(o.split("=", 1)[0].lstrip("+") == "name" for o in extra):
+        extra.append(f"name={spec.name}")  # MLflow experiment of the pipeline's runs
+    if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
+        extra.append("tracking.log_traces=true")  # a reused job's traces come from its run's artifacts
+    sets = spec.job_sets(extra)
+    print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
+    return _Plan(spec, extra, Path(outputs) / spec.name, [(js, set_jobs(js)) for js in sets])
+
+
+def run_pipelines_jobs(
+    specs: list[PipelineSpec],
+    extra: list[str] | tuple[str, ...] = (),
+    outputs: Path = DEFAULT_OUTPUTS,
+    workers: int | None = None,
+    skip_missing: bool = False,
+    force: bool = False,
+    mlflow: bool = True,
+    stream=None,
+) -> list[RunReport]:
+    """The jobs of one or several pipelines as ONE Hydra multirun (``hydra/sweeper=job_list``).
+
+    Every job is composed and looked up in the store first (one pass, in the launcher's
+    pool): a job the store has FINISHED is reused, a job that several pipelines share (the
+    same config hash) is launched once. One pipeline: the multirun is ``<outputs>/NAME/jobs/``
+    (a job folder ``<set>/<i>`` each) with the pipeline's MLflow experiment as the parent's.
+    Several: ``<outputs>/jobs/`` (``NAME/<set>/<i>``), parent run in the experiment
+    ``pipelines``, each job's run in its pipeline's experiment. Reports per pipeline; a
+    pipeline with a failed job is reported (``raise_failed``), not raised here."""
     stream = stream or sys.stderr
     t0 = time.perf_counter()
-    validate_outs(spec)
-    if not any(o.split("=", 1)[0].lstrip("+") == "name" for o in extra):
-        extra = [*extra, f"name={spec.name}"]  # MLflow experiment of the pipeline's runs
-    out_dir = Path(outputs) / spec.name
     workers = _cpus() if workers is None else max(1, int(workers))
-    if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
-        extra = [*extra, "tracking.log_traces=true"]  # a reused job's traces come from its run's artifacts
-    sets = spec.job_sets(extra)
-    common = [o for o in extra if o.split("=", 1)[0].lstrip("+") == "name"]  # the multirun's own (MLflow experiment)
-    print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
-    planned = [(js, set_jobs(js)) for js in sets]
-    flat = [(js.label, i) for js, expanded in planned for i in range(len(expanded))]
-    # before any work is done: every job composed, and looked up in the store (skipped jobs are not launched)
-    statuses = job_statuses([ov for _, expanded in planned for ov in expanded], workers, look_up=mlflow and not force)
-    bad_of = {js.label: {} for js, _ in planned}
-    done_of = {js.label: {} for js, _ in planned}
-    for k, (kind, payload) in enumerate(statuses):
-        {"error": bad_of, "finished": done_of}.get(kind, {}).setdefault(flat[k][0], {})[flat[k][1]] = payload
-    if any(bad_of.values()) and not skip_missing:
-        lines = "\n".join(f"  - job {js.job_label(ex[i])!r}: {msg}" for js, ex in planned for i, msg in bad_of[js.label].items())
+    plans = [_plan(spec, extra, outputs, stream) for spec in specs]
+    flat = [(k, js, i, ov) for k, plan in enumerate(plans) for js, expanded in plan.planned for i, ov in enumerate(expanded)]
+    statuses = job_statuses([ov for *_, ov in flat], workers, look_up=mlflow and not force)  # before any work is done
+    bad = [(plans[k].spec, js, ov, msg) for (k, js, _, ov), (kind, msg) in zip(flat, statuses) if kind == "error"]
+    if bad and not skip_missing:
+        names = sorted({spec.name for spec, *_ in bad})
+        lines = "\n".join(f"  - {spec.name}: job {js.job_label(ov)!r}: {msg}" for spec, js, ov, msg in bad)
         raise PipelineError(
-            f"pipeline {spec.name}: {sum(map(len, bad_of.values()))} of {spec.n_jobs()} job(s) cannot be composed:\n"
+            f"pipeline {', '.join(names)}: {len(bad)} of {len(flat)} job(s) cannot be composed:\n"
             f"{lines}\n(a config entry it names does not exist yet? see `ls conf/*/`; "
             f"--skip-missing runs the others and marks these as missing in the tables)"
         )
-    slots: list[PipelineJob | None] = []  # every job in the spec's order; None: launched below
-    listed = []  # every job to launch: (set, overrides, folder under jobs/)
-    for js, expanded in planned:
-        bad, done = bad_of[js.label], done_of[js.label]
-        label = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
-        for i, ov in enumerate(expanded):
-            if i in bad:
-                slots.append(PipelineJob(js.job_label(ov), "missing", {}, ov, bad[i]))
-            elif i in done:  # the store has it FINISHED: read from that run, not launched
-                slots.append(PipelineJob(js.job_label(ov), "reused", done[i], ov))
-            else:
-                slots.append(None)
-                listed.append((js, [o for o in ov if o not in common], f"{label}/{i}"))
-    launched = iter(())
+    several = len(plans) > 1
+    # the multirun's own overrides (its parent run's store and experiment): the non-sweep ones all jobs share
+    if several:
+        sweep_dir, jobs_file = Path(outputs) / "jobs", Path(outputs) / "jobs.yaml"
+        common = [o for o in single_valued(extra) if _key(o) != "name"] + ["name=pipelines"]  # a job's own name wins
+    else:
+        sweep_dir, jobs_file = plans[0].out_dir / "jobs", plans[0].out_dir / "jobs.yaml"
+        common = single_valued(plans[0].extra)
+    slots: list[list] = [[] for _ in plans]  # per pipeline, in the spec's order: a PipelineJob or ("run", n, label, ov)
+    listed, launch_of = [], {}  # jobs to launch: (set, overrides, folder under sweep_dir); hash -> index in listed
+    for (k, js, i, ov), (kind, payload) in zip(flat, statuses):
+        label = js.job_label(ov)
+        if kind == "error":
+            slots[k].append(PipelineJob(label, "missing", {}, ov, payload))
+        elif kind == "finished":  # the store has it FINISHED: read from that run, not launched
+            slots[k].append(PipelineJob(label, "reused", payload, ov))
+        else:
+            key = payload or f"#{len(listed)}"  # no hash: never merged with another job
+            primary = key not in launch_of
+            if primary:
+                launch_of[key] = len(listed)
+                folder = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
+                sub = f"{plans[k].spec.name}/{folder}/{i}" if several else f"{folder}/{i}"
+                listed.append((js, ov if several else [o for o in ov if o not in common], sub))
+            slots[k].append(("run", launch_of[key], label, ov, primary))
+    launched = []
     if listed:
-        sweep_dir = out_dir / "jobs"
-        launched = iter(run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, out_dir / "jobs.yaml", workers, len(listed),
-                                                                     force, mlflow, common)))
-    jobs = [job if job is not None else next(launched) for job in slots]
-    report = RunReport(spec.name, out_dir, jobs, spec=spec, extra=list(extra))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    _write_manifest(spec, report, extra)
-    failed = [j for j in jobs if j.status == "failed"]
+        launched = run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, jobs_file, workers, len(listed), force, mlflow, common))
+    reports = []
+    for plan, row in zip(plans, slots):
+        jobs = []
+        for slot in row:
+            if isinstance(slot, PipelineJob):
+                jobs.append(slot)
+                continue
+            _, n, label, ov, primary = slot
+            job = launched[n]
+            if primary:  # the launched job itself
+                jobs.append(PipelineJob(label, job.status, job.record, ov, job.error))
+            else:  # the same job launched for another pipeline (or set): its run, reused
+                jobs.append(PipelineJob(label, "reused" if job.status == "ran" else job.status, job.record, ov, job.error))
+        report = RunReport(plan.spec.name, plan.out_dir, jobs, spec=plan.spec, extra=plan.extra)
+        report.seconds = time.perf_counter() - t0
+        plan.out_dir.mkdir(parents=True, exist_ok=True)
+        _write_manifest(plan.spec, report, plan.extra)
+        failed = [j for j in jobs if j.status == "failed"]
+        if failed:
+            (plan.out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in failed))
+        reports.append(report)
+    return reports
+
+
+def _key(override: str) -> str:
+    return override.split("=", 1)[0].lstrip("+~")
+
+
+def single_valued(overrides) -> list[str]:
+    """The overrides that are not sweeps (``k=a,b``, ``range(...)``): what every job shares."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    return [o.input_line for o in parsed if not o.is_sweep_override()]
+
+
+def raise_failed(report: RunReport) -> None:
+    """PipelineError naming the pipeline's failed jobs (their errors are in ``errors.txt``)."""
+    failed = [j for j in report.jobs if j.status == "failed"]
     if failed:
-        (out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in failed))
         raise PipelineError(
-            f"pipeline {spec.name}: {len(failed)} job(s) failed ({', '.join(j.label for j in failed)}); "
-            f"errors in {out_dir / 'errors.txt'} and each job folder's error.txt"
+            f"pipeline {report.name}: {len(failed)} job(s) failed ({', '.join(j.label for j in failed)}); "
+            f"errors in {report.out_dir / 'errors.txt'} and each job folder's error.txt"
         )
-    report.seconds = time.perf_counter() - t0
-    return report
 
 
 def write_pipeline_outs(report: RunReport) -> RunReport:
@@ -334,7 +412,8 @@ def publish(report: RunReport, dest: Path, extra) -> list[Path]:
 def job_record(job: PipelineJob) -> JobRecord:
     """The job's files: its own folder when it ran; for a reused job, the finished run's
     artifacts and, as a fallback for files not logged (traces), that run's job folder."""
-    dirs = [Path(job.record["output_dir"])] if job.status == "ran" else run_dirs(job.record)
+    computed = job.record.get("status") == "finished"  # in this run (also when another pipeline launched it)
+    dirs = [Path(job.record["output_dir"])] if computed else run_dirs(job.record)
     d = next((p for p in dirs if (p / "metrics.parquet").is_file()), None)
     if d is None:
         raise PipelineError(f"job {job.label!r}: no metrics.parquet in {', '.join(map(str, dirs)) or 'its run'}")

@@ -317,10 +317,13 @@ class MlflowTracker:
         return self.ui_link(exp_id)
 
     def _children_runs(self, client, exp_id: str, parent_run_id: str) -> list:
+        """The parent's child runs, in any experiment of the store (``gaitexp-pipeline run all``
+        logs each pipeline's jobs to its own experiment under one parent)."""
+        exp_ids = list(dict.fromkeys([exp_id, *(e.experiment_id for e in client.search_experiments())]))
         runs, token, out = None, None, []
         while runs is None or token:
             runs = client.search_runs(
-                [exp_id], filter_string=f"tags.`mlflow.parentRunId` = '{parent_run_id}'", max_results=1000, page_token=token
+                exp_ids, filter_string=f"tags.`mlflow.parentRunId` = '{parent_run_id}'", max_results=1000, page_token=token
             )
             out += list(runs)
             token = runs.token
@@ -370,16 +373,9 @@ class MlflowTracker:
             return {}
         with self.lock():
             client = self.client()
-            exp_id = self.experiment_id(client)
-            runs, token, counts = None, None, {}
-            while runs is None or token:
-                runs = client.search_runs(
-                    [exp_id], filter_string=f"tags.`mlflow.parentRunId` = '{parent_run_id}'",
-                    max_results=1000, page_token=token,
-                )  # fmt: skip
-                for r in runs:
-                    counts[r.info.status] = counts.get(r.info.status, 0) + 1
-                token = runs.token
+            counts: dict[str, int] = {}
+            for r in self._children_runs(client, self.experiment_id(client), parent_run_id):
+                counts[r.info.status] = counts.get(r.info.status, 0) + 1
             return counts
 
     def reap_stale(self) -> int:

@@ -29,6 +29,7 @@ class ChildRow:
     status: str
     pooled: float
     per_mode: dict[str, float] = field(default_factory=dict)
+    experiment_id: str = ""  # the child's own experiment (links); empty: the parent's
 
 
 def rows_from_runs(runs, skipped_ids: set[str] = frozenset()) -> list[ChildRow]:
@@ -42,7 +43,8 @@ def rows_from_runs(runs, skipped_ids: set[str] = frozenset()) -> list[ChildRow]:
         if r.info.run_id in skipped_ids:
             status = f"{status} (earlier run, skipped)"
         name = r.info.run_name or r.info.run_id[:8]
-        rows.append(ChildRow(name, r.info.run_id, status, float(m.get(POOLED_KEY, math.nan)), per))
+        rows.append(ChildRow(name, r.info.run_id, status, float(m.get(POOLED_KEY, math.nan)), per,
+                             str(getattr(r.info, "experiment_id", "") or "")))
     rows.sort(key=lambda row: (not math.isfinite(row.pooled), row.pooled if math.isfinite(row.pooled) else 0.0, row.name))
     for row, unique in zip(rows, make_unique([row.name for row in rows])):
         row.name = unique
@@ -68,13 +70,13 @@ def markdown(rows: list[ChildRow], exp_id: str, title: str, complete: bool, note
     lines = [f"**{title}** — {len(rows)} run(s), {done} finished" + ("" if complete else " (sweep in progress)"), ""]
     best = next((r for r in rows if math.isfinite(r.pooled)), None)
     if best is not None:
-        lines += [f"Best: [{best.name}]({run_link(exp_id, best.run_id)}) — s̃ RMSE {best.pooled:.2f} % of the cycle", ""]
+        lines += [f"Best: [{best.name}]({run_link(best.experiment_id or exp_id, best.run_id)}) — s̃ RMSE {best.pooled:.2f} % of the cycle", ""]
     lines += list(notes) + ([""] if notes else [])
     head = ["#", "run", "s̃ RMSE all (%)", *[f"{m} (%)" for m in modes], "status"]
     lines.append("| " + " | ".join(head) + " |")
     lines.append("|" + "|".join(["---:", ":---", "---:", *["---:"] * len(modes), ":---"]) + "|")
     for i, r in enumerate(rows, 1):
-        name = f"[{r.name}]({run_link(exp_id, r.run_id)})"
+        name = f"[{r.name}]({run_link(r.experiment_id or exp_id, r.run_id)})"
         cells = [str(i), name, _num(r.pooled), *[_num(r.per_mode.get(m, math.nan)) for m in modes], r.status]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "s̃ = smoothed phase, RMSE in % of the gait cycle, pooled over subjects; lower is better."]

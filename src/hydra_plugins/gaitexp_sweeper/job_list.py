@@ -5,7 +5,8 @@ jobs are a list of override sets that a product cannot express (``+experiment=be
 ``estimator=time_based smoother=kalman_adaptive``); run as one multirun per set, the sets
 queue one behind the other and a one-job set leaves the other workers idle. This sweeper
 reads the jobs from a YAML file (``hydra.sweeper.jobs_file``: a list of override lists),
-appends the multirun's own command-line overrides (not sweeps) to each, and hands them all
+puts the multirun's own command-line overrides (not sweeps) in front of each (a job's own
+override of the same key comes last, so it wins), and hands them all
 to the launcher in one batch (or ``max_batch_size`` chunks), so a joblib pool runs every job
 of a pipeline side by side::
 
@@ -55,13 +56,13 @@ class JobListSweeper(BasicSweeper):
         self.jobs_file = jobs_file
 
     def split_arguments(self, overrides: List[Override], max_batch_size: Optional[int]) -> List[List[List[str]]]:
-        """Every listed job + the command-line overrides, in ``max_batch_size`` chunks."""
+        """The command-line overrides + every listed job's own (last: they win), in ``max_batch_size`` chunks."""
         common = []
         for o in overrides:
             if o.is_sweep_override():
                 raise HydraException(f"hydra/sweeper=job_list: {o.input_line}: a sweep; list the jobs in the jobs file")
             common.append(f"{o.get_key_element()}={o.get_value_element_as_str()}")
-        jobs = [list(j) + common for j in read_jobs(self.jobs_file)]
+        jobs = [common + list(j) for j in read_jobs(self.jobs_file)]
         if max_batch_size is None:
             return [jobs]
         return list(BasicSweeper.split_overrides_to_chunks(jobs, max_batch_size))

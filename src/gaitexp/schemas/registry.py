@@ -157,15 +157,23 @@ def _import_all() -> None:
             importlib.import_module(mod.name)
 
 
+_STORED: dict = {}  # ConfigStore instance -> the schemas stored in it
+
+
 def register_all() -> dict[tuple[str, str], type]:
-    """Import every schema-declaring module and store the schemas (idempotent)."""
+    """Import every schema-declaring module and store the schemas (idempotent: once per
+    ConfigStore and set of schemas; storing them again took ~80 ms per call, e.g. per
+    ``gaitexp.compose``)."""
     from hydra.core.config_store import ConfigStore
 
     from .root import register_root
 
-    _import_all()
     cs = ConfigStore.instance()
+    if _STORED.get(id(cs)) == set(_SCHEMAS) and _SCHEMAS:
+        return dict(_SCHEMAS)
+    _import_all()
     for (group, name), cls in _SCHEMAS.items():
         cs.store(group=group, name=f"base_{name}", node=cls)
     register_root(cs)
+    _STORED[id(cs)] = set(_SCHEMAS)
     return dict(_SCHEMAS)

@@ -272,7 +272,11 @@ def run_pipelines_jobs(
     workers = _cpus() if workers is None else max(1, int(workers))
     plans = [_plan(spec, extra, outputs, stream) for spec in specs]
     flat = [(k, js, i, ov) for k, plan in enumerate(plans) for js, expanded in plan.planned for i, ov in enumerate(expanded)]
-    statuses = job_statuses([ov for *_, ov in flat], workers, look_up=mlflow and not force)  # before any work is done
+    # before any work is done; jobs that differ only in name= (the MLflow experiment, not part of
+    # the identity: several pipelines' copies of one job) are composed and looked up once
+    distinct = {tuple(o for o in ov if _key(o) != "name"): ov for *_, ov in flat}
+    found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=mlflow and not force)))
+    statuses = [found[tuple(o for o in ov if _key(o) != "name")] for *_, ov in flat]
     bad = [(plans[k].spec, js, ov, msg) for (k, js, _, ov), (kind, msg) in zip(flat, statuses) if kind == "error"]
     if bad and not skip_missing:
         names = sorted({spec.name for spec, *_ in bad})

@@ -323,5 +323,7 @@ def test_run_all_is_one_multirun_and_a_shared_job_runs_once(tmp_path, capsys):
     assert len(parents) == 1 and parents[0].info.experiment_id == exp["pipelines"]
     children = [r for r in runs if r.data.tags.get("mlflow.parentRunId") == parents[0].info.run_id]
     assert sorted(client.get_experiment(r.info.experiment_id).name for r in children) == ["first", "first", "second"]
+    # runs are named by what varies within their own experiment, as with `run NAME`
+    assert sorted(r.info.run_name for r in children) == ["atan2_dot", "atan2_int", "piecewise_sigmoid"]
     note = parents[0].data.tags["mlflow.note.content"]  # the parent's table links each child in its experiment
     assert all(f"#/experiments/{r.info.experiment_id}/runs/{r.info.run_id}" in note for r in children)

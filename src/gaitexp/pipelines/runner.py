@@ -294,7 +294,7 @@ def run_pipelines_jobs(
     else:
         sweep_dir, jobs_file = plans[0].out_dir / "jobs", plans[0].out_dir / "jobs.yaml"
         common = single_valued(plans[0].extra)
-    slots: list[list] = [[] for _ in plans]  # per pipeline, in the spec's order: a PipelineJob or ("run", n, label, ov)
+    slots: list[list] = [[] for _ in plans]  # per pipeline, in the spec order: a PipelineJob or ("run", n, label, ov, primary)
     listed, launch_of = [], {}  # jobs to launch: (set, overrides, folder under sweep_dir); hash -> index in listed
     for (k, js, i, ov), (kind, payload) in zip(flat, statuses):
         label = js.job_label(ov)

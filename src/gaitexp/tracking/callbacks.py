@@ -103,11 +103,11 @@ class MlflowSweepCallback(Callback):
         try:
             params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
             jobs_file = OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)
-            if jobs_file:  # hydra/sweeper=job_list: the listed jobs + the command line's overrides
+            if jobs_file:  # hydra/sweeper=job_list: the command line's overrides + each listed job's (last: it wins)
                 from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
 
                 common = list(config.hydra.overrides.task)
-                axes = job_list_axes([j + common for j in read_jobs(jobs_file)])
+                axes = job_list_axes([common + j for j in read_jobs(jobs_file)])
             else:
                 axes = sweep_axes(list(config.hydra.overrides.task), dict(params))
         except Exception as exc:  # an unusual sweeper: jobs then name their runs by all their overrides
@@ -120,6 +120,8 @@ class MlflowSweepCallback(Callback):
         except Exception as exc:
             log.warning("could not check for stale runs: %s", exc)
         name = "sweep: " + (" × ".join(axes["varying"]) or "one job")
+        if axes.get("varying_by_name"):  # jobs of several experiments (gaitexp-pipeline run all)
+            name = f"sweep of {len(axes['varying_by_name'])} experiments: " + ", ".join(axes["varying_by_name"])
         self.parent_id = tracker.start_parent(
             sweep_dir, {"gaitexp.overrides": overrides}, params={**axes["fixed"], **axes["swept"]},
             start_time=_process_start(), name=name,

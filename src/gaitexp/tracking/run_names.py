@@ -160,13 +160,25 @@ def sweep_axes(task_overrides: Sequence[str], sweeper_params: Mapping[str, str] 
 
 def job_list_axes(jobs: Sequence[Sequence[str]]) -> dict:
     """:func:`sweep_axes` of an explicit job list (``hydra/sweeper=job_list``): the keys whose
-    value differs between the jobs vary; the others are fixed."""
+    value differs between the jobs vary; the others are fixed. Jobs of several MLflow
+    experiments (``name=``, e.g. ``gaitexp-pipeline run all``) also get ``varying_by_name``:
+    the keys that vary between the jobs of each experiment, which name its runs."""
     varying = [k for k in varying_keys(jobs) if not hidden(k)] if len(jobs) > 1 else []
     fixed: dict[str, str] = {}
     if jobs:
         first = parse_overrides(jobs[0])
         fixed = {k: v for k, v in first.items() if k not in varying and not hidden(k)}
-    return {"varying": varying, "swept": {}, "fixed": fixed}
+    axes = {"varying": varying, "swept": {}, "fixed": fixed}
+    groups: dict[str, list] = {}
+    for job in jobs:
+        groups.setdefault(parse_overrides(job).get("name", ""), []).append(job)
+    if len(groups) > 1:
+        across = [k for k in varying if k != "name"]  # a lone job of its experiment: what varies in the list
+        axes["varying_by_name"] = {
+            name: [k for k in varying_keys(group) if not hidden(k)] if len(group) > 1 else across
+            for name, group in groups.items()
+        }  # fmt: skip
+    return axes
 
 
 def write_sweep_axes(sweep_dir: Path, axes: dict) -> None:
@@ -221,6 +233,10 @@ def job_name(overrides: Sequence[str], choices: Mapping[str, str], sweep_dir: Pa
     if sweep_dir is not None:
         axes = read_sweep_axes(sweep_dir)
         varying = axes["varying"] if axes else [k for k in parse_overrides(overrides)]
+        by_name = (axes or {}).get("varying_by_name") or {}
+        name = parse_overrides(overrides).get("name", "")
+        if name in by_name:  # named like the other runs of its experiment
+            varying = by_name[name]
     return run_name(overrides, choices, varying)
 
 

@@ -111,7 +111,10 @@ def run_name(
 
 def varying_keys(jobs: Sequence[Sequence[str]]) -> list[str]:
     """Keys whose value differs between the jobs (in first-seen order)."""
-    parsed = [parse_overrides(j) for j in jobs]
+    return _varying([parse_overrides(j) for j in jobs])
+
+
+def _varying(parsed: Sequence[Mapping[str, str]]) -> list[str]:
     keys: list[str] = []
     for p in parsed:
         keys += [k for k in p if k not in keys]
@@ -163,19 +166,17 @@ def job_list_axes(jobs: Sequence[Sequence[str]]) -> dict:
     value differs between the jobs vary; the others are fixed. Jobs of several MLflow
     experiments (``name=``, e.g. ``gaitexp-pipeline run all``) also get ``varying_by_name``:
     the keys that vary between the jobs of each experiment, which name its runs."""
-    varying = [k for k in varying_keys(jobs) if not hidden(k)] if len(jobs) > 1 else []
-    fixed: dict[str, str] = {}
-    if jobs:
-        first = parse_overrides(jobs[0])
-        fixed = {k: v for k, v in first.items() if k not in varying and not hidden(k)}
+    parsed = [parse_overrides(j) for j in jobs]  # once per job (the override parser is slow)
+    varying = [k for k in _varying(parsed) if not hidden(k)] if len(jobs) > 1 else []
+    fixed = {k: v for k, v in parsed[0].items() if k not in varying and not hidden(k)} if parsed else {}
     axes = {"varying": varying, "swept": {}, "fixed": fixed}
     groups: dict[str, list] = {}
-    for job in jobs:
-        groups.setdefault(parse_overrides(job).get("name", ""), []).append(job)
+    for p in parsed:
+        groups.setdefault(p.get("name", ""), []).append(p)
     if len(groups) > 1:
         across = [k for k in varying if k != "name"]  # a lone job of its experiment: what varies in the list
         axes["varying_by_name"] = {
-            name: [k for k in varying_keys(group) if not hidden(k)] if len(group) > 1 else across
+            name: [k for k in _varying(group) if not hidden(k)] if len(group) > 1 else across
             for name, group in groups.items()
         }  # fmt: skip
     return axes

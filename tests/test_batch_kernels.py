@@ -107,13 +107,21 @@ def test_stride_predictions_equal_python_history(n_strides, normalise):
     np.testing.assert_array_equal(got, want)
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 57, 150, 260, 400])
-def test_adaptive_two_lanes_equal_streaming_on_short_streams(n):
-    """The interleaved lanes of ``adaptive_loop`` (split at the segment start nearest n/2, the
-    longer lane's rest alone) on streams of one sample, one, two and several segments."""
+TWO_LANE_SMOOTHERS = {  # name -> (smoother, stream seed)
+    "kalman_adaptive": (lambda: AdaptiveKalmanSmoother(gate=1.5, noise_model="profile"), 6),
+    "kalman": (KalmanSmoother, 9),
+}
+
+
+@pytest.mark.parametrize("smoother,n", [("kalman_adaptive", n) for n in (1, 2, 3, 57, 150, 260, 400)]
+                         + [("kalman", n) for n in (1, 2, 57, 150, 260, 400)])
+def test_two_lanes_equal_streaming_on_short_streams(smoother, n):
+    """The interleaved lanes of ``adaptive_loop`` / ``kalman_loop`` (split at the segment start
+    nearest n/2, the longer lane's rest alone) on streams of one sample, one, two and several segments."""
+    make, seed = TWO_LANE_SMOOTHERS[smoother]
     est = PiecewiseSigmoidEstimator().fit(profiles())
-    sm = AdaptiveKalmanSmoother(gate=1.5, noise_model="profile").fit(profiles())
-    t, x, labels, resets = stream(seed=6)
+    sm = make().fit(profiles())
+    t, x, labels, resets = stream(seed=seed)
     t, x, labels = t[:n], x[:n], labels[:n]
     resets = resets[resets < n]
     s_hat = est.estimate(t, x, resets, labels).s_hat
@@ -160,17 +168,3 @@ def test_segment_model_codes_equal_per_segment_lookup():
         assert names == list(dict.fromkeys(want)) and [names[c] for c in codes] == want
         got = per_label(labels[starts], len(starts), lambda m: float(len(str(m))), float)
         np.testing.assert_array_equal(got, [float(len(str(m))) for m in labels[starts]])
-
-
-@pytest.mark.parametrize("n", [1, 2, 57, 150, 260, 400])
-def test_kalman_two_lanes_equal_streaming_on_short_streams(n):
-    est = PiecewiseSigmoidEstimator().fit(profiles())
-    sm = KalmanSmoother().fit(profiles())
-    t, x, labels, resets = stream(seed=9)
-    t, x, labels = t[:n], x[:n], labels[:n]
-    resets = resets[resets < n]
-    s_hat = est.estimate(t, x, resets, labels).s_hat
-    b = sm.smooth(t, s_hat, resets, labels)
-    on = run_online(sm, t, s_hat, labels, resets)
-    np.testing.assert_allclose(b.s_tilde, on[:, 0], atol=1e-12, rtol=0)
-    np.testing.assert_allclose(b.rate_per_s, on[:, 1], atol=1e-12, rtol=0)

@@ -52,7 +52,7 @@ class RunReport:
     jobs: list[PipelineJob]
     artefacts: list[Path] = field(default_factory=list)
     seconds: float = 0.0
-    spec: PipelineSpec | None = None  # what the outs are made from (set by run_pipeline_jobs)
+    spec: PipelineSpec | None = None  # what the outs are made from (set by run_pipelines_jobs)
     extra: list[str] = field(default_factory=list)  # the overrides every job got
 
     def count(self, status: str) -> int:
@@ -81,12 +81,6 @@ def set_jobs(js: JobSet) -> list[list[str]]:
 
     parsed = OverridesParser.create().parse_overrides(list(js.overrides))
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
-
-
-def compose_error(overrides: list[str]) -> str | None:
-    """One-line reason why the job's config cannot be composed (None when it can)."""
-    kind, msg = job_status(overrides, look_up=False)
-    return msg if kind == "error" else None
 
 
 def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]:
@@ -205,25 +199,11 @@ def run_pipeline(
     mlflow: bool = True,
     stream=None,
 ) -> RunReport:
-    """The pipeline's jobs (:func:`run_pipeline_jobs`), then its tables and figures (:func:`write_pipeline_outs`)."""
-    return write_pipeline_outs(run_pipeline_jobs(spec, extra, outputs, workers, skip_missing, force, mlflow, stream))
-
-
-def run_pipeline_jobs(
-    spec: PipelineSpec,
-    extra: list[str] | tuple[str, ...] = (),
-    outputs: Path = DEFAULT_OUTPUTS,
-    workers: int | None = None,
-    skip_missing: bool = False,
-    force: bool = False,
-    mlflow: bool = True,
-    stream=None,
-) -> RunReport:
-    """Compose, look up and run the pipeline's jobs (one multirun); ``jobs.csv`` and
-    ``pipeline.json`` written, no tables or figures yet. Raises PipelineError when a job failed."""
+    """The pipeline's jobs (:func:`run_pipelines_jobs`, one multirun; PipelineError when a job
+    failed), then its tables and figures (:func:`write_pipeline_outs`)."""
     report = run_pipelines_jobs([spec], extra, outputs, workers, skip_missing, force, mlflow, stream)[0]
     raise_failed(report)
-    return report
+    return write_pipeline_outs(report)
 
 
 @dataclass
@@ -274,9 +254,10 @@ def run_pipelines_jobs(
     flat = [(k, js, i, ov) for k, plan in enumerate(plans) for js, expanded in plan.planned for i, ov in enumerate(expanded)]
     # before any work is done; jobs that differ only in name= (the MLflow experiment, not part of
     # the identity: several pipelines' copies of one job) are composed and looked up once
-    distinct = {tuple(o for o in ov if _key(o) != "name"): ov for *_, ov in flat}
+    identity = [tuple(o for o in ov if _key(o) != "name") for *_, ov in flat]
+    distinct = {key: ov for key, (*_, ov) in zip(identity, flat)}
     found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=mlflow and not force)))
-    statuses = [found[tuple(o for o in ov if _key(o) != "name")] for *_, ov in flat]
+    statuses = [found[key] for key in identity]
     bad = [(plans[k].spec, js, ov, msg) for (k, js, _, ov), (kind, msg) in zip(flat, statuses) if kind == "error"]
     if bad and not skip_missing:
         names = sorted({spec.name for spec, *_ in bad})
@@ -361,7 +342,7 @@ def raise_failed(report: RunReport) -> None:
 
 
 def write_pipeline_outs(report: RunReport) -> RunReport:
-    """The tables and figures of a pipeline whose jobs have run (:func:`run_pipeline_jobs`)."""
+    """The tables and figures of a pipeline whose jobs have run (:func:`run_pipelines_jobs`)."""
     from .outs import write_outs
 
     t0 = time.perf_counter()

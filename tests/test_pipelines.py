@@ -327,3 +327,11 @@ def test_run_all_is_one_multirun_and_a_shared_job_runs_once(tmp_path, capsys):
     assert sorted(r.info.run_name for r in children) == ["atan2_dot", "atan2_int", "piecewise_sigmoid"]
     note = parents[0].data.tags["mlflow.note.content"]  # the parent's table links each child in its experiment
     assert all(f"#/experiments/{r.info.experiment_id}/runs/{r.info.run_id}" in note for r in children)
+
+
+def test_a_launcher_override_is_passed_through_not_replaced_by_joblib(tmp_path):
+    ov = runner.engine_overrides(tmp_path / "jobs", tmp_path / "jobs.yaml", 2, 5, False, True,
+                                 ["hydra/launcher=ray_local", "name=x"])
+    assert "hydra/launcher=ray_local" in ov and "hydra/launcher=joblib" not in ov
+    ov = runner.engine_overrides(tmp_path / "jobs", tmp_path / "jobs.yaml", 2, 5, False, True, ["name=x"])
+    assert "hydra/launcher=joblib" in ov and "hydra.launcher.n_jobs=2" in ov

@@ -152,7 +152,7 @@ def engine_overrides(sweep_dir: Path, jobs_file: Path, workers: int, n_jobs: int
                      common: list[str]) -> list[str]:
     """The multirun's own overrides: the job list, where the sweep goes, its launcher, tracking switches."""
     ov = list(common) + ["hydra/sweeper=job_list", f"hydra.sweeper.jobs_file={jobs_file}", f"hydra.sweep.dir={sweep_dir}"]
-    if workers > 1 and n_jobs > 1:
+    if workers > 1 and n_jobs > 1 and not any(o.startswith("hydra/launcher=") for o in common):  # Ray, SLURM: as given
         ov += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={min(workers, n_jobs)}"]
     if not mlflow:
         ov.append("tracking=none")

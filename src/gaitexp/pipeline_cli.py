@@ -60,7 +60,7 @@ def _cmd_run(args) -> int:
         suited, extra=args.overrides, outputs=Path(args.outputs), workers=args.jobs,
         skip_missing=args.skip_missing, force=args.force, mlflow=not args.no_mlflow,
     )  # fmt: skip
-    ok = [r for r in ran if not any(j.status == "failed" for j in r.jobs)]
+    ok = [r for r in ran if not r.failed]
     reports = write_all_outs(ok, args.jobs)  # tables and figures of every pipeline, side by side
     for rep in reports:
         if args.publish:

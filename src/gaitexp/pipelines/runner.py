@@ -62,6 +62,10 @@ class RunReport:
     def missing(self) -> list[PipelineJob]:
         return [j for j in self.jobs if j.status == "missing"]
 
+    @property
+    def failed(self) -> list[PipelineJob]:
+        return [j for j in self.jobs if j.status == "failed"]
+
 
 def fmt_s(sec: float) -> str:
     return f"{sec:.1f} s" if sec < 90 else f"{int(sec // 60)} min {sec % 60:02.0f} s"
@@ -312,9 +316,8 @@ def run_pipelines_jobs(
         report.seconds = time.perf_counter() - t0
         plan.out_dir.mkdir(parents=True, exist_ok=True)
         _write_manifest(plan.spec, report, plan.extra)
-        failed = [j for j in jobs if j.status == "failed"]
-        if failed:
-            (plan.out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in failed))
+        if report.failed:
+            (plan.out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in report.failed))
         reports.append(report)
     return reports
 
@@ -333,7 +336,7 @@ def single_valued(overrides) -> list[str]:
 
 def raise_failed(report: RunReport) -> None:
     """PipelineError naming the pipeline's failed jobs (their errors are in ``errors.txt``)."""
-    failed = [j for j in report.jobs if j.status == "failed"]
+    failed = report.failed
     if failed:
         raise PipelineError(
             f"pipeline {report.name}: {len(failed)} job(s) failed ({', '.join(j.label for j in failed)}); "

@@ -316,10 +316,15 @@ class MlflowTracker:
                 return None
         return self.ui_link(exp_id)
 
+    @staticmethod
+    def _experiment_ids(client, first: str | None = None) -> list[str]:
+        """Every experiment of the store (``first``, when given, first)."""
+        return list(dict.fromkeys([*([first] if first else []), *(e.experiment_id for e in client.search_experiments())]))
+
     def _children_runs(self, client, exp_id: str, parent_run_id: str) -> list:
         """The parent's child runs, in any experiment of the store (``gaitexp-pipeline run all``
         logs each pipeline's jobs to its own experiment under one parent)."""
-        exp_ids = list(dict.fromkeys([exp_id, *(e.experiment_id for e in client.search_experiments())]))
+        exp_ids = self._experiment_ids(client, exp_id)
         runs, token, out = None, None, []
         while runs is None or token:
             runs = client.search_runs(
@@ -364,7 +369,7 @@ class MlflowTracker:
             return None
         with self.lock():
             client = self.client()
-            exp_ids = [exp.experiment_id for exp in client.search_experiments()]
+            exp_ids = self._experiment_ids(client)
             return self._search_hash(client, exp_ids, config_hash) if exp_ids else None  # one query
 
     def children(self, parent_run_id: str) -> dict[str, int]:

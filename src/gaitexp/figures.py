@@ -32,6 +32,24 @@ def new_figure(nrows: int, ncols: int = 1, figsize=(9, 5.5), **kw):
     return fig, fig.subplots(nrows, ncols, **kw)
 
 
+def save_job_figure(fig, path: Path, dpi: int, left_in=0.75, right_in=0.2, bottom_in=0.5, top_in=0.3,
+                    hspace_in=0.25, wspace_in=0.15) -> Path:  # fmt: skip
+    """Save a job figure as PNG with fixed margins (inches) and fast compression.
+
+    A job draws its figures once per run, so their cost is per job: ``tight_layout`` draws the
+    whole figure once more to measure its text (~1/3 of the time), zlib's default level 6
+    another ~1/4 for ~10 % smaller files. Fixed margins fit the short tick labels and one- or
+    two-line titles of these figures; level 1 compression is used."""
+    w, h = fig.get_size_inches()
+    nrows, ncols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    panel_h = (h - bottom_in - top_in - hspace_in * (nrows - 1)) / nrows
+    panel_w = (w - left_in - right_in - wspace_in * (ncols - 1)) / ncols
+    fig.subplots_adjust(left=left_in / w, right=1 - right_in / w, bottom=bottom_in / h, top=1 - top_in / h,
+                        hspace=hspace_in / panel_h, wspace=wspace_in / panel_w)  # fmt: skip
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
+    return path
+
+
 def first_scored_row(traces: pd.DataFrame) -> pd.Series:
     """The first row with a true phase (else row 0), without copying the scored part of the table."""
     ok = np.flatnonzero(np.isfinite(traces["s_true"].to_numpy(dtype=float)))
@@ -62,9 +80,7 @@ def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int
     ax1.set_xlabel("time (s)")
     ax1.set_ylim(-0.05, 1.05)
     ax1.legend(loc="upper left", ncol=3, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_job_figure(fig, path, dpi, top_in=0.55 if name else 0.35)
 
 
 def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int = 110) -> Path:
@@ -104,6 +120,4 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
         ax.set_ylabel(f"{j} (deg)")
         ax.legend(loc="upper left", ncol=3, fontsize=8)
     axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_job_figure(fig, path, dpi, top_in=0.55 if name else 0.35)

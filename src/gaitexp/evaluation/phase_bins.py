@@ -79,7 +79,7 @@ def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str
     """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
     from matplotlib import colormaps
 
-    from ..figures import new_figure
+    from ..figures import new_figure, save_job_figure
 
     sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
     fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
@@ -98,9 +98,7 @@ def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel(f"phase {metric} (% cycle)")
     axes[0][-1].legend(fontsize=7, ncol=2, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    return path
+    return save_job_figure(fig, path, dpi, left_in=0.7, right_in=0.25, wspace_in=0.35)
 
 
 def write_phase_bins(traces: pd.DataFrame, out: Path, n_bins: int = 20, figure: bool = True, dpi: int = 110) -> pd.DataFrame:

@@ -98,7 +98,12 @@ def run_cli(argv: list[str]):
 
 
 def main() -> None:
-    summary = run_cli(sys.argv[1:])
+    from .launcher_pool import release_workers
+
+    try:
+        summary = run_cli(sys.argv[1:])
+    finally:
+        release_workers()  # a joblib multirun's idle workers: ~2 s of waiting at exit otherwise
     if summary is not None and not summary.ok:
         print(f"gaitexp: sweep incomplete: {summary.failed} failed, {summary.lost} lost job(s)", file=sys.stderr)
         sys.exit(1)

@@ -155,5 +155,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def cli() -> None:
+    """The ``gaitexp-pipeline`` command: :func:`main`, then the idle launcher workers are let go."""
+    from .launcher_pool import release_workers
+
+    try:
+        code = main()
+    finally:
+        release_workers()  # ~2 s of waiting for them at exit otherwise
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    cli()

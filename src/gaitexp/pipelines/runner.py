@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from ..launcher_pool import launcher_pool
 from .results import JobRecord, choices_from_overrides, read_json
 from .spec import JobSet, PipelineError, PipelineSpec
 
@@ -135,16 +136,6 @@ def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True) 
 
         return launcher_pool(min(workers, len(jobs)))(delayed(job_status)(ov, look_up) for ov in jobs)
     return [job_status(ov, look_up) for ov in jobs]
-
-
-def launcher_pool(n_workers: int):
-    """A joblib Parallel on the loky workers Hydra's joblib launcher uses (and reuses) for the jobs.
-
-    Same memmapping arguments as the launcher (max_nbytes=None, mmap_mode="r"): with other
-    ones loky shuts the workers down and starts new ones (~2 s each time)."""
-    from joblib import Parallel
-
-    return Parallel(n_jobs=n_workers, backend="loky", max_nbytes=None, mmap_mode="r")
 
 
 def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:

@@ -37,3 +37,10 @@ def test_closed_loop_job_and_realtime_experiment(tmp_path: Path):
     assert (rt_out / "realtime_tracking.png").is_file()
     cfg = (rt_out / "config.yaml").read_text()
     assert "phase_source: stream" in cfg and "control_period_s: 0.001" in cfg
+
+
+def test_closed_loop_without_a_pd_controller_is_a_one_line_error(tmp_path: Path):
+    from gaitexp import api
+
+    with pytest.raises(ValueError, match=r"plant=prosthesis needs a PD impedance controller \(controller=virtual_constraint_pd\)"):
+        api.run([*SMALL, "plant=prosthesis"], output_dir=tmp_path)  # controller=virtual_constraint (no PD): before any estimation

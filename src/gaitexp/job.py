@@ -238,6 +238,7 @@ def run_job(cfg) -> JobResult:
 
 def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset) -> JobResult:
     """Segment, split into folds, fit and run every fold, score: the job's computation."""
+    stages.plant.check_controller(stages.controller)
     modes = protocol.scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")

@@ -279,6 +279,15 @@ class ProsthesisPlant(Plant):
         self.shank = anth.shank_foot(self.body_mass_kg, self.height_m, self.mass_scale)
         self.foot = anth.foot(self.body_mass_kg, self.height_m, self.mass_scale)
 
+    def check_controller(self, controller) -> None:
+        """The closed loop needs a PD impedance controller: its control period and joint gains."""
+        if not hasattr(controller, "control_period_s"):
+            name = getattr(controller, "name", type(controller).__name__)
+            raise ValueError(
+                f"plant=prosthesis needs a PD impedance controller (controller=virtual_constraint_pd): "
+                f"controller {name!r} has no control period or gains"
+            )
+
     def simulate(self, block: dict, controller, estimator=None, smoother=None) -> dict[str, np.ndarray]:
         """Closed loop over every test trial of the block; returns the columns to merge into the traces.
 

@@ -37,3 +37,20 @@ def test_fit_recovers_parameters(rising):
     fitted = fit_sigmoid(s, true(s), rising=rising)
     assert np.max(np.abs(fitted(s) - true(s))) < 1e-3
     assert math.copysign(1, fitted.k) == (1 if rising else -1)
+
+
+def test_a_repeated_fit_is_reused_and_equal_to_a_fresh_one():
+    from gaitexp.estimators import sigmoid as S
+
+    s = np.linspace(0.0, 0.6, 61)
+    phi = Sigmoid(h=40.0, k=-12.0, s0=0.3, b=-15.0)(s) + 0.1 * np.sin(40 * s)
+    before = dict(S.FIT_COUNTS)
+    first = S.fit_sigmoid(s, phi, rising=False)
+    again = S.fit_sigmoid(s.copy(), list(phi), rising=False)  # same values, other objects
+    assert again is first
+    assert S.FIT_COUNTS["reused"] - before["reused"] >= 1
+    assert first == S._least_squares_sigmoid(s, phi, rising=False)  # what a fresh fit gives
+    rising = S.fit_sigmoid(s, -phi, rising=True)  # other samples or direction: fitted anew
+    assert rising.k > 0 and rising != first
+    other = S.fit_sigmoid(s, phi + 1.0, rising=False)
+    assert abs(other.b - first.b - 1.0) < 1e-6

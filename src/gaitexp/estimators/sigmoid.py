@@ -5,6 +5,7 @@
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -40,16 +41,43 @@ class Sigmoid:
         return self.s0 - math.log(self.h / (phi - self.b) - 1.0) / self.k
 
 
+#: fits already made in this process, by their exact inputs (see :func:`fit_sigmoid`)
+_FITS: dict[bytes, Sigmoid] = {}
+_MAX_FITS = 4096
+FIT_COUNTS = {"computed": 0, "reused": 0}
+
+
 def fit_sigmoid(s: np.ndarray, phi_deg: np.ndarray, rising: bool) -> Sigmoid:
     """Least-squares fit of one stage's sigmoid to (s, phi) samples (scipy ``least_squares``).
 
     ``rising`` fixes the sign of k (swing rises; stance and retraction fall), so the fitted
     stage is monotonic in the direction the thigh moves.
+
+    The fit is a deterministic function of its inputs, so a fit of exactly the same samples
+    (same bytes) is made once per process and reused: the fused smoother refits its
+    estimator's stages, and the jobs of a sweep that share a worker fit the same training
+    folds (``FIT_COUNTS`` counts both; the job summary reports them).
     """
-    s = np.asarray(s, dtype=float)
-    phi = np.asarray(phi_deg, dtype=float)
+    s = np.ascontiguousarray(s, dtype=float)
+    phi = np.ascontiguousarray(phi_deg, dtype=float)
     if len(s) < 4:
         raise ValueError(f"sigmoid fit needs >= 4 samples, got {len(s)}")
+    if len(phi) != len(s):
+        raise ValueError(f"sigmoid fit needs as many phi as s samples, got {len(phi)} and {len(s)}")
+    key = hashlib.blake2b(s.tobytes() + phi.tobytes() + (b"+" if rising else b"-"), digest_size=16).digest()
+    known = _FITS.get(key)
+    if known is not None:
+        FIT_COUNTS["reused"] += 1
+        return known
+    fitted = _least_squares_sigmoid(s, phi, rising)
+    if len(_FITS) >= _MAX_FITS:
+        _FITS.pop(next(iter(_FITS)))  # oldest first
+    _FITS[key] = fitted
+    FIT_COUNTS["computed"] += 1
+    return fitted
+
+
+def _least_squares_sigmoid(s: np.ndarray, phi: np.ndarray, rising: bool) -> Sigmoid:
     span = max(float(s[-1] - s[0]), 1e-3)
     rng = max(float(phi.max() - phi.min()), 1e-3)
     sign = 1.0 if rising else -1.0

@@ -335,3 +335,14 @@ def test_a_launcher_override_is_passed_through_not_replaced_by_joblib(tmp_path):
     assert "hydra/launcher=ray_local" in ov and "hydra/launcher=joblib" not in ov
     ov = runner.engine_overrides(tmp_path / "jobs", tmp_path / "jobs.yaml", 2, 5, False, True, ["name=x"])
     assert "hydra/launcher=joblib" in ov and "hydra.launcher.n_jobs=2" in ov
+
+
+def test_a_fresh_store_is_created_ahead_and_only_a_missing_one(tmp_path):
+    db = tmp_path / "new" / "mlflow.db"
+    thread = runner.start_fresh_store([f"tracking.uri=sqlite:///{db}"])
+    assert thread is not None  # no file yet: nothing to look up, the store is made in a thread
+    thread.join()
+    assert db.is_file() and (tmp_path / "new" / "mlflow.db.ready").is_file()
+    assert runner.start_fresh_store([f"tracking.uri=sqlite:///{db}"]) is None  # it exists: look up as usual
+    assert runner.start_fresh_store([f"tracking.uri=sqlite:///{tmp_path / 'x.db'}", "tracking=none"]) is None
+    assert runner.start_fresh_store(["estimator=no_such_entry"]) is None  # the pass reports it

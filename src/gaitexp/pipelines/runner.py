@@ -17,6 +17,7 @@ import os
 import re
 import shutil
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -138,6 +139,37 @@ def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True) 
     return [job_status(ov, look_up) for ov in jobs]
 
 
+def start_fresh_store(overrides: list[str]) -> threading.Thread | None:
+    """When the jobs' MLflow store is a SQLite file that does not exist yet: create it in a
+    thread of this process and return the thread (else None).
+
+    Nothing can be looked up in a store that does not exist, so the up-front pass skips the
+    look-ups, and the store (MLflow's import and schema, seconds) is made while the workers
+    compose the jobs instead of by the first look-up, which the other worker waits for. A
+    job with another store still checks it itself before it runs (``execute_job``)."""
+    from hydra.utils import instantiate
+
+    from ..api import compose
+
+    try:
+        tracker = instantiate(compose(list(overrides)).tracking)
+    except Exception:  # the pass reports an uncomposable job
+        return None
+    if not (tracker.enabled and tracker.resume and tracker.is_sqlite) or tracker.db_path.exists():
+        return None
+
+    def create() -> None:
+        try:
+            with tracker.lock():  # creates the schema of a fresh store
+                pass
+        except Exception as exc:  # the multirun opens the store again and reports it
+            log.warning("MLflow store %s: could not be created ahead: %s", tracker.uri, exc)
+
+    thread = threading.Thread(target=create, name="gaitexp-create-store", daemon=True)
+    thread.start()
+    return thread
+
+
 def uncomposable(jobs: list[list[str]], workers: int = 1) -> dict[int, str]:
     """Index -> one-line reason of the jobs whose config cannot be composed."""
     return {i: msg for i, (kind, msg) in enumerate(job_statuses(jobs, workers, look_up=False)) if kind == "error"}
@@ -251,7 +283,15 @@ def run_pipelines_jobs(
     # the identity: several pipelines' copies of one job) are composed and looked up once
     identity = [tuple(o for o in ov if _key(o) != "name") for *_, ov in flat]
     distinct = {key: ov for key, (*_, ov) in zip(identity, flat)}
-    found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=mlflow and not force)))
+    look_up, creating = mlflow and not force, None
+    if look_up and distinct:
+        creating = start_fresh_store(next(iter(distinct.values())))
+        look_up = creating is None  # a store that does not exist yet holds no finished run
+    try:
+        found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=look_up)))
+    finally:
+        if creating is not None:
+            creating.join()
     statuses = [found[key] for key in identity]
     bad = [(plans[k].spec, js, ov, msg) for (k, js, _, ov), (kind, msg) in zip(flat, statuses) if kind == "error"]
     if bad and not skip_missing:

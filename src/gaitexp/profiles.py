@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cycles import CycleTable, resample_cycle
+from .cycles import CycleTable, resample_cycle  # noqa: F401  (resample_cycle: the per-cycle maths, for callers)
 from .trial import Trial
 
 PHASE_GRID = np.linspace(0.0, 1.0, 101)
@@ -49,28 +49,44 @@ def build_profiles(
     """Group the valid cycles of the given trials by mode.
 
     With ``add_global`` a key ``"*"`` holds every valid cycle regardless of mode (the
-    fallback model for labels that have no model of their own).
+    fallback model for labels that have no model of their own). Each cycle is resampled
+    once (its true phase computed once for all signals, as :func:`resample_cycle` does) into
+    one array per trial; the modes then take their rows, in trial and cycle order.
     """
+    phase_grid = np.asarray(phase_grid, dtype=float)
     acc: dict[str, dict] = {}
     for trial, cycles in items:
-        t = trial.time_s
-        signals = {s: trial.column(s) for s in SIGNALS}
-        missing = np.full(len(phase_grid), np.nan)
         valid = cycles.valid_columns()
-        for start, end, mode, dur in zip(valid["start"], valid["end"], valid["mode"], valid["duration_s"]):
-            curves = {s: missing if v is None else resample_cycle(v, t, start, end, phase_grid) for s, v in signals.items()}
-            for key in ([mode, "*"] if add_global else [mode]):  # resampled once, shared by both keys
-                a = acc.setdefault(key, {"curves": {s: [] for s in SIGNALS}, "dur": [], "subj": []})
-                for s in SIGNALS:
-                    a["curves"][s].append(curves[s])
-                a["dur"].append(float(dur))
-                a["subj"].append(trial.subject)
+        starts, ends = np.asarray(valid["start"]).tolist(), np.asarray(valid["end"]).tolist()
+        if not starts:
+            continue
+        t = trial.time_s
+        present = [(j, v) for j, v in enumerate(trial.column(sig) for sig in SIGNALS) if v is not None]
+        curves = np.full((len(SIGNALS), len(starts), len(phase_grid)), np.nan)
+        last = len(t) - 1
+        for c, (start, end) in enumerate(zip(starts, ends)):
+            stop = min(end, last) + 1
+            seg = t[start:stop]
+            s = (seg - seg[0]) / (t[end] - seg[0])
+            for j, v in present:
+                curves[j, c] = np.interp(phase_grid, s, v[start:stop])
+        modes = np.asarray(valid["mode"], dtype=object)
+        dur = np.asarray(valid["duration_s"], dtype=float)
+        order = list(dict.fromkeys(modes.tolist()))
+        keys = [*order[:1], *(["*"] if add_global else []), *order[1:]]  # the first-seen order of the keys
+        for key in keys:
+            a = acc.setdefault(key, {"curves": {sig: [] for sig in SIGNALS}, "dur": [], "subj": []})
+            rows = slice(None) if key == "*" else np.flatnonzero(modes == key)
+            for j, sig in enumerate(SIGNALS):
+                a["curves"][sig].append(curves[j, rows])
+            a["dur"].append(dur[rows])
+            a["subj"].append(trial.subject)
     return {
         mode: ModeProfile(
             mode=mode,
             phase=phase_grid,
-            curves={s: np.vstack(c) for s, c in a["curves"].items()},
-            duration_s=np.asarray(a["dur"], dtype=float),
+            curves={sig: np.vstack(c) for sig, c in a["curves"].items()},
+            duration_s=np.concatenate(a["dur"]).astype(float),
             subjects=sorted(set(a["subj"])),
         )
         for mode, a in acc.items()

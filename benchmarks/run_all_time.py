@@ -1,0 +1,147 @@
+"""Wall and CPU time of ``gaitexp-pipeline run all`` on the synthetic default, cold and warm.
+
+Usage::
+
+    python benchmarks/run_all_time.py [--repeats 3] [--src after=src] [--src before=/path/to/older/src]
+        [--out result.json] [--publish docs/results/tables] [-- extra overrides]
+
+Per repeat and per ``--src`` (a package source folder put first on ``PYTHONPATH``, e.g. a
+``git worktree`` of an older commit; the sources alternate, so "before" and "after" share the
+machine's state), one *cold* run: a fresh MLflow store, prepared-data cache and outputs
+folder in a temporary directory. An uncounted run per source comes first (it compiles that
+source's Numba kernels, once per machine and checkout).
+After the last repeat, one *warm* run per source on its last store: every job is reused.
+Each run is the command as a user types it, as a subprocess (its console-script entry
+point: ``pipeline_cli.cli``, or ``main`` in sources older than it); wall time, CPU time (user
++ system, children included) and exit code come from ``os.wait4``. Every cold run's tables
+(``*/tables/*.csv``) are compared with the first source's first cold run: the largest
+numeric difference is printed (0 or ~1e-14: the same numbers).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.pipeline_cli as c; "
+         "c.cli() if hasattr(c, 'cli') else sys.exit(c.main())")  # fmt: skip
+
+
+def run(src: str, work: Path, extra: list[str]) -> dict:
+    """``gaitexp-pipeline run all`` with its store, cache and outputs under ``work``."""
+    env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "PYTHONWARNINGS": "ignore"}
+    env.pop("GAITEXP_FAULT", None)
+    argv = [sys.executable, "-c", ENTRY, "run", "all", f"tracking.uri=sqlite:///{work / 'mlflow.db'}",
+            f"cache.dir={work / 'cache'}", "--outputs", str(work / "out"), *extra]  # fmt: skip
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = proc.stderr.read()
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        raise SystemExit(f"run all failed ({src}, exit {code}):\n{err[-3000:]}")
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "load_avg_1min": os.getloadavg()[0]}
+
+
+def tables(out: Path) -> dict[str, object]:
+    import pandas as pd
+
+    return {str(p.relative_to(out)): pd.read_csv(p) for p in sorted(out.glob("*/tables/*.csv"))}
+
+
+def max_diff(ref: dict, new: dict) -> float:
+    """Largest absolute difference of the numeric cells of the same tables (inf: they differ otherwise)."""
+    import numpy as np
+    import pandas as pd
+
+    if ref.keys() != new.keys():
+        return float("inf")
+    worst = 0.0
+    for name, a in ref.items():
+        b = new[name]
+        if list(a.columns) != list(b.columns) or a.shape != b.shape:
+            return float("inf")
+        for col in a.columns:
+            x, y = pd.to_numeric(a[col], errors="coerce"), pd.to_numeric(b[col], errors="coerce")
+            if not (x.isna() == y.isna()).all():
+                return float("inf")
+            if x.isna().all():  # text (or empty) cells: equal, missing in the same rows
+                u, v = a[col].dropna().astype(str).to_numpy(), b[col].dropna().astype(str).to_numpy()
+                if not (a[col].isna() == b[col].isna()).all() or not (u == v).all():
+                    return float("inf")
+                continue
+            worst = max(worst, float(np.nanmax(np.abs(x.to_numpy(float) - y.to_numpy(float)))))
+    return worst
+
+
+def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str) -> Path:
+    names = list(results)
+    lines = [f"<!-- written by `python benchmarks/run_all_time.py {argv}` -->", "",
+             "| run | " + " | ".join(f"{n}: wall / CPU" for n in names) + " |", "|---|" + "---|" * len(names)]  # fmt: skip
+    cold = [[r for r in results[n] if r["kind"] == "cold"] for n in names]
+    for i in range(len(cold[0])):
+        lines.append(f"| cold {i + 1} | " + " | ".join(f"{c[i]['wall_s']:.1f} s / {c[i]['cpu_s']:.0f} s" for c in cold) + " |")
+    warm = [[r for r in results[n] if r["kind"] == "warm"] for n in names]
+    if all(warm):
+        lines.append("| warm | " + " | ".join(f"{w[0]['wall_s']:.1f} s / {w[0]['cpu_s']:.0f} s" for w in warm) + " |")
+    lines.append("| cold, median wall | " + " | ".join(f"{sorted(r['wall_s'] for r in c)[len(c) // 2]:.1f} s" for c in cold) + " |")
+    lines.append(f"| tables vs {names[0]} cold 1 ({n_tables} tables), largest difference | "
+                 + " | ".join(f"{diffs[n]:.1g}" for n in names) + " |")  # fmt: skip
+    out = Path(dest) / "run_all_time" / "run_all_time.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--src", action="append", help="NAME=PATH of a package source folder (default after=src)")
+    ap.add_argument("--no-warmup", action="store_true", help="skip the uncounted first run per source (compiles its Numba kernels)")
+    ap.add_argument("--workdir", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--publish", type=Path, default=None, help="write run_all_time/run_all_time.md under this folder")
+    ap.add_argument("extra", nargs="*", help="overrides for every run (after --)")
+    args = ap.parse_args()
+    srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
+    root = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_run_all_"))
+    results: dict[str, list] = {n: [] for n in srcs}
+    ref, diffs, last = None, {n: 0.0 for n in srcs}, {}
+    for name, src in ({} if args.no_warmup else srcs).items():
+        (root / f"{name}_warmup").mkdir(parents=True)
+        r = run(src, root / f"{name}_warmup", args.extra)
+        print(f"[{name}] warm-up run (not counted: Numba kernels compiled or loaded): wall {r['wall_s']:.1f} s", flush=True)
+    for i in range(args.repeats):
+        for name, src in srcs.items():
+            work = root / f"{name}_{i}"
+            work.mkdir(parents=True)
+            r = run(src, work, args.extra)
+            got = tables(work / "out")
+            ref = got if ref is None else ref
+            diffs[name] = max(diffs[name], max_diff(ref, got))
+            results[name].append({**r, "kind": "cold", "repeat": i})
+            last[name] = work
+            print(f"[{name}] cold {i + 1}: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s, load {r['load_avg_1min']:.1f}", flush=True)
+    for name, src in srcs.items():
+        r = run(src, last[name], args.extra)
+        results[name].append({**r, "kind": "warm"})
+        print(f"[{name}] warm: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s", flush=True)
+    for name in srcs:
+        cold = sorted(r["wall_s"] for r in results[name] if r["kind"] == "cold")
+        print(f"SUMMARY {name}: cold wall median {cold[len(cold) // 2]:.1f} s (min {cold[0]:.1f}, max {cold[-1]:.1f}); "
+              f"tables vs the first run: largest difference {diffs[name]:.2g} over {len(ref)} tables")  # fmt: skip
+    if args.out:
+        args.out.write_text(json.dumps({"results": results, "table_max_diff": diffs, "n_tables": len(ref)}, indent=2))
+    if args.publish:
+        print("published", publish(results, len(ref), diffs, args.publish, " ".join(sys.argv[1:])))
+
+
+if __name__ == "__main__":
+    main()

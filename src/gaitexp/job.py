@@ -22,7 +22,6 @@ from hydra.utils import instantiate
 
 from .cycles import CycleTable, cycles_from_heel_strikes
 from .estimators.base import GLOBAL
-from .estimators.sigmoid import FIT_COUNTS
 from .evaluation.metrics import compute_metrics
 from . import prepared_cache
 from .profiles import build_profiles
@@ -247,7 +246,6 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
     folds = protocol.splits([p.trial.subject for p in prepared])
-    fits_before = dict(FIT_COUNTS)
     blocks, models = [], {}
     for fold, train_subj, test_subj in folds:
         train = [p for p in prepared if p.trial.subject in train_subj]
@@ -280,8 +278,6 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
             "modes": modes,
             "n_folds": len(folds),
             "n_scored_samples": int(np.isfinite(traces["s_true"]).sum()),
-            # sigmoid fits made by this job / reused from an identical fit earlier in the process
-            "sigmoid_fits": {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS},
         }
     )
     return JobResult(traces=traces, metrics=metrics, summary=summary, models=models)

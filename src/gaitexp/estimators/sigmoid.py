@@ -56,7 +56,7 @@ def fit_sigmoid(s: np.ndarray, phi_deg: np.ndarray, rising: bool) -> Sigmoid:
     The fit is a deterministic function of its inputs, so a fit of exactly the same samples
     (same bytes) is made once per process and reused: the fused smoother refits its
     estimator's stages, and the jobs of a sweep that share a worker fit the same training
-    folds (``FIT_COUNTS`` counts both; the job summary reports them).
+    folds (``FIT_COUNTS`` counts both; each job's ``gaitexp_job.json`` records its share).
     """
     s = np.ascontiguousarray(s, dtype=float)
     phi = np.ascontiguousarray(phi_deg, dtype=float)

@@ -11,7 +11,8 @@
    hash under the store lock (a concurrent job with the same config finished first). A
    single run, or a multirun with ``tracking.resume=false``, always logs a new run: the user
    asked for it, e.g. after changing code the hash does not see;
-4. ``gaitexp_job.json`` in the job folder (status, run id, hash, timings) for the summary.
+4. ``gaitexp_job.json`` in the job folder (status, run id, hash, timings, sigmoid fits made
+   and reused from an identical fit earlier in the worker) for the summary.
 
 In a multirun a failing job does not raise (Hydra 1.3's sweepers re-raise the first failed
 job after the batch and skip ``on_multirun_end``): it returns NaN, and the sweep summary
@@ -59,6 +60,7 @@ def tracked_job(cfg: DictConfig, ctx: dict) -> float:
 
 def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None]) -> JobOutcome:
     """Run one job: resume check, ``run_job``, ``write`` the job folder, one MLflow run, status record."""
+    from ..estimators.sigmoid import FIT_COUNTS
     from ..job import run_job
     from .headline_metrics import job_metrics
 
@@ -95,9 +97,11 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     parent = tracker.parent_of(ctx["sweep_dir"])
     run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"
     t_computed = t_io = None
+    fits_before = dict(FIT_COUNTS)
     try:
         result = run_job(cfg)
         t_computed = time.perf_counter()
+        record["sigmoid_fits"] = {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS}  # made / reused in this process
         faults.maybe_inject(cfg)
         write(result, cfg, out)
         t_io = time.perf_counter()

@@ -23,7 +23,7 @@ def release_workers() -> None:
     import sys
 
     if "joblib.externals.loky.reusable_executor" not in sys.modules:
-        return  # no pool was ever started in this process
+        return  # joblib (and its loky pool) never imported here
     from joblib.externals.loky import get_reusable_executor
 
     get_reusable_executor(reuse=True).shutdown(wait=False, kill_workers=True)

@@ -177,3 +177,28 @@ def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, monkeypatch
     assert audit.by_status == {"FINISHED": runs_after_two}
     assert status == (["finished", "skipped"] if runs_after_two == 1 else ["finished", "finished"])
     assert len(computed) == (1 if runs_after_two == 1 else 2)  # a skipped job does not compute
+
+
+def test_parent_table_refresh_is_bounded_by_interval_and_by_its_own_cost(tmp_path, monkeypatch):
+    import os
+    import time as _time
+
+    from gaitexp.tracking import mlflow_store as ms
+
+    tracker = ms.MlflowTracker(uri=f"sqlite:///{tmp_path / 'mlflow.db'}", experiment="t")
+    calls = []
+    monkeypatch.setattr(tracker, "refresh_parent", lambda run_id: calls.append(run_id))
+    stamp = tmp_path / ms.PARENT_TABLE_STAMP
+    tracker.refresh_parent_soon("p", tmp_path)
+    assert calls == ["p"] and float(stamp.read_text()) >= 0  # first child: refreshed, its cost noted
+    tracker.refresh_parent_soon("p", tmp_path)
+    assert len(calls) == 1  # within REFRESH_EVERY_S
+    ago = _time.time() - (ms.REFRESH_EVERY_S + 1)
+    stamp.write_text("10.0")  # the last refresh took 10 s: wait 10 / share, not the interval
+    os.utime(stamp, (ago, ago))
+    tracker.refresh_parent_soon("p", tmp_path)
+    assert len(calls) == 1
+    long_ago = _time.time() - (10.0 / ms.REFRESH_COST_SHARE + 1)
+    os.utime(stamp, (long_ago, long_ago))
+    tracker.refresh_parent_soon("p", tmp_path)
+    assert len(calls) == 2

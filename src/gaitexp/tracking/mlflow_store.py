@@ -51,8 +51,9 @@ log = logging.getLogger(__name__)
 os.environ.setdefault("MLFLOW_DISABLE_TELEMETRY", "true")
 
 PARENT_RUN_FILE = "mlflow_parent_run.txt"
-PARENT_TABLE_STAMP = ".mlflow_parent_table.stamp"  # mtime: the parent's table was last written
-REFRESH_EVERY_S = 5.0
+PARENT_TABLE_STAMP = ".mlflow_parent_table.stamp"  # mtime: the last refresh of the parent's table; text: its seconds
+REFRESH_EVERY_S = 15.0  # the parent's live table: refreshed at most this often per sweep ...
+REFRESH_COST_SHARE = 0.05  # ... and at most this share of one worker's time (a refresh reads every child)
 _CLIENTS: dict[str, object] = {}
 _EXPERIMENTS: dict[tuple[str, str], str] = {}  # (uri, name) -> id, set up for the UI in this process
 EXPERIMENT_KIND = "custom_model_development"  # MLflow 3 UI: opens the "Model training" runs view
@@ -289,17 +290,28 @@ class MlflowTracker:
         return rows
 
     def refresh_parent_soon(self, parent_run_id: str | None, sweep_dir: Path | None) -> None:
-        """After a child finished: refresh the parent's table, at most every ``REFRESH_EVERY_S`` per sweep.
+        """After a child finished: refresh the parent's table, at most every ``REFRESH_EVERY_S``
+        per sweep and at most ``REFRESH_COST_SHARE`` of a worker's time: the stamp file holds
+        the last refresh's seconds, and the next waits 1 / share times as long.
 
-        Never raises (the table is complete at the end of the sweep anyway)."""
+        A refresh reads every child run and redraws the table and its figure (~0.6 s for 200
+        children), so with a fixed interval it became a growing part of each job in a large
+        sweep. Never raises (the table is complete at the end of the sweep anyway)."""
         if not self.enabled or not parent_run_id or sweep_dir is None:
             return
         stamp = Path(sweep_dir) / PARENT_TABLE_STAMP
         try:
-            if stamp.exists() and time.time() - stamp.stat().st_mtime < REFRESH_EVERY_S:
-                return
-            stamp.touch()
+            if stamp.exists():
+                try:
+                    last_s = float(stamp.read_text() or 0.0)
+                except ValueError:
+                    last_s = 0.0
+                if time.time() - stamp.stat().st_mtime < max(REFRESH_EVERY_S, last_s / REFRESH_COST_SHARE):
+                    return
+            stamp.touch()  # claimed: the other workers wait for the next interval
+            t0 = time.perf_counter()
             self.refresh_parent(parent_run_id)
+            stamp.write_text(f"{time.perf_counter() - t0:.3f}")
         except Exception as exc:
             log.warning("sweep table: could not update the parent run %s: %s", parent_run_id, exc)
 

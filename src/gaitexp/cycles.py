@@ -120,12 +120,13 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     return CycleTable(table=table, s_true=s_true, cycle_id=cycle_id)
 
 
-def resample_cycle(values: np.ndarray, time_s: np.ndarray, start: int, end: int, phase_grid: np.ndarray) -> np.ndarray:
-    """One cycle's signal on a phase grid (0..1), linear interpolation in true phase.
+def resample_cycle(signals, time_s: np.ndarray, start: int, end: int, phase_grid: np.ndarray) -> list[np.ndarray]:
+    """One cycle of each signal on a phase grid (0..1), linear interpolation in true phase
+    (the cycle's true phase computed once for all of them).
 
     ``end`` is the next heel strike's sample, included so the grid closes at s = 1.
     """
-    end_incl = min(end, len(values) - 1)
-    t = time_s[start : end_incl + 1]
+    stop = min(end, len(time_s) - 1) + 1
+    t = time_s[start:stop]
     s = (t - t[0]) / (time_s[end] - t[0])
-    return np.interp(phase_grid, s, values[start : end_incl + 1])
+    return [np.interp(phase_grid, s, v[start:stop]) for v in signals]

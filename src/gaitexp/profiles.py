@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cycles import CycleTable, resample_cycle  # noqa: F401  (resample_cycle: the per-cycle maths, for callers)
+from .cycles import CycleTable, resample_cycle
 from .trial import Trial
 
 PHASE_GRID = np.linspace(0.0, 1.0, 101)
@@ -50,8 +50,8 @@ def build_profiles(
 
     With ``add_global`` a key ``"*"`` holds every valid cycle regardless of mode (the
     fallback model for labels that have no model of their own). Each cycle is resampled
-    once (its true phase computed once for all signals, as :func:`resample_cycle` does) into
-    one array per trial; the modes then take their rows, in trial and cycle order.
+    once, all signals together (:func:`resample_cycle`), into one array per trial; the modes
+    then take their rows, in trial and cycle order.
     """
     phase_grid = np.asarray(phase_grid, dtype=float)
     acc: dict[str, dict] = {}
@@ -61,15 +61,13 @@ def build_profiles(
         if not starts:
             continue
         t = trial.time_s
-        present = [(j, v) for j, v in enumerate(trial.column(sig) for sig in SIGNALS) if v is not None]
+        columns = [trial.column(sig) for sig in SIGNALS]
+        rows = [j for j, v in enumerate(columns) if v is not None]  # signals the trial has
+        present = [columns[j] for j in rows]
         curves = np.full((len(SIGNALS), len(starts), len(phase_grid)), np.nan)
-        last = len(t) - 1
         for c, (start, end) in enumerate(zip(starts, ends)):
-            stop = min(end, last) + 1
-            seg = t[start:stop]
-            s = (seg - seg[0]) / (t[end] - seg[0])
-            for j, v in present:
-                curves[j, c] = np.interp(phase_grid, s, v[start:stop])
+            for j, row in zip(rows, resample_cycle(present, t, start, end, phase_grid)):
+                curves[j, c] = row
         modes = np.asarray(valid["mode"], dtype=object)
         dur = np.asarray(valid["duration_s"], dtype=float)
         order = list(dict.fromkeys(modes.tolist()))

@@ -38,3 +38,27 @@ def test_run_job_in_process_is_deterministic():
     a, b = run_job(cfg), run_job(cfg)
     assert a.metrics.equals(b.metrics)
     assert set(a.metrics["mode"]) >= {"LW", "SA", "all"}
+
+
+def test_trial_converts_columns_without_changing_the_callers_frame():
+    frame = gait_frame(seed=3)
+    frame["heel_strike"] = frame["heel_strike"].astype(int)  # a lab export's 0/1 flags
+    frame["mode"] = frame["mode"].astype(object)
+    before = frame.copy()
+    trial = Trial(frame, subject="S1", trial="t")
+    assert trial.data["heel_strike"].dtype == bool and trial.data is not frame
+    assert (trial.heel_strike_idx == np.flatnonzero(before["heel_strike"].to_numpy() != 0)).all()
+    assert frame.equals(before)  # the caller's columns keep their dtypes and values
+    shifted = frame.set_axis(frame.index + 100)  # any index: the trial's rows are numbered 0..n-1
+    assert Trial(shifted, subject="S1", trial="t").data.index.equals(trial.data.index)
+
+
+def test_concat_block_mode_column_matches_each_trials_labels():
+    from gaitexp.job import concat_block
+
+    a, b = Trial(gait_frame(seed=4), subject="S1", trial="a"), Trial(gait_frame(seed=5), subject="S2", trial="b")
+    b.data["mode"] = np.where(np.arange(len(b)) < len(b) // 2, "RA", "LW")  # another label set, str dtype
+    prepared, _ = prepare([a, b], _Picky(), ["LW", "RA"])
+    block = concat_block(prepared)
+    assert block["mode"].dtype == object
+    assert list(block["mode"]) == list(a.mode) + list(b.mode)

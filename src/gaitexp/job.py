@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
 
-from .cycles import CycleTable, cycles_from_heel_strikes
+from .cycles import CycleTable, cycles_from_heel_strikes, label_codes
 from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
 from . import prepared_cache
@@ -134,6 +134,14 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         cat = label_column(np.array([get(p) for p in items] + [None], dtype=object)[:-1])
         return pd.Categorical.from_codes(np.repeat(cat.codes, np.diff(offs)), dtype=cat.dtype)
 
+    def mode_column() -> np.ndarray:  # each trial's label codes into one name list: one object per label, not per sample
+        names: dict = {}
+        codes = np.empty(int(offs[-1]), dtype=np.int64)
+        for p, a, b in spans:
+            c, labels = label_codes(p.trial.data["mode"])
+            codes[a:b] = np.fromiter((names.setdefault(x, len(names)) for x in labels), dtype=np.int64, count=len(labels))[c]
+        return np.array(list(names) + [None], dtype=object)[:-1][codes]
+
     detected = np.zeros(int(offs[-1]), dtype=bool)
     for p, a, b in spans:
         d = p.detected_idx[(p.detected_idx >= 0) & (p.detected_idx < b - a)]
@@ -141,7 +149,7 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
     block = {
         "time_s": fill(lambda p: p.trial.time_s),
         "thigh_deg": fill(lambda p: p.trial.thigh_deg),
-        "mode": fill(lambda p: p.trial.mode, object),
+        "mode": mode_column(),
         "s_true": fill(lambda p: p.truth.s_true),
         "subject": per_trial(lambda p: p.trial.subject),
         "trial": per_trial(lambda p: p.trial.trial),
@@ -164,9 +172,10 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
     x_all = estimator.select_input(block)
     out = {"s_hat": np.empty(n), "s_tilde": np.empty(n), "phase_rate_per_s": np.empty(n)}
     stage = None
-    for a, b in zip(offs[:-1], offs[1:]):
+    cut = np.searchsorted(resets, offs)  # resets is sorted: trial k's are resets[cut[k]:cut[k + 1]]
+    for k, (a, b) in enumerate(zip(offs[:-1], offs[1:])):
         sl = slice(int(a), int(b))
-        r = resets[(resets >= a) & (resets < b)] - a
+        r = resets[cut[k] : cut[k + 1]] - a
         x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
         est = estimator.estimate(block["time_s"][sl], x, r, None if est_labels is None else est_labels[sl])
         sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, None if sm_labels is None else sm_labels[sl])

@@ -31,8 +31,9 @@ PAPER_MODES = STEADY_MODES + TRANSITION_MODES
 
 def _str_categorical(col: pd.Series) -> bool:
     """A categorical column whose categories are all str, without missing values (1 B/sample labels)."""
-    return (isinstance(col.dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in col.cat.categories)
-            and not (col.cat.codes.to_numpy() < 0).any())  # fmt: skip
+    dtype = col.dtype
+    return (isinstance(dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in dtype.categories)
+            and not (col.array.codes < 0).any())  # fmt: skip
 
 
 class TrialError(ValueError):
@@ -55,19 +56,26 @@ class Trial:
 
     def __post_init__(self) -> None:
         where = self.path or f"{self.subject}/{self.trial}"
-        missing = [c for c in REQUIRED_COLUMNS if c not in self.data.columns]
+        names = set(self.data.columns)
+        missing = [c for c in REQUIRED_COLUMNS if c not in names]
         if missing:
             raise TrialError(f"{where}: missing required column(s) {', '.join(missing)}")
         if len(self.data) < 2:
             raise TrialError(f"{where}: column time_s: fewer than 2 samples")
         t = self.data["time_s"].to_numpy(dtype=float)
-        if not np.all(np.isfinite(t)):
+        if not np.isfinite(t).all():
             raise TrialError(f"{where}: column time_s: non-finite timestamps")
-        if np.any(np.diff(t) <= 0):
+        dt = t[1:] - t[:-1]
+        if (dt <= 0).any():
             raise TrialError(f"{where}: column time_s: timestamps not strictly increasing")
         if not np.isfinite(self.rate_hz):
-            self.rate_hz = float(1.0 / np.median(np.diff(t)))
-        self.data = self.data.reset_index(drop=True)
+            self.rate_hz = float(1.0 / np.median(dt))
+        index = self.data.index
+        # a new frame (the caller's is never changed below), copied only where a column is converted
+        if isinstance(index, pd.RangeIndex) and index.start == 0 and index.step == 1:
+            self.data = self.data.copy(deep=False)
+        else:
+            self.data = self.data.reset_index(drop=True)
         if self.data["heel_strike"].dtype != bool:
             self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
         mode = self.data["mode"]

@@ -38,6 +38,7 @@ Repairs (names as they appear in ``trial.repairs``):
 """
 from __future__ import annotations
 
+import functools
 import logging
 
 import numpy as np
@@ -218,8 +219,13 @@ class Labels:
         if not used.all():  # names of dropped rows only (e.g. a truncated last row): not a category
             remap = np.cumsum(used) - 1
             lab = Labels(remap[lab.codes], [n for n, u in zip(lab.names, used) if u])
-        dtype = pd.CategoricalDtype(pd.Index(lab.names, dtype=object))
-        return pd.Series(pd.Categorical.from_codes(lab.codes, dtype=dtype))
+        return pd.Series(pd.Categorical.from_codes(lab.codes, dtype=label_dtype(tuple(lab.names))))
+
+
+@functools.lru_cache(maxsize=256)
+def label_dtype(names: tuple[str, ...]) -> pd.CategoricalDtype:
+    """The categorical dtype of these label names (shared: the files of a dataset mostly have the same labels)."""
+    return pd.CategoricalDtype(pd.Index(list(names), dtype=object))
 
 
 def _isna(x) -> np.ndarray:

@@ -64,6 +64,7 @@ _ALIASES = {
     "labels": "mode",
 }
 _KNOWN = set(REQUIRED_COLUMNS) | set(OPTIONAL_COLUMNS) | {"subject", "side"}
+THREADED_READ_ROWS = 500_000  # files with at least this many rows are decoded by pyarrow's thread pool
 DEFAULT_SIDE_RE = r"(?:^|[_\-\s.])(L|R|left|right)$"
 
 
@@ -128,7 +129,7 @@ class FileColumns:
         self.schema_metadata: dict = {}
         try:
             if path.suffix == ".parquet":
-                self._pf = pq.ParquetFile(path)
+                self._pf = pq.ParquetFile(path, pre_buffer=False)  # small files: no I/O-pool round trip
                 schema = self._pf.schema_arrow
                 self.schema_metadata = schema.metadata or {}
                 self.names = [n for n in schema.names if not n.startswith("__index_level_")]
@@ -145,8 +146,9 @@ class FileColumns:
         """``{name: array}`` (``mode`` as :class:`Labels`) of the file columns ``names``."""
         if self._pf is None:
             return {n: Labels.of(self._df[n]) if n == "mode" else self._df[n].to_numpy() for n in names}
-        try:
-            table = self._pf.read(columns=names, use_pandas_metadata=False)
+        try:  # decoding threads pay off only on large files (a 5k-row trial reads ~2x faster without)
+            threads = self._pf.metadata.num_rows >= THREADED_READ_ROWS
+            table = self._pf.read(columns=names, use_pandas_metadata=False, use_threads=threads)
         except Exception as exc:
             raise _unreadable(self.path, exc) from exc
         return {n: table.column(n) for n in names}

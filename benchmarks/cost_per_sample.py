@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/cost_per_sample.py [--copies 1,2,4,8] [--files 0] [--src after=src]
+    python benchmarks/cost_per_sample.py [--copies 1,2,4,8] [--files 0] [--repeats 1] [--src after=src]
         [--src before=/path/to/other/checkout/src] [--out results.json] [--plot docs/img/cost_per_sample.png]
 
 Builds, in a temporary folder, a tidy dataset of N copies of the shared recordings
@@ -16,15 +16,17 @@ of a least-squares line against the number of samples (µs/sample, bytes/sample)
 intercept is the fixed cost (imports, Hydra). ``--files K`` uses the first K recordings
 per copy (0 = all 264) to keep a run small. Before the measured jobs, one small warm-up job
 per source compiles/loads Numba kernels (its wall time is printed: the one-off first-call
-cost on a fresh machine). The prepared-data cache is pointed at a fresh folder per job, so
+cost on a fresh machine). The prepared-data cache is pointed at an emptied folder per job, so
 every measured job loads, repairs and segments from the files (a cache miss, incl. writing
-the entry). The last line is a one-line summary.
+the entry). ``--repeats R`` runs every (source, N) R times, interleaved, and keeps the run of
+median wall time (this machine's speed drifts). The last line is a one-line summary.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -143,6 +145,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--copies", default="1,2,4,8")
     ap.add_argument("--files", type=int, default=0, help="recordings per copy (0 = all)")
+    ap.add_argument("--repeats", type=int, default=1, help="runs per source and N (interleaved); the median-wall run is kept")
     ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--plot", type=Path, default=None, help="write the cost-vs-samples figure (PNG)")
@@ -166,22 +169,27 @@ def main() -> None:
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_cost_"))
     n_files = build_copies(work / "data", max(copies), args.files)
     print(f"data: {max(copies)} copies x {n_files} recordings in {work / 'data'}")
-    results: dict[str, list[dict]] = {}
     for name, src in srcs.items():
         warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
                              f"hydra.run.dir={work / f'warm_{name}'}"], work)
         print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
-    for n in copies:  # interleave sources per N so machine load drifts hit both alike
-        for name, src in srcs.items():
-            run_dir = work / f"run_{name}_{n}"
-            extra = [f"cache.dir={work / f'cache_{name}_{n}'}"] if supports_cache_switch(src) else []
-            pattern = f"c[0-{n - 1}]/**/*" if n <= 10 else "**/*"
-            r = run_job(src, ["dataset=tidy", f"dataset.root={work / 'data'}", f"dataset.pattern='{pattern}'",
-                              "tracking=none", f"hydra.run.dir={run_dir}", *extra], work)
-            r.update(copies=n, samples=samples_of(run_dir))
-            results.setdefault(name, []).append(r)
-            print(f"[{name}] N={n}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
-                  f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, load {os.getloadavg()[0]:.1f}", flush=True)
+    runs: dict[tuple[str, int], list[dict]] = {}
+    for rep in range(args.repeats):
+        for n in copies:  # interleave sources per N (and repeats) so machine speed drifts hit both alike
+            for name, src in srcs.items():
+                run_dir, cache_dir = work / f"run_{name}_{n}", work / f"cache_{name}_{n}"
+                shutil.rmtree(cache_dir, ignore_errors=True)  # every measured job is a prepared-cache miss
+                extra = [f"cache.dir={cache_dir}"] if supports_cache_switch(src) else []
+                pattern = f"c[0-{n - 1}]/**/*" if n <= 10 else "**/*"
+                r = run_job(src, ["dataset=tidy", f"dataset.root={work / 'data'}", f"dataset.pattern='{pattern}'",
+                                  "tracking=none", f"hydra.run.dir={run_dir}", *extra], work)
+                r.update(copies=n, samples=samples_of(run_dir))
+                runs.setdefault((name, n), []).append(r)
+                print(f"[{name}] N={n} run {rep + 1}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
+                      f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, load {os.getloadavg()[0]:.1f}", flush=True)
+    results: dict[str, list[dict]] = {}
+    for (name, n), rs in runs.items():  # per source and N: the run of median wall time
+        results.setdefault(name, []).append({**sorted(rs, key=lambda r: r["wall_s"])[len(rs) // 2], "repeats": len(rs)})
     summary = {}
     for name, rows in results.items():
         x = [r["samples"] for r in rows]

@@ -46,6 +46,9 @@ def main() -> None:
     import gaitexp.datasets.tidy as tidy
     import gaitexp.job as job
     import gaitexp.outputs as outputs
+    import gaitexp.figures as figures
+    import gaitexp.prepared_cache as prepared_cache
+    import gaitexp.tracking.compact_traces as compact_traces
     import gaitexp.tracking.job_runner as job_runner
 
     timed(tidy.TidyDataset, "load", "tidy.load")
@@ -59,8 +62,15 @@ def main() -> None:
     timed(job, "concat_block", "  concat_block")
     timed(job, "run_stream", "  run_stream")
     timed(job, "compute_metrics", "compute_metrics")
+    timed(prepared_cache, "_write", "prepared-data cache entries written")
+    timed(prepared_cache, "input_fingerprints", "input file fingerprints")
     timed(job, "run_job", "run_job (all of the above and more)")
     timed(outputs, "write_outputs", "write_outputs")
+    timed(compact_traces, "write_traces", "  write_traces")
+    outputs_mods = __import__("gaitexp.evaluation.phase_bins", fromlist=["x"])
+    timed(outputs_mods, "phase_bin_errors", "  phase_bin_errors")
+    timed(outputs_mods, "phase_bin_figure", "  phase_bin_figure")
+    timed(figures, "phase_vs_truth", "  phase_vs_truth")
     timed(job_runner, "execute_job", "execute_job (run_job, files, MLflow)")
     atexit.register(report)
     from gaitexp.app import main as gaitexp_main

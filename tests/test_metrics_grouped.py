@@ -73,3 +73,55 @@ def test_grouped_pass_on_categorical_labels():
     tr = random_traces(seed=3)
     cat = tr.assign(mode=tr["mode"].astype("category"), subject=tr["subject"].astype("category"))
     pd.testing.assert_frame_equal(compute_metrics(cat), compute_metrics(tr))
+
+
+def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
+    """The compiled sums add every sample to its cell in the order np.bincount (per chunk, then
+    into the totals) and np.add.at (straight into the totals) did: the same floats, exactly."""
+    from gaitexp.evaluation.grouped_sums import centred_sums, circular_sums, pair_sums, phase_bin_sums
+    from gaitexp.evaluation.metrics import circular_error
+
+    rng = np.random.default_rng(7)
+    n, n_cells, chunk, scale = 10_007, 9, 1_000, 100.0
+    est, ref = rng.random(n), rng.random(n)
+    est[rng.random(n) < 0.05], ref[rng.random(n) < 0.05] = np.nan, np.inf
+    cell = rng.integers(0, n_cells - 1, n).astype(np.int32)  # the last cell stays empty
+    ok_all = np.isfinite(est) & np.isfinite(ref)
+    chunks = [(cell[a : a + chunk][ok], est[a : a + chunk][ok], ref[a : a + chunk][ok])
+              for a in range(0, n, chunk) for ok in [ok_all[a : a + chunk]]]  # fmt: skip
+    ref_n, ref_se, ref_sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
+    for c, e, r in chunks:
+        ref_n += np.bincount(c, minlength=n_cells)
+        ref_se += np.bincount(c, e * scale, n_cells)
+        ref_sr += np.bincount(c, r * scale, n_cells)
+    got_n, got_se, got_sr = pair_sums(est, ref, cell, n_cells, scale, chunk)
+    assert (got_n == ref_n).all() and (got_se == ref_se).all() and (got_sr == ref_sr).all()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        me, mr = ref_se / ref_n, ref_sr / ref_n
+    expect = [np.zeros(n_cells) for _ in range(5)]
+    for c, e, r in chunks:
+        e, r = e * scale, r * scale
+        ec, rc, d = e - me[c], r - mr[c], e - r
+        for acc, w in zip(expect, (ec * ec, rc * rc, ec * rc, d, d * d)):
+            acc += np.bincount(c, w, n_cells)
+    for got, want in zip(centred_sums(est, ref, cell, me, mr, scale, chunk), expect):
+        assert (got == want).all()
+    circ = [np.zeros(n_cells) for _ in range(3)]
+    for c, e, r in chunks:
+        dv = circular_error(e, r)
+        for acc, w in zip(circ, (np.ones(len(c)), dv, dv * dv)):
+            acc += np.bincount(c, w, n_cells)
+    for got, want in zip(circular_sums(est, ref, cell, n_cells, chunk), circ):
+        assert (got == want).all()
+    n_bins, modes = 20, rng.integers(0, 3, n)
+    size = n_bins * 4
+    want_n, want = np.zeros(size, dtype=np.int64), [np.zeros(size) for _ in range(4)]
+    e, r, m_code = est[ok_all], ref[ok_all], modes[ok_all]
+    b = np.clip((r * n_bins).astype(int), 0, n_bins - 1)
+    d, dc = (e - r) * 100.0, circular_error(e, r) * 100.0
+    for cells in (b, b + n_bins * (m_code + 1)):
+        want_n += np.bincount(cells, minlength=size)
+        for acc, w in zip(want, (d, d * d, dc, dc * dc)):
+            np.add.at(acc, cells, w)
+    got_n, got = phase_bin_sums(est, ref, modes, n_bins, size)
+    assert (got_n == want_n).all() and all((g == w).all() for g, w in zip(got, want))

@@ -130,42 +130,28 @@ def _group_cells(modes, subjects):
     return cell, labels, member
 
 
-#: samples per pass of the grouped sums (bounds their temporaries at a few MB)
+#: samples per chunk of the grouped sums (a chunk is summed from zero, then added to the totals)
 CHUNK = 1 << 18
 
 
-def _finite_chunks(est, ref, cell, scale=1.0):
-    """(cell codes, est * scale, ref * scale) of the finite pairs, ``CHUNK`` samples at a time."""
-    for i in range(0, len(cell), CHUNK):
-        e, r = est[i : i + CHUNK], ref[i : i + CHUNK]
-        ok = np.isfinite(e) & np.isfinite(r)
-        yield cell[i : i + CHUNK][ok], e[ok] * scale, r[ok] * scale
+def _pair_moments(est, ref, cell, n_cells, scale=1.0):
+    """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref)
+    of the finite pairs, est and ref scaled by ``scale``; two passes (means, then centred sums),
+    compiled (``grouped_sums``)."""
+    from .grouped_sums import centred_sums, pair_sums
 
-
-def _pair_moments(est, ref, cell, n_cells, scale=1.0, chunks=None):
-    """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref);
-    two passes (means, then centred sums) over chunks of the samples, est and ref scaled by ``scale``.
-    ``chunks``: the unscaled ``_finite_chunks(est, ref, cell)`` already gathered (reused by both passes)."""
-    if chunks is None:
-        chunks = list(_finite_chunks(est, ref, cell))
-    n, se, sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
-    for c, e, r in chunks:
-        e, r = e * scale, r * scale
-        n += np.bincount(c, minlength=n_cells)
-        se += np.bincount(c, e, n_cells)
-        sr += np.bincount(c, r, n_cells)
+    est, ref = np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float)
+    n, se, sr = pair_sums(est, ref, cell, n_cells, float(scale), CHUNK)
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = se / n, sr / n
-    m2e, m2r, cer, sd, sdd = (np.zeros(n_cells) for _ in range(5))
-    for c, e, r in chunks:
-        e, r = e * scale, r * scale
-        ec, rc, d = e - me[c], r - mr[c], e - r
-        m2e += np.bincount(c, ec * ec, n_cells)
-        m2r += np.bincount(c, rc * rc, n_cells)
-        cer += np.bincount(c, ec * rc, n_cells)
-        sd += np.bincount(c, d, n_cells)
-        sdd += np.bincount(c, d * d, n_cells)
-    return n, me, mr, m2e, m2r, cer, sd, sdd
+    return (n, me, mr, *centred_sums(est, ref, cell, me, mr, float(scale), CHUNK))
+
+
+def _circular_sums(est, ref, cell, n_cells):
+    """Per cell: n, sum and sum of squares of the circular error of the finite pairs (compiled)."""
+    from .grouped_sums import circular_sums
+
+    return circular_sums(np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float), cell, n_cells, CHUNK)
 
 
 def _group_error_stats(moments, member):
@@ -204,23 +190,17 @@ def _group_sums(values, mask, cell, n_cells, member):
 def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     """Long table ``mode, subject, signal, metric, value`` incl. pooled ``all`` rows.
 
-    One grouped pass: sums per mode x subject cell (``np.bincount``), pooled into the
+    One grouped pass: sums per mode x subject cell (compiled, ``grouped_sums``), pooled into the
     ``all`` groups with the parallel-variance formula (two-pass accuracy, no per-group masks).
     """
     cell, labels, member = _group_cells(traces["mode"], traces["subject"])
     n_cells = member.shape[1]
     rows = []
     for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces)):
-        chunks = list(_finite_chunks(est, ref, cell))  # the finite pairs, gathered once per signal
-        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale, chunks), member)
+        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale), member)
         circ = None
         if sig in PHASE_SIGNALS:
-            n_c, s1, s2 = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
-            for c, e, r in chunks:
-                dv = circular_error(e, r)
-                n_c += np.bincount(c, minlength=n_cells)
-                s1 += np.bincount(c, dv, n_cells)
-                s2 += np.bincount(c, dv * dv, n_cells)
+            n_c, s1, s2 = _circular_sums(est, ref, cell, n_cells)
             w = member.astype(float)
             with np.errstate(invalid="ignore", divide="ignore"):
                 n_g = w @ n_c

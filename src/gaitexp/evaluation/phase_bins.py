@@ -11,10 +11,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .metrics import ALL, PHASE_SIGNALS, circular_error
+from .grouped_sums import phase_bin_sums
+from .metrics import ALL, PHASE_SIGNALS
 
-#: samples per pass (bounds the temporaries at a few MB)
-CHUNK = 1 << 18
 COLUMNS = ["mode", "signal", "bin", "lo_pct", "hi_pct", "n", "ME", "RMSE", "ME_circ", "RMSE_circ"]
 
 
@@ -49,19 +48,7 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
             continue
         est = traces[sig].to_numpy(dtype=float)
         size = n_bins * (len(mode_names) + 1)
-        n, sums = np.zeros(size, dtype=np.int64), [np.zeros(size) for _ in range(4)]
-        for a in range(0, len(s_true), CHUNK):  # bounded temporaries; np.add.at adds in sample order
-            e, r = est[a : a + CHUNK], s_true[a : a + CHUNK]
-            ok = np.isfinite(e) & np.isfinite(r)
-            e, r = e[ok], r[ok]
-            b = np.clip((r * n_bins).astype(int), 0, n_bins - 1)  # pooled cell
-            m = b + n_bins * (mode_codes[a : a + CHUNK][ok] + 1)  # mode cell
-            d = (e - r) * 100.0
-            dc = circular_error(e, r) * 100.0
-            for cells in (b, m):  # each cell is fed by one of the two: the sums of one bincount over all
-                n += np.bincount(cells, minlength=size)
-                for acc, w in zip(sums, (d, d * d, dc, dc * dc)):
-                    np.add.at(acc, cells, w)
+        n, sums = phase_bin_sums(np.ascontiguousarray(est), np.ascontiguousarray(s_true), mode_codes, n_bins, size)
         with np.errstate(invalid="ignore", divide="ignore"):
             me, ms, me_c, ms_c = (x / n for x in sums)
         keep = np.flatnonzero(n)

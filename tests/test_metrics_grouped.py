@@ -86,7 +86,8 @@ def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
     est, ref = rng.random(n), rng.random(n)
     est[rng.random(n) < 0.05], ref[rng.random(n) < 0.05] = np.nan, np.inf
     cell = rng.integers(0, n_cells - 1, n).astype(np.int32)  # the last cell stays empty
-    ok_all = np.isfinite(est) & np.isfinite(ref)
+    keep = rng.random(n) < 0.9  # e.g. where s_true is finite
+    ok_all = np.isfinite(est) & np.isfinite(ref) & keep
     chunks = [(cell[a : a + chunk][ok], est[a : a + chunk][ok], ref[a : a + chunk][ok])
               for a in range(0, n, chunk) for ok in [ok_all[a : a + chunk]]]  # fmt: skip
     ref_n, ref_se, ref_sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
@@ -94,7 +95,7 @@ def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
         ref_n += np.bincount(c, minlength=n_cells)
         ref_se += np.bincount(c, e * scale, n_cells)
         ref_sr += np.bincount(c, r * scale, n_cells)
-    got_n, got_se, got_sr = pair_sums(est, ref, cell, n_cells, scale, chunk)
+    got_n, got_se, got_sr = pair_sums(est, ref, keep, cell, n_cells, scale, chunk)
     assert (got_n == ref_n).all() and (got_se == ref_se).all() and (got_sr == ref_sr).all()
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = ref_se / ref_n, ref_sr / ref_n
@@ -104,19 +105,20 @@ def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
         ec, rc, d = e - me[c], r - mr[c], e - r
         for acc, w in zip(expect, (ec * ec, rc * rc, ec * rc, d, d * d)):
             acc += np.bincount(c, w, n_cells)
-    for got, want in zip(centred_sums(est, ref, cell, me, mr, scale, chunk), expect):
+    for got, want in zip(centred_sums(est, ref, keep, cell, me, mr, scale, chunk), expect):
         assert (got == want).all()
     circ = [np.zeros(n_cells) for _ in range(3)]
     for c, e, r in chunks:
         dv = circular_error(e, r)
         for acc, w in zip(circ, (np.ones(len(c)), dv, dv * dv)):
             acc += np.bincount(c, w, n_cells)
-    for got, want in zip(circular_sums(est, ref, cell, n_cells, chunk), circ):
+    for got, want in zip(circular_sums(est, ref, keep, cell, n_cells, chunk), circ):
         assert (got == want).all()
     n_bins, modes = 20, rng.integers(0, 3, n)
     size = n_bins * 4
     want_n, want = np.zeros(size, dtype=np.int64), [np.zeros(size) for _ in range(4)]
-    e, r, m_code = est[ok_all], ref[ok_all], modes[ok_all]
+    finite = np.isfinite(est) & np.isfinite(ref)
+    e, r, m_code = est[finite], ref[finite], modes[finite]
     b = np.clip((r * n_bins).astype(int), 0, n_bins - 1)
     d, dc = (e - r) * 100.0, circular_error(e, r) * 100.0
     for cells in (b, b + n_bins * (m_code + 1)):

@@ -16,8 +16,8 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def pair_sums(est, ref, cell, n_cells, scale, chunk):
-    """Per cell over the finite pairs: count, sum of est * scale, sum of ref * scale."""
+def pair_sums(est, ref, keep, cell, n_cells, scale, chunk):
+    """Per cell over the finite pairs where ``keep``: count, sum of est * scale, sum of ref * scale."""
     n, se, sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
     ln, le, lr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
     total = len(cell)
@@ -27,7 +27,7 @@ def pair_sums(est, ref, cell, n_cells, scale, chunk):
         lr[:] = 0.0
         for i in range(a, min(a + chunk, total)):
             e, r = est[i], ref[i]
-            if math.isfinite(e) and math.isfinite(r):
+            if keep[i] and math.isfinite(e) and math.isfinite(r):
                 c = cell[i]
                 ln[c] += 1.0
                 le[c] += e * scale
@@ -39,8 +39,8 @@ def pair_sums(est, ref, cell, n_cells, scale, chunk):
 
 
 @njit(cache=True, nogil=True)
-def centred_sums(est, ref, cell, me, mr, scale, chunk):
-    """Per cell over the finite pairs (scaled; ``me``/``mr`` the cell means): sums of
+def centred_sums(est, ref, keep, cell, me, mr, scale, chunk):
+    """Per cell over the finite pairs where ``keep`` (scaled; ``me``/``mr`` the cell means): sums of
     (e - me)^2, (r - mr)^2, (e - me)(r - mr), d and d^2 with d = e - r."""
     n_cells = len(me)
     out = np.zeros((5, n_cells))
@@ -50,7 +50,7 @@ def centred_sums(est, ref, cell, me, mr, scale, chunk):
         loc[:, :] = 0.0
         for i in range(a, min(a + chunk, total)):
             e0, r0 = est[i], ref[i]
-            if math.isfinite(e0) and math.isfinite(r0):
+            if keep[i] and math.isfinite(e0) and math.isfinite(r0):
                 c = cell[i]
                 e, r = e0 * scale, r0 * scale
                 ec, rc, d = e - me[c], r - mr[c], e - r
@@ -64,8 +64,8 @@ def centred_sums(est, ref, cell, me, mr, scale, chunk):
 
 
 @njit(cache=True, nogil=True)
-def circular_sums(est, ref, cell, n_cells, chunk):
-    """Per cell over the finite pairs: count, sum and sum of squares of the circular error
+def circular_sums(est, ref, keep, cell, n_cells, chunk):
+    """Per cell over the finite pairs where ``keep``: count, sum and sum of squares of the circular error
     ``(e - r + 0.5) % 1 - 0.5`` (unscaled)."""
     out = np.zeros((3, n_cells))
     loc = np.zeros((3, n_cells))
@@ -74,7 +74,7 @@ def circular_sums(est, ref, cell, n_cells, chunk):
         loc[:, :] = 0.0
         for i in range(a, min(a + chunk, total)):
             e, r = est[i], ref[i]
-            if math.isfinite(e) and math.isfinite(r):
+            if keep[i] and math.isfinite(e) and math.isfinite(r):
                 c = cell[i]
                 dv = (e - r + 0.5) % 1.0 - 0.5
                 loc[0, c] += 1.0
@@ -105,3 +105,10 @@ def phase_bin_sums(est, s_true, mode_codes, n_bins, size):
                 sums[2, k] += dc
                 sums[3, k] += dc * dc
     return n, sums
+
+
+@njit(cache=True, nogil=True)
+def cell_codes(m_raw, m_remap, s_raw, s_remap, n_s, out):
+    """``out[i] = m_remap[m_raw[i]] * n_s + s_remap[s_raw[i]]``: the mode x subject cell of every sample."""
+    for i in range(len(out)):
+        out[i] = m_remap[m_raw[i]] * n_s + s_remap[s_raw[i]]

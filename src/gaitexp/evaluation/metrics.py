@@ -54,22 +54,19 @@ def circular_stats(est: np.ndarray, ref: np.ndarray) -> dict[str, float] | None:
     return {"ME_circ": float(d.mean()), "RMSE_circ": float(np.sqrt(np.mean(d * d)))}
 
 
-def iter_signal_pairs(traces: pd.DataFrame):
+def iter_signal_pairs(traces: pd.DataFrame, masked: bool = True):
     """(signal, (estimate, reference, scale)) for every signal the traces can score, one at a
-    time (a joint's masked estimate exists only while it is scored)."""
+    time (a joint's masked estimate exists only while it is scored). ``masked=False``: the
+    joint and closed-loop estimates as recorded, for a caller that keeps only the samples
+    with a finite ``s_true`` itself (no masked copy)."""
     s_true = traces["s_true"].to_numpy(dtype=float)
     for sig in PHASE_SIGNALS:
         if sig in traces:
             yield sig, (traces[sig].to_numpy(dtype=float), s_true, 100.0)
-    for sig, (des, act) in JOINT_SIGNALS.items():
+    for sig, (des, act) in (*JOINT_SIGNALS.items(), *CLOSED_LOOP_SIGNALS.items()):
         if des in traces and act in traces:
-            scored = np.isfinite(s_true)
-            d = np.where(scored, traces[des].to_numpy(dtype=float), np.nan)
-            yield sig, (d, traces[act].to_numpy(dtype=float), 1.0)
-    for sig, (sim, ref) in CLOSED_LOOP_SIGNALS.items():
-        if sim in traces and ref in traces:
-            d = np.where(np.isfinite(s_true), traces[sim].to_numpy(dtype=float), np.nan)
-            yield sig, (d, traces[ref].to_numpy(dtype=float), 1.0)
+            d = traces[des].to_numpy(dtype=float)
+            yield sig, (np.where(np.isfinite(s_true), d, np.nan) if masked else d, traces[act].to_numpy(dtype=float), 1.0)
 
 
 def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
@@ -77,9 +74,10 @@ def signal_pairs(traces: pd.DataFrame) -> dict[str, tuple[np.ndarray, np.ndarray
     return dict(iter_signal_pairs(traces))
 
 
-def codes_by_appearance(labels) -> tuple[np.ndarray, list]:
-    """``pd.factorize(labels)`` (codes in order of first appearance); a categorical without
-    missing values is coded from its integer codes (int32, no hashing of every sample)."""
+def codes_by_appearance(labels) -> tuple[np.ndarray, np.ndarray, list]:
+    """``pd.factorize(labels)`` as (raw codes, remap, names): label i is ``names[remap[raw[i]]]``,
+    codes in order of first appearance. A categorical without missing values keeps its own
+    integer codes (no hashing of every sample, no recoded copy)."""
     cat = labels.array if isinstance(labels, pd.Series) else labels
     if isinstance(cat, pd.Categorical) and len(cat):
         c = cat.codes
@@ -87,11 +85,11 @@ def codes_by_appearance(labels) -> tuple[np.ndarray, list]:
             heads = c[np.flatnonzero(np.r_[True, c[1:] != c[:-1]])]  # labels come in runs
             present, first = np.unique(heads, return_index=True)
             order = present[np.argsort(first, kind="stable")]
-            remap = np.full(len(cat.categories), -1, dtype=np.int32)
-            remap[order] = np.arange(len(order), dtype=np.int32)
-            return remap[c], list(cat.categories[order])
-    codes, names = pd.factorize(labels)
-    return codes, list(names)
+            remap = np.full(len(cat.categories), -1, dtype=np.int64)
+            remap[order] = np.arange(len(order))
+            return c, remap, list(cat.categories[order])
+    codes, names = pd.factorize(labels, use_na_sentinel=False)  # a missing label is a label of its own
+    return codes, np.arange(len(names), dtype=np.int64), list(names)
 
 
 def _group_cells(modes, subjects):
@@ -102,12 +100,14 @@ def _group_cells(modes, subjects):
     mode; then ``(all, subject)`` per subject. Returns (cell, labels, membership) with
     membership a (n_groups, n_cells) bool matrix.
     """
-    m_code, m_names = codes_by_appearance(modes)
-    s_code, s_names = codes_by_appearance(subjects)
+    from .grouped_sums import cell_codes
+
+    m_raw, m_remap, m_names = codes_by_appearance(modes)
+    s_raw, s_remap, s_names = codes_by_appearance(subjects)
     n_s = max(len(s_names), 1)
-    wide = len(m_names) * n_s >= 2**31
-    cell = (m_code.astype(np.int64 if wide else np.int32) * n_s + s_code).astype(np.int64 if wide else np.int32, copy=False)
     n_cells = len(m_names) * n_s
+    cell = np.empty(len(m_raw), dtype=np.int64 if n_cells >= 2**31 else np.int32)
+    cell_codes(m_raw, m_remap, s_raw, s_remap, n_s, cell)  # remap[m] * n_s + remap[s], one pass
     runs = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]]) if len(cell) else np.zeros(0, dtype=np.int64)
     present, k = np.unique(cell[runs], return_index=True)  # traces come in runs of one trial
     first = runs[k]
@@ -134,24 +134,25 @@ def _group_cells(modes, subjects):
 CHUNK = 1 << 18
 
 
-def _pair_moments(est, ref, cell, n_cells, scale=1.0):
+def _pair_moments(est, ref, keep, cell, n_cells, scale=1.0):
     """Per cell: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref)
-    of the finite pairs, est and ref scaled by ``scale``; two passes (means, then centred sums),
-    compiled (``grouped_sums``)."""
+    of the finite pairs where ``keep``, est and ref scaled by ``scale``; two passes (means, then
+    centred sums), compiled (``grouped_sums``)."""
     from .grouped_sums import centred_sums, pair_sums
 
     est, ref = np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float)
-    n, se, sr = pair_sums(est, ref, cell, n_cells, float(scale), CHUNK)
+    n, se, sr = pair_sums(est, ref, keep, cell, n_cells, float(scale), CHUNK)
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = se / n, sr / n
-    return (n, me, mr, *centred_sums(est, ref, cell, me, mr, float(scale), CHUNK))
+    return (n, me, mr, *centred_sums(est, ref, keep, cell, me, mr, float(scale), CHUNK))
 
 
-def _circular_sums(est, ref, cell, n_cells):
-    """Per cell: n, sum and sum of squares of the circular error of the finite pairs (compiled)."""
+def _circular_sums(est, ref, keep, cell, n_cells):
+    """Per cell: n, sum and sum of squares of the circular error of the finite pairs where ``keep`` (compiled)."""
     from .grouped_sums import circular_sums
 
-    return circular_sums(np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float), cell, n_cells, CHUNK)
+    est, ref = np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float)
+    return circular_sums(est, ref, keep, cell, n_cells, CHUNK)
 
 
 def _group_error_stats(moments, member):
@@ -195,12 +196,15 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     """
     cell, labels, member = _group_cells(traces["mode"], traces["subject"])
     n_cells = member.shape[1]
+    scored = np.isfinite(traces["s_true"].to_numpy(dtype=float))
+    # every pair is scored where s_true is finite: the kernels skip the other samples (no masked copies)
+    keep = scored if pairs is None else np.ones(len(cell), dtype=bool)
     rows = []
-    for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces)):
-        ng, st = _group_error_stats(_pair_moments(est, ref, cell, n_cells, scale), member)
+    for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces, masked=False)):
+        ng, st = _group_error_stats(_pair_moments(est, ref, keep, cell, n_cells, scale), member)
         circ = None
         if sig in PHASE_SIGNALS:
-            n_c, s1, s2 = _circular_sums(est, ref, cell, n_cells)
+            n_c, s1, s2 = _circular_sums(est, ref, keep, cell, n_cells)
             w = member.astype(float)
             with np.errstate(invalid="ignore", divide="ignore"):
                 n_g = w @ n_c
@@ -213,7 +217,6 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
             if circ is not None:
                 for metric in CIRCULAR_METRICS:
                     rows.append((mode, subj, sig, metric, float(circ[metric][g])))
-    scored = np.isfinite(traces["s_true"].to_numpy(dtype=float))
     for sig in (c for c in CURRENT_SIGNALS if c in traces):
         cur = np.abs(traces[sig].to_numpy(dtype=float))
         n, s2, peak = _group_sums(cur, scored & np.isfinite(cur), cell, n_cells, member)

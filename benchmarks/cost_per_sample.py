@@ -72,7 +72,20 @@ def run_job(src: str, args: list[str], cwd: Path) -> dict:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"job failed ({' '.join(args)}):\n{err[-2000:]}")
-    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_bytes": ru.ru_maxrss * 1024}
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_bytes": ru.ru_maxrss * 1024,
+            "minor_faults": ru.ru_minflt}  # fmt: skip
+
+
+def first_touch_probe(megabytes: int = 256) -> dict:
+    """Seconds to write ``megabytes`` of fresh memory in a new process, and to write them again.
+
+    A job's marginal cost includes touching its memory for the first time. On bare metal that
+    is a small part; on some VMs a page the host has reclaimed costs ~100x more to touch (e.g.
+    2.6 s vs 0.04 s for 200 MB), so this probe is printed with every run."""
+    code = ("import time, numpy as np; a = np.empty({n}); t = time.perf_counter(); a[:] = 1.0; "
+            "t1 = time.perf_counter(); a[:] = 2.0; print(t1 - t, time.perf_counter() - t1)").format(n=megabytes * 131072)
+    first, again = map(float, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split())
+    return {"megabytes": megabytes, "first_touch_s": first, "rewrite_s": again}
 
 
 def samples_of(run_dir: Path) -> int:
@@ -173,6 +186,8 @@ def main() -> None:
         warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
                              f"hydra.run.dir={work / f'warm_{name}'}"], work)
         print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
+    probes = [first_touch_probe()]
+    print(f"first touch of 256 MB in a fresh process: {probes[0]['first_touch_s']:.2f} s (rewrite {probes[0]['rewrite_s']:.2f} s)")
     runs: dict[tuple[str, int], list[dict]] = {}
     for rep in range(args.repeats):
         for n in copies:  # interleave sources per N (and repeats) so machine speed drifts hit both alike
@@ -186,7 +201,10 @@ def main() -> None:
                 r.update(copies=n, samples=samples_of(run_dir))
                 runs.setdefault((name, n), []).append(r)
                 print(f"[{name}] N={n} run {rep + 1}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
-                      f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, load {os.getloadavg()[0]:.1f}", flush=True)
+                      f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, {r['minor_faults']:,} page faults, load {os.getloadavg()[0]:.1f}",
+                      flush=True)  # fmt: skip
+    probes.append(first_touch_probe())
+    print(f"first touch of 256 MB in a fresh process: {probes[1]['first_touch_s']:.2f} s (rewrite {probes[1]['rewrite_s']:.2f} s)")
     results: dict[str, list[dict]] = {}
     for (name, n), rs in runs.items():  # per source and N: the run of median wall time
         results.setdefault(name, []).append({**sorted(rs, key=lambda r: r["wall_s"])[len(rs) // 2], "repeats": len(rs)})
@@ -207,7 +225,8 @@ def main() -> None:
               f"end to end at {big['samples']:,} samples: {s['end_to_end_wall_us_per_sample']:.2f} µs/sample, "
               f"{s['end_to_end_bytes_per_sample']:.0f} B/sample")
     if args.out:
-        args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files}, indent=2))
+        args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files,
+                                        "first_touch_probes": probes}, indent=2))  # fmt: skip
     if args.plot:
         plot(results, args.plot)
     if args.publish:

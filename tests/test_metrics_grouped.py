@@ -78,7 +78,7 @@ def test_grouped_pass_on_categorical_labels():
 def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
     """The compiled sums add every sample to its cell in the order np.bincount (per chunk, then
     into the totals) and np.add.at (straight into the totals) did: the same floats, exactly."""
-    from gaitexp.evaluation.grouped_sums import centred_sums, circular_sums, pair_sums, phase_bin_sums
+    from gaitexp.evaluation.grouped_sums import centred_sums, pair_sums, phase_bin_sums
     from gaitexp.evaluation.metrics import circular_error
 
     rng = np.random.default_rng(7)
@@ -95,7 +95,7 @@ def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
         ref_n += np.bincount(c, minlength=n_cells)
         ref_se += np.bincount(c, e * scale, n_cells)
         ref_sr += np.bincount(c, r * scale, n_cells)
-    got_n, got_se, got_sr = pair_sums(est, ref, keep, cell, n_cells, scale, chunk)
+    got_n, got_se, got_sr, got_c1, got_c2 = pair_sums(est, ref, keep, cell, n_cells, scale, chunk, True)
     assert (got_n == ref_n).all() and (got_se == ref_se).all() and (got_sr == ref_sr).all()
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = ref_se / ref_n, ref_sr / ref_n
@@ -112,8 +112,9 @@ def test_compiled_grouped_sums_equal_numpy_bincount_bit_for_bit():
         dv = circular_error(e, r)
         for acc, w in zip(circ, (np.ones(len(c)), dv, dv * dv)):
             acc += np.bincount(c, w, n_cells)
-    for got, want in zip(circular_sums(est, ref, keep, cell, n_cells, chunk), circ):
+    for got, want in zip((got_n, got_c1, got_c2), circ):
         assert (got == want).all()
+    assert not pair_sums(est, ref, keep, cell, n_cells, scale, chunk, False)[3].any()
     n_bins, modes = 20, rng.integers(0, 3, n)
     size = n_bins * 4
     want_n, want = np.zeros(size, dtype=np.int64), [np.zeros(size) for _ in range(4)]

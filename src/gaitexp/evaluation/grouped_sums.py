@@ -16,26 +16,28 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
-def pair_sums(est, ref, keep, cell, n_cells, scale, chunk):
-    """Per cell over the finite pairs where ``keep``: count, sum of est * scale, sum of ref * scale."""
-    n, se, sr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
-    ln, le, lr = np.zeros(n_cells), np.zeros(n_cells), np.zeros(n_cells)
+def pair_sums(est, ref, keep, cell, n_cells, scale, chunk, circular):
+    """Per cell over the finite pairs where ``keep``: count, sum of est * scale, sum of ref * scale
+    and, with ``circular``, the sum and sum of squares of the circular error
+    ``(e - r + 0.5) % 1 - 0.5`` (unscaled; zeros otherwise)."""
+    out = np.zeros((5, n_cells))
+    loc = np.zeros((5, n_cells))
     total = len(cell)
     for a in range(0, total, chunk):
-        ln[:] = 0.0
-        le[:] = 0.0
-        lr[:] = 0.0
+        loc[:, :] = 0.0
         for i in range(a, min(a + chunk, total)):
             e, r = est[i], ref[i]
             if keep[i] and math.isfinite(e) and math.isfinite(r):
                 c = cell[i]
-                ln[c] += 1.0
-                le[c] += e * scale
-                lr[c] += r * scale
-        n += ln
-        se += le
-        sr += lr
-    return n, se, sr
+                loc[0, c] += 1.0
+                loc[1, c] += e * scale
+                loc[2, c] += r * scale
+                if circular:
+                    dv = (e - r + 0.5) % 1.0 - 0.5
+                    loc[3, c] += dv
+                    loc[4, c] += dv * dv
+        out += loc
+    return out[0], out[1], out[2], out[3], out[4]
 
 
 @njit(cache=True, nogil=True)
@@ -61,27 +63,6 @@ def centred_sums(est, ref, keep, cell, me, mr, scale, chunk):
                 loc[4, c] += d * d
         out += loc
     return out[0], out[1], out[2], out[3], out[4]
-
-
-@njit(cache=True, nogil=True)
-def circular_sums(est, ref, keep, cell, n_cells, chunk):
-    """Per cell over the finite pairs where ``keep``: count, sum and sum of squares of the circular error
-    ``(e - r + 0.5) % 1 - 0.5`` (unscaled)."""
-    out = np.zeros((3, n_cells))
-    loc = np.zeros((3, n_cells))
-    total = len(cell)
-    for a in range(0, total, chunk):
-        loc[:, :] = 0.0
-        for i in range(a, min(a + chunk, total)):
-            e, r = est[i], ref[i]
-            if keep[i] and math.isfinite(e) and math.isfinite(r):
-                c = cell[i]
-                dv = (e - r + 0.5) % 1.0 - 0.5
-                loc[0, c] += 1.0
-                loc[1, c] += dv
-                loc[2, c] += dv * dv
-        out += loc
-    return out[0], out[1], out[2]
 
 
 @njit(cache=True, nogil=True)

@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/run_all_time.py [--repeats 3] [--src after=src] [--src before=/path/to/older/src]
         [--out result.json] [--publish docs/results/tables] [-- extra overrides]
+    python benchmarks/run_all_time.py --from-json result.json --publish docs/results/tables
 
 Per repeat and per ``--src`` (a package source folder put first on ``PYTHONPATH``, e.g. a
 ``git worktree`` of an older commit; the sources alternate, so "before" and "after" share the
@@ -108,8 +109,15 @@ def main() -> None:
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--publish", type=Path, default=None, help="write run_all_time/run_all_time.md under this folder")
+    ap.add_argument("--from-json", type=Path, default=None, metavar="FILE",
+                    help="no measuring: write the --publish table from a saved --out FILE")
     ap.add_argument("extra", nargs="*", help="overrides for every run (after --)")
     args = ap.parse_args()
+    if args.from_json:
+        saved = json.loads(args.from_json.read_text())
+        argv = saved.get("argv") or f"--from-json {args.from_json.name}"
+        print("published", publish(saved["results"], saved["n_tables"], saved["table_max_diff"], args.publish, argv))
+        return
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
     root = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_run_all_"))
     results: dict[str, list] = {n: [] for n in srcs}
@@ -138,7 +146,8 @@ def main() -> None:
         print(f"SUMMARY {name}: cold wall median {cold[len(cold) // 2]:.1f} s (min {cold[0]:.1f}, max {cold[-1]:.1f}); "
               f"tables vs the first run: largest difference {diffs[name]:.2g} over {len(ref)} tables")  # fmt: skip
     if args.out:
-        args.out.write_text(json.dumps({"results": results, "table_max_diff": diffs, "n_tables": len(ref)}, indent=2))
+        args.out.write_text(json.dumps({"results": results, "table_max_diff": diffs, "n_tables": len(ref),
+                                        "argv": " ".join(sys.argv[1:])}, indent=2))  # fmt: skip
     if args.publish:
         print("published", publish(results, len(ref), diffs, args.publish, " ".join(sys.argv[1:])))
 

@@ -4,8 +4,9 @@
     python benchmarks/job_stage_times.py dataset=tidy dataset.root=../shared/data/real tracking=none
 
 Runs the job exactly as ``gaitexp OVERRIDES`` (this process), with ``time.perf_counter``
-timers around its stages (loading, repair, cycles, profiles, the per-fold block, the
-estimator + smoother stream, metrics, the job folder), summed over calls; indented names are
+timers around its stages (loading, repair, the prepared-data cache entries, cycles, profiles,
+the per-fold block, the estimator + smoother stream, metrics, the job folder with its traces,
+phase bins and figures), summed over calls; indented names are
 parts of the one above. Printed to stderr at exit, with the process time since the timers
 were set (after Python's own start-up). Two runs on datasets of different size give each
 stage's marginal cost (e.g. ``cost_per_sample.py``'s tidy copies).

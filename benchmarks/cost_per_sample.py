@@ -173,7 +173,7 @@ def main() -> None:
         if args.plot:
             plot(saved["results"], args.plot)
         if args.publish:
-            publish(saved["results"], saved["summary"], args.publish, f"--from-json {args.from_json.name}")
+            publish(saved["results"], saved["summary"], args.publish, saved.get("argv") or f"--from-json {args.from_json.name}")
         return
     copies = [int(c) for c in args.copies.split(",")]
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
@@ -226,7 +226,7 @@ def main() -> None:
               f"{s['end_to_end_bytes_per_sample']:.0f} B/sample")
     if args.out:
         args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files,
-                                        "first_touch_probes": probes}, indent=2))  # fmt: skip
+                                        "first_touch_probes": probes, "argv": " ".join(sys.argv[1:])}, indent=2))  # fmt: skip
     if args.plot:
         plot(results, args.plot)
     if args.publish:

@@ -27,3 +27,28 @@ def test_release_workers_terminates_the_idle_pool_and_a_new_one_starts():
     again = set(launcher_pool(2)(delayed(os.getpid)() for _ in range(2)))  # the next command's pool
     assert again and not again & pids
     release_workers()
+
+
+def test_end_command_lets_the_workers_go_and_freezes_the_collector(tmp_path):
+    """In a process about to exit: the idle workers are terminated and the objects alive are
+    frozen (the exit's cycle collection has nothing to walk); the process still runs its exit
+    handlers (a logging file handler is flushed and closed)."""
+    import subprocess
+    import sys
+
+    log = tmp_path / "exit.log"
+    code = (
+        "import gc, logging, os, sys; from joblib import delayed; "
+        "from gaitexp.launcher_pool import launcher_pool; from gaitexp.command_exit import end_command; "
+        f"logging.basicConfig(filename={str(log)!r}, level=logging.INFO); "
+        "pids = set(launcher_pool(2)(delayed(os.getpid)() for _ in range(2))); "
+        "logging.info('last line'); end_command(); print(gc.get_freeze_count(), *sorted(pids))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120).stdout.split()
+    frozen, pids = int(out[0]), [int(p) for p in out[1:]]
+    assert frozen > 10_000  # gaitexp's imports: far more objects than that
+    deadline = time.time() + 10
+    while time.time() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.05)
+    assert pids and not any(_alive(p) for p in pids)
+    assert log.read_text().strip().endswith("last line")

@@ -98,12 +98,13 @@ def run_cli(argv: list[str]):
 
 
 def main() -> None:
-    from .launcher_pool import release_workers
+    """The ``gaitexp`` command (a process that exits afterwards; in Python use :func:`run_cli`)."""
+    from .command_exit import end_command
 
     try:
         summary = run_cli(sys.argv[1:])
     finally:
-        release_workers()  # a joblib multirun's idle workers: ~2 s of waiting at exit otherwise
+        end_command()  # idle joblib workers let go, no cycle collection over every object at exit
     if summary is not None and not summary.ok:
         print(f"gaitexp: sweep incomplete: {summary.failed} failed, {summary.lost} lost job(s)", file=sys.stderr)
         sys.exit(1)

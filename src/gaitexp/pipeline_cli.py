@@ -156,13 +156,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cli() -> None:
-    """The ``gaitexp-pipeline`` command: :func:`main`, then the idle launcher workers are let go."""
-    from .launcher_pool import release_workers
+    """The ``gaitexp-pipeline`` command: :func:`main`, then the process's exit is made short
+    (:func:`gaitexp.command_exit.end_command`)."""
+    from .command_exit import end_command
 
     try:
         code = main()
     finally:
-        release_workers()  # ~2 s of waiting for them at exit otherwise
+        end_command()  # idle workers let go (~2 s), no cycle collection over every object (~1 s)
     sys.exit(code)
 
 

@@ -1,0 +1,19 @@
+"""The end of a ``gaitexp`` / ``gaitexp-pipeline`` command: what its process would otherwise wait for."""
+from __future__ import annotations
+
+import gc
+
+from .launcher_pool import release_workers
+
+
+def end_command() -> None:
+    """Let the idle launcher workers go and freeze the objects the cycle collector tracks.
+
+    At exit the interpreter tears its modules down and runs the cycle collector over every
+    object still alive (MLflow, SQLAlchemy, pandas, Numba, Hydra): ~0.9 s at the end of one
+    ``gaitexp`` job (4.9 -> 4.0 s). Nothing needs collecting then: logging, MLflow and the
+    workers are closed by their own exit handlers, which still run, and gaitexp closes the
+    files it writes. Only for a process about to exit (``gc.freeze``: frozen objects are never
+    collected); the Python API does not call it."""
+    release_workers()
+    gc.freeze()

@@ -45,34 +45,37 @@ def report() -> None:
 def main() -> None:
     import gaitexp.datasets.repair as repair
     import gaitexp.datasets.tidy as tidy
+    import gaitexp.evaluation.phase_bins as phase_bins
+    import gaitexp.figures as figures
     import gaitexp.job as job
     import gaitexp.outputs as outputs
-    import gaitexp.figures as figures
     import gaitexp.prepared_cache as prepared_cache
     import gaitexp.tracking.compact_traces as compact_traces
     import gaitexp.tracking.job_runner as job_runner
 
-    timed(tidy.TidyDataset, "load", "tidy.load")
-    timed(tidy.TidyDataset, "read_trial", "  read_trial")
-    timed(repair, "clean_trial_columns", "    clean_trial_columns")
-    tidy.clean_trial_columns = repair.clean_trial_columns
-    timed(job, "prepare", "prepare")
-    timed(job, "cycles_from_heel_strikes", "  cycles_from_heel_strikes")
-    timed(job, "run_fold", "run_fold")
-    timed(job, "build_profiles", "  build_profiles")
-    timed(job, "concat_block", "  concat_block")
-    timed(job, "run_stream", "  run_stream")
-    timed(job, "compute_metrics", "compute_metrics")
-    timed(prepared_cache, "_write", "prepared-data cache entries written")
-    timed(prepared_cache, "input_fingerprints", "input file fingerprints")
-    timed(job, "run_job", "run_job (all of the above and more)")
-    timed(outputs, "write_outputs", "write_outputs")
-    timed(compact_traces, "write_traces", "  write_traces")
-    outputs_mods = __import__("gaitexp.evaluation.phase_bins", fromlist=["x"])
-    timed(outputs_mods, "phase_bin_errors", "  phase_bin_errors")
-    timed(outputs_mods, "phase_bin_figure", "  phase_bin_figure")
-    timed(figures, "phase_vs_truth", "  phase_vs_truth")
-    timed(job_runner, "execute_job", "execute_job (run_job, files, MLflow)")
+    for owner, name, label in (
+        (tidy.TidyDataset, "load", "tidy.load"),
+        (tidy.TidyDataset, "read_trial", "  read_trial"),
+        (repair, "clean_trial_columns", "    clean_trial_columns"),
+        (job, "prepare", "prepare"),
+        (job, "cycles_from_heel_strikes", "  cycles_from_heel_strikes"),
+        (job, "run_fold", "run_fold"),
+        (job, "build_profiles", "  build_profiles"),
+        (job, "concat_block", "  concat_block"),
+        (job, "run_stream", "  run_stream"),
+        (job, "compute_metrics", "compute_metrics"),
+        (prepared_cache, "_write", "prepared-data cache entries written"),
+        (prepared_cache, "input_fingerprints", "input file fingerprints"),
+        (job, "run_job", "run_job (all of the above and more)"),
+        (outputs, "write_outputs", "write_outputs"),
+        (compact_traces, "write_traces", "  write_traces"),
+        (phase_bins, "phase_bin_errors", "  phase_bin_errors"),
+        (phase_bins, "phase_bin_figure", "  phase_bin_figure"),
+        (figures, "phase_vs_truth", "  phase_vs_truth"),
+        (job_runner, "execute_job", "execute_job (run_job, files, MLflow)"),
+    ):
+        timed(owner, name, label)
+    tidy.clean_trial_columns = repair.clean_trial_columns  # the timed one, under tidy's own name for it
     atexit.register(report)
     from gaitexp.app import main as gaitexp_main
 

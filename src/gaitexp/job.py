@@ -173,9 +173,9 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
     out = {"s_hat": np.empty(n), "s_tilde": np.empty(n), "phase_rate_per_s": np.empty(n)}
     stage = None
     cut = np.searchsorted(resets, offs)  # resets is sorted: trial k's are resets[cut[k]:cut[k + 1]]
-    for k, (a, b) in enumerate(zip(offs[:-1], offs[1:])):
+    for a, b, ra, rb in zip(offs[:-1], offs[1:], cut[:-1], cut[1:]):
         sl = slice(int(a), int(b))
-        r = resets[cut[k] : cut[k + 1]] - a
+        r = resets[ra:rb] - a
         x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
         est = estimator.estimate(block["time_s"][sl], x, r, None if est_labels is None else est_labels[sl])
         sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, None if sm_labels is None else sm_labels[sl])

@@ -135,17 +135,18 @@ CHUNK = 1 << 18
 
 
 def _pair_moments(est, ref, keep, cell, n_cells, scale=1.0, circular=False):
-    """Per cell over the finite pairs where ``keep``, est and ref scaled by ``scale``: n, mean est,
-    mean ref, centred sums (est, ref, cross), sum d, sum d^2 (d = est - ref), then (``circular``)
-    the sum and sum of squares of the unscaled circular error; two passes (sums and means, then
-    centred sums), compiled (``grouped_sums``)."""
+    """Per cell over the finite pairs where ``keep``, est and ref scaled by ``scale``: (moments,
+    circular sums). Moments: n, mean est, mean ref, centred sums (est, ref, cross), sum d, sum d^2
+    (d = est - ref); circular sums (zeros unless ``circular``): sum and sum of squares of the
+    unscaled circular error. Two passes (sums and means, then centred sums), compiled
+    (``grouped_sums``)."""
     from .grouped_sums import centred_sums, pair_sums
 
     est, ref = np.ascontiguousarray(est, dtype=float), np.ascontiguousarray(ref, dtype=float)
     n, se, sr, s1_c, s2_c = pair_sums(est, ref, keep, cell, n_cells, float(scale), CHUNK, bool(circular))
     with np.errstate(invalid="ignore", divide="ignore"):
         me, mr = se / n, sr / n
-    return (n, me, mr, *centred_sums(est, ref, keep, cell, me, mr, float(scale), CHUNK), s1_c, s2_c)
+    return (n, me, mr, *centred_sums(est, ref, keep, cell, me, mr, float(scale), CHUNK)), (s1_c, s2_c)
 
 
 def _group_error_stats(moments, member):
@@ -194,11 +195,11 @@ def compute_metrics(traces: pd.DataFrame, pairs=None) -> pd.DataFrame:
     keep = scored if pairs is None else np.ones(len(cell), dtype=bool)
     rows = []
     for sig, (est, ref, scale) in (pairs.items() if pairs is not None else iter_signal_pairs(traces, masked=False)):
-        moments = _pair_moments(est, ref, keep, cell, n_cells, scale, circular=sig in PHASE_SIGNALS)
-        ng, st = _group_error_stats(moments[:8], member)
+        moments, (s1, s2) = _pair_moments(est, ref, keep, cell, n_cells, scale, circular=sig in PHASE_SIGNALS)
+        ng, st = _group_error_stats(moments, member)
         circ = None
         if sig in PHASE_SIGNALS:
-            n_c, s1, s2 = moments[0], *moments[8:]  # the circular errors of the same pairs
+            n_c = moments[0]  # the circular errors are of the same pairs
             w = member.astype(float)
             with np.errstate(invalid="ignore", divide="ignore"):
                 n_g = w @ n_c

@@ -3,12 +3,13 @@
 Usage::
 
     python benchmarks/cost_per_sample.py [--copies 1,2,4,8] [--files 0] [--repeats 1] [--src after=src]
-        [--src before=/path/to/other/checkout/src] [--out results.json] [--plot docs/img/cost_per_sample.png]
+        [--src before=/path/to/other/checkout/src] [--job evaluation=loso] [--out results.json]
+        [--plot docs/img/cost_per_sample.png] [--publish docs/results/tables --table cost_per_sample]
 
 Builds, in a temporary folder, a tidy dataset of N copies of the shared recordings
 (``../shared/data/real``; copy k renames every subject to ``<subject>c<k>``, so the copies
 are distinct subjects) and runs ``gaitexp dataset=tidy dataset.root=... dataset.pattern=...
-tracking=none`` once per N as a subprocess, for each ``--src`` (a package source folder put
+tracking=none [--job overrides]`` once per N as a subprocess, for each ``--src`` (a package source folder put
 first on ``PYTHONPATH``, e.g. a ``git worktree`` of an older commit, so "before" and
 "after" are measured in the same run on the same machine). Per job: wall time, CPU time
 (user + system) and peak RSS of that process (``os.wait4``). The marginal cost is the slope
@@ -132,7 +133,7 @@ def plot(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def publish(results: dict, summary: dict, dest: Path, argv: str) -> Path:
+def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "cost_per_sample") -> Path:
     """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md."""
     names = list(results)
     lines = [f"<!-- written by `python benchmarks/cost_per_sample.py {argv}` -->", "",
@@ -148,7 +149,7 @@ def publish(results: dict, summary: dict, dest: Path, argv: str) -> Path:
               f"| end to end at {results[names[0]][-1]['samples'] / 1e6:.1f} M samples (wall, memory) | "
               + " | ".join(f"{x['end_to_end_wall_us_per_sample']:.1f} µs, {x['end_to_end_bytes_per_sample']:.0f} B" for x in s) + " |",
               "| fixed cost (CPU, memory) | " + " | ".join(f"{x['fixed_cpu_s']:.1f} s, {x['fixed_bytes'] / 1e6:.0f} MB" for x in s) + " |"]
-    out = Path(dest) / "cost_per_sample" / "cost_per_sample.md"
+    out = Path(dest) / "cost_per_sample" / f"{table}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     return out
@@ -160,6 +161,9 @@ def main() -> None:
     ap.add_argument("--files", type=int, default=0, help="recordings per copy (0 = all)")
     ap.add_argument("--repeats", type=int, default=1, help="runs per source and N (interleaved); the median-wall run is kept")
     ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
+    ap.add_argument("--job", action="append", default=[], metavar="OVERRIDE",
+                    help="a gaitexp override added to every measured job (e.g. evaluation=loso)")
+    ap.add_argument("--table", default="cost_per_sample", help="file name (no suffix) of the --publish table")
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--plot", type=Path, default=None, help="write the cost-vs-samples figure (PNG)")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the copies and job folders here")
@@ -173,7 +177,8 @@ def main() -> None:
         if args.plot:
             plot(saved["results"], args.plot)
         if args.publish:
-            publish(saved["results"], saved["summary"], args.publish, saved.get("argv") or f"--from-json {args.from_json.name}")
+            publish(saved["results"], saved["summary"], args.publish, saved.get("argv") or f"--from-json {args.from_json.name}",
+                    args.table)
         return
     copies = [int(c) for c in args.copies.split(",")]
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
@@ -197,7 +202,7 @@ def main() -> None:
                 extra = [f"cache.dir={cache_dir}"] if supports_cache_switch(src) else []
                 pattern = f"c[0-{n - 1}]/**/*" if n <= 10 else "**/*"
                 r = run_job(src, ["dataset=tidy", f"dataset.root={work / 'data'}", f"dataset.pattern='{pattern}'",
-                                  "tracking=none", f"hydra.run.dir={run_dir}", *extra], work)
+                                  "tracking=none", f"hydra.run.dir={run_dir}", *extra, *args.job], work)
                 r.update(copies=n, samples=samples_of(run_dir))
                 runs.setdefault((name, n), []).append(r)
                 print(f"[{name}] N={n} run {rep + 1}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
@@ -230,7 +235,7 @@ def main() -> None:
     if args.plot:
         plot(results, args.plot)
     if args.publish:
-        publish(results, summary, args.publish, " ".join(sys.argv[1:]))
+        publish(results, summary, args.publish, " ".join(sys.argv[1:]), args.table)
     line = "; ".join(f"{k} {v['cpu_us_per_sample']:.2f} µs CPU + {v['bytes_per_sample']:.0f} B per sample" for k, v in summary.items())
     print(f"SUMMARY marginal cost per sample: {line}")
 

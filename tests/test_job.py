@@ -1,5 +1,6 @@
 """Job-level behaviour: a trial the segmenter cannot handle is reported and skipped, not fatal."""
 import numpy as np
+import pandas as pd
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
@@ -60,5 +61,17 @@ def test_concat_block_mode_column_matches_each_trials_labels():
     b.data["mode"] = np.where(np.arange(len(b)) < len(b) // 2, "RA", "LW")  # another label set, str dtype
     prepared, _ = prepare([a, b], _Picky(), ["LW", "RA"])
     block = concat_block(prepared)
-    assert block["mode"].dtype == object
+    assert isinstance(block["mode"], pd.Categorical) and block["mode"].codes.dtype == np.int8  # 1 B per sample
     assert list(block["mode"]) == list(a.mode) + list(b.mode)
+    first_seen = list(dict.fromkeys(list(a.mode) + list(b.mode)))
+    assert list(block["mode"].categories) == first_seen  # as label_column orders the traces' labels
+
+
+def test_concat_block_keeps_non_str_mode_labels_as_they_are():
+    from gaitexp.job import concat_block
+
+    a = Trial(gait_frame(seed=4), subject="S1", trial="a")
+    a.data["mode"] = np.where(np.arange(len(a)) < len(a) // 2, 1, 2)  # integer labels: models are keyed by them
+    prepared, _ = prepare([a], _Picky(), [1, 2])
+    block = concat_block(prepared)
+    assert block["mode"].dtype == object and set(block["mode"]) == {1, 2}

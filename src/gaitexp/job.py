@@ -59,6 +59,38 @@ def label_column(values: np.ndarray) -> pd.Categorical:
     return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(pd.Index(names, dtype=object)))
 
 
+def code_dtype(n_categories: int) -> type:
+    """The integer type pandas keeps a categorical's codes in (no cast when it is built)."""
+    return np.int8 if n_categories < 127 else np.int16 if n_categories < 32767 else np.int32
+
+
+def categorical_by_appearance(codes: np.ndarray, names: list) -> pd.Categorical:
+    """``names[codes]`` as a categorical of str values, exactly as :func:`label_column` makes it
+    from the per-sample values: categories in order of first appearance, unused names
+    dropped, names with equal str merged; only the runs' first samples are looked at."""
+    codes = np.asarray(codes)
+    strs = [str(x) for x in names]
+    order: dict[str, int] = {}
+    remap = np.zeros(max(len(names), 1), dtype=np.int64)
+    if len(codes):
+        heads = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
+        for c in pd.unique(codes[heads]):
+            remap[c] = order.setdefault(strs[c], len(order))
+    small = remap.astype(code_dtype(len(order)))
+    return pd.Categorical.from_codes(small[codes], dtype=pd.CategoricalDtype(pd.Index(list(order), dtype=object)))
+
+
+def concat_labels(parts: list) -> pd.Categorical:
+    """The folds' label columns as one categorical (categories in order of first appearance,
+    as :func:`label_column` of the concatenated values would give them)."""
+    parts = [label_column(p) for p in parts]
+    if len(parts) == 1:
+        return parts[0]
+    names = pd.Index(list(dict.fromkeys(c for p in parts for c in p.categories)), dtype=object)
+    codes = np.concatenate([np.where(p.codes >= 0, names.get_indexer(p.categories)[p.codes], -1) for p in parts])
+    return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(names))
+
+
 @dataclass
 class Prepared:
     """A trial with its ground-truth cycles and the detected heel strikes."""
@@ -73,7 +105,7 @@ class JobResult:
     traces: pd.DataFrame
     metrics: pd.DataFrame
     summary: dict = field(default_factory=dict)
-    models: dict = field(default_factory=dict)  # fold -> fitted stages (for figures)
+    models: dict = field(default_factory=dict)  # fold -> fitted stages and profile summaries (for figures, export)
 
 
 def seed_everything(seed: int) -> None:
@@ -134,13 +166,18 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         cat = label_column(np.array([get(p) for p in items] + [None], dtype=object)[:-1])
         return pd.Categorical.from_codes(np.repeat(cat.codes, np.diff(offs)), dtype=cat.dtype)
 
-    def mode_column() -> np.ndarray:  # each trial's label codes into one name list: one object per label, not per sample
+    def mode_column():  # each trial's own label codes mapped into one name list: a categorical, no object per sample
         names: dict = {}
-        codes = np.empty(int(offs[-1]), dtype=np.int64)
-        for p, a, b in spans:
+        remaps = []
+        for p, _, _ in spans:
             c, labels = label_codes(p.trial.data["mode"])
-            codes[a:b] = np.fromiter((names.setdefault(x, len(names)) for x in labels), dtype=np.int64, count=len(labels))[c]
-        return np.array(list(names) + [None], dtype=object)[:-1][codes]
+            remaps.append((c, np.fromiter((names.setdefault(x, len(names)) for x in labels), dtype=np.int64, count=len(labels))))
+        codes = np.empty(int(offs[-1]), dtype=code_dtype(len(names)))
+        for (p, a, b), (c, remap) in zip(spans, remaps):
+            codes[a:b] = remap[c]
+        if all(isinstance(x, str) for x in names):
+            return categorical_by_appearance(codes, list(names))
+        return np.array(list(names) + [None], dtype=object)[:-1][codes]  # other labels (ints, NaN) keep their raw values
 
     detected = np.zeros(int(offs[-1]), dtype=bool)
     for p, a, b in spans:
@@ -164,6 +201,11 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
     return block
 
 
+def trial_labels(labels, sl: slice) -> np.ndarray | None:
+    """One trial's labels as the object array estimators and smoothers read (the block keeps codes)."""
+    return None if labels is None else np.asarray(labels[sl], dtype=object)
+
+
 def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[str, np.ndarray]:
     """Estimate and smooth trial by trial (fresh recursions and histories at every trial start)."""
     offs = block["trial_starts"]
@@ -177,8 +219,8 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
         sl = slice(int(a), int(b))
         r = resets[ra:rb] - a
         x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
-        est = estimator.estimate(block["time_s"][sl], x, r, None if est_labels is None else est_labels[sl])
-        sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, None if sm_labels is None else sm_labels[sl])
+        est = estimator.estimate(block["time_s"][sl], x, r, trial_labels(est_labels, sl))
+        sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, trial_labels(sm_labels, sl))
         out["s_hat"][sl], out["s_tilde"][sl], out["phase_rate_per_s"][sl] = est.s_hat, sm.s_tilde, sm.rate_per_s
         if est.stage is not None:
             if stage is None:
@@ -218,10 +260,10 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         # the simulated device sees only the labels the protocol lets the controller read
         hidden = seen
         if seen is None:
-            hidden = np.empty(len(labels), dtype=object)
-            hidden.fill(GLOBAL)  # one shared str (np.full(n, str, object) makes one per sample)
+            hidden = pd.Categorical.from_codes(np.zeros(len(labels), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([GLOBAL], dtype=object)))
         b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
-    return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": profiles}
+    summaries = {key: p.summary() for key, p in profiles.items()}  # the per-cycle curves are freed with the fold
+    return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": summaries}
 
 
 def apply_model_by(cfg) -> None:
@@ -260,16 +302,14 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
         train = [p for p in prepared if p.trial.subject in train_subj]
         test = [p for p in prepared if p.trial.subject in test_subj]
         b, fitted = run_fold(stages, train, test, protocol)
-        b["fold"] = np.empty(len(b["time_s"]), dtype=object)
-        b["fold"].fill(fold)  # one shared object (np.full(n, "name", object) makes a new str per sample)
+        b["fold"] = pd.Categorical.from_codes(np.zeros(len(b["time_s"]), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([str(fold)], dtype=object)))
         blocks.append(b)
         models[fold] = fitted
     cols = [k for k in blocks[0] if k not in ("resets", "trial_starts")]
     columns = {}
     for c in cols:  # popped column by column so the fold blocks are freed as the table is built
         parts = [b.pop(c) for b in blocks]
-        col = parts[0] if len(parts) == 1 else np.concatenate(parts)
-        columns[c] = label_column(col) if c in LABEL_COLUMNS else col
+        columns[c] = concat_labels(parts) if c in LABEL_COLUMNS else parts[0] if len(parts) == 1 else np.concatenate(parts)
     del blocks
     traces = pd.DataFrame(columns, copy=False)
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]

@@ -64,7 +64,10 @@ class VirtualConstraints:
         if labels is None or self.model_by == "global":
             out[finite] = self.spline(joint, GLOBAL)(np.clip(s[finite], 0.0, 1.0), nu)
             return out
-        codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
+        if isinstance(labels, pd.Categorical):  # the job's mode column: its own codes
+            codes, names = labels.codes, list(labels.categories)
+        else:
+            codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
         codes = np.where(finite, codes, -1)
         for c, label in enumerate(names):
             ok = codes == c

@@ -142,7 +142,7 @@ def profiles_doc(profiles: dict) -> dict:
             "n_cycles": int(p.n_cycles),
             "mean_duration_s": float(p.mean_duration_s) if p.n_cycles else None,
             "subjects": list(p.subjects),
-            "mean": {s: (plain(p.mean(s)) if p.has(s) else None) for s in p.curves},
+            "mean": {s: (plain(p.mean(s)) if p.has(s) else None) for s in p.signals},
         }
     return {"phase": plain(phase) if phase is not None else [], "modes": modes}
 

@@ -1,0 +1,77 @@
+"""build_profiles: rows per mode in trial and cycle order, absent signals without memory, summaries."""
+import numpy as np
+
+from gaitexp.api import compose
+from gaitexp.cycles import cycles_from_heel_strikes, resample_cycle
+from gaitexp.datasets.testing import gait_frame
+from gaitexp.export.portable import profiles_doc
+from gaitexp.job import run_job
+from gaitexp.profiles import PHASE_GRID, SIGNALS, ProfileSummary, build_profiles
+from gaitexp.trial import Trial
+
+
+def _items():
+    a = Trial(gait_frame(seed=1, mode=["LW", "RA", "LW", "RA", "RA", "LW"]), subject="S1", trial="a")
+    b_frame = gait_frame(seed=2, mode=["SA", "LW"]).drop(columns=["knee_deg", "ankle_deg"])  # a thigh-only trial
+    b = Trial(b_frame, subject="S2", trial="b")
+    c = Trial(gait_frame(seed=3, mode="SA").drop(columns=["knee_deg", "ankle_deg"]), subject="S3", trial="c")
+    return [(t, cycles_from_heel_strikes(t)) for t in (a, b, c)]
+
+
+def test_rows_follow_trial_and_cycle_order_per_mode_and_in_the_global_key():
+    items = _items()
+    profiles = build_profiles(items)
+    expected: dict[str, dict] = {}
+    for trial, cycles in items:  # the reference: every valid cycle resampled on its own
+        valid = cycles.valid_columns()
+        for start, end, mode, dur in zip(valid["start"], valid["end"], valid["mode"], valid["duration_s"]):
+            cols = [trial.column(s) for s in SIGNALS]
+            rows = {s: (resample_cycle([c], trial.time_s, int(start), int(end), PHASE_GRID)[0] if c is not None
+                        else np.full(len(PHASE_GRID), np.nan)) for s, c in zip(SIGNALS, cols)}  # fmt: skip
+            for key in (mode, "*"):
+                e = expected.setdefault(key, {"rows": {s: [] for s in SIGNALS}, "dur": [], "subjects": set()})
+                for s in SIGNALS:
+                    e["rows"][s].append(rows[s])
+                e["dur"].append(dur)
+                e["subjects"].add(trial.subject)
+    assert list(profiles) == ["LW", "*", "RA", "SA"]  # a trial's first mode, the global key, then first seen
+    for key, e in expected.items():
+        p = profiles[key]
+        np.testing.assert_array_equal(p.duration_s, e["dur"])
+        assert p.subjects == sorted(e["subjects"])
+        for s in SIGNALS:
+            np.testing.assert_array_equal(p.curves[s], np.vstack(e["rows"][s]))
+    assert not profiles["SA"].has("knee_deg") and profiles["SA"].has("thigh_deg") and profiles["LW"].has("knee_deg")
+
+
+def test_a_signal_no_trial_of_the_mode_has_takes_no_memory():
+    sa = build_profiles(_items())["SA"]  # SA cycles come only from the thigh-only trials
+    for s in ("knee_deg", "ankle_deg"):
+        c = sa.curves[s]
+        assert c.shape == (sa.n_cycles, len(PHASE_GRID)) and c.strides == (0, 0) and not c.flags.writeable
+        assert np.isnan(c).all()
+    assert sa.curves["thigh_deg"].flags.writeable and sa.curves["thigh_deg"].strides != (0, 0)
+
+
+def test_summary_keeps_means_spreads_and_counts():
+    for key, p in build_profiles(_items()).items():
+        sm = p.summary()
+        assert isinstance(sm, ProfileSummary) and sm.n_cycles == p.n_cycles and sm.subjects == p.subjects
+        assert sm.mean_duration_s == p.mean_duration_s
+        for s in SIGNALS:
+            assert sm.has(s) == p.has(s)
+            if p.has(s):
+                np.testing.assert_array_equal(sm.mean(s), p.mean(s))
+                np.testing.assert_array_equal(sm.std(s), p.std(s))
+            else:
+                assert np.isnan(sm.mean(s)).all()
+    profiles = build_profiles(_items())
+    assert profiles_doc({k: p.summary() for k, p in profiles.items()}) == profiles_doc(profiles)
+
+
+def test_a_job_keeps_profile_summaries_not_training_cycles():
+    r = run_job(compose(["dataset.n_subjects=2", "evaluation=loso", "figures.enabled=false", "cache.prepared=false"]))
+    assert len(r.models) == 2
+    for fitted in r.models.values():
+        assert all(isinstance(p, ProfileSummary) for p in fitted["profiles"].values())
+        assert fitted["profiles"]["*"].n_cycles > 0 and fitted["profiles"]["*"].has("knee_deg")

@@ -249,6 +249,8 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
     estimator = stages.fresh("estimator").fit(profiles)
     smoother = stages.fresh("smoother").fit(profiles)
     controller = stages.fresh("controller").fit(profiles)
+    summaries = {key: p.summary() for key, p in profiles.items()}
+    del profiles  # the per-cycle training curves are not needed past the fits: freed before the fold's block exists
     plant = stages.plant
     b = concat_block(test, tuple(estimator.signals))
     labels = b["mode"]
@@ -262,7 +264,6 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         if seen is None:
             hidden = pd.Categorical.from_codes(np.zeros(len(labels), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([GLOBAL], dtype=object)))
         b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
-    summaries = {key: p.summary() for key, p in profiles.items()}  # the per-cycle curves are freed with the fold
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": summaries}
 
 

@@ -24,9 +24,9 @@ def sorted_label_codes(labels: pd.Series) -> tuple[np.ndarray, list[str]]:
         codes = labels.cat.codes.to_numpy()
         if len(codes) and codes.min() >= 0:
             cats = np.asarray(labels.cat.categories, dtype=object)
-            used = np.flatnonzero(np.bincount(codes, minlength=len(cats)))
+            used = np.unique(codes[np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])])  # labels come in runs
             order = np.argsort(cats[used].astype(str), kind="stable")
-            remap = np.full(len(cats), -1, dtype=np.int32)
+            remap = np.full(len(cats), -1, dtype=codes.dtype)  # sorted codes as small as the categorical's own
             remap[used[order]] = np.arange(len(used))
             return remap[codes], [str(c) for c in cats[used[order]]]
     codes, names = pd.factorize(labels.astype(str), sort=True)

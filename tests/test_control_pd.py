@@ -123,3 +123,28 @@ def test_config_entry_composes_and_instantiates():
     plant = instantiate(cfg.plant)
     assert plant.closed_loop and plant.knee.gear_ratio == cfg.plant.knee.gear_ratio
     assert isinstance(OnlinePD(ctl.fit(profiles())), OnlinePD)
+
+
+@pytest.mark.parametrize("model_by", ["mode", "global"])
+def test_whole_stream_evaluation_in_chunks_equals_one_pass(monkeypatch, model_by):
+    import pandas as pd
+
+    import gaitexp.control.virtual_constraints as vc
+
+    rng = np.random.default_rng(3)
+    s = rng.uniform(-0.1, 1.1, 1000)
+    s[rng.integers(0, 1000, 50)] = np.nan
+    raw = np.array(["LW", "RA", "SA"], dtype=object)[np.repeat(rng.integers(0, 3, 40), 25)]  # labels in runs
+    ctl = vc.VirtualConstraints(model_by=model_by).fit(profiles())
+    rate = np.full_like(s, 0.9)
+    for labels in (None, raw, pd.Categorical(raw)):
+        monkeypatch.setattr(vc, "CHUNK_SAMPLES", 1 << 30)
+        one = ctl.desired("knee_deg", s, labels), ctl.desired_rate("knee_deg", s, rate, labels)
+        monkeypatch.setattr(vc, "CHUNK_SAMPLES", 7)
+        chunked = ctl.desired("knee_deg", s, labels), ctl.desired_rate("knee_deg", s, rate, labels)
+        for a, b in zip(one, chunked):
+            np.testing.assert_array_equal(a, b)
+        glob = labels is None or model_by == "global"
+        ref = [float(ctl.spline("knee_deg", "*" if glob else lab)(min(max(x, 0.0), 1.0))) if np.isfinite(x) else np.nan
+               for x, lab in zip(s, raw)]  # fmt: skip
+        np.testing.assert_allclose(one[0], ref, rtol=0, atol=1e-12)  # LW its own; RA, SA (no model) the global one

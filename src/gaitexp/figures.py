@@ -52,8 +52,8 @@ def save_job_figure(fig, path: Path, dpi: int, left_in=0.75, right_in=0.2, botto
 
 def first_scored_row(traces: pd.DataFrame) -> pd.Series:
     """The first row with a true phase (else row 0), without copying the scored part of the table."""
-    ok = np.flatnonzero(np.isfinite(traces["s_true"].to_numpy(dtype=float)))
-    return traces.iloc[int(ok[0]) if len(ok) else 0]
+    ok = np.isfinite(traces["s_true"].to_numpy(dtype=float))  # 1 B per sample (no index of every scored sample)
+    return traces.iloc[int(ok.argmax())]  # argmax of all-False is 0
 
 
 def phase_vs_truth(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: int = 110) -> Path:

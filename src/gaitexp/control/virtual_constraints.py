@@ -27,6 +27,9 @@ def fit_constraint(phase: np.ndarray, mean_deg: np.ndarray, periodic_tol_deg: fl
     return CubicSpline(phase, y, bc_type="not-a-knot")
 
 
+CHUNK_SAMPLES = 1 << 18  # samples per evaluation pass of a whole stream (~2 MB per float temporary)
+
+
 @stage("controller", "virtual_constraint")
 class VirtualConstraints:
     """``fit(profiles)`` then ``desired(joint, s, labels)`` / ``desired_rate(joint, s, rate, labels)``."""
@@ -60,18 +63,23 @@ class VirtualConstraints:
         out = np.full(s.shape, np.nan)
         if not self.has(joint):
             return out
-        finite = np.isfinite(s)
         if labels is None or self.model_by == "global":
-            out[finite] = self.spline(joint, GLOBAL)(np.clip(s[finite], 0.0, 1.0), nu)
-            return out
-        if isinstance(labels, pd.Categorical):  # the job's mode column: its own codes
+            codes, names = None, [GLOBAL]
+        elif isinstance(labels, pd.Categorical):  # the job's mode column: its own codes
             codes, names = labels.codes, list(labels.categories)
         else:
             codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
-        codes = np.where(finite, codes, -1)
-        for c, label in enumerate(names):
-            ok = codes == c
-            out[ok] = self.spline(joint, label)(np.clip(s[ok], 0.0, 1.0), nu)
+        splines: dict[int, CubicSpline] = {}  # looked up for the labels that occur
+        for a in range(0, len(s), CHUNK_SAMPLES):  # elementwise: chunks bound the temporaries, not the values
+            sl = slice(a, a + CHUNK_SAMPLES)
+            finite = np.isfinite(s[sl])
+            c = np.where(finite, 0 if codes is None else codes[sl], -1)
+            for k in np.unique(c[np.flatnonzero(np.r_[True, c[1:] != c[:-1]])]).tolist():  # labels come in runs
+                if k < 0:
+                    continue
+                ok = c == k
+                spline = splines[k] if k in splines else splines.setdefault(k, self.spline(joint, names[k]))
+                out[sl][ok] = spline(np.clip(s[sl][ok], 0.0, 1.0), nu)
         return out
 
     def desired(self, joint: str, s, labels=None) -> np.ndarray:

@@ -23,6 +23,7 @@ from hydra.utils import instantiate
 from .cycles import CycleTable, cycles_from_heel_strikes, label_codes
 from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
+from .fold_traces import FoldColumns
 from . import prepared_cache
 from .profiles import build_profiles
 from .trial import Trial, TrialError
@@ -298,20 +299,17 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
     folds = protocol.splits([p.trial.subject for p in prepared])
-    blocks, models = [], {}
-    for fold, train_subj, test_subj in folds:
+    tests = [[p for p in prepared if p.trial.subject in test_subj] for _, _, test_subj in folds]
+    job_columns = FoldColumns(sum(len(p.trial) for test in tests for p in test), len(folds), LABEL_COLUMNS)
+    models = {}
+    for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
-        test = [p for p in prepared if p.trial.subject in test_subj]
         b, fitted = run_fold(stages, train, test, protocol)
         b["fold"] = pd.Categorical.from_codes(np.zeros(len(b["time_s"]), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([str(fold)], dtype=object)))
-        blocks.append(b)
+        job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
+        del b
         models[fold] = fitted
-    cols = [k for k in blocks[0] if k not in ("resets", "trial_starts")]
-    columns = {}
-    for c in cols:  # popped column by column so the fold blocks are freed as the table is built
-        parts = [b.pop(c) for b in blocks]
-        columns[c] = concat_labels(parts) if c in LABEL_COLUMNS else parts[0] if len(parts) == 1 else np.concatenate(parts)
-    del blocks
+    columns = job_columns.columns(concat_labels)
     traces = pd.DataFrame(columns, copy=False)
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]
     traces = traces[ordered]

@@ -75,3 +75,21 @@ def test_a_job_keeps_profile_summaries_not_training_cycles():
     for fitted in r.models.values():
         assert all(isinstance(p, ProfileSummary) for p in fitted["profiles"].values())
         assert fitted["profiles"]["*"].n_cycles > 0 and fitted["profiles"]["*"].has("knee_deg")
+
+
+def test_fold_cycles_give_each_fold_the_profiles_build_profiles_makes():
+    from gaitexp.profiles import FoldCycles
+
+    items = _items()
+    folds = [[items[0], items[1]], [items[1], items[2]], [items[0], items[2]]]  # leave-one-trial-out training sets
+    source = FoldCycles(items, uses=len(folds))
+    for k, train in enumerate(folds):
+        got, want = source.profiles([t for t, _ in train]), build_profiles(train)
+        assert list(got) == list(want)
+        for key in want:
+            np.testing.assert_array_equal(got[key].duration_s, want[key].duration_s)
+            assert got[key].subjects == want[key].subjects
+            for s in SIGNALS:
+                np.testing.assert_array_equal(got[key].curves[s], want[key].curves[s])
+                assert got[key].curves[s].strides == want[key].curves[s].strides  # absent signals take no memory here too
+        assert bool(source.by_trial) == (k < len(folds) - 1)  # the resampled cycles are let go after the last fold

@@ -25,7 +25,7 @@ from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
 from .fold_traces import FoldColumns
 from . import prepared_cache
-from .profiles import build_profiles
+from .profiles import FoldCycles, build_profiles
 from .trial import Trial, TrialError
 
 log = logging.getLogger(__name__)
@@ -245,8 +245,9 @@ class Stages:
         return copy.deepcopy(getattr(self, name))
 
 
-def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol) -> tuple[dict[str, np.ndarray], dict]:
-    profiles = build_profiles([(p.trial, p.truth) for p in train])
+def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol, cycles: FoldCycles | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    """Fit fresh stages on ``train``'s profiles (from ``cycles`` when the job resampled them once), run them on ``test``."""
+    profiles = build_profiles([(p.trial, p.truth) for p in train]) if cycles is None else cycles.profiles([p.trial for p in train])
     estimator = stages.fresh("estimator").fit(profiles)
     smoother = stages.fresh("smoother").fit(profiles)
     controller = stages.fresh("controller").fit(profiles)
@@ -302,9 +303,10 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     tests = [[p for p in prepared if p.trial.subject in test_subj] for _, _, test_subj in folds]
     job_columns = FoldColumns(sum(len(p.trial) for test in tests for p in test), len(folds), LABEL_COLUMNS)
     models = {}
+    cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
-        b, fitted = run_fold(stages, train, test, protocol)
+        b, fitted = run_fold(stages, train, test, protocol, cycles)
         b["fold"] = pd.Categorical.from_codes(np.zeros(len(b["time_s"]), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([str(fold)], dtype=object)))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
         del b

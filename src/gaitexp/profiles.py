@@ -99,15 +99,67 @@ class ProfileSummary:
 
 
 @dataclass
-class _TrialCycles:
-    """One trial's valid cycles as ``build_profiles`` uses them (first pass)."""
+class TrialCycles:
+    """One trial's valid cycles, each signal the trial has resampled on the phase grid."""
 
-    trial: Trial
-    starts: list[int]
-    ends: list[int]
+    subject: str
     modes: list
     duration_s: np.ndarray
     rows: list[int]  # indices into SIGNALS of the signals the trial has
+    curves: np.ndarray  # (len(rows), n_cycles, n_phase)
+
+
+def resample_trial_cycles(trial: Trial, cycles: CycleTable, phase_grid: np.ndarray = PHASE_GRID) -> TrialCycles:
+    """Every valid cycle of ``trial`` resampled once, all signals together (:func:`resample_cycle`)."""
+    phase_grid = np.asarray(phase_grid, dtype=float)
+    valid = cycles.valid_columns()
+    starts, ends = np.asarray(valid["start"]).tolist(), np.asarray(valid["end"]).tolist()
+    rows = [j for j, sig in enumerate(SIGNALS) if trial.column(sig) is not None]
+    columns = [trial.column(SIGNALS[j]) for j in rows]
+    curves = np.empty((len(rows), len(starts), len(phase_grid)))
+    t = trial.time_s
+    for c, (start, end) in enumerate(zip(starts, ends)):
+        for j, row in enumerate(resample_cycle(columns, t, start, end, phase_grid)):
+            curves[j, c] = row
+    return TrialCycles(trial.subject, np.asarray(valid["mode"], dtype=object).tolist(), np.asarray(valid["duration_s"], dtype=float),
+                       rows, curves)  # fmt: skip
+
+
+def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = PHASE_GRID, add_global: bool = True) -> dict[str, ModeProfile]:
+    """Group resampled cycles by mode (see :func:`build_profiles`): each key's curve arrays are
+    allocated once at their final size and filled trial by trial."""
+    phase_grid = np.asarray(phase_grid, dtype=float)
+    n_phase = len(phase_grid)
+    per_trial = [tc for tc in per_trial if tc.modes]
+    counts: dict[str, int] = {}
+    present: dict[str, set[int]] = {}
+    subjects: dict[str, set[str]] = {}
+    for tc in per_trial:
+        order = list(dict.fromkeys(tc.modes))
+        for key in [*order[:1], *(["*"] if add_global else []), *order[1:]]:  # first-seen key order
+            counts[key] = counts.get(key, 0) + (len(tc.modes) if key == "*" else tc.modes.count(key))
+            present.setdefault(key, set()).update(tc.rows)
+            subjects.setdefault(key, set()).add(tc.subject)
+    curves = {
+        key: {sig: np.full((n, n_phase), np.nan) if j in present[key] else np.broadcast_to(np.nan, (n, n_phase))
+              for j, sig in enumerate(SIGNALS)}
+        for key, n in counts.items()
+    }  # fmt: skip
+    durations = {key: np.empty(n) for key, n in counts.items()}
+    filled = dict.fromkeys(counts, 0)
+    for tc in per_trial:
+        for key in dict.fromkeys([*(["*"] if add_global else []), *tc.modes]):
+            sel = slice(None) if key == "*" else [c for c, m in enumerate(tc.modes) if m is key or m == key]  # in cycle order
+            dur = tc.duration_s[sel]
+            r0, r1 = filled[key], filled[key] + len(dur)
+            for jj, j in enumerate(tc.rows):
+                curves[key][SIGNALS[j]][r0:r1] = tc.curves[jj, sel]
+            durations[key][r0:r1] = dur
+            filled[key] = r1
+    return {
+        key: ModeProfile(mode=key, phase=phase_grid, curves=curves[key], duration_s=durations[key], subjects=sorted(subjects[key]))
+        for key in counts
+    }
 
 
 def build_profiles(
@@ -120,50 +172,25 @@ def build_profiles(
     With ``add_global`` a key ``"*"`` holds every valid cycle regardless of mode (the
     fallback model for labels that have no model of their own). Keys are in first-seen order
     (a trial's first mode, ``"*"``, its other modes, then later trials' new modes); rows are in
-    trial and cycle order. A first pass counts each key's cycles, so every curve array is
-    allocated once at its final size and each cycle is resampled once, all signals together
-    (:func:`resample_cycle`), straight into its rows.
+    trial and cycle order. Each cycle is resampled once, all signals together
+    (:func:`resample_trial_cycles`); a signal none of a key's trials has takes no memory.
     """
-    phase_grid = np.asarray(phase_grid, dtype=float)
-    n_phase = len(phase_grid)
-    seen: list[_TrialCycles] = []
-    counts: dict[str, int] = {}
-    present: dict[str, set[int]] = {}
-    subjects: dict[str, set[str]] = {}
-    for trial, cycles in items:
-        valid = cycles.valid_columns()
-        starts, ends = np.asarray(valid["start"]).tolist(), np.asarray(valid["end"]).tolist()
-        if not starts:
-            continue
-        rows = [j for j, sig in enumerate(SIGNALS) if trial.column(sig) is not None]
-        tc = _TrialCycles(trial, starts, ends, np.asarray(valid["mode"], dtype=object).tolist(),
-                          np.asarray(valid["duration_s"], dtype=float), rows)  # fmt: skip
-        seen.append(tc)
-        order = list(dict.fromkeys(tc.modes))
-        for key in [*order[:1], *(["*"] if add_global else []), *order[1:]]:
-            n = len(tc.modes) if key == "*" else tc.modes.count(key)
-            counts[key] = counts.get(key, 0) + n
-            present.setdefault(key, set()).update(rows)
-            subjects.setdefault(key, set()).add(trial.subject)
-    curves = {
-        key: {sig: np.full((n, n_phase), np.nan) if j in present[key] else np.broadcast_to(np.nan, (n, n_phase))
-              for j, sig in enumerate(SIGNALS)}
-        for key, n in counts.items()
-    }  # fmt: skip
-    durations = {key: np.empty(n) for key, n in counts.items()}
-    filled = dict.fromkeys(counts, 0)
-    for tc in seen:
-        t = tc.trial.time_s
-        columns = [tc.trial.column(SIGNALS[j]) for j in tc.rows]
-        for start, end, mode, dur in zip(tc.starts, tc.ends, tc.modes, tc.duration_s.tolist()):
-            values = resample_cycle(columns, t, start, end, phase_grid)
-            for key in (mode, "*") if add_global else (mode,):
-                r = filled[key]
-                for j, row in zip(tc.rows, values):
-                    curves[key][SIGNALS[j]][r] = row
-                durations[key][r] = dur
-                filled[key] = r + 1
-    return {
-        key: ModeProfile(mode=key, phase=phase_grid, curves=curves[key], duration_s=durations[key], subjects=sorted(subjects[key]))
-        for key in counts
-    }
+    return profiles_from_cycles([resample_trial_cycles(t, c, phase_grid) for t, c in items], phase_grid, add_global)
+
+
+class FoldCycles:
+    """The cycles of every trial of a multi-fold job resampled once; ``profiles(trials)`` gives
+    a fold's profiles from its training trials' rows (the same arrays :func:`build_profiles`
+    makes). The resampled cycles are let go after ``uses`` folds."""
+
+    def __init__(self, items: list[tuple[Trial, CycleTable]], uses: int, phase_grid: np.ndarray = PHASE_GRID):
+        self.phase_grid = np.asarray(phase_grid, dtype=float)
+        self.by_trial = {id(t): resample_trial_cycles(t, c, self.phase_grid) for t, c in items}
+        self.uses = int(uses)
+
+    def profiles(self, trials: list[Trial]) -> dict[str, ModeProfile]:
+        out = profiles_from_cycles([self.by_trial[id(t)] for t in trials], self.phase_grid)
+        self.uses -= 1
+        if self.uses <= 0:
+            self.by_trial = {}
+        return out

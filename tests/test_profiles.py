@@ -1,5 +1,6 @@
 """build_profiles: rows per mode in trial and cycle order, absent signals without memory, summaries."""
 import numpy as np
+import pytest
 
 from gaitexp.api import compose
 from gaitexp.cycles import cycles_from_heel_strikes, resample_cycle
@@ -93,3 +94,17 @@ def test_fold_cycles_give_each_fold_the_profiles_build_profiles_makes():
                 np.testing.assert_array_equal(got[key].curves[s], want[key].curves[s])
                 assert got[key].curves[s].strides == want[key].curves[s].strides  # absent signals take no memory here too
         assert bool(source.by_trial) == (k < len(folds) - 1)  # the resampled cycles are let go after the last fold
+
+
+@pytest.mark.filterwarnings("ignore:Mean of empty slice:RuntimeWarning", "ignore:Degrees of freedom:RuntimeWarning")
+def test_mean_and_spread_without_nan_are_numpys_nan_functions_to_the_bit():
+    from gaitexp.profiles import nan_mean, nan_std
+
+    rng = np.random.default_rng(7)
+    for n in (1, 2, 37, 1500):
+        a = rng.normal(rng.uniform(-40, 40), rng.uniform(0.1, 25), (n, 101))
+        b = a.copy()
+        b[rng.integers(0, n, 3), rng.integers(0, 101, 3)] = np.nan
+        for x in (a, b):
+            np.testing.assert_array_equal(nan_mean(x), np.nanmean(x, axis=0))
+            np.testing.assert_array_equal(nan_std(x), np.nanstd(x, axis=0))

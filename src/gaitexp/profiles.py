@@ -13,11 +13,26 @@ PHASE_GRID = np.linspace(0.0, 1.0, 101)
 SIGNALS = ("thigh_deg", "knee_deg", "ankle_deg")
 
 
+def nan_mean(curves: np.ndarray) -> np.ndarray:
+    """``np.nanmean(curves, axis=0)``; without a NaN it is ``np.mean`` (the same floats, no
+    NaN-replaced copy of the curves)."""
+    return np.nanmean(curves, axis=0) if _has_nan(curves) else np.mean(curves, axis=0)
+
+
+def nan_std(curves: np.ndarray) -> np.ndarray:
+    """``np.nanstd(curves, axis=0)``; without a NaN it is ``np.std`` (the same floats)."""
+    return np.nanstd(curves, axis=0) if _has_nan(curves) else np.std(curves, axis=0)
+
+
+def _has_nan(curves: np.ndarray) -> bool:
+    return curves.size == 0 or bool(np.isnan(curves).any())
+
+
 def _nan_stats(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(nanmean, nanstd) over cycles; all-NaN phase columns give NaN without a warning."""
+    """(nan_mean, nan_std) over cycles; all-NaN phase columns give NaN without a warning."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
+        return nan_mean(curves), nan_std(curves)
 
 
 @dataclass
@@ -42,10 +57,10 @@ class ModeProfile:
         return tuple(self.curves)
 
     def mean(self, signal: str = "thigh_deg") -> np.ndarray:
-        return np.nanmean(self.curves[signal], axis=0)
+        return nan_mean(self.curves[signal])
 
     def std(self, signal: str = "thigh_deg") -> np.ndarray:
-        return np.nanstd(self.curves[signal], axis=0)
+        return nan_std(self.curves[signal])
 
     def has(self, signal: str) -> bool:
         c = self.curves.get(signal)
@@ -132,19 +147,21 @@ def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = 
     n_phase = len(phase_grid)
     per_trial = [tc for tc in per_trial if tc.modes]
     counts: dict[str, int] = {}
-    present: dict[str, set[int]] = {}
+    present: dict[str, set[int]] = {}  # signals some of a key's trials have
+    complete: dict[str, set[int]] = {}  # signals all of them have
     subjects: dict[str, set[str]] = {}
     for tc in per_trial:
         order = list(dict.fromkeys(tc.modes))
         for key in [*order[:1], *(["*"] if add_global else []), *order[1:]]:  # first-seen key order
             counts[key] = counts.get(key, 0) + (len(tc.modes) if key == "*" else tc.modes.count(key))
             present.setdefault(key, set()).update(tc.rows)
+            complete[key] = complete.get(key, set(tc.rows)) & set(tc.rows)
             subjects.setdefault(key, set()).add(tc.subject)
     curves = {
-        key: {sig: np.full((n, n_phase), np.nan) if j in present[key] else np.broadcast_to(np.nan, (n, n_phase))
-              for j, sig in enumerate(SIGNALS)}
+        key: {sig: (np.empty((n, n_phase)) if j in complete[key] else np.full((n, n_phase), np.nan)) if j in present[key]
+              else np.broadcast_to(np.nan, (n, n_phase)) for j, sig in enumerate(SIGNALS)}
         for key, n in counts.items()
-    }  # fmt: skip
+    }  # fmt: skip  (every row of a signal all the key's trials have is filled below: no NaN fill first)
     durations = {key: np.empty(n) for key, n in counts.items()}
     filled = dict.fromkeys(counts, 0)
     for tc in per_trial:

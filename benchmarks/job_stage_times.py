@@ -5,8 +5,8 @@
 
 Runs the job exactly as ``gaitexp OVERRIDES`` (this process), with ``time.perf_counter``
 timers around its stages (loading, repair, the prepared-data cache entries, cycles, profiles,
-the per-fold block, the estimator + smoother stream, metrics, the job folder with its traces,
-phase bins and figures), summed over calls; indented names are
+the per-fold block, the estimator + smoother stream, the virtual constraints, metrics, the
+job folder with its traces, phase bins and figures), summed over calls; indented names are
 parts of the one above. Printed to stderr at exit, with the process time since the timers
 were set (after Python's own start-up). Two runs on datasets of different size give each
 stage's marginal cost (e.g. ``cost_per_sample.py``'s tidy copies).
@@ -43,6 +43,7 @@ def report() -> None:
 
 
 def main() -> None:
+    import gaitexp.control.virtual_constraints as virtual_constraints
     import gaitexp.datasets.repair as repair
     import gaitexp.datasets.tidy as tidy
     import gaitexp.evaluation.phase_bins as phase_bins
@@ -63,6 +64,7 @@ def main() -> None:
         (job, "build_profiles", "  build_profiles"),
         (job, "concat_block", "  concat_block"),
         (job, "run_stream", "  run_stream"),
+        (virtual_constraints.VirtualConstraints, "desired", "  virtual constraints (desired)"),
         (job, "compute_metrics", "compute_metrics"),
         (prepared_cache, "_write", "prepared-data cache entries written"),
         (prepared_cache, "input_fingerprints", "input file fingerprints"),

@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from gaitexp.fold_traces import FoldColumns
-from gaitexp.job import LABEL_COLUMNS, concat_labels
+from gaitexp.label_columns import LABEL_COLUMNS, concat_labels
 
 
 def _block(n, seed, stage_dtype=np.int8):

@@ -24,6 +24,7 @@ from .cycles import CycleTable, cycles_from_heel_strikes, label_codes
 from .estimators.base import GLOBAL
 from .evaluation.metrics import compute_metrics
 from .fold_traces import FoldColumns
+from .label_columns import LABEL_COLUMNS, categorical_by_appearance, code_dtype, concat_labels, constant_labels, label_column
 from . import prepared_cache
 from .profiles import FoldCycles, build_profiles
 from .trial import Trial, TrialError
@@ -34,62 +35,6 @@ TRACE_COLUMNS = [
     "time_s", "subject", "trial", "mode", "s_true", "s_hat", "s_tilde", "thigh_deg",
     "knee_deg", "knee_desired_deg", "ankle_deg", "ankle_desired_deg",
 ]  # fmt: skip
-
-
-LABEL_COLUMNS = ("subject", "trial", "mode", "side", "fold")
-
-
-def label_column(values: np.ndarray) -> pd.Categorical:
-    """Labels as a categorical of their str values (1-2 B/sample instead of one str per sample).
-
-    Traces hold labels in runs (one trial, one cycle), so only the first sample of each run is
-    hashed (same codes and order as ``pd.factorize`` of every sample)."""
-    if isinstance(values, pd.Categorical) and all(isinstance(c, str) for c in values.categories):
-        return values  # already str labels (concat_block's per-trial columns)
-    values = np.asarray(values)
-    if len(values) > 1:
-        heads = np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
-        head_codes, uniq = pd.factorize(values[heads], use_na_sentinel=False)
-        codes = np.repeat(head_codes, np.diff(np.r_[heads, len(values)]))
-    else:
-        codes, uniq = pd.factorize(values, use_na_sentinel=False)
-    names = [str(u) for u in uniq]
-    if len(set(names)) < len(names):  # distinct values with equal str (1 and "1"): merge them
-        codes, names = pd.factorize(np.array(names, dtype=object)[codes])
-        names = list(names)
-    return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(pd.Index(names, dtype=object)))
-
-
-def code_dtype(n_categories: int) -> type:
-    """The integer type pandas keeps a categorical's codes in (no cast when it is built)."""
-    return np.int8 if n_categories < 127 else np.int16 if n_categories < 32767 else np.int32
-
-
-def categorical_by_appearance(codes: np.ndarray, names: list) -> pd.Categorical:
-    """``names[codes]`` as a categorical of str values, exactly as :func:`label_column` makes it
-    from the per-sample values: categories in order of first appearance, unused names
-    dropped, names with equal str merged; only the runs' first samples are looked at."""
-    codes = np.asarray(codes)
-    strs = [str(x) for x in names]
-    order: dict[str, int] = {}
-    remap = np.zeros(max(len(names), 1), dtype=np.int64)
-    if len(codes):
-        heads = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
-        for c in pd.unique(codes[heads]):
-            remap[c] = order.setdefault(strs[c], len(order))
-    small = remap.astype(code_dtype(len(order)))
-    return pd.Categorical.from_codes(small[codes], dtype=pd.CategoricalDtype(pd.Index(list(order), dtype=object)))
-
-
-def concat_labels(parts: list) -> pd.Categorical:
-    """The folds' label columns as one categorical (categories in order of first appearance,
-    as :func:`label_column` of the concatenated values would give them)."""
-    parts = [label_column(p) for p in parts]
-    if len(parts) == 1:
-        return parts[0]
-    names = pd.Index(list(dict.fromkeys(c for p in parts for c in p.categories)), dtype=object)
-    codes = np.concatenate([np.where(p.codes >= 0, names.get_indexer(p.categories)[p.codes], -1) for p in parts])
-    return pd.Categorical.from_codes(codes, dtype=pd.CategoricalDtype(names))
 
 
 @dataclass
@@ -264,7 +209,7 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         # the simulated device sees only the labels the protocol lets the controller read
         hidden = seen
         if seen is None:
-            hidden = pd.Categorical.from_codes(np.zeros(len(labels), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([GLOBAL], dtype=object)))
+            hidden = constant_labels(GLOBAL, len(labels))
         b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": summaries}
 
@@ -307,7 +252,7 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
         b, fitted = run_fold(stages, train, test, protocol, cycles)
-        b["fold"] = pd.Categorical.from_codes(np.zeros(len(b["time_s"]), dtype=np.int8), dtype=pd.CategoricalDtype(pd.Index([str(fold)], dtype=object)))
+        b["fold"] = constant_labels(str(fold), len(b["time_s"]))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
         del b
         models[fold] = fitted

@@ -94,3 +94,31 @@ def test_datasets_without_a_file_list_are_not_cached():
 
     assert prepared_cache.input_fingerprints(Opaque()) is None
     assert prepared_cache.input_fingerprints(SyntheticDataset(n_subjects=1)) == []
+
+
+def test_prune_keeps_the_newest_entries_and_skips_one_a_concurrent_worker_removed(tmp_path, monkeypatch):
+    from pathlib import Path
+
+    for k in range(prepared_cache.MAX_ENTRIES + 4):
+        (tmp_path / f"e{k:02d}").mkdir()
+        os.utime(tmp_path / f"e{k:02d}", (1000 + k, 1000 + k))  # e00 oldest
+    gone = tmp_path / "e05"
+    real_stat = Path.stat
+
+    calls = []
+
+    def stat(self, *a, **k):  # e05 is a folder when listed, then another worker removes it
+        if self == gone:
+            calls.append(1)
+            if len(calls) > 1:
+                raise FileNotFoundError(2, "No such file or directory", str(self))
+        return real_stat(self, *a, **k)
+
+    monkeypatch.setattr(Path, "stat", stat)
+    prepared_cache._prune(tmp_path)
+    monkeypatch.setattr(Path, "stat", real_stat)
+    assert len(calls) == 2  # is_dir saw it, the mtime look-up did not
+    left = sorted(p.name for p in tmp_path.iterdir())
+    listed = [k for k in range(prepared_cache.MAX_ENTRIES + 4) if k != 5]
+    newest = [f"e{k:02d}" for k in listed[-prepared_cache.MAX_ENTRIES:]]
+    assert left == sorted(newest + ["e05"])  # e05 is another worker's business; the 16 newest of the rest stay

@@ -119,8 +119,17 @@ def _write(path: Path, obj) -> None:
 
 
 def _prune(root: Path, keep: int = MAX_ENTRIES) -> None:
-    entries = sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in entries[keep:]:
+    """Remove all but the ``keep`` most recently used entries. Workers of a sweep prune the
+    same folder concurrently: an entry another one removed meanwhile is skipped."""
+    entries = []
+    for p in root.iterdir():
+        try:
+            if p.is_dir():
+                entries.append((p.stat().st_mtime, p))
+        except FileNotFoundError:
+            continue
+    entries.sort(key=lambda e: e[0], reverse=True)
+    for _, old in entries[keep:]:
         shutil.rmtree(old, ignore_errors=True)
 
 

@@ -122,3 +122,21 @@ def test_prune_keeps_the_newest_entries_and_skips_one_a_concurrent_worker_remove
     listed = [k for k in range(prepared_cache.MAX_ENTRIES + 4) if k != 5]
     newest = [f"e{k:02d}" for k in listed[-prepared_cache.MAX_ENTRIES:]]
     assert left == sorted(newest + ["e05"])  # e05 is another worker's business; the 16 newest of the rest stay
+
+
+def test_a_hit_whose_entry_another_worker_prunes_meanwhile_is_still_a_hit(tmp_path, monkeypatch):
+    import shutil
+
+    calls = []
+    prepared_cache.cached(tmp_path, "k1", "x.pkl", lambda: calls.append(1) or {"v": 1})
+    prepared_cache._memory.clear()  # as in another worker process: only the file
+    real_read = prepared_cache._read
+
+    def read_then_pruned(path):
+        obj = real_read(path)
+        shutil.rmtree(path.parent)  # another worker's _prune, after this one opened the file
+        return obj
+
+    monkeypatch.setattr(prepared_cache, "_read", read_then_pruned)
+    assert prepared_cache.cached(tmp_path, "k1", "x.pkl", lambda: calls.append(1) or {"v": 2}) == {"v": 1}
+    assert calls == [1]  # computed once, then served from the file

@@ -21,6 +21,7 @@ A dataset whose input files cannot be listed (no ``input_files``) is never cache
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import json
@@ -108,6 +109,7 @@ def _read(path: Path):
 
 
 def _write(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)  # another worker may have pruned the entry meanwhile
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".pkl")
     try:
         with os.fdopen(fd, "wb") as fh:
@@ -147,7 +149,8 @@ def cached(root: Path, key: str, name: str, compute):
             try:
                 obj = _read(path)
                 stats["hits"] += 1
-                os.utime(folder)
+                with contextlib.suppress(FileNotFoundError):  # pruned by another worker after the read
+                    os.utime(folder)
                 log.info("prepared cache: hit %s/%s", key[:12], name)
                 _memory.clear() if len(_memory) >= 2 else None
                 _memory[mem] = obj

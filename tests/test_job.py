@@ -75,3 +75,11 @@ def test_concat_block_keeps_non_str_mode_labels_as_they_are():
     prepared, _ = prepare([a], _Picky(), [1, 2])
     block = concat_block(prepared)
     assert block["mode"].dtype == object and set(block["mode"]) == {1, 2}
+
+
+def test_run_starts_marks_the_first_sample_of_every_run():
+    from gaitexp.label_columns import run_starts
+
+    assert run_starts(np.array([], dtype=np.int8)).tolist() == []
+    assert run_starts(np.array([3, 3, 1, 1, 1, 3])).tolist() == [0, 2, 5]
+    assert run_starts(np.array(["LW", "LW", "RA", "LW"], dtype=object)).tolist() == [0, 2, 3]

@@ -36,7 +36,6 @@ class FoldColumns:
                 continue
             self.filled[key] = dest = self._destination(key, v.dtype)
             dest[self.at : self.at + n] = v
-            del v
         block.clear()
         self.at += n
 

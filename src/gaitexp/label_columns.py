@@ -8,6 +8,15 @@ import pandas as pd
 LABEL_COLUMNS = ("subject", "trial", "mode", "side", "fold")  # the traces' label columns
 
 
+def run_starts(values) -> np.ndarray:
+    """Index of the first sample of every run of equal values (per-sample labels come in runs:
+    one trial, one cycle, one mode), so a label pass can look at one sample per run."""
+    values = np.asarray(values)
+    if len(values) == 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
+
+
 def label_column(values: np.ndarray) -> pd.Categorical:
     """Labels as a categorical of their str values (1-2 B/sample instead of one str per sample).
 
@@ -17,7 +26,7 @@ def label_column(values: np.ndarray) -> pd.Categorical:
         return values  # already str labels (concat_block's per-trial columns)
     values = np.asarray(values)
     if len(values) > 1:
-        heads = np.flatnonzero(np.r_[True, values[1:] != values[:-1]])
+        heads = run_starts(values)
         head_codes, uniq = pd.factorize(values[heads], use_na_sentinel=False)
         codes = np.repeat(head_codes, np.diff(np.r_[heads, len(values)]))
     else:
@@ -42,10 +51,8 @@ def categorical_by_appearance(codes: np.ndarray, names: list) -> pd.Categorical:
     strs = [str(x) for x in names]
     order: dict[str, int] = {}
     remap = np.zeros(max(len(names), 1), dtype=np.int64)
-    if len(codes):
-        heads = np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])
-        for c in pd.unique(codes[heads]):
-            remap[c] = order.setdefault(strs[c], len(order))
+    for c in pd.unique(codes[run_starts(codes)]):
+        remap[c] = order.setdefault(strs[c], len(order))
     small = remap.astype(code_dtype(len(order)))
     return pd.Categorical.from_codes(small[codes], dtype=pd.CategoricalDtype(pd.Index(list(order), dtype=object)))
 

@@ -72,7 +72,7 @@ class ModeProfile:
 
     def summary(self) -> "ProfileSummary":
         """Mean and spread per signal, cycle count and subjects, without the per-cycle curves."""
-        stats = {sig: _nan_stats(c) if c.size else (np.full(len(self.phase), np.nan),) * 2 for sig, c in self.curves.items()}
+        stats = {sig: _nan_stats(c) for sig, c in self.curves.items()}
         return ProfileSummary(
             mode=self.mode,
             phase=self.phase,

@@ -12,6 +12,7 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from ..estimators.base import GLOBAL
+from ..label_columns import run_starts
 from ..profiles import ModeProfile
 from ..schemas import stage
 
@@ -74,12 +75,13 @@ class VirtualConstraints:
             sl = slice(a, a + CHUNK_SAMPLES)
             finite = np.isfinite(s[sl])
             c = np.where(finite, 0 if codes is None else codes[sl], -1)
-            for k in np.unique(c[np.flatnonzero(np.r_[True, c[1:] != c[:-1]])]).tolist():  # labels come in runs
+            for k in np.unique(c[run_starts(c)]).tolist():
                 if k < 0:
                     continue
+                if k not in splines:
+                    splines[k] = self.spline(joint, names[k])
                 ok = c == k
-                spline = splines[k] if k in splines else splines.setdefault(k, self.spline(joint, names[k]))
-                out[sl][ok] = spline(np.clip(s[sl][ok], 0.0, 1.0), nu)
+                out[sl][ok] = splines[k](np.clip(s[sl][ok], 0.0, 1.0), nu)
         return out
 
     def desired(self, joint: str, s, labels=None) -> np.ndarray:

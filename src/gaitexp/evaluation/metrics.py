@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..label_columns import run_starts
+
 PHASE_SIGNALS = ("s_hat", "s_tilde")
 JOINT_SIGNALS = {"knee": ("knee_desired_deg", "knee_deg"), "ankle": ("ankle_desired_deg", "ankle_deg")}
 METRICS = ("ME", "RMSE", "r")
@@ -82,7 +84,7 @@ def codes_by_appearance(labels) -> tuple[np.ndarray, np.ndarray, list]:
     if isinstance(cat, pd.Categorical) and len(cat):
         c = cat.codes
         if c.min() >= 0:
-            heads = c[np.flatnonzero(np.r_[True, c[1:] != c[:-1]])]  # labels come in runs
+            heads = c[run_starts(c)]
             present, first = np.unique(heads, return_index=True)
             order = present[np.argsort(first, kind="stable")]
             remap = np.full(len(cat.categories), -1, dtype=np.int64)
@@ -108,7 +110,7 @@ def _group_cells(modes, subjects):
     n_cells = len(m_names) * n_s
     cell = np.empty(len(m_raw), dtype=np.int64 if n_cells >= 2**31 else np.int32)
     cell_codes(m_raw, m_remap, s_raw, s_remap, n_s, cell)  # remap[m] * n_s + remap[s], one pass
-    runs = np.flatnonzero(np.r_[True, cell[1:] != cell[:-1]]) if len(cell) else np.zeros(0, dtype=np.int64)
+    runs = run_starts(cell)
     present, k = np.unique(cell[runs], return_index=True)  # traces come in runs of one trial
     first = runs[k]
     order = present[np.lexsort((first, present // n_s))]  # by mode, then first appearance

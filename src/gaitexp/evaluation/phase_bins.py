@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..label_columns import run_starts
 from .grouped_sums import phase_bin_sums
 from .metrics import ALL, PHASE_SIGNALS
 
@@ -24,7 +25,7 @@ def sorted_label_codes(labels: pd.Series) -> tuple[np.ndarray, list[str]]:
         codes = labels.cat.codes.to_numpy()
         if len(codes) and codes.min() >= 0:
             cats = np.asarray(labels.cat.categories, dtype=object)
-            used = np.unique(codes[np.flatnonzero(np.r_[True, codes[1:] != codes[:-1]])])  # labels come in runs
+            used = np.unique(codes[run_starts(codes)])
             order = np.argsort(cats[used].astype(str), kind="stable")
             remap = np.full(len(cats), -1, dtype=codes.dtype)  # sorted codes as small as the categorical's own
             remap[used[order]] = np.arange(len(used))

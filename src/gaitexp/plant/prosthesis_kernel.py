@@ -16,6 +16,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..label_columns import run_starts
+
 DEG = math.pi / 180.0
 
 
@@ -34,8 +36,7 @@ def pack_splines(splines) -> tuple:
 def tick_splines(online, mode_tick) -> tuple[np.ndarray, tuple]:
     """Per tick (knee, ankle) spline index into :func:`pack_splines` (-1: no constraint), from the ticks' modes."""
     m = np.asarray(mode_tick, dtype=object)
-    n = len(m)
-    run_start = np.flatnonzero(np.r_[True, m[1:] != m[:-1]]) if n else np.zeros(0, np.int64)
+    run_start = run_starts(m)
     index: dict = {}
     splines: list = []
     ids = np.empty((len(run_start), 2), dtype=np.int64)
@@ -49,7 +50,7 @@ def tick_splines(online, mode_tick) -> tuple[np.ndarray, tuple]:
                 i = index[id(sp)] = len(splines)
                 splines.append(sp)
             ids[r, j] = i
-    spl_tick = np.repeat(ids, np.diff(np.append(run_start, n)), axis=0)
+    spl_tick = np.repeat(ids, np.diff(np.append(run_start, len(m))), axis=0)
     return spl_tick, pack_splines(splines)
 
 

@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/cost_per_sample.py [--copies 1,2,4,8] [--files 0] [--repeats 1] [--src after=src]
-        [--src before=/path/to/other/checkout/src] [--job evaluation=loso] [--out results.json]
+        [--src before=/path/to/other/checkout/src] [--src-env NAME:KEY=VALUE] [--job evaluation=loso] [--out results.json]
         [--plot docs/img/cost_per_sample.png] [--publish docs/results/tables --table cost_per_sample]
 
 Builds, in a temporary folder, a tidy dataset of N copies of the shared recordings
@@ -11,7 +11,8 @@ Builds, in a temporary folder, a tidy dataset of N copies of the shared recordin
 are distinct subjects) and runs ``gaitexp dataset=tidy dataset.root=... dataset.pattern=...
 tracking=none [--job overrides]`` once per N as a subprocess, for each ``--src`` (a package source folder put
 first on ``PYTHONPATH``, e.g. a ``git worktree`` of an older commit, so "before" and
-"after" are measured in the same run on the same machine). Per job: wall time, CPU time
+"after" are measured in the same run on the same machine; ``--src-env`` sets an environment
+variable for one source's jobs, e.g. ``NUMPY_MADVISE_HUGEPAGE=1``). Per job: wall time, CPU time
 (user + system) and peak RSS of that process (``os.wait4``). The marginal cost is the slope
 of a least-squares line against the number of samples (µs/sample, bytes/sample); the
 intercept is the fixed cost (imports, Hydra). ``--files K`` uses the first K recordings
@@ -61,9 +62,9 @@ def build_copies(dest: Path, n_copies: int, n_files: int) -> int:
     return len(files)
 
 
-def run_job(src: str, args: list[str], cwd: Path) -> dict:
+def run_job(src: str, args: list[str], cwd: Path, env_extra: dict | None = None) -> dict:
     """One gaitexp job as a subprocess; wall, CPU and peak RSS of that process."""
-    env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "HYDRA_FULL_ERROR": "1"}
+    env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "HYDRA_FULL_ERROR": "1", **(env_extra or {})}
     cmd = [sys.executable, "-c", "from gaitexp.app import main; main()", *args]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -73,20 +74,29 @@ def run_job(src: str, args: list[str], cwd: Path) -> dict:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"job failed ({' '.join(args)}):\n{err[-2000:]}")
-    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "peak_rss_bytes": ru.ru_maxrss * 1024,
-            "minor_faults": ru.ru_minflt}  # fmt: skip
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "system_s": ru.ru_stime,
+            "peak_rss_bytes": ru.ru_maxrss * 1024, "minor_faults": ru.ru_minflt}  # fmt: skip
 
 
-def first_touch_probe(megabytes: int = 256) -> dict:
+def first_touch_probe(megabytes: int = 256, huge_pages: bool = False) -> dict:
     """Seconds to write ``megabytes`` of fresh memory in a new process, and to write them again.
 
     A job's marginal cost includes touching its memory for the first time. On bare metal that
-    is a small part; on some VMs a page the host has reclaimed costs ~100x more to touch (e.g.
-    2.6 s vs 0.04 s for 200 MB), so this probe is printed with every run."""
+    is a small part; on some VMs a page the host has reclaimed costs far more to touch, and a
+    transparent huge page (NumPy's default for arrays >= 4 MB, ``NUMPY_MADVISE_HUGEPAGE``)
+    more again, so this probe is printed with every run, with and without huge pages."""
     code = ("import time, numpy as np; a = np.empty({n}); t = time.perf_counter(); a[:] = 1.0; "
             "t1 = time.perf_counter(); a[:] = 2.0; print(t1 - t, time.perf_counter() - t1)").format(n=megabytes * 131072)
-    first, again = map(float, subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split())
-    return {"megabytes": megabytes, "first_touch_s": first, "rewrite_s": again}
+    env = {**os.environ, "NUMPY_MADVISE_HUGEPAGE": "1" if huge_pages else "0"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env).stdout
+    first, again = map(float, out.split())
+    return {"megabytes": megabytes, "huge_pages": huge_pages, "first_touch_s": first, "rewrite_s": again}
+
+
+def print_probes(probes: list[dict]) -> None:
+    for p in probes:
+        print(f"first touch of {p['megabytes']} MB in a fresh process, {'huge' if p['huge_pages'] else 'small'} pages: "
+              f"{p['first_touch_s']:.2f} s (rewrite {p['rewrite_s']:.2f} s)")
 
 
 def samples_of(run_dir: Path) -> int:
@@ -161,6 +171,8 @@ def main() -> None:
     ap.add_argument("--files", type=int, default=0, help="recordings per copy (0 = all)")
     ap.add_argument("--repeats", type=int, default=1, help="runs per source and N (interleaved); the median-wall run is kept")
     ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
+    ap.add_argument("--src-env", action="append", default=[], metavar="NAME:KEY=VALUE",
+                    help="an environment variable for the jobs of source NAME (e.g. after-huge:NUMPY_MADVISE_HUGEPAGE=1)")
     ap.add_argument("--job", action="append", default=[], metavar="OVERRIDE",
                     help="a gaitexp override added to every measured job (e.g. evaluation=loso)")
     ap.add_argument("--table", default="cost_per_sample", help="file name (no suffix) of the --publish table")
@@ -182,6 +194,12 @@ def main() -> None:
         return
     copies = [int(c) for c in args.copies.split(",")]
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
+    src_env: dict[str, dict] = {name: {} for name in srcs}
+    for spec in args.src_env:
+        name, kv = spec.split(":", 1)
+        if name not in srcs:
+            raise SystemExit(f"--src-env {spec}: no --src named {name}")
+        src_env[name].update([kv.split("=", 1)])
     if not DATA.is_dir():
         raise SystemExit(f"no shared recordings at {DATA}")
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_cost_"))
@@ -189,10 +207,10 @@ def main() -> None:
     print(f"data: {max(copies)} copies x {n_files} recordings in {work / 'data'}")
     for name, src in srcs.items():
         warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
-                             f"hydra.run.dir={work / f'warm_{name}'}"], work)
+                             f"hydra.run.dir={work / f'warm_{name}'}"], work, src_env[name])
         print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
-    probes = [first_touch_probe()]
-    print(f"first touch of 256 MB in a fresh process: {probes[0]['first_touch_s']:.2f} s (rewrite {probes[0]['rewrite_s']:.2f} s)")
+    probes = [first_touch_probe(huge_pages=False), first_touch_probe(huge_pages=True)]
+    print_probes(probes)
     runs: dict[tuple[str, int], list[dict]] = {}
     for rep in range(args.repeats):
         for n in copies:  # interleave sources per N (and repeats) so machine speed drifts hit both alike
@@ -202,14 +220,15 @@ def main() -> None:
                 extra = [f"cache.dir={cache_dir}"] if supports_cache_switch(src) else []
                 pattern = f"c[0-{n - 1}]/**/*" if n <= 10 else "**/*"
                 r = run_job(src, ["dataset=tidy", f"dataset.root={work / 'data'}", f"dataset.pattern='{pattern}'",
-                                  "tracking=none", f"hydra.run.dir={run_dir}", *extra, *args.job], work)
+                                  "tracking=none", f"hydra.run.dir={run_dir}", *extra, *args.job], work, src_env[name])
                 r.update(copies=n, samples=samples_of(run_dir))
                 runs.setdefault((name, n), []).append(r)
-                print(f"[{name}] N={n} run {rep + 1}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, "
+                print(f"[{name}] N={n} run {rep + 1}: {r['samples']:,} samples, wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s "
+                      f"(system {r['system_s']:.1f} s), "
                       f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, {r['minor_faults']:,} page faults, load {os.getloadavg()[0]:.1f}",
                       flush=True)  # fmt: skip
-    probes.append(first_touch_probe())
-    print(f"first touch of 256 MB in a fresh process: {probes[1]['first_touch_s']:.2f} s (rewrite {probes[1]['rewrite_s']:.2f} s)")
+    probes += [first_touch_probe(huge_pages=False), first_touch_probe(huge_pages=True)]
+    print_probes(probes[2:])
     results: dict[str, list[dict]] = {}
     for (name, n), rs in runs.items():  # per source and N: the run of median wall time
         results.setdefault(name, []).append({**sorted(rs, key=lambda r: r["wall_s"])[len(rs) // 2], "repeats": len(rs)})

@@ -7,6 +7,15 @@ Python API (see docs/python_api.md)::
     cfg = gaitexp.compose(["smoother=none"])     # the typed config the CLI composes
     r = gaitexp.evaluate(estimator, smoother, trials, protocol="loso")   # on objects built in Python
 """
+import os
+
+# NumPy asks Linux for transparent huge pages (madvise) for arrays of >= 4 MB. On VMs whose
+# host backs guest memory lazily (e.g. Firecracker) a fresh huge page costs ~20x more to touch
+# than small pages (8.9 vs 0.38 s/GiB measured), which made a 12 M-sample job 35% slower. Off
+# unless the user set it; NumPy reads it at its import, so this applies when gaitexp is imported
+# first (the commands, their sweep workers). ``NUMPY_MADVISE_HUGEPAGE=1`` turns them back on.
+os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
+
 from .trial import PAPER_MODES, STEADY_MODES, TRANSITION_MODES, Trial, TrialError
 
 __all__ = [

@@ -105,3 +105,18 @@ def test_tidy_real_recordings(tmp_path: Path):
     assert traces["subject"].nunique() >= 7
     lw = metrics.query("mode == 'LW' and subject == 'all' and signal == 's_tilde' and metric == 'RMSE'")["value"]
     assert 1.0 < float(lw.iloc[0]) < 15.0
+
+
+@pytest.mark.parametrize("user_value, expected", [(None, "0"), ("1", "1")])
+def test_numpy_huge_pages_off_unless_the_user_sets_them(user_value, expected):
+    """`import gaitexp` before NumPy: madvise huge pages off by default, a user's setting kept."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if user_value is not None:
+        env["NUMPY_MADVISE_HUGEPAGE"] = user_value
+    code = "import gaitexp, os, sys; print(os.environ['NUMPY_MADVISE_HUGEPAGE'], 'numpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout.split()
+    assert out == [expected, "True"]

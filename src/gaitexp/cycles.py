@@ -69,9 +69,9 @@ _DTYPES = {"start": np.int64, "end": np.int64, "t_start_s": float, "duration_s":
 def label_codes(col: pd.Series) -> tuple[np.ndarray, list]:
     """Integer codes and names of a label column (a categorical's own codes; else factorized)."""
     if isinstance(col.dtype, pd.CategoricalDtype):
-        codes = col.cat.codes.to_numpy()
+        codes = np.asarray(col.array.codes)  # the Categorical's own array (no Series built)
         if len(codes) and codes.min() >= 0:
-            return codes, list(col.cat.categories)
+            return codes, list(col.dtype.categories)
     codes, names = pd.factorize(col, use_na_sentinel=False)
     return codes, list(names)
 

@@ -97,7 +97,7 @@ def test_fold_cycles_give_each_fold_the_profiles_build_profiles_makes():
 
 
 @pytest.mark.filterwarnings("ignore:Mean of empty slice:RuntimeWarning", "ignore:Degrees of freedom:RuntimeWarning")
-def test_mean_and_spread_without_nan_are_numpys_nan_functions_to_the_bit():
+def test_mean_and_spread_are_numpys_nan_functions_to_the_bit():
     from gaitexp.profiles import nan_mean, nan_std
 
     rng = np.random.default_rng(7)
@@ -105,6 +105,8 @@ def test_mean_and_spread_without_nan_are_numpys_nan_functions_to_the_bit():
         a = rng.normal(rng.uniform(-40, 40), rng.uniform(0.1, 25), (n, 101))
         b = a.copy()
         b[rng.integers(0, n, 3), rng.integers(0, 101, 3)] = np.nan
-        for x in (a, b):
+        absent = np.broadcast_to(np.nan, (n, 101))  # a signal none of the mode's trials has
+        all_nan = np.full((n, 101), np.nan)  # an ordinary array: NumPy's path
+        for x in (a, b, absent, all_nan):
             np.testing.assert_array_equal(nan_mean(x), np.nanmean(x, axis=0))
             np.testing.assert_array_equal(nan_std(x), np.nanstd(x, axis=0))

@@ -15,13 +15,23 @@ SIGNALS = ("thigh_deg", "knee_deg", "ankle_deg")
 
 def nan_mean(curves: np.ndarray) -> np.ndarray:
     """``np.nanmean(curves, axis=0)``; without a NaN it is ``np.mean`` (the same floats, no
-    NaN-replaced copy of the curves)."""
+    NaN-replaced copy of the curves); an absent signal's all-NaN view gives NaN directly."""
+    if _absent(curves):
+        return np.full(curves.shape[1], np.nan)
     return np.nanmean(curves, axis=0) if _has_nan(curves) else np.mean(curves, axis=0)
 
 
 def nan_std(curves: np.ndarray) -> np.ndarray:
     """``np.nanstd(curves, axis=0)``; without a NaN it is ``np.std`` (the same floats)."""
+    if _absent(curves):
+        return np.full(curves.shape[1], np.nan)
     return np.nanstd(curves, axis=0) if _has_nan(curves) else np.std(curves, axis=0)
+
+
+def _absent(curves: np.ndarray) -> bool:
+    """The zero-stride all-NaN view of a signal none of a mode's trials has (see
+    :func:`profiles_from_cycles`): its NaN statistics need no NaN-replaced copy of it."""
+    return curves.ndim == 2 and curves.size > 0 and curves.strides == (0, 0) and bool(np.isnan(curves[0, 0]))
 
 
 def _has_nan(curves: np.ndarray) -> bool:

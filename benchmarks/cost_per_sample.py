@@ -93,10 +93,13 @@ def first_touch_probe(megabytes: int = 256, huge_pages: bool = False) -> dict:
     return {"megabytes": megabytes, "huge_pages": huge_pages, "first_touch_s": first, "rewrite_s": again}
 
 
-def print_probes(probes: list[dict]) -> None:
+def first_touch_probes() -> list[dict]:
+    """:func:`first_touch_probe` with small and with huge pages, printed."""
+    probes = [first_touch_probe(huge_pages=h) for h in (False, True)]
     for p in probes:
         print(f"first touch of {p['megabytes']} MB in a fresh process, {'huge' if p['huge_pages'] else 'small'} pages: "
               f"{p['first_touch_s']:.2f} s (rewrite {p['rewrite_s']:.2f} s)")
+    return probes
 
 
 def samples_of(run_dir: Path) -> int:
@@ -209,8 +212,7 @@ def main() -> None:
         warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
                              f"hydra.run.dir={work / f'warm_{name}'}"], work, src_env[name])
         print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
-    probes = [first_touch_probe(huge_pages=False), first_touch_probe(huge_pages=True)]
-    print_probes(probes)
+    probes = first_touch_probes()
     runs: dict[tuple[str, int], list[dict]] = {}
     for rep in range(args.repeats):
         for n in copies:  # interleave sources per N (and repeats) so machine speed drifts hit both alike
@@ -227,8 +229,7 @@ def main() -> None:
                       f"(system {r['system_s']:.1f} s), "
                       f"peak {r['peak_rss_bytes'] / 1e9:.2f} GB, {r['minor_faults']:,} page faults, load {os.getloadavg()[0]:.1f}",
                       flush=True)  # fmt: skip
-    probes += [first_touch_probe(huge_pages=False), first_touch_probe(huge_pages=True)]
-    print_probes(probes[2:])
+    probes += first_touch_probes()
     results: dict[str, list[dict]] = {}
     for (name, n), rs in runs.items():  # per source and N: the run of median wall time
         results.setdefault(name, []).append({**sorted(rs, key=lambda r: r["wall_s"])[len(rs) // 2], "repeats": len(rs)})

@@ -10,10 +10,10 @@ Python API (see docs/python_api.md)::
 import os
 
 # NumPy asks Linux for transparent huge pages (madvise) for arrays of >= 4 MB. On VMs whose
-# host backs guest memory lazily (e.g. Firecracker) a fresh huge page costs ~20x more to touch
-# than small pages (8.9 vs 0.38 s/GiB measured), which made a 12 M-sample job 35% slower. Off
-# unless the user set it; NumPy reads it at its import, so this applies when gaitexp is imported
-# first (the commands, their sweep workers). ``NUMPY_MADVISE_HUGEPAGE=1`` turns them back on.
+# host backs guest memory lazily a fresh huge page costs far more to touch than small pages: a
+# 12 M-sample job took 23.0 s with them and 15.8 s without (docs/results/cost_per_sample.md).
+# Off unless the user set it; NumPy reads it at its import, so this applies when gaitexp is
+# imported first (the commands, their sweep workers). ``NUMPY_MADVISE_HUGEPAGE=1`` keeps them.
 os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
 
 from .trial import PAPER_MODES, STEADY_MODES, TRANSITION_MODES, Trial, TrialError

@@ -16,16 +16,19 @@ SIGNALS = ("thigh_deg", "knee_deg", "ankle_deg")
 def nan_mean(curves: np.ndarray) -> np.ndarray:
     """``np.nanmean(curves, axis=0)``; without a NaN it is ``np.mean`` (the same floats, no
     NaN-replaced copy of the curves); an absent signal's all-NaN view gives NaN directly."""
-    if _absent(curves):
-        return np.full(curves.shape[1], np.nan)
-    return np.nanmean(curves, axis=0) if _has_nan(curves) else np.mean(curves, axis=0)
+    return _over_cycles(curves, np.mean, np.nanmean)
 
 
 def nan_std(curves: np.ndarray) -> np.ndarray:
     """``np.nanstd(curves, axis=0)``; without a NaN it is ``np.std`` (the same floats)."""
+    return _over_cycles(curves, np.std, np.nanstd)
+
+
+def _over_cycles(curves: np.ndarray, plain, nan_aware) -> np.ndarray:
+    """``nan_aware(curves, axis=0)``, by ``plain`` when there is no NaN (the same floats)."""
     if _absent(curves):
         return np.full(curves.shape[1], np.nan)
-    return np.nanstd(curves, axis=0) if _has_nan(curves) else np.std(curves, axis=0)
+    return nan_aware(curves, axis=0) if _has_nan(curves) else plain(curves, axis=0)
 
 
 def _absent(curves: np.ndarray) -> bool:

@@ -54,9 +54,10 @@ class CycleTable:
 
     def verdict_counts(self) -> dict[str, int]:
         """{verdict: number of cycles} of the verdicts present, most frequent first."""
-        names, counts = np.unique(self.columns["verdict"].astype(str), return_counts=True)
-        order = np.argsort(-counts, kind="stable")
-        return {str(names[i]): int(counts[i]) for i in order}
+        counts: dict[str, int] = {}
+        for v in sorted(map(str, self.columns["verdict"].tolist())):  # ties stay in name order
+            counts[v] = counts.get(v, 0) + 1
+        return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
 
     def counts(self) -> dict[str, int]:
         vc = self.verdict_counts()
@@ -76,11 +77,30 @@ def label_codes(col: pd.Series) -> tuple[np.ndarray, list]:
     return codes, list(names)
 
 
+_VERDICT_NAMES = np.array(VERDICTS, dtype=object)
+
+
+def _any_between(marks: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per cycle: is any of the sorted sample indices ``marks`` in ``a <= i < b``?"""
+    if not len(marks):
+        return np.zeros(len(a), dtype=bool)
+    return np.searchsorted(marks, b) > np.searchsorted(marks, a)
+
+
+def _first_true(conditions: list[np.ndarray]) -> np.ndarray:
+    """Index into ``VERDICTS`` per cycle: 1 + the first true condition, 0 (ok) when none is."""
+    code = np.zeros(len(conditions[0]), dtype=np.intp)
+    for k in range(len(conditions), 0, -1):  # the first condition is written last
+        code[conditions[k - 1]] = k
+    return code
+
+
 def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = None) -> CycleTable:
     """Split a trial at heel strikes (default: the recorded ones) and judge every cycle.
 
     The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1. One vectorised
-    pass: per-cycle gap / NaN / mode-change checks are ``np.*.reduceat`` over the samples.
+    pass: the per-cycle gap / NaN / mode-change checks look the marked samples (long steps,
+    non-finite angles, label changes) up between the heel strikes (``np.searchsorted``).
     """
     t = trial.time_s
     n = len(t)
@@ -92,20 +112,19 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     codes, names = label_codes(trial.data["mode"])
     a, b = hs[:-1], hs[1:]
     dt = np.diff(t)
-    dt_med = float(np.median(dt))
     dur = t[b] - t[a]
     med = float(np.median(dur))
-    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step
-    big_step = (dt > GAP_FACTOR * dt_med).astype(np.int64)
-    csum = np.concatenate([[0], np.cumsum(big_step)])
-    gap = (csum[b] - csum[a]) > 0
-    bad = np.concatenate([[0], np.cumsum(~np.isfinite(trial.thigh_deg))])
-    has_nan = (bad[b] - bad[a]) > 0
-    change = np.concatenate([[0], np.cumsum(codes[1:] != codes[:-1])])
-    mode_change = (change[b - 1] - change[a]) > 0  # a label differs inside samples a..b-1
-    verdict = np.select(
-        [dur < MIN_RELATIVE_DURATION * med, dur > MAX_RELATIVE_DURATION * med, gap, has_nan, mode_change],
-        ["too_short", "too_long", "gap", "nan", "mode_change"], default="ok").astype(object)
+    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step; none can
+    # be when the longest step is within GAP_FACTOR x the shortest (the median is between them)
+    if dt.max() > GAP_FACTOR * dt.min():
+        gap = _any_between(np.flatnonzero(dt > GAP_FACTOR * float(np.median(dt))), a, b)
+    else:
+        gap = np.zeros(len(a), dtype=bool)
+    finite = np.isfinite(trial.thigh_deg)
+    has_nan = np.zeros(len(a), dtype=bool) if finite.all() else _any_between(np.flatnonzero(~finite), a, b)
+    mode_change = _any_between(np.flatnonzero(codes[1:] != codes[:-1]), a, b - 1)  # a label differs inside samples a..b-1
+    verdict = _VERDICT_NAMES[_first_true(
+        [dur < MIN_RELATIVE_DURATION * med, dur > MAX_RELATIVE_DURATION * med, gap, has_nan, mode_change])]  # fmt: skip
     ok = np.flatnonzero(verdict == "ok")
     if len(ok):
         lengths = b[ok] - a[ok]

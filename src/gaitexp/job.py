@@ -60,10 +60,14 @@ def seed_everything(seed: int) -> None:
 
 
 def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
-    """Keep the true phase only inside valid cycles of the scored modes."""
+    """Keep the true phase only inside valid cycles of the scored modes (a new table; its
+    per-sample arrays are the given ones when every valid cycle is of a scored mode)."""
     table = dict(cycles.columns)
     verdict = table["verdict"]
-    off_k = (verdict == "ok") & ~np.isin(table["mode"].astype(str), np.asarray(list(modes), dtype=str))
+    scored = {str(m) for m in modes}
+    off_k = (verdict == "ok") & ~np.fromiter((str(m) in scored for m in table["mode"]), dtype=bool, count=len(verdict))
+    if not off_k.any():
+        return CycleTable(table=table, s_true=cycles.s_true, cycle_id=cycles.cycle_id)
     table["verdict"] = np.where(off_k, "mode_not_scored", verdict).astype(object)
     s_true = cycles.s_true.copy()
     cid = cycles.cycle_id.copy()

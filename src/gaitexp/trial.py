@@ -16,6 +16,8 @@ Optional columns
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,11 +31,23 @@ TRANSITION_MODES = ("LW-RA", "RA-LW", "LW-RD", "RD-LW", "LW-SA", "SA-LW", "LW-SD
 PAPER_MODES = STEADY_MODES + TRANSITION_MODES
 
 
-def _str_categorical(col: pd.Series) -> bool:
-    """A categorical column whose categories are all str, without missing values (1 B/sample labels)."""
+def _str_labels(col: pd.Series) -> bool:
+    """pandas' str dtype, or a categorical whose categories are all str, without missing values (1 B/sample labels)."""
     dtype = col.dtype
+    if str(dtype) == "str":
+        return True
     return (isinstance(dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in dtype.categories)
             and not (col.array.codes < 0).any())  # fmt: skip
+
+
+def _time_steps(t: np.ndarray, where: str) -> np.ndarray:
+    """The steps of a trial's time stamps; non-finite or not strictly increasing stamps raise TrialError."""
+    if not np.isfinite(t).all():
+        raise TrialError(f"{where}: column time_s: non-finite timestamps")
+    dt = t[1:] - t[:-1]
+    if (dt <= 0).any():
+        raise TrialError(f"{where}: column time_s: timestamps not strictly increasing")
+    return dt
 
 
 class TrialError(ValueError):
@@ -62,12 +76,7 @@ class Trial:
             raise TrialError(f"{where}: missing required column(s) {', '.join(missing)}")
         if len(self.data) < 2:
             raise TrialError(f"{where}: column time_s: fewer than 2 samples")
-        t = self.data["time_s"].to_numpy(dtype=float)
-        if not np.isfinite(t).all():
-            raise TrialError(f"{where}: column time_s: non-finite timestamps")
-        dt = t[1:] - t[:-1]
-        if (dt <= 0).any():
-            raise TrialError(f"{where}: column time_s: timestamps not strictly increasing")
+        dt = _time_steps(self.data["time_s"].to_numpy(dtype=float), where)
         if not np.isfinite(self.rate_hz):
             self.rate_hz = float(1.0 / np.median(dt))
         index = self.data.index
@@ -79,8 +88,47 @@ class Trial:
         if self.data["heel_strike"].dtype != bool:
             self.data["heel_strike"] = self.data["heel_strike"].astype(bool)
         mode = self.data["mode"]
-        if str(mode.dtype) != "str" and not _str_categorical(mode):  # pandas' str dtype, or a categorical of str
+        if not _str_labels(mode):
             self.data["mode"] = mode.astype(str)
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, object], **fields) -> Trial:
+        """A Trial from a loader's column arrays (``{name: array}``; ``mode`` a categorical of
+        str, as :meth:`Labels.categorical` makes it), with the same checks and conversions as
+        ``Trial(data=frame, ...)`` but made on the arrays, and the frame built once and not
+        copied (the caller hands its arrays over); ``fields`` are the other dataclass fields."""
+        where = fields.get("path") or f"{fields.get('subject')}/{fields.get('trial')}"
+        missing = [c for c in REQUIRED_COLUMNS if c not in columns]
+        if missing:
+            raise TrialError(f"{where}: missing required column(s) {', '.join(missing)}")
+        cols = dict(columns)
+        n = len(cols["time_s"])
+        uneven = [k for k, v in cols.items() if len(v) != n]
+        if uneven:
+            raise TrialError(f"{where}: column {uneven[0]}: {len(cols[uneven[0]])} rows, time_s has {n}")
+        if n < 2:
+            raise TrialError(f"{where}: column time_s: fewer than 2 samples")
+        cols["time_s"] = t = np.asarray(cols["time_s"], dtype=float)
+        dt = _time_steps(t, where)
+        hs = np.asarray(cols["heel_strike"])
+        cols["heel_strike"] = hs if hs.dtype == bool else pd.Series(hs, copy=False).astype(bool).to_numpy()
+        mode = pd.Series(cols["mode"], copy=False)
+        cols["mode"] = mode.array if _str_labels(mode) else mode.astype(str).array
+        trial = cls.__new__(cls)
+        for f in dataclasses.fields(cls):
+            if f.name == "data":
+                continue
+            if f.name in fields:
+                value = fields[f.name]
+            elif f.default is not dataclasses.MISSING:
+                value = f.default
+            else:
+                value = f.default_factory()
+            setattr(trial, f.name, value)
+        trial.data = pd.DataFrame(cols, copy=False)
+        if not np.isfinite(trial.rate_hz):
+            trial.rate_hz = float(1.0 / np.median(dt))
+        return trial
 
     # convenient typed views -------------------------------------------------
     @property

@@ -163,6 +163,21 @@ def angle_to_degrees(x: np.ndarray, unit: str, where: str, col: str, repairs: di
     raise TrialError(f"{where}: column {col}: unknown unit {unit!r} (deg, rad or auto)")
 
 
+def _by_appearance(codes: np.ndarray, names: list) -> tuple[np.ndarray, list]:
+    """``codes`` into ``names`` renumbered so the names are in order of first appearance, unused
+    ones dropped (as ``dictionary_encode`` numbers them; a file's dictionary may be in any order)."""
+    valid = codes[codes >= 0] if len(codes) and codes.min() < 0 else codes
+    if not len(valid):
+        return codes, []
+    top = np.maximum.accumulate(valid)
+    if valid[0] == 0 and top[-1] == len(names) - 1 and (valid[1:] <= top[:-1] + 1).all():
+        return codes, names  # each new name is the next code: already in order, all used
+    order = pd.unique(valid)
+    remap = np.full(len(names) + 1, -1, dtype=np.int32)  # last slot: code -1 stays -1
+    remap[order] = np.arange(len(order), dtype=np.int32)
+    return remap[codes], [names[i] for i in order]
+
+
 class Labels:
     """A label column as integer codes into ``names`` (code -1: missing), e.g. ``mode``."""
 
@@ -186,7 +201,7 @@ class Labels:
             if isinstance(enc, pa.ChunkedArray) or not hasattr(enc, "indices"):  # empty chunked array
                 return cls(np.zeros(0, dtype=np.int32), [])
             codes = enc.indices.fill_null(-1).to_numpy(zero_copy_only=False).astype(np.int32)
-            return cls(codes, enc.dictionary.to_pylist())
+            return cls(*_by_appearance(codes, enc.dictionary.to_pylist()))
         codes, names = pd.factorize(pd.Series(values, copy=False), use_na_sentinel=True)
         return cls(codes.astype(np.int32), list(names))
 
@@ -211,15 +226,19 @@ class Labels:
             names = uniq
         return Labels(codes, names)
 
-    def series(self) -> pd.Series:
-        """The labels as a categorical column of their str values (1-2 B/sample; categories in
-        order of first appearance in the file)."""
+    def categorical(self) -> pd.Categorical:
+        """The labels as a categorical of their str values (1-2 B/sample; categories in order
+        of first appearance in the file)."""
         lab = self.as_str()
         used = np.bincount(lab.codes, minlength=len(lab.names)) > 0
         if not used.all():  # names of dropped rows only (e.g. a truncated last row): not a category
             remap = np.cumsum(used) - 1
             lab = Labels(remap[lab.codes], [n for n, u in zip(lab.names, used) if u])
-        return pd.Series(pd.Categorical.from_codes(lab.codes, dtype=label_dtype(tuple(lab.names))))
+        return pd.Categorical.from_codes(lab.codes, dtype=label_dtype(tuple(lab.names)))
+
+    def series(self) -> pd.Series:
+        """:meth:`categorical` as a column."""
+        return pd.Series(self.categorical())
 
 
 @functools.lru_cache(maxsize=256)

@@ -121,15 +121,27 @@ def _arrow_values(col) -> np.ndarray:
     return col.to_numpy(zero_copy_only=False)
 
 
+def _open_parquet(path: Path, labels: str | None) -> pq.ParquetFile:
+    """``ParquetFile`` of ``path``, ``labels`` read as a dictionary column when the file has it."""
+    if labels:
+        try:
+            return pq.ParquetFile(path, pre_buffer=False, read_dictionary=[labels])  # small files: no I/O-pool round trip
+        except KeyError:  # no such column in this file
+            pass
+    return pq.ParquetFile(path, pre_buffer=False)
+
+
 class FileColumns:
     """The columns of one trial file, decoded on demand (Parquet: only the requested ones)."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, labels: str | None = None):
+        """``labels``: the file's label column (e.g. ``mode``), read as a dictionary array (its
+        codes decoded from the file's dictionary pages, not hashed from decoded strings)."""
         self.path = path
         self.schema_metadata: dict = {}
         try:
             if path.suffix == ".parquet":
-                self._pf = pq.ParquetFile(path, pre_buffer=False)  # small files: no I/O-pool round trip
+                self._pf = _open_parquet(path, labels)
                 schema = self._pf.schema_arrow
                 self.schema_metadata = schema.metadata or {}
                 self.names = [n for n in schema.names if not n.startswith("__index_level_")]
@@ -294,7 +306,7 @@ class TidyDataset(Dataset):
 
     def read_trial(self, path: Path) -> Trial | None:
         where = str(path)
-        src = FileColumns(path)
+        src = FileColumns(path, labels=self.columns.get("mode", "mode"))
         meta = _read_metadata(path, src.schema_metadata)
         renamed = self._renamed(src.names, where)
         wanted = _KNOWN | set(self.keep_columns)
@@ -332,9 +344,8 @@ class TidyDataset(Dataset):
         rate = float(meta.get("rate_hz", np.nan)) if isinstance(meta.get("rate_hz"), (int, float)) else np.nan
         for k, v in repairs.items():
             log.info("%s: repair %s x%d", where, k, v)
-        data = pd.DataFrame({k: v.series() if isinstance(v, Labels) else v for k, v in cols.items()}, copy=False)
-        return Trial(
-            data=data,
+        return Trial.from_columns(
+            {k: v.categorical() if isinstance(v, Labels) else v for k, v in cols.items()},
             subject=subject,
             trial=name,
             side=side,

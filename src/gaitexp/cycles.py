@@ -80,6 +80,15 @@ def label_codes(col: pd.Series) -> tuple[np.ndarray, list]:
 _VERDICT_NAMES = np.array(VERDICTS, dtype=object)
 
 
+def long_steps(dt: np.ndarray, factor: float = GAP_FACTOR) -> np.ndarray:
+    """Indices of the time steps longer than ``factor`` x the median step. None can be when the
+    longest step is within ``factor`` x the shortest (the median is between them): then the
+    median is not taken (a uniformly sampled trial, the usual case)."""
+    if not len(dt) or dt.max() <= factor * dt.min():
+        return np.zeros(0, dtype=np.intp)
+    return np.flatnonzero(dt > factor * float(np.median(dt)))
+
+
 def _any_between(marks: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Per cycle: is any of the sorted sample indices ``marks`` in ``a <= i < b``?"""
     if not len(marks):
@@ -114,12 +123,8 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     dt = np.diff(t)
     dur = t[b] - t[a]
     med = float(np.median(dur))
-    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step; none can
-    # be when the longest step is within GAP_FACTOR x the shortest (the median is between them)
-    if dt.max() > GAP_FACTOR * dt.min():
-        gap = _any_between(np.flatnonzero(dt > GAP_FACTOR * float(np.median(dt))), a, b)
-    else:
-        gap = np.zeros(len(a), dtype=bool)
+    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step
+    gap = _any_between(long_steps(dt), a, b)
     finite = np.isfinite(trial.thigh_deg)
     has_nan = np.zeros(len(a), dtype=bool) if finite.all() else _any_between(np.flatnonzero(~finite), a, b)
     mode_change = _any_between(np.flatnonzero(codes[1:] != codes[:-1]), a, b - 1)  # a label differs inside samples a..b-1

@@ -44,7 +44,7 @@ import logging
 import numpy as np
 import pandas as pd
 
-from ..cycles import GAP_FACTOR
+from ..cycles import GAP_FACTOR, long_steps
 from ..trial import TrialError
 
 log = logging.getLogger(__name__)
@@ -107,6 +107,26 @@ def flatline_to_nan(x: np.ndarray, min_run: int, where: np.ndarray | None = None
     return x, n
 
 
+def running_median(x: np.ndarray, window: int) -> np.ndarray:
+    """Median of each ``window`` (odd) samples around every sample, edges repeated (as
+    ``scipy.ndimage.median_filter(x, window, mode="nearest")``, the same values). Windows of 3
+    and 5 take a min/max selection network over shifted views (~4x faster on a 6k-sample
+    trial); other widths call SciPy."""
+    n = len(x)
+    if window not in (3, 5) or n < window:
+        from scipy.ndimage import median_filter  # imported when a file is repaired (not on a prepared-cache hit)
+
+        return median_filter(x, size=window, mode="nearest")
+    half = window // 2
+    padded = np.concatenate([np.repeat(x[:1], half), x, np.repeat(x[-1:], half)])
+    v = [padded[i : i + n] for i in range(window)]
+    if window == 3:
+        return np.maximum(np.minimum(v[0], v[1]), np.minimum(np.maximum(v[0], v[1]), v[2]))
+    lo, hi = np.maximum(np.minimum(v[0], v[1]), np.minimum(v[2], v[3])), np.minimum(np.maximum(v[0], v[1]), np.maximum(v[2], v[3]))
+    # the min and the max of v0..v3 are out; the median of 5 is the median of (lo, hi, v4)
+    return np.maximum(np.minimum(lo, hi), np.minimum(np.maximum(lo, hi), v[4]))
+
+
 def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndarray, int]:
     """Replace samples further than the Hampel bound from the running median by the median.
 
@@ -118,13 +138,11 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     x = np.array(x, dtype=float)
     if threshold is None or window is None or window < 3 or len(x) < window:
         return x, 0
-    from scipy.ndimage import median_filter  # imported when a file is repaired (not on a prepared-cache hit)
-
     window = int(window) | 1
     finite = np.isfinite(x)
     # NaN-safe: median over the finite neighbours (fill NaN with nearest for the filter only)
     xf = x if finite.all() else pd.Series(x).ffill().bfill().to_numpy()
-    med = median_filter(xf, size=window, mode="nearest")
+    med = running_median(xf, window)
     # the bound is >= threshold: only samples further than it from the median can be spikes, so
     # the MAD (running median of |x - med|, edges repeated as mode="nearest") is taken there only
     cand = np.flatnonzero(finite & (np.abs(x - med) > threshold))
@@ -200,7 +218,8 @@ class Labels:
                 enc = enc.combine_chunks() if enc.num_chunks != 1 else enc.chunk(0)
             if isinstance(enc, pa.ChunkedArray) or not hasattr(enc, "indices"):  # empty chunked array
                 return cls(np.zeros(0, dtype=np.int32), [])
-            codes = enc.indices.fill_null(-1).to_numpy(zero_copy_only=False).astype(np.int32)
+            indices = enc.indices.fill_null(-1) if enc.null_count else enc.indices
+            codes = indices.to_numpy(zero_copy_only=False).astype(np.int32)
             return cls(*_by_appearance(codes, enc.dictionary.to_pylist()))
         codes, names = pd.factorize(pd.Series(values, copy=False), use_na_sentinel=True)
         return cls(codes.astype(np.int32), list(names))
@@ -315,8 +334,7 @@ def fix_time_columns(cols: dict, where: str, repairs: dict, others=None) -> dict
                 f"{where}: column time_s: {kind} timestamp at row {i} (t={t[i]:.6g} s after {t[i - 1]:.6g} s)"
             )
     if len(t) >= 3:
-        med = float(np.median(dt))
-        _bump(repairs, "time_gaps", int(np.sum(dt > GAP_FACTOR * med)))
+        _bump(repairs, "time_gaps", len(long_steps(dt, GAP_FACTOR)))
     return cols
 
 

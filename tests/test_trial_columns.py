@@ -1,0 +1,93 @@
+"""Trial.from_columns (a loader's arrays) against Trial(data=frame); label codes read from a file's dictionary."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from gaitexp.datasets.repair import Labels
+from gaitexp.datasets.testing import gait_frame
+from gaitexp.datasets.tidy import TidyDataset
+from gaitexp.trial import Trial, TrialError
+
+FIELDS = {"subject": "S1", "trial": "t", "side": "L", "source": "lab", "path": "/data/S1_t.parquet"}
+
+
+def _columns(frame: pd.DataFrame) -> dict:
+    return {c: frame[c].to_numpy().copy() for c in frame.columns}
+
+
+@pytest.mark.parametrize("flags, labels", [(bool, "categorical"), (int, "object"), (float, "str")])
+def test_from_columns_makes_the_trial_a_frame_makes(flags, labels):
+    frame = gait_frame(seed=1)
+    frame["heel_strike"] = frame["heel_strike"].astype(flags)
+    cols = _columns(frame)
+    cols["mode"] = {"categorical": pd.Categorical(frame["mode"]), "object": frame["mode"].to_numpy(dtype=object),
+                    "str": frame["mode"].to_numpy(dtype=str)}[labels]  # fmt: skip
+    a = Trial.from_columns(cols, **FIELDS)
+    b = Trial(data=pd.DataFrame(cols), **FIELDS)
+    pd.testing.assert_frame_equal(a.data, b.data, check_exact=True)
+    assert a.data["heel_strike"].dtype == bool and a.rate_hz == b.rate_hz == pytest.approx(200.0)
+    assert (a.key, a.source, a.path, a.meta, a.repairs) == (b.key, b.source, b.path, {}, {})
+    assert a.meta is not Trial.from_columns(cols, **FIELDS).meta  # each trial its own dict
+
+
+def test_from_columns_keeps_a_given_rate():
+    assert Trial.from_columns(_columns(gait_frame()), rate_hz=123.0, **FIELDS).rate_hz == 123.0
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda c: c.pop("heel_strike"), "missing required column.*heel_strike"),
+        (lambda c: c.__setitem__("thigh_deg", c["thigh_deg"][:-3]), "column thigh_deg: .* rows, time_s has"),
+        (lambda c: c["time_s"].__setitem__(5, np.nan), "column time_s: non-finite"),
+        (lambda c: c["time_s"].__setitem__(5, c["time_s"][4]), "column time_s: timestamps not strictly increasing"),
+        (lambda c: [c.__setitem__(k, v[:1]) for k, v in list(c.items())], "column time_s: fewer than 2 samples"),
+    ],
+)
+def test_from_columns_rejects_what_a_frame_is_rejected_for(change, message):
+    cols = _columns(gait_frame())
+    change(cols)
+    with pytest.raises(TrialError, match=f"^/data/S1_t.parquet: {message}"):
+        Trial.from_columns(cols, **FIELDS)
+
+
+def _dictionary_labels(values: list, dictionary: list) -> pa.DictionaryArray:
+    return pa.DictionaryArray.from_arrays(
+        pa.array([None if v is None else dictionary.index(v) for v in values], type=pa.int32()), pa.array(dictionary)
+    )
+
+
+@pytest.mark.parametrize("dictionary", [["LW", "SA", "stand"], ["stand", "LW", "RD", "SA"], ["RD", "SA", "LW", "stand"]])
+def test_dictionary_labels_are_numbered_as_dictionary_encode_numbers_them(dictionary):
+    """In order of first appearance, unused names dropped, missing values -1: whatever order a file's dictionary has."""
+    values = ["stand", None, "LW", "LW", "SA", "stand", None, "SA", "LW"]
+    got = Labels.of(_dictionary_labels(values, dictionary))
+    want = Labels.of(pa.array(values))  # plain strings: dictionary_encode
+    assert got.names == want.names == ["stand", "LW", "SA"]
+    assert got.codes.tolist() == want.codes.tolist() == [0, -1, 1, 1, 2, 0, -1, 2, 1]
+
+
+def test_tidy_labels_alike_from_plain_categorical_and_renamed_columns(tmp_path):
+    frame = gait_frame(mode=["SA", "LW", "SA", "RA"], duration_s=6.0)
+    frame.to_csv(tmp_path / "S1_plain_L.csv", index=False)
+    frame.to_parquet(tmp_path / "S1_plain_R.parquet")
+    frame.assign(mode=pd.Categorical(frame["mode"], categories=["RA", "LW", "SA", "SD"])).to_parquet(tmp_path / "S1_cat_R.parquet")
+    frame.rename(columns={"mode": "Activity"}).to_parquet(tmp_path / "S1_renamed_R.parquet")
+    plain = {t.trial: t for t in TidyDataset(str(tmp_path), pattern="S1_[cp]*").load()}
+    (renamed,) = TidyDataset(str(tmp_path), pattern="S1_renamed*", columns={"mode": "Activity"}).load()
+    for trial in [*plain.values(), renamed]:
+        mode = trial.data["mode"]
+        assert list(mode.cat.categories) == ["SA", "LW", "RA"]  # first appearance in the file
+        assert (mode.astype(str).to_numpy() == frame["mode"].to_numpy()).all()
+
+
+def test_parquet_with_int_labels_reads_as_before(tmp_path):
+    frame = gait_frame()
+    frame["mode"] = np.where(frame["mode"] == "LW", 3, 7)
+    pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), tmp_path / "S1_int_R.parquet")
+    (trial,) = TidyDataset(str(tmp_path)).load()
+    assert set(trial.data["mode"].astype(str)) == {"3"}

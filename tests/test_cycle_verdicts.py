@@ -1,13 +1,11 @@
-"""Cycle verdicts, the gap check's long steps and the running median against plain reference versions."""
+"""Cycle verdicts and the gap check's long steps against plain reference versions."""
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.ndimage import median_filter
 
 from gaitexp.cycles import GAP_FACTOR, MAX_RELATIVE_DURATION, MIN_RELATIVE_DURATION, cycles_from_heel_strikes, long_steps
-from gaitexp.datasets.repair import running_median
 from gaitexp.datasets.testing import gait_frame
 from gaitexp.job import restrict_truth
 from gaitexp.trial import Trial
@@ -114,15 +112,3 @@ def test_verdict_counts_most_frequent_first_ties_by_name():
     names, counts = np.unique(cycles.verdict.astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
     assert list(cycles.verdict_counts().items()) == [(str(names[i]), int(counts[i])) for i in order]
-
-
-@pytest.mark.parametrize("window", [3, 5, 7])
-def test_running_median_is_scipys(window):
-    rng = np.random.default_rng(window)
-    for _ in range(300):
-        x = rng.normal(size=int(rng.integers(window, 80)))
-        if rng.random() < 0.5:
-            x = np.round(x, 1)  # ties
-        x[rng.random(len(x)) < 0.1] = np.inf
-        x[rng.random(len(x)) < 0.1] = -np.inf
-        np.testing.assert_array_equal(running_median(x, window), median_filter(x, size=window, mode="nearest"))

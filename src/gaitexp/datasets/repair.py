@@ -97,7 +97,10 @@ def flatline_to_nan(x: np.ndarray, min_run: int, where: np.ndarray | None = None
     x = np.array(x, dtype=float)
     if min_run is None or min_run < 2 or len(x) < min_run:
         return x, 0
-    same = np.concatenate([[False], np.diff(x) == 0])
+    same = np.diff(x) == 0
+    if not same.any():
+        return x, 0
+    same = np.concatenate([[False], same])
     edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
     n = 0
     for a, b in zip(edges[::2], edges[1::2]):
@@ -142,6 +145,11 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     finite = np.isfinite(x)
     # NaN-safe: median over the finite neighbours (fill NaN with nearest for the filter only)
     xf = x if finite.all() else pd.Series(x).ffill().bfill().to_numpy()
+    half = window // 2
+    # a sample is further than the threshold from its window's median only if some other sample
+    # of the window is: when none is (a smooth signal), the median is not needed
+    if all(np.abs(xf[k:] - xf[:-k]).max() <= threshold for k in range(1, half + 1)):
+        return x, 0
     med = running_median(xf, window)
     # the bound is >= threshold: only samples further than it from the median can be spikes, so
     # the MAD (running median of |x - med|, edges repeated as mode="nearest") is taken there only
@@ -149,7 +157,6 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     if not len(cand):
         return x, 0
     dev = np.abs(xf - med)
-    half = window // 2
     win = np.clip(cand[:, None] + np.arange(-half, half + 1), 0, len(x) - 1)
     bound = np.maximum(threshold, 3.0 * 1.4826 * np.median(dev[win], axis=1))
     spikes = cand[np.abs(x[cand] - med[cand]) > bound]
@@ -219,7 +226,7 @@ class Labels:
             if isinstance(enc, pa.ChunkedArray) or not hasattr(enc, "indices"):  # empty chunked array
                 return cls(np.zeros(0, dtype=np.int32), [])
             indices = enc.indices.fill_null(-1) if enc.null_count else enc.indices
-            codes = indices.to_numpy(zero_copy_only=False).astype(np.int32)
+            codes = indices.to_numpy(zero_copy_only=False).astype(np.int32, copy=False)
             return cls(*_by_appearance(codes, enc.dictionary.to_pylist()))
         codes, names = pd.factorize(pd.Series(values, copy=False), use_na_sentinel=True)
         return cls(codes.astype(np.int32), list(names))

@@ -60,7 +60,7 @@ def median_run(runs: list[dict]) -> dict:
     return {**sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2], "repeats": len(runs)}
 
 
-def publish(results: dict, dest: Path, argv: str) -> Path:
+def publish(results: dict, dest: Path, argv: str, table: str = "per_file_cost") -> Path:
     lines = [f"<!-- written by `python benchmarks/per_file_cost.py {argv}` -->", "",
              "| source | separate files: wall / CPU / peak | joined files: wall / CPU / peak | per-file constant: wall / CPU |",
              "|---|---|---|---|"]  # fmt: skip
@@ -71,7 +71,7 @@ def publish(results: dict, dest: Path, argv: str) -> Path:
             f"| {r['files_joined']} files: {j['wall_s']:.1f} s / {j['cpu_s']:.1f} s / {j['peak_rss_bytes'] / 1e9:.2f} GB "
             f"| {r['wall_ms_per_file']:.2f} ms / {r['cpu_ms_per_file']:.2f} ms |"
         )
-    out = Path(dest) / "cost_per_sample" / "per_file_cost.md"
+    out = Path(dest) / "cost_per_sample" / f"{table}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     return out
@@ -84,12 +84,13 @@ def main() -> None:
     ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the datasets and job folders here")
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
-    ap.add_argument("--publish", type=Path, default=None, metavar="DIR", help="write DIR/cost_per_sample/per_file_cost.md")
+    ap.add_argument("--publish", type=Path, default=None, metavar="DIR", help="write DIR/cost_per_sample/TABLE.md")
+    ap.add_argument("--table", default="per_file_cost", help="file name (no suffix) of the --publish table")
     ap.add_argument("--from-json", type=Path, default=None, metavar="FILE", help="publish a saved --out file")
     args = ap.parse_args()
     if args.from_json:
         saved = json.loads(args.from_json.read_text())
-        print(publish(saved["results"], args.publish, saved["argv"]))
+        print(publish(saved["results"], args.publish, saved["argv"], args.table))
         return
     if not DATA.is_dir():
         raise SystemExit(f"no shared recordings at {DATA}")
@@ -120,11 +121,11 @@ def main() -> None:
                          "cpu_ms_per_file": (s["cpu_s"] - j["cpu_s"]) / extra * 1e3}  # fmt: skip
         print(f"[{name}] per-file constant: wall {results[name]['wall_ms_per_file']:.2f} ms, CPU {results[name]['cpu_ms_per_file']:.2f} ms "
               f"(separate {s['wall_s']:.1f} s, joined {j['wall_s']:.1f} s, medians of {s['repeats']})")  # fmt: skip
-    argv = " ".join(a if not a.startswith("/") else Path(a).name for a in sys.argv[1:])
+    argv = " ".join(sys.argv[1:])
     if args.out:
         args.out.write_text(json.dumps({"results": results, "argv": argv}, indent=2))
     if args.publish:
-        print(publish(results, args.publish, argv))
+        print(publish(results, args.publish, argv, args.table))
 
 
 if __name__ == "__main__":

@@ -38,6 +38,12 @@ def test_from_columns_keeps_a_given_rate():
     assert Trial.from_columns(_columns(gait_frame()), rate_hz=123.0, **FIELDS).rate_hz == 123.0
 
 
+@pytest.mark.parametrize("field", ["subjekt", "data"])
+def test_from_columns_rejects_unknown_fields_as_the_constructor_does(field):
+    with pytest.raises(TypeError, match=field):
+        Trial.from_columns(_columns(gait_frame()), **{**FIELDS, field: "x"})
+
+
 @pytest.mark.parametrize(
     "change, message",
     [

@@ -40,6 +40,10 @@ def _str_labels(col: pd.Series) -> bool:
             and not (col.array.codes < 0).any())  # fmt: skip
 
 
+class TrialError(ValueError):
+    """A trial's content is unusable; the message names the file, column and problem."""
+
+
 def _time_steps(t: np.ndarray, where: str) -> np.ndarray:
     """The steps of a trial's time stamps; non-finite or not strictly increasing stamps raise TrialError."""
     if not np.isfinite(t).all():
@@ -48,10 +52,6 @@ def _time_steps(t: np.ndarray, where: str) -> np.ndarray:
     if (dt <= 0).any():
         raise TrialError(f"{where}: column time_s: timestamps not strictly increasing")
     return dt
-
-
-class TrialError(ValueError):
-    """A trial's content is unusable; the message names the file, column and problem."""
 
 
 @dataclass
@@ -97,6 +97,10 @@ class Trial:
         str, as :meth:`Labels.categorical` makes it), with the same checks and conversions as
         ``Trial(data=frame, ...)`` but made on the arrays, and the frame built once and not
         copied (the caller hands its arrays over); ``fields`` are the other dataclass fields."""
+        names = {f.name for f in dataclasses.fields(cls)} - {"data"}
+        unknown = sorted(set(fields) - names)
+        if unknown:
+            raise TypeError(f"Trial.from_columns() got unexpected field(s) {', '.join(unknown)}")
         where = fields.get("path") or f"{fields.get('subject')}/{fields.get('trial')}"
         missing = [c for c in REQUIRED_COLUMNS if c not in columns]
         if missing:

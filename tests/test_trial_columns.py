@@ -97,3 +97,13 @@ def test_parquet_with_int_labels_reads_as_before(tmp_path):
     pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), tmp_path / "S1_int_R.parquet")
     (trial,) = TidyDataset(str(tmp_path)).load()
     assert set(trial.data["mode"].astype(str)) == {"3"}
+
+
+def test_present_modes_are_the_labels_samples_have():
+    from gaitexp.evaluation.protocols import present_modes
+
+    frame = gait_frame(mode=["LW", "SA"])
+    frame["mode"] = pd.Categorical(frame["mode"], categories=["SA", "LW", "RD"])  # RD: a category no sample has
+    trials = [Trial(frame, subject="S1", trial="a"), Trial(gait_frame(mode="RA"), subject="S1", trial="b")]
+    assert trials[1].data["mode"].dtype == "str"
+    assert present_modes(trials) == ["LW", "RA", "SA"] == sorted({m for t in trials for m in pd.unique(t.data["mode"])})

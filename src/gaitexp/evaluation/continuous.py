@@ -22,7 +22,7 @@ import pandas as pd
 from ..schemas import stage
 from ..trial import STEADY_MODES, TRANSITION_MODES
 from .metrics import ALL, METRICS, error_stats, signal_pairs
-from .protocols import EvaluationProtocol, InSample, LeaveOneSubjectOut
+from .protocols import EvaluationProtocol, InSample, LeaveOneSubjectOut, present_modes
 
 STEADY = "steady"
 TRANSITIONS = "transitions"  # pooled group (plural: the source label "transition" keeps its own row)
@@ -62,7 +62,7 @@ class Continuous(EvaluationProtocol):
         return self._splitter.splits(subjects)
 
     def scored_modes(self, dataset, trials) -> list[str]:
-        present = sorted({m for t in trials for m in pd.unique(t.data["mode"])})
+        present = present_modes(trials)
         wanted = self.score_modes or getattr(dataset, "modes", None) or present
         return [m for m in wanted if m in present and m not in self.exclude_modes]
 

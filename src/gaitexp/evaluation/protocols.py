@@ -1,12 +1,25 @@
 """Evaluation protocols: which subjects' cycles a fold fits on and which it scores."""
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
+from ..cycles import label_codes
 from ..schemas import stage
 from ..trial import PAPER_MODES
 
 METRIC_COLUMNS = ["mode", "subject", "signal", "metric", "value"]
+
+
+def present_modes(trials) -> list:
+    """The labels some sample of ``trials`` has, sorted: a categorical's used categories, from
+    its integer codes (no hashing of every sample's label)."""
+    present = set()
+    for t in trials:
+        codes, names = label_codes(t.data["mode"])
+        if len(codes):
+            present.update(names[i] for i in np.flatnonzero(np.bincount(codes, minlength=len(names))))
+    return sorted(present)
 
 
 class EvaluationProtocol:
@@ -19,7 +32,7 @@ class EvaluationProtocol:
 
     def scored_modes(self, dataset, trials) -> list[str]:
         """The dataset's requested modes present in the trials (default: paper modes and ``X_Y`` labels)."""
-        present = sorted({m for t in trials for m in pd.unique(t.data["mode"])})
+        present = present_modes(trials)
         wanted = dataset.modes if dataset.modes else [m for m in present if m in PAPER_MODES or "_" in m]
         return [m for m in wanted if m in present]
 

@@ -146,6 +146,19 @@ def plot(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def median_run(runs: list[dict]) -> dict:
+    """The run of median wall time (of an even number, the slower middle one), with the repeat count."""
+    return {**sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2], "repeats": len(runs)}
+
+
+def write_table(lines: list[str], dest: Path, table: str) -> Path:
+    """``lines`` as ``dest/cost_per_sample/<table>.md``."""
+    out = Path(dest) / "cost_per_sample" / f"{table}.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "cost_per_sample") -> Path:
     """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md."""
     names = list(results)
@@ -162,10 +175,7 @@ def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "c
               f"| end to end at {results[names[0]][-1]['samples'] / 1e6:.1f} M samples (wall, memory) | "
               + " | ".join(f"{x['end_to_end_wall_us_per_sample']:.1f} µs, {x['end_to_end_bytes_per_sample']:.0f} B" for x in s) + " |",
               "| fixed cost (CPU, memory) | " + " | ".join(f"{x['fixed_cpu_s']:.1f} s, {x['fixed_bytes'] / 1e6:.0f} MB" for x in s) + " |"]
-    out = Path(dest) / "cost_per_sample" / f"{table}.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return write_table(lines, dest, table)
 
 
 def main() -> None:
@@ -232,7 +242,7 @@ def main() -> None:
     probes += first_touch_probes()
     results: dict[str, list[dict]] = {}
     for (name, n), rs in runs.items():  # per source and N: the run of median wall time
-        results.setdefault(name, []).append({**sorted(rs, key=lambda r: r["wall_s"])[len(rs) // 2], "repeats": len(rs)})
+        results.setdefault(name, []).append(median_run(rs))
     summary = {}
     for name, rows in results.items():
         x = [r["samples"] for r in rows]

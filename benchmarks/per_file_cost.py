@@ -27,7 +27,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from cost_per_sample import DATA, build_copies, run_job  # noqa: E402
+from cost_per_sample import DATA, build_copies, median_run, run_job, write_table  # noqa: E402
 
 
 def build_joined(copies: Path, dest: Path, n_copies: int) -> int:
@@ -56,10 +56,6 @@ def build_joined(copies: Path, dest: Path, n_copies: int) -> int:
     return len(files)
 
 
-def median_run(runs: list[dict]) -> dict:
-    return {**sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2], "repeats": len(runs)}
-
-
 def publish(results: dict, dest: Path, argv: str, table: str = "per_file_cost") -> Path:
     lines = [f"<!-- written by `python benchmarks/per_file_cost.py {argv}` -->", "",
              "| source | separate files: wall / CPU / peak | joined files: wall / CPU / peak | per-file constant: wall / CPU |",
@@ -71,10 +67,7 @@ def publish(results: dict, dest: Path, argv: str, table: str = "per_file_cost") 
             f"| {r['files_joined']} files: {j['wall_s']:.1f} s / {j['cpu_s']:.1f} s / {j['peak_rss_bytes'] / 1e9:.2f} GB "
             f"| {r['wall_ms_per_file']:.2f} ms / {r['cpu_ms_per_file']:.2f} ms |"
         )
-    out = Path(dest) / "cost_per_sample" / f"{table}.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return write_table(lines, dest, table)
 
 
 def main() -> None:

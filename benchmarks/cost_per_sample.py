@@ -191,7 +191,7 @@ def main() -> None:
     ap.add_argument("--table", default="cost_per_sample", help="file name (no suffix) of the --publish table")
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--plot", type=Path, default=None, help="write the cost-vs-samples figure (PNG)")
-    ap.add_argument("--workdir", type=Path, default=None, help="keep the copies and job folders here")
+    ap.add_argument("--workdir", type=Path, default=None, help="keep the copies and job folders here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--publish", type=Path, default=None, metavar="DIR",
                     help="write the tables as Markdown to DIR/cost_per_sample/ (with a provenance note)")
     ap.add_argument("--from-json", type=Path, default=None, metavar="FILE",
@@ -268,6 +268,8 @@ def main() -> None:
         publish(results, summary, args.publish, " ".join(sys.argv[1:]), args.table)
     line = "; ".join(f"{k} {v['cpu_us_per_sample']:.2f} µs CPU + {v['bytes_per_sample']:.0f} B per sample" for k, v in summary.items())
     print(f"SUMMARY marginal cost per sample: {line}")
+    if args.workdir is None:  # a few GB of copies and job folders; a run that fails keeps them
+        shutil.rmtree(work)
 
 
 if __name__ == "__main__":

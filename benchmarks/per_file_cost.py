@@ -75,7 +75,7 @@ def main() -> None:
     ap.add_argument("--copies", type=int, default=8)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--src", action="append", default=[], help="name=package source folder (default after=src)")
-    ap.add_argument("--workdir", type=Path, default=None, help="keep the datasets and job folders here")
+    ap.add_argument("--workdir", type=Path, default=None, help="keep the datasets and job folders here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--publish", type=Path, default=None, metavar="DIR", help="write DIR/cost_per_sample/TABLE.md")
     ap.add_argument("--table", default="per_file_cost", help="file name (no suffix) of the --publish table")
@@ -119,6 +119,8 @@ def main() -> None:
         args.out.write_text(json.dumps({"results": results, "argv": argv}, indent=2))
     if args.publish:
         print(publish(results, args.publish, argv, args.table))
+    if args.workdir is None:  # a few GB of copies and job folders; a run that fails keeps them
+        shutil.rmtree(work)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -106,7 +107,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--src", action="append", help="NAME=PATH of a package source folder (default after=src)")
     ap.add_argument("--no-warmup", action="store_true", help="skip the uncounted first run per source (compiles its Numba kernels)")
-    ap.add_argument("--workdir", type=Path, default=None)
+    ap.add_argument("--workdir", type=Path, default=None,
+                    help="keep the stores and outputs here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--publish", type=Path, default=None, help="write run_all_time/run_all_time.md under this folder")
     ap.add_argument("--from-json", type=Path, default=None, metavar="FILE",
@@ -150,6 +152,8 @@ def main() -> None:
                                         "argv": " ".join(sys.argv[1:])}, indent=2))  # fmt: skip
     if args.publish:
         print("published", publish(results, len(ref), diffs, args.publish, " ".join(sys.argv[1:])))
+    if args.workdir is None:  # ~0.6 GB of stores, caches and outputs per run; a run that fails keeps them
+        shutil.rmtree(root)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -74,7 +75,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--workdir", type=Path, default=None)
+    ap.add_argument("--workdir", type=Path, default=None,
+                    help="keep the stores and outputs here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--sweeper", default="basic",
                     help="hydra/sweeper entry: basic (Hydra's, the default), quick_check (first job of a batch checked up front)")  # fmt: skip
@@ -126,7 +128,9 @@ def main() -> int:
     if args.out:
         args.out.write_text(json.dumps(result, indent=2))
     ok = result["lost"] == 0 and result["duplicated"] == 0 and proc.returncode == 0
-    print("OK" if ok else "FAIL: runs lost or duplicated (see sweep.log)")
+    print("OK" if ok else f"FAIL: runs lost or duplicated (see {work / 'sweep.log'})")
+    if ok and args.workdir is None:  # the sweep's store and job folders; a failed run keeps them
+        shutil.rmtree(work)
     return 0 if ok else 1
 
 

@@ -154,3 +154,54 @@ def resample_cycle(signals, time_s: np.ndarray, start: int, end: int, phase_grid
     t = time_s[start:stop]
     s = (t - t[0]) / (time_s[end] - t[0])
     return [np.interp(phase_grid, s, v[start:stop]) for v in signals]
+
+
+def resample_cycles(signals, time_s: np.ndarray, starts, ends, phase_grid: np.ndarray) -> np.ndarray:
+    """Every cycle ``starts[c]..ends[c]`` of each signal on a phase grid: the same floats as
+    :func:`resample_cycle` per cycle (NumPy's ``np.interp`` rule, NaN handling included), in a
+    few array operations for all cycles instead of one ``np.interp`` per cycle and signal.
+
+    Returns an array of shape (len(signals), len(starts), len(phase_grid))."""
+    starts, ends = np.asarray(starts, dtype=np.intp), np.asarray(ends, dtype=np.intp)
+    grid = np.asarray(phase_grid, dtype=float)
+    out = np.empty((len(signals), len(starts), len(grid)))
+    if not len(starts) or not len(grid):
+        return out
+    lengths = np.minimum(ends, len(time_s) - 1) + 1 - starts
+    first = np.cumsum(lengths) - lengths  # each cycle's first position in the joined samples
+    idx = np.repeat(starts - first, lengths) + np.arange(lengths.sum())
+    cycle = np.repeat(np.arange(len(starts)), lengths)
+    t0 = time_s[starts]
+    s = (time_s[idx] - t0[cycle]) / (time_s[ends] - t0)[cycle]  # resample_cycle's true phase, per sample
+    # interval j of every grid point: s[j] <= g < s[j + 1] within its cycle (np.interp's search);
+    # searched on cycle + s/2, then moved by exact comparisons of s until none moves (the sum
+    # rounds: a grid point within ~1e-16 x the cycle number of a sample's phase may land one off)
+    q = np.arange(len(starts))[:, None] + grid[None, :] / 2
+    lo, hi = first[:, None], (first + lengths - 1)[:, None]
+    j = np.clip(np.searchsorted(cycle + s / 2, q, side="right") - 1, lo, hi)
+    g = np.broadcast_to(grid, q.shape)
+    while True:
+        moved = np.where((s[j] > g) & (j > lo), j - 1, j)
+        moved = np.where((moved < hi) & (s[np.minimum(moved + 1, hi)] <= g), moved + 1, moved)
+        if np.array_equal(moved, j):
+            break
+        j = moved
+    below, at_end, above = (g < s[lo]), (j == hi) & (s[j] == g), (j == hi) & (s[j] < g)
+    exact = (s[j] == g) | at_end
+    j1 = np.minimum(j + 1, hi)
+    xj, xj1 = s[j], s[j1]
+    for k, v in enumerate(signals):
+        y = np.asarray(v, dtype=float)[idx]
+        yj, yj1 = y[j], y[j1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = (yj1 - yj) / (xj1 - xj)
+            res = slope * (g - xj) + yj
+            nan = np.isnan(res)
+            if nan.any():  # np.interp: if NaN one way, try the other; equal ends give that value
+                other = slope * (g - xj1) + yj1
+                other = np.where(np.isnan(other) & (yj == yj1), yj, other)
+                res = np.where(nan, other, res)
+        res = np.where(exact, yj, res)
+        res = np.where(below, y[lo], res)
+        out[k] = np.where(above, y[hi], res)
+    return out

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cycles import CycleTable, resample_cycles
+from .cycles import CycleTable, resample_cycle
 from .trial import Trial
 
 PHASE_GRID = np.linspace(0.0, 1.0, 101)
@@ -138,11 +138,17 @@ class TrialCycles:
 
 
 def resample_trial_cycles(trial: Trial, cycles: CycleTable, phase_grid: np.ndarray = PHASE_GRID) -> TrialCycles:
-    """Every valid cycle of ``trial`` resampled once, all signals and cycles together
-    (:func:`resample_cycles`: the floats of :func:`resample_cycle` per cycle)."""
+    """Every valid cycle of ``trial`` resampled once, all signals together (:func:`resample_cycle`)."""
+    phase_grid = np.asarray(phase_grid, dtype=float)
     valid = cycles.valid_columns()
+    starts, ends = np.asarray(valid["start"]).tolist(), np.asarray(valid["end"]).tolist()
     rows = [j for j, sig in enumerate(SIGNALS) if trial.column(sig) is not None]
-    curves = resample_cycles([trial.column(SIGNALS[j]) for j in rows], trial.time_s, valid["start"], valid["end"], phase_grid)
+    columns = [trial.column(SIGNALS[j]) for j in rows]
+    curves = np.empty((len(rows), len(starts), len(phase_grid)))
+    t = trial.time_s
+    for c, (start, end) in enumerate(zip(starts, ends)):
+        for j, row in enumerate(resample_cycle(columns, t, start, end, phase_grid)):
+            curves[j, c] = row
     return TrialCycles(trial.subject, np.asarray(valid["mode"], dtype=object).tolist(), np.asarray(valid["duration_s"], dtype=float),
                        rows, curves)  # fmt: skip
 

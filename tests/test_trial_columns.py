@@ -107,3 +107,55 @@ def test_present_modes_are_the_labels_samples_have():
     trials = [Trial(frame, subject="S1", trial="a"), Trial(gait_frame(mode="RA"), subject="S1", trial="b")]
     assert trials[1].data["mode"].dtype == "str"
     assert present_modes(trials) == ["LW", "RA", "SA"] == sorted({m for t in trials for m in pd.unique(t.data["mode"])})
+
+
+def _accessors(t: Trial) -> dict:
+    return {"time_s": t.time_s, "thigh_deg": t.thigh_deg, "hs": t.heel_strike_idx, "mode": t.mode, "len": len(t),
+            "knee": t.column("knee_deg"), "absent": t.column("speed_mps"), "columns": t.columns,
+            "mode_column": np.asarray(t.mode_column)}  # fmt: skip
+
+
+def _same(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        if a[k] is None or isinstance(a[k], (int, list)):
+            assert a[k] == b[k], k
+        else:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_a_column_trial_builds_its_frame_only_when_data_is_used():
+    frame = gait_frame(seed=2)
+    cols = _columns(frame)
+    cols["mode"] = pd.Categorical(frame["mode"])
+    lazy = Trial.from_columns(cols, **FIELDS)
+    eager = Trial(data=pd.DataFrame(cols), **FIELDS)
+    got = _accessors(lazy)
+    assert "_frame" not in lazy.__dict__  # the accessors read the arrays
+    _same(got, _accessors(eager))
+    assert isinstance(lazy.data, pd.DataFrame) and "_columns" not in lazy.__dict__
+    _same(_accessors(lazy), got)  # the same through the frame
+
+
+def test_a_change_made_through_data_is_what_the_accessors_read():
+    t = Trial.from_columns(_columns(gait_frame(seed=3)), **FIELDS)
+    t.data["thigh_deg"] = t.data["thigh_deg"] + 1.0
+    t.data["heel_strike"] = False
+    t.data = t.data.assign(speed_mps=1.25)
+    np.testing.assert_array_equal(t.thigh_deg, gait_frame(seed=3)["thigh_deg"].to_numpy() + 1.0)
+    assert len(t.heel_strike_idx) == 0 and t.column("speed_mps")[0] == 1.25 and "speed_mps" in t.columns
+
+
+def test_pickled_trials_keep_their_form_and_old_pickles_still_load():
+    import pickle
+
+    lazy = Trial.from_columns(_columns(gait_frame(seed=4)), **FIELDS)
+    back = pickle.loads(pickle.dumps(lazy, protocol=5))
+    assert "_columns" in back.__dict__ and "_frame" not in back.__dict__
+    _same(_accessors(back), _accessors(lazy))
+    eager = Trial(data=gait_frame(seed=4), **FIELDS)
+    state = {k: v for k, v in eager.__dict__.items() if k != "_frame"} | {"data": eager.data}  # a pickle's state before
+    old = Trial.__new__(Trial)
+    old.__setstate__(state)
+    pd.testing.assert_frame_equal(old.data, eager.data)
+    _same(_accessors(old), _accessors(eager))

@@ -67,13 +67,15 @@ class CycleTable:
 _DTYPES = {"start": np.int64, "end": np.int64, "t_start_s": float, "duration_s": float, "mode": object, "verdict": object}
 
 
-def label_codes(col: pd.Series) -> tuple[np.ndarray, list]:
-    """Integer codes and names of a label column (a categorical's own codes; else factorized)."""
-    if isinstance(col.dtype, pd.CategoricalDtype):
-        codes = np.asarray(col.array.codes)  # the Categorical's own array (no Series built)
+def label_codes(col) -> tuple[np.ndarray, list]:
+    """Integer codes and names of a label column (Series or array; a categorical's own codes,
+    else factorized)."""
+    arr = col.array if isinstance(col, pd.Series) else col
+    if isinstance(arr, pd.Categorical):
+        codes = np.asarray(arr.codes)
         if len(codes) and codes.min() >= 0:
-            return codes, list(col.dtype.categories)
-    codes, names = pd.factorize(col, use_na_sentinel=False)
+            return codes, list(arr.categories)
+    codes, names = pd.factorize(arr, use_na_sentinel=False)
     return codes, list(names)
 
 
@@ -118,7 +120,7 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     cycle_id = np.full(n, -1, dtype=np.int32)
     if len(hs) < 2:
         return CycleTable(table={c: np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}, s_true=s_true, cycle_id=cycle_id)
-    codes, names = label_codes(trial.data["mode"])
+    codes, names = label_codes(trial.mode_column)
     a, b = hs[:-1], hs[1:]
     dt = np.diff(t)
     dur = t[b] - t[a]

@@ -120,7 +120,7 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         names: dict = {}
         remaps = []
         for p, _, _ in spans:
-            c, labels = label_codes(p.trial.data["mode"])
+            c, labels = label_codes(p.trial.mode_column)
             remaps.append((c, np.fromiter((names.setdefault(x, len(names)) for x in labels), dtype=np.int64, count=len(labels))))
         codes = np.empty(int(offs[-1]), dtype=code_dtype(len(names)))
         for (p, a, b), (c, remap) in zip(spans, remaps):
@@ -147,7 +147,7 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
     }
     for col in dict.fromkeys(("knee_deg", "ankle_deg", "foot_acc_up_mps2") + tuple(signals)):
         if col not in block:
-            block[col] = fill(lambda p: p.trial.column(col) if col in p.trial.data.columns else np.nan)
+            block[col] = fill(lambda p: v if (v := p.trial.column(col)) is not None else np.nan)
     return block
 
 

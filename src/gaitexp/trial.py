@@ -129,10 +129,48 @@ class Trial:
             else:
                 value = f.default_factory()
             setattr(trial, f.name, value)
-        trial.data = pd.DataFrame(cols, copy=False)
+        trial.__dict__["_columns"] = cols  # the frame is built from these on first use of ``data``
         if not np.isfinite(trial.rate_hz):
             trial.rate_hz = float(1.0 / np.median(dt))
         return trial
+
+    # the samples: a frame, or (from_columns) the column arrays until ``data`` is first used
+    def _get_data(self) -> pd.DataFrame:
+        frame = self.__dict__.get("_frame")
+        if frame is None:
+            frame = pd.DataFrame(self.__dict__.pop("_columns"), copy=False)
+            self.__dict__["_frame"] = frame
+        return frame
+
+    def _set_data(self, frame: pd.DataFrame) -> None:
+        self.__dict__["_frame"] = frame
+        self.__dict__.pop("_columns", None)
+
+    def __setstate__(self, state: dict) -> None:
+        if "data" in state:  # pickled before the frame was built lazily
+            state = {**state, "_frame": state["data"]}
+            del state["data"]
+        self.__dict__.update(state)
+
+    def _raw(self, name: str):
+        """Column ``name`` as stored (array, or the frame's Series); None when absent."""
+        cols = self.__dict__.get("_columns")
+        if cols is not None:
+            return cols.get(name)
+        frame = self.__dict__["_frame"]
+        return frame[name] if name in frame.columns else None
+
+    @property
+    def columns(self) -> list[str]:
+        """The trial's column names (without building its frame)."""
+        cols = self.__dict__.get("_columns")
+        return list(cols) if cols is not None else [str(c) for c in self.__dict__["_frame"].columns]
+
+    @property
+    def mode_column(self):
+        """The ``mode`` labels as stored: a categorical (or str) array, no object per sample."""
+        m = self._raw("mode")
+        return m.array if isinstance(m, pd.Series) else m
 
     # convenient typed views -------------------------------------------------
     @property
@@ -141,27 +179,35 @@ class Trial:
 
     @property
     def time_s(self) -> np.ndarray:
-        return self.data["time_s"].to_numpy(dtype=float)
+        return _floats(self._raw("time_s"))
 
     @property
     def thigh_deg(self) -> np.ndarray:
-        return self.data["thigh_deg"].to_numpy(dtype=float)
+        return _floats(self._raw("thigh_deg"))
 
     @property
     def mode(self) -> np.ndarray:
         """Labels as an object array whose elements share one str per distinct label (8 B/sample)."""
-        codes, names = pd.factorize(self.data["mode"], use_na_sentinel=False)
+        codes, names = pd.factorize(self.mode_column, use_na_sentinel=False)
         return np.asarray(names, dtype=object)[codes]
 
     @property
     def heel_strike_idx(self) -> np.ndarray:
-        return np.flatnonzero(self.data["heel_strike"].to_numpy(dtype=bool))
+        hs = self._raw("heel_strike")
+        return np.flatnonzero(hs.to_numpy(dtype=bool) if isinstance(hs, pd.Series) else np.asarray(hs, dtype=bool))
 
     def column(self, name: str) -> np.ndarray | None:
         """Float view of an optional column, or None when the trial lacks it."""
-        if name not in self.data.columns:
-            return None
-        return self.data[name].to_numpy(dtype=float)
+        v = self._raw(name)
+        return None if v is None else _floats(v)
 
     def __len__(self) -> int:
-        return len(self.data)
+        return len(self._raw("time_s"))
+
+
+Trial.data = property(Trial._get_data, Trial._set_data, doc="The samples as a DataFrame (one column per signal).")
+
+
+def _floats(v) -> np.ndarray:
+    """A column as float64 NumPy (a view when it already is one)."""
+    return v.to_numpy(dtype=float) if isinstance(v, pd.Series) else np.asarray(v, dtype=float)

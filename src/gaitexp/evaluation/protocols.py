@@ -16,7 +16,7 @@ def present_modes(trials) -> list:
     its integer codes (no hashing of every sample's label)."""
     present = set()
     for t in trials:
-        codes, names = label_codes(t.data["mode"])
+        codes, names = label_codes(t.mode_column)
         if len(codes):
             present.update(names[i] for i in np.flatnonzero(np.bincount(codes, minlength=len(names))))
     return sorted(present)

@@ -30,3 +30,23 @@ def test_row_groups_read_back_as_one_table(tmp_path):
     assert back["s_hat"].dtype == np.float32 and back["time_s"].dtype == np.float64
     pd.testing.assert_frame_equal(back, expected, check_categorical=False)
     assert back["subject"].astype(str).tolist() == traces["subject"].astype(str).tolist()
+
+
+def test_row_group_statistics_skip_row_groups_by_subject_not_by_per_sample_labels(tmp_path):
+    n = 1000
+    traces = pd.DataFrame({
+        "time_s": np.arange(n) / 100.0,
+        "subject": pd.Categorical(np.repeat(["AB01", "AB02", "AB03", "AB04"], n // 4)),
+        "mode": pd.Categorical(np.tile(["LW", "RA"], n // 2)),
+        "side": pd.Categorical(np.tile(["L", "L", "R", "R"], n // 4)),
+        "s_hat": np.linspace(0, 1, n),
+    })  # fmt: skip
+    path = write_traces(traces, tmp_path / "traces.parquet", row_group_rows=250)
+    meta = pq.ParquetFile(path).metadata
+    names = [meta.schema.column(i).name for i in range(meta.num_columns)]
+    stats = {name: meta.row_group(1).column(i).statistics for i, name in enumerate(names)}
+    assert stats["subject"].has_min_max and (stats["subject"].min, stats["subject"].max) == ("AB02", "AB02")
+    assert stats["s_hat"].has_min_max and stats["time_s"].has_min_max
+    assert all(stats[c] is None or not stats[c].has_min_max for c in ("mode", "side"))
+    one = pq.ParquetDataset(path, filters=[("subject", "==", "AB03")]).read()
+    assert one.num_rows == 250 and set(one.column("subject").to_pylist()) == {"AB03"}

@@ -7,7 +7,12 @@ holds). Phases, angles, rates and currents are stored as float32 (~1e-7 of a cyc
 deg: far below any error the metrics report; the metrics are computed from the float64
 traces before writing); ``time_s`` stays float64 (long recordings). String columns are
 dictionary-encoded in the file (they read back as strings); float columns use
-byte-stream-split encoding (no dictionary), which lets zstd compress them ~2x.
+byte-stream-split encoding (no dictionary), which lets zstd compress them ~2x. zstd level 1:
+on 12 M rows the file is 1.7% larger than at level 3 and ~10% faster to write. Row-group
+statistics (min/max) are written for every column but the per-sample labels ``mode`` and
+``side``: every row group holds all their values, so they cannot skip one, and their string
+min/max cost ~0.1 s per 12 M rows each (subject, trial and fold keep theirs: a filter on
+them reads only the row groups that hold them).
 """
 from __future__ import annotations
 
@@ -19,7 +24,9 @@ import pandas as pd
 DROPPED_COLUMNS = ("foot_acc_up_mps2",)
 FLOAT64_COLUMNS = ("time_s",)
 COMPRESSION = "zstd"
-COMPRESSION_LEVEL = 3
+COMPRESSION_LEVEL = 1
+#: columns written without row-group statistics (labels that vary within every row group)
+NO_STATISTICS = ("mode", "side")
 #: rows per Parquet row group (bounds the memory of the float32 copy written)
 ROW_GROUP_ROWS = 1 << 18
 
@@ -59,6 +66,7 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
     with pq.ParquetWriter(
         path, schema, compression=COMPRESSION, compression_level=COMPRESSION_LEVEL,
         use_dictionary=strings, use_byte_stream_split=floats,
+        write_statistics=[f.name for f in schema if f.name not in NO_STATISTICS],
     ) as writer, ThreadPoolExecutor(1, thread_name_prefix="traces-writer") as pool:  # fmt: skip
         pending = pool.submit(writer.write_table, first, row_group_size=step)
         del first

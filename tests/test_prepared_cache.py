@@ -1,5 +1,6 @@
 """Prepared-data cache: a hit equals a fresh computation; a changed file, config or code version misses."""
 import os
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -140,3 +141,18 @@ def test_a_hit_whose_entry_another_worker_prunes_meanwhile_is_still_a_hit(tmp_pa
     monkeypatch.setattr(prepared_cache, "_read", read_then_pruned)
     assert prepared_cache.cached(tmp_path, "k1", "x.pkl", lambda: calls.append(1) or {"v": 2}) == {"v": 1}
     assert calls == [1]  # computed once, then served from the file
+
+
+def test_fingerprint_paths_are_the_resolved_paths(tmp_path, monkeypatch):
+    real = tmp_path / "real"
+    real.mkdir()
+    for name in ("a.parquet", "b.parquet"):
+        (real / name).write_text(name)
+    os.symlink(real, tmp_path / "linkdir")
+    os.symlink(real / "a.parquet", real / "c.parquet")
+    monkeypatch.chdir(tmp_path / "linkdir")
+    cases = [str(tmp_path / "linkdir" / "a.parquet"), "a.parquet", "../real/a.parquet", "../linkdir/../real/b.parquet",
+             "c.parquet", str(real / "c.parquet"), "./b.parquet", "."]  # fmt: skip
+    folders: dict = {}
+    for case in cases:
+        assert prepared_cache._real_path(case, folders) == str(Path(case).resolve()), case

@@ -58,7 +58,7 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
 
     n = len(traces)
     step = max(int(row_group_rows), 1)
-    first = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False)
+    first = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False, nthreads=1)
     schema = first.schema
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
     strings = [f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)
@@ -71,7 +71,7 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
         pending = pool.submit(writer.write_table, first, row_group_size=step)
         del first
         for a in range(step, n, step):
-            chunk = pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False)
+            chunk = pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False, nthreads=1)
             pending.result()  # the previous row group is written (its error, if any, raised here)
             pending = pool.submit(writer.write_table, chunk, row_group_size=step)
             del chunk

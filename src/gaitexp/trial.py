@@ -56,7 +56,12 @@ def _time_steps(t: np.ndarray, where: str) -> np.ndarray:
 
 @dataclass
 class Trial:
-    """One leg's continuous recording (see module docstring for the columns)."""
+    """One leg's continuous recording (see module docstring for the columns).
+
+    ``data`` is the samples as a DataFrame. A trial made by :meth:`from_columns` (the tidy
+    loader) keeps the column arrays and builds the frame when ``data`` is first used; the
+    typed views (``time_s``, ``thigh_deg``, ``heel_strike_idx``, ``column()``, ...) read the
+    arrays until then, and the frame after."""
 
     data: pd.DataFrame
     subject: str

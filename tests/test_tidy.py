@@ -96,6 +96,15 @@ def test_several_files_per_subject_and_identity(tmp_path):
     assert {t.subject for t in TidyDataset(str(tmp_path), subjects=["AB01"], subject_regex=r"^(AB\d\d)/").load()} == {"AB01"}
 
 
+def test_a_home_relative_root_names_subjects_by_their_folders(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    for subj in ("AB01", "AB02"):
+        (tmp_path / "data" / subj).mkdir(parents=True)
+        gait_frame(seed=1).to_csv(tmp_path / "data" / subj / "walk_left.csv", index=False)
+    ds = TidyDataset("~/data", subject_regex=r"^(AB\d\d)/")
+    assert sorted(t.key for t in ds.load()) == ["AB01/walk_left/L", "AB02/walk_left/L"]
+
+
 def test_same_stem_in_two_folders_stays_unique(tmp_path):
     for d in ("day1", "day2"):
         (tmp_path / d).mkdir()

@@ -31,13 +31,14 @@ TRANSITION_MODES = ("LW-RA", "RA-LW", "LW-RD", "RD-LW", "LW-SA", "SA-LW", "LW-SD
 PAPER_MODES = STEADY_MODES + TRANSITION_MODES
 
 
-def _str_labels(col: pd.Series) -> bool:
-    """pandas' str dtype, or a categorical whose categories are all str, without missing values (1 B/sample labels)."""
-    dtype = col.dtype
-    if str(dtype) == "str":
+def _str_labels(col) -> bool:
+    """pandas' str dtype, or a categorical whose categories are all str, without missing values
+    (1 B/sample labels); ``col`` a Series or a pandas array."""
+    if str(col.dtype) == "str":
         return True
-    return (isinstance(dtype, pd.CategoricalDtype) and all(isinstance(c, str) for c in dtype.categories)
-            and not (col.array.codes < 0).any())  # fmt: skip
+    arr = col.array if isinstance(col, pd.Series) else col
+    return (isinstance(arr, pd.Categorical) and all(isinstance(c, str) for c in arr.categories)
+            and not (arr.codes < 0).any())  # fmt: skip
 
 
 class TrialError(ValueError):
@@ -121,8 +122,11 @@ class Trial:
         dt = _time_steps(t, where)
         hs = np.asarray(cols["heel_strike"])
         cols["heel_strike"] = hs if hs.dtype == bool else pd.Series(hs, copy=False).astype(bool).to_numpy()
-        mode = pd.Series(cols["mode"], copy=False)
-        cols["mode"] = mode.array if _str_labels(mode) else mode.astype(str).array
+        mode = cols["mode"]
+        if not (isinstance(mode, pd.api.extensions.ExtensionArray) and _str_labels(mode)):  # else kept as given
+            mode = pd.Series(mode, copy=False)
+            mode = mode.array if _str_labels(mode) else mode.astype(str).array
+        cols["mode"] = mode
         trial = cls.__new__(cls)
         for f in dataclasses.fields(cls):
             if f.name == "data":

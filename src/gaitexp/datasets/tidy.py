@@ -280,8 +280,18 @@ class TidyDataset(Dataset):
         clash = {k for k in mapping.values() if k in names and k not in mapping}
         return {n: mapping.get(n, None if n in clash else n) for n in names}
 
+    def _root_dir(self) -> Path | None:
+        """``root`` (``~`` expanded) when it is a folder, else None (a single file); looked up
+        once per root, not once per trial file."""
+        seen = self.__dict__.get("_root_seen")
+        if seen is None or seen[0] != self.root:
+            root = Path(self.root).expanduser()
+            seen = self.__dict__["_root_seen"] = (self.root, root if root.is_dir() else None)
+        return seen[1]
+
     def _identity(self, path: Path, first: dict, meta: dict) -> tuple[str, str]:
-        rel = str(path.relative_to(Path(self.root).expanduser())) if Path(self.root).is_dir() else path.name
+        root = self._root_dir()
+        rel = str(path.relative_to(root)) if root is not None else path.name
         subject = None
         if "subject" in first:
             subject = str(first["subject"])

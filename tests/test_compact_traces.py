@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
-import pytest
 
 from gaitexp.tracking.compact_traces import compact, write_traces
 
@@ -51,57 +50,3 @@ def test_row_group_statistics_skip_row_groups_by_subject_not_by_per_sample_label
     assert all(stats[c] is None or not stats[c].has_min_max for c in ("mode", "side"))
     one = pq.ParquetDataset(path, filters=[("subject", "==", "AB03")]).read()
     assert one.num_rows == 250 and set(one.column("subject").to_pylist()) == {"AB03"}
-
-
-def test_row_groups_converted_from_numpy_are_the_arrays_pandas_conversion_makes(tmp_path):
-    import pyarrow as pa
-
-    rng = np.random.default_rng(1)
-    n = 1000
-    s_true = rng.random(n)
-    s_true[rng.random(n) < 0.3] = np.nan
-    mode = pd.Categorical(rng.choice(["LW", "RA", None], n), categories=["LW", "RA", "SD"])  # a missing label too
-    traces = pd.DataFrame({
-        "time_s": np.arange(n) / 100.0, "trial": pd.Categorical(np.repeat([f"t{i}" for i in range(300)], 4)[:n]),
-        "mode": mode, "s_true": s_true, "knee_deg": np.full(n, np.nan), "stage": rng.integers(0, 3, n).astype(np.int8),
-        "heel_strike_detected": rng.random(n) < 0.05,
-    })  # fmt: skip
-    path = write_traces(traces, tmp_path / "traces.parquet", row_group_rows=128)
-    got = pq.read_table(path)
-    expected = pa.Table.from_pandas(compact(traces), preserve_index=False)
-    def plain(column):  # a dictionary column as its strings (the file's dictionary type may differ)
-        arr = column.combine_chunks()
-        return arr.dictionary_decode().cast(pa.string()) if pa.types.is_dictionary(arr.type) else arr
-
-    for name in expected.column_names:
-        a, b = plain(got.column(name)), plain(expected.column(name))
-        assert a.null_count == b.null_count, name  # NaN written as null, as pandas' conversion does
-        assert a.equals(b.cast(a.type)), name
-
-
-def test_the_job_folder_waits_for_its_traces_file_and_raises_the_first_error(tmp_path, monkeypatch):
-    from types import SimpleNamespace
-
-    import gaitexp.outputs as outputs
-    import gaitexp.tracking.compact_traces as ct
-
-    result = SimpleNamespace(traces=pd.DataFrame({"time_s": np.arange(50) / 100.0, "s_hat": np.linspace(0, 1, 50)}))
-    monkeypatch.setattr(outputs, "_write_the_rest", lambda *a: None)
-    outputs.write_outputs(result, None, tmp_path / "ok")
-    assert pq.read_table(tmp_path / "ok" / "traces.parquet").num_rows == 50  # written when write_outputs returns
-
-    def broken_rest(*a):
-        raise RuntimeError("figure failed")
-
-    monkeypatch.setattr(outputs, "_write_the_rest", broken_rest)
-    with pytest.raises(RuntimeError, match="figure failed"):
-        outputs.write_outputs(result, None, tmp_path / "rest")
-    assert (tmp_path / "rest" / "traces.parquet").is_file()  # the traces thread finished first
-
-    def broken_traces(*a, **k):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(outputs, "_write_the_rest", lambda *a: None)
-    monkeypatch.setattr(ct, "write_traces", broken_traces)
-    with pytest.raises(OSError, match="disk full"):
-        outputs.write_outputs(result, None, tmp_path / "traces")

@@ -9,31 +9,12 @@ from omegaconf import DictConfig, OmegaConf
 
 
 def write_outputs(result, cfg: DictConfig, out: Path) -> None:
-    """Write the job folder; returns once every file is written (an error in any is raised).
-
-    ``traces.parquet`` is written on a thread of its own while the other files and the figures
-    are made: Arrow encodes and compresses it without the GIL, so on a multi-core machine its
-    ~2 s per 12 M rows overlap the figures' and phase bins' ~1 s instead of adding to them.
-    The thread reads its own shallow copy of the traces frame (the same arrays)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    out.mkdir(parents=True, exist_ok=True)
-    with ThreadPoolExecutor(1, thread_name_prefix="job-traces") as pool:
-        from .tracking.compact_traces import write_traces
-
-        traces = pool.submit(write_traces, result.traces.copy(deep=False), out / "traces.parquet")
-        try:
-            _write_the_rest(result, cfg, out)
-        except BaseException:
-            traces.exception()  # the traces file finished (or failed) too; this error is the one raised
-            raise
-        traces.result()  # its error, if any, is raised here
-
-
-def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
     from .evaluation.phase_bins import write_phase_bins
     from .export.portable import write_fold_models
+    from .tracking.compact_traces import write_traces
 
+    out.mkdir(parents=True, exist_ok=True)
+    write_traces(result.traces, out / "traces.parquet")  # compact: float32, zstd (tracking/compact_traces.py)
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))

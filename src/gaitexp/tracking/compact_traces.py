@@ -44,40 +44,13 @@ def compact(traces: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, index=traces.index)
 
 
-def _column_converter(col: pd.Series, field):
-    """``(a, b) -> Arrow array`` of rows a..b of ``col`` as ``from_pandas(compact(...))`` makes
-    it (float32 / float64 with NaN as null, a categorical as a dictionary array, bool and
-    integer as is), straight from the column's NumPy arrays; None for any other column."""
-    import pyarrow as pa
-
-    if isinstance(col.dtype, pd.CategoricalDtype) and pa.types.is_dictionary(field.type):
-        codes = np.asarray(col.array.codes)
-        dictionary = pa.array(list(col.cat.categories), type=field.type.value_type)
-        index_type = field.type.index_type
-
-        def categorical(a: int, b: int):
-            c = codes[a:b]
-            return pa.DictionaryArray.from_arrays(pa.array(c, type=index_type, mask=c < 0), dictionary)
-
-        return categorical
-    values = col.to_numpy()
-    if values.dtype.kind == "f" and pa.types.is_floating(field.type):
-        dtype = np.float32 if pa.types.is_float32(field.type) else np.float64
-        return lambda a, b: pa.array(values[a:b].astype(dtype, copy=False), type=field.type, from_pandas=True)
-    if values.dtype.kind in "biu" and (pa.types.is_boolean(field.type) or pa.types.is_integer(field.type)):
-        return lambda a, b: pa.array(values[a:b], type=field.type)
-    return None
-
-
 def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GROUP_ROWS) -> Path:
     """Write ``compact(traces)`` as zstd Parquet, one row group of ``row_group_rows`` at a time
     (the compact float32 copy and its Arrow table exist for two row groups only); returns ``path``.
 
     Row group k is encoded and compressed on a second thread (Arrow's writer releases the GIL)
-    while row group k + 1 is converted. The first row group's schema comes from
-    ``pa.Table.from_pandas`` (the file's pandas metadata); the others are converted straight
-    from the columns' NumPy arrays into that schema (the same Arrow arrays, ~0.25 instead of
-    ~1 s for 12 M rows: the writer thread is then what the time waits for)."""
+    while row group k + 1 is converted from pandas: the same file, 2.3 instead of 3.3 s for
+    12 M rows on 2 cores."""
     from concurrent.futures import ThreadPoolExecutor
 
     import pyarrow as pa
@@ -87,13 +60,6 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
     step = max(int(row_group_rows), 1)
     first = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False, nthreads=1)
     schema = first.schema
-    converters = [_column_converter(traces[f.name], f) for f in schema]
-
-    def row_group(a: int) -> pa.Table:
-        if all(converters):
-            return pa.Table.from_arrays([c(a, a + step) for c in converters], schema=schema)
-        return pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False, nthreads=1)
-
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
     strings = [f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)
                or pa.types.is_dictionary(f.type)]  # fmt: skip
@@ -105,7 +71,7 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
         pending = pool.submit(writer.write_table, first, row_group_size=step)
         del first
         for a in range(step, n, step):
-            chunk = row_group(a)
+            chunk = pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False, nthreads=1)
             pending.result()  # the previous row group is written (its error, if any, raised here)
             pending = pool.submit(writer.write_table, chunk, row_group_size=step)
             del chunk

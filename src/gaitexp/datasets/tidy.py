@@ -251,10 +251,8 @@ class TidyDataset(Dataset):
             if trial is None:
                 continue
             if trial.key in seen:  # same stem in two folders: name it by its relative path
-                try:
-                    trial.trial = str(path.relative_to(Path(self.root).expanduser()).with_suffix(""))
-                except ValueError:
-                    trial.trial = str(path.with_suffix(""))
+                root = self._root_dir()  # the files are globbed under it
+                trial.trial = str((path.relative_to(root) if root is not None else path).with_suffix(""))
             seen.add(trial.key)
             self._count_repairs(trial)
             trials.append(trial)

@@ -27,6 +27,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -35,21 +36,56 @@ ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.pipeline_
          "c.cli() if hasattr(c, 'cli') else sys.exit(c.main())")  # fmt: skip
 
 
+def descendants(pid: int) -> dict[int, str]:
+    """Processes below ``pid`` now (Linux ``/proc``): pid -> command line."""
+    parent, cmd = {}, {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+            parent[int(d.name)] = int(stat[stat.rindex(")") + 2 :].split()[1])
+            cmd[int(d.name)] = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, ValueError):  # gone meanwhile
+            continue
+    out, todo = {}, [pid]
+    while todo:
+        p = todo.pop()
+        for child, ppid in parent.items():
+            if ppid == p and child not in out:
+                out[child] = cmd.get(child, "")
+                todo.append(child)
+    return out
+
+
+def watch_workers(pid: int, seen: set, stop: threading.Event, every_s: float = 0.25) -> None:
+    """Add the pid of every loky worker process started below ``pid`` to ``seen`` until ``stop``."""
+    while not stop.wait(every_s):
+        seen.update(p for p, c in descendants(pid).items() if "LokyProcess" in c)
+
+
 def run(src: str, work: Path, extra: list[str]) -> dict:
-    """``gaitexp-pipeline run all`` with its store, cache and outputs under ``work``."""
+    """``gaitexp-pipeline run all`` with its store, cache and outputs under ``work``; also counts
+    the loky worker processes it started (two workers: 2 unless loky replaced some)."""
     env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "PYTHONWARNINGS": "ignore"}
     env.pop("GAITEXP_FAULT", None)
     argv = [sys.executable, "-c", ENTRY, "run", "all", f"tracking.uri=sqlite:///{work / 'mlflow.db'}",
             f"cache.dir={work / 'cache'}", "--outputs", str(work / "out"), *extra]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    workers, stop = set(), threading.Event()
+    watcher = threading.Thread(target=watch_workers, args=(proc.pid, workers, stop), daemon=True)
+    watcher.start()
     err = proc.stderr.read()
+    stop.set()
+    watcher.join()
     _, status, ru = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     code = os.waitstatus_to_exitcode(status)
     if code != 0:
         raise SystemExit(f"run all failed ({src}, exit {code}):\n{err[-3000:]}")
-    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "load_avg_1min": os.getloadavg()[0]}
+    return {"wall_s": wall, "cpu_s": ru.ru_utime + ru.ru_stime, "load_avg_1min": os.getloadavg()[0],
+            "worker_processes": len(workers)}  # fmt: skip
 
 
 def tables(out: Path) -> dict[str, object]:
@@ -86,13 +122,18 @@ def max_diff(ref: dict, new: dict) -> float:
 def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str) -> Path:
     names = list(results)
     lines = [f"<!-- written by `python benchmarks/run_all_time.py {argv}` -->", "",
-             "| run | " + " | ".join(f"{n}: wall / CPU" for n in names) + " |", "|---|" + "---|" * len(names)]  # fmt: skip
+             "| run | " + " | ".join(f"{n}: wall / CPU / worker processes" for n in names) + " |",
+             "|---|" + "---|" * len(names)]  # fmt: skip
+
+    def cell(r: dict) -> str:
+        return f"{r['wall_s']:.1f} s / {r['cpu_s']:.0f} s / {r.get('worker_processes', '?')}"
+
     cold = [[r for r in results[n] if r["kind"] == "cold"] for n in names]
     for i in range(len(cold[0])):
-        lines.append(f"| cold {i + 1} | " + " | ".join(f"{c[i]['wall_s']:.1f} s / {c[i]['cpu_s']:.0f} s" for c in cold) + " |")
+        lines.append(f"| cold {i + 1} | " + " | ".join(cell(c[i]) for c in cold) + " |")
     warm = [[r for r in results[n] if r["kind"] == "warm"] for n in names]
     if all(warm):
-        lines.append("| warm | " + " | ".join(f"{w[0]['wall_s']:.1f} s / {w[0]['cpu_s']:.0f} s" for w in warm) + " |")
+        lines.append("| warm | " + " | ".join(cell(w[0]) for w in warm) + " |")
     lines.append("| cold, median wall | " + " | ".join(f"{sorted(r['wall_s'] for r in c)[len(c) // 2]:.1f} s" for c in cold) + " |")
     lines.append(f"| tables vs {names[0]} cold 1 ({n_tables} tables), largest difference | "
                  + " | ".join(f"{diffs[n]:.1g}" for n in names) + " |")  # fmt: skip
@@ -138,11 +179,12 @@ def main() -> None:
             diffs[name] = max(diffs[name], max_diff(ref, got))
             results[name].append({**r, "kind": "cold", "repeat": i})
             last[name] = work
-            print(f"[{name}] cold {i + 1}: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s, load {r['load_avg_1min']:.1f}", flush=True)
+            print(f"[{name}] cold {i + 1}: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s, load {r['load_avg_1min']:.1f}, "
+                  f"worker processes {r['worker_processes']}", flush=True)  # fmt: skip
     for name, src in srcs.items():
         r = run(src, last[name], args.extra)
         results[name].append({**r, "kind": "warm"})
-        print(f"[{name}] warm: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s", flush=True)
+        print(f"[{name}] warm: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s, worker processes {r['worker_processes']}", flush=True)
     for name in srcs:
         cold = sorted(r["wall_s"] for r in results[name] if r["kind"] == "cold")
         print(f"SUMMARY {name}: cold wall median {cold[len(cold) // 2]:.1f} s (min {cold[0]:.1f}, max {cold[-1]:.1f}); "

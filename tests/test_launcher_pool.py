@@ -52,3 +52,29 @@ def test_end_command_lets_the_workers_go_and_freezes_the_collector(tmp_path):
         time.sleep(0.05)
     assert pids and not any(_alive(p) for p in pids)
     assert log.read_text().strip().endswith("last line")
+
+
+def test_job_status_warm_imports_the_job_stack_before_the_jobs(tmp_path):
+    """The compose pass of a pipeline whose jobs will all run imports what those jobs import
+    (MLflow's SQLAlchemy store only when tracking is on), so loky's leak guard measures the
+    worker at its working size; without ``warm`` the pass imports none of it."""
+    import subprocess
+    import sys
+
+    stack = ["gaitexp.outputs", "gaitexp.job", "matplotlib.backends.backend_agg", "mlflow.store.tracking.sqlalchemy_store"]
+
+    def imported(overrides, warm):
+        code = (
+            "import sys; from gaitexp.pipelines.runner import job_status; "
+            f"kind, _ = job_status({overrides!r}, look_up=False, warm={warm}); assert kind == 'todo', kind; "
+            f"print(*[m in sys.modules for m in {stack!r}])"
+        )
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180, cwd=tmp_path)
+        assert out.returncode == 0, out.stderr[-2000:]
+        return dict(zip(stack, (w == "True" for w in out.stdout.split())))
+
+    uri = f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"
+    assert imported([uri], warm=True) == dict.fromkeys(stack, True)
+    assert imported([uri], warm=False) == dict.fromkeys(stack, False)
+    no_tracking = imported(["tracking=none"], warm=True)
+    assert not no_tracking.pop("mlflow.store.tracking.sqlalchemy_store") and all(no_tracking.values())

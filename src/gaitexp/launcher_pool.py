@@ -13,6 +13,26 @@ def launcher_pool(n_workers: int):
     return Parallel(n_jobs=n_workers, backend="loky", max_nbytes=None, mmap_mode="r")
 
 
+def import_job_stack(tracking: bool) -> None:
+    """Import, in a pool worker about to run jobs, the modules a job imports (MLflow's store
+    when ``tracking``).
+
+    loky takes a worker's memory after its first task as the reference and replaces a
+    worker that has grown 300 MB beyond it (its leak guard, with psutil installed). When
+    the first task is a light one -- composing a job's config, 230 MB -- the jobs that follow
+    (480-580 MB: the job modules, MLflow's SQLAlchemy store, the Numba kernels) trip it, and
+    the new worker imports everything again (~4 s of CPU each). With these imports in the
+    first task the reference is ~360 MB. Imports only: nothing is computed or opened."""
+    import importlib
+
+    modules = ["gaitexp.job", "gaitexp.outputs", "gaitexp.tracking.job_runner", "pyarrow.parquet",
+               "matplotlib.figure", "matplotlib.backends.backend_agg"]  # fmt: skip
+    if tracking:
+        modules += ["mlflow.tracking", "mlflow.store.tracking.sqlalchemy_store"]
+    for name in modules:
+        importlib.import_module(name)
+
+
 def release_workers() -> None:
     """Terminate the idle loky workers at the end of a command instead of waiting for them.
 

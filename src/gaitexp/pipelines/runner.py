@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from ..launcher_pool import launcher_pool
+from ..launcher_pool import import_job_stack, launcher_pool
 from .results import JobRecord, choices_from_overrides, read_json
 from .spec import JobSet, PipelineError, PipelineSpec
 
@@ -89,12 +89,14 @@ def set_jobs(js: JobSet) -> list[list[str]]:
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
 
 
-def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]:
+def job_status(overrides: list[str], look_up: bool = True, warm: bool = False) -> tuple[str, object]:
     """What the engine would do with this job, decided before anything is launched:
     ``("error", reason)`` when its config cannot be composed; ``("finished", record)`` when the
     store already holds a FINISHED run of its identity (the check ``execute_job`` makes: the
     same config hash, so the job would be skipped); else ``("todo", config hash)`` (the hash
-    is "" when the job's input files cannot be read: the job itself reports that)."""
+    is "" when the job's input files cannot be read: the job itself reports that).
+    ``warm``: the job will run in this (pool) process or its twin: import its modules now
+    (:func:`~gaitexp.launcher_pool.import_job_stack`)."""
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
 
@@ -108,6 +110,8 @@ def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]
     from ..tracking.config_hash import code_version, config_hash, input_fingerprints
     from ..tracking.job_runner import OUTPUT_DIR_TAG
 
+    if warm:
+        import_job_stack(tracking=bool(cfg.tracking.get("enabled", True)))
     try:
         chash = config_hash(cfg, inputs=input_fingerprints(cfg))
     except Exception:
@@ -129,13 +133,14 @@ def job_status(overrides: list[str], look_up: bool = True) -> tuple[str, object]
     }  # fmt: skip
 
 
-def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True) -> list[tuple[str, object]]:
+def job_statuses(jobs: list[list[str]], workers: int = 1, look_up: bool = True, warm: bool = False) -> list[tuple[str, object]]:
     """:func:`job_status` of every job; with ``workers`` > 1 in that many joblib (loky)
-    processes, the pool Hydra's joblib launcher then reuses for the jobs (warm: imports done)."""
+    processes, the pool Hydra's joblib launcher then reuses for the jobs (imports done;
+    ``warm``: the jobs' own modules too, for jobs that will run)."""
     if workers > 1 and len(jobs) > 1:
         from joblib import delayed
 
-        return launcher_pool(min(workers, len(jobs)))(delayed(job_status)(ov, look_up) for ov in jobs)
+        return launcher_pool(min(workers, len(jobs)))(delayed(job_status)(ov, look_up, warm) for ov in jobs)
     return [job_status(ov, look_up) for ov in jobs]
 
 
@@ -288,7 +293,8 @@ def run_pipelines_jobs(
         creating = start_fresh_store(next(iter(distinct.values())))
         look_up = creating is None  # a store that does not exist yet holds no finished run
     try:
-        found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=look_up)))
+        # no look-up (a fresh store, --force, MLflow off): every composable job runs, in these workers
+        found = dict(zip(distinct, job_statuses(list(distinct.values()), workers, look_up=look_up, warm=not look_up)))
     finally:
         if creating is not None:
             creating.join()

@@ -4,6 +4,7 @@ Drawn on ``matplotlib.figure.Figure`` objects (no ``pyplot``: its import costs ~
 it is imported only when a figure is drawn)."""
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +25,44 @@ def job_style() -> tuple[str, str]:
     return current_job_name(), ESTIMATOR_COLOURS.get(est, "tab:purple")
 
 
+_KEPT = threading.local()  # this thread's job figures by layout: (figure, axes)
+
+
 def new_figure(nrows: int, ncols: int = 1, figsize=(9, 5.5), **kw):
-    """(figure, axes) like ``pyplot.subplots``, without pyplot (saved with ``fig.savefig``)."""
+    """(figure, axes) like ``pyplot.subplots``, without pyplot (saved with ``fig.savefig``).
+
+    A job draws the same few layouts in every job, so a figure of this layout drawn before
+    in this thread is handed out again, blank (:func:`blank_axes`): making the axes and their
+    tick artists is ~1/3 of drawing a job figure. The PNG is the same as a new figure's
+    (``tests/test_job_figures.py``). Only for the job figures, which draw lines, titles,
+    axis labels, legends, grids and limits."""
     from matplotlib.figure import Figure
 
+    kept = _KEPT.__dict__.setdefault("figures", {})
+    key = repr((nrows, ncols, tuple(figsize), sorted(kw.items())))
+    if key in kept:
+        fig, axes = kept[key]
+        for ax in fig.axes:
+            blank_axes(ax)
+        return fig, axes
     fig = Figure(figsize=figsize)
-    return fig, fig.subplots(nrows, ncols, **kw)
+    kept[key] = fig, fig.subplots(nrows, ncols, **kw)
+    return kept[key]
+
+
+def blank_axes(ax) -> None:
+    """Remove what a job figure drew on ``ax``: artists, legend, titles, axis labels, grid; limits back to autoscale."""
+    for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts, *ax.images]:
+        artist.remove()
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+    for loc in ("center", "left", "right"):
+        ax.set_title("", loc=loc)
+    ax.set_xlabel("")
+    ax.set_ylabel("")
+    ax.grid(False)
+    ax.relim()
+    ax.set_autoscale_on(True)
 
 
 def save_job_figure(fig, path: Path, dpi: int, left_in=0.75, right_in=0.2, bottom_in=0.5, top_in=0.3,

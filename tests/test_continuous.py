@@ -23,7 +23,7 @@ class SpyEstimator(PiecewiseSigmoidEstimator):
     """Records which labels the job hands to ``estimate``."""
 
     def estimate(self, time_s, thigh_deg, reset_idx, mode_labels=None):
-        SEEN.append((self.model_by, None if mode_labels is None else set(np.unique(mode_labels))))
+        SEEN.append((self.model_by, None if mode_labels is None else set(np.unique(np.asarray(mode_labels))), len(time_s)))
         return super().estimate(time_s, thigh_deg, reset_idx, mode_labels)
 
 
@@ -76,12 +76,14 @@ def test_job_hides_labels_and_adds_pooled_groups(tmp_path: Path, model_by: str):
             ],
         )  # fmt: skip
         result = run_job(cfg)
-    assert len(SEEN) == result.summary["n_trials_scored"]  # one call per test trial, every trial in one fold
-    for seen_by, seen in SEEN:
+    # one call per fold (a segment-local estimator gets the fold's block of test trials): every
+    # test sample estimated once
+    assert len(SEEN) == 2 and sum(n for *_, n in SEEN) == len(result.traces)
+    for seen_by, seen, _ in SEEN:
         assert seen_by == model_by
         assert (seen is None) == (model_by == "global")
     if model_by == "mode":
-        assert {"LW-SD", "SD-LW"} <= set().union(*(seen for _, seen in SEEN))
+        assert {"LW-SD", "SD-LW"} <= set().union(*(seen for _, seen, _ in SEEN))
     m = result.metrics
     pooled = m[(m.subject == "all") & (m.signal == "s_tilde") & (m.metric == "RMSE")].set_index("mode")["value"]
     assert {STEADY, TRANSITIONS, "LW-SD", "SD", "all"} <= set(pooled.index)

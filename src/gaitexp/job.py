@@ -157,25 +157,38 @@ def trial_labels(labels, sl: slice) -> np.ndarray | None:
 
 
 def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[str, np.ndarray]:
-    """Estimate and smooth trial by trial (fresh recursions and histories at every trial start)."""
-    offs = block["trial_starts"]
+    """Estimate and smooth with fresh recursions and histories at every trial start: a
+    ``segment_local`` stage in one call over the whole block (every trial start is a reset,
+    so nothing crosses a trial; the labels as the block holds them), any other trial by
+    trial (each trial's labels as an object array)."""
+    offs, resets, time_s = block["trial_starts"], block["resets"], block["time_s"]
     n = int(offs[-1])
-    resets = block["resets"]
     x_all = estimator.select_input(block)
-    out = {"s_hat": np.empty(n), "s_tilde": np.empty(n), "phase_rate_per_s": np.empty(n)}
-    stage = None
     cut = np.searchsorted(resets, offs)  # resets is sorted: trial k's are resets[cut[k]:cut[k + 1]]
-    for a, b, ra, rb in zip(offs[:-1], offs[1:], cut[:-1], cut[1:]):
-        sl = slice(int(a), int(b))
-        r = resets[ra:rb] - a
-        x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
-        est = estimator.estimate(block["time_s"][sl], x, r, trial_labels(est_labels, sl))
-        sm = smoother.smooth(block["time_s"][sl], est.s_hat, r, trial_labels(sm_labels, sl))
-        out["s_hat"][sl], out["s_tilde"][sl], out["phase_rate_per_s"][sl] = est.s_hat, sm.s_tilde, sm.rate_per_s
-        if est.stage is not None:
-            if stage is None:
-                stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
-            stage[sl] = est.stage
+    trials = [(slice(int(a), int(b)), resets[ra:rb] - a) for a, b, ra, rb in zip(offs[:-1], offs[1:], cut[:-1], cut[1:])]
+    stage = None
+    if estimator.segment_local and n:
+        est = estimator.estimate(time_s, x_all, resets, est_labels)
+        s_hat, stage = est.s_hat, est.stage
+    else:
+        s_hat = np.empty(n)
+        for sl, r in trials:
+            x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
+            est = estimator.estimate(time_s[sl], x, r, trial_labels(est_labels, sl))
+            s_hat[sl] = est.s_hat
+            if est.stage is not None:
+                if stage is None:
+                    stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
+                stage[sl] = est.stage
+    if smoother.segment_local and n:
+        sm = smoother.smooth(time_s, s_hat, resets, sm_labels)
+        s_tilde, rate = sm.s_tilde, sm.rate_per_s
+    else:
+        s_tilde, rate = np.empty(n), np.empty(n)
+        for sl, r in trials:
+            sm = smoother.smooth(time_s[sl], s_hat[sl], r, trial_labels(sm_labels, sl))
+            s_tilde[sl], rate[sl] = sm.s_tilde, sm.rate_per_s
+    out = {"s_hat": s_hat, "s_tilde": s_tilde, "phase_rate_per_s": rate}
     if stage is not None:
         out["stage"] = stage
     return out

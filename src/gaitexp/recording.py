@@ -8,6 +8,7 @@ estimator's and smoother's batch path and streaming twin use these two functions
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 #: a time step longer than this (s) starts a new recording
 MAX_GAP_S = 0.5
@@ -95,7 +96,16 @@ def _breaks_kernel():
 
 def segment_labels(labels, starts: np.ndarray):
     """The label at each segment's first sample (``None`` when there are no labels)."""
-    return None if labels is None else np.asarray(labels)[starts]
+    return None if labels is None else labels_at(labels, starts)
+
+
+def labels_at(labels, idx: np.ndarray) -> np.ndarray:
+    """``labels[idx]`` as an array: an array or pandas categorical is indexed before it is
+    converted (a block's label column of 10^7 samples is never made an object array)."""
+    idx = np.asarray(idx, dtype=np.int64)
+    if isinstance(labels, (np.ndarray, pd.Categorical)):
+        return np.asarray(labels[idx])
+    return np.asarray(labels)[idx]
 
 
 def label_codes(labels) -> tuple[np.ndarray, list]:

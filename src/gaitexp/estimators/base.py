@@ -40,6 +40,13 @@ class PhaseEstimator:
 
     name = "base"
     signals: tuple[str, ...] = ("thigh_deg",)
+    #: True when ``estimate`` restarts completely at every reset: a segment's output depends
+    #: only on its own samples and its first label (no state or history crosses a reset), so
+    #: the engine runs a block of trials in one call (every trial start is a reset) instead of
+    #: trial by trial; its ``mode_labels`` are then the block's label column as it is (a
+    #: pandas categorical or an array: index it, e.g. ``labels_at(mode_labels, starts)``).
+    #: Subclasses that carry anything across resets must set it False.
+    segment_local: bool = False
 
     def __init__(self, model_by: str = "mode"):
         if model_by not in MODEL_BY:
@@ -77,9 +84,9 @@ class PhaseEstimator:
         n_seg = len(starts)
         if mode_labels is None or self.model_by == "global":
             return np.zeros(n_seg, dtype=np.int64), [GLOBAL] if n_seg else []
-        from ..recording import label_codes
+        from ..recording import label_codes, labels_at
 
-        codes, distinct = label_codes(np.asarray(mode_labels)[np.asarray(starts, dtype=np.int64)])
+        codes, distinct = label_codes(labels_at(mode_labels, starts))
         keys = [self.model_key(m) for m in distinct]
         names = list(dict.fromkeys(keys))
         pos = {k: i for i, k in enumerate(names)}

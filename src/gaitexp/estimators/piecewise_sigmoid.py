@@ -99,6 +99,7 @@ def fit_piecewise(
 @stage("estimator", "piecewise_sigmoid")
 class PiecewiseSigmoidEstimator(PhaseEstimator):
     name = "piecewise_sigmoid"
+    segment_local = True  # stage, running min/max restart at every reset
 
     def __init__(
         self,

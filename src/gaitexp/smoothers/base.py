@@ -21,6 +21,9 @@ class SmoothResult:
 
 class PhaseSmoother:
     name = "base"
+    #: as ``PhaseEstimator.segment_local``: ``smooth`` keeps nothing across a reset, so a block
+    #: of trials is smoothed in one call. Subclasses that carry anything across resets set it False.
+    segment_local: bool = False
 
     def __init__(self, model_by: str = "mode"):
         self.model_by = model_by

@@ -58,6 +58,7 @@ NO_RATE_VAR = 1e12
 @stage("smoother", "kalman")
 class KalmanSmoother(PhaseSmoother):
     name = "kalman"
+    segment_local = True  # state [0, prior rate] and covariance restart at every reset
 
     def __init__(
         self,

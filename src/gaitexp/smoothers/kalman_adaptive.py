@@ -61,6 +61,7 @@ def huber_var(r0, e, gate, sigma):
 @stage("smoother", "kalman_adaptive")
 class AdaptiveKalmanSmoother(KalmanSmoother):
     name = "kalman_adaptive"
+    segment_local = False  # its stride history spans the resets of a trial
 
     def __init__(
         self,

@@ -92,6 +92,7 @@ def slope_error(profile) -> np.ndarray:
 @stage("smoother", "kalman_fused")
 class FusedKalmanSmoother(KalmanSmoother):
     name = "kalman_fused"
+    segment_local = False  # its stride history spans the resets of a trial
 
     def __init__(
         self,

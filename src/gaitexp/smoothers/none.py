@@ -6,6 +6,7 @@ import math
 import numpy as np
 
 from ..batch import segment_starts
+from ..recording import per_label, segment_labels
 from ..schemas import stage
 from .base import PhaseSmoother, SmoothResult
 
@@ -13,6 +14,7 @@ from .base import PhaseSmoother, SmoothResult
 @stage("smoother", "none")
 class NoSmoother(PhaseSmoother):
     name = "none"
+    segment_local = True  # the rate at a reset is the prior
 
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
         t = np.asarray(time_s, dtype=float)
@@ -20,7 +22,7 @@ class NoSmoother(PhaseSmoother):
         rate = np.zeros_like(s)
         rate[1:] = np.diff(s) / np.diff(t)
         starts = segment_starts(len(s), reset_idx)
-        rate[starts] = [self.prior_rate(mode_labels[i] if mode_labels is not None else None) for i in starts]
+        rate[starts] = per_label(segment_labels(mode_labels, starts), len(starts), self.prior_rate, dtype=float)
         return SmoothResult(s_tilde=s.copy(), rate_per_s=rate)
 
     def online(self, mode=None) -> "OnlineNoSmoother":

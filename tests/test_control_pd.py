@@ -126,7 +126,10 @@ def test_config_entry_composes_and_instantiates():
 
 
 @pytest.mark.parametrize("model_by", ["mode", "global"])
-def test_whole_stream_evaluation_in_chunks_equals_one_pass(monkeypatch, model_by):
+def test_whole_stream_evaluation_is_scipys_per_sample(model_by):
+    """desired / desired_rate of a stream (one compiled pass) equal SciPy's spline of each
+    sample's label at its clipped phase, bit for bit: labels as objects, as a categorical
+    (with a missing label: NaN) or none; phases outside 0..1, at both ends and NaN."""
     import pandas as pd
 
     import gaitexp.control.virtual_constraints as vc
@@ -134,17 +137,45 @@ def test_whole_stream_evaluation_in_chunks_equals_one_pass(monkeypatch, model_by
     rng = np.random.default_rng(3)
     s = rng.uniform(-0.1, 1.1, 1000)
     s[rng.integers(0, 1000, 50)] = np.nan
+    s[:4] = [0.0, 1.0, -0.0, 1.0 - 1e-17]
     raw = np.array(["LW", "RA", "SA"], dtype=object)[np.repeat(rng.integers(0, 3, 40), 25)]  # labels in runs
     ctl = vc.VirtualConstraints(model_by=model_by).fit(profiles())
-    rate = np.full_like(s, 0.9)
-    for labels in (None, raw, pd.Categorical(raw)):
-        monkeypatch.setattr(vc, "CHUNK_SAMPLES", 1 << 30)
-        one = ctl.desired("knee_deg", s, labels), ctl.desired_rate("knee_deg", s, rate, labels)
-        monkeypatch.setattr(vc, "CHUNK_SAMPLES", 7)
-        chunked = ctl.desired("knee_deg", s, labels), ctl.desired_rate("knee_deg", s, rate, labels)
-        for a, b in zip(one, chunked):
-            np.testing.assert_array_equal(a, b)
+    rate = rng.uniform(0.5, 1.5, s.shape)
+    cat = pd.Categorical(raw)
+    missing = pd.Categorical(np.where(np.arange(1000) % 97 == 0, None, raw))  # code -1: no label
+    for labels in (None, raw, cat, missing):
         glob = labels is None or model_by == "global"
-        ref = [float(ctl.spline("knee_deg", "*" if glob else lab)(min(max(x, 0.0), 1.0))) if np.isfinite(x) else np.nan
-               for x, lab in zip(s, raw)]  # fmt: skip
-        np.testing.assert_allclose(one[0], ref, rtol=0, atol=1e-12)  # LW its own; RA, SA (no model) the global one
+        lab = [None] * len(s) if labels is None else list(np.asarray(labels, dtype=object))
+        for joint in ("knee_deg", "ankle_deg"):
+            ref = np.array([
+                np.nan if not np.isfinite(x) or (not glob and labels is missing and not isinstance(m, str))
+                else float(ctl.spline(joint, "*" if glob else m)(min(max(x, 0.0), 1.0), nu))
+                for x, m in zip(s, lab) for nu in (0, 1)
+            ]).reshape(-1, 2)  # fmt: skip
+            np.testing.assert_array_equal(ctl.desired(joint, s, labels), ref[:, 0])
+            np.testing.assert_array_equal(ctl.desired_rate(joint, s, rate, labels), ref[:, 1] * rate)
+
+
+def test_spline_kernel_is_scipys_arithmetic():
+    """spline_values on periodic, not-a-knot and non-extrapolating splines of different
+    lengths and breakpoints (some inside 0..1, so clipped phases extrapolate) equals SciPy."""
+    from scipy.interpolate import CubicSpline
+
+    from gaitexp.control.spline_kernel import pack_splines, spline_values
+
+    rng = np.random.default_rng(11)
+    x1 = np.linspace(0.0, 1.0, 101)
+    x2 = np.sort(rng.uniform(0.1, 0.9, 17))
+    y1 = np.sin(2 * np.pi * x1) * 30 + 5
+    y1[-1] = y1[0]
+    splines = [CubicSpline(x1, y1, bc_type="periodic"), CubicSpline(x1, np.cos(3 * x1) * 20),
+               CubicSpline(x2, rng.normal(size=17)), CubicSpline(x2, rng.normal(size=17), extrapolate=False)]  # fmt: skip
+    s = np.concatenate([rng.uniform(-0.2, 1.2, 4000), x1, x2, [0.0, 1.0, np.nan]])
+    codes = rng.integers(-1, len(splines), len(s)).astype(np.int16)
+    for nu in (0, 1):
+        out = np.empty(len(s))
+        spline_values(s, codes, *pack_splines(splines), nu, out)
+        ref = np.array([np.nan if k < 0 or not np.isfinite(x) else float(splines[k](min(max(x, 0.0), 1.0), nu))
+                        for x, k in zip(s, codes)])  # fmt: skip
+        assert np.isnan(ref).sum() > len(s) // 10  # missing codes, NaN phases, the non-extrapolating spline outside
+        np.testing.assert_array_equal(out, ref)

@@ -12,7 +12,6 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from ..estimators.base import GLOBAL
-from ..label_columns import run_starts
 from ..profiles import ModeProfile
 from ..schemas import stage
 
@@ -26,9 +25,6 @@ def fit_constraint(phase: np.ndarray, mean_deg: np.ndarray, periodic_tol_deg: fl
         y[0] = y[-1] = 0.5 * (y[0] + y[-1])
         return CubicSpline(phase, y, bc_type="periodic")
     return CubicSpline(phase, y, bc_type="not-a-knot")
-
-
-CHUNK_SAMPLES = 1 << 18  # samples per evaluation pass of a whole stream (~2 MB per float temporary)
 
 
 @stage("controller", "virtual_constraint")
@@ -60,29 +56,25 @@ class VirtualConstraints:
         return table[label]
 
     def _apply(self, joint, s, labels, nu):
+        """Derivative ``nu`` of each sample's constraint at its clipped phase, one compiled pass
+        (``spline_kernel.spline_values``, SciPy's arithmetic) for a whole stream."""
+        from .spline_kernel import pack_splines, spline_values
+
         s = np.asarray(s, dtype=float)
-        out = np.full(s.shape, np.nan)
         if not self.has(joint):
-            return out
+            return np.full(s.shape, np.nan)
+        flat = s.ravel()
         if labels is None or self.model_by == "global":
-            codes, names = None, [GLOBAL]
+            codes, names = np.zeros(len(flat), dtype=np.int8), [GLOBAL]
         elif isinstance(labels, pd.Categorical):  # the job's mode column: its own codes
             codes, names = labels.codes, list(labels.categories)
         else:
             codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
-        splines: dict[int, CubicSpline] = {}  # looked up for the labels that occur
-        for a in range(0, len(s), CHUNK_SAMPLES):  # elementwise: chunks bound the temporaries, not the values
-            sl = slice(a, a + CHUNK_SAMPLES)
-            finite = np.isfinite(s[sl])
-            c = np.where(finite, 0 if codes is None else codes[sl], -1)
-            for k in np.unique(c[run_starts(c)]).tolist():
-                if k < 0:
-                    continue
-                if k not in splines:
-                    splines[k] = self.spline(joint, names[k])
-                ok = c == k
-                out[sl][ok] = splines[k](np.clip(s[sl][ok], 0.0, 1.0), nu)
-        return out
+        if len(codes) != len(flat):
+            raise ValueError(f"virtual constraint {joint}: {len(codes)} labels for {len(flat)} phase samples")
+        out = np.empty(len(flat))
+        spline_values(flat, np.ascontiguousarray(codes), *pack_splines([self.spline(joint, m) for m in names]), int(nu), out)
+        return out.reshape(s.shape)
 
     def desired(self, joint: str, s, labels=None) -> np.ndarray:
         """Desired angle (deg) at phase s."""

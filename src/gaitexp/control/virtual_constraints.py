@@ -72,6 +72,8 @@ class VirtualConstraints:
             codes, names = pd.factorize(np.asarray(labels, dtype=object))  # one hash pass, no sort of strings
         if len(codes) != len(flat):
             raise ValueError(f"virtual constraint {joint}: {len(codes)} labels for {len(flat)} phase samples")
+        if not len(names):  # no label at all (an empty stream): nothing to evaluate
+            return np.full(s.shape, np.nan)
         out = np.empty(len(flat))
         spline_values(flat, np.ascontiguousarray(codes), *pack_splines([self.spline(joint, m) for m in names]), int(nu), out)
         return out.reshape(s.shape)

@@ -119,7 +119,7 @@ def max_diff(ref: dict, new: dict) -> float:
     return worst
 
 
-def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str) -> Path:
+def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str, table: str = "run_all_time") -> Path:
     names = list(results)
     lines = [f"<!-- written by `python benchmarks/run_all_time.py {argv}` -->", "",
              "| run | " + " | ".join(f"{n}: wall / CPU / worker processes" for n in names) + " |",
@@ -137,7 +137,7 @@ def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str) ->
     lines.append("| cold, median wall | " + " | ".join(f"{sorted(r['wall_s'] for r in c)[len(c) // 2]:.1f} s" for c in cold) + " |")
     lines.append(f"| tables vs {names[0]} cold 1 ({n_tables} tables), largest difference | "
                  + " | ".join(f"{diffs[n]:.1g}" for n in names) + " |")  # fmt: skip
-    out = Path(dest) / "run_all_time" / "run_all_time.md"
+    out = Path(dest) / "run_all_time" / f"{table}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
     return out
@@ -151,7 +151,8 @@ def main() -> None:
     ap.add_argument("--workdir", type=Path, default=None,
                     help="keep the stores and outputs here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--publish", type=Path, default=None, help="write run_all_time/run_all_time.md under this folder")
+    ap.add_argument("--publish", type=Path, default=None, help="write run_all_time/<--table>.md under this folder")
+    ap.add_argument("--table", default="run_all_time", help="file name (no suffix) of the --publish table")
     ap.add_argument("--from-json", type=Path, default=None, metavar="FILE",
                     help="no measuring: write the --publish table from a saved --out FILE")
     ap.add_argument("extra", nargs="*", help="overrides for every run (after --)")
@@ -159,7 +160,7 @@ def main() -> None:
     if args.from_json:
         saved = json.loads(args.from_json.read_text())
         argv = saved.get("argv") or f"--from-json {args.from_json.name}"
-        print("published", publish(saved["results"], saved["n_tables"], saved["table_max_diff"], args.publish, argv))
+        print("published", publish(saved["results"], saved["n_tables"], saved["table_max_diff"], args.publish, argv, args.table))
         return
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
     root = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_run_all_"))
@@ -193,7 +194,7 @@ def main() -> None:
         args.out.write_text(json.dumps({"results": results, "table_max_diff": diffs, "n_tables": len(ref),
                                         "argv": " ".join(sys.argv[1:])}, indent=2))  # fmt: skip
     if args.publish:
-        print("published", publish(results, len(ref), diffs, args.publish, " ".join(sys.argv[1:])))
+        print("published", publish(results, len(ref), diffs, args.publish, " ".join(sys.argv[1:]), args.table))
     if args.workdir is None:  # ~0.6 GB of stores, caches and outputs per run; a run that fails keeps them
         shutil.rmtree(root)
 

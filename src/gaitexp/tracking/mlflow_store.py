@@ -466,17 +466,17 @@ class MlflowTracker:
             run = client.create_run(exp_id, start_time=_ms(start_time), run_name=run_name, tags=tags)
             rid = run.info.run_id
             try:
+                files = self._artifact_files(artifact_dir, skip_artifacts)
                 _log_batches(client, rid, plist, mlist)
-                repo = self._artifact_repo(client, rid)
-                if repo is None:  # no direct repository handle: copy under the lock (slower)
-                    self._log_files(lambda f, a: client.log_artifact(rid, f, artifact_path=a), artifact_dir, skip_artifacts)
+                if files:  # the first copy reads the run's artifact location from the store (MLflow keeps it per run)
+                    client.log_artifact(rid, *files[0])
             except Exception:
                 client.set_terminated(rid, status="FAILED")
                 raise
-        # 2. unlocked: copy the files (artifact repository only, no tracking-store access)
+        # 2. unlocked: copy the other files (to the artifact location read above)
         try:
-            if repo is not None:
-                self._log_files(repo.log_artifact, artifact_dir, skip_artifacts)
+            for local, artifact_path in files[1:]:
+                client.log_artifact(rid, local, artifact_path)
         except Exception:
             with self.lock():
                 client.set_terminated(rid, status="FAILED")
@@ -493,26 +493,20 @@ class MlflowTracker:
         return rid, False
 
     @staticmethod
-    def _artifact_repo(client, run_id: str):
-        get = getattr(getattr(client, "_tracking_client", None), "_get_artifact_repo", None)
-        try:
-            return get(run_id) if get is not None else None
-        except Exception:
-            return None
-
-    @staticmethod
-    def _log_files(log, artifact_dir: Path | None, skip: tuple[str, ...]) -> None:
-        """``log(local_path, artifact_path)`` for every file of the job folder (``*.log`` under logs/)."""
+    def _artifact_files(artifact_dir: Path | None, skip: tuple[str, ...]) -> list[tuple[str, str | None]]:
+        """(local path, artifact folder) of every file of the job folder but ``skip`` (``*.log`` under logs/)."""
         if artifact_dir is None:
-            return
+            return []
+        files = []
         for path in sorted(Path(artifact_dir).rglob("*")):
             if not path.is_file() or path.name in skip:
                 continue
             if path.name.endswith(".log"):
-                log(str(path), "logs")
+                files.append((str(path), "logs"))
             else:
                 rel = str(path.parent.relative_to(artifact_dir))
-                log(str(path), None if rel == "." else rel)
+                files.append((str(path), None if rel == "." else rel))
+        return files
 
 
 def _log_batches(client, run_id: str, params: list, metrics: list) -> None:

@@ -164,8 +164,10 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
     offs, resets, time_s = block["trial_starts"], block["resets"], block["time_s"]
     n = int(offs[-1])
     x_all = estimator.select_input(block)
-    cut = np.searchsorted(resets, offs)  # resets is sorted: trial k's are resets[cut[k]:cut[k + 1]]
-    trials = [(slice(int(a), int(b)), resets[ra:rb] - a) for a, b, ra, rb in zip(offs[:-1], offs[1:], cut[:-1], cut[1:])]
+    trials = []  # (samples, resets from 0) per trial, for a stage run trial by trial
+    if not (estimator.segment_local and smoother.segment_local and n):
+        cut = np.searchsorted(resets, offs)  # resets is sorted: trial k's are resets[cut[k]:cut[k + 1]]
+        trials = [(slice(int(a), int(b)), resets[ra:rb] - a) for a, b, ra, rb in zip(offs[:-1], offs[1:], cut[:-1], cut[1:])]
     stage = None
     if estimator.segment_local and n:
         est = estimator.estimate(time_s, x_all, resets, est_labels)

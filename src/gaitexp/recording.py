@@ -95,17 +95,15 @@ def _breaks_kernel():
 
 
 def segment_labels(labels, starts: np.ndarray):
-    """The label at each segment's first sample (``None`` when there are no labels)."""
-    return None if labels is None else labels_at(labels, starts)
-
-
-def labels_at(labels, idx: np.ndarray) -> np.ndarray:
-    """``labels[idx]`` as an array: an array or pandas categorical is indexed before it is
-    converted (a block's label column of 10^7 samples is never made an object array)."""
-    idx = np.asarray(idx, dtype=np.int64)
+    """The label at each segment's first sample (``None`` when there are no labels): an array or
+    pandas categorical is indexed before it is converted (a block's label column of 10^7
+    samples is never made an object array)."""
+    if labels is None:
+        return None
+    starts = np.asarray(starts, dtype=np.int64)
     if isinstance(labels, (np.ndarray, pd.Categorical)):
-        return np.asarray(labels[idx])
-    return np.asarray(labels)[idx]
+        return np.asarray(labels[starts])
+    return np.asarray(labels)[starts]
 
 
 def label_codes(labels) -> tuple[np.ndarray, list]:

@@ -44,7 +44,7 @@ class PhaseEstimator:
     #: only on its own samples and its first label (no state or history crosses a reset), so
     #: the engine runs a block of trials in one call (every trial start is a reset) instead of
     #: trial by trial; its ``mode_labels`` are then the block's label column as it is (a
-    #: pandas categorical or an array: index it, e.g. ``labels_at(mode_labels, starts)``).
+    #: pandas categorical or an array: index it, e.g. ``segment_labels(mode_labels, starts)``).
     #: Subclasses that carry anything across resets must set it False.
     segment_local: bool = False
 
@@ -84,9 +84,9 @@ class PhaseEstimator:
         n_seg = len(starts)
         if mode_labels is None or self.model_by == "global":
             return np.zeros(n_seg, dtype=np.int64), [GLOBAL] if n_seg else []
-        from ..recording import label_codes, labels_at
+        from ..recording import label_codes, segment_labels
 
-        codes, distinct = label_codes(labels_at(mode_labels, starts))
+        codes, distinct = label_codes(segment_labels(mode_labels, starts))
         keys = [self.model_key(m) for m in distinct]
         names = list(dict.fromkeys(keys))
         pos = {k: i for i, k in enumerate(names)}

@@ -2,7 +2,7 @@
 import math
 from types import SimpleNamespace as NS
 
-from gaitexp.tracking.sweep_table import comparison_figure, markdown, rows_from_runs, to_csv
+from gaitexp.tracking.sweep_table import COMPARED_RUNS, compared_rows, comparison_figure, markdown, rows_from_runs, to_csv
 
 
 def run(rid, name, status="FINISHED", **metrics):
@@ -38,3 +38,14 @@ def test_markdown_links_the_best_and_lists_every_child(tmp_path):
     assert csv_lines[0].startswith("rank,run_name,run_id,status,s_tilde_rmse_all_pct,s_tilde_rmse_LW_pct")
     assert len(csv_lines) == 5
     assert comparison_figure(rows, tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_comparison_figure_draws_the_best_ten_of_a_large_sweep(tmp_path):
+    runs = [run(f"r{i}", f"seed={i}", **{"s_tilde__rmse__all": 5.0 - 0.1 * i, "s_tilde__rmse__LW": 4.0}) for i in range(15)]
+    rows = rows_from_runs([*runs, run("f", "broken", status="FAILED")])
+    drawn, n_scored = compared_rows(rows)
+    assert COMPARED_RUNS == 10 and n_scored == 15
+    assert [r.run_id for r in drawn] == [f"r{i}" for i in range(14, 4, -1)]  # the ten lowest RMSE, best first
+    assert compared_rows(rows[:3]) == (rows[:3], 3)
+    assert comparison_figure(rows, tmp_path / "c.png").stat().st_size > 1000
+    assert comparison_figure(rows[-1:], tmp_path / "none.png") is None  # nothing scored: no figure

@@ -68,14 +68,20 @@ def code_version() -> str:
     return f"{gaitexp.__version__}+{h.hexdigest()[:16]}"
 
 
+def reads_files(dataset_class) -> bool:
+    """Whether a dataset class lists the files it reads (its own ``input_files``)."""
+    from .datasets.base import Dataset
+
+    own = getattr(dataset_class, "input_files", None)
+    return own is not None and own is not getattr(Dataset, "input_files", None)
+
+
 def input_fingerprints(dataset) -> list[tuple[str, int, int]] | None:
     """(path, size, mtime_ns) of every file the dataset reads (+ JSON side-cars); [] for generated
     data; None when the dataset cannot list its files (then nothing is cached)."""
-    from .datasets.base import Dataset
     from .datasets.synthetic import SyntheticDataset
 
-    own = getattr(type(dataset), "input_files", None)
-    if own is None or own is getattr(Dataset, "input_files", None):
+    if not reads_files(type(dataset)):
         return [] if isinstance(dataset, SyntheticDataset) else None
     rows = []
     real_dirs: dict[str, str] = {}

@@ -62,11 +62,14 @@ def code_version() -> str:
 def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
     """(absolute path, size, mtime_ns) of every file the job's dataset reads, JSON side-cars
     included (the prepared-data cache's fingerprints); none for generated data."""
-    from hydra.utils import instantiate
+    from hydra.utils import get_class, instantiate
 
     from ..prepared_cache import input_fingerprints as dataset_fingerprints
+    from ..prepared_cache import reads_files
 
     try:
+        if not reads_files(get_class(cfg.dataset._target_)):  # generated data: nothing to instantiate (~5 ms a job)
+            return []
         return dataset_fingerprints(instantiate(cfg.dataset)) or []
     except Exception:  # e.g. a missing folder: the job itself fails with the dataset's message
         return []

@@ -3,7 +3,7 @@
 Rows come from MLflow runs (the children of the parent, plus the earlier runs that a resumed
 sweep skipped). Columns: name, pooled s̃ RMSE, s̃ RMSE per steady mode, status. Written as
 Markdown (the parent's ``mlflow.note.content``, rendered on its run page), CSV and a
-comparison figure (per-mode s̃ RMSE per child).
+comparison figure (per-mode s̃ RMSE of the best ten children).
 """
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ PREFIX = "s_tilde.rmse."
 RESULTS_CSV = "sweep_results.csv"
 RESULTS_MD = "sweep_results.md"
 COMPARISON_PNG = "sweep_comparison.png"
+COMPARED_RUNS = 10  # runs in the comparison figure (the best; the table has every run)
 
 
 @dataclass
@@ -93,32 +94,42 @@ def to_csv(rows: list[ChildRow]) -> str:
     return buf.getvalue()
 
 
-def comparison_figure(rows: list[ChildRow], path: Path, dpi: int = 110) -> Path | None:
-    """Grouped bars: s̃ RMSE per steady mode (and pooled) for every scored child, best first."""
+def compared_rows(rows: list[ChildRow], limit: int = COMPARED_RUNS) -> tuple[list[ChildRow], int]:
+    """(the scored rows the comparison figure draws: the best ``limit``, best first; how many are scored)."""
     scored = [r for r in rows if math.isfinite(r.pooled)]
-    if not scored:
+    return scored[:limit], len(scored)
+
+
+def comparison_figure(rows: list[ChildRow], path: Path, dpi: int = 110, limit: int = COMPARED_RUNS) -> Path | None:
+    """Grouped bars: s̃ RMSE per steady mode (and pooled) for the best ``limit`` scored children.
+
+    The results table lists every child; the figure keeps the best ten so that its bars and
+    legend stay legible and its cost bounded (53 children drawn in full took ~1.8 s, most of
+    it the 53-entry legend). Drawn on a ``matplotlib.figure.Figure`` (no pyplot import in the
+    sweep's process), PNG at zlib level 1 like the job figures."""
+    drawn, n_scored = compared_rows(rows, limit)
+    if not drawn:
         return None
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
 
-    cols = ["all", *modes_of(scored)]
-    n = len(scored)
+    cols = ["all", *modes_of(drawn)]
+    n = len(drawn)
     width = 0.8 / n
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(cols) + 0.25 * n), 4.2))
-    cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
+    fig = Figure(figsize=(max(6.0, 1.2 * len(cols) + 0.25 * n), 4.2))
+    ax = fig.subplots()
+    cmap = colormaps["tab10" if n <= 10 else "tab20"]
     x = np.arange(len(cols))
-    for i, r in enumerate(scored):
+    for i, r in enumerate(drawn):
         vals = [r.pooled, *[r.per_mode.get(m, math.nan) for m in cols[1:]]]
         ax.bar(x - 0.4 + width * (i + 0.5), vals, width, label=r.name, color=cmap(i % cmap.N))
     ax.set_xticks(x, ["pooled", *cols[1:]])
     ax.set_ylabel("s̃ RMSE (% of cycle)")
-    ax.set_title("Sweep: smoothed-phase RMSE per mode (best first)")
+    which = "best first" if n == n_scored else f"best {n} of {n_scored} scored runs"
+    ax.set_title(f"Sweep: smoothed-phase RMSE per mode ({which})")
     ax.legend(fontsize=8, ncol=1 if n <= 6 else 2, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
     return path

@@ -77,12 +77,15 @@ def test_failing_job_is_isolated_and_resume_runs_only_it(tmp_path):
 
     parent = MlflowClient(tracking_uri=store(tmp_path)).get_run(s["parent_run_id"])
     assert parent.info.status == "FAILED" and parent.data.metrics["sweep.failed"] == 1
+    # the summary counts the parent's children by status (read with the results table)
+    assert "mlflow runs    FAILED 1, FINISHED 2" in (tmp_path / "first" / "sweep_summary.txt").read_text()
 
     # the fault is gone: the resumed sweep runs only the failed job
     proc2, s2 = sweep(tmp_path, ["seed=0,1,2", *JOBLIB], "resume")
     assert proc2.returncode == 0, proc2.stderr[-2000:]
     assert (s2["finished"], s2["failed"], s2["skipped"], s2["lost"]) == (1, 0, 2, 0), s2
     assert (proc2.stdout + proc2.stderr).count("skipped (already finished: ") == 2
+    assert "mlflow runs    FINISHED 1\n" in (tmp_path / "resume" / "sweep_summary.txt").read_text()  # skipped runs are not its children
     audit = audit_store(store(tmp_path), "gaitexp")
     assert audit.finished_hashes == 3 and audit.duplicates == 0 and not audit.unfinished_hashes
     assert audit.by_status == {"FINISHED": 3, "FAILED": 1}

@@ -60,23 +60,23 @@ def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
     parent = tracker.parent_of(sweep_dir)
     wall_s = time.perf_counter() - _ACTIVE.get("t0", time.perf_counter())
     summary = summarise(sweep_dir, config, wall_s, parent_run_id=parent, interrupted=interrupted)
-    try:
-        summary.store_children = tracker.children(parent) if parent else {}
-    except Exception as exc:  # the summary must survive a store problem
-        log.warning("sweep summary: cannot count the parent's child runs: %s", exc)
     sweep_dir.mkdir(parents=True, exist_ok=True)
-    (sweep_dir / SUMMARY_TXT).write_text(summary.table() + "\n")
-    (sweep_dir / SUMMARY_JSON).write_text(summary.to_json())
-    print(summary.table(), file=sys.stderr if not summary.ok else sys.stdout, flush=True)
-    status = "KILLED" if interrupted else ("FINISHED" if summary.failed == 0 and summary.lost == 0 else "FAILED")
-    if parent:
+    if parent:  # the results table first: the same read of the children gives the summary's counts
         try:
             recs = read_job_records(sweep_dir)
             skipped = {r["run_id"] for r in recs if r.get("status") == "skipped" and r.get("run_id")}
             extra = tuple(r["run_id"] for r in recs if r.get("run_id"))
-            tracker.refresh_parent(parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped)
+            summary.store_children = tracker.refresh_parent(parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped).children
         except Exception as exc:
             log.error("sweep summary: cannot write the results table of parent run %s: %s", parent, exc)
+            try:
+                summary.store_children = tracker.children(parent)
+            except Exception as exc2:  # the summary must survive a store problem
+                log.warning("sweep summary: cannot count the parent's child runs: %s", exc2)
+    (sweep_dir / SUMMARY_TXT).write_text(summary.table() + "\n")
+    (sweep_dir / SUMMARY_JSON).write_text(summary.to_json())
+    print(summary.table(), file=sys.stderr if not summary.ok else sys.stdout, flush=True)
+    status = "KILLED" if interrupted else ("FINISHED" if summary.failed == 0 and summary.lost == 0 else "FAILED")
     try:
         tracker.end_parent(
             sweep_dir, status=status, metrics=summary.metrics(),

@@ -37,6 +37,7 @@ import socket
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from filelock import FileLock
@@ -252,19 +253,20 @@ class MlflowTracker:
         return run.info.run_id
 
     def refresh_parent(self, parent_run_id: str, extra_run_ids: tuple[str, ...] = (), final: bool = False,
-                       out_dir: Path | None = None, skipped_ids: set[str] = frozenset()) -> list:  # fmt: skip
+                       out_dir: Path | None = None, skipped_ids: set[str] = frozenset()) -> ParentTable:  # fmt: skip
         """Write the sweep's results table into the parent's description (and, ``final``, its artifacts).
 
         Rows: the parent's children plus ``extra_run_ids`` (earlier runs a resumed sweep skipped).
-        Returns the rows (``sweep_table.ChildRow``)."""
+        Returns the rows (``sweep_table.ChildRow``) and the children's statuses, from one read."""
         if not self.enabled or not parent_run_id:
-            return []
+            return ParentTable([], {})
         from . import sweep_table as T
 
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
             runs = self._children_runs(client, exp_id, parent_run_id)
+            children = _status_counts(runs)
             have = {r.info.run_id for r in runs}
             for rid in [r for r in dict.fromkeys(extra_run_ids) if r and r not in have]:
                 try:
@@ -274,7 +276,8 @@ class MlflowTracker:
             parent = client.get_run(parent_run_id)
             rows = T.rows_from_runs(runs, set(skipped_ids))
             title = parent.info.run_name or "sweep"
-            client.set_tag(parent_run_id, "mlflow.note.content", T.markdown(rows, exp_id, title, complete=final))
+            note = T.markdown(rows, exp_id, title, complete=final)
+            client.set_tag(parent_run_id, "mlflow.note.content", note)
             if rows and math.isfinite(rows[0].pooled):
                 client.set_tag(parent_run_id, "gaitexp.best_run_id", rows[0].run_id)
                 client.set_tag(parent_run_id, "gaitexp.best_run_name", rows[0].name)
@@ -282,12 +285,12 @@ class MlflowTracker:
             out_dir.mkdir(parents=True, exist_ok=True)
             files = [out_dir / T.RESULTS_CSV, out_dir / T.RESULTS_MD]
             files[0].write_text(T.to_csv(rows))
-            files[1].write_text(T.markdown(rows, exp_id, title, complete=True))
+            files[1].write_text(note)  # final: the complete table
             fig = T.comparison_figure(rows, out_dir / T.COMPARISON_PNG)
             with self.lock():
                 for f in files + ([fig] if fig else []):
                     self.client().log_artifact(parent_run_id, str(f))
-        return rows
+        return ParentTable(rows, children)
 
     def refresh_parent_soon(self, parent_run_id: str | None, sweep_dir: Path | None) -> None:
         """After a child finished: refresh the parent's table, at most every ``REFRESH_EVERY_S``
@@ -390,10 +393,7 @@ class MlflowTracker:
             return {}
         with self.lock():
             client = self.client()
-            counts: dict[str, int] = {}
-            for r in self._children_runs(client, self.experiment_id(client), parent_run_id):
-                counts[r.info.status] = counts.get(r.info.status, 0) + 1
-            return counts
+            return _status_counts(self._children_runs(client, self.experiment_id(client), parent_run_id))
 
     def reap_stale(self) -> int:
         """Mark RUNNING runs left by dead processes of this host (killed jobs, interrupted sweeps) KILLED."""
@@ -507,6 +507,21 @@ class MlflowTracker:
                 rel = str(path.parent.relative_to(artifact_dir))
                 files.append((str(path), None if rel == "." else rel))
         return files
+
+
+@dataclass
+class ParentTable:
+    """What a refresh of a sweep's parent run read: its results rows and its children's statuses."""
+
+    rows: list  # sweep_table.ChildRow, best first
+    children: dict[str, int]  # status -> number of child runs
+
+
+def _status_counts(runs) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for r in runs:
+        counts[r.info.status] = counts.get(r.info.status, 0) + 1
+    return counts
 
 
 def _log_batches(client, run_id: str, params: list, metrics: list) -> None:

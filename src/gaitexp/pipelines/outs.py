@@ -22,11 +22,19 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import figures as F
 from .paper import TABLE2_MODES, TABLE3_MODES, paper_value
 from .results import JobRecord
 from .spec import PipelineError, PipelineSpec
 from .tables import SIGNALS_MD, CompareTable, Group, compare, table2, table3, value
+
+
+def _figures():
+    """``pipelines.figures``, imported when a figure is drawn: it imports pyplot (~0.6 s), which
+    planning (:func:`validate_outs`, in the command's own process) does not need."""
+    from . import figures
+
+    return figures
+
 
 MODE_SETS = {"table2": TABLE2_MODES, "table3": TABLE3_MODES, "steady": TABLE2_MODES[:5],
              "table3_scored": ("LW_slow", "LW_fast", "LW", "RA", "RD", "SA", "SD")}
@@ -76,8 +84,8 @@ def w_table3(out, records, out_dir, missing=()):
         ours = pd.DataFrame({shown[r.label]: [value(r, m, "s_tilde", "RMSE") for m in modes] for r in recs}, index=modes, dtype=float)
         paper = pd.DataFrame({shown[r.label]: [paper_value("table3", m, "s_tilde", "RMSE", method=r.estimator) for m in modes]
                               for r in recs}, index=modes, dtype=float)
-        colors = {shown[r.label]: F.color_for(r.estimator or "", i) for i, r in enumerate(recs)}
-        paths += F.paired_bars_figure(ours, paper, out_dir / "figures", name, "s̃ RMSE (% of cycle)",
+        colors = {shown[r.label]: _figures().color_for(r.estimator or "", i) for i, r in enumerate(recs)}
+        paths += _figures().paired_bars_figure(ours, paper, out_dir / "figures", name, "s̃ RMSE (% of cycle)",
                                       "Table III: s̃ RMSE per mode, gaitexp (solid) vs the paper (hatched)", colors)
     return paths
 
@@ -98,7 +106,7 @@ def w_compare(out, records, out_dir, missing=()):
         ref = None
         if out.get("paper_ref", True):
             ref = pd.Series({m: paper_value("table2", m, signal, "RMSE") for m in rows}, dtype=float)
-        paths += F.bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title, ref,
+        paths += _figures().bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title, ref,
                                "paper Table II (its method)")
     return paths
 
@@ -106,7 +114,7 @@ def w_compare(out, records, out_dir, missing=()):
 def w_curves(out, records, out_dir, missing=()):
     recs = _select(records, out.get("jobs"))
     methods = [(r.estimator or r.label, r.label, _traces(r)) for r in recs]
-    return F.curves_figure(methods, _modes(out, "steady"), out.get("subject"), out_dir / "figures", out.get("name", "curves"))
+    return _figures().curves_figure(methods, _modes(out, "steady"), out.get("subject"), out_dir / "figures", out.get("name", "curves"))
 
 
 def w_model(out, records, out_dir, missing=()):
@@ -114,7 +122,7 @@ def w_model(out, records, out_dir, missing=()):
     models = rec.models()
     if models is None:
         raise PipelineError(f"job {rec.label!r} kept no fitted models (add 'models' to keep)")
-    return F.model_figure(_traces(rec), models, _modes(out, "steady"), out_dir / "figures", out.get("name", "model"),
+    return _figures().model_figure(_traces(rec), models, _modes(out, "steady"), out_dir / "figures", out.get("name", "model"),
                           int(out.get("n_cycles", 3)))
 
 
@@ -150,7 +158,7 @@ def w_ablation(out, records, out_dir, missing=()):
     rows_m = [m for m in modes if any(value(r, m, "s_tilde", "RMSE") is not None for r in recs)]
     per_mode = pd.DataFrame({r.label: [value(r, m, "s_tilde", "RMSE") for m in rows_m] for r in recs}, index=rows_m, dtype=float)
     ref = pd.Series({m: paper_value("table2", m, "s_tilde", "RMSE") for m in rows_m}, dtype=float)
-    paths += F.ablation_figure(per_mode, bins, out_dir / "figures", name, reference=ref)
+    paths += _figures().ablation_figure(per_mode, bins, out_dir / "figures", name, reference=ref)
     return paths + [out_dir / "tables" / f"{name}_per_bin_by_mode.csv"]
 
 
@@ -177,7 +185,7 @@ def w_realtime(out, records, out_dir, missing=()):
                    "*_sim_vs_desired: simulated prosthesis angle vs the virtual-constraint command; "
                    "*_sim_vs_ref: vs the recorded human joint angle. RMSE_circ: phase error wrapped into ±50 %.")
     paths = t.write(out_dir / "tables", name)
-    return paths + F.realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)),
+    return paths + _figures().realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)),
                                      out.get("subject"), mode=mode)
 
 

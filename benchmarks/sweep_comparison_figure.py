@@ -1,13 +1,16 @@
 """Time to draw a sweep's comparison figure at the sweep's end, in a fresh process.
 
     python benchmarks/sweep_comparison_figure.py [--runs 5,53,200] [--repeats 3] [--src after=src] [--src before=/path/to/older/src]
+        [--publish docs/results/tables]
 
 For every ``--src`` (a package source folder put first on ``PYTHONPATH``, e.g. a ``git
 worktree`` of an older commit), N and repeat: a new Python process imports the source's
 ``gaitexp.tracking.sweep_table``, builds N finished child runs (pooled and five steady-mode
 s̃ RMSEs, seeded random values, names as long as a sweep's) and times one
 ``comparison_figure`` call, the first of the process as at a sweep's end (matplotlib
-imported by it). Sources alternate run by run; the median per source and N is printed.
+imported by it). Sources alternate run by run; the median per source and N (and each run's
+time) is printed, and with ``--publish DIR`` written to
+``DIR/sweep_comparison_figure/sweep_comparison_figure.md``.
 """
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
 CHILD = r"""
 import json, random, sys, time
@@ -42,6 +46,7 @@ def main() -> int:
     ap.add_argument("--runs", default="5,53,200")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--src", action="append", default=[], help="NAME=PATH of a package source folder (default after=src)")
+    ap.add_argument("--publish", type=Path, default=None, help="write the table under this folder (docs/results/tables)")
     args = ap.parse_args()
     srcs = dict(s.split("=", 1) for s in (args.src or ["after=src"]))
     sizes = [int(n) for n in args.runs.split(",")]
@@ -54,11 +59,17 @@ def main() -> int:
                     png = os.path.join(tmp, f"{name}_{n}.png")
                     res = subprocess.run([sys.executable, "-c", CHILD, str(n), png], env=env, capture_output=True, text=True, check=True)
                     times.setdefault((name, n), []).append(json.loads(res.stdout.strip().splitlines()[-1])["s"])
-    print("| child runs | " + " | ".join(srcs) + " |")
-    print("|---|" + "---|" * len(srcs))
+    lines = ["| child runs | " + " | ".join(f"{name}: median (runs)" for name in srcs) + " |", "|---|" + "---|" * len(srcs)]
     for n in sizes:
         cells = [f"{statistics.median(times[(name, n)]):.2f} s ({', '.join(f'{t:.2f}' for t in times[(name, n)])})" for name in srcs]
-        print(f"| {n} | " + " | ".join(cells) + " |")
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    print("\n".join(lines))
+    if args.publish is not None:
+        out = args.publish / "sweep_comparison_figure" / "sweep_comparison_figure.md"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        note = f"<!-- written by `python benchmarks/sweep_comparison_figure.py {' '.join(sys.argv[1:])}` -->"
+        out.write_text("\n".join([note, "", *lines]) + "\n")
+        print(f"published {out}")
     return 0
 
 

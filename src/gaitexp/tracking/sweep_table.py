@@ -130,6 +130,5 @@ def comparison_figure(rows: list[ChildRow], path: Path, dpi: int = 110, limit: i
     ax.set_title(f"Sweep: smoothed-phase RMSE per mode ({which})")
     ax.legend(fontsize=8, ncol=1 if n <= 6 else 2, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi, pil_kwargs={"compress_level": 1})
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pil_kwargs={"compress_level": 1})  # the image grows to hold a wide legend
     return path

@@ -86,7 +86,7 @@ def w_table3(out, records, out_dir, missing=()):
                               for r in recs}, index=modes, dtype=float)
         colors = {shown[r.label]: _figures().color_for(r.estimator or "", i) for i, r in enumerate(recs)}
         paths += _figures().paired_bars_figure(ours, paper, out_dir / "figures", name, "s̃ RMSE (% of cycle)",
-                                      "Table III: s̃ RMSE per mode, gaitexp (solid) vs the paper (hatched)", colors)
+                                               "Table III: s̃ RMSE per mode, gaitexp (solid) vs the paper (hatched)", colors)
     return paths
 
 
@@ -107,7 +107,7 @@ def w_compare(out, records, out_dir, missing=()):
         if out.get("paper_ref", True):
             ref = pd.Series({m: paper_value("table2", m, signal, "RMSE") for m in rows}, dtype=float)
         paths += _figures().bars_figure(bars, out_dir / "figures", name, f"{SIGNALS_MD[signal]} RMSE", t.title, ref,
-                               "paper Table II (its method)")
+                                        "paper Table II (its method)")
     return paths
 
 
@@ -123,7 +123,7 @@ def w_model(out, records, out_dir, missing=()):
     if models is None:
         raise PipelineError(f"job {rec.label!r} kept no fitted models (add 'models' to keep)")
     return _figures().model_figure(_traces(rec), models, _modes(out, "steady"), out_dir / "figures", out.get("name", "model"),
-                          int(out.get("n_cycles", 3)))
+                                   int(out.get("n_cycles", 3)))
 
 
 def _phase_bins(rec: JobRecord, signal: str) -> pd.DataFrame:
@@ -186,7 +186,7 @@ def w_realtime(out, records, out_dir, missing=()):
                    "*_sim_vs_ref: vs the recorded human joint angle. RMSE_circ: phase error wrapped into ±50 %.")
     paths = t.write(out_dir / "tables", name)
     return paths + _figures().realtime_figure(_traces(rec), out_dir / "figures", name, int(out.get("n_cycles", 6)),
-                                     out.get("subject"), mode=mode)
+                                              out.get("subject"), mode=mode)
 
 
 def w_claims(out, records, out_dir, missing=()):

@@ -59,11 +59,11 @@ def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
     tracker = instantiate(config.tracking)
     parent = tracker.parent_of(sweep_dir)
     wall_s = time.perf_counter() - _ACTIVE.get("t0", time.perf_counter())
-    summary = summarise(sweep_dir, config, wall_s, parent_run_id=parent, interrupted=interrupted)
+    recs = read_job_records(sweep_dir)
+    summary = summarise(sweep_dir, config, wall_s, parent_run_id=parent, interrupted=interrupted, records=recs)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     if parent:  # the results table first: the same read of the children gives the summary's counts
         try:
-            recs = read_job_records(sweep_dir)
             skipped = {r["run_id"] for r in recs if r.get("status") == "skipped" and r.get("run_id")}
             extra = tuple(r["run_id"] for r in recs if r.get("run_id"))
             summary.store_children = tracker.refresh_parent(parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped).children

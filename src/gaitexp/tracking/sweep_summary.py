@@ -159,8 +159,9 @@ def steady_overhead(recs: list[dict], workers: int | None, since_unix: float = 0
 
 
 def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id: str | None = None,
-              interrupted: bool = False) -> SweepSummary:  # fmt: skip
-    recs = read_job_records(sweep_dir)
+              interrupted: bool = False, records: list[dict] | None = None) -> SweepSummary:  # fmt: skip
+    """The sweep's summary from its job records (``records``: already read by the caller)."""
+    recs = read_job_records(sweep_dir) if records is None else records
     count = lambda s: sum(r.get("status") == s for r in recs)  # noqa: E731
     try:
         expected = expected_jobs(config)

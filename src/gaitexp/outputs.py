@@ -3,18 +3,29 @@ from __future__ import annotations
 
 import json
 import pickle
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
 
 def write_outputs(result, cfg: DictConfig, out: Path) -> None:
-    from .evaluation.phase_bins import write_phase_bins
-    from .export.portable import write_fold_models
+    """Write the job folder. ``traces.parquet`` is written on a thread while the other files
+    and the figures are made from the same (read-only) traces; it is complete, or its error
+    raised, when this returns."""
+    out.mkdir(parents=True, exist_ok=True)
     from .tracking.compact_traces import write_traces
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_traces(result.traces, out / "traces.parquet")  # compact: float32, zstd (tracking/compact_traces.py)
+    with ThreadPoolExecutor(1, thread_name_prefix="traces") as pool:
+        traces = pool.submit(write_traces, result.traces, out / "traces.parquet")  # float32, zstd (compact_traces.py)
+        _write_the_rest(result, cfg, out)
+        traces.result()
+
+
+def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
+    from .evaluation.phase_bins import write_phase_bins
+    from .export.portable import write_fold_models
+
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2, default=str))

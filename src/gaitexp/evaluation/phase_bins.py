@@ -71,15 +71,19 @@ def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str
 
     sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
     fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
+    signal = bins["signal"].to_numpy()
+    modes = bins["mode"].to_numpy()
+    mid = 0.5 * (bins["lo_pct"].to_numpy(dtype=float) + bins["hi_pct"].to_numpy(dtype=float))
+    value = bins[metric].to_numpy(dtype=float)
     for ax, sig in zip(axes[0], sigs):
-        sub = bins[bins["signal"] == sig]
+        rows = np.flatnonzero(signal == sig)
         colours = iter(colormaps["tab20"](np.linspace(0, 1, 20)))
-        for mode, g in sub.groupby("mode"):
-            mid = 0.5 * (g["lo_pct"] + g["hi_pct"])
+        for mode in sorted(set(modes[rows])):  # the modes in groupby's order, one line each (NumPy masks, no per-mode frames)
+            r = rows[modes[rows] == mode]
             if mode == ALL:
-                ax.plot(mid, g[metric], "k-", lw=2.2, label="all", zorder=5)
+                ax.plot(mid[r], value[r], "k-", lw=2.2, label="all", zorder=5)
             else:
-                ax.plot(mid, g[metric], lw=1.0, alpha=0.85, label=mode, color=next(colours))
+                ax.plot(mid[r], value[r], lw=1.0, alpha=0.85, label=mode, color=next(colours))
         ax.set_title(f"{sig}: {metric} per phase bin")
         ax.set_xlabel("true phase (% cycle)")
         ax.set_xlim(0, 100)

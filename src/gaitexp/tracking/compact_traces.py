@@ -44,13 +44,53 @@ def compact(traces: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out, index=traces.index)
 
 
+def _column_sources(traces: pd.DataFrame, schema) -> dict:
+    """Per written column, what its row groups are cut from: ``(codes, dictionary)`` of a
+    categorical, the float64 values of a float32 signal (cast one row group at a time), or
+    the column itself."""
+    import pyarrow as pa
+
+    out = {}
+    for f in schema:
+        s = traces[f.name]
+        if pa.types.is_dictionary(f.type) and isinstance(s.dtype, pd.CategoricalDtype):
+            cats = s.cat.categories.to_numpy(dtype=object)
+            out[f.name] = ("dictionary", s.cat.codes.to_numpy(), pa.array(cats, type=f.type.value_type))
+        elif pa.types.is_floating(f.type) and pd.api.types.is_float_dtype(s):
+            out[f.name] = ("float", s.to_numpy(), f.type.to_pandas_dtype())
+        else:
+            out[f.name] = ("series", s, None)
+    return out
+
+
+def _row_group(sources: dict, schema, a: int, b: int):
+    """Rows ``a:b`` as an Arrow table of ``schema``, built from the columns' NumPy values
+    (NaN and missing labels as nulls, as ``pa.Table.from_pandas`` writes them); ~3x faster
+    than ``from_pandas(compact(traces.iloc[a:b]))``, which first builds a pandas frame."""
+    import pyarrow as pa
+
+    arrays = []
+    for f in schema:
+        kind, values, extra = sources[f.name]
+        if kind == "dictionary":
+            arrays.append(pa.DictionaryArray.from_arrays(values[a:b], extra, from_pandas=True))
+        elif kind == "float":
+            x = values[a:b].astype(extra, copy=False)
+            nan = np.isnan(x)
+            arrays.append(pa.array(x, type=f.type, mask=nan if nan.any() else None))
+        else:
+            arrays.append(pa.array(values.iloc[a:b], type=f.type, from_pandas=True))
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
 def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GROUP_ROWS) -> Path:
     """Write ``compact(traces)`` as zstd Parquet, one row group of ``row_group_rows`` at a time
-    (the compact float32 copy and its Arrow table exist for two row groups only); returns ``path``.
+    (the float32 copy and its Arrow table exist for two row groups only); returns ``path``.
 
     Row group k is encoded and compressed on a second thread (Arrow's writer releases the GIL)
-    while row group k + 1 is converted from pandas: the same file, 2.3 instead of 3.3 s for
-    12 M rows on 2 cores."""
+    while row group k + 1 is cut from the columns. For 12 M rows the writer's encoding and
+    compression take ~2.2-2.5 s; cutting the row groups 0.4-0.7 s of CPU beside it (1.0-1.4 s
+    through ``from_pandas(compact(...))``); the file is byte for byte the same."""
     from concurrent.futures import ThreadPoolExecutor
 
     import pyarrow as pa
@@ -58,8 +98,8 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
 
     n = len(traces)
     step = max(int(row_group_rows), 1)
-    first = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False, nthreads=1)
-    schema = first.schema
+    schema = pa.Table.from_pandas(compact(traces.iloc[:step]), preserve_index=False, nthreads=1).schema
+    sources = _column_sources(traces, schema)
     floats = [f.name for f in schema if pa.types.is_floating(f.type)]
     strings = [f.name for f in schema if pa.types.is_string(f.type) or pa.types.is_large_string(f.type)
                or pa.types.is_dictionary(f.type)]  # fmt: skip
@@ -68,11 +108,11 @@ def write_traces(traces: pd.DataFrame, path: Path, row_group_rows: int = ROW_GRO
         use_dictionary=strings, use_byte_stream_split=floats,
         write_statistics=[f.name for f in schema if f.name not in NO_STATISTICS],
     ) as writer, ThreadPoolExecutor(1, thread_name_prefix="traces-writer") as pool:  # fmt: skip
-        pending = pool.submit(writer.write_table, first, row_group_size=step)
-        del first
-        for a in range(step, n, step):
-            chunk = pa.Table.from_pandas(compact(traces.iloc[a : a + step]), schema=schema, preserve_index=False, nthreads=1)
-            pending.result()  # the previous row group is written (its error, if any, raised here)
+        pending = None
+        for a in range(0, max(n, 1), step):
+            chunk = _row_group(sources, schema, a, min(a + step, n))
+            if pending is not None:
+                pending.result()  # the previous row group is written (its error, if any, raised here)
             pending = pool.submit(writer.write_table, chunk, row_group_size=step)
             del chunk
         pending.result()

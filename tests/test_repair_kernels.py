@@ -58,3 +58,37 @@ def test_flatline_runs_become_nan_but_the_first_sample():
     assert n == 3 and np.isnan(out[3:6]).all() and out[2] == 2 and out[8] == 4
     out, n = flatline_to_nan(np.arange(10.0), 3)
     assert n == 0 and (out == np.arange(10.0)).all()
+
+
+def reference_flatline(x: np.ndarray, min_run: int, where: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+    """The flat-line repair written out in NumPy: runs of equal pairs from ``np.diff(x) == 0``."""
+    x = np.array(x, dtype=float)
+    with np.errstate(invalid="ignore"):  # inf - inf
+        same = np.concatenate([[False], np.diff(x) == 0])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
+    n = 0
+    for a, b in zip(edges[::2], edges[1::2]):
+        if b - a + 1 >= min_run and (where is None or where[a:b].any()):
+            x[a:b] = np.nan
+            n += b - a
+    return x, n
+
+
+@pytest.mark.parametrize("min_run", [2, 3, 8])
+def test_flatline_kernel_is_the_numpy_reference(min_run):
+    """Quantised signals (many short runs), long frozen runs, NaN and inf inside runs, a walking mask."""
+    rng = np.random.default_rng(min_run)
+    hits = 0
+    for case in range(400):
+        n = int(rng.integers(min_run, 400))
+        x = np.round(20 * np.sin(np.linspace(0, rng.uniform(1, 20), n)), int(rng.integers(0, 3)))
+        for a in rng.integers(0, n, rng.integers(0, 3)):
+            x[a : a + int(rng.integers(2, 20))] = x[a]  # a frozen sensor
+        if case % 4 == 0:
+            x[rng.integers(0, n, 3)] = rng.choice([np.nan, np.inf, -np.inf])
+        where = rng.random(n) < 0.7 if case % 2 else None
+        got, want = flatline_to_nan(x, min_run, where), reference_flatline(x, min_run, where)
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1] == want[1]
+        hits += got[1] > 0
+    assert 100 < hits < 400  # both outcomes are exercised

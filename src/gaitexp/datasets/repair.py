@@ -55,6 +55,7 @@ RADIAN_RANGE_LIMIT = 3.5
 ANGLE_COLUMNS = ("thigh_deg", "knee_deg", "ankle_deg")
 SIGNAL_COLUMNS = ANGLE_COLUMNS + ("foot_acc_up_mps2", "speed_mps")
 G = 9.80665
+_NO_WHERE = np.zeros(0, dtype=bool)
 
 
 def _bump(repairs: dict, name: str, n: int) -> None:
@@ -97,17 +98,10 @@ def flatline_to_nan(x: np.ndarray, min_run: int, where: np.ndarray | None = None
     x = np.array(x, dtype=float)
     if min_run is None or min_run < 2 or len(x) < min_run:
         return x, 0
-    same = np.diff(x) == 0
-    if not same.any():
-        return x, 0
-    same = np.concatenate([[False], same])
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(np.int8), [0]])))
-    n = 0
-    for a, b in zip(edges[::2], edges[1::2]):
-        if b - a + 1 >= min_run and (where is None or where[a:b].any()):  # repeats a..b-1
-            x[a:b] = np.nan
-            n += b - a
-    return x, n
+    from .repair_kernels import flatline_runs_to_nan
+
+    mask = np.asarray(where, dtype=bool) if where is not None else _NO_WHERE
+    return x, int(flatline_runs_to_nan(x, int(min_run), mask, where is not None))
 
 
 def running_median(x: np.ndarray, window: int) -> np.ndarray:
@@ -148,20 +142,16 @@ def repair_spikes(x: np.ndarray, window: int, threshold: float) -> tuple[np.ndar
     half = window // 2
     # a sample is further than the threshold from its window's median only if some other sample
     # of the window is: when none is (a smooth signal), the median is not needed
-    if all(np.abs(xf[k:] - xf[:-k]).max() <= threshold for k in range(1, half + 1)):
+    from .repair_kernels import steps_within
+
+    if steps_within(np.ascontiguousarray(xf, dtype=float), half, float(threshold)):
         return x, 0
+    from .repair_kernels import hampel_spikes
+
     med = running_median(xf, window)
     # the bound is >= threshold: only samples further than it from the median can be spikes, so
     # the MAD (running median of |x - med|, edges repeated as mode="nearest") is taken there only
-    cand = np.flatnonzero(finite & (np.abs(x - med) > threshold))
-    if not len(cand):
-        return x, 0
-    dev = np.abs(xf - med)
-    win = np.clip(cand[:, None] + np.arange(-half, half + 1), 0, len(x) - 1)
-    bound = np.maximum(threshold, 3.0 * 1.4826 * np.median(dev[win], axis=1))
-    spikes = cand[np.abs(x[cand] - med[cand]) > bound]
-    x[spikes] = med[spikes]
-    return x, int(len(spikes))
+    return x, int(hampel_spikes(x, np.ascontiguousarray(xf, dtype=float), med, half, float(threshold)))
 
 
 def angle_to_degrees(x: np.ndarray, unit: str, where: str, col: str, repairs: dict) -> np.ndarray:

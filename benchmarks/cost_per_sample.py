@@ -16,9 +16,10 @@ variable for one source's jobs, e.g. ``NUMPY_MADVISE_HUGEPAGE=1``). Per job: wal
 (user + system) and peak RSS of that process (``os.wait4``). The marginal cost is the slope
 of a least-squares line against the number of samples (µs/sample, bytes/sample); the
 intercept is the fixed cost (imports, Hydra). ``--files K`` uses the first K recordings
-per copy (0 = all 264) to keep a run small. Before the measured jobs, one small warm-up job
-per source compiles/loads Numba kernels (its wall time is printed: the one-off first-call
-cost on a fresh machine). The prepared-data cache is pointed at an emptied folder per job, so
+per copy (0 = all 264) to keep a run small. Before the measured jobs, two small warm-up jobs
+per source (the synthetic default, and a tidy job of four of the copies' files, which calls
+the loader's repair kernels) compile/load the Numba kernels (their wall times are printed:
+the one-off first-call cost on a fresh machine). The prepared-data cache is pointed at an emptied folder per job, so
 every measured job loads, repairs and segments from the files (a cache miss, incl. writing
 the entry). ``--repeats R`` runs every (source, N) R times, interleaved, and keeps the run of
 median wall time (this machine's speed drifts). The last line is a one-line summary.
@@ -218,10 +219,12 @@ def main() -> None:
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_cost_"))
     n_files = build_copies(work / "data", max(copies), args.files)
     print(f"data: {max(copies)} copies x {n_files} recordings in {work / 'data'}")
-    for name, src in srcs.items():
-        warm = run_job(src, ["tracking=none", "dataset.n_subjects=1", "figures.enabled=false",
-                             f"hydra.run.dir={work / f'warm_{name}'}"], work, src_env[name])
-        print(f"[{name}] warm-up job (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
+    for name, src in srcs.items():  # the synthetic default and a tidy job of a few files: every kernel the jobs call
+        for warm_args in (["dataset.n_subjects=1"], ["dataset=tidy", f"dataset.root={work / 'data'}", "dataset.max_files=4"]):
+            no_cache = ["cache.prepared=false"] if supports_cache_switch(src) else []
+            warm = run_job(src, ["tracking=none", "figures.enabled=false", *warm_args, *no_cache,
+                                 f"hydra.run.dir={work / f'warm_{name}'}"], work, src_env[name])
+            print(f"[{name}] warm-up job {' '.join(warm_args[:1])} (first call: compile or load compiled kernels): {warm['wall_s']:.1f} s")
     probes = first_touch_probes()
     runs: dict[tuple[str, int], list[dict]] = {}
     for rep in range(args.repeats):

@@ -112,3 +112,37 @@ def test_verdict_counts_most_frequent_first_ties_by_name():
     names, counts = np.unique(cycles.verdict.astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
     assert list(cycles.verdict_counts().items()) == [(str(names[i]), int(counts[i])) for i in order]
+
+
+def reference_phase(trial: Trial, verdicts: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The true phase and cycle id written out in NumPy: (t - t_hs) / (t_next_hs - t_hs) over every ok cycle."""
+    t, hs = trial.time_s, trial.heel_strike_idx
+    s_true, cycle_id = np.full(len(t), np.nan), np.full(len(t), -1, dtype=np.int32)
+    for k, (a, b) in enumerate(zip(hs[:-1], hs[1:])):
+        if verdicts[k] == "ok":
+            s_true[a:b] = (t[a:b] - t[a]) / (t[b] - t[a])
+            cycle_id[a:b] = k
+    return s_true, cycle_id
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_true_phase_and_cycle_ids_are_the_reference_ones(seed):
+    trial = damaged_trial(seed)
+    cycles = cycles_from_heel_strikes(trial)
+    s_true, cycle_id = reference_phase(trial, reference_verdicts(trial))
+    np.testing.assert_array_equal(cycles.s_true, s_true)  # the same floats (NaN where no valid cycle)
+    np.testing.assert_array_equal(cycles.cycle_id, cycle_id)
+    hs = trial.heel_strike_idx
+    assert cycles.columns["duration_s"].tolist() == (trial.time_s[hs[1:]] - trial.time_s[hs[:-1]]).tolist()
+
+
+def test_median_of_the_cycle_durations_is_numpys():
+    from gaitexp.cycles import _median
+
+    rng = np.random.default_rng(1)
+    for n in [1, 2, 3, 4, 23, 24]:
+        for _ in range(50):
+            x = rng.uniform(0.8, 1.4, n) if rng.random() < 0.8 else np.round(rng.uniform(0.8, 1.4, n), 2)
+            assert _median(x) == float(np.median(x))
+        x[0] = np.nan
+        assert np.isnan(_median(x)) and np.isnan(np.median(x))

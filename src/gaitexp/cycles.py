@@ -91,28 +91,16 @@ def long_steps(dt: np.ndarray, factor: float = GAP_FACTOR) -> np.ndarray:
     return np.flatnonzero(dt > factor * float(np.median(dt)))
 
 
-def _any_between(marks: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Per cycle: is any of the sorted sample indices ``marks`` in ``a <= i < b``?"""
-    if not len(marks):
-        return np.zeros(len(a), dtype=bool)
-    return np.searchsorted(marks, b) > np.searchsorted(marks, a)
-
-
-def _first_true(conditions: list[np.ndarray]) -> np.ndarray:
-    """Index into ``VERDICTS`` per cycle: 1 + the first true condition, 0 (ok) when none is."""
-    code = np.zeros(len(conditions[0]), dtype=np.intp)
-    for k in range(len(conditions), 0, -1):  # the first condition is written last
-        code[conditions[k - 1]] = k
-    return code
-
-
 def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = None) -> CycleTable:
     """Split a trial at heel strikes (default: the recorded ones) and judge every cycle.
 
-    The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1. One vectorised
-    pass: the per-cycle gap / NaN / mode-change checks look the marked samples (long steps,
-    non-finite angles, label changes) up between the heel strikes (``np.searchsorted``).
+    The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1. One compiled pass
+    over the samples (:func:`gaitexp.cycle_kernel.judge_cycles`) checks every cycle for a long
+    time step (a gap), a non-finite angle and a label change, and fills the true phase of the
+    valid ones.
     """
+    from .cycle_kernel import judge_cycles
+
     t = trial.time_s
     n = len(t)
     hs = trial.heel_strike_idx if heel_strike_idx is None else np.asarray(heel_strike_idx, dtype=int)
@@ -122,28 +110,31 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
         return CycleTable(table={c: np.zeros(0, dtype=_DTYPES[c]) for c in TABLE_COLUMNS}, s_true=s_true, cycle_id=cycle_id)
     codes, names = label_codes(trial.mode_column)
     a, b = hs[:-1], hs[1:]
-    dt = np.diff(t)
     dur = t[b] - t[a]
-    med = float(np.median(dur))
-    # gap: any step in t[a..b] (b - a steps) longer than GAP_FACTOR x the median step
-    gap = _any_between(long_steps(dt), a, b)
+    med = _median(dur)
+    long_idx = long_steps(np.diff(t))  # steps longer than GAP_FACTOR x the median step
+    long_step = np.zeros(n - 1 if len(long_idx) else 0, dtype=bool)
+    long_step[long_idx] = True
     finite = np.isfinite(trial.thigh_deg)
-    has_nan = np.zeros(len(a), dtype=bool) if finite.all() else _any_between(np.flatnonzero(~finite), a, b)
-    mode_change = _any_between(np.flatnonzero(codes[1:] != codes[:-1]), a, b - 1)  # a label differs inside samples a..b-1
-    verdict = _VERDICT_NAMES[_first_true(
-        [dur < MIN_RELATIVE_DURATION * med, dur > MAX_RELATIVE_DURATION * med, gap, has_nan, mode_change])]  # fmt: skip
-    ok = np.flatnonzero(verdict == "ok")
-    if len(ok):
-        lengths = b[ok] - a[ok]
-        idx = np.repeat(a[ok] - np.cumsum(np.r_[0, lengths[:-1]]), lengths) + np.arange(lengths.sum())
-        start = np.repeat(a[ok], lengths)
-        s_true[idx] = (t[idx] - t[start]) / np.repeat(dur[ok], lengths)
-        cycle_id[idx] = np.repeat(ok, lengths)
+    verdict = _VERDICT_NAMES[judge_cycles(
+        np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(hs, dtype=np.int64), np.asarray(codes, dtype=np.int64),
+        finite if not finite.all() else finite[:0], long_step, MIN_RELATIVE_DURATION * med, MAX_RELATIVE_DURATION * med,
+        s_true, cycle_id)]  # fmt: skip
     table = {
         "start": a.astype(int), "end": b.astype(int), "t_start_s": t[a].astype(float), "duration_s": dur.astype(float),
         "mode": np.asarray([str(m) for m in names], dtype=object)[codes[a]], "verdict": verdict,
     }  # fmt: skip
     return CycleTable(table=table, s_true=s_true, cycle_id=cycle_id)
+
+
+def _median(x: np.ndarray) -> float:
+    """``float(np.median(x))`` of a short array without its overhead: the middle of the sorted
+    values, or the mean of the two middle ones (``(a + b) / 2``, as ``np.mean`` of them)."""
+    srt = np.sort(x)  # NaN sorts last: a NaN makes the median NaN, as np.median's
+    m = len(srt) // 2
+    if np.isnan(srt[-1]):
+        return float("nan")
+    return float(srt[m]) if len(srt) % 2 else float((srt[m - 1] + srt[m]) / 2)
 
 
 def resample_cycle(signals, time_s: np.ndarray, start: int, end: int, phase_grid: np.ndarray) -> list[np.ndarray]:

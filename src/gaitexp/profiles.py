@@ -153,6 +153,14 @@ def resample_trial_cycles(trial: Trial, cycles: CycleTable, phase_grid: np.ndarr
                        rows, curves)  # fmt: skip
 
 
+def _cycles_by_mode(modes: list) -> dict:
+    """Mode -> the indices of its cycles, in cycle order (modes in first-seen order)."""
+    groups: dict = {}
+    for c, m in enumerate(modes):
+        groups.setdefault(m, []).append(c)
+    return groups
+
+
 def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = PHASE_GRID, add_global: bool = True) -> dict[str, ModeProfile]:
     """Group resampled cycles by mode (see :func:`build_profiles`): each key's curve arrays are
     allocated once at their final size and filled trial by trial."""
@@ -163,10 +171,11 @@ def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = 
     present: dict[str, set[int]] = {}  # signals some of a key's trials have
     complete: dict[str, set[int]] = {}  # signals all of them have
     subjects: dict[str, set[str]] = {}
-    for tc in per_trial:
-        order = list(dict.fromkeys(tc.modes))
+    by_mode = [_cycles_by_mode(tc.modes) for tc in per_trial]
+    for tc, groups in zip(per_trial, by_mode):
+        order = list(groups)
         for key in [*order[:1], *(["*"] if add_global else []), *order[1:]]:  # first-seen key order
-            counts[key] = counts.get(key, 0) + (len(tc.modes) if key == "*" else tc.modes.count(key))
+            counts[key] = counts.get(key, 0) + (len(tc.modes) if key == "*" else len(groups[key]))
             present.setdefault(key, set()).update(tc.rows)
             complete[key] = complete.get(key, set(tc.rows)) & set(tc.rows)
             subjects.setdefault(key, set()).add(tc.subject)
@@ -177,9 +186,9 @@ def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = 
     }  # fmt: skip  (every row of a signal all the key's trials have is filled below: no NaN fill first)
     durations = {key: np.empty(n) for key, n in counts.items()}
     filled = dict.fromkeys(counts, 0)
-    for tc in per_trial:
-        for key in dict.fromkeys([*(["*"] if add_global else []), *tc.modes]):
-            sel = slice(None) if key == "*" else [c for c, m in enumerate(tc.modes) if m is key or m == key]  # in cycle order
+    for tc, groups in zip(per_trial, by_mode):
+        for key in dict.fromkeys([*(["*"] if add_global else []), *groups]):
+            sel = slice(None) if key == "*" else groups[key]  # in cycle order
             dur = tc.duration_s[sel]
             r0, r1 = filled[key], filled[key] + len(dur)
             for jj, j in enumerate(tc.rows):

@@ -110,3 +110,34 @@ def test_mean_and_spread_are_numpys_nan_functions_to_the_bit():
         for x in (a, b, absent, all_nan):
             np.testing.assert_array_equal(nan_mean(x), np.nanmean(x, axis=0))
             np.testing.assert_array_equal(nan_std(x), np.nanstd(x, axis=0))
+
+
+def test_compiled_resampling_is_numpys_interp_with_nan_and_exact_grid_hits():
+    """Knee angles with NaN inside valid cycles (the verdicts check the thigh only), cycles of
+    100 samples at 100 Hz (every grid point an exact sample), and irregular ones."""
+    from gaitexp.profiles import resample_trial_cycles
+
+    rng = np.random.default_rng(7)
+    with_nan = 0
+    for seed in range(20):
+        frame = gait_frame(seed=seed, mode=["LW", "RA", "SA"][seed % 3])
+        knee = frame["knee_deg"].to_numpy().copy()
+        knee[rng.integers(0, len(knee), rng.integers(1, 40))] = np.nan
+        knee[rng.integers(0, len(knee), 3)] = rng.choice([np.inf, -np.inf])
+        frame["knee_deg"] = knee
+        if seed % 2:
+            frame["time_s"] = np.arange(len(frame)) / 100.0
+            hs = np.zeros(len(frame), dtype=bool)
+            hs[::100] = True
+            frame["heel_strike"] = hs
+        trial = Trial(frame, subject="S1", trial=f"t{seed}")
+        cycles = cycles_from_heel_strikes(trial)
+        tc = resample_trial_cycles(trial, cycles)
+        valid = cycles.valid_columns()
+        assert len(valid["start"]) > 3
+        with_nan += bool(np.isnan(tc.curves).any())
+        for c, (start, end) in enumerate(zip(valid["start"], valid["end"])):
+            want = resample_cycle([trial.column(SIGNALS[j]) for j in tc.rows], trial.time_s, int(start), int(end), PHASE_GRID)
+            for jj in range(len(tc.rows)):
+                np.testing.assert_array_equal(tc.curves[jj, c], want[jj])
+    assert with_nan >= 10  # the NaN rules are exercised

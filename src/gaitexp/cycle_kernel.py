@@ -1,11 +1,14 @@
-"""Compiled pass of :func:`gaitexp.cycles.cycles_from_heel_strikes` over one trial's samples.
+"""Compiled passes over one trial's cycles: their verdicts and true phase
+(:func:`gaitexp.cycles.cycles_from_heel_strikes`) and their resampling on the phase grid
+(:func:`gaitexp.profiles.resample_trial_cycles`).
 
 The NumPy version was ~40 array calls per trial (~0.26 ms on the shared recordings' ~6k
 samples and ~23 cycles): the verdict checks through ``np.searchsorted``, the true phase
 through ``np.repeat`` index arrays. This loop makes the same comparisons and computes the
 true phase with the same float operations (``(t[i] - t[a]) / (t[b] - t[a])``), so verdicts,
 phases and cycle ids are the same bit for bit (``tests/test_cycle_verdicts.py``). Numba,
-``cache=True`` (compiled once per machine).
+``cache=True`` (compiled once per machine). The resampling is Numba's ``np.interp``, the
+same values as NumPy's (its algorithm, incl. the exact-hit and NaN rules; the same test).
 """
 from __future__ import annotations
 
@@ -64,3 +67,19 @@ def judge_cycles(t, hs, codes, finite, long_step, min_dur_s, max_dur_s, s_true, 
             s_true[i] = (t[i] - t0) / dur
             cycle_id[i] = k
     return verdict
+
+
+@njit(cache=True, nogil=True)
+def resample_cycles(columns, t, starts, ends, grid, out):
+    """``out[j, c]``: signal ``columns[j]`` over cycle c (samples ``starts[c]`` .. ``ends[c]``,
+    the next heel strike included so the grid closes at s = 1) on the phase ``grid``, by
+    linear interpolation in the cycle's true phase ``(t - t[start]) / (t[end] - t[start])``
+    (as :func:`gaitexp.cycles.resample_cycle`)."""
+    n = len(t)
+    for c in range(len(starts)):
+        start, end = starts[c], ends[c]
+        stop = min(end, n - 1) + 1
+        tc = t[start:stop]
+        s = (tc - tc[0]) / (t[end] - tc[0])
+        for j in range(columns.shape[0]):
+            out[j, c] = np.interp(grid, s, columns[j, start:stop])

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cycles import CycleTable, resample_cycle
+from .cycles import CycleTable
 from .trial import Trial
 
 PHASE_GRID = np.linspace(0.0, 1.0, 101)
@@ -138,17 +138,18 @@ class TrialCycles:
 
 
 def resample_trial_cycles(trial: Trial, cycles: CycleTable, phase_grid: np.ndarray = PHASE_GRID) -> TrialCycles:
-    """Every valid cycle of ``trial`` resampled once, all signals together (:func:`resample_cycle`)."""
+    """Every valid cycle of ``trial`` resampled once, all signals together (as
+    :func:`resample_cycle` does cycle by cycle; one compiled pass over the trial's cycles)."""
+    from .cycle_kernel import resample_cycles
+
     phase_grid = np.asarray(phase_grid, dtype=float)
     valid = cycles.valid_columns()
-    starts, ends = np.asarray(valid["start"]).tolist(), np.asarray(valid["end"]).tolist()
+    starts, ends = np.asarray(valid["start"], dtype=np.int64), np.asarray(valid["end"], dtype=np.int64)
     rows = [j for j, sig in enumerate(SIGNALS) if trial.column(sig) is not None]
-    columns = [trial.column(SIGNALS[j]) for j in rows]
+    columns = np.stack([np.asarray(trial.column(SIGNALS[j]), dtype=float) for j in rows]) if rows else np.zeros((0, len(trial)))
     curves = np.empty((len(rows), len(starts), len(phase_grid)))
-    t = trial.time_s
-    for c, (start, end) in enumerate(zip(starts, ends)):
-        for j, row in enumerate(resample_cycle(columns, t, start, end, phase_grid)):
-            curves[j, c] = row
+    if len(starts) and rows:
+        resample_cycles(columns, np.ascontiguousarray(trial.time_s, dtype=float), starts, ends, phase_grid, curves)
     return TrialCycles(trial.subject, np.asarray(valid["mode"], dtype=object).tolist(), np.asarray(valid["duration_s"], dtype=float),
                        rows, curves)  # fmt: skip
 

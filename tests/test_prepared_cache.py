@@ -156,20 +156,3 @@ def test_fingerprint_paths_are_the_resolved_paths(tmp_path, monkeypatch):
     folders: dict = {}
     for case in cases:
         assert prepared_cache._real_path(case, folders) == str(Path(case).resolve()), case
-
-
-def test_a_failed_write_is_a_warning_and_releases_the_entry(tmp_path, monkeypatch, caplog):
-    calls = []
-
-    def no_space(path, obj):
-        raise OSError(28, "No space left on device", str(path))
-
-    monkeypatch.setattr(prepared_cache, "_write", no_space)
-    assert prepared_cache.cached(tmp_path, "k1", "x.pkl", lambda: calls.append(1) or {"v": 1}) == {"v": 1}
-    prepared_cache.wait_for_writes()
-    assert "could not store" in caplog.text and not (tmp_path / "k1" / "x.pkl").exists()
-    prepared_cache._memory.clear()  # another worker: the lock is free, the entry computed again
-    monkeypatch.undo()
-    assert prepared_cache.cached(tmp_path, "k1", "x.pkl", lambda: calls.append(1) or {"v": 1}) == {"v": 1}
-    prepared_cache.wait_for_writes()
-    assert calls == [1, 1] and (tmp_path / "k1" / "x.pkl").is_file()

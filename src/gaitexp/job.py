@@ -251,10 +251,7 @@ def run_job(cfg) -> JobResult:
     dataset = instantiate(cfg.dataset)
     trials = prepared_cache.load_trials(cfg, dataset)  # dataset.load(), shared across a sweep's jobs
     stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
-    try:
-        return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset)
-    finally:
-        prepared_cache.wait_for_writes()  # the entries written on a thread meanwhile are in place
+    return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset)
 
 
 def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset) -> JobResult:

@@ -15,9 +15,7 @@ varies. Two content-addressed entries under ``<cache.dir>/prepared/<key>/``:
 A changed file, config or code version is a new key (a miss). Entries are written to a
 temporary file and renamed into place (atomic), under a ``filelock`` per key so two workers
 that need the same entry compute it once; the newest ``MAX_ENTRIES`` stay, older ones are
-pruned. A computed entry is written on a thread while the job goes on with it (the lock is
-held until the file is in place, so another worker waits for it and reads it);
-:func:`wait_for_writes` (called at the end of ``run_job``) waits for them. In a process the last entry of each kind is also kept in memory (stages never
+pruned. In a process the last entry of each kind is also kept in memory (stages never
 mutate trials). Switch: top-level ``cache.prepared`` (default true), ``cache.dir``.
 A dataset whose input files cannot be listed (no ``input_files``) is never cached.
 """
@@ -45,8 +43,6 @@ MAX_ENTRIES = 16
 CODE_PARTS = ("datasets", "segmentation", "trial.py", "cycles.py", "recording.py", "job.py", "prepared_cache.py")
 _memory: dict[str, object] = {}
 stats = {"hits": 0, "misses": 0}  # this process's lookups (both kinds), for tests and logs
-_writer: list = []  # the one writer thread of this process (made on the first miss)
-_pending: list = []  # entries being written (futures)
 
 
 class CachedTrials(list):
@@ -147,33 +143,6 @@ def _write(path: Path, obj) -> None:
         raise
 
 
-def _writer_thread():
-    if not _writer:
-        from concurrent.futures import ThreadPoolExecutor
-
-        _writer.append(ThreadPoolExecutor(1, thread_name_prefix="prepared-cache"))
-    return _writer[0]
-
-
-def _store(path: Path, obj, lock: FileLock) -> None:
-    """Write one entry, then release its lock (on the writer thread). A failed write is a
-    warning: the job has its data; the next job computes the entry again."""
-    t0 = time.perf_counter()
-    try:
-        _write(path, obj)
-        log.info("prepared cache: stored %s/%s (%.2f s)", path.parent.name[:12], path.name, time.perf_counter() - t0)
-    except Exception as exc:
-        log.warning("prepared cache: could not store %s (%s)", path, exc)
-    finally:
-        lock.release()
-
-
-def wait_for_writes() -> None:
-    """Wait until every entry this process computed is written (and its lock released)."""
-    while _pending:
-        _pending.pop(0).result()
-
-
 def _prune(root: Path, keep: int = MAX_ENTRIES) -> None:
     """Remove all but the ``keep`` most recently used entries. Workers of a sweep prune the
     same folder concurrently: an entry another one removed meanwhile is skipped."""
@@ -198,10 +167,7 @@ def cached(root: Path, key: str, name: str, compute):
     folder = root / key
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / name
-    lock = FileLock(str(folder / ".lock"), timeout=1800, thread_local=False)  # released by the writer thread
-    lock.acquire()
-    writing = False
-    try:
+    with FileLock(str(folder / ".lock"), timeout=1800):
         if path.is_file():
             try:
                 obj = _read(path)
@@ -217,12 +183,8 @@ def cached(root: Path, key: str, name: str, compute):
         stats["misses"] += 1
         t0 = time.perf_counter()
         obj = compute()
-        log.info("prepared cache: computed %s/%s (%.2f s)", key[:12], name, time.perf_counter() - t0)
-        _pending.append(_writer_thread().submit(_store, path, obj, lock))
-        writing = True
-    finally:
-        if not writing:
-            lock.release()
+        _write(path, obj)
+        log.info("prepared cache: stored %s/%s (%.2f s)", key[:12], name, time.perf_counter() - t0)
     _prune(root)
     _memory.clear() if len(_memory) >= 2 else None
     _memory[mem] = obj

@@ -160,8 +160,10 @@ def write_table(lines: list[str], dest: Path, table: str) -> Path:
     return out
 
 
-def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "cost_per_sample") -> Path:
-    """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md."""
+def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "cost_per_sample", runs: dict | None = None) -> Path:
+    """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md
+    (with ``runs``: every run's wall time too, in the order they ran; with one N, the
+    per-sample table gives the end-to-end cost only: a line needs two sizes)."""
     names = list(results)
     lines = [f"<!-- written by `python benchmarks/cost_per_sample.py {argv}` -->", "",
              "| samples | " + " | ".join(f"{n}: wall / CPU / peak" for n in names) + " |", "|---|" + "---|" * len(names)]
@@ -169,13 +171,21 @@ def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "c
         cells = [f"{r['wall_s']:.1f} s / {r['cpu_s']:.1f} s / {r['peak_rss_bytes'] / 1e9:.2f} GB" for r in (results[n][i] for n in names)]
         lines.append(f"| {row['samples']:,} (N={row['copies']}) | " + " | ".join(cells) + " |")
     s = [summary[n] for n in names]
-    lines += ["", "| per sample | " + " | ".join(names) + " |", "|---|" + "---|" * len(names),
-              "| marginal CPU time | " + " | ".join(f"{x['cpu_us_per_sample']:.1f} µs" for x in s) + " |",
-              "| marginal wall time | " + " | ".join(f"{x['wall_us_per_sample']:.1f} µs" for x in s) + " |",
-              "| marginal peak memory | " + " | ".join(f"{x['bytes_per_sample']:.0f} B" for x in s) + " |",
-              f"| end to end at {results[names[0]][-1]['samples'] / 1e6:.1f} M samples (wall, memory) | "
-              + " | ".join(f"{x['end_to_end_wall_us_per_sample']:.1f} µs, {x['end_to_end_bytes_per_sample']:.0f} B" for x in s) + " |",
-              "| fixed cost (CPU, memory) | " + " | ".join(f"{x['fixed_cpu_s']:.1f} s, {x['fixed_bytes'] / 1e6:.0f} MB" for x in s) + " |"]
+    one_size = len(results[names[0]]) < 2
+    lines += ["", "| per sample | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    if not one_size:
+        lines += ["| marginal CPU time | " + " | ".join(f"{x['cpu_us_per_sample']:.1f} µs" for x in s) + " |",
+                  "| marginal wall time | " + " | ".join(f"{x['wall_us_per_sample']:.1f} µs" for x in s) + " |",
+                  "| marginal peak memory | " + " | ".join(f"{x['bytes_per_sample']:.0f} B" for x in s) + " |"]
+    lines.append(f"| end to end at {results[names[0]][-1]['samples'] / 1e6:.1f} M samples (wall, memory) | "
+                 + " | ".join(f"{x['end_to_end_wall_us_per_sample']:.1f} µs, {x['end_to_end_bytes_per_sample']:.0f} B" for x in s) + " |")
+    if not one_size:
+        lines.append("| fixed cost (CPU, memory) | " + " | ".join(f"{x['fixed_cpu_s']:.1f} s, {x['fixed_bytes'] / 1e6:.0f} MB" for x in s) + " |")
+    if runs:
+        lines += ["", "| samples | " + " | ".join(f"{n}: wall of each run, in order" for n in names) + " |", "|---|" + "---|" * len(names)]
+        for i, row in enumerate(results[names[0]]):
+            cells = [", ".join(f"{r['wall_s']:.1f} s" for r in runs[n][i]) for n in names]
+            lines.append(f"| {row['samples']:,} (N={row['copies']}) | " + " | ".join(cells) + " |")
     return write_table(lines, dest, table)
 
 
@@ -204,7 +214,7 @@ def main() -> None:
             plot(saved["results"], args.plot)
         if args.publish:
             publish(saved["results"], saved["summary"], args.publish, saved.get("argv") or f"--from-json {args.from_json.name}",
-                    args.table)
+                    args.table, saved.get("runs"))
         return
     copies = [int(c) for c in args.copies.split(",")]
     srcs = dict(s.split("=", 1) for s in (args.src or [f"after={HERE.parent / 'src'}"]))
@@ -246,12 +256,13 @@ def main() -> None:
     results: dict[str, list[dict]] = {}
     for (name, n), rs in runs.items():  # per source and N: the run of median wall time
         results.setdefault(name, []).append(median_run(rs))
+    all_runs = {name: [runs[(name, n)] for n in copies] for name in srcs}  # every run, in the order it ran
     summary = {}
     for name, rows in results.items():
         x = [r["samples"] for r in rows]
-        sw, iw = fit(x, [r["wall_s"] for r in rows])
-        sc, ic = fit(x, [r["cpu_s"] for r in rows])
-        sm, im = fit(x, [r["peak_rss_bytes"] for r in rows])
+        sw, iw = fit(x, [r["wall_s"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
+        sc, ic = fit(x, [r["cpu_s"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
+        sm, im = fit(x, [r["peak_rss_bytes"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
         big = rows[-1]
         summary[name] = {"wall_us_per_sample": sw * 1e6, "cpu_us_per_sample": sc * 1e6, "bytes_per_sample": sm,
                          "fixed_wall_s": iw, "fixed_cpu_s": ic, "fixed_bytes": im,
@@ -263,12 +274,12 @@ def main() -> None:
               f"end to end at {big['samples']:,} samples: {s['end_to_end_wall_us_per_sample']:.2f} µs/sample, "
               f"{s['end_to_end_bytes_per_sample']:.0f} B/sample")
     if args.out:
-        args.out.write_text(json.dumps({"results": results, "summary": summary, "files_per_copy": n_files,
+        args.out.write_text(json.dumps({"results": results, "runs": all_runs, "summary": summary, "files_per_copy": n_files,
                                         "first_touch_probes": probes, "argv": " ".join(sys.argv[1:])}, indent=2))  # fmt: skip
     if args.plot:
         plot(results, args.plot)
     if args.publish:
-        publish(results, summary, args.publish, " ".join(sys.argv[1:]), args.table)
+        publish(results, summary, args.publish, " ".join(sys.argv[1:]), args.table, all_runs)
     line = "; ".join(f"{k} {v['cpu_us_per_sample']:.2f} µs CPU + {v['bytes_per_sample']:.0f} B per sample" for k, v in summary.items())
     print(f"SUMMARY marginal cost per sample: {line}")
     if args.workdir is None:  # a few GB of copies and job folders; a run that fails keeps them

@@ -14,7 +14,11 @@ start-up (fresh store, worker imports) and summary. ``compose_s_per_job`` (one H
 measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
 before the first job starts, and what every worker spends per job before it computes;
 ``bare_hydra_compose_s`` is the same for a one-key Hydra app (Hydra's own config only): the
-floor of the per-job compose any Hydra launcher pays.
+floor of the per-job compose any Hydra launcher pays. ``hydra_floor_steady_s_per_job`` is the
+steady overhead of a sweep of the same number of jobs of that one-key app, with a task that
+only writes its end time, on the same launcher and workers, in the same run: what Hydra's
+joblib launcher costs per job before gaitexp does anything (the job's compose in the worker,
+its plugin set-up, ``run_job``'s config files and logging, loky's dispatch).
 
     python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
 """
@@ -71,6 +75,41 @@ def bare_hydra_compose_s(n: int = 20) -> float:
             return (time.perf_counter() - t0) / n
 
 
+NOOP_APP = """import json, os, time
+import hydra
+from hydra.core.hydra_config import HydraConfig
+
+
+@hydra.main(config_path=".", config_name="config", version_base="1.3")
+def task(cfg):
+    with open(os.path.join(HydraConfig.get().runtime.output_dir, "gaitexp_job.json"), "w") as f:
+        json.dump({"ended_unix": time.time(), "compute_s": 0.0}, f)
+
+
+if __name__ == "__main__":
+    task()
+"""
+
+
+def hydra_floor_steady_s(work: Path, n_jobs: int, workers: int, overrides: list[str]) -> float | None:
+    """Steady overhead per job of a sweep of a no-op one-key Hydra app (same launcher, jobs and
+    workers): Hydra's own per-job cost, measured like gaitexp's (``steady_overhead``)."""
+    from gaitexp.tracking.sweep_summary import read_job_records, steady_overhead
+
+    app = work / "noop_app"
+    app.mkdir(parents=True, exist_ok=True)
+    (app / "config.yaml").write_text("a: 1\nhydra:\n  job:\n    chdir: false\n")
+    (app / "noop_app.py").write_text(NOOP_APP)
+    sweep = work / "noop_sweep"
+    argv = [sys.executable, str(app / "noop_app.py"), "-m", f"+seed=range({n_jobs})", "hydra/launcher=joblib",
+            f"hydra.launcher.n_jobs={workers}", f"hydra.sweep.dir={sweep}", *overrides]  # fmt: skip
+    proc = subprocess.run(argv, cwd=work, capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    if proc.returncode != 0:
+        print(f"no-op Hydra sweep failed ({proc.returncode}): {proc.stderr[-2000:]}", flush=True)
+        return None
+    return steady_overhead(read_job_records(sweep), workers)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=200)
@@ -105,6 +144,9 @@ def main() -> int:
     print("reference: the same jobs in-process in a loop ...", flush=True)
     loop_wall, loop_compute, loop_compose = loop_reference(args.jobs)
     bare_compose = bare_hydra_compose_s()
+    print("reference: a no-op Hydra app swept the same way ...", flush=True)
+    hydra_launcher_overrides = [o for o in args.overrides if o.startswith("hydra.launcher.")]
+    floor = hydra_floor_steady_s(work, args.jobs, args.workers, hydra_launcher_overrides)
 
     finished = audit.by_status.get("FINISHED", 0)
     result = {
@@ -120,6 +162,10 @@ def main() -> int:
         "overhead_s_per_job_vs_loop": (args.workers * sweep_wall - loop_compute) / args.jobs,
         "overhead_s_per_job_in_sweep": summary["overhead_s_per_job"],
         "steady_overhead_s_per_job": summary.get("steady_overhead_s_per_job"),
+        "hydra_floor_steady_s_per_job": floor,
+        "steady_above_hydra_floor_s_per_job": (
+            summary["steady_overhead_s_per_job"] - floor if floor is not None and summary.get("steady_overhead_s_per_job") is not None else None
+        ),
         "speedup_vs_loop": loop_wall / sweep_wall, "load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
     }  # fmt: skip
     w = max(len(k) for k in result)

@@ -98,12 +98,18 @@ def test_steady_state_overhead_leaves_out_start_up():
 
     # 2 workers; results at 100 s (after a long start-up), then a pair every second
     recs = [{"ended_unix": 100.0 + i // 2, "compute_s": 0.25} for i in range(10)]
-    assert steady_overhead(recs, 2) == pytest.approx((4.0 * 2 - 9 * 0.25) / 9)
+    # the second result came with the first: its computing was before the span
+    assert steady_overhead(recs, 2) == pytest.approx((4.0 * 2 - 8 * 0.25) / 9)
     assert steady_overhead(recs[:4], 2) is None  # too few results to tell
     assert steady_overhead(recs, None) is None
     assert steady_overhead([{"compute_s": 1.0}] * 10, 2) is None  # records without end times
     stale = [{"ended_unix": 10.0, "compute_s": 0.25}]  # left in the folder by an earlier sweep
     assert steady_overhead(stale + recs, 2, since_unix=99.0) == steady_overhead(recs, 2)
+    # the other worker's first job computed 9 s, all but 0.1 s of it before the first result
+    slow_start = [{"ended_unix": 100.0, "compute_s": 9.0}, {"ended_unix": 100.1, "compute_s": 9.0}] + [
+        {"ended_unix": 101.0 + i // 2, "compute_s": 0.25} for i in range(8)
+    ]
+    assert steady_overhead(slow_start, 2) == pytest.approx((4.0 * 2 - 0.1 - 8 * 0.25) / 9)
 
 
 def test_concurrent_duplicate_is_not_left_finished(tmp_path):

@@ -145,8 +145,12 @@ def steady_overhead(recs: list[dict], workers: int | None, since_unix: float = 0
     """Per-job overhead between the first and the last job's end (n - 1 jobs ran in that span).
 
     Leaves out the fixed costs of a sweep (driver start-up, store creation, worker start-up
-    up to the first result, the summary), i.e. what each additional job costs. Records that
-    ended before ``since_unix`` (left in a reused sweep folder by an earlier sweep) are ignored.
+    up to the first result, the summary), i.e. what each additional job costs. Only the
+    computing inside that span is subtracted: a job that ended ``d`` seconds after the first
+    result counts at most ``d`` of its compute (another worker's first job, which computed
+    mostly before the first result, e.g. while Numba kernels compiled, is not taken off the
+    span). Records that ended before ``since_unix`` (left in a reused sweep folder by an
+    earlier sweep) are ignored.
     """
     ends = sorted(
         (float(r["ended_unix"]), float(r.get("compute_s", 0.0)))
@@ -154,8 +158,9 @@ def steady_overhead(recs: list[dict], workers: int | None, since_unix: float = 0
     )  # fmt: skip
     if not workers or len(ends) < 2 * workers + 1:
         return None
-    span = ends[-1][0] - ends[0][0]
-    return (span * workers - sum(c for _, c in ends[1:])) / (len(ends) - 1)
+    first = ends[0][0]
+    span = ends[-1][0] - first
+    return (span * workers - sum(min(c, e - first) for e, c in ends[1:])) / (len(ends) - 1)
 
 
 def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id: str | None = None,

@@ -21,6 +21,7 @@ joblib launcher costs per job before gaitexp does anything (the job's compose in
 its plugin set-up, ``run_job``'s config files and logging, loky's dispatch).
 
     python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
+    python benchmarks/sweep_scale.py --from-json a.json b.json --publish docs/results/tables [--table NAME]
 """
 from __future__ import annotations
 
@@ -110,8 +111,37 @@ def hydra_floor_steady_s(work: Path, n_jobs: int, workers: int, overrides: list[
     return steady_overhead(read_job_records(sweep), workers)
 
 
+def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scale") -> Path:
+    """``sweep_scale/<table>.md``: one row per saved run (``--out`` files, in the order given)."""
+
+    def s(v, fmt=".3f"):
+        return "n/a" if v is None else format(v, fmt)
+
+    lines = [f"<!-- written by `python benchmarks/sweep_scale.py {argv}` -->", "",
+             "| run | jobs / workers / sweeper | finished / lost / duplicated | sweep wall | loop wall "
+             "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | above the floor |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for i, r in enumerate(results, 1):
+        sweeper = r["sweeper"] + (f" {r['overrides']}" if r.get("overrides") else "")
+        lines.append(
+            f"| {r.get('label') or i} | {r['jobs']} / {r['workers']} / {sweeper} | {r['finished_runs']} / {r['lost']} / {r['duplicated']} "
+            f"| {r['sweep_wall_s']:.1f} s | {r['loop_wall_s']:.1f} s | {r['compose_s_per_job']:.3f} s "
+            f"| {s(r.get('steady_overhead_s_per_job'))} s | {s(r.get('hydra_floor_steady_s_per_job'))} s "
+            f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s |"
+        )  # fmt: skip
+    out = Path(dest) / "sweep_scale" / f"{table}.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--from-json", type=Path, nargs="+", default=None, metavar="FILE",
+                    help="no measuring: write the --publish table from saved --out files (one row each)")
+    ap.add_argument("--publish", type=Path, default=None, help="write sweep_scale/<--table>.md under this folder")
+    ap.add_argument("--table", default="sweep_scale", help="file name (no suffix) of the --publish table")
+    ap.add_argument("--label", default=None, help="the run's name in a published table (kept in --out)")
     ap.add_argument("--jobs", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=None,
@@ -121,6 +151,13 @@ def main() -> int:
                     help="hydra/sweeper entry: basic (Hydra's, the default), quick_check (first job of a batch checked up front)")  # fmt: skip
     ap.add_argument("overrides", nargs="*", help="extra overrides for the sweep, e.g. hydra.launcher.batch_size=8")
     args = ap.parse_args()
+    if args.from_json:
+        if args.publish is None:
+            sys.exit("--from-json needs --publish")
+        argv = "--from-json " + " ".join(f.name for f in args.from_json) + f" --publish {args.publish}"
+        argv += f" --table {args.table}" if args.table != "sweep_scale" else ""
+        print("published", publish([json.loads(f.read_text()) for f in args.from_json], args.publish, argv, args.table))
+        return 0
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
     work.mkdir(parents=True, exist_ok=True)
     if (work / "outputs" / "mlflow.db").exists():
@@ -150,7 +187,7 @@ def main() -> int:
 
     finished = audit.by_status.get("FINISHED", 0)
     result = {
-        "jobs": args.jobs, "workers": args.workers, "sweeper": args.sweeper, "overrides": " ".join(args.overrides),
+        "label": args.label, "argv": " ".join(sys.argv[1:]), "jobs": args.jobs, "workers": args.workers, "sweeper": args.sweeper, "overrides": " ".join(args.overrides),
         "exit_code": proc.returncode,
         "finished_runs": finished, "distinct_finished_configs": audit.finished_hashes,
         "lost": args.jobs - audit.finished_hashes, "duplicated": finished - audit.finished_hashes,

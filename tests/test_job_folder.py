@@ -1,4 +1,4 @@
-"""The job folder: traces.parquet written on a thread beside the other files, complete or raised."""
+"""The job folder: traces.parquet written on a thread (from the moment the traces exist) beside the other files, complete or raised."""
 from __future__ import annotations
 
 import pandas as pd
@@ -37,3 +37,42 @@ def test_an_error_writing_the_traces_is_raised_after_the_other_files(job, tmp_pa
     with pytest.raises(OSError, match="No space left"):
         outputs.write_outputs(result, cfg, tmp_path)
     assert (tmp_path / "metrics.parquet").is_file() and (tmp_path / "phase_vs_truth.png").is_file()
+
+
+def _ctx(out):
+    return {"output_dir": out, "sweep_dir": None, "overrides": "", "job_num": 0, "multirun": False}
+
+
+def test_the_job_folder_starts_the_traces_before_scoring_and_writes_the_same_files(job, tmp_path, monkeypatch):
+    """execute_job hands the complete traces to the folder before they are scored (on_traces);
+    the folder holds the same files, byte for byte, as write_outputs of the finished result."""
+    import gaitexp.job as job_module
+    from gaitexp.tracking.job_runner import execute_job
+
+    result, cfg = job
+    events = []
+    real_start, real_metrics = outputs.JobFolder.start_traces, job_module.compute_metrics
+    monkeypatch.setattr(outputs.JobFolder, "start_traces", lambda self, t: events.append(("traces", t)) or real_start(self, t))
+    monkeypatch.setattr(job_module, "compute_metrics", lambda t, *a: events.append(("metrics", t)) or real_metrics(t, *a))
+    got = execute_job(cfg, _ctx(tmp_path / "engine")).result
+    assert [e for e, _ in events] == ["traces", "metrics"] and events[0][1] is events[1][1] is got.traces
+    outputs.write_outputs(got, cfg, tmp_path / "after")
+    for f in ("traces.parquet", "metrics.parquet", "phase_bins.parquet", "summary.json", "models.pkl"):
+        assert (tmp_path / "engine" / f).read_bytes() == (tmp_path / "after" / f).read_bytes(), f
+    pd.testing.assert_frame_equal(got.traces, result.traces)
+
+
+def test_a_job_failing_after_its_traces_started_leaves_its_error_not_its_traces(job, tmp_path, monkeypatch):
+    import gaitexp.job as job_module
+    from gaitexp.tracking.job_runner import execute_job
+
+    _, cfg = job
+
+    def broken_metrics(traces, *a):
+        raise ValueError("metrics broke")
+
+    monkeypatch.setattr(job_module, "compute_metrics", broken_metrics)
+    with pytest.raises(ValueError, match="metrics broke"):
+        execute_job(cfg, _ctx(tmp_path))
+    assert (tmp_path / "error.txt").is_file() and not (tmp_path / "traces.parquet").exists()
+    assert not list(tmp_path.glob(".tmp*")) and not list(tmp_path.glob("*.parquet"))

@@ -41,7 +41,6 @@ def run(overrides: list[str] | None = None, output_dir: str | Path | None = None
 
     The job folder (``hydra.run.dir``, or ``output_dir``) gets the same files and the job
     is logged as one MLflow run (``tracking=none`` turns that off)."""
-    from .outputs import write_outputs
     from .tracking.job_runner import execute_job
 
     overrides = list(overrides or [])
@@ -53,7 +52,7 @@ def run(overrides: list[str] | None = None, output_dir: str | Path | None = None
         "output_dir": out, "sweep_dir": None, "overrides": " ".join(overrides), "job_num": 0, "multirun": False,
         "choices": {k: v for k, v in choices.items() if not k.startswith("hydra")},
     }  # fmt: skip
-    outcome = execute_job(cfg, ctx, write_outputs)
+    outcome = execute_job(cfg, ctx)
     return outcome.result
 
 

@@ -244,18 +244,21 @@ def apply_model_by(cfg) -> None:
             node.model_by = value
 
 
-def run_job(cfg) -> JobResult:
-    """One job from a composed config (``gaitexp.compose``/Hydra): build the stages, evaluate."""
+def run_job(cfg, on_traces=None) -> JobResult:
+    """One job from a composed config (``gaitexp.compose``/Hydra): build the stages, evaluate.
+    ``on_traces(traces)``: called once the traces table is complete, before it is scored
+    (the job folder starts writing ``traces.parquet`` then); it must not change the table."""
     seed_everything(int(cfg.seed))
     apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
     trials = prepared_cache.load_trials(cfg, dataset)  # dataset.load(), shared across a sweep's jobs
     stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
-    return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset)
+    return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset, on_traces)
 
 
-def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset) -> JobResult:
-    """Segment, split into folds, fit and run every fold, score: the job's computation."""
+def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset, on_traces=None) -> JobResult:
+    """Segment, split into folds, fit and run every fold, score: the job's computation
+    (``on_traces``: see :func:`run_job`)."""
     stages.plant.check_controller(stages.controller)
     modes = protocol.scored_modes(dataset, trials)
     if not modes:
@@ -279,6 +282,8 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     traces = pd.DataFrame(columns, copy=False)
     ordered = [c for c in TRACE_COLUMNS if c in traces] + [c for c in traces if c not in TRACE_COLUMNS]
     traces = traces[ordered]
+    if on_traces is not None:
+        on_traces(traces)
     metrics = compute_metrics(traces)
     extra = protocol.extra_metrics(traces)
     if len(extra):

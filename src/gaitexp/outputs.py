@@ -9,17 +9,49 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 
-def write_outputs(result, cfg: DictConfig, out: Path) -> None:
-    """Write the job folder. ``traces.parquet`` is written on a thread while the other files
-    and the figures are made from the same (read-only) traces; it is complete, or its error
-    raised, when this returns."""
-    out.mkdir(parents=True, exist_ok=True)
-    from .tracking.compact_traces import write_traces
+TRACES_FILE = "traces.parquet"
 
-    with ThreadPoolExecutor(1, thread_name_prefix="traces") as pool:
-        traces = pool.submit(write_traces, result.traces, out / "traces.parquet")  # float32, zstd (compact_traces.py)
-        _write_the_rest(result, cfg, out)
-        traces.result()
+
+class JobFolder:
+    """One job's folder, written once. ``traces.parquet`` is written on a thread from the moment
+    the job's traces table is complete (:meth:`start_traces`, ``run_job``'s ``on_traces``), while
+    the job scores the same read-only table; :meth:`write` makes the other files and the figures
+    and returns when the traces file is complete, or raises its error after the other files."""
+
+    def __init__(self, out: Path):
+        self.out = Path(out)
+        self._pool: ThreadPoolExecutor | None = None
+        self._traces = None
+
+    def start_traces(self, traces) -> None:
+        from .tracking.compact_traces import write_traces
+
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="traces")
+        self._traces = self._pool.submit(write_traces, traces, self.out / TRACES_FILE)  # float32, zstd (compact_traces.py)
+
+    def write(self, result, cfg: DictConfig) -> None:
+        if self._traces is None:
+            self.start_traces(result.traces)
+        try:
+            _write_the_rest(result, cfg, self.out)
+        finally:
+            self._pool.shutdown(wait=True)
+        self._traces.result()
+
+    def abandon(self) -> None:
+        """The job failed after :meth:`start_traces`: wait for the writer and remove its file
+        (a failed job's folder holds its error, not a traces table of an unscored job)."""
+        if self._pool is None:
+            return
+        self._pool.shutdown(wait=True)
+        (self.out / TRACES_FILE).unlink(missing_ok=True)
+
+
+def write_outputs(result, cfg: DictConfig, out: Path) -> None:
+    """Write the job folder of a finished ``result`` (:class:`JobFolder`: ``traces.parquet`` on a
+    thread while the other files and the figures are made from the same read-only traces)."""
+    JobFolder(out).write(result, cfg)
 
 
 def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:

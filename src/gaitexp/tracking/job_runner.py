@@ -53,15 +53,17 @@ class JobOutcome:
 
 def tracked_job(cfg: DictConfig, ctx: dict) -> float:
     """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun)."""
-    from ..outputs import write_outputs
-
-    return execute_job(cfg, ctx, write_outputs).pooled
+    return execute_job(cfg, ctx).pooled
 
 
-def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None]) -> JobOutcome:
-    """Run one job: resume check, ``run_job``, ``write`` the job folder, one MLflow run, status record."""
+def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None = None) -> JobOutcome:
+    """Run one job: resume check, ``run_job``, the job folder, one MLflow run, status record.
+
+    The job folder is ``outputs.JobFolder``'s (its traces file written while the job scores
+    them), or ``write(result, cfg, output_dir)`` after the job when given."""
+    from .. import job as job_module
     from ..estimators.sigmoid import FIT_COUNTS
-    from ..job import run_job
+    from ..outputs import JobFolder
     from .headline_metrics import job_metrics
 
     t_start, wall_start = time.perf_counter(), time.time()
@@ -98,12 +100,13 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"
     t_computed = t_io = None
     fits_before = dict(FIT_COUNTS)
+    folder = JobFolder(out) if write is None else None
     try:
-        result = run_job(cfg)
+        result = job_module.run_job(cfg, on_traces=folder.start_traces) if folder else job_module.run_job(cfg)
         t_computed = time.perf_counter()
         record["sigmoid_fits"] = {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS}  # made / reused in this process
         faults.maybe_inject(cfg)
-        write(result, cfg, out)
+        folder.write(result, cfg) if folder else write(result, cfg, out)
         t_io = time.perf_counter()
         metrics = job_metrics(result.metrics)
         skip = () if tracker.log_traces else ("traces.parquet",)
@@ -114,6 +117,8 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
         tracker.refresh_parent_soon(parent, ctx["sweep_dir"])
     except Exception as exc:
         error = f"{type(exc).__name__}: {exc}"[:5000]
+        if folder is not None and t_io is None:  # failed before its folder was complete
+            folder.abandon()
         out.mkdir(parents=True, exist_ok=True)
         (out / "error.txt").write_text(traceback.format_exc())
         log.error("job #%s %s failed: %s", ctx["job_num"], ctx["overrides"], error)

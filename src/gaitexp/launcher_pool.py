@@ -22,7 +22,11 @@ def import_job_stack(tracking: bool) -> None:
     the first task is a light one -- composing a job's config, 230 MB -- the jobs that follow
     (480-580 MB: the job modules, MLflow's SQLAlchemy store, the Numba kernels) trip it, and
     the new worker imports everything again (~4 s of CPU each). With these imports in the
-    first task the reference is ~360 MB. Imports only: nothing is computed or opened."""
+    first task the reference is ~360 MB; with Numba's compiler started too (a process's first
+    compiled call: ~45 MB and ~0.2 s, which the worker's first job would pay) ~50 MB more,
+    which a worker's jobs and the pipelines' tables and figures after them stay within (they
+    had ended at 626-688 MB, `docs/results/cost_per_sample.md`). Nothing is opened; the one
+    call is a loading kernel on three samples."""
     import importlib
 
     modules = ["gaitexp.job", "gaitexp.outputs", "gaitexp.tracking.job_runner", "pyarrow.parquet",
@@ -31,6 +35,11 @@ def import_job_stack(tracking: bool) -> None:
         modules += ["mlflow.tracking", "mlflow.store.tracking.sqlalchemy_store"]
     for name in modules:
         importlib.import_module(name)
+    import numpy as np
+
+    from .datasets.repair_kernels import steps_within
+
+    steps_within(np.zeros(3), 1, 0.0)  # the types the spike repair calls it with: its cached machine code
 
 
 def release_workers() -> None:

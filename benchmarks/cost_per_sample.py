@@ -114,6 +114,9 @@ def supports_cache_switch(src: str) -> bool:
 
 
 def fit(x, y) -> tuple[float, float]:
+    """(slope, intercept) of a least-squares line; NaN for both with one dataset size (a line needs two)."""
+    if len(x) < 2:
+        return float("nan"), float("nan")
     slope, intercept = np.polyfit(np.asarray(x, float), np.asarray(y, float), 1)
     return float(slope), float(intercept)
 
@@ -260,9 +263,9 @@ def main() -> None:
     summary = {}
     for name, rows in results.items():
         x = [r["samples"] for r in rows]
-        sw, iw = fit(x, [r["wall_s"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
-        sc, ic = fit(x, [r["cpu_s"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
-        sm, im = fit(x, [r["peak_rss_bytes"] for r in rows]) if len(rows) > 1 else (float("nan"), float("nan"))
+        sw, iw = fit(x, [r["wall_s"] for r in rows])
+        sc, ic = fit(x, [r["cpu_s"] for r in rows])
+        sm, im = fit(x, [r["peak_rss_bytes"] for r in rows])
         big = rows[-1]
         summary[name] = {"wall_us_per_sample": sw * 1e6, "cpu_us_per_sample": sc * 1e6, "bytes_per_sample": sm,
                          "fixed_wall_s": iw, "fixed_cpu_s": ic, "fixed_bytes": im,

@@ -154,9 +154,13 @@ def main() -> int:
     if args.from_json:
         if args.publish is None:
             sys.exit("--from-json needs --publish")
-        argv = "--from-json " + " ".join(f.name for f in args.from_json) + f" --publish {args.publish}"
-        argv += f" --table {args.table}" if args.table != "sweep_scale" else ""
-        print("published", publish([json.loads(f.read_text()) for f in args.from_json], args.publish, argv, args.table))
+        saved = [json.loads(f.read_text()) for f in args.from_json]
+        # the measuring command when one run is published (as the other benchmarks do), else the files
+        argv = saved[0].get("argv") if len(saved) == 1 else None
+        if not argv:
+            argv = "--from-json " + " ".join(f.name for f in args.from_json) + f" --publish {args.publish}"
+            argv += f" --table {args.table}" if args.table != "sweep_scale" else ""
+        print("published", publish(saved, args.publish, argv, args.table))
         return 0
     work = args.workdir or Path(tempfile.mkdtemp(prefix="gaitexp_sweep_scale_"))
     work.mkdir(parents=True, exist_ok=True)

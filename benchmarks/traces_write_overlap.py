@@ -74,7 +74,7 @@ def main() -> int:
     args = ap.parse_args()
     if args.from_json:
         result = json.loads(args.from_json.read_text())
-        argv = f"--from-json {args.from_json.name} --publish {args.publish}"
+        argv = result.get("argv") or f"--from-json {args.from_json.name} --publish {args.publish}"
     else:
         if args.root is None:
             sys.exit("--root DATA is needed (a tidy folder)")
@@ -83,7 +83,7 @@ def main() -> int:
             result = measure(args.root.resolve(), args.pairs, work)
         finally:
             shutil.rmtree(work, ignore_errors=True)
-        argv = " ".join(sys.argv[1:])
+        argv = result["argv"] = " ".join(sys.argv[1:])
         if args.out:
             args.out.write_text(json.dumps(result, indent=2))
     early, after = result["runs"]["early"], result["runs"]["after"]

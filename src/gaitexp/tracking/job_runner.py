@@ -63,7 +63,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     them), or ``write(result, cfg, output_dir)`` after the job when given."""
     from .. import job as job_module
     from ..estimators.sigmoid import FIT_COUNTS
-    from ..outputs import JobFolder
+    from ..outputs import TRACES_FILE, JobFolder
     from .headline_metrics import job_metrics
 
     t_start, wall_start = time.perf_counter(), time.time()
@@ -109,7 +109,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
         folder.write(result, cfg) if folder else write(result, cfg, out)
         t_io = time.perf_counter()
         metrics = job_metrics(result.metrics)
-        skip = () if tracker.log_traces else ("traces.parquet",)
+        skip = () if tracker.log_traces else (TRACES_FILE,)
         run_id, dup = tracker.log_job(
             run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
             dedupe=resumable, start_time=wall_start + (t_checked - t_start), end_time=wall_start + (t_io - t_start),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..cycles import label_codes
 from ..schemas import stage
 from ..trial import STEADY_MODES, TRANSITION_MODES
 from .metrics import ALL, METRICS, error_stats, signal_pairs
@@ -72,15 +73,16 @@ class Continuous(EvaluationProtocol):
 
     def extra_metrics(self, traces: pd.DataFrame) -> pd.DataFrame:
         """Rows ``mode in {steady, transitions}`` pooled over their labels, per subject and ``all``."""
-        groups = np.array([mode_group(m) for m in traces["mode"].astype(str)], dtype=object)
-        subjects = traces["subject"].astype(str).to_numpy(dtype=object)
+        mode_codes, mode_names = label_codes(traces["mode"])  # one mode_group per label, not per sample
+        groups = np.array([mode_group(str(m)) for m in mode_names], dtype=object)[mode_codes]
+        subject_codes, subject_names = label_codes(traces["subject"])
         pairs = signal_pairs(traces)
         rows = []
         for g in (STEADY, TRANSITIONS):
             sel_g = groups == g
             if not sel_g.any():
                 continue
-            subsets = [(ALL, sel_g)] + [(s, sel_g & (subjects == s)) for s in pd.unique(subjects[sel_g])]
+            subsets = [(ALL, sel_g)] + [(subject_names[c], sel_g & (subject_codes == c)) for c in pd.unique(subject_codes[sel_g])]
             for sig, (est, ref, scale) in pairs.items():
                 for subj, sel in subsets:
                     st = error_stats(est[sel] * scale, ref[sel] * scale)

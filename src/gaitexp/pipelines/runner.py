@@ -32,6 +32,11 @@ from .spec import JobSet, PipelineError, PipelineSpec
 log = logging.getLogger(__name__)
 
 DEFAULT_OUTPUTS = Path("outputs/pipelines")
+# A pipeline draws its own figures from its jobs' traces and metrics; a job's diagnostic PNGs
+# (phase vs truth, error per phase bin: ~0.3 s of CPU per job, more than many jobs compute)
+# are drawn only when asked for, e.g. `gaitexp-pipeline run NAME figures.enabled=true`.
+# `figures` is not part of a job's identity, so such jobs are still shared and reused.
+JOB_FIGURES_OFF = "figures.enabled=false"
 
 
 @dataclass
@@ -255,6 +260,8 @@ def _plan(spec: PipelineSpec, extra, outputs: Path, stream) -> _Plan:
         extra.append(f"name={spec.name}")  # MLflow experiment of the pipeline's runs
     if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
         extra.append("tracking.log_traces=true")  # a reused job's traces come from its run's artifacts
+    if not any(_key(o).startswith("figures") for o in extra):
+        extra.append(JOB_FIGURES_OFF)
     sets = spec.job_sets(extra)
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
     return _Plan(spec, extra, Path(outputs) / spec.name, [(js, set_jobs(js)) for js in sets])
@@ -418,7 +425,7 @@ def publish(report: RunReport, dest: Path, extra) -> list[Path]:
 
     target = Path(dest) / report.name
     target.mkdir(parents=True, exist_ok=True)
-    extra = [o for o in extra if not o.startswith(("name=", "tracking.", "hydra."))]
+    extra = [o for o in extra if not o.startswith(("name=", "tracking.", "hydra.", "figures."))]  # not what a table depends on
     code = read_json(report.out_dir / "pipeline.json").get("code") or code_version()  # the code the jobs ran
     note = (f"<!-- written by `gaitexp-pipeline run {report.name} {' '.join(extra)}`, gaitexp {code}; "
             f"jobs: {report.count('ran')} ran, {report.count('reused')} reused -->\n")

@@ -346,3 +346,24 @@ def test_a_fresh_store_is_created_ahead_and_only_a_missing_one(tmp_path):
     assert runner.start_fresh_store([f"tracking.uri=sqlite:///{db}"]) is None  # it exists: look up as usual
     assert runner.start_fresh_store([f"tracking.uri=sqlite:///{tmp_path / 'x.db'}", "tracking=none"]) is None
     assert runner.start_fresh_store(["estimator=no_such_entry"]) is None  # the pass reports it
+
+
+def test_pipeline_jobs_draw_job_figures_only_when_asked(tmp_path):
+    """A pipeline's jobs get figures.enabled=false unless the command line or the spec sets figures.*."""
+    import io
+
+    d = tmp_path / "pipelines"
+    d.mkdir()
+    (d / "plain.yaml").write_text("overrides: [dataset.n_subjects=2]\nsweep:\n  estimator: [piecewise_sigmoid, atan2_int]\n"
+                                  "outs:\n  - {kind: table3, name: table3}\n")  # fmt: skip
+    (d / "drawn.yaml").write_text("overrides: [dataset.n_subjects=2, figures.dpi=80]\nouts:\n  - {kind: table3, name: table3}\n")
+    plain, drawn = load_spec(d / "plain.yaml"), load_spec(d / "drawn.yaml")
+
+    def job_overrides(spec, extra):  # each job's overrides, lower case (Hydra's sweeper writes False)
+        plan = runner._plan(spec, extra, tmp_path / "out", io.StringIO())
+        return [[o.lower() for o in ov] for _, jobs in plan.planned for ov in jobs]
+
+    jobs = job_overrides(plain, [])
+    assert len(jobs) == 2 and all(runner.JOB_FIGURES_OFF in ov for ov in jobs)
+    assert not any(runner.JOB_FIGURES_OFF in ov for ov in job_overrides(plain, ["figures.enabled=true"]))
+    assert not any(runner.JOB_FIGURES_OFF in ov for ov in job_overrides(drawn, []))

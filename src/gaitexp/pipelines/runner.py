@@ -30,6 +30,7 @@ from .results import JobRecord, choices_from_overrides, read_json
 from .spec import JobSet, PipelineError, PipelineSpec
 
 log = logging.getLogger(__name__)
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's: the same documents, ~10x faster
 
 DEFAULT_OUTPUTS = Path("outputs/pipelines")
 # A pipeline draws its own figures from its jobs' traces and metrics; a job's diagnostic PNGs
@@ -260,9 +261,10 @@ def _plan(spec: PipelineSpec, extra, outputs: Path, stream) -> _Plan:
         extra.append(f"name={spec.name}")  # MLflow experiment of the pipeline's runs
     if needs_traces(spec) and not any(o.startswith("tracking.log_traces") for o in extra):
         extra.append("tracking.log_traces=true")  # a reused job's traces come from its run's artifacts
-    if not any(_key(o).startswith("figures") for o in extra):
-        extra.append(JOB_FIGURES_OFF)
     sets = spec.job_sets(extra)
+    if not any(_key(o).startswith("figures.") for js in sets for o in js.overrides):  # none asked for (CLI or spec)
+        extra.append(JOB_FIGURES_OFF)
+        sets = spec.job_sets(extra)
     print(f"pipeline {spec.name}: {spec.n_jobs()} job(s) in {len(sets)} set(s)", file=stream, flush=True)
     return _Plan(spec, extra, Path(outputs) / spec.name, [(js, set_jobs(js)) for js in sets])
 
@@ -408,7 +410,11 @@ def write_all_outs(reports: list[RunReport], workers: int | None = None) -> list
     if workers > 1 and len(reports) > 1:
         from joblib import delayed
 
-        return launcher_pool(min(workers, len(reports)))(delayed(write_pipeline_outs)(r) for r in reports)
+        # the pipelines drawn from traces (curves, models, closed loop: the longest) first, so
+        # that the last ones dispatched are short and neither worker waits long for the other
+        order = sorted(range(len(reports)), key=lambda i: (not (reports[i].spec and needs_traces(reports[i].spec)), -len(reports[i].jobs)))
+        done = launcher_pool(min(workers, len(reports)))(delayed(write_pipeline_outs)(reports[i]) for i in order)
+        return [r for _, r in sorted(zip(order, done), key=lambda pair: pair[0])]
     return [write_pipeline_outs(r) for r in reports]
 
 
@@ -450,7 +456,7 @@ def job_record(job: PipelineJob) -> JobRecord:
     if d is None:
         raise PipelineError(f"job {job.label!r}: no metrics.parquet in {', '.join(map(str, dirs)) or 'its run'}")
     cfg_file = d / "config.yaml"
-    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    cfg = yaml.load(cfg_file.read_text(), Loader=SAFE_LOADER) if cfg_file.is_file() else {}
     return JobRecord(
         label=job.label,
         metrics=pd.read_parquet(d / "metrics.parquet"),

@@ -26,11 +26,10 @@ import pandas as pd
 import yaml
 
 from ..launcher_pool import import_job_stack, launcher_pool
-from .results import JobRecord, choices_from_overrides, read_json
+from .results import JobRecord, choices_from_overrides, read_json, read_yaml
 from .spec import JobSet, PipelineError, PipelineSpec
 
 log = logging.getLogger(__name__)
-SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's: the same documents, ~10x faster
 
 DEFAULT_OUTPUTS = Path("outputs/pipelines")
 # A pipeline draws its own figures from its jobs' traces and metrics; a job's diagnostic PNGs
@@ -456,7 +455,7 @@ def job_record(job: PipelineJob) -> JobRecord:
     if d is None:
         raise PipelineError(f"job {job.label!r}: no metrics.parquet in {', '.join(map(str, dirs)) or 'its run'}")
     cfg_file = d / "config.yaml"
-    cfg = yaml.load(cfg_file.read_text(), Loader=SAFE_LOADER) if cfg_file.is_file() else {}
+    cfg = read_yaml(cfg_file) if cfg_file.is_file() else {}
     return JobRecord(
         label=job.label,
         metrics=pd.read_parquet(d / "metrics.parquet"),

@@ -19,6 +19,8 @@ steady overhead of a sweep of the same number of jobs of that one-key app, with 
 only writes its end time, on the same launcher and workers, in the same run: what Hydra's
 joblib launcher costs per job before gaitexp does anything (the job's compose in the worker,
 its plugin set-up, ``run_job``'s config files and logging, loky's dispatch).
+``steady_above_loop_s_per_job`` is the steady overhead less the loop's compose per job: what
+the sweep adds per job over running the same jobs in a loop (which composes each one too).
 
     python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
     python benchmarks/sweep_scale.py --from-json a.json b.json --publish docs/results/tables [--table NAME]
@@ -111,6 +113,13 @@ def hydra_floor_steady_s(work: Path, n_jobs: int, workers: int, overrides: list[
     return steady_overhead(read_job_records(sweep), workers)
 
 
+def above_loop(r: dict) -> float | None:
+    """Steady overhead per job beyond what the in-process loop spends per job outside its
+    computation (one compose): what the sweep machinery adds over running the jobs in a loop."""
+    steady = r.get("steady_overhead_s_per_job")
+    return None if steady is None else steady - r["compose_s_per_job"]
+
+
 def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scale") -> Path:
     """``sweep_scale/<table>.md``: one row per saved run (``--out`` files, in the order given)."""
 
@@ -119,15 +128,16 @@ def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scal
 
     lines = [f"<!-- written by `python benchmarks/sweep_scale.py {argv}` -->", "",
              "| run | jobs / workers / sweeper | finished / lost / duplicated | sweep wall | loop wall "
-             "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | above the floor |",
-             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | above the floor "
+             "| above the loop (compose in both) | job's tracking + files (in the job, mean) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for i, r in enumerate(results, 1):
         sweeper = r["sweeper"] + (f" {r['overrides']}" if r.get("overrides") else "")
         lines.append(
             f"| {r.get('label') or i} | {r['jobs']} / {r['workers']} / {sweeper} | {r['finished_runs']} / {r['lost']} / {r['duplicated']} "
             f"| {r['sweep_wall_s']:.1f} s | {r['loop_wall_s']:.1f} s | {r['compose_s_per_job']:.3f} s "
             f"| {s(r.get('steady_overhead_s_per_job'))} s | {s(r.get('hydra_floor_steady_s_per_job'))} s "
-            f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s |"
+            f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s | {s(above_loop(r))} s | {s(r.get('in_job_tracking_io_s_mean'))} s |"
         )  # fmt: skip
     out = Path(dest) / "sweep_scale" / f"{table}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -209,6 +219,7 @@ def main() -> int:
         ),
         "speedup_vs_loop": loop_wall / sweep_wall, "load_avg_1min": os.getloadavg()[0], "cpus": os.cpu_count(),
     }  # fmt: skip
+    result["steady_above_loop_s_per_job"] = above_loop(result)
     w = max(len(k) for k in result)
     for k, v in result.items():
         print(f"  {k:<{w}}  {v:.3f}" if isinstance(v, float) else f"  {k:<{w}}  {v}")

@@ -34,6 +34,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = r"""
@@ -106,11 +109,7 @@ def main() -> int:
         lines.append(f"| {name} | {what} | {median['compose_s'] * 1000:.0f} ms ({each}) | {state} |")
     print("\n".join(lines))
     if args.publish is not None:
-        out = args.publish / "compose_cost" / "compose_cost.md"
-        out.parent.mkdir(parents=True, exist_ok=True)
-        note = f"<!-- written by `python benchmarks/compose_cost.py {' '.join(sys.argv[1:])}` -->"
-        out.write_text("\n".join([note, "", *lines]) + "\n")
-        print(f"published {out}")
+        publish_table(args.publish, "compose_cost", lines)
     return 0
 
 

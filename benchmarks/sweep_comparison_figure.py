@@ -23,6 +23,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
+
 CHILD = r"""
 import json, random, sys, time
 from pathlib import Path
@@ -65,11 +68,7 @@ def main() -> int:
         lines.append(f"| {n} | " + " | ".join(cells) + " |")
     print("\n".join(lines))
     if args.publish is not None:
-        out = args.publish / "sweep_comparison_figure" / "sweep_comparison_figure.md"
-        out.parent.mkdir(parents=True, exist_ok=True)
-        note = f"<!-- written by `python benchmarks/sweep_comparison_figure.py {' '.join(sys.argv[1:])}` -->"
-        out.write_text("\n".join([note, "", *lines]) + "\n")
-        print(f"published {out}")
+        publish_table(args.publish, "sweep_comparison_figure", lines)
     return 0
 
 

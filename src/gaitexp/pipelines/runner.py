@@ -87,11 +87,9 @@ def _cpus() -> int:
 
 def set_jobs(js: JobSet) -> list[list[str]]:
     """The override list of every job of a set, as Hydra's basic sweeper expands it."""
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from ..tracking.sweep_expansion import basic_sweep_jobs
 
-    parsed = OverridesParser.create().parse_overrides(list(js.overrides))
-    return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
+    return basic_sweep_jobs(list(js.overrides))
 
 
 def job_status(overrides: list[str], look_up: bool = True, warm: bool = False) -> tuple[str, object]:

@@ -198,8 +198,9 @@ class MlflowTracker:
             yield
 
     def _open_store(self) -> None:
-        """Build the cached client and its store now (MLflow opens the store lazily, on first use)."""
-        _ = self.client()._tracking_client.store
+        """Build the cached client's store now (MLflow opens it lazily, on the first call: for a
+        fresh SQLite file that call creates the schema); one public call, one row read."""
+        self.client().search_experiments(max_results=1)
 
     def client(self):
         if self.uri not in _CLIENTS:

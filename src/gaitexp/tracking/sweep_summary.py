@@ -48,14 +48,10 @@ def expected_jobs(config: DictConfig) -> int | None:
         return len(read_jobs(OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)))
     if not target.endswith(("BasicSweeper", "QuickCheckSweeper")):  # both expand overrides the basic way
         return None
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from .sweep_expansion import basic_sweep_jobs
 
     params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
-    args = [f"{k}={v}" for k, v in params.items()] + list(config.hydra.overrides.task)
-    overrides = OverridesParser.create().parse_overrides(args)
-    batches = BasicSweeper.split_arguments(overrides, None)
-    return sum(len(b) for b in batches)
+    return len(basic_sweep_jobs([f"{k}={v}" for k, v in params.items()] + list(config.hydra.overrides.task)))
 
 
 def n_workers(config: DictConfig) -> int | None:

@@ -12,7 +12,8 @@ MLflow, locking, waiting). Target: well under 1 s. ``steady_overhead_s_per_job``
 between the first and the last job's end: what each additional job costs, without the fixed
 start-up (fresh store, worker imports) and summary. ``compose_s_per_job`` (one Hydra compose,
 measured in the loop) is what ``--sweeper basic`` adds per job in the driver, serially,
-before the first job starts, and what every worker spends per job before it computes;
+before the first job starts (``parallel_check`` spreads it over the workers), and what every
+worker spends per job before it computes;
 ``bare_hydra_compose_s`` is the same for a one-key Hydra app (Hydra's own config only): the
 floor of the per-job compose any Hydra launcher pays. ``hydra_floor_steady_s_per_job`` is the
 steady overhead of a sweep of the same number of jobs of that one-key app, with a task that
@@ -22,7 +23,7 @@ its plugin set-up, ``run_job``'s config files and logging, loky's dispatch).
 ``steady_above_loop_s_per_job`` is the steady overhead less the loop's compose per job: what
 the sweep adds per job over running the same jobs in a loop (which composes each one too).
 
-    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper basic|quick_check] [--out result.json]
+    python benchmarks/sweep_scale.py [--jobs 200] [--workers 2] [--sweeper parallel_check|basic|quick_check] [--out result.json]
     python benchmarks/sweep_scale.py --from-json a.json b.json --publish docs/results/tables [--table NAME]
 """
 from __future__ import annotations
@@ -157,8 +158,9 @@ def main() -> int:
     ap.add_argument("--workdir", type=Path, default=None,
                     help="keep the stores and outputs here (default: a temporary folder, removed when the run finishes)")
     ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--sweeper", default="basic",
-                    help="hydra/sweeper entry: basic (Hydra's, the default), quick_check (first job of a batch checked up front)")  # fmt: skip
+    ap.add_argument("--sweeper", default="parallel_check",
+                    help="hydra/sweeper entry: parallel_check (gaitexp's default: every job checked up front on the "
+                         "workers), basic (Hydra's: checked in the driver), quick_check (first job of a batch checked)")  # fmt: skip
     ap.add_argument("overrides", nargs="*", help="extra overrides for the sweep, e.g. hydra.launcher.batch_size=8")
     args = ap.parse_args()
     if args.from_json:

@@ -9,6 +9,9 @@ defaults:
   - plant: none
   - evaluation: in_sample
   - tracking: mlflow
+  # Hydra's basic sweeper, its up-front check of every job run on the joblib workers
+  # (hydra/sweeper=basic: the same check in the driver, one job after another)
+  - override hydra/sweeper: parallel_check
   - _self_
 
 seed: 0

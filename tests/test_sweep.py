@@ -140,13 +140,29 @@ def test_quick_check_sweep_runs_the_jobs_basic_runs(tmp_path):
     grid = ["estimator=piecewise_sigmoid,atan2_int", "seed=0,1", "smoother.sigma_b=0.2", *JOBLIB]
     p1, s1 = sweep(tmp_path, [*grid, "hydra/sweeper=quick_check"], "quick")
     assert p1.returncode == 0 and (s1["finished"], s1["lost"]) == (4, 0), p1.stderr[-2000:]
-    p2, s2 = sweep(tmp_path, grid, "basic")
+    p2, s2 = sweep(tmp_path, [*grid, "hydra/sweeper=basic"], "basic")
     assert p2.returncode == 0 and (s2["finished"], s2["skipped"], s2["lost"]) == (0, 4, 0), p2.stderr[-2000:]
     for job in range(4):
         a, b = (json.loads((tmp_path / d / str(job) / "gaitexp_job.json").read_text()) for d in ("quick", "basic"))
         assert (a["overrides"], a["config_hash"]) == (b["overrides"], b["config_hash"]) and b["status"] == "skipped"
     for r in children(tmp_path, s1["parent_run_id"]):
         check_run_matches_its_job(r)
+
+
+def test_default_sweeper_checks_every_job_on_the_workers_before_any_runs(tmp_path):
+    """The default sweeper (parallel_check) composes every job up front on the joblib workers:
+    a bad value in the last job stops the sweep before any job runs, with the error Hydra's basic
+    sweeper gives; valid jobs run (expanded and launched by the basic sweeper's own code)."""
+    grid = ["seed=0,1,2,x3", *JOBLIB]
+    errors = {}
+    for name, extra in (("parallel", []), ("basic", ["hydra/sweeper=basic"])):
+        proc, s = sweep(tmp_path, [*grid, *extra], name)
+        assert proc.returncode != 0, proc.stderr[-2000:]
+        assert not any((tmp_path / name / str(j)).exists() for j in range(4)), f"{name}: a job ran"
+        errors[name] = [ln for ln in proc.stderr.splitlines() if "x3" in ln]
+    assert errors["parallel"] == errors["basic"] and errors["basic"][0] == "Error merging override seed=x3", errors
+    proc, s = sweep(tmp_path, ["seed=0,1", *JOBLIB], "parallel_ok")
+    assert proc.returncode == 0 and (s["expected"], s["finished"], s["lost"]) == (2, 2, 0), proc.stderr[-2000:]
 
 
 def test_job_list_sweep_runs_heterogeneous_jobs_in_one_multirun(tmp_path):

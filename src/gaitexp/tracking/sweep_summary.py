@@ -46,7 +46,7 @@ def expected_jobs(config: DictConfig) -> int | None:
         from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
 
         return len(read_jobs(OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)))
-    if not target.endswith(("BasicSweeper", "QuickCheckSweeper")):  # both expand overrides the basic way
+    if not target.endswith(("BasicSweeper", "QuickCheckSweeper", "ParallelCheckSweeper")):  # all expand overrides the basic way
         return None
     from .sweep_expansion import basic_sweep_jobs
 

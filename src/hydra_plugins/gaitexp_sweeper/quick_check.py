@@ -7,8 +7,8 @@ again in the worker that runs it (~0.2 s per compose for gaitexp's config tree o
 2-core machine). For a sweep of hundreds of jobs the up-front check alone takes minutes; with
 ``quick_check`` a bad value in a later job fails that job when it is launched (reported
 ``failed`` in the sweep summary) instead of stopping the sweep before it starts. A missing
-group entry in the first job is still caught before anything runs. The default sweeper stays
-Hydra's ``basic``.
+group entry in the first job is still caught before anything runs. The default sweeper,
+``parallel_check``, checks every job, on the launcher's workers.
 """
 from dataclasses import dataclass
 from typing import Optional, Sequence

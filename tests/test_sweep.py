@@ -105,6 +105,7 @@ def test_failing_job_is_isolated_and_resume_runs_only_it(tmp_path):
 def test_parallel_8_jobs_fresh_store_no_lost_no_mixed_params(tmp_path):
     proc, s = sweep(tmp_path, ["seed=range(8)", *JOBLIB], "p8")
     assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "ParallelCheckSweeper" in (tmp_path / "p8" / "0" / ".hydra" / "hydra.yaml").read_text()  # the default sweeper
     assert (s["finished"], s["failed"], s["lost"]) == (8, 0, 0)
     runs = children(tmp_path, s["parent_run_id"])
     assert len(runs) == 8 and {r.info.status for r in runs} == {"FINISHED"}
@@ -152,7 +153,7 @@ def test_quick_check_sweep_runs_the_jobs_basic_runs(tmp_path):
 def test_default_sweeper_checks_every_job_on_the_workers_before_any_runs(tmp_path):
     """The default sweeper (parallel_check) composes every job up front on the joblib workers:
     a bad value in the last job stops the sweep before any job runs, with the error Hydra's basic
-    sweeper gives; valid jobs run (expanded and launched by the basic sweeper's own code)."""
+    sweeper gives. (Valid jobs under it: ``test_parallel_8_jobs_fresh_store_no_lost_no_mixed_params``.)"""
     grid = ["seed=0,1,2,x3", *JOBLIB]
     errors = {}
     for name, extra in (("parallel", []), ("basic", ["hydra/sweeper=basic"])):
@@ -161,8 +162,6 @@ def test_default_sweeper_checks_every_job_on_the_workers_before_any_runs(tmp_pat
         assert not any((tmp_path / name / str(j)).exists() for j in range(4)), f"{name}: a job ran"
         errors[name] = [ln for ln in proc.stderr.splitlines() if "x3" in ln]
     assert errors["parallel"] == errors["basic"] and errors["basic"][0] == "Error merging override seed=x3", errors
-    proc, s = sweep(tmp_path, ["seed=0,1", *JOBLIB], "parallel_ok")
-    assert proc.returncode == 0 and (s["expected"], s["finished"], s["lost"]) == (2, 2, 0), proc.stderr[-2000:]
 
 
 def test_job_list_sweep_runs_heterogeneous_jobs_in_one_multirun(tmp_path):

@@ -109,7 +109,7 @@ def main() -> int:
         lines.append(f"| {name} | {what} | {median['compose_s'] * 1000:.0f} ms ({each}) | {state} |")
     print("\n".join(lines))
     if args.publish is not None:
-        publish_table(args.publish, "compose_cost", lines)
+        print("published", publish_table(args.publish, "compose_cost", "compose_cost", lines, Path(__file__).name))
     return 0
 
 

@@ -39,6 +39,9 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from published_table import publish_table  # noqa: E402
+
 DATA = HERE.parent.parent / "shared" / "data" / "real"
 
 
@@ -155,21 +158,12 @@ def median_run(runs: list[dict]) -> dict:
     return {**sorted(runs, key=lambda r: r["wall_s"])[len(runs) // 2], "repeats": len(runs)}
 
 
-def write_table(lines: list[str], dest: Path, table: str) -> Path:
-    """``lines`` as ``dest/cost_per_sample/<table>.md``."""
-    out = Path(dest) / "cost_per_sample" / f"{table}.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
-
-
 def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "cost_per_sample", runs: dict | None = None) -> Path:
     """The per-N table and the per-sample table as Markdown, for docs/results/cost_per_sample.md
     (with ``runs``: every run's wall time too, in the order they ran; with one N, the
     per-sample table gives the end-to-end cost only: a line needs two sizes)."""
     names = list(results)
-    lines = [f"<!-- written by `python benchmarks/cost_per_sample.py {argv}` -->", "",
-             "| samples | " + " | ".join(f"{n}: wall / CPU / peak" for n in names) + " |", "|---|" + "---|" * len(names)]
+    lines = ["| samples | " + " | ".join(f"{n}: wall / CPU / peak" for n in names) + " |", "|---|" + "---|" * len(names)]
     for i, row in enumerate(results[names[0]]):
         cells = [f"{r['wall_s']:.1f} s / {r['cpu_s']:.1f} s / {r['peak_rss_bytes'] / 1e9:.2f} GB" for r in (results[n][i] for n in names)]
         lines.append(f"| {row['samples']:,} (N={row['copies']}) | " + " | ".join(cells) + " |")
@@ -189,7 +183,7 @@ def publish(results: dict, summary: dict, dest: Path, argv: str, table: str = "c
         for i, row in enumerate(results[names[0]]):
             cells = [", ".join(f"{r['wall_s']:.1f} s" for r in runs[n][i]) for n in names]
             lines.append(f"| {row['samples']:,} (N={row['copies']}) | " + " | ".join(cells) + " |")
-    return write_table(lines, dest, table)
+    return publish_table(dest, "cost_per_sample", table, lines, Path(__file__).name, argv)
 
 
 def main() -> None:

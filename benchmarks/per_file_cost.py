@@ -27,7 +27,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from cost_per_sample import DATA, build_copies, median_run, run_job, write_table  # noqa: E402
+from cost_per_sample import DATA, build_copies, median_run, run_job  # noqa: E402
+from published_table import publish_table  # noqa: E402
 
 
 def build_joined(copies: Path, dest: Path, n_copies: int) -> int:
@@ -57,8 +58,7 @@ def build_joined(copies: Path, dest: Path, n_copies: int) -> int:
 
 
 def publish(results: dict, dest: Path, argv: str, table: str = "per_file_cost") -> Path:
-    lines = [f"<!-- written by `python benchmarks/per_file_cost.py {argv}` -->", "",
-             "| source | separate files: wall / CPU / peak | joined files: wall / CPU / peak | per-file constant: wall / CPU |",
+    lines = ["| source | separate files: wall / CPU / peak | joined files: wall / CPU / peak | per-file constant: wall / CPU |",
              "|---|---|---|---|"]  # fmt: skip
     for name, r in results.items():
         s, j = r["separate"], r["joined"]
@@ -67,7 +67,7 @@ def publish(results: dict, dest: Path, argv: str, table: str = "per_file_cost") 
             f"| {r['files_joined']} files: {j['wall_s']:.1f} s / {j['cpu_s']:.1f} s / {j['peak_rss_bytes'] / 1e9:.2f} GB "
             f"| {r['wall_ms_per_file']:.2f} ms / {r['cpu_ms_per_file']:.2f} ms |"
         )
-    return write_table(lines, dest, table)
+    return publish_table(dest, "cost_per_sample", table, lines, Path(__file__).name, argv)
 
 
 def main() -> None:

@@ -6,12 +6,13 @@ import sys
 from pathlib import Path
 
 
-def publish_table(dest: Path, folder: str, lines: list[str], table: str | None = None) -> Path:
-    """Write ``lines`` under the provenance note of this process's command line; returns the file."""
-    script = Path(sys.argv[0]).name
-    note = f"<!-- written by `python benchmarks/{script} {' '.join(sys.argv[1:])}` -->"
-    out = Path(dest) / folder / f"{table or folder}.md"
+def publish_table(dest: Path, folder: str, table: str, lines: list[str], script: str, argv: str | None = None) -> Path:
+    """Write ``lines`` under ``<!-- written by `python benchmarks/SCRIPT ARGV` -->`` (``argv``:
+    the measuring command's arguments, e.g. kept in a saved run; default this command's);
+    returns the file."""
+    argv = " ".join(sys.argv[1:]) if argv is None else argv
+    note = f"<!-- written by `python benchmarks/{script} {argv}` -->"
+    out = Path(dest) / folder / f"{table}.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join([note, "", *lines]) + "\n")
-    print(f"published {out}")
     return out

@@ -32,6 +32,9 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from published_table import publish_table  # noqa: E402
+
 ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.pipeline_cli as c; "
          "c.cli() if hasattr(c, 'cli') else sys.exit(c.main())")  # fmt: skip
 
@@ -121,8 +124,7 @@ def max_diff(ref: dict, new: dict) -> float:
 
 def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str, table: str = "run_all_time") -> Path:
     names = list(results)
-    lines = [f"<!-- written by `python benchmarks/run_all_time.py {argv}` -->", "",
-             "| run | " + " | ".join(f"{n}: wall / CPU / worker processes" for n in names) + " |",
+    lines = ["| run | " + " | ".join(f"{n}: wall / CPU / worker processes" for n in names) + " |",
              "|---|" + "---|" * len(names)]  # fmt: skip
 
     def cell(r: dict) -> str:
@@ -137,10 +139,7 @@ def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str, ta
     lines.append("| cold, median wall | " + " | ".join(f"{sorted(r['wall_s'] for r in c)[len(c) // 2]:.1f} s" for c in cold) + " |")
     lines.append(f"| tables vs {names[0]} cold 1 ({n_tables} tables), largest difference | "
                  + " | ".join(f"{diffs[n]:.1g}" for n in names) + " |")  # fmt: skip
-    out = Path(dest) / "run_all_time" / f"{table}.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return publish_table(dest, "run_all_time", table, lines, Path(__file__).name, argv)
 
 
 def main() -> None:

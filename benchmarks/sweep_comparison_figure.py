@@ -68,7 +68,7 @@ def main() -> int:
         lines.append(f"| {n} | " + " | ".join(cells) + " |")
     print("\n".join(lines))
     if args.publish is not None:
-        publish_table(args.publish, "sweep_comparison_figure", lines)
+        print("published", publish_table(args.publish, "sweep_comparison_figure", "sweep_comparison_figure", lines, Path(__file__).name))
     return 0
 
 

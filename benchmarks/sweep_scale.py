@@ -38,6 +38,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
+
 TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
         "figures.enabled=false"]  # fmt: skip
 
@@ -127,8 +130,7 @@ def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scal
     def s(v, fmt=".3f"):
         return "n/a" if v is None else format(v, fmt)
 
-    lines = [f"<!-- written by `python benchmarks/sweep_scale.py {argv}` -->", "",
-             "| run | jobs / workers / sweeper | finished / lost / duplicated | sweep wall | loop wall "
+    lines = ["| run | jobs / workers / sweeper | finished / lost / duplicated | sweep wall | loop wall "
              "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | above the floor "
              "| above the loop (compose in both) | job's tracking + files (in the job, mean) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
@@ -140,10 +142,7 @@ def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scal
             f"| {s(r.get('steady_overhead_s_per_job'))} s | {s(r.get('hydra_floor_steady_s_per_job'))} s "
             f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s | {s(above_loop(r))} s | {s(r.get('in_job_tracking_io_s_mean'))} s |"
         )  # fmt: skip
-    out = Path(dest) / "sweep_scale" / f"{table}.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return publish_table(dest, "sweep_scale", table, lines, Path(__file__).name, argv)
 
 
 def main() -> int:

@@ -23,6 +23,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
+
 
 def measure(root: Path, pairs: int, work: Path) -> dict:
     import gaitexp
@@ -52,16 +55,12 @@ def measure(root: Path, pairs: int, work: Path) -> dict:
 def publish(result: dict, dest: Path, argv: str) -> Path:
     early, after = result["runs"]["early"], result["runs"]["after"]
     better = sum(e < a for e, a in zip(early, after))
-    lines = [f"<!-- written by `python benchmarks/traces_write_overlap.py {argv}` -->", "",
-             "| samples | pairs | early: median (min-max) | after: median (min-max) | early faster in | median of pair differences |",
+    lines = ["| samples | pairs | early: median (min-max) | after: median (min-max) | early faster in | median of pair differences |",
              "|---|---|---|---|---|---|",
              f"| {result['samples']:,} | {result['pairs']} | {statistics.median(early):.2f} s ({min(early):.2f}-{max(early):.2f}) "
              f"| {statistics.median(after):.2f} s ({min(after):.2f}-{max(after):.2f}) | {better} of {len(early)} pairs "
              f"| {statistics.median(a - e for e, a in zip(early, after)):.2f} s |"]  # fmt: skip
-    out = Path(dest) / "cost_per_sample" / "traces_write_overlap.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return publish_table(dest, "cost_per_sample", "traces_write_overlap", lines, Path(__file__).name, argv)
 
 
 def main() -> int:

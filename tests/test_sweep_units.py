@@ -61,6 +61,9 @@ def _sweep_config(task, launcher="hydra._internal.core_plugins.basic_launcher.Ba
 def test_expected_jobs_is_the_sweep_product():
     assert expected_jobs(_sweep_config(["seed=0,1,2", "smoother=kalman,none", "figures.enabled=false"])) == 6
     assert expected_jobs(_sweep_config(["seed=range(5)"])) == 5
+    cfg = _sweep_config(["seed=0,1,2"])
+    cfg.hydra.sweeper._target_ = "hydra_plugins.gaitexp_sweeper.parallel_check.ParallelCheckSweeper"  # the default
+    assert expected_jobs(cfg) == 3
     cfg = _sweep_config(["seed=1"])
     cfg.hydra.sweeper._target_ = "hydra_plugins.some.OtherSweeper"
     assert expected_jobs(cfg) is None

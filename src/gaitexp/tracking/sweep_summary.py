@@ -46,9 +46,10 @@ def expected_jobs(config: DictConfig) -> int | None:
         from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
 
         return len(read_jobs(OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)))
-    if not target.endswith(("BasicSweeper", "QuickCheckSweeper", "ParallelCheckSweeper")):  # all expand overrides the basic way
+    from .sweep_expansion import basic_sweep_jobs, expands_like_basic
+
+    if not expands_like_basic(target):
         return None
-    from .sweep_expansion import basic_sweep_jobs
 
     params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
     return len(basic_sweep_jobs([f"{k}={v}" for k, v in params.items()] + list(config.hydra.overrides.task)))

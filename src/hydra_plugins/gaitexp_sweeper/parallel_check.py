@@ -75,7 +75,7 @@ class ParallelCheckSweeper(BasicSweeper):
         tracking = bool(OmegaConf.select(self.config, "tracking.enabled", default=True))
         state = Singleton.get_state()
         failed = launcher_pool(workers)(
-            delayed(first_uncomposable)(state, self.hydra_context, self.config, [list(batch[k]) for k in ks], ks, tracking)
+            delayed(first_uncomposable)(state, self.hydra_context, self.config, [batch[k] for k in ks], ks, tracking)
             for ks in numbers
         )  # fmt: skip
         failed = [k for k in failed if k is not None]

@@ -29,7 +29,7 @@ from gaitexp.estimators.adaptive_oscillator import AdaptiveOscillatorEstimator
 from gaitexp.estimators.atan2 import Atan2Estimator
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.estimators.time_based import TimeBasedEstimator
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.kalman_adaptive import AdaptiveKalmanSmoother
 from gaitexp.smoothers.none import NoSmoother

@@ -34,11 +34,11 @@ import numpy as np
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from gaitexp.app import conf_dir
+from gaitexp.entry.app import conf_dir
 from gaitexp.export.c_export import export_c
 from gaitexp.export.replay import compile_replay, stream_csv
-from gaitexp.job import run_job
-from gaitexp.outputs import write_outputs
+from gaitexp.engine.job import run_job
+from gaitexp.tracking.job_folder import write_outputs
 from gaitexp.schemas import register_all
 from gaitexp.streaming import PhaseTracker
 

@@ -69,7 +69,7 @@ def build_copies(dest: Path, n_copies: int, n_files: int) -> int:
 def run_job(src: str, args: list[str], cwd: Path, env_extra: dict | None = None) -> dict:
     """One gaitexp job as a subprocess; wall, CPU and peak RSS of that process."""
     env = {**os.environ, "PYTHONPATH": str(Path(src).resolve()), "HYDRA_FULL_ERROR": "1", **(env_extra or {})}
-    cmd = [sys.executable, "-c", "from gaitexp.app import main; main()", *args]
+    cmd = [sys.executable, "-c", "from gaitexp.entry.app import main; main()", *args]
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, status, ru = os.wait4(proc.pid, 0)
@@ -113,7 +113,7 @@ def samples_of(run_dir: Path) -> int:
 
 
 def supports_cache_switch(src: str) -> bool:
-    return (Path(src) / "gaitexp" / "prepared_cache.py").is_file()
+    return any((Path(src) / "gaitexp" / f).is_file() for f in ("engine/prepared_cache.py", "prepared_cache.py"))
 
 
 def fit(x, y) -> tuple[float, float]:

@@ -47,10 +47,10 @@ def main() -> None:
     import gaitexp.datasets.repair as repair
     import gaitexp.datasets.tidy as tidy
     import gaitexp.evaluation.phase_bins as phase_bins
-    import gaitexp.figures as figures
-    import gaitexp.job as job
-    import gaitexp.outputs as outputs
-    import gaitexp.prepared_cache as prepared_cache
+    import gaitexp.tracking.job_figures as figures
+    import gaitexp.engine.job as job
+    import gaitexp.tracking.job_folder as outputs
+    import gaitexp.engine.prepared_cache as prepared_cache
     import gaitexp.tracking.compact_traces as compact_traces
     import gaitexp.tracking.job_runner as job_runner
 
@@ -79,7 +79,7 @@ def main() -> None:
         timed(owner, name, label)
     tidy.clean_trial_columns = repair.clean_trial_columns  # the timed one, under tidy's own name for it
     atexit.register(report)
-    from gaitexp.app import main as gaitexp_main
+    from gaitexp.entry.app import main as gaitexp_main
 
     sys.argv = ["gaitexp", *sys.argv[1:]]
     gaitexp_main()

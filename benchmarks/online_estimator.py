@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.estimators.piecewise_online import PiecewiseOnlineEstimator
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
-from gaitexp.profiles import build_profiles
+from gaitexp.trials.profiles import build_profiles
 
 HERE = Path(__file__).resolve()
 DEFAULT_DATA = HERE.parents[1].parent / "shared" / "data" / "real"

@@ -35,7 +35,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from published_table import publish_table  # noqa: E402
 
-ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.pipeline_cli as c; "
+ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.entry.pipeline_cli as c; "
          "c.cli() if hasattr(c, 'cli') else sys.exit(c.main())")  # fmt: skip
 
 

@@ -38,7 +38,7 @@ import pandas as pd
 
 from gaitexp.datasets.tidy import TidyDataset
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
-from gaitexp.trial import STEADY_MODES, Trial
+from gaitexp.trials.trial import STEADY_MODES, Trial
 
 HERE = Path(__file__).resolve()
 DEFAULT_DATA = HERE.parents[1].parent / "shared" / "data" / "real"

@@ -25,10 +25,10 @@ import tracemalloc
 import numpy as np
 
 from gaitexp.control.pd import VirtualConstraintPD
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.datasets.synthetic import SyntheticDataset
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
-from gaitexp.profiles import build_profiles
+from gaitexp.trials.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.streaming import FootImpactTrigger, PhaseTracker
 

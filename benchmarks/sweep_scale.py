@@ -49,8 +49,8 @@ def loop_reference(n_jobs: int) -> tuple[float, float, float]:
     """(wall s, compute s, compose s) of the same jobs run one after another in this process."""
     from hydra import compose, initialize_config_dir
 
-    from gaitexp.app import conf_dir
-    from gaitexp.job import run_job
+    from gaitexp.entry.app import conf_dir
+    from gaitexp.engine.job import run_job
     from gaitexp.schemas import register_all
 
     register_all()

@@ -29,7 +29,7 @@ from published_table import publish_table  # noqa: E402
 
 def measure(root: Path, pairs: int, work: Path) -> dict:
     import gaitexp
-    from gaitexp.outputs import write_outputs
+    from gaitexp.tracking.job_folder import write_outputs
     from gaitexp.tracking.job_runner import execute_job
 
     cfg = gaitexp.compose(["dataset=tidy", f"dataset.root={root}", "tracking=none", f"cache.dir={work / 'cache'}"])

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from gaitexp.batch import cycle_blocks
+from gaitexp.trials.cycle_blocks import cycle_blocks
 from gaitexp.estimators.adaptive_oscillator import TWO_PI, AdaptiveOscillatorEstimator, fourier_init, oscillator_step
-from gaitexp.recording import stream_breaks
+from gaitexp.trials.recording import stream_breaks
 from gaitexp.estimators.time_based import starts_with_breaks
 
 from .test_estimators_adaptive_oscillator import GRID, fitted, profile

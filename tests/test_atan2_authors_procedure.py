@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from gaitexp.estimators.atan2 import Atan2Estimator
-from gaitexp.profiles import PHASE_GRID, ModeProfile
+from gaitexp.trials.profiles import PHASE_GRID, ModeProfile
 
 RATE_HZ, T_S, N_CYCLES = 100.0, 1.0, 4
 

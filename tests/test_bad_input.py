@@ -5,12 +5,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.datasets.repair import clean_trial_frame
 from gaitexp.datasets.testing import gait_frame
 from gaitexp.datasets.tidy import TidyDataset
 from gaitexp.segmentation import FootAccSegmenter
-from gaitexp.trial import TrialError
+from gaitexp.trials.trial import TrialError
 
 
 def load_one(tmp_path, df, name="S01_walk_R.csv", **kw):

@@ -4,7 +4,7 @@ import pytest
 
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.estimators.time_based import StrideHistory, predicted_durations
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.kalman_adaptive import AdaptiveKalmanSmoother
 
@@ -132,7 +132,7 @@ def test_two_lanes_equal_streaming_on_short_streams(smoother, n):
 
 
 def test_segments_with_breaks_equal_numpy_reference():
-    from gaitexp.recording import segments_with_breaks, stream_breaks
+    from gaitexp.trials.recording import segments_with_breaks, stream_breaks
 
     rng = np.random.default_rng(7)
     for _ in range(200):
@@ -151,7 +151,7 @@ def test_segments_with_breaks_equal_numpy_reference():
 
 def test_segment_model_codes_equal_per_segment_lookup():
     """Label -> model key per segment (runs of equal labels looked up once) == one lookup per segment."""
-    from gaitexp.recording import per_label
+    from gaitexp.trials.recording import per_label
 
     rng = np.random.default_rng(8)
     est = PiecewiseSigmoidEstimator().fit(profiles())

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.datasets.camargo2021 import (
     Camargo2021Dataset,
     excluded_strides,
@@ -17,7 +17,7 @@ from gaitexp.datasets.camargo2021 import (
 )
 from gaitexp.datasets.testing import camargo_tables, thigh_of_phase, write_camargo_trial, write_subject_info
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
-from gaitexp.trial import PAPER_MODES, TrialError
+from gaitexp.trials.trial import PAPER_MODES, TrialError
 
 STRIDE = 1.1
 

@@ -8,7 +8,7 @@ from hydra.errors import ConfigCompositionException
 from hydra.utils import instantiate
 from omegaconf.errors import ConfigKeyError, ValidationError
 
-from gaitexp.app import conf_dir, group_listing
+from gaitexp.entry.app import conf_dir, group_listing
 from gaitexp.schemas import register_all
 
 from .conftest import PROJECT, run_cli

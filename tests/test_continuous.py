@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
-from gaitexp.app import conf_dir
+from gaitexp.entry.app import conf_dir
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.evaluation.continuous import STEADY, TRANSITIONS, Continuous, mode_group
 from gaitexp.evaluation.protocols import InSample
-from gaitexp.job import run_job
+from gaitexp.engine.job import run_job
 from gaitexp.schemas import register_all
 
 from .test_piecewise_online import synthetic_trial

@@ -6,7 +6,7 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from gaitexp.control.pd import OnlinePD, ScalarSpline, VirtualConstraintPD, pd_current
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 
 PHASE = np.linspace(0.0, 1.0, 101)
 
@@ -111,7 +111,7 @@ def test_config_entry_composes_and_instantiates():
     from hydra import compose, initialize_config_dir
     from hydra.utils import instantiate
 
-    from gaitexp.app import conf_dir
+    from gaitexp.entry.app import conf_dir
     from gaitexp.schemas import register_all
 
     register_all()

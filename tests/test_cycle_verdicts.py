@@ -5,10 +5,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitexp.cycles import GAP_FACTOR, MAX_RELATIVE_DURATION, MIN_RELATIVE_DURATION, cycles_from_heel_strikes, long_steps
+from gaitexp.trials.cycles import GAP_FACTOR, MAX_RELATIVE_DURATION, MIN_RELATIVE_DURATION, cycles_from_heel_strikes, long_steps
 from gaitexp.datasets.testing import gait_frame
-from gaitexp.job import restrict_truth
-from gaitexp.trial import Trial
+from gaitexp.engine.job import restrict_truth
+from gaitexp.trials.trial import Trial
 
 
 def reference_verdicts(trial: Trial) -> list[str]:
@@ -137,7 +137,7 @@ def test_true_phase_and_cycle_ids_are_the_reference_ones(seed):
 
 
 def test_median_of_the_cycle_durations_is_numpys():
-    from gaitexp.cycles import _median
+    from gaitexp.trials.cycles import _median
 
     rng = np.random.default_rng(1)
     for n in [1, 2, 3, 4, 23, 24]:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gaitexp.estimators.adaptive_oscillator import AdaptiveOscillatorEstimator, fourier_init, oscillator_step
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 
 GRID = np.linspace(0, 1, 201)
 

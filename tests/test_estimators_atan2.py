@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gaitexp.estimators.atan2 import Atan2Estimator, filtered_derivative, linear_recursion
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 
 GRID = np.linspace(0, 1, 1001)
 A, T = 20.0, 1.0

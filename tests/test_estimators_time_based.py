@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from gaitexp.estimators.time_based import StrideHistory, TimeBasedEstimator, stream_breaks
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 
 
 def prof(mode, T):

@@ -17,14 +17,14 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from .conftest import require_shared_data
-from gaitexp.app import conf_dir
+from gaitexp.entry.app import conf_dir
 from gaitexp.export.c_export import pick_fold
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
 from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, trial_groups
-from gaitexp.job import run_job
-from gaitexp.outputs import write_outputs
+from gaitexp.engine.job import run_job
+from gaitexp.tracking.job_folder import write_outputs
 from gaitexp.schemas import register_all
 from gaitexp.streaming import PhaseTracker
 

@@ -3,8 +3,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitexp.fold_traces import FoldColumns
-from gaitexp.label_columns import LABEL_COLUMNS, concat_labels
+from gaitexp.engine.fold_traces import FoldColumns
+from gaitexp.trials.label_columns import LABEL_COLUMNS, concat_labels
 
 
 def _block(n, seed, stage_dtype=np.int8):

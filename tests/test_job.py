@@ -4,11 +4,11 @@ import pandas as pd
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from gaitexp.app import conf_dir
-from gaitexp.job import prepare
+from gaitexp.entry.app import conf_dir
+from gaitexp.engine.job import prepare
 from gaitexp.schemas import register_all
 from gaitexp.segmentation.base import Segmenter
-from gaitexp.trial import Trial, TrialError
+from gaitexp.trials.trial import Trial, TrialError
 from gaitexp.datasets.testing import gait_frame
 
 
@@ -29,7 +29,7 @@ def test_segmentation_error_skips_only_that_trial():
 
 
 def test_run_job_in_process_is_deterministic():
-    from gaitexp.job import run_job
+    from gaitexp.engine.job import run_job
 
     register_all()
     GlobalHydra.instance().clear()
@@ -55,7 +55,7 @@ def test_trial_converts_columns_without_changing_the_callers_frame():
 
 
 def test_concat_block_mode_column_matches_each_trials_labels():
-    from gaitexp.job import concat_block
+    from gaitexp.engine.job import concat_block
 
     a, b = Trial(gait_frame(seed=4), subject="S1", trial="a"), Trial(gait_frame(seed=5), subject="S2", trial="b")
     b.data["mode"] = np.where(np.arange(len(b)) < len(b) // 2, "RA", "LW")  # another label set, str dtype
@@ -68,7 +68,7 @@ def test_concat_block_mode_column_matches_each_trials_labels():
 
 
 def test_concat_block_keeps_non_str_mode_labels_as_they_are():
-    from gaitexp.job import concat_block
+    from gaitexp.engine.job import concat_block
 
     a = Trial(gait_frame(seed=4), subject="S1", trial="a")
     a.data["mode"] = np.where(np.arange(len(a)) < len(a) // 2, 1, 2)  # integer labels: models are keyed by them
@@ -78,7 +78,7 @@ def test_concat_block_keeps_non_str_mode_labels_as_they_are():
 
 
 def test_run_starts_marks_the_first_sample_of_every_run():
-    from gaitexp.label_columns import run_starts
+    from gaitexp.trials.label_columns import run_starts
 
     assert run_starts(np.array([], dtype=np.int8)).tolist() == []
     assert run_starts(np.array([3, 3, 1, 1, 1, 3])).tolist() == [0, 2, 5]

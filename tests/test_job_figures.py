@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitexp import figures
+from gaitexp.tracking import job_figures as figures
 from gaitexp.evaluation.phase_bins import phase_bin_errors, phase_bin_figure
 
 

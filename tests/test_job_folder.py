@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 import gaitexp
-from gaitexp import outputs
-from gaitexp.job import run_job
+from gaitexp.tracking import job_folder as outputs
+from gaitexp.engine.job import run_job
 from gaitexp.tracking import compact_traces
 
 FILES = ("traces.parquet", "metrics.parquet", "config.yaml", "summary.json", "models.pkl", "phase_bins.parquet",
@@ -46,7 +46,7 @@ def _ctx(out):
 def test_the_job_folder_starts_the_traces_before_scoring_and_writes_the_same_files(job, tmp_path, monkeypatch):
     """execute_job hands the complete traces to the folder before they are scored (on_traces);
     the folder holds the same files, byte for byte, as write_outputs of the finished result."""
-    import gaitexp.job as job_module
+    import gaitexp.engine.job as job_module
     from gaitexp.tracking.job_runner import execute_job
 
     result, cfg = job
@@ -63,7 +63,7 @@ def test_the_job_folder_starts_the_traces_before_scoring_and_writes_the_same_fil
 
 
 def test_a_job_failing_after_its_traces_started_leaves_its_error_not_its_traces(job, tmp_path, monkeypatch):
-    import gaitexp.job as job_module
+    import gaitexp.engine.job as job_module
     from gaitexp.tracking.job_runner import execute_job
 
     _, cfg = job

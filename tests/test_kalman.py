@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 from gaitexp.smoothers.kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
 
 

@@ -4,9 +4,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
-from gaitexp.profiles import ModeProfile, build_profiles
+from gaitexp.trials.profiles import ModeProfile, build_profiles
 from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother, cycle_stream, estimator_error_rms
 from gaitexp.streaming import PhaseTracker
 
@@ -156,7 +156,7 @@ def test_config_entry_and_experiment_bundle():
     from hydra.core.global_hydra import GlobalHydra
     from hydra.utils import instantiate
 
-    from gaitexp.app import conf_dir
+    from gaitexp.entry.app import conf_dir
     from gaitexp.schemas import register_all
 
     register_all()

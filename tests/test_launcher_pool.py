@@ -5,7 +5,7 @@ from pathlib import Path
 
 from joblib import delayed
 
-from gaitexp.launcher_pool import launcher_pool, release_workers
+from gaitexp.engine.launcher_pool import launcher_pool, release_workers
 
 
 def _alive(pid: int) -> bool:
@@ -39,7 +39,7 @@ def test_end_command_lets_the_workers_go_and_freezes_the_collector(tmp_path):
     log = tmp_path / "exit.log"
     code = (
         "import gc, logging, os, sys; from joblib import delayed; "
-        "from gaitexp.launcher_pool import launcher_pool; from gaitexp.command_exit import end_command; "
+        "from gaitexp.engine.launcher_pool import launcher_pool; from gaitexp.entry.command_exit import end_command; "
         f"logging.basicConfig(filename={str(log)!r}, level=logging.INFO); "
         "pids = set(launcher_pool(2)(delayed(os.getpid)() for _ in range(2))); "
         "logging.info('last line'); end_command(); print(gc.get_freeze_count(), *sorted(pids))"
@@ -61,7 +61,7 @@ def test_job_status_warm_imports_the_job_stack_before_the_jobs(tmp_path):
     import subprocess
     import sys
 
-    stack = ["gaitexp.outputs", "gaitexp.job", "matplotlib.backends.backend_agg", "mlflow.store.tracking.sqlalchemy_store"]
+    stack = ["gaitexp.engine.job", "matplotlib.figure", "matplotlib.backends.backend_agg", "mlflow.store.tracking.sqlalchemy_store"]
 
     def imported(overrides, warm):
         code = (

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.estimators.piecewise_online import (
     DEFAULT_PRIOR_PATH,
     F_PHIMIN,
@@ -13,8 +13,8 @@ from gaitexp.estimators.piecewise_online import (
     PiecewiseOnlineEstimator,
 )
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
-from gaitexp.profiles import build_profiles
-from gaitexp.trial import Trial
+from gaitexp.trials.profiles import build_profiles
+from gaitexp.trials.trial import Trial
 
 RATE_HZ = 100.0
 #: stage key points (phase, thigh deg) of two synthetic "terrains": level-walk-like, descent-like

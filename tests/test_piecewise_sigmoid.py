@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from gaitexp.estimators.piecewise_sigmoid import RETRACTION, STANCE, SWING, PiecewiseSigmoidEstimator
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 
 GRID = np.linspace(0, 1, 101)
 

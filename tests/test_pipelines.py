@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from gaitexp import pipeline_cli
+from gaitexp.entry import pipeline_cli
 from gaitexp.pipelines import runner
 from gaitexp.pipelines.paper import HERE, paper_table, paper_value
 from gaitexp.pipelines.spec import PipelineError, available, load_spec, pipelines_dir
@@ -127,12 +127,12 @@ def test_end_to_end_tables_and_reuse_from_the_store(small, tmp_path, monkeypatch
     assert t2["Mode"].tolist()[:13 * 12 : 12] == list(paper_table("table2")["mode"].unique())
 
     # second run: same jobs, same code -> every job reused from its FINISHED run, none computed
-    import gaitexp.job
+    import gaitexp.engine.job
 
     def boom(*a, **k):
         raise AssertionError("a finished job was recomputed")
 
-    monkeypatch.setattr(gaitexp.job, "run_job", boom)
+    monkeypatch.setattr(gaitexp.engine.job, "run_job", boom)
     rep2 = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     assert rep2.count("reused") == 2 and rep2.count("ran") == 0
     assert [j.record["run_id"] for j in rep2.jobs] == [j.record["run_id"] for j in rep.jobs]  # the first run's runs
@@ -149,7 +149,7 @@ def test_cli_sweep_after_a_pipeline_skips_its_jobs(tmp_path):
     """`gaitexp-pipeline run paper_table3` then the equivalent `gaitexp -m`: nothing recomputed."""
     import json
 
-    from gaitexp.app import run_cli
+    from gaitexp.entry.app import run_cli
     from gaitexp.tracking.audit import audit_store
 
     tiny = ["dataset.n_subjects=2", "dataset.strides_per_mode=4", "figures.enabled=false", *store(tmp_path)]
@@ -200,7 +200,7 @@ def test_cli_run_prints_folder_last_and_reuses(small, tmp_path, capsys):
 
 
 def test_input_files_are_part_of_the_job_identity(tmp_path):
-    from gaitexp.api import compose
+    from gaitexp.entry.api import compose
     from gaitexp.tracking.config_hash import config_hash, input_fingerprints
 
     data = tmp_path / "data"

@@ -40,7 +40,7 @@ def test_closed_loop_job_and_realtime_experiment(tmp_path: Path):
 
 
 def test_closed_loop_without_a_pd_controller_is_a_one_line_error(tmp_path: Path):
-    from gaitexp import api
+    from gaitexp.entry import api
 
     with pytest.raises(ValueError, match=r"plant=prosthesis needs a PD impedance controller \(controller=virtual_constraint_pd\)"):
         api.run([*SMALL, "plant=prosthesis"], output_dir=tmp_path)  # controller=virtual_constraint (no PD): before any estimation

@@ -165,7 +165,7 @@ def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strik
 def test_realtime_experiment_composes():
     from hydra import compose, initialize_config_dir
 
-    from gaitexp.app import conf_dir
+    from gaitexp.entry.app import conf_dir
     from gaitexp.schemas import register_all
 
     register_all()

@@ -7,11 +7,11 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from gaitexp import prepared_cache
-from gaitexp.app import conf_dir
+from gaitexp.engine import prepared_cache
+from gaitexp.entry.app import conf_dir
 from gaitexp.datasets.cli import write_tidy
 from gaitexp.datasets.synthetic import SyntheticDataset
-from gaitexp.job import run_job
+from gaitexp.engine.job import run_job
 from gaitexp.schemas import register_all
 
 

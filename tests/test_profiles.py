@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from gaitexp.api import compose
-from gaitexp.cycles import cycles_from_heel_strikes, resample_cycle
+from gaitexp.entry.api import compose
+from gaitexp.trials.cycles import cycles_from_heel_strikes, resample_cycle
 from gaitexp.datasets.testing import gait_frame
 from gaitexp.export.portable import profiles_doc
-from gaitexp.job import run_job
-from gaitexp.profiles import PHASE_GRID, SIGNALS, ProfileSummary, build_profiles
-from gaitexp.trial import Trial
+from gaitexp.engine.job import run_job
+from gaitexp.trials.profiles import PHASE_GRID, SIGNALS, ProfileSummary, build_profiles
+from gaitexp.trials.trial import Trial
 
 
 def _items():
@@ -79,7 +79,7 @@ def test_a_job_keeps_profile_summaries_not_training_cycles():
 
 
 def test_fold_cycles_give_each_fold_the_profiles_build_profiles_makes():
-    from gaitexp.profiles import FoldCycles
+    from gaitexp.trials.profiles import FoldCycles
 
     items = _items()
     folds = [[items[0], items[1]], [items[1], items[2]], [items[0], items[2]]]  # leave-one-trial-out training sets
@@ -98,7 +98,7 @@ def test_fold_cycles_give_each_fold_the_profiles_build_profiles_makes():
 
 @pytest.mark.filterwarnings("ignore:Mean of empty slice:RuntimeWarning", "ignore:Degrees of freedom:RuntimeWarning")
 def test_mean_and_spread_are_numpys_nan_functions_to_the_bit():
-    from gaitexp.profiles import nan_mean, nan_std
+    from gaitexp.trials.profiles import nan_mean, nan_std
 
     rng = np.random.default_rng(7)
     for n in (1, 2, 37, 1500):
@@ -115,7 +115,7 @@ def test_mean_and_spread_are_numpys_nan_functions_to_the_bit():
 def test_compiled_resampling_is_numpys_interp_with_nan_and_exact_grid_hits():
     """Knee angles with NaN inside valid cycles (the verdicts check the thigh only), cycles of
     100 samples at 100 Hz (every grid point an exact sample), and irregular ones."""
-    from gaitexp.profiles import resample_trial_cycles
+    from gaitexp.trials.profiles import resample_trial_cycles
 
     rng = np.random.default_rng(7)
     with_nan = 0

@@ -39,7 +39,7 @@ def test_run_equals_the_cli_job(tmp_path):
     tiny = ["estimator=atan2_dot", "dataset.n_subjects=2", "dataset.strides_per_mode=4", "figures.enabled=false",
             f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"]  # fmt: skip
     r = gaitexp.run([*tiny, f"hydra.run.dir={tmp_path / 'api'}"])
-    cli = subprocess.run([sys.executable, "-m", "gaitexp.app", *tiny, f"hydra.run.dir={tmp_path / 'cli'}"],
+    cli = subprocess.run([sys.executable, "-m", "gaitexp.entry.app", *tiny, f"hydra.run.dir={tmp_path / 'cli'}"],
                          capture_output=True, text=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})  # fmt: skip
     assert cli.returncode == 0, cli.stderr[-2000:]
     from_cli = pd.read_parquet(tmp_path / "cli" / "metrics.parquet")

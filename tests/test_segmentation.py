@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.datasets.testing import gait_frame
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
-from gaitexp.trial import Trial
+from gaitexp.trials.trial import Trial
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gaitexp.profiles import ModeProfile
+from gaitexp.trials.profiles import ModeProfile
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.kalman_adaptive import AdaptiveKalmanSmoother, huber_var, merge_phase_measurements
 

@@ -21,7 +21,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from gaitexp.app import conf_dir
+from gaitexp.entry.app import conf_dir
 from gaitexp.schemas import register_all, stage, stages
 from gaitexp.schemas.registry import _SCHEMAS, config_type, init_parameters
 

@@ -7,9 +7,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from gaitexp.control.pd import VirtualConstraintPD
-from gaitexp.cycles import cycles_from_heel_strikes
+from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
-from gaitexp.profiles import build_profiles
+from gaitexp.trials.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.none import NoSmoother
 from gaitexp.streaming import FootImpactTrigger, PhaseTracker

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from gaitexp.tune import select_per_mode, to_markdown
+from gaitexp.entry.tune import select_per_mode, to_markdown
 
 
 def _row(b, d1, d2, **rmse):
@@ -35,7 +35,7 @@ def test_markdown_table_lists_every_mode():
 def test_tune_experiment_grid_is_27_jobs_on_training_subjects():
     from hydra import compose, initialize_config_dir
 
-    from gaitexp.app import conf_dir
+    from gaitexp.entry.app import conf_dir
     from gaitexp.schemas import register_all
 
     register_all()
@@ -54,8 +54,8 @@ def test_tuner_end_to_end_through_the_engine(tmp_path):
     """Grid = a Hydra multirun; the held-out re-runs are multiruns of gaitexp too (logged runs)."""
     import json
 
-    from gaitexp.app import run_cli
-    from gaitexp.tune import main
+    from gaitexp.entry.app import run_cli
+    from gaitexp.entry.tune import main
 
     store = f"tracking.uri=sqlite:///{tmp_path / 'mlflow.db'}"
     grid = ["+experiment=tune_smoother", "dataset.strides_per_mode=3", "dataset.modes=[LW,SA]",

@@ -6,7 +6,7 @@ import json
 import pytest
 from omegaconf import OmegaConf
 
-from gaitexp import faults
+from gaitexp.tracking import faults
 from gaitexp.tracking.config_hash import config_hash, hashable_config
 from gaitexp.tracking.sweep_summary import (
     JOB_STATUS_FILE, expected_jobs, n_workers, read_job_records, summarise, write_job_status,
@@ -163,8 +163,8 @@ def test_log_batches_respect_mlflow_limits_and_log_everything_once():
 def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, monkeypatch, multirun, resume, runs_after_two):
     import pandas as pd
 
-    import gaitexp.job
-    from gaitexp.job import JobResult
+    import gaitexp.engine.job
+    from gaitexp.engine.job import JobResult
     from gaitexp.tracking.audit import audit_store
     from gaitexp.tracking.job_runner import execute_job
 
@@ -175,7 +175,7 @@ def test_repeated_job_is_skipped_only_in_a_resumable_sweep(tmp_path, monkeypatch
     })  # fmt: skip
     computed = []
     metrics = pd.DataFrame([{"mode": "all", "subject": "all", "signal": "s_tilde", "metric": "RMSE", "value": 1.5}])
-    monkeypatch.setattr(gaitexp.job, "run_job", lambda c: computed.append(c.seed) or JobResult(pd.DataFrame(), metrics))
+    monkeypatch.setattr(gaitexp.engine.job, "run_job", lambda c: computed.append(c.seed) or JobResult(pd.DataFrame(), metrics))
     for i in range(2):
         ctx = {"output_dir": tmp_path / f"job{i}", "sweep_dir": None, "overrides": "seed=1", "job_num": 0,
                "multirun": multirun}  # fmt: skip

@@ -11,7 +11,7 @@ from scipy.signal import find_peaks
 
 from gaitexp.datasets.synthetic import SyntheticDataset
 from gaitexp.datasets.synthetic.validate import curve_stats, load_bovi, stride_curves
-from gaitexp.trial import PAPER_MODES, STEADY_MODES
+from gaitexp.trials.trial import PAPER_MODES, STEADY_MODES
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 

@@ -145,7 +145,7 @@ def test_duplicate_stamp_compares_columns_not_loaded(tmp_path):
     """A repeated row that differs only in a column the trials do not keep is still an error."""
     import pandas as pd
 
-    from gaitexp.trial import TrialError
+    from gaitexp.trials.trial import TrialError
 
     df = gait_frame()
     df["hip_deg"] = np.arange(len(df), dtype=float)

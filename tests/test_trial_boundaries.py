@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from hydra.utils import instantiate
 
-from gaitexp.api import compose
+from gaitexp.entry.api import compose
 from gaitexp.datasets.synthetic import SyntheticDataset
-from gaitexp.job import concat_block, prepare, run_stream
-from gaitexp.profiles import build_profiles
+from gaitexp.engine.job import concat_block, prepare, run_stream
+from gaitexp.trials.profiles import build_profiles
 from gaitexp.segmentation import EventSegmenter
-from gaitexp.trial import Trial
+from gaitexp.trials.trial import Trial
 
 ESTIMATORS = ["piecewise_sigmoid", "atan2_int", "atan2_dot", "time_based", "adaptive_oscillator", "piecewise_online"]
 SMOOTHERS = ["none", "kalman", "kalman_adaptive"]
@@ -61,7 +61,7 @@ def test_trial_b_is_the_same_whatever_its_clock(two_trials, estimator_name, smoo
 
 
 def entries(group: str) -> list[str]:
-    from gaitexp.app import conf_dir
+    from gaitexp.entry.app import conf_dir
 
     return sorted(p.stem for p in (conf_dir() / group).glob("*.yaml"))
 

@@ -10,7 +10,7 @@ import pytest
 from gaitexp.datasets.repair import Labels
 from gaitexp.datasets.testing import gait_frame
 from gaitexp.datasets.tidy import TidyDataset
-from gaitexp.trial import Trial, TrialError
+from gaitexp.trials.trial import Trial, TrialError
 
 FIELDS = {"subject": "S1", "trial": "t", "side": "L", "source": "lab", "path": "/data/S1_t.parquet"}
 

@@ -6,7 +6,7 @@
 #            hydra.sweep.dir=outputs/tune_smoother
 #   2. best grid point per mode on the training subjects, then those settings (and the
 #      defaults) on the held-out subjects SYN05, SYN06:
-#        python -m gaitexp.tune --sweep-dir outputs/tune_smoother --held-out SYN05,SYN06
+#        python -m gaitexp.entry.tune --sweep-dir outputs/tune_smoother --held-out SYN05,SYN06
 # Resumable like any sweep (tracking.resume). Grid: 3 x 3 x 3 = 27 jobs.
 defaults:
   - override /dataset: synthetic

@@ -16,7 +16,7 @@ import os
 # imported first (the commands, their sweep workers). ``NUMPY_MADVISE_HUGEPAGE=1`` keeps them.
 os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
 
-from .trial import PAPER_MODES, STEADY_MODES, TRANSITION_MODES, Trial, TrialError
+from .trials.trial import PAPER_MODES, STEADY_MODES, TRANSITION_MODES, Trial, TrialError
 
 __all__ = [
     "Trial", "TrialError", "PAPER_MODES", "STEADY_MODES", "TRANSITION_MODES",
@@ -25,9 +25,9 @@ __all__ = [
 __version__ = "0.1.0"
 
 _LAZY = {
-    "run": ("api", "run"), "compose": ("api", "compose"), "evaluate": ("api", "evaluate"),
-    "build_profiles": ("profiles", "build_profiles"), "PhaseTracker": ("streaming", "PhaseTracker"),
-    "JobResult": ("job", "JobResult"),
+    "run": ("entry.api", "run"), "compose": ("entry.api", "compose"), "evaluate": ("entry.api", "evaluate"),
+    "build_profiles": ("trials.profiles", "build_profiles"), "PhaseTracker": ("streaming", "PhaseTracker"),
+    "JobResult": ("engine.job", "JobResult"),
 }  # fmt: skip
 
 

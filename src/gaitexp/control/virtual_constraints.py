@@ -12,7 +12,7 @@ import pandas as pd
 from scipy.interpolate import CubicSpline
 
 from ..estimators.base import GLOBAL
-from ..profiles import ModeProfile
+from ..trials.profiles import ModeProfile
 from ..schemas import stage
 
 JOINTS = ("knee_deg", "ankle_deg")

@@ -1,4 +1,4 @@
-"""Datasets: each produces a list of Trials (see gaitexp.trial)."""
+"""Datasets: each produces a list of Trials (see gaitexp.trials.trial)."""
 from .base import Dataset
 from .camargo2021 import Camargo2021Dataset
 from .synthetic import SyntheticDataset

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import logging
 
-from ..trial import Trial
+from ..trials.trial import Trial
 
 log = logging.getLogger(__name__)
 

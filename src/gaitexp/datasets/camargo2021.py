@@ -81,7 +81,7 @@ import numpy as np
 import pandas as pd
 
 from ..schemas import stage
-from ..trial import PAPER_MODES, STEADY_MODES, Trial, TrialError
+from ..trials.trial import PAPER_MODES, STEADY_MODES, Trial, TrialError
 from .base import Dataset
 from .repair import G, clean_trial_frame
 

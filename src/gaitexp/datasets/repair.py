@@ -1,6 +1,6 @@
 """Bad input: checks and counted repairs shared by every dataset loader.
 
-Every problem in a recording either raises :class:`gaitexp.trial.TrialError` with a
+Every problem in a recording either raises :class:`gaitexp.trials.trial.TrialError` with a
 one-line message ``<file>: column <col>: <problem>`` (the dataset then reports and skips
 that trial, the others still load) or is repaired and counted in ``trial.repairs``
 (``{name: count}``, summed over trials in ``Dataset.repairs_``). See ``docs/bad_input.md``
@@ -28,7 +28,7 @@ Repairs (names as they appear in ``trial.repairs``):
     samples inside NaN runs of at most ``max_nan_run`` samples, linearly interpolated.
 ``<col>_nan_long_runs``
     NaN runs longer than that: left as NaN (not a repair but counted), so the cycles
-    containing them get the verdict ``nan`` in :func:`gaitexp.cycles.cycles_from_heel_strikes`
+    containing them get the verdict ``nan`` in :func:`gaitexp.trials.cycles.cycles_from_heel_strikes`
     and never reach a metric.
 ``time_gaps``
     time steps longer than ``GAP_FACTOR`` x the median step (dropped samples): kept, the
@@ -44,8 +44,8 @@ import logging
 import numpy as np
 import pandas as pd
 
-from ..cycles import GAP_FACTOR, long_steps
-from ..trial import TrialError
+from ..trials.cycles import GAP_FACTOR, long_steps
+from ..trials.trial import TrialError
 
 log = logging.getLogger(__name__)
 

@@ -25,7 +25,7 @@ side-car), the folder/file name via ``subject_regex``/``side_regex``, else the f
 
 Every file goes through :func:`gaitexp.datasets.repair.clean_trial_columns` (NaN runs,
 spikes, duplicate stamps, units, ...); a file that fails is reported in ``skipped_`` and
-the others still load. Only the Trial columns (``gaitexp.trial``) plus ``keep_columns`` are
+the others still load. Only the Trial columns (``gaitexp.trials.trial``) plus ``keep_columns`` are
 read into the trials (Parquet files: only those columns are decoded); the file's other
 columns are read only when a duplicated time stamp needs the whole row compared.
 """
@@ -43,7 +43,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from ..schemas import stage
-from ..trial import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, Trial, TrialError
+from ..trials.trial import OPTIONAL_COLUMNS, REQUIRED_COLUMNS, Trial, TrialError
 from .base import Dataset
 from .repair import Labels, clean_trial_columns
 

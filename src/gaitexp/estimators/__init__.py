@@ -1,4 +1,4 @@
-"""Phase estimators (batch + streaming twins); see ``base.PhaseEstimator`` and ``gaitexp.contracts``."""
+"""Phase estimators (batch + streaming twins); see ``base.PhaseEstimator`` and ``gaitexp.engine.contracts``."""
 from .adaptive_oscillator import AdaptiveOscillatorEstimator
 from .atan2 import Atan2Estimator
 from .base import GLOBAL, EstimateResult, PhaseEstimator

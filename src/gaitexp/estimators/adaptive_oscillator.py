@@ -9,7 +9,7 @@ Thigh angle theta in, phase out. With N oscillators (harmonics) and F = theta - 
 
 integrated with explicit Euler at the sample times. The pool runs continuously over a
 recording (heel strikes are not needed; it restarts only where the recording breaks,
-see ``gaitexp.recording``) from the initial state of the first segment's mode:
+see ``gaitexp.trials.recording``) from the initial state of the first segment's mode:
 omega = 2 pi / T (mean training stride), a_i and the harmonic phases from the Fourier
 series of the mean thigh profile.
 
@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..profiles import ModeProfile
+from ..trials.profiles import ModeProfile
 from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
-from ..recording import is_break, stream_breaks
+from ..trials.recording import is_break, stream_breaks
 from .time_based import starts_with_breaks
 
 TWO_PI = 2.0 * math.pi

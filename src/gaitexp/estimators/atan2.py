@@ -66,8 +66,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import cycle_blocks
-from ..profiles import ModeProfile
+from ..trials.cycle_blocks import cycle_blocks
+from ..trials.profiles import ModeProfile
 from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from .time_based import starts_with_breaks, stream_breaks

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..profiles import ModeProfile
+from ..trials.profiles import ModeProfile
 
 GLOBAL = "*"
 MODEL_BY = ("mode", "global")
@@ -84,7 +84,7 @@ class PhaseEstimator:
         n_seg = len(starts)
         if mode_labels is None or self.model_by == "global":
             return np.zeros(n_seg, dtype=np.int64), [GLOBAL] if n_seg else []
-        from ..recording import label_codes, segment_labels
+        from ..trials.recording import label_codes, segment_labels
 
         codes, distinct = label_codes(segment_labels(mode_labels, starts))
         keys = [self.model_key(m) for m in distinct]

@@ -50,12 +50,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..batch import cycle_blocks, segment_id, segment_starts
-from ..profiles import ModeProfile
+from ..trials.cycle_blocks import cycle_blocks, segment_id, segment_starts
+from ..trials.profiles import ModeProfile
 from ..schemas import stage
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 from .piecewise_sigmoid import RETRACTION, STANCE, SWING, PiecewiseModel, fit_piecewise
-from ..recording import is_break, stream_breaks
+from ..trials.recording import is_break, stream_breaks
 
 DEFAULT_PRIOR_PATH = Path(__file__).with_name("piecewise_online_prior.json")
 
@@ -537,9 +537,9 @@ class OnlinePiecewiseOnline:
 
 def build_default_prior(root: str | Path) -> OnlinePrior:
     """The shipped prior: global fit on every valid stride of a tidy dataset (all labels but stand)."""
-    from ..cycles import cycles_from_heel_strikes
+    from ..trials.cycles import cycles_from_heel_strikes
     from ..datasets.tidy import TidyDataset
-    from ..profiles import build_profiles
+    from ..trials.profiles import build_profiles
 
     trials = TidyDataset(root=str(root), pattern="**/*").load()
     items = []

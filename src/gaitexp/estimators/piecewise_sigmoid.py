@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..recording import reset_starts
-from ..profiles import ModeProfile
+from ..trials.recording import reset_starts
+from ..trials.profiles import ModeProfile
 from ..schemas import stage
 from .base import EstimateResult, PhaseEstimator
 from .sigmoid import INVERSE_EPS, Sigmoid, fit_sigmoid

@@ -11,7 +11,7 @@ A stride enters the history only if it is complete (starts and ends at a heel st
 continuous recording; the piece before a recording's first heel strike is not a stride) and its duration lies within ``[min_ratio, max_ratio]`` x the
 prediction made for it (a missed heel strike gives a double stride, which is skipped).
 A recording restarts (history cleared) where time goes backwards or jumps by more than
-``max_gap_s`` (:mod:`gaitexp.recording`); the engine hands over one trial at a time, so
+``max_gap_s`` (:mod:`gaitexp.trials.recording`); the engine hands over one trial at a time, so
 no history crosses a trial boundary.
 
 ``StrideHistory`` is shared with ``smoother=kalman_adaptive`` (the phase-rate prior).
@@ -23,9 +23,9 @@ from collections import deque
 
 import numpy as np
 
-from ..batch import segment_starts
-from ..profiles import ModeProfile
-from ..recording import is_break, stream_breaks  # noqa: F401  (stream_breaks re-exported)
+from ..trials.cycle_blocks import segment_starts
+from ..trials.profiles import ModeProfile
+from ..trials.recording import is_break, stream_breaks  # noqa: F401  (stream_breaks re-exported)
 from ..schemas import stage
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 

@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..cycles import label_codes
+from ..trials.cycles import label_codes
 from ..schemas import stage
-from ..trial import STEADY_MODES, TRANSITION_MODES
+from ..trials.trial import STEADY_MODES, TRANSITION_MODES
 from .metrics import ALL, METRICS, error_stats, signal_pairs
 from .protocols import EvaluationProtocol, InSample, LeaveOneSubjectOut, present_modes
 

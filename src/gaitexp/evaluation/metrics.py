@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..label_columns import run_starts
+from ..trials.label_columns import run_starts
 
 PHASE_SIGNALS = ("s_hat", "s_tilde")
 JOINT_SIGNALS = {"knee": ("knee_desired_deg", "knee_deg"), "ankle": ("ankle_desired_deg", "ankle_deg")}

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..label_columns import run_starts
+from ..trials.label_columns import run_starts
 from .grouped_sums import phase_bin_sums
 from .metrics import ALL, PHASE_SIGNALS
 
@@ -67,7 +67,7 @@ def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str
     """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
     from matplotlib import colormaps
 
-    from ..figures import new_figure, save_job_figure
+    from ..tracking.job_figures import new_figure, save_job_figure
 
     sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
     fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)

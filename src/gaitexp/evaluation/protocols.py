@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..cycles import label_codes
+from ..trials.cycles import label_codes
 from ..schemas import stage
-from ..trial import PAPER_MODES
+from ..trials.trial import PAPER_MODES
 
 METRIC_COLUMNS = ["mode", "subject", "signal", "metric", "value"]
 

@@ -22,9 +22,9 @@ def measure(overrides: list[str]) -> dict:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from ..app import conf_dir
-    from ..job import run_job
-    from ..outputs import write_outputs
+    from ..entry.app import conf_dir
+    from ..engine.job import run_job
+    from ..tracking.job_folder import write_outputs
     from ..schemas import register_all
     from .c_export import export_c
     from .replay import compile_replay, max_abs_diff, replay, trial_groups

@@ -1,7 +1,7 @@
 """Run a pipeline through the one engine: its jobs are one Hydra multirun of ``gaitexp``.
 
 ``run_pipeline`` expands every job set of the spec (``PipelineSpec.job_sets``) as Hydra's
-basic sweeper would and hands the whole list to ``gaitexp.app.run_cli(["-m", ...,
+basic sweeper would and hands the whole list to ``gaitexp.entry.app.run_cli(["-m", ...,
 "hydra/sweeper=job_list"])`` -- the code path of ``gaitexp -m`` on the shell, under any Hydra
 launcher (``-j N`` = joblib with N workers), so all jobs of a pipeline share the workers. Each job is an MLflow run; a job whose
 identity (config hash + code version) already has a FINISHED run in the store -- from an
@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from ..launcher_pool import import_job_stack, launcher_pool
+from ..engine.launcher_pool import import_job_stack, launcher_pool
 from .results import JobRecord, choices_from_overrides, read_json, read_yaml
 from .spec import JobSet, PipelineError, PipelineSpec
 
@@ -99,11 +99,11 @@ def job_status(overrides: list[str], look_up: bool = True, warm: bool = False) -
     same config hash, so the job would be skipped); else ``("todo", config hash)`` (the hash
     is "" when the job's input files cannot be read: the job itself reports that).
     ``warm``: the job will run in this (pool) process or its twin: import its modules now
-    (:func:`~gaitexp.launcher_pool.import_job_stack`)."""
+    (:func:`~gaitexp.engine.launcher_pool.import_job_stack`)."""
     from hydra.utils import instantiate
     from omegaconf import OmegaConf
 
-    from ..api import compose
+    from ..entry.api import compose
 
     try:
         cfg = compose(list(overrides))
@@ -157,7 +157,7 @@ def start_fresh_store(overrides: list[str]) -> threading.Thread | None:
     job with another store still checks it itself before it runs (``execute_job``)."""
     from hydra.utils import instantiate
 
-    from ..api import compose
+    from ..entry.api import compose
 
     try:
         tracker = instantiate(compose(list(overrides)).tracking)
@@ -199,7 +199,7 @@ def engine_overrides(sweep_dir: Path, jobs_file: Path, workers: int, n_jobs: int
 def run_jobs(listed: list[tuple[JobSet, list[str], str]], sweep_dir: Path, overrides: list[str]) -> list[PipelineJob]:
     """All listed jobs (set, overrides, job folder under ``sweep_dir``) as one Hydra multirun of
     ``gaitexp`` in this process (``hydra/sweeper=job_list``); their outcomes."""
-    from ..app import run_cli
+    from ..entry.app import run_cli
     from ..tracking.sweep_summary import read_job_records
 
     sweep_dir.mkdir(parents=True, exist_ok=True)

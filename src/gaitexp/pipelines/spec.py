@@ -148,7 +148,7 @@ def load_spec(path: Path) -> PipelineSpec:
 
 def default_dataset() -> str:
     """The ``dataset`` entry of ``conf/config.yaml``'s defaults list."""
-    from ..app import conf_dir
+    from ..entry.app import conf_dir
 
     for entry in yaml.safe_load((conf_dir() / "config.yaml").read_text()).get("defaults", []):
         if isinstance(entry, dict) and "dataset" in entry:
@@ -158,7 +158,7 @@ def default_dataset() -> str:
 
 def pipelines_dir() -> Path:
     """The project's ``pipelines/`` folder (beside ``conf/``)."""
-    from ..app import conf_dir
+    from ..entry.app import conf_dir
 
     return conf_dir().parent / "pipelines"
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..label_columns import run_starts
+from ..trials.label_columns import run_starts
 
 DEG = math.pi / 180.0
 

@@ -16,7 +16,7 @@ class FiguresConf:
 
 @dataclass
 class CacheConf:
-    prepared: bool = True  # reuse loaded + segmented data across jobs (gaitexp.prepared_cache)
+    prepared: bool = True  # reuse loaded + segmented data across jobs (gaitexp.engine.prepared_cache)
     dir: str = "outputs/cache"
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..trial import Trial
+from ..trials.trial import Trial
 
 
 class Segmenter:

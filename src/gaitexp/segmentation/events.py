@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..schemas import stage
-from ..trial import Trial
+from ..trials.trial import Trial
 from .base import Segmenter
 
 

@@ -33,7 +33,7 @@ Measured with the defaults on the Xsens recordings of ``shared/data/real``: 99.1
 steady strides hit within +-0.2 s, no false detection, lag +30 [20, 32] ms (median [IQR])
 with ``mark: peak``, +10 [10, 21] ms with ``mark: crossing``.
 
-A trial without the column raises :class:`gaitexp.trial.TrialError`, unless
+A trial without the column raises :class:`gaitexp.trials.trial.TrialError`, unless
 ``fallback: thigh`` runs :class:`gaitexp.segmentation.thigh.ThighSegmenter` instead
 (counted in ``report_["n_fallback_thigh"]``).
 """
@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..schemas import stage
-from ..trial import Trial, TrialError
+from ..trials.trial import Trial, TrialError
 from .base import Segmenter
 from .thigh import ThighSegmenter, thigh_events
 

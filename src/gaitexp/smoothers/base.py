@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..estimators.base import GLOBAL
-from ..profiles import ModeProfile
+from ..trials.profiles import ModeProfile
 
 
 @dataclass

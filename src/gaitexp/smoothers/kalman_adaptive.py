@@ -34,7 +34,7 @@ import numpy as np
 
 from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory
-from ..recording import per_label, segment_labels, segments_with_breaks
+from ..trials.recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update

@@ -5,8 +5,8 @@ import math
 
 import numpy as np
 
-from ..batch import segment_starts
-from ..recording import per_label, segment_labels
+from ..trials.cycle_blocks import segment_starts
+from ..trials.recording import per_label, segment_labels
 from ..schemas import stage
 from .base import PhaseSmoother, SmoothResult
 

@@ -15,7 +15,7 @@ name its run (``run_names.py``).
 
 Hydra 1.3 has no "multirun failed" hook: when a launcher raises (a killed joblib worker
 surfaces as ``TerminatedWorkerError``) or the user presses Ctrl-C, ``on_multirun_end`` is
-never called. ``gaitexp.app.main`` then calls ``abort_active_sweep()``, which writes the
+never called. ``gaitexp.entry.app.main`` then calls ``abort_active_sweep()``, which writes the
 summary of what did finish and ends the parent KILLED. ``last_summary()`` gives the app
 the outcome for its exit code.
 """

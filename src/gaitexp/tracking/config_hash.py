@@ -38,8 +38,8 @@ def config_hash(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = N
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-#: parts of the package that cannot change a job's numbers (bookkeeping, reports, export)
-NOT_RESULT_CODE = ("pipelines", "tracking", "export", "pipeline_cli.py", "api.py", "app.py")
+#: parts of the package that cannot change a job's numbers (the ways in, reports, the job's folder and run, export)
+NOT_RESULT_CODE = ("entry", "pipelines", "tracking", "export")
 
 
 @lru_cache(maxsize=1)
@@ -64,8 +64,8 @@ def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
     included (the prepared-data cache's fingerprints); none for generated data."""
     from hydra.utils import get_class, instantiate
 
-    from ..prepared_cache import input_fingerprints as dataset_fingerprints
-    from ..prepared_cache import reads_files
+    from ..engine.prepared_cache import input_fingerprints as dataset_fingerprints
+    from ..engine.prepared_cache import reads_files
 
     try:
         if not reads_files(get_class(cfg.dataset._target_)):  # generated data: nothing to instantiate (~5 ms a job)

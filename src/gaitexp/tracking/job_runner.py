@@ -30,7 +30,7 @@ from pathlib import Path
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from .. import faults
+from . import faults
 from .config_hash import code_version, config_hash, input_fingerprints
 from .mlflow_store import flatten
 from .run_names import current_job_name, hydra_choices, job_name, stage_params
@@ -61,9 +61,9 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
 
     The job folder is ``outputs.JobFolder``'s (its traces file written while the job scores
     them), or ``write(result, cfg, output_dir)`` after the job when given."""
-    from .. import job as job_module
+    from ..engine import job as job_module
     from ..estimators.sigmoid import FIT_COUNTS
-    from ..outputs import TRACES_FILE, JobFolder
+    from .job_folder import TRACES_FILE, JobFolder
     from .headline_metrics import job_metrics
 
     t_start, wall_start = time.perf_counter(), time.time()

@@ -35,7 +35,7 @@ def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numb
     composed as Hydra's check composes it; the number of the first that fails, or None."""
     from hydra.core.singleton import Singleton
 
-    from gaitexp.launcher_pool import import_job_stack
+    from gaitexp.engine.launcher_pool import import_job_stack
 
     Singleton.set_state(state)
     import_job_stack(tracking)
@@ -68,7 +68,7 @@ class ParallelCheckSweeper(BasicSweeper):
         from hydra.core.singleton import Singleton
         from joblib import delayed
 
-        from gaitexp.launcher_pool import launcher_pool
+        from gaitexp.engine.launcher_pool import launcher_pool
 
         n_chunks = min(len(batch), workers * CHUNKS_PER_WORKER)
         numbers = [list(range(i, len(batch), n_chunks)) for i in range(n_chunks)]

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from ...schemas import stage
-from ...trial import PAPER_MODES, STEADY_MODES, Trial
+from ...trials.trial import PAPER_MODES, STEADY_MODES, Trial
 from ..base import Dataset
 from .generator import CIRCUITS, LW_PRESETS, GenConfig, generate_trial, make_person, rng_for
 

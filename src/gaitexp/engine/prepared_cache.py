@@ -40,7 +40,7 @@ log = logging.getLogger(__name__)
 
 MAX_ENTRIES = 16
 #: sources whose change invalidates a cached entry (relative to the package)
-CODE_PARTS = ("datasets", "segmentation", "trial.py", "cycles.py", "recording.py", "job.py", "prepared_cache.py")
+CODE_PARTS = ("datasets", "segmentation", "trials", "engine/job.py", "engine/prepared_cache.py")
 _memory: dict[str, object] = {}
 stats = {"hits": 0, "misses": 0}  # this process's lookups (both kinds), for tests and logs
 
@@ -70,7 +70,7 @@ def code_version() -> str:
 
 def reads_files(dataset_class) -> bool:
     """Whether a dataset class lists the files it reads (its own ``input_files``)."""
-    from .datasets.base import Dataset
+    from ..datasets.base import Dataset
 
     own = getattr(dataset_class, "input_files", None)
     return own is not None and own is not getattr(Dataset, "input_files", None)
@@ -79,7 +79,7 @@ def reads_files(dataset_class) -> bool:
 def input_fingerprints(dataset) -> list[tuple[str, int, int]] | None:
     """(path, size, mtime_ns) of every file the dataset reads (+ JSON side-cars); [] for generated
     data; None when the dataset cannot list its files (then nothing is cached)."""
-    from .datasets.synthetic import SyntheticDataset
+    from ..datasets.synthetic import SyntheticDataset
 
     if not reads_files(type(dataset)):
         return [] if isinstance(dataset, SyntheticDataset) else None

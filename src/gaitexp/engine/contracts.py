@@ -26,7 +26,7 @@ O(1) work, the same recursion as the batch path:
 * ``OnlineSmoother.update(t_s, s_hat, heel_strike, mode) -> (s_tilde, rate_per_s)``.
 
 The batch calls see one *recording segment* at a time (a trial, or the part of a trial
-between two recording breaks, :mod:`gaitexp.recording`): no state crosses a trial boundary.
+between two recording breaks, :mod:`gaitexp.trials.recording`): no state crosses a trial boundary.
 """
 from __future__ import annotations
 

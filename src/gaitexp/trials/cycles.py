@@ -95,7 +95,7 @@ def cycles_from_heel_strikes(trial: Trial, heel_strike_idx: np.ndarray | None = 
     """Split a trial at heel strikes (default: the recorded ones) and judge every cycle.
 
     The true phase is s = (t - t_hs) / T (paper Eq. phase_value), in 0..1. One compiled pass
-    over the samples (:func:`gaitexp.cycle_kernel.judge_cycles`) checks every cycle for a long
+    over the samples (:func:`gaitexp.trials.cycle_kernel.judge_cycles`) checks every cycle for a long
     time step (a gap), a non-finite angle and a label change, and fills the true phase of the
     valid ones.
     """

@@ -1,6 +1,6 @@
 """Compiled passes over one trial's cycles: their verdicts and true phase
-(:func:`gaitexp.cycles.cycles_from_heel_strikes`) and their resampling on the phase grid
-(:func:`gaitexp.profiles.resample_trial_cycles`).
+(:func:`gaitexp.trials.cycles.cycles_from_heel_strikes`) and their resampling on the phase grid
+(:func:`gaitexp.trials.profiles.resample_trial_cycles`).
 
 The NumPy version was ~40 array calls per trial (~0.26 ms on the shared recordings' ~6k
 samples and ~23 cycles): the verdict checks through ``np.searchsorted``, the true phase
@@ -74,7 +74,7 @@ def resample_cycles(columns, t, starts, ends, grid, out):
     """``out[j, c]``: signal ``columns[j]`` over cycle c (samples ``starts[c]`` .. ``ends[c]``,
     the next heel strike included so the grid closes at s = 1) on the phase ``grid``, by
     linear interpolation in the cycle's true phase ``(t - t[start]) / (t[end] - t[start])``
-    (as :func:`gaitexp.cycles.resample_cycle`)."""
+    (as :func:`gaitexp.trials.cycles.resample_cycle`)."""
     n = len(t)
     for c in range(len(starts)):
         start, end = starts[c], ends[c]

@@ -24,7 +24,7 @@ class JobFolder:
         self._traces = None
 
     def start_traces(self, traces) -> None:
-        from .tracking.compact_traces import write_traces
+        from .compact_traces import write_traces
 
         self.out.mkdir(parents=True, exist_ok=True)
         self._pool = ThreadPoolExecutor(1, thread_name_prefix="traces")
@@ -55,8 +55,8 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
 
 
 def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
-    from .evaluation.phase_bins import write_phase_bins
-    from .export.portable import write_fold_models
+    from ..evaluation.phase_bins import write_phase_bins
+    from ..export.portable import write_fold_models
 
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
@@ -67,10 +67,10 @@ def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
         pickle.dump(fitted, fh)
     write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
     if cfg.figures.enabled:
-        from .figures import phase_vs_truth
+        from .job_figures import phase_vs_truth
 
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
         if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)
-            from .figures import realtime_tracking
+            from .job_figures import realtime_tracking
 
             realtime_tracking(result.traces, out / "realtime_tracking.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)

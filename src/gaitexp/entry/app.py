@@ -15,15 +15,15 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from .schemas import register_all
+from ..schemas import register_all
 
 log = logging.getLogger("gaitexp")
 
 
 def conf_dir() -> Path:
     """The project's ``conf/`` folder (src layout: two levels above the package)."""
-    here = Path(__file__).resolve()
-    for cand in (here.parent / "conf", here.parents[2] / "conf"):
+    pkg = Path(__file__).resolve().parents[1]
+    for cand in (pkg / "conf", pkg.parents[1] / "conf"):
         if (cand / "config.yaml").is_file():
             return cand
     raise FileNotFoundError("gaitexp: cannot find conf/config.yaml (install with `pip install -e .` from a clone)")
@@ -60,7 +60,7 @@ def _job_context() -> dict:
 
 def task(cfg: DictConfig) -> float:
     """One job; tracking, resume and failure isolation live in ``tracking/job_runner.py``."""
-    from .tracking.job_runner import tracked_job
+    from ..tracking.job_runner import tracked_job
 
     return tracked_job(cfg, _job_context())
 
@@ -70,7 +70,7 @@ def run_cli(argv: list[str]):
     ``SweepSummary`` (None for a single run). Raises ``SystemExit`` where the command would exit."""
     from hydra.core.global_hydra import GlobalHydra
 
-    from .tracking.callbacks import abort_active_sweep, last_summary
+    from ..tracking.callbacks import abort_active_sweep, last_summary
 
     register_all()
     _register_resolvers()

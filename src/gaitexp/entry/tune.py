@@ -2,7 +2,7 @@
 
 After the grid sweep of ``+experiment=tune_smoother`` (see that file):
 
-    python -m gaitexp.tune --sweep-dir outputs/tune_smoother --held-out SYN05,SYN06
+    python -m gaitexp.entry.tune --sweep-dir outputs/tune_smoother --held-out SYN05,SYN06
 
 1. reads every job of the sweep from MLflow (finished and skipped ones alike, through the
    run ids in the jobs' ``gaitexp_job.json``), i.e. ``s_tilde.rmse.<mode>`` on the
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from .tracking.sweep_summary import read_job_records
+from ..tracking.sweep_summary import read_job_records
 
 TUNED = ("smoother.sigma_b", "smoother.sigma_d1", "smoother.sigma_d2")
 SIGNAL, METRIC = "s_tilde", "RMSE"
@@ -69,7 +69,7 @@ def held_out_rmse(sweep_dir: Path, sweep_cfg, params: dict[str, float] | None, h
     import pandas as pd
 
     from .app import run_cli
-    from .tracking.sweep_summary import read_job_records
+    from ..tracking.sweep_summary import read_job_records
 
     keep = [o for o in sweep_cfg.hydra.overrides.task if o.split("=", 1)[0].lstrip("+~") not in (*TUNED, "dataset.subjects")]
     setting = [f"{k}={v}" for k, v in (params or {}).items()]
@@ -88,7 +88,7 @@ def _run_metrics(rec: dict):
     """metrics.parquet of the FINISHED run a skipped job was matched to."""
     import pandas as pd
 
-    from .pipelines.runner import run_dirs
+    from ..pipelines.runner import run_dirs
 
     d = next(p for p in run_dirs(rec) if (p / "metrics.parquet").is_file())
     return pd.read_parquet(d / "metrics.parquet")
@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweep-dir", type=Path, required=True)
     ap.add_argument("--held-out", required=True, help="comma-separated held-out subjects, e.g. SYN05,SYN06")
     args = ap.parse_args(argv)
-    from .schemas import register_all
+    from ..schemas import register_all
 
     register_all()
     result = tune(args.sweep_dir, [s.strip() for s in args.held_out.split(",") if s.strip()])

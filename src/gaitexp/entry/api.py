@@ -26,7 +26,7 @@ def compose(overrides: list[str] | None = None, return_hydra_config: bool = Fals
     from hydra.core.global_hydra import GlobalHydra
 
     from .app import _register_resolvers, conf_dir
-    from .schemas import register_all
+    from ..schemas import register_all
 
     register_all()
     _register_resolvers()
@@ -41,7 +41,7 @@ def run(overrides: list[str] | None = None, output_dir: str | Path | None = None
 
     The job folder (``hydra.run.dir``, or ``output_dir``) gets the same files and the job
     is logged as one MLflow run (``tracking=none`` turns that off)."""
-    from .tracking.job_runner import execute_job
+    from ..tracking.job_runner import execute_job
 
     overrides = list(overrides or [])
     full = compose(overrides, return_hydra_config=True)
@@ -64,12 +64,12 @@ def evaluate(estimator, smoother, trials, protocol="in_sample", controller=None,
     ``controller`` defaults to ``VirtualConstraints()``, ``segmenter`` to the recorded heel
     strikes, ``plant`` to open loop; ``modes``: the modes to score (default: paper modes present).
     Returns the ``JobResult`` the CLI job would compute (no files, no tracking)."""
-    from .control.virtual_constraints import VirtualConstraints
-    from .datasets.base import Dataset
-    from .evaluation import protocols as P
-    from .job import Stages, evaluate_stages
-    from .plant.none import NoPlant
-    from .segmentation.events import EventSegmenter
+    from ..control.virtual_constraints import VirtualConstraints
+    from ..datasets.base import Dataset
+    from ..evaluation import protocols as P
+    from ..engine.job import Stages, evaluate_stages
+    from ..plant.none import NoPlant
+    from ..segmentation.events import EventSegmenter
 
     if isinstance(protocol, str):
         if protocol not in PROTOCOLS:

@@ -6,7 +6,7 @@ files, no tracking): a ``JobResult`` with the per-sample traces, the long metric
 summary of what was kept, rejected and repaired. ``gaitexp.tracking.job_runner`` writes the
 outputs once and logs the MLflow run (the one path of every single run, sweep and pipeline).
 
-Stage contracts: :mod:`gaitexp.contracts`. Estimators and smoothers see one trial at a time
+Stage contracts: :mod:`gaitexp.engine.contracts`. Estimators and smoothers see one trial at a time
 (``run_stream``), so no recursion or history crosses a trial boundary.
 """
 from __future__ import annotations
@@ -20,14 +20,14 @@ import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
 
-from .cycles import CycleTable, cycles_from_heel_strikes, label_codes
-from .estimators.base import GLOBAL
-from .evaluation.metrics import compute_metrics
+from ..trials.cycles import CycleTable, cycles_from_heel_strikes, label_codes
+from ..estimators.base import GLOBAL
+from ..evaluation.metrics import compute_metrics
 from .fold_traces import FoldColumns
-from .label_columns import LABEL_COLUMNS, categorical_by_appearance, code_dtype, concat_labels, constant_labels, label_column
+from ..trials.label_columns import LABEL_COLUMNS, categorical_by_appearance, code_dtype, concat_labels, constant_labels, label_column
 from . import prepared_cache
-from .profiles import FoldCycles, build_profiles
-from .trial import Trial, TrialError
+from ..trials.profiles import FoldCycles, build_profiles
+from ..trials.trial import Trial, TrialError
 
 log = logging.getLogger(__name__)
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import gc
 
-from .launcher_pool import release_workers
+from ..engine.launcher_pool import release_workers
 
 
 def end_command() -> None:

@@ -19,7 +19,7 @@ ESTIMATOR_COLOURS = {
 
 def job_style() -> tuple[str, str]:
     """(configuration name, s̃ colour) of the running job: its MLflow run name and its estimator's colour."""
-    from .tracking.run_names import current_job_name, hydra_choices
+    from .run_names import current_job_name, hydra_choices
 
     est = hydra_choices().get("estimator", "")
     return current_job_name(), ESTIMATOR_COLOURS.get(est, "tab:purple")

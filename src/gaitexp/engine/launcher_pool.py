@@ -29,7 +29,7 @@ def import_job_stack(tracking: bool) -> None:
     call is a loading kernel on three samples."""
     import importlib
 
-    modules = ["gaitexp.job", "gaitexp.outputs", "gaitexp.tracking.job_runner", "pyarrow.parquet",
+    modules = ["gaitexp.engine.job", "gaitexp.tracking.job_folder", "gaitexp.tracking.job_runner", "pyarrow.parquet",
                "matplotlib.figure", "matplotlib.backends.backend_agg"]  # fmt: skip
     if tracking:
         modules += ["mlflow.tracking", "mlflow.store.tracking.sqlalchemy_store"]
@@ -37,7 +37,7 @@ def import_job_stack(tracking: bool) -> None:
         importlib.import_module(name)
     import numpy as np
 
-    from .datasets.repair_kernels import steps_within
+    from ..datasets.repair_kernels import steps_within
 
     steps_within(np.zeros(3), 1, 0.0)  # the types the spike repair calls it with: its cached machine code
 

@@ -1,0 +1,4 @@
+"""Streaming API: one sample in, phase out, in O(1) time and memory (see docs/streaming.md)."""
+from .phase_tracker import FootImpactTrigger, PhaseSample, PhaseTracker
+
+__all__ = ["FootImpactTrigger", "PhaseSample", "PhaseTracker"]

@@ -7,7 +7,7 @@ import pytest
 
 from gaitexp.trials.cycles import GAP_FACTOR, MAX_RELATIVE_DURATION, MIN_RELATIVE_DURATION, cycles_from_heel_strikes, long_steps
 from gaitexp.datasets.testing import gait_frame
-from gaitexp.engine.job import restrict_truth
+from gaitexp.engine.prepared import restrict_truth
 from gaitexp.trials.trial import Trial
 
 

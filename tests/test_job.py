@@ -5,7 +5,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from gaitexp.entry.app import conf_dir
-from gaitexp.engine.job import prepare
+from gaitexp.engine.prepared import prepare
 from gaitexp.schemas import register_all
 from gaitexp.segmentation.base import Segmenter
 from gaitexp.trials.trial import Trial, TrialError
@@ -55,7 +55,7 @@ def test_trial_converts_columns_without_changing_the_callers_frame():
 
 
 def test_concat_block_mode_column_matches_each_trials_labels():
-    from gaitexp.engine.job import concat_block
+    from gaitexp.engine.folds import concat_block
 
     a, b = Trial(gait_frame(seed=4), subject="S1", trial="a"), Trial(gait_frame(seed=5), subject="S2", trial="b")
     b.data["mode"] = np.where(np.arange(len(b)) < len(b) // 2, "RA", "LW")  # another label set, str dtype
@@ -68,7 +68,7 @@ def test_concat_block_mode_column_matches_each_trials_labels():
 
 
 def test_concat_block_keeps_non_str_mode_labels_as_they_are():
-    from gaitexp.engine.job import concat_block
+    from gaitexp.engine.folds import concat_block
 
     a = Trial(gait_frame(seed=4), subject="S1", trial="a")
     a.data["mode"] = np.where(np.arange(len(a)) < len(a) // 2, 1, 2)  # integer labels: models are keyed by them

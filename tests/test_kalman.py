@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from gaitexp.trials.profiles import ModeProfile
-from gaitexp.smoothers.kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
+from gaitexp.smoothers.kalman import KalmanSmoother
+from gaitexp.smoothers.kalman_filter import NO_RATE_VAR, kf_predict, kf_update
 
 
 def test_predict_update_hand_computed():

@@ -12,7 +12,8 @@ from hydra.utils import instantiate
 
 from gaitexp.entry.api import compose
 from gaitexp.datasets.synthetic import SyntheticDataset
-from gaitexp.engine.job import concat_block, prepare, run_stream
+from gaitexp.engine.folds import concat_block, run_stream
+from gaitexp.engine.prepared import prepare
 from gaitexp.trials.profiles import build_profiles
 from gaitexp.segmentation import EventSegmenter
 from gaitexp.trials.trial import Trial

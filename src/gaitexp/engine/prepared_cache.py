@@ -9,7 +9,7 @@ varies. Two content-addressed entries under ``<cache.dir>/prepared/<key>/``:
     resolved ``dataset`` config, every input file's (path, size, mtime_ns) and the code
     version (gaitexp version + a hash of the loading/repair/segmentation sources).
 ``prepared.pkl``
-    the output of ``job.prepare`` (true cycles, detected heel strikes, summary); the key
+    the output of ``prepared.prepare`` (true cycles, detected heel strikes, summary); the key
     adds the resolved ``segmentation`` config and the scored modes.
 
 A changed file, config or code version is a new key (a miss). Entries are written to a
@@ -36,11 +36,14 @@ from pathlib import Path
 
 from filelock import FileLock
 
+from .prepared import Prepared
+from .prepared import prepare as prepare_trials
+
 log = logging.getLogger(__name__)
 
 MAX_ENTRIES = 16
 #: sources whose change invalidates a cached entry (relative to the package)
-CODE_PARTS = ("datasets", "segmentation", "trials", "engine/job.py", "engine/prepared_cache.py")
+CODE_PARTS = ("datasets", "segmentation", "trials", "engine/prepared.py", "engine/prepared_cache.py")
 _memory: dict[str, object] = {}
 stats = {"hits": 0, "misses": 0}  # this process's lookups (both kinds), for tests and logs
 
@@ -209,20 +212,18 @@ def load_trials(cfg, dataset) -> list:
     return out
 
 
-def prepare(trials, segmenter, modes, prepare_fn):
-    """``prepare_fn(trials, segmenter, modes)`` through the cache when ``trials`` came from
+def prepare(trials, segmenter, modes):
+    """:func:`gaitexp.engine.prepared.prepare` through the cache when ``trials`` came from
     :func:`load_trials` (whose config names the segmenter); else computed as usual."""
     if not isinstance(trials, CachedTrials) or not trials.key:
-        return prepare_fn(trials, segmenter, modes)
+        return prepare_trials(trials, segmenter, modes)
     key = digest({"trials": trials.key, "segmentation": trials.segmentation, "modes": list(modes)})
     index = {id(t): i for i, t in enumerate(trials)}
 
     def compute():
-        prepared, summary = prepare_fn(trials, segmenter, modes)
+        prepared, summary = prepare_trials(trials, segmenter, modes)
         return {"items": [(index[id(p.trial)], p.truth, p.detected_idx) for p in prepared], "summary": summary}
 
     entry = cached(trials.root, key, "prepared.pkl", compute)
-    from .job import Prepared
-
     items = [Prepared(trials[i], truth, det) for i, truth, det in entry["items"]]
     return items, copy.deepcopy(entry["summary"])

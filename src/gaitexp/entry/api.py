@@ -67,7 +67,8 @@ def evaluate(estimator, smoother, trials, protocol="in_sample", controller=None,
     from ..control.virtual_constraints import VirtualConstraints
     from ..datasets.base import Dataset
     from ..evaluation import protocols as P
-    from ..engine.job import Stages, evaluate_stages
+    from ..engine.job import evaluate_stages
+    from ..engine.stages import Stages
     from ..plant.none import NoPlant
     from ..segmentation.events import EventSegmenter
 

@@ -94,7 +94,7 @@ def run_pool(dt_s, theta_deg, rec_starts, models, est) -> tuple[np.ndarray, np.n
         np.array([m.phases0[:n_h] for m in models], dtype=float).reshape(-1, n_h),
         np.array([m.omega0 for m in models], dtype=float), np.array([m.a0 for m in models], dtype=float),
         np.array([m.amplitudes[:n_h] for m in models], dtype=float).reshape(-1, n_h),
-        float(est.nu_phi), float(est.nu_omega), float(est.eta), phi1, omega,
+        float(est.nu_phi), float(est.nu_omega), float(est.eta), MIN_AMPLITUDE_SUM, phi1, omega,
     )
     return phi1, omega
 

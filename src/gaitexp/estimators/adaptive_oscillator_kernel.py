@@ -13,16 +13,15 @@ import math
 import numpy as np
 from numba import njit
 
-from .adaptive_oscillator import MIN_AMPLITUDE_SUM
-
 
 @njit(cache=True, nogil=True)
 def oscillator_pool(dt_s, theta_deg, rec_start, phases0, omega0, a0_0, amplitudes0, nu_phi, nu_omega, eta,
-                    phi1_out, omega_out):
+                    min_amplitude_sum, phi1_out, omega_out):
     """Run the pool over each recording ``rec_start[r]``.. from its initial state (row r).
 
     Sample i > start steps by ``dt_s[i]`` on ``theta_deg[i]`` (no learning where it is not
-    finite); fills phi_1 (rad) and omega (rad/s) after each sample."""
+    finite); the error is divided by the amplitude sum, at least ``min_amplitude_sum``; fills
+    phi_1 (rad) and omega (rad/s) after each sample."""
     n = theta_deg.shape[0]
     n_rec = rec_start.shape[0]
     n_h = phases0.shape[1]
@@ -53,7 +52,7 @@ def oscillator_pool(dt_s, theta_deg, rec_start, phases0, omega0, a0_0, amplitude
                 est = est + amps[i] * sin_ph[i]
                 asum = asum + amps[i]
             f = x - est if ok else 0.0
-            g = f / (asum if asum > MIN_AMPLITUDE_SUM or asum != asum else MIN_AMPLITUDE_SUM)  # np.maximum
+            g = f / (asum if asum > min_amplitude_sum or asum != asum else min_amplitude_sum)  # np.maximum
             new_om = om + dt * nu_omega * g * cos_ph[0]
             for i in range(n_h):
                 ph[i] = ph[i] + dt * ((i + 1) * om + nu_phi * g * cos_ph[i])

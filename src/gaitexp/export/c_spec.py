@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from .portable import GLOBAL
 
 INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip margin)
-NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman.NO_RATE_VAR
+NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman_filter.NO_RATE_VAR
 DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
 
 ESTIMATORS = ("piecewise_sigmoid", "time_based")

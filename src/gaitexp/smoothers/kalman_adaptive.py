@@ -37,7 +37,8 @@ from ..estimators.time_based import OnlineStrideClock, StrideHistory
 from ..trials.recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
-from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
+from .kalman import KalmanSmoother
+from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update
 
 NOISE_MODELS = ("constant", "profile")
 

@@ -1,7 +1,7 @@
 """Compiled sample loops of ``smoother=kalman`` and ``smoother=kalman_adaptive`` (batch paths).
 
 Each loop runs the streaming twin's per-sample arithmetic (``kf_predict`` / ``kf_update`` of
-:mod:`gaitexp.smoothers.kalman`, compiled from the very same Python functions, with fused
+:mod:`gaitexp.smoothers.kalman_filter`, compiled from the very same Python functions, with fused
 multiply-adds) over a whole trial in one Numba pass (``cache=True``: compiled once per machine, loaded from
 ``__pycache__`` afterwards): O(n) with a small constant, no per-cycle Python work.
 """
@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kalman import NO_RATE_VAR, kf_predict, kf_update
+from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update
 
 #: the one fast-math flag used: fuse a*b+c into one rounding (FMA); no NaN/inf assumptions,
 #: no reassociation. It shortens the filter's dependency chain (~20 % faster); the phases

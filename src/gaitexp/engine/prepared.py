@@ -1,0 +1,63 @@
+"""Prepared trials: each trial's true cycles (in the scored modes) beside its detected heel strikes.
+
+The segmenter runs here, once per trial and job (or once per sweep, through
+:mod:`gaitexp.engine.prepared_cache`); a trial it cannot segment is skipped with its reason.
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..trials.cycles import CycleTable, cycles_from_heel_strikes
+from ..trials.trial import Trial, TrialError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Prepared:
+    """A trial with its ground-truth cycles and the detected heel strikes."""
+
+    trial: Trial
+    truth: CycleTable  # from the recorded heel strikes, scored modes only
+    detected_idx: np.ndarray
+
+
+def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
+    """Keep the true phase only inside valid cycles of the scored modes (a new table; its
+    per-sample arrays are the given ones when every valid cycle is of a scored mode)."""
+    table = dict(cycles.columns)
+    verdict = table["verdict"]
+    scored = {str(m) for m in modes}
+    off_k = (verdict == "ok") & ~np.fromiter((str(m) in scored for m in table["mode"]), dtype=bool, count=len(verdict))
+    if not off_k.any():
+        return CycleTable(table=table, s_true=cycles.s_true, cycle_id=cycles.cycle_id)
+    table["verdict"] = np.where(off_k, "mode_not_scored", verdict).astype(object)
+    s_true = cycles.s_true.copy()
+    cid = cycles.cycle_id.copy()
+    # cycle_id k is the table row of cycle k
+    drop = (cid >= 0) & off_k[np.maximum(cid, 0)] if len(off_k) else np.zeros(len(cid), dtype=bool)
+    s_true[drop] = np.nan
+    cid[drop] = -1
+    return CycleTable(table=table, s_true=s_true, cycle_id=cid)
+
+
+def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prepared], dict]:
+    prepared, verdicts, seg_counts, skipped = [], {}, {}, []
+    for trial in trials:
+        truth = restrict_truth(cycles_from_heel_strikes(trial), modes)
+        try:
+            det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
+        except TrialError as exc:  # e.g. foot_acc on a trial without a foot accelerometer
+            log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
+            skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
+            continue
+        for k, v in segmenter.report_.items():
+            seg_counts[k] = seg_counts.get(k, 0) + v
+        for v, c in truth.verdict_counts().items():
+            verdicts[v] = verdicts.get(v, 0) + c
+        if np.isfinite(truth.s_true).any():
+            prepared.append(Prepared(trial, truth, det_idx))
+    return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}

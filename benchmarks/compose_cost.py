@@ -11,7 +11,7 @@ launcher's worker composes a job), and the size and mean cloudpickle round trip 
 loads, ten after a first) of ``Singleton.get_state()``:
 
 - ``gaitexp``: ``conf/`` as it is, the schemas registered (what every job pays);
-- ``no schemas``: a copy of ``conf/`` with every ``base_*`` schema taken out of the defaults
+- ``no schemas``: a copy of ``conf/`` with every schema (``/schema/...``, ``base_config``) taken out of the defaults
   lists and no schema registered: what dropping the compose-time typed schemas would leave
   (not the same config: keys only a schema declares are missing);
 - ``no schemas, store filled``: the same copy with the schemas registered but unused: the
@@ -64,18 +64,18 @@ with initialize_config_dir(conf, version_base="1.3"):
 
 VARIANTS = {  # name: (what it composes, conf folder key, register the schemas, seed override key)
     "gaitexp": ("conf/ as it is, schemas registered", "conf", True, "seed"),
-    "no schemas": ("conf/ without the base_* schema defaults, none registered", "stripped", False, "seed"),
+    "no schemas": ("conf/ without the schema defaults, none registered", "stripped", False, "seed"),
     "no schemas, store filled": ("the same, the schemas registered but unused", "stripped", True, "seed"),
     "one-key app": ("`a: 1`: Hydra's own config only", "one_key", False, "+seed"),
 }
 
 
 def stripped_conf(dest: Path) -> Path:
-    """A copy of ``conf/`` whose defaults lists no longer name the ``base_*`` schemas."""
+    """A copy of ``conf/`` whose defaults lists no longer name the schemas."""
     shutil.copytree(ROOT / "conf", dest)
     for path in dest.rglob("*.yaml"):
         text = path.read_text()
-        new = re.sub(r"^\s*- base_\w+\s*\n", "", text, flags=re.M)
+        new = re.sub(r"^\s*- (base_\w+|/schema/[\w/]+@_here_)\s*\n", "", text, flags=re.M)
         if new != text:
             path.write_text(new)
     return dest

@@ -74,6 +74,18 @@ def test_help_lists_groups_and_entries(tmp_path: Path):
     assert group_listing().count("\n") >= len(GROUPS) - 1
 
 
+@pytest.mark.parametrize("group", GROUPS)
+def test_a_mistyped_entry_lists_only_the_entries_a_user_can_choose(group):
+    """Hydra's answer to ``estimator=piecewise`` lists the group's options: the entries of
+    ``conf/<group>/``, not the typed schemas (registered as ``schema/<group>/<name>``)."""
+    from hydra.errors import MissingConfigException
+
+    with pytest.raises(MissingConfigException) as exc:
+        compose(config_name="config", overrides=[f"{group}=no_such_entry"])
+    listed = str(exc.value).split(f"Available options in '{group}':")[1].split("Config search path")[0].split()
+    assert listed == sorted(e for g, e in ENTRIES if g == group)
+
+
 def test_cli_mistyped_override_fails_fast(tmp_path: Path):
     proc = run_cli(["estimator.retracton=false"], cwd=tmp_path, check=False, timeout=120)
     assert proc.returncode != 0

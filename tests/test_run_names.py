@@ -16,6 +16,27 @@ def test_sweep_child_named_by_its_varying_values():
     assert name == "atan2_int · kalman_adaptive"
 
 
+def test_sweep_child_on_other_data_names_its_dataset(tmp_path):
+    from gaitexp.tracking.run_names import job_name, write_sweep_axes
+
+    real = ["dataset=tidy", "dataset.root=../shared/data/real", "figures.enabled=false", "cache.prepared=false"]
+    axes = sweep_axes(["estimator=piecewise_sigmoid,atan2_int", "smoother=kalman,none", *real])
+    write_sweep_axes(tmp_path, axes)
+    choices = {"estimator": "piecewise_sigmoid", "smoother": "kalman", "dataset": "tidy"}
+    child = job_name(["estimator=piecewise_sigmoid", "smoother=kalman", *real], choices, tmp_path)
+    assert child == "piecewise_sigmoid · kalman · tidy · root=real"
+    assert child != run_name([], {**choices, "dataset": "synthetic"})  # the default run of the same stages
+    small = job_name(["estimator=atan2_int", "dataset.n_subjects=2"], choices, tmp_path)
+    assert small == "atan2_int"  # the default dataset, other sizes: named by what varies
+
+
+def test_figures_and_cache_keys_never_name_a_run():
+    choices = {"estimator": "piecewise_sigmoid", "smoother": "kalman"}
+    named = run_name(["dataset.root=/d/xsens", "figures.enabled=false", "cache.dir=/tmp/c", "figures.dpi=50"], choices)
+    assert named == "piecewise_sigmoid · kalman · root=xsens"
+    assert sweep_axes(["figures.enabled=true,false", "seed=1,2"])["varying"] == ["seed"]
+
+
 def test_single_run_named_by_its_choices_and_overrides():
     choices = {"estimator": "piecewise_sigmoid", "smoother": "kalman", "dataset": "synthetic"}
     assert run_name([], choices) == "piecewise_sigmoid · kalman"

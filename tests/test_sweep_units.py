@@ -94,6 +94,10 @@ def test_summary_counts_records_and_lost_jobs(tmp_path):
     assert "FAILED #1: seed=1: ValueError: bad" in table and "lost" in table
     assert json.loads(s.to_json())["lost"] == 1
     assert s.metrics()["sweep.failed"] == 1
+    s.wall_s = 25.38856871500002  # the parent's seconds are logged to the millisecond
+    m = s.metrics()
+    assert m["sweep.wall_s"] == 25.389 and m["sweep.overhead_s_per_job"] == round((4.0 - 1.5) / 3, 3)
+    assert all(v == round(v, 3) for v in m.values())
 
 
 def test_steady_state_overhead_leaves_out_start_up():

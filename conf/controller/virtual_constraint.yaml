@@ -1,3 +1,3 @@
 defaults:
-  - base_virtual_constraint
+  - /schema/controller/virtual_constraint@_here_
   - _self_

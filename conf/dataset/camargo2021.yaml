@@ -6,6 +6,6 @@
 #   dataset.exclude='[AB08/stair_1_r_*]'   dataset.label_map='{turn1: LW}'
 # Signals, signs and labels: see gaitexp.datasets.camargo2021; bad input: docs/bad_input.md
 defaults:
-  - base_camargo2021
+  - /schema/dataset/camargo2021@_here_
   - _self_
 root: ../data/camargo2021

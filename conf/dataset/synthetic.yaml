@@ -1,5 +1,5 @@
 # Embedded synthetic gait generator (gaitexp.datasets.synthetic): all 13 paper modes by default
 defaults:
-  - base_synthetic
+  - /schema/dataset/synthetic@_here_
   - _self_
 seed: ${seed}

@@ -5,6 +5,6 @@
 # Other parameters and their defaults: TidyDataset's signature (`gaitexp dataset=tidy --cfg job`).
 # Bad input (NaN runs, spikes, duplicate stamps, ...): see docs/bad_input.md
 defaults:
-  - base_tidy
+  - /schema/dataset/tidy@_here_
   - _self_
 root: ../shared/data/real

@@ -1,4 +1,4 @@
 # Ronsse/Righetti adaptive-frequency oscillator pool on the thigh angle; 0 = heel strike via a per-mode offset.
 defaults:
-  - base_adaptive_oscillator
+  - /schema/estimator/adaptive_oscillator@_here_
   - _self_

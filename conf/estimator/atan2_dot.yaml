@@ -3,5 +3,5 @@
 # heel-strike angle (anchor=heel_strike). Unlike the authors, the difference is low-passed causally
 # (cutoff_hz; estimator.cutoff_hz=inf = their raw difference). Equations and sources: src/gaitexp/estimators/atan2.py.
 defaults:
-  - base_atan2_dot
+  - /schema/estimator/atan2_dot@_here_
   - _self_

@@ -4,5 +4,5 @@
 # heel-strike angle (anchor=heel_strike; `profile` = the mean profile's angle at s = 0).
 # Equations, sources and deliberate differences: src/gaitexp/estimators/atan2.py.
 defaults:
-  - base_atan2_int
+  - /schema/estimator/atan2_int@_here_
   - _self_

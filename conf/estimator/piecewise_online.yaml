@@ -2,5 +2,5 @@
 # its stage boundaries and extrema from the last strides after every heel strike
 # (see src/gaitexp/estimators/piecewise_online.py). prior=default uses the shipped table.
 defaults:
-  - base_piecewise_online
+  - /schema/estimator/piecewise_online@_here_
   - _self_

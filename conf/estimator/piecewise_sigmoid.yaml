@@ -1,3 +1,3 @@
 defaults:
-  - base_piecewise_sigmoid
+  - /schema/estimator/piecewise_sigmoid@_here_
   - _self_

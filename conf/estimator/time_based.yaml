@@ -1,4 +1,4 @@
 # Phase = time since heel strike / mean of the previous n_strides strides (training prior without history).
 defaults:
-  - base_time_based
+  - /schema/estimator/time_based@_here_
   - _self_

@@ -3,5 +3,5 @@
 # oracle). Pooled rows `steady` and `transitions` are added to metrics.parquet.
 #   evaluation=continuous evaluation.folds=loso
 defaults:
-  - base_continuous
+  - /schema/evaluation/continuous@_here_
   - _self_

@@ -1,3 +1,3 @@
 defaults:
-  - base_in_sample
+  - /schema/evaluation/in_sample@_here_
   - _self_

@@ -1,3 +1,3 @@
 defaults:
-  - base_loso
+  - /schema/evaluation/loso@_here_
   - _self_

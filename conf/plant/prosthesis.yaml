@@ -2,5 +2,5 @@
 # Segment inertia from body mass/height (Winter 2009 Table 4.1, Dempster 1955); see gaitexp.plant.prosthesis.
 # Needs controller=virtual_constraint_pd (it supplies the PD law and the control period).
 defaults:
-  - base_prosthesis
+  - /schema/plant/prosthesis@_here_
   - _self_

@@ -1,4 +1,4 @@
 # Recorded heel-strike flags, used for both the true phase and the estimator resets.
 defaults:
-  - base_events
+  - /schema/segmentation/events@_here_
   - _self_

@@ -2,5 +2,5 @@
 # gated by the thigh (after its late-swing maximum) to reject the toe-off peak; causal apart from
 # the peak_window_s look-ahead of mark=peak. See gaitexp.segmentation.foot_acc.
 defaults:
-  - base_foot_acc
+  - /schema/segmentation/foot_acc@_here_
   - _self_

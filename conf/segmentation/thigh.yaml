@@ -3,5 +3,5 @@
 # the thigh turns up again after its retraction (turn_deg); causal (never before the maximum is
 # confirmed by a drop of drop_deg). See gaitexp.segmentation.thigh.
 defaults:
-  - base_thigh
+  - /schema/segmentation/thigh@_here_
   - _self_

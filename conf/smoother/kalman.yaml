@@ -1,3 +1,3 @@
 defaults:
-  - base_kalman
+  - /schema/smoother/kalman@_here_
   - _self_

@@ -1,5 +1,5 @@
 # The paper's Kalman smoother + rate seeded from the previous strides, stride-time fusion,
 # Huber-gated thigh measurement, monotone output (see smoothers/kalman_adaptive.py).
 defaults:
-  - base_kalman_adaptive
+  - /schema/smoother/kalman_adaptive@_here_
   - _self_

@@ -3,5 +3,5 @@
 # thigh_estimator: ${estimator} learns sigma_thigh from the job's own estimator; null uses the
 # profile's std / slope instead.
 defaults:
-  - base_kalman_fused
+  - /schema/smoother/kalman_fused@_here_
   - _self_

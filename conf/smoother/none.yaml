@@ -1,3 +1,3 @@
 defaults:
-  - base_none
+  - /schema/smoother/none@_here_
   - _self_

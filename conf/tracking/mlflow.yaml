@@ -1,5 +1,5 @@
 defaults:
-  - base_mlflow
+  - /schema/tracking/mlflow@_here_
   - _self_
 experiment: ${name}  # the MLflow experiment follows the run name
 # uri: sqlite:///DIR/mlflow.db | http://host:port   (default: sqlite:///outputs/mlflow.db)

@@ -1,4 +1,4 @@
 defaults:
-  - base_none
+  - /schema/tracking/none@_here_
   - _self_
 experiment: ${name}  # the MLflow experiment follows the run name

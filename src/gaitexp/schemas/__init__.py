@@ -8,7 +8,7 @@ each parameter and its default are written once::
         def __init__(self, retraction: bool = True, ...): ...
 
 and the YAML entry ``conf/estimator/piecewise_sigmoid.yaml`` starts with
-``defaults: [base_piecewise_sigmoid, _self_]``, so a mistyped key or a wrong type fails
+``defaults: [/schema/estimator/piecewise_sigmoid@_here_, _self_]``, so a mistyped key or a wrong type fails
 at compose time with a message naming it (``Key 'retracton' not in 'PiecewiseSigmoidConf'``).
 """
 from .registry import as_dict, register_all, stage, stages

@@ -1,4 +1,8 @@
-"""Config schemas of the pipeline stages, stored in Hydra's ConfigStore as ``<group>/base_<name>``.
+"""Config schemas of the pipeline stages, stored in Hydra's ConfigStore as ``schema/<group>/<name>``.
+
+Their own group keeps them out of the options Hydra lists for ``<group>`` (after a typo, say):
+those are the entries of ``conf/<group>/``, each of which starts from its schema
+(``defaults: [/schema/<group>/<name>@_here_, _self_]``).
 
 A stage's parameters and defaults are written once, in its class's ``__init__`` signature;
 ``@stage(group, name)`` builds the schema dataclass from it (``_target_`` = the class, one
@@ -19,6 +23,7 @@ from typing import Any, Dict, List, Optional
 
 from omegaconf import MISSING
 
+SCHEMA_GROUP = "schema"  # ConfigStore group of the schemas: schema/<group>/<name>
 _SCHEMAS: dict[tuple[str, str], type] = {}
 #: (group, name) -> (stage class, preset): the class an entry builds and its entry-specific defaults
 _STAGES: dict[tuple[str, str], tuple[type, dict]] = {}
@@ -173,7 +178,7 @@ def register_all() -> dict[tuple[str, str], type]:
         return dict(_SCHEMAS)
     _import_all()
     for (group, name), cls in _SCHEMAS.items():
-        cs.store(group=group, name=f"base_{name}", node=cls)
+        cs.store(group=f"{SCHEMA_GROUP}/{group}", name=name, node=cls)
     register_root(cs)
     _STORED[id(cs)] = set(_SCHEMAS)
     return dict(_SCHEMAS)

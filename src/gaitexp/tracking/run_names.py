@@ -4,8 +4,11 @@ A job of a sweep is named by the values that vary in its sweep, joined by `` · 
 (``atan2_int · kalman_adaptive``, ``seed=2``); a single run by its estimator and smoother
 and whatever else it overrides (``piecewise_sigmoid · kalman`` when nothing is). Group
 choices appear as the entry name, value overrides as ``last_key=value`` (the full key
-when two keys share their last part; a path as its file name). ``tracking.*`` and
-``hydra.*`` keys never appear.
+when two keys share their last part; a path as its file name). ``tracking.*``,
+``hydra.*``, ``figures.*`` and ``cache.*`` keys never appear: they cannot change a job's
+numbers. A sweep's job on other data than the default also names its dataset (the
+``dataset`` entry and ``dataset.root`` it overrides), so it never shares its name with
+the job of the same stages on the default data in the same experiment.
 
 For other code (tables, legends)::
 
@@ -25,12 +28,13 @@ SEP = " · "
 SWEEP_AXES_FILE = "gaitexp_sweep_axes.json"
 STAGES = ("dataset", "segmentation", "estimator", "smoother", "controller", "plant", "evaluation")
 NAME_FIRST = ("estimator", "smoother")  # single runs always name these two
-HIDDEN_PREFIXES = ("tracking", "hydra")
+HIDDEN_PREFIXES = ("tracking", "hydra", "figures", "cache")
+DATA_KEYS = ("dataset", "dataset.root")  # which data a job reads: a sweep's job names them too
 MAX_VALUE_CHARS = 28
 
 
 def hidden(key: str) -> bool:
-    """Keys that never name a run (where results are stored, Hydra's own settings)."""
+    """Keys that never name a run (where results are stored, Hydra's own settings, plots, the cache)."""
     head = key.lstrip("+~").replace("/", ".").split(".", 1)[0]
     return head in HIDDEN_PREFIXES
 
@@ -89,18 +93,21 @@ def run_name(
     overrides: Sequence[str],
     choices: Mapping[str, str] | None = None,
     varying: Collection[str] | None = None,
+    name_data: bool = False,
 ) -> str:
     """Name of one job.
 
     ``overrides``: the job's override strings; ``choices``: its group choices (Hydra's
     ``runtime.choices``; only used for single runs); ``varying``: the keys that vary in its
-    sweep (None: a single run, named by estimator · smoother + its other overrides).
+    sweep (None: a single run, named by estimator · smoother + its other overrides);
+    ``name_data``: a sweep's job also names the ``DATA_KEYS`` it overrides (after the varying values).
     """
     values = parse_overrides(overrides)
     groups = set(choices or ()) | set(STAGES)
     if varying is not None:
         keys = [k for k in values if k in set(varying)]
         if keys:
+            keys += [k for k in DATA_KEYS if name_data and k in values and k not in keys]
             return _label([(k, values[k]) for k in keys], groups)
         # nothing varies (a one-job sweep): name it like a single run
     choices = dict(choices or {})
@@ -229,7 +236,8 @@ def current_job_name() -> str:
 
 
 def job_name(overrides: Sequence[str], choices: Mapping[str, str], sweep_dir: Path | None) -> str:
-    """A job's run name: by its sweep's varying keys in a multirun (file written by the driver)."""
+    """A job's run name: by its sweep's varying keys in a multirun (file written by the driver),
+    and the data it reads where that is not the default."""
     varying = None
     if sweep_dir is not None:
         axes = read_sweep_axes(sweep_dir)
@@ -238,7 +246,7 @@ def job_name(overrides: Sequence[str], choices: Mapping[str, str], sweep_dir: Pa
         name = parse_overrides(overrides).get("name", "")
         if name in by_name:  # named like the other runs of its experiment
             varying = by_name[name]
-    return run_name(overrides, choices, varying)
+    return run_name(overrides, choices, varying, name_data=sweep_dir is not None)
 
 
 def stage_params(cfg, choices: Mapping[str, str]) -> dict[str, str]:

@@ -20,6 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 JOB_STATUS_FILE = "gaitexp_job.json"
 SUMMARY_JSON = "sweep_summary.json"
 SUMMARY_TXT = "sweep_summary.txt"
+SECONDS_SUFFIXES = ("_s", "_s_total", "_s_mean", "_s_per_job")  # metrics in seconds, logged to the ms
 
 
 def write_job_status(out_dir: Path, record: dict) -> None:
@@ -96,6 +97,7 @@ class SweepSummary:
         return self.failed == 0 and self.lost == 0 and not self.interrupted
 
     def metrics(self) -> dict[str, float]:
+        """The parent run's metrics: job counts, and times in seconds to the millisecond."""
         m = {
             "sweep.finished": self.finished, "sweep.failed": self.failed, "sweep.skipped": self.skipped,
             "sweep.lost": self.lost, "sweep.wall_s": self.wall_s, "sweep.compute_s_total": self.compute_s_total,
@@ -105,7 +107,7 @@ class SweepSummary:
             m["sweep.overhead_s_per_job"] = self.overhead_s_per_job
         if self.steady_overhead_s_per_job is not None:
             m["sweep.steady_overhead_s_per_job"] = self.steady_overhead_s_per_job
-        return m
+        return {k: round(v, 3) if k.endswith(SECONDS_SUFFIXES) else v for k, v in m.items()}
 
     def to_json(self) -> str:
         return json.dumps({**asdict(self), "ok": self.ok}, indent=2, default=str)

@@ -126,6 +126,14 @@ def test_sweep_reads_like_a_results_table_in_the_browser(tmp_path: Path):
             assert all(p >= 0 for p in positions), body[:3000]
             assert "estimator=" not in body and "tracking.uri" not in body  # names are values, not override strings
 
+            # 1b. a child opened from that table: its run page, in the side bar the user's view was
+            page.get_by_role("link", name=ESTIMATORS[0], exact=True).first.click()
+            page.get_by_text("Overview").first.wait_for()
+            page.get_by_text(ESTIMATORS[0], exact=True).first.wait_for()
+            time.sleep(1.0)
+            page.screenshot(path=str(SHOTS / "mlflow_child_from_table.png"))
+            child_view_genai = "Judges" in page.inner_text("body")
+
             # 2. the parent run's page: its description is the results table, one row per child
             page.goto(f"{base}/#/experiments/{runs_url.split('/experiments/')[1].split('/')[0]}/runs/{parent_id}"
                       "?workflowType=machine_learning", wait_until="domcontentloaded")  # fmt: skip
@@ -163,3 +171,6 @@ def test_sweep_reads_like_a_results_table_in_the_browser(tmp_path: Path):
             server.wait(timeout=20)
         except subprocess.TimeoutExpired:
             server.kill()
+    if child_view_genai:  # everything else held; this one is MLflow's to fix (README, MLflow UI)
+        pytest.xfail("MLflow's run page shows the side bar last chosen in this browser (GenAI until the user picks "
+                     "Model training once): the runs table's run links drop workflowType=machine_learning")

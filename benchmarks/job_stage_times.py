@@ -48,7 +48,9 @@ def main() -> None:
     import gaitexp.datasets.tidy as tidy
     import gaitexp.evaluation.phase_bins as phase_bins
     import gaitexp.tracking.job_figures as figures
+    import gaitexp.engine.folds as folds
     import gaitexp.engine.job as job
+    import gaitexp.engine.prepared as prepared
     import gaitexp.tracking.job_folder as outputs
     import gaitexp.engine.prepared_cache as prepared_cache
     import gaitexp.tracking.compact_traces as compact_traces
@@ -58,12 +60,12 @@ def main() -> None:
         (tidy.TidyDataset, "load", "tidy.load"),
         (tidy.TidyDataset, "read_trial", "  read_trial"),
         (repair, "clean_trial_columns", "    clean_trial_columns"),
-        (job, "prepare", "prepare"),
-        (job, "cycles_from_heel_strikes", "  cycles_from_heel_strikes"),
+        (prepared_cache, "prepare_trials", "prepare"),
+        (prepared, "cycles_from_heel_strikes", "  cycles_from_heel_strikes"),
         (job, "run_fold", "run_fold"),
-        (job, "build_profiles", "  build_profiles"),
-        (job, "concat_block", "  concat_block"),
-        (job, "run_stream", "  run_stream"),
+        (folds, "build_profiles", "  build_profiles"),
+        (folds, "concat_block", "  concat_block"),
+        (folds, "run_stream", "  run_stream"),
         (virtual_constraints.VirtualConstraints, "desired", "  virtual constraints (desired)"),
         (job, "compute_metrics", "compute_metrics"),
         (prepared_cache, "_write", "prepared-data cache entries written"),

@@ -74,7 +74,7 @@ def main() -> None:
         (outputs, "write_outputs", "write_outputs"),
         (compact_traces, "write_traces", "  write_traces"),
         (phase_bins, "phase_bin_errors", "  phase_bin_errors"),
-        (phase_bins, "phase_bin_figure", "  phase_bin_figure"),
+        (figures, "phase_bin_figure", "  phase_bin_figure"),
         (figures, "phase_vs_truth", "  phase_vs_truth"),
         (job_runner, "execute_job", "execute_job (run_job, files, MLflow)"),
     ):

@@ -27,7 +27,10 @@ def test_circular_rows_beside_plain_ones():
 
 
 def test_phase_bins_hand_computed(tmp_path):
-    b = write_phase_bins(traces(), tmp_path, n_bins=2, figure=True)
+    from gaitexp.tracking.job_figures import phase_bin_figure
+
+    b = write_phase_bins(traces(), tmp_path, n_bins=2)
+    phase_bin_figure(b, tmp_path / "phase_bin_error.png")
     assert (tmp_path / "phase_bins.parquet").is_file() and (tmp_path / "phase_bin_error.png").is_file()
     lw = b[(b["mode"] == "LW") & (b["signal"] == "s_hat")].set_index("bin")
     # LW: bin 0 holds errors 98, 0; bin 1 holds 4

@@ -4,7 +4,8 @@ import pandas as pd
 import pytest
 
 from gaitexp.tracking import job_figures as figures
-from gaitexp.evaluation.phase_bins import phase_bin_errors, phase_bin_figure
+from gaitexp.evaluation.phase_bins import phase_bin_errors
+from gaitexp.tracking.job_figures import phase_bin_figure
 
 
 def _traces(seed: int, modes: list[str], n_trials: int = 2, closed_loop: bool = False, amplitude_deg: float = 30.0) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""Per-phase-bin error profiles: phase error vs % of the gait cycle (``phase_bins.parquet`` + figure).
+"""Per-phase-bin error profiles: phase error vs % of the gait cycle (``phase_bins.parquet``).
 
 Samples are binned by the *true* phase (``n_bins`` equal bins over 0..100 %); per mode
 (and pooled ``all``) and per phase signal the table holds n, ME, RMSE and their circular
@@ -63,40 +63,8 @@ def phase_bin_errors(traces: pd.DataFrame, n_bins: int = 20, signals=PHASE_SIGNA
     return pd.concat(parts, ignore_index=True)[COLUMNS]
 
 
-def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str = "RMSE") -> Path:
-    """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
-    from matplotlib import colormaps
-
-    from ..tracking.job_figures import new_figure, save_job_figure
-
-    sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
-    fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
-    signal = bins["signal"].to_numpy()
-    modes = bins["mode"].to_numpy()
-    mid = 0.5 * (bins["lo_pct"].to_numpy(dtype=float) + bins["hi_pct"].to_numpy(dtype=float))
-    value = bins[metric].to_numpy(dtype=float)
-    for ax, sig in zip(axes[0], sigs):
-        rows = np.flatnonzero(signal == sig)
-        colours = iter(colormaps["tab20"](np.linspace(0, 1, 20)))
-        for mode in sorted(set(modes[rows])):  # the modes in groupby's order, one line each (NumPy masks, no per-mode frames)
-            r = rows[modes[rows] == mode]
-            if mode == ALL:
-                ax.plot(mid[r], value[r], "k-", lw=2.2, label="all", zorder=5)
-            else:
-                ax.plot(mid[r], value[r], lw=1.0, alpha=0.85, label=mode, color=next(colours))
-        ax.set_title(f"{sig}: {metric} per phase bin")
-        ax.set_xlabel("true phase (% cycle)")
-        ax.set_xlim(0, 100)
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"phase {metric} (% cycle)")
-    axes[0][-1].legend(fontsize=7, ncol=2, loc="upper right")
-    return save_job_figure(fig, path, dpi, left_in=0.7, right_in=0.25, wspace_in=0.35)
-
-
-def write_phase_bins(traces: pd.DataFrame, out: Path, n_bins: int = 20, figure: bool = True, dpi: int = 110) -> pd.DataFrame:
-    """Write ``phase_bins.parquet`` (and ``phase_bin_error.png``) into the job folder."""
+def write_phase_bins(traces: pd.DataFrame, out: Path, n_bins: int = 20) -> pd.DataFrame:
+    """Write ``phase_bins.parquet`` into the job folder (its figure: ``tracking.job_figures.phase_bin_figure``)."""
     bins = phase_bin_errors(traces, n_bins=n_bins)
     bins.to_parquet(Path(out) / "phase_bins.parquet", index=False)
-    if figure and len(bins):
-        phase_bin_figure(bins, Path(out) / "phase_bin_error.png", dpi=dpi)
     return bins

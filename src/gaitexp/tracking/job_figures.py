@@ -1,4 +1,4 @@
-"""Job figures (PNG): phase estimate vs truth over a few cycles.
+"""Job figures (PNG): phase estimate vs truth over a few cycles, phase error per phase bin.
 
 Drawn on ``matplotlib.figure.Figure`` objects (no ``pyplot``: its import costs ~0.7 s and
 it is imported only when a figure is drawn)."""
@@ -154,3 +154,33 @@ def realtime_tracking(traces: pd.DataFrame, path: Path, n_cycles: int = 6, dpi: 
         ax.legend(loc="upper left", ncol=3, fontsize=8)
     axes[-1].set_xlabel("time (s)")
     return save_job_figure(fig, path, dpi, top_in=0.55 if name else 0.35)
+
+
+def phase_bin_figure(bins: pd.DataFrame, path: Path, dpi: int = 110, metric: str = "RMSE") -> Path:
+    """One panel per phase signal: ``metric`` vs % cycle, one line per mode (pooled in black)."""
+    from matplotlib import colormaps
+
+    from ..evaluation.metrics import ALL, PHASE_SIGNALS
+
+    sigs = [s for s in PHASE_SIGNALS if s in set(bins["signal"])] or ["s_hat"]
+    fig, axes = new_figure(1, len(sigs), figsize=(5.2 * len(sigs), 3.8), sharey=True, squeeze=False)
+    signal = bins["signal"].to_numpy()
+    modes = bins["mode"].to_numpy()
+    mid = 0.5 * (bins["lo_pct"].to_numpy(dtype=float) + bins["hi_pct"].to_numpy(dtype=float))
+    value = bins[metric].to_numpy(dtype=float)
+    for ax, sig in zip(axes[0], sigs):
+        rows = np.flatnonzero(signal == sig)
+        colours = iter(colormaps["tab20"](np.linspace(0, 1, 20)))
+        for mode in sorted(set(modes[rows])):  # the modes in groupby's order, one line each (NumPy masks, no per-mode frames)
+            r = rows[modes[rows] == mode]
+            if mode == ALL:
+                ax.plot(mid[r], value[r], "k-", lw=2.2, label="all", zorder=5)
+            else:
+                ax.plot(mid[r], value[r], lw=1.0, alpha=0.85, label=mode, color=next(colours))
+        ax.set_title(f"{sig}: {metric} per phase bin")
+        ax.set_xlabel("true phase (% cycle)")
+        ax.set_xlim(0, 100)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"phase {metric} (% cycle)")
+    axes[0][-1].legend(fontsize=7, ncol=2, loc="upper right")
+    return save_job_figure(fig, path, dpi, left_in=0.7, right_in=0.25, wspace_in=0.35)

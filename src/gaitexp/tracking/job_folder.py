@@ -65,9 +65,12 @@ def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
     fitted = {fold: {k: v for k, v in m.items() if k != "profiles"} for fold, m in result.models.items()}
     with open(out / "models.pkl", "wb") as fh:  # the fitted stages per fold (not the per-cycle training profiles)
         pickle.dump(fitted, fh)
-    write_phase_bins(result.traces, out, figure=bool(cfg.figures.enabled), dpi=cfg.figures.dpi)
+    bins = write_phase_bins(result.traces, out)
     if cfg.figures.enabled:
-        from .job_figures import phase_vs_truth
+        from .job_figures import phase_bin_figure, phase_vs_truth
+
+        if len(bins):
+            phase_bin_figure(bins, out / "phase_bin_error.png", dpi=cfg.figures.dpi)
 
         phase_vs_truth(result.traces, out / "phase_vs_truth.png", n_cycles=cfg.figures.n_cycles, dpi=cfg.figures.dpi)
         if "knee_sim_deg" in result.traces:  # closed loop (plant=prosthesis)

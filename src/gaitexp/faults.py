@@ -6,7 +6,9 @@ job's composed config (dotted key, compared as strings), e.g.
 
 - ``raise``: the job raises ``InjectedFault`` (recorded as a FAILED job);
 - ``exit``: the job's process dies at once with ``os._exit(137)`` after its computation and
-  before anything is logged (a worker killed mid-run).
+  before anything is logged (a worker killed mid-run);
+- ``hang``: the job sleeps after its computation, before anything is logged, for at most an
+  hour, until something ends it (a SLURM job cancelled with ``scancel``).
 
 It lives in the environment, not in the config, so the job's config hash is the same with
 and without the fault: a resume after removing the fault re-runs exactly those jobs.
@@ -15,11 +17,14 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 
 from omegaconf import DictConfig, OmegaConf
 
 log = logging.getLogger(__name__)
 ENV = "GAITEXP_FAULT"
+ACTIONS = ("raise", "exit", "hang")
+HANG_S = 3600.0
 
 
 class InjectedFault(RuntimeError):
@@ -32,8 +37,8 @@ def rules(text: str | None = None) -> list[tuple[str, str, str]]:
     for rule in filter(None, (r.strip() for r in text.split(";"))):
         action, _, cond = rule.partition("@")
         key, _, value = cond.partition("=")
-        if action not in ("raise", "exit") or not key:
-            raise ValueError(f"{ENV}: bad rule {rule!r} (want raise@key=value or exit@key=value)")
+        if action not in ACTIONS or not key:
+            raise ValueError(f"{ENV}: bad rule {rule!r} (want ACTION@key=value, ACTION one of {', '.join(ACTIONS)})")
         out.append((action, key.strip(), value.strip()))
     return out
 
@@ -46,6 +51,10 @@ def maybe_inject(cfg: DictConfig) -> None:
             continue
         if action == "raise":
             raise InjectedFault(f"injected fault: {key}={value}")
+        if action == "hang":
+            log.error("injected fault: %s=%s -> hanging (pid %d) until the job is ended", key, value, os.getpid())
+            time.sleep(HANG_S)
+            return
         log.error("injected fault: %s=%s -> killing this worker (os._exit)", key, value)
         logging.shutdown()
         os._exit(137)

@@ -35,6 +35,7 @@ from .config_hash import code_version, config_hash, input_fingerprints
 from .mlflow_store import flatten
 from .run_names import current_job_name, hydra_choices, job_name, stage_params
 from .sweep_summary import write_job_status
+from .termination import JobTerminated, TerminationGuard, sigterm_fails_the_job
 
 log = logging.getLogger("gaitexp")
 POOLED_KEY = "s_tilde.rmse.all"
@@ -60,7 +61,14 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     """Run one job: resume check, ``run_job``, the job folder, one MLflow run, status record.
 
     The job folder is ``outputs.JobFolder``'s (its traces file written while the job scores
-    them), or ``write(result, cfg, output_dir)`` after the job when given."""
+    them), or ``write(result, cfg, output_dir)`` after the job when given. Under SLURM a
+    SIGTERM during the computation (scancel) fails the job (``termination.py``)."""
+    with sigterm_fails_the_job() as guard:
+        return _execute_job(cfg, ctx, write, guard)
+
+
+def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None,
+                 guard: TerminationGuard) -> JobOutcome:  # fmt: skip
     from .. import job as job_module
     from ..estimators.sigmoid import FIT_COUNTS
     from ..outputs import TRACES_FILE, JobFolder
@@ -102,6 +110,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     fits_before = dict(FIT_COUNTS)
     folder = JobFolder(out) if write is None else None
     try:
+        guard.arm()
         result = job_module.run_job(cfg, on_traces=folder.start_traces) if folder else job_module.run_job(cfg)
         t_computed = time.perf_counter()
         record["sigmoid_fits"] = {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS}  # made / reused in this process
@@ -110,12 +119,14 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
         t_io = time.perf_counter()
         metrics = job_metrics(result.metrics)
         skip = () if tracker.log_traces else (TRACES_FILE,)
+        guard.ending()
         run_id, dup = tracker.log_job(
             run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
             dedupe=resumable, start_time=wall_start + (t_checked - t_start), end_time=wall_start + (t_io - t_start),
         )  # fmt: skip
         tracker.refresh_parent_soon(parent, ctx["sweep_dir"])
-    except Exception as exc:
+    except (Exception, JobTerminated) as exc:
+        guard.ending()
         error = f"{type(exc).__name__}: {exc}"[:5000]
         if folder is not None and t_io is None:  # failed before its folder was complete
             folder.abandon()

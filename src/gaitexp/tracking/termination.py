@@ -63,4 +63,4 @@ def sigterm_fails_the_job() -> Iterator[TerminationGuard]:
     try:
         yield guard
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)  # None: set outside Python

@@ -22,7 +22,15 @@ import os, signal, time
 from gaitexp.tracking.termination import JobTerminated, sigterm_fails_the_job
 with sigterm_fails_the_job() as guard:
     print("installed", signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL)
-    os.kill(os.getpid(), signal.SIGTERM)  # before arm(): logged only
+    os.kill(os.getpid(), signal.SIGTERM)  # during the resume check: raised when the computation starts
+    try:
+        guard.arm()
+        print("not raised at arm")
+    except JobTerminated as exc:
+        print("raised at arm", exc)
+    os.kill(os.getpid(), signal.SIGTERM)  # a second SIGTERM: logged only
+    guard.ending()
+with sigterm_fails_the_job() as guard:
     guard.arm()
     try:
         os.kill(os.getpid(), signal.SIGTERM)
@@ -30,8 +38,11 @@ with sigterm_fails_the_job() as guard:
         print("not raised")
     except JobTerminated as exc:
         print("raised", exc)
-    os.kill(os.getpid(), signal.SIGTERM)  # a second SIGTERM: logged only
     guard.ending()
+with sigterm_fails_the_job() as guard:
+    guard.arm()
+    guard.ending()
+    os.kill(os.getpid(), signal.SIGTERM)  # while the outcome is logged: logged only
 print("restored", signal.getsignal(signal.SIGTERM) is signal.SIG_DFL)
 """
 
@@ -41,11 +52,11 @@ def _run_guard(env: dict) -> list[str]:
     return [proc.returncode, *proc.stdout.splitlines()]
 
 
-def test_guard_raises_once_between_arm_and_ending_under_slurm_only():
+def test_guard_raises_once_before_ending_under_slurm_only():
     env = {k: v for k, v in os.environ.items() if not k.startswith("SLURM_")}
     got = _run_guard({**env, "SLURM_JOB_ID": "42"})
-    assert got == [0, "installed True", "raised SIGTERM from SLURM (job 42): cancelled (scancel), preempted or out of time",
-                   "restored True"], got  # fmt: skip
+    error = "SIGTERM from SLURM (job 42): cancelled (scancel), preempted or out of time"
+    assert got == [0, "installed True", f"raised at arm {error}", f"raised {error}", "restored True"], got
     outside = subprocess.run([sys.executable, "-c", GUARD.split("    os.kill")[0]], capture_output=True, text=True, env=env)
     assert outside.stdout.split() == ["installed", "False"], outside.stderr[-2000:]  # not under SLURM: untouched
 

@@ -7,9 +7,9 @@ submitit launcher stops the sweep at it). While a gaitexp job computes under SLU
 (``SLURM_JOB_ID`` set, main thread; ``guard.arm()`` to ``guard.ending()``), the first
 SIGTERM raises :class:`JobTerminated` in it instead: the job ends like any failing job, with
 a FAILED run carrying the error, a ``failed`` record in its folder and its result returned
-to the launcher, and a resume runs it again. Outside that span (the resume check before,
-logging the outcome after) a SIGTERM is only logged, as is any later one (``srun`` passes the
-signal on as well).
+to the launcher, and a resume runs it again. A SIGTERM during the resume check before is
+raised at ``arm()``; one while the job logs its outcome, and any later one (``srun`` passes
+the signal on as well), is only logged.
 """
 from __future__ import annotations
 
@@ -29,27 +29,40 @@ class JobTerminated(BaseException):
 
 
 class TerminationGuard:
-    """Turns the first SIGTERM between ``arm()`` and ``ending()`` into :class:`JobTerminated`."""
+    """Turns the first SIGTERM before ``ending()`` into :class:`JobTerminated` (at ``arm()`` at the earliest)."""
 
     def __init__(self) -> None:
         self.raised = False
         self._armed = False
+        self._pending = False  # a SIGTERM came before arm()
+        self._ending = False
 
     def arm(self) -> None:
-        """The computation starts: a SIGTERM from now on fails the job."""
+        """The computation starts: a SIGTERM from now on (or one that came earlier) fails the job."""
         self._armed = True
+        if self._pending and not self.raised:
+            self.raised = True
+            raise self._error()
 
     def ending(self) -> None:
         """The job logs its outcome: a SIGTERM no longer interrupts it."""
-        self._armed = False
+        self._armed, self._ending = False, True
+
+    @staticmethod
+    def _error() -> JobTerminated:
+        job = os.environ.get("SLURM_JOB_ID", "?")
+        return JobTerminated(f"SIGTERM from SLURM (job {job}): cancelled (scancel), preempted or out of time")
 
     def handle(self, signum: int, frame) -> None:
         job = os.environ.get("SLURM_JOB_ID", "?")
-        if self.raised or not self._armed:
-            log.warning("SIGTERM (SLURM job %s) outside the computation: the job logs its outcome first", job)
-            return
-        self.raised = True
-        raise JobTerminated(f"SIGTERM from SLURM (job {job}): cancelled (scancel), preempted or out of time")
+        if self._armed and not self.raised:
+            self.raised = True
+            raise self._error()
+        if not (self.raised or self._ending):
+            self._pending = True
+            log.warning("SIGTERM (SLURM job %s) before the computation: the job fails when it starts computing", job)
+        else:
+            log.warning("SIGTERM (SLURM job %s) while the job logs its outcome: it ends after that", job)
 
 
 @contextmanager

@@ -97,9 +97,11 @@ def _hanging_task(sweep_dir: Path, timeout_s: float) -> str:
 
 
 def test_cancelled_job_is_reported_failed_and_resume_runs_only_it(tmp_path, on_cluster):
-    args = ["seed=0,1,2,3", *SLURM]
+    """The first job hangs and is cancelled: the driver still collects the second (Hydra's
+    submitit launcher would stop at the first job without a result)."""
+    args = ["seed=0,1", *SLURM]
     first: dict = {}
-    driver = threading.Thread(target=lambda: first.update(out=sweep(tmp_path, args, "first", fault="hang@seed=3", timeout=900)))
+    driver = threading.Thread(target=lambda: first.update(out=sweep(tmp_path, args, "first", fault="hang@seed=0", timeout=900)))
     driver.start()
     try:
         task = _hanging_task(tmp_path / "first", timeout_s=600)
@@ -108,25 +110,25 @@ def test_cancelled_job_is_reported_failed_and_resume_runs_only_it(tmp_path, on_c
         driver.join(timeout=900)
     proc, s = first["out"]
     assert proc.returncode == 1, proc.stderr[-3000:]
-    assert task.endswith("_3") and on_cluster.ended(task) == [(task, "CANCELLED by 0")]
-    assert (s["expected"], s["finished"], s["failed"], s["lost"], s["interrupted"]) == (4, 3, 1, 0, False), s
+    assert task.endswith("_0") and on_cluster.ended(task) == [(task, "CANCELLED by 0")]
+    assert (s["expected"], s["finished"], s["failed"], s["lost"], s["interrupted"]) == (2, 1, 1, 0, False), s
     (failure,) = s["failures"]
-    assert "seed=3" in failure["overrides"] and "JobTerminated: SIGTERM from SLURM" in failure["error"], failure
+    assert "seed=0" in failure["overrides"] and "JobTerminated: SIGTERM from SLURM" in failure["error"], failure
     runs = children(tmp_path, s["parent_run_id"])
     status = {r.data.params["seed"]: r.info.status for r in runs}
-    assert status == {"0": "FINISHED", "1": "FINISHED", "2": "FINISHED", "3": "FAILED"}, status
+    assert status == {"0": "FAILED", "1": "FINISHED"}, status
     failed = next(r for r in runs if r.info.status == "FAILED")
     assert "JobTerminated" in failed.data.tags["gaitexp.error"]
     parent = _parent(tmp_path, s["parent_run_id"])
-    assert parent.info.status == "FAILED" and len(_table_rows(parent)) == 4
+    assert parent.info.status == "FAILED" and len(_table_rows(parent)) == 2
 
     proc2, s2 = sweep(tmp_path, args, "resume", timeout=900)  # no fault: only the cancelled job runs again
     assert proc2.returncode == 0, proc2.stderr[-3000:]
-    assert (s2["finished"], s2["failed"], s2["skipped"], s2["lost"]) == (1, 0, 3, 0), s2
+    assert (s2["finished"], s2["failed"], s2["skipped"], s2["lost"]) == (1, 0, 1, 0), s2
     (rerun,) = children(tmp_path, s2["parent_run_id"])
-    assert rerun.data.params["seed"] == "3" and rerun.info.status == "FINISHED"
+    assert rerun.data.params["seed"] == "0" and rerun.info.status == "FINISHED"
     check_run_matches_its_job(rerun)
     audit = audit_store(store(tmp_path), "gaitexp")
-    assert audit.finished_hashes == 4 and audit.duplicates == 0 and not audit.unfinished_hashes
-    assert audit.by_status == {"FINISHED": 4, "FAILED": 1}
-    assert len(_table_rows(_parent(tmp_path, s2["parent_run_id"]))) == 4  # the three earlier runs, skipped, and the new one
+    assert audit.finished_hashes == 2 and audit.duplicates == 0 and not audit.unfinished_hashes
+    assert audit.by_status == {"FINISHED": 2, "FAILED": 1}
+    assert len(_table_rows(_parent(tmp_path, s2["parent_run_id"]))) == 2  # the earlier run, skipped, and the new one

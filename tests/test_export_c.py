@@ -92,6 +92,7 @@ def synth_jobs(tmp_path_factory):
                                   base / "adaptive_pd"),
         "time_based": job_folder(SYNTH + ["estimator=time_based", "smoother=kalman_adaptive", "smoother.noise_model=profile",
                                           "controller=virtual_constraint_pd"], base / "time_based"),
+        "piecewise_online": job_folder(SYNTH + ["estimator=piecewise_online", "controller=virtual_constraint_pd"], base / "piecewise_online"),
     }
 
 
@@ -128,7 +129,7 @@ def built(synth_jobs, tmp_path_factory):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based"])
+@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online"])
 def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     result, job_dir = synth_jobs[name]
     exe, src = built[name]
@@ -162,7 +163,7 @@ def edge_stream(n=900, seed=5):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["adaptive_pd", "time_based"])
+@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online"])
 def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     result, _ = synth_jobs[name]
     fitted = result.models["all"]
@@ -180,7 +181,7 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     for j, col in enumerate(cols):
         assert max_err(o[col], ref[:, j]) <= (PHASE_TOL if j < 2 else ANGLE_TOL), col
     nan_thigh = np.isnan(o["s_hat"].to_numpy()[300:306])
-    assert nan_thigh.all() if name == "adaptive_pd" else not nan_thigh.any()  # time_based ignores the thigh
+    assert nan_thigh.all() if name != "time_based" else not nan_thigh.any()  # time_based ignores the thigh
 
 
 @needs_cc
@@ -200,7 +201,7 @@ def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
     assert export_main(["c", str(job_dir), "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == ("gaitexp-export: estimator 'atan2_dot' cannot be exported to C "
-                   "(supported: piecewise_sigmoid, time_based)")
+                   "(supported: piecewise_sigmoid, time_based, piecewise_online)")
     assert not (tmp_path / "c").exists()
     est = json.loads((job_dir / "models" / "fold_all.json").read_text())["estimator"]
     assert est["layout"] == "generic" and est["settings"]["partner"] == "derivative" and "models_" in est["fitted"]

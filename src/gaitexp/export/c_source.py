@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import sys
 
+from . import c_piecewise_online
 from .c_spec import NO_RATE_VAR, TrackerSpec
 
 
@@ -75,7 +76,7 @@ typedef struct {{
     gaitexp_real s_hat;      /* estimator output, 0..1 (NaN for a NaN thigh sample) */
     gaitexp_real s_tilde;    /* smoothed phase, 0..1 */
     gaitexp_real rate_per_s; /* smoothed phase rate, 1/s */
-    int stage;               /* 0 stance, 1 swing, 2 retraction (piecewise_sigmoid; else 0) */
+    int stage;               /* 0 stance, 1 swing, 2 retraction (piecewise_sigmoid, piecewise_online; else 0) */
     int heel_strike;         /* 1 if this sample restarted the cycle */
 }} gaitexp_phase;
 
@@ -100,6 +101,8 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
 """)
     if est["name"] == "piecewise_sigmoid":
         est_fields = "    int row, stage;\n    gaitexp_real run_min, run_max;\n"
+    elif est["name"] == "piecewise_online":
+        est_fields = c_piecewise_online.state_fields(est)
     else:
         est_fields = "    gaitexp_est_clock clock;\n"
     if sm["name"] == "none":
@@ -176,6 +179,10 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
                  "    {" + ", ".join(_arr([r["swing_gate_deg"], r["retraction_gate_deg"]]) for r in rows) + "}",
                  "    " + _arr([int(r["has_retraction"]) for r in rows], str),
                  "    " + _arr(est["row_of_mode"], str)]
+    if est["name"] == "piecewise_online":
+        f, i = c_piecewise_online.tables(est)
+        fields += f
+        init += i
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
             fields.append(f"    gaitexp_real {prefix}_clock_prior_s[{n}];")
@@ -329,6 +336,8 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_real x, int h
 }}
 """
         return fn, "est_reset(&tr->est, mode);", "s_hat = est_update(&tr->est, thigh_deg, heel_strike, mode, &stage);"
+    if est["name"] == "piecewise_online":
+        return c_piecewise_online.code(est)
     fn = f"""
 /* OnlineTimeBased (estimators/time_based.py) */
 static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, int heel_strike, int mode) {{

@@ -18,7 +18,7 @@ INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip
 NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman.NO_RATE_VAR
 DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
 
-ESTIMATORS = ("piecewise_sigmoid", "time_based")
+ESTIMATORS = ("piecewise_sigmoid", "time_based", "piecewise_online")
 SMOOTHERS = ("kalman", "kalman_adaptive", "none")
 CONTROLLERS = ("virtual_constraint", "virtual_constraint_pd")
 
@@ -87,7 +87,8 @@ def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
     sm = _component(doc, "smoother", SMOOTHERS, entries.get("smoother"))
     ctl = _component(doc, "controller", CONTROLLERS, entries.get("controller"))
     labels: set[str] = set()
-    labels |= set(est.get("models", est.get("priors_s", {})))
+    if est["name"] != "piecewise_online":  # label-free: no per-mode table
+        labels |= set(est.get("models", est.get("priors_s", {})))
     labels |= set(sm.get("prior_rate_per_s", {})) | set(sm.get("noise_keys", []))
     for table in ctl.get("constraints", {}).values():
         labels |= set(table)
@@ -124,10 +125,57 @@ def _estimator(est: dict, modes: list[str]) -> dict:
         row_of = [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]
         return {"name": "piecewise_sigmoid", "rows": rows, "row_of_mode": row_of,
                 "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True))}
+    if est["name"] == "piecewise_online":
+        return _piecewise_online(est)
     # time_based
     priors = {k: float(v) for k, v in est["priors_s"].items()}
     return {"name": "time_based", "max_phase": float(st["max_phase"]),
             "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _piecewise_online(est: dict) -> dict:
+    """``StrideCalibrator`` / ``OnlinePiecewiseOnline`` constants, with the twins' own expressions."""
+    import numpy as np
+
+    st = est["settings"]
+    prior = est["prior"]
+    features = [float(v) for v in prior["features"]]
+    if len(features) != 7 or not all(math.isfinite(v) for v in features):
+        raise ExportError("estimator piecewise_online: the fold-model file has no finite prior features")
+    n = max(int(st["n_strides"]), 1)
+    weights = st["decay"] ** np.arange(n, dtype=float)  # StrideCalibrator.weights (age 0 = newest)
+    prior_weight = float(st["prior_weight"])
+    # den of StrideCalibrator.push for count = 1..n: float(w[:count].sum()) (+ prior_weight)
+    dens = []
+    for count in range(1, n + 1):
+        den = float(weights[:count].sum())
+        if prior_weight > 0:
+            den += prior_weight
+        dens.append(den)
+    shapes = []
+    for k, u0 in prior["shapes"]:  # stride_row's shape block: k, u0, sig(-k u0), sig(k (1 - u0))
+        k, u0 = float(k), float(u0)
+        shapes.append([k, u0, 1.0 / (1.0 + math.exp(-(-k * u0))), 1.0 / (1.0 + math.exp(-(k * (1.0 - u0))))])
+    grid_points = int(st["grid_points"])
+    if grid_points < 2:
+        raise ExportError(f"estimator piecewise_online: grid_points={grid_points} (need >= 2)")
+    grid = np.linspace(0.0, 1.0, grid_points)  # PiecewiseOnlineEstimator.phase_grid
+    step = 1.0 / (grid_points - 1)
+    live = bool(st["live_anchor"])
+    return {
+        "name": "piecewise_online", "n_strides": n, "weights": [float(w) for w in weights], "dens": dens,
+        "prior_weight": prior_weight, "prior_features": features, "shapes": shapes, "grid": [float(g) for g in grid],
+        "i_lo": int(0.2 * (grid_points - 1)), "i_hi": int(0.9 * (grid_points - 1)),
+        "max_s_max": 1.0 - 3 * step, "min_retraction_deg": float(st["min_retraction_deg"]),
+        "hysteresis_deg": float(st["hysteresis_deg"]), "live_anchor": live, "end_follow": float(st["end_follow"]) if live else 0.0,
+        "swing_min_frac": float(st["swing_min_frac"]), "swing_gate": float(st["swing_gate"]),
+        "retraction_min_frac": float(st["retraction_min_frac"]), "retraction_gate": float(st["retraction_gate"]),
+        "min_stride_s": float(st["min_stride_s"]), "max_stride_s": float(st["max_stride_s"]),
+        "min_range_deg": float(st["min_range_deg"]), "max_range_deg": float(st["max_range_deg"]),
+        "prior_on_implausible": st["on_implausible"] == "prior", "clear_after": max(int(st["clear_after"]), 1),
+        "max_gap_s": float(st["max_gap_s"]), "session_reset": bool(st["session_reset"]),
+        "capacity": int(st["max_stride_samples"]),
+    }
 
 
 def _history_prior(priors: dict, label) -> float:

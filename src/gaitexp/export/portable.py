@@ -6,7 +6,7 @@ dicts and lists (no gaitexp class needed, any JSON reader works). Floats are wri
 with Python's round-trip ``repr``, so a reader gets the very doubles the job fitted on;
 NaN (e.g. the mean knee curve of a recording without a knee angle) is written as null.
 
-The exportable components (estimators ``piecewise_sigmoid`` and ``time_based``,
+The exportable components (estimators ``piecewise_sigmoid``, ``time_based`` and ``piecewise_online``,
 smoothers ``kalman``, ``kalman_adaptive`` and ``none``, controllers
 ``virtual_constraint`` and ``virtual_constraint_pd``) have the documented layouts below;
 any other component is written in a generic form (its settings and its fitted attributes,
@@ -96,6 +96,9 @@ def estimator_doc(est) -> dict:
     elif name == "time_based":
         doc["layout"] = "time_based"
         doc["priors_s"] = {k: float(v) for k, v in est.priors_s_.items()}
+    elif name == "piecewise_online" and getattr(est, "prior_", None) is not None:
+        doc["layout"] = "piecewise_online"
+        doc["prior"] = plain(est.prior_)  # features (FEATURE_NAMES order), shapes [[k, u0] per stage], has_retraction, source
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(est).items() if k.endswith("_")}

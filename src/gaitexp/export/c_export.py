@@ -11,6 +11,7 @@ import yaml
 
 from .c_source import render_header, render_replay, render_source
 from .c_spec import ExportError, TrackerSpec, build_spec
+from .c_trigger import trigger_spec
 from .portable import job_fold_models
 
 FILES = ("gaitexp_tracker.h", "gaitexp_tracker.c", "gaitexp_replay.c")
@@ -96,15 +97,15 @@ def export_c(job_dir, out, fold: str | None = None) -> dict:
         model_class = (doc.get(group) or {}).get("class")
         if target and model_class and target != model_class:
             raise ExportError(f"{job_dir}: config.yaml {group} is {target} but models/ holds {model_class}")
-    spec = build_spec(doc, entries)
+    spec = build_spec(doc, entries, trigger_spec(cfg))
     origin = f"job {job_dir.resolve()}, fold {spec.fold!r}"
     out.mkdir(parents=True, exist_ok=True)
     (out / "gaitexp_tracker.h").write_text(render_header(spec, origin))
     (out / "gaitexp_tracker.c").write_text(render_source(spec, origin))
-    (out / "gaitexp_replay.c").write_text(render_replay())
+    (out / "gaitexp_replay.c").write_text(render_replay(spec))
     sizes = footprint(out)
     (out / "README.md").write_text(render_readme(spec, cfg, entries, origin, sizes))
-    return {"out": out, "fold": spec.fold, "modes": spec.modes, "footprint": sizes, "entries": entries}
+    return {"out": out, "fold": spec.fold, "modes": spec.modes, "footprint": sizes, "entries": entries, "trigger": spec.trigger}
 
 
 def _sizes_text(spec: TrackerSpec, sizes: dict | None) -> str:

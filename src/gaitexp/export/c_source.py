@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import sys
 
-from . import c_piecewise_online
+from . import c_piecewise_online, c_trigger
 from .c_spec import NO_RATE_VAR, TrackerSpec
 
 
@@ -72,6 +72,13 @@ typedef enum {{
 /* pass as `mode` to keep the previous one */
 #define GAITEXP_MODE_KEEP (-1)
 
+/* what this export reads (the replay program checks its CSV columns against these) */
+#define GAITEXP_NEEDS_MODE {int(spec.needs_mode)}          /* 1: the models are per mode, pass the label */
+#define GAITEXP_ONLINE_TRIGGER {int(c_trigger.online(spec.trigger))}      /* 1: gaitexp_tracker_update_online finds the heel strikes */
+#define GAITEXP_NEEDS_FOOT_ACC {int(spec.needs_foot_acc)}      /* 1: the trigger reads foot_acc_up_mps2 */
+/* the job's controller period (s) the replay ticks at, as plant=prosthesis did; 0: every sample */
+#define GAITEXP_CONTROL_PERIOD_S {spec.replay_period_s!r}
+
 typedef struct {{
     gaitexp_real s_hat;      /* estimator output, 0..1 (NaN for a NaN thigh sample) */
     gaitexp_real s_tilde;    /* smoothed phase, 0..1 */
@@ -111,6 +118,12 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
                         "    gaitexp_sm_clock clock;\n    gaitexp_real top;\n    int row;\n"))
+    trig = spec.trigger if c_trigger.online(spec.trigger) else None
+    if trig:
+        parts.append(f"""
+typedef struct {{ /* the {trig['kind']} heel-strike trigger */
+{c_trigger.state_fields(trig)}}} gaitexp_trigger_state;
+""")
     parts.append(f"""
 typedef struct {{
 {est_fields}}} gaitexp_estimator_state;
@@ -133,7 +146,7 @@ typedef struct {{
     gaitexp_estimator_state est;
     gaitexp_smoother_state sm;
     gaitexp_controller_state ctl;
-}} gaitexp_tracker;
+{"    gaitexp_trigger_state trig;" + chr(10) if trig else ""}}} gaitexp_tracker;
 
 /* label text -> mode index; a label without a model of its own gives GAITEXP_MODE_GLOBAL */
 int gaitexp_mode_from_name(const char *label);
@@ -148,7 +161,7 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode);
 gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                      int heel_strike, int mode);
 
-/* one controller tick on the latest phase: encoder angles in, desired angles and currents out */
+{ONLINE_DECL if trig else ""}/* one controller tick on the latest phase: encoder angles in, desired angles and currents out */
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg,
                                         gaitexp_real ankle_deg);
 
@@ -159,6 +172,15 @@ unsigned long gaitexp_table_bytes(void);
 #endif /* GAITEXP_TRACKER_H */
 """)
     return "".join(parts)
+
+
+ONLINE_DECL = """/* one sensor sample, heel strike found by the exported trigger (ph.heel_strike: it fired,
+ * or the first sample); foot_acc_up_mps2 is read only by a foot-IMU trigger (else pass NAN).
+ * Same timestamp rule as gaitexp_tracker_update. */
+gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
+                                            gaitexp_real foot_acc_up_mps2, int mode);
+
+"""
 
 
 # tables -----------------------------------------------------------------------------
@@ -640,6 +662,12 @@ const char *gaitexp_mode_name(int mode) {{
         if comp.get("clock"):
             body.append(_clock_code(comp["clock"], prefix))
     body += [est_fn, sm_fn, _controller_code(ctl)]
+    trig = spec.trigger if c_trigger.online(spec.trigger) else None
+    trig_init, online_fn = "", ""
+    if trig:
+        body.append(c_trigger.code(trig))
+        trig_init = "\n    trigger_init(&tr->trig);"
+        online_fn = ONLINE_FN
     body.append(f"""
 void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     int j;
@@ -652,7 +680,7 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     tr->last.stage = 0;
     tr->last.heel_strike = 0;
     {est_init}
-    {sm_init}
+    {sm_init}{trig_init}
     tr->ctl.prev_t = GX_TNAN;
     tr->ctl.dt_cached = GX_TNAN;
     tr->ctl.w_cached = GX_C(1.0);
@@ -665,14 +693,10 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     }}
 }}
 
-gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
+/* PhaseTracker.update past its timestamp check */
+static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
     gaitexp_real s_hat, s_tilde, rate;
     int stage;
-    if (!(t_s > tr->t_prev)) {{ /* the recursions need dt > 0 */
-        tr->n_ignored++;
-        return tr->last;
-    }}
-    tr->t_prev = t_s;
     if (mode < 0) mode = tr->mode;
     else if (mode >= GAITEXP_N_MODES) mode = tr->mode = GAITEXP_MODE_GLOBAL;
     else tr->mode = mode;
@@ -688,6 +712,15 @@ gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gait
     return tr->last;
 }}
 
+gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
+    if (!(t_s > tr->t_prev)) {{ /* the recursions need dt > 0 */
+        tr->n_ignored++;
+        return tr->last;
+    }}
+    tr->t_prev = t_s;
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, mode);
+}}
+{online_fn}
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg, gaitexp_real ankle_deg) {{
     gaitexp_command out;
     ctl_step(&tr->ctl, t_s, tr->last.s_tilde, tr->last.rate_per_s, knee_deg, ankle_deg, tr->mode);
@@ -701,9 +734,31 @@ gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, g
     return "".join(body)
 
 
-REPLAY = r"""/* gaitexp replay: CSV rows `time_s,thigh_deg,heel_strike,mode[,knee_deg,ankle_deg]` (header first)
- * on stdin -> one row `s_hat,s_tilde,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a]`
- * per input row on stdout, from a fresh tracker; the controller ticks on every row.
+ONLINE_FN = """
+gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
+                                            gaitexp_real foot_acc_up_mps2, int mode) {
+    int heel_strike;
+    if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
+        tr->n_ignored++;
+        return tr->last;
+    }
+    tr->t_prev = t_s;
+    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, mode);
+}
+"""
+
+
+REPLAY = r"""/* gaitexp replay: a CSV with a header line on stdin -> one output row per input row on stdout,
+ * from a fresh tracker. Columns are found by name (others are ignored):
+ *   time_s, thigh_deg                          always
+ *   foot_acc_up_mps2                           when GAITEXP_NEEDS_FOOT_ACC (the trigger reads it)
+ *   mode                                       when GAITEXP_NEEDS_MODE (label text; optional otherwise)
+ *   heel_strike                                when !GAITEXP_ONLINE_TRIGGER (heel strikes from outside, 0/1)
+ *   knee_deg, ankle_deg                        optional encoder angles: the motor currents are written too
+ * Output: s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a].
+ * The controller ticks every GAITEXP_CONTROL_PERIOD_S from the first sample (as plant=prosthesis
+ * does; a row gets the latest tick at or before it), or on every row when that is 0.
  * Generated by gaitexp-export. Build: cc -std=c99 -O2 -Wall -Werror *.c -lm -o replay
  */
 #include <stdio.h>
@@ -718,9 +773,12 @@ REPLAY = r"""/* gaitexp replay: CSV rows `time_s,thigh_deg,heel_strike,mode[,kne
 #define FMT "%.17g"
 #endif
 
-/* the n-th comma-separated field of line (0-based), in place; NULL if absent */
-static char *field(char *line, int n) {
-    char *p = line;
+enum { C_TIME, C_THIGH, C_ACC, C_MODE, C_HS, C_KNEE, C_ANKLE, N_COLS };
+static const char *const NAMES[N_COLS] = {"time_s", "thigh_deg", "foot_acc_up_mps2", "mode", "heel_strike", "knee_deg", "ankle_deg"};
+
+/* the n-th comma-separated field of line (0-based); NULL if absent */
+static const char *field(const char *line, int n) {
+    const char *p = line;
     int k;
     for (k = 0; k < n; ++k) {
         p = strchr(p, ',');
@@ -738,57 +796,107 @@ static double number(const char *p) {
     return end == p ? NAN : v;
 }
 
+/* heel_strike field: 1/0, True/False (pandas writes booleans as words) */
+static int flag(const char *p) {
+    double v;
+    if (!p) return 0;
+    if (*p == 'T' || *p == 't') return 1;
+    v = number(p);
+    return v == v && v != 0.0;
+}
+
+static int column(const char *header, const char *name) {
+    size_t len = strlen(name);
+    const char *p = header;
+    int k = 0;
+    for (;;) {
+        size_t n = strcspn(p, ",\r\n");
+        if (n == len && strncmp(p, name, len) == 0) return k;
+        if (p[n] != ',') return -1;
+        p += n + 1;
+        ++k;
+    }
+}
+
+static int require(const int *col, int c, const char *why) {
+    if (col[c] >= 0) return 0;
+    fprintf(stderr, "gaitexp_replay: input header has no column %s (%s)\n", NAMES[c], why);
+    return 1;
+}
+
 int main(void) {
-    static char line[4096];
+    static char line[1 << 16];
     char label[256];
     gaitexp_tracker tr;
+    gaitexp_command cmd;
     unsigned long row = 0;
-    int n_cols = 1, with_encoders;
-    const char *c;
+    int col[N_COLS], c, bad = 0, with_encoders;
+    const double period = GAITEXP_CONTROL_PERIOD_S;
+    double t0 = NAN;
+    long tick = 0;
+    (void)flag; /* unused when the tracker has its own trigger */
     if (!fgets(line, sizeof line, stdin)) {
-        fprintf(stderr, "gaitexp_replay: empty input (expected a header line time_s,thigh_deg,heel_strike,mode)\n");
+        fprintf(stderr, "gaitexp_replay: empty input (expected a header line, e.g. time_s,thigh_deg,...)\n");
         return 2;
     }
-    for (c = line; *c; ++c) n_cols += *c == ',';
-    if (n_cols < 4) {
-        fprintf(stderr, "gaitexp_replay: header has %d columns, expected time_s,thigh_deg,heel_strike,mode[,knee_deg,ankle_deg]\n", n_cols);
-        return 2;
-    }
-    with_encoders = n_cols >= 6;
+    for (c = 0; c < N_COLS; ++c) col[c] = column(line, NAMES[c]);
+    bad |= require(col, C_TIME, "sample time");
+    bad |= require(col, C_THIGH, "thigh angle");
+    if (GAITEXP_NEEDS_FOOT_ACC) bad |= require(col, C_ACC, "the heel-strike trigger reads the foot acceleration");
+    if (GAITEXP_NEEDS_MODE) bad |= require(col, C_MODE, "the models are per mode");
+    if (!GAITEXP_ONLINE_TRIGGER) bad |= require(col, C_HS, "this tracker has no trigger of its own: heel strikes come from outside");
+    if (bad) return 2;
+    with_encoders = col[C_KNEE] >= 0 && col[C_ANKLE] >= 0;
     gaitexp_tracker_init(&tr, GAITEXP_MODE_GLOBAL);
-    printf(with_encoders ? "s_hat,s_tilde,knee_desired_deg,ankle_desired_deg,knee_current_a,ankle_current_a\n"
-                         : "s_hat,s_tilde,knee_desired_deg,ankle_desired_deg\n");
+    cmd.knee_desired_deg = cmd.ankle_desired_deg = NAN;
+    cmd.knee_current_a = cmd.ankle_current_a = 0;
+    printf(with_encoders ? "s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg,knee_current_a,ankle_current_a\n"
+                         : "s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg\n");
     while (fgets(line, sizeof line, stdin)) {
-        char *f_mode;
-        size_t len;
         double t_s, thigh, knee = NAN, ankle = NAN;
-        int hs;
+        int mode = GAITEXP_MODE_GLOBAL;
         gaitexp_phase ph;
-        gaitexp_command cmd;
         ++row;
         if (line[0] == '\n' || line[0] == '\r' || line[0] == '\0') continue;
-        f_mode = field(line, 3);
-        if (!f_mode) {
-            fprintf(stderr, "gaitexp_replay: row %lu: fewer than 4 columns\n", row);
+        if (!strchr(line, '\n') && !feof(stdin)) {
+            fprintf(stderr, "gaitexp_replay: row %lu: longer than %lu characters\n", row, (unsigned long)sizeof line - 1);
             return 2;
         }
-        t_s = number(line);
-        thigh = number(field(line, 1));
-        {
-            double h = number(field(line, 2));
-            hs = h == h && h != 0.0;
+        t_s = number(field(line, col[C_TIME]));
+        thigh = number(field(line, col[C_THIGH]));
+        if (col[C_MODE] >= 0) {
+            const char *f = field(line, col[C_MODE]);
+            size_t len = f ? strcspn(f, ",\r\n") : 0;
+            if (len >= sizeof label) len = sizeof label - 1;
+            if (f) memcpy(label, f, len);
+            label[len] = '\0';
+            mode = gaitexp_mode_from_name(label);
         }
-        len = strcspn(f_mode, ",\r\n");
-        if (len >= sizeof label) len = sizeof label - 1;
-        memcpy(label, f_mode, len);
-        label[len] = '\0';
         if (with_encoders) {
-            knee = number(field(line, 4));
-            ankle = number(field(line, 5));
+            knee = number(field(line, col[C_KNEE]));
+            ankle = number(field(line, col[C_ANKLE]));
         }
-        ph = gaitexp_tracker_update(&tr, t_s, (gaitexp_real)thigh, hs, gaitexp_mode_from_name(label));
-        cmd = gaitexp_controller_step(&tr, t_s, (gaitexp_real)knee, (gaitexp_real)ankle);
-        printf(FMT "," FMT "," FMT "," FMT, (double)ph.s_hat, (double)ph.s_tilde,
+        if (period > 0 && t0 != t0) t0 = t_s;
+        /* ticks before this sample read the previous sample's phase */
+        while (period > 0 && t_s > t0 + period * (double)tick + 1e-12) {
+            cmd = gaitexp_controller_step(&tr, t0 + period * (double)tick, (gaitexp_real)knee, (gaitexp_real)ankle);
+            ++tick;
+        }
+#if GAITEXP_ONLINE_TRIGGER
+        ph = gaitexp_tracker_update_online(&tr, t_s, (gaitexp_real)thigh,
+                                           (gaitexp_real)(col[C_ACC] >= 0 ? number(field(line, col[C_ACC])) : NAN), mode);
+#else
+        ph = gaitexp_tracker_update(&tr, t_s, (gaitexp_real)thigh, flag(field(line, col[C_HS])), mode);
+#endif
+        if (period > 0) {
+            while (t0 + period * (double)tick <= t_s + 1e-12) {
+                cmd = gaitexp_controller_step(&tr, t0 + period * (double)tick, (gaitexp_real)knee, (gaitexp_real)ankle);
+                ++tick;
+            }
+        } else {
+            cmd = gaitexp_controller_step(&tr, t_s, (gaitexp_real)knee, (gaitexp_real)ankle);
+        }
+        printf(FMT "," FMT ",%d," FMT "," FMT, (double)ph.s_hat, (double)ph.s_tilde, ph.heel_strike,
                (double)cmd.knee_desired_deg, (double)cmd.ankle_desired_deg);
         if (with_encoders) printf("," FMT "," FMT, (double)cmd.knee_current_a, (double)cmd.ankle_current_a);
         putchar('\n');
@@ -798,5 +906,5 @@ int main(void) {
 """
 
 
-def render_replay() -> str:
+def render_replay(spec: TrackerSpec | None = None) -> str:
     return REPLAY

@@ -43,10 +43,21 @@ class TrackerSpec:
     smoother: dict
     controller: dict
     mode_idents: list[str] = field(default_factory=list)
+    trigger: dict | None = None  # export.c_trigger.trigger_spec of the job (None: not a streamed job)
+    needs_mode: bool = True  # some per-mode lookup differs between modes: the device passes the label
 
     @property
     def n_modes(self) -> int:
         return len(self.modes)
+
+    @property
+    def needs_foot_acc(self) -> bool:
+        return self.trigger is not None and "foot_acc_up_mps2" in self.trigger["inputs"]
+
+    @property
+    def replay_period_s(self) -> float:
+        """The controller period the replay ticks at (a streamed job's), 0: every sample."""
+        return float(self.trigger["control_period_s"]) if self.trigger is not None else 0.0
 
 
 def _component(doc: dict, kind: str, supported: tuple[str, ...], entry: str | None) -> dict:
@@ -80,7 +91,21 @@ def _uniform(x: list[float]) -> tuple[bool, float]:
     return uniform, 1.0 / float(h[0])
 
 
-def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
+def _varies(values) -> bool:
+    values = list(values)
+    return any(v != values[0] for v in values)
+
+
+def needs_mode(spec: "TrackerSpec") -> bool:
+    """Whether any per-mode lookup of the resolved tables differs from the global one's."""
+    est, sm, ctl = spec.estimator, spec.smoother, spec.controller
+    lookups = [est.get("row_of_mode", []), sm.get("prior_rate", []), sm.get("noise_row_of_mode", []),
+               *ctl["spline_of_mode"].values()]
+    lookups += [comp["clock"]["prior_s"] for comp in (est, sm) if comp.get("clock")]
+    return any(_varies(v) for v in lookups if len(v) > 1)
+
+
+def build_spec(doc: dict, entries: dict | None = None, trigger: dict | None = None) -> TrackerSpec:
     """Check the fold's components are exportable and resolve every per-mode table."""
     entries = entries or {}
     est = _component(doc, "estimator", ESTIMATORS, entries.get("estimator"))
@@ -98,6 +123,8 @@ def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
     spec.estimator = _estimator(est, modes)
     spec.smoother = _smoother(sm, modes)
     spec.controller = _controller(ctl, modes)
+    spec.trigger = trigger
+    spec.needs_mode = needs_mode(spec)
     return spec
 
 

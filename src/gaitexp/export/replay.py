@@ -31,16 +31,23 @@ def compile_replay(src_dir, exe=None, float32: bool = False, extra_sources=(), c
     return exe
 
 
-def stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> str:
-    cols = {"time_s": time_s, "thigh_deg": thigh_deg, "heel_strike": np.asarray(heel_strike).astype(int), "mode": mode}
+def stream_csv(time_s, thigh_deg, heel_strike=None, mode=None, knee_deg=None, ankle_deg=None, foot_acc_up_mps2=None) -> str:
+    """The replay program's input: a header and one row per sample (columns found by name)."""
+    cols = {"time_s": time_s, "thigh_deg": thigh_deg}
+    if foot_acc_up_mps2 is not None:
+        cols["foot_acc_up_mps2"] = foot_acc_up_mps2
+    if heel_strike is not None:
+        cols["heel_strike"] = np.asarray(heel_strike).astype(int)
+    if mode is not None:
+        cols["mode"] = mode
     if knee_deg is not None:
         cols.update(knee_deg=knee_deg, ankle_deg=ankle_deg)
     return pd.DataFrame(cols).to_csv(index=False, float_format="%.17g")
 
 
-def replay(exe, time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> pd.DataFrame:
+def replay(exe, time_s, thigh_deg, heel_strike=None, mode=None, knee_deg=None, ankle_deg=None, foot_acc_up_mps2=None) -> pd.DataFrame:
     """Run the replay program on one stream (a fresh tracker); its output rows as a DataFrame."""
-    csv = stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg, ankle_deg)
+    csv = stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg, ankle_deg, foot_acc_up_mps2)
     proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{exe}: exit {proc.returncode}: {proc.stderr.strip()}")

@@ -3,7 +3,9 @@
 Kept: everything the figures, pipelines, benchmarks and tests read (time, ids, truth and
 estimated phases, thigh/knee/ankle angles, desired and simulated joints, currents, events,
 stage, fold). Dropped: ``DROPPED_COLUMNS`` (raw segmentation inputs that the dataset already
-holds). Phases, angles, rates and currents are stored as float32 (~1e-7 of a cycle, ~1e-5
+holds), except in a streamed job's traces (``STREAMED_MARK``): there they are signals the
+device read, kept so a replay of the exported C tracker can be fed from the file (the
+recordings store them as float32 already, so nothing is lost). Phases, angles, rates and currents are stored as float32 (~1e-7 of a cycle, ~1e-5
 deg: far below any error the metrics report; the metrics are computed from the float64
 traces before writing); ``time_s`` stays float64 (long recordings). String columns are
 dictionary-encoded in the file (they read back as strings); float columns use
@@ -22,6 +24,8 @@ import numpy as np
 import pandas as pd
 
 DROPPED_COLUMNS = ("foot_acc_up_mps2",)
+#: a column only a streamed job (plant phase_source=stream) has: its traces keep DROPPED_COLUMNS
+STREAMED_MARK = "heel_strike_rt"
 FLOAT64_COLUMNS = ("time_s",)
 COMPRESSION = "zstd"
 COMPRESSION_LEVEL = 1
@@ -31,11 +35,16 @@ NO_STATISTICS = ("mode", "side")
 ROW_GROUP_ROWS = 1 << 18
 
 
+def dropped_columns(traces: pd.DataFrame) -> tuple[str, ...]:
+    """The columns left out of the file: none of a streamed job's device inputs."""
+    return () if STREAMED_MARK in traces.columns else DROPPED_COLUMNS
+
+
 def compact(traces: pd.DataFrame) -> pd.DataFrame:
     """The table as written: dropped columns out, float32 signals."""
     out = {}
     for col in traces.columns:
-        if col in DROPPED_COLUMNS:
+        if col in dropped_columns(traces):
             continue
         s = traces[col]
         if pd.api.types.is_float_dtype(s) and col not in FLOAT64_COLUMNS:

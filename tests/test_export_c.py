@@ -3,12 +3,16 @@
 Double build vs the job's float64 traces (in memory): s_hat and s_tilde within 1e-9, desired
 angles within 1e-6 deg; vs traces.parquet (float32 columns) at float32 precision. Edge
 streams (mode switches, NaN samples, non-increasing stamps, recording gaps, unknown labels)
-against ``PhaseTracker`` directly, controller currents included.
+against ``PhaseTracker`` directly, controller currents included. Realtime jobs (the plant
+streams): the C tracker with its own heel-strike trigger, fed only the signals the device
+reads, gives the job's streamed heel strikes sample for sample and its phases within 1e-9.
 """
 from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -18,15 +22,15 @@ from hydra.core.global_hydra import GlobalHydra
 
 from .conftest import require_shared_data
 from gaitexp.app import conf_dir
-from gaitexp.export.c_export import pick_fold
+from gaitexp.export.c_export import pick_fold, read_job_config
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
-from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, trial_groups
+from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, replay_frame, trial_groups
 from gaitexp.job import run_job
 from gaitexp.outputs import write_outputs
 from gaitexp.schemas import register_all
-from gaitexp.streaming import PhaseTracker
+from gaitexp.streaming import FootImpactTrigger, PhaseTracker
 
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
@@ -253,3 +257,140 @@ def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
         disk_dir.mkdir()
         pd.read_parquet(job_dir / "traces.parquet").pipe(lambda df: df[df["fold"] == str(fold)]).reset_index(drop=True).to_parquet(disk_dir / "traces.parquet")
         check_replay_equals_job(exe, one, disk_dir, max_trials=6)
+
+
+# realtime jobs: the trigger in C ---------------------------------------------------------------
+REALTIME = ["+experiment=realtime"]
+
+
+def device_frame(rows: pd.DataFrame, columns) -> pd.DataFrame:
+    """The replay input of one trial: the named trace columns (``heel_strike`` = the job's detected ones)."""
+    src = {"heel_strike": "heel_strike_detected"}
+    return pd.DataFrame({c: rows[src.get(c, c)].to_numpy() for c in columns})
+
+
+def check_streamed_replay(exe, traces: pd.DataFrame, columns, reference: pd.DataFrame | None = None) -> dict:
+    """Replay every trial of a streamed job from ``columns`` of ``traces``; against ``reference``
+    (default: the same traces): heel strikes equal sample for sample, phases within 1e-9."""
+    reference = traces if reference is None else reference
+    worst = {"n_heel_strikes": 0}
+    for _, idx in trial_groups(traces).groups.items():
+        d, ref = traces.loc[idx], reference.loc[idx]
+        o = replay_frame(exe, device_frame(d, columns))
+        assert len(o) == len(d)
+        hs, ref_hs = o["heel_strike"].to_numpy() == 1, ref["heel_strike_rt"].to_numpy(bool)
+        assert np.array_equal(hs, ref_hs), (f"{d['trial'].iloc[0]}: heel strikes differ at samples "
+                                            f"{np.flatnonzero(hs != ref_hs)[:10].tolist()}")
+        worst["n_heel_strikes"] += int(ref_hs.sum())
+        for col, tol in (("s_hat", PHASE_TOL), ("s_tilde", PHASE_TOL), ("knee_desired_deg", ANGLE_TOL), ("ankle_desired_deg", ANGLE_TOL)):
+            err = max_err(o[col], ref[col])
+            worst[col] = max(worst.get(col, 0.0), err)
+            assert err <= tol, f"{col}: C vs Python max |diff| {err:.3g} > {tol} ({d['trial'].iloc[0]})"
+    return worst
+
+
+@pytest.fixture(scope="module")
+def realtime_jobs(tmp_path_factory):
+    """Streamed synthetic jobs, exported and compiled: name -> (result, job dir, exe)."""
+    if CC is None:
+        pytest.skip("no C compiler (cc) on PATH: the exported C tracker cannot be built")
+    base = tmp_path_factory.mktemp("realtime_jobs")
+    jobs = {
+        "foot_impact": SYNTH + REALTIME,
+        "foot_impact_piecewise_online": SYNTH + REALTIME + ["estimator=piecewise_online", "smoother=kalman_adaptive"],
+    }
+    out = {}
+    for name, overrides in jobs.items():
+        result, job_dir = job_folder(overrides, base / name)
+        out[name] = (result, job_dir, build(job_dir, base / f"{name}_c"))
+    return out
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["foot_impact", "foot_impact_piecewise_online"])
+def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name):
+    result, job_dir, exe = realtime_jobs[name]
+    worst = check_streamed_replay(exe, result.traces, ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"])
+    # the trigger fired on its own (the first sample of a trial is the tracker's forced start)
+    assert worst["n_heel_strikes"] > 2 * result.traces.groupby(["trial", "side"], observed=True).ngroups
+    disk = pd.read_parquet(job_dir / "traces.parquet", columns=["foot_acc_up_mps2"])  # the device's inputs are kept
+    assert disk["foot_acc_up_mps2"].notna().any()
+
+
+@needs_cc
+def test_replay_names_a_missing_input_column(realtime_jobs):
+    result, _, exe = realtime_jobs["foot_impact"]
+    d = result.traces.iloc[:50]
+    proc = subprocess.run([str(exe)], input=device_frame(d, ["time_s", "thigh_deg", "mode"]).to_csv(index=False),
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("gaitexp_replay: input header has no column foot_acc_up_mps2 "
+                                   "(the heel-strike trigger reads the foot acceleration)")
+
+
+@needs_cc
+def test_c_foot_impact_trigger_edge_stream(realtime_jobs):
+    """NaN and repeated samples, a gap, a slow hump and a toe-off impact: C == FootImpactTrigger in PhaseTracker."""
+    result, job_dir, exe = realtime_jobs["foot_impact"]
+    fitted = result.models["all"]
+    t, thigh, _, modes, _, _ = edge_stream()
+    rng = np.random.default_rng(9)
+    acc = 9.8 + rng.normal(0, 1.0, len(t))
+    acc[50::110] = 30.0  # impacts with the thigh flexed (heel strikes) ...
+    acc[100::110] = 30.0  # ... and with the thigh extended (toe-off, gated out)
+    acc[150:160] = np.linspace(9.8, 25.0, 10)  # a slow hump: no impact slope
+    acc[270:275] = np.nan
+    acc[401] = 40.0  # on an ignored (backward) stamp
+    trig = FootImpactTrigger(**read_job_config(job_dir)["plant"]["trigger"])
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None, trigger=trig)
+    ref = [tracker.update(float(t[i]), float(thigh[i]), None, modes[i], float(acc[i])) for i in range(len(t))]
+    o = replay_frame(exe, pd.DataFrame({"time_s": t, "thigh_deg": thigh, "foot_acc_up_mps2": acc, "mode": modes}))
+    assert np.array_equal(o["heel_strike"].to_numpy() == 1, np.array([p.heel_strike for p in ref]))
+    assert trig.n_events >= 4
+    assert max_err(o["s_hat"], [p.s_hat for p in ref]) <= PHASE_TOL
+    assert max_err(o["s_tilde"], [p.s_tilde for p in ref]) <= PHASE_TOL
+
+
+@needs_cc
+def test_label_free_piecewise_online_needs_no_mode_column(tmp_path):
+    """estimator=piecewise_online model_by=global: the replay reads time_s, thigh_deg and heel_strike only."""
+    result, job_dir = job_folder(SYNTH + ["estimator=piecewise_online", "model_by=global"], tmp_path / "job")
+    exe = build(job_dir, tmp_path / "c")
+    assert "#define GAITEXP_NEEDS_MODE 0" in (tmp_path / "c" / "gaitexp_tracker.h").read_text()
+    for _, idx in list(trial_groups(result.traces).groups.items())[:3]:
+        d = result.traces.loc[idx]
+        o = replay_frame(exe, device_frame(d, ["time_s", "thigh_deg", "heel_strike"]))
+        for col in ("s_hat", "s_tilde"):
+            assert max_err(o[col], d[col]) <= PHASE_TOL
+
+
+REAL_STREAMED = [
+    ("xsens_foot_impact", ["dataset.root=../shared/data/real/xsens", *REALTIME], ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    pytest.param("xsens_foot_impact_piecewise_online", ["dataset.root=../shared/data/real/xsens", *REALTIME, "estimator=piecewise_online",
+                                                         "model_by=global"], ["time_s", "thigh_deg", "foot_acc_up_mps2"], marks=pytest.mark.slow),
+    pytest.param("hipexo_label_free", ["dataset.root=../shared/data/real/hipexo", "controller=virtual_constraint_pd", "plant=prosthesis",
+                                       "plant.phase_source=stream", "plant.heel_strike_from=segmentation", "segmentation=thigh",
+                                       "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg", "heel_strike"],
+                 marks=pytest.mark.slow),
+]
+
+
+@needs_cc
+@pytest.mark.real_data
+@pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
+                         ids=["xsens_foot_impact", "xsens_foot_impact_piecewise_online", "hipexo_label_free"])
+def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
+    """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
+    data = require_shared_data()
+    overrides = [o.replace("../shared/data", str(data)) for o in overrides]
+    result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
+    exe = build(job_dir, tmp_path / "c")
+    n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
+    assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
+    check_streamed_replay(exe, result.traces, columns)
+    # the recordings' signals are float32: traces.parquet holds exactly what the device read
+    disk = pd.read_parquet(job_dir / "traces.parquet")
+    for col in set(columns) - {"heel_strike", "mode"}:
+        assert np.array_equal(disk[col].to_numpy(float), result.traces[col].to_numpy(float), equal_nan=True), col
+    disk["heel_strike_detected"] = result.traces["heel_strike_detected"].to_numpy()
+    check_streamed_replay(exe, disk, columns, reference=result.traces)

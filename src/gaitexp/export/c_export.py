@@ -11,7 +11,7 @@ import yaml
 
 from .c_source import render_header, render_replay, render_source
 from .c_spec import ExportError, TrackerSpec, build_spec
-from .c_trigger import trigger_spec
+from .c_trigger import online, trigger_spec
 from .portable import job_fold_models
 
 FILES = ("gaitexp_tracker.h", "gaitexp_tracker.c", "gaitexp_replay.c")
@@ -108,6 +108,30 @@ def export_c(job_dir, out, fold: str | None = None) -> dict:
     return {"out": out, "fold": spec.fold, "modes": spec.modes, "footprint": sizes, "entries": entries, "trigger": spec.trigger}
 
 
+def _inputs_text(spec: TrackerSpec) -> str:
+    cols = ["`time_s`", "`thigh_deg`"]
+    if spec.needs_foot_acc:
+        cols.append("`foot_acc_up_mps2` (foot vertical acceleration, +9.8 at rest: the trigger reads it)")
+    cols.append("`mode` (the label text)" if spec.needs_mode else "`mode` is not needed (no per-mode model)")
+    if not online(spec.trigger):
+        cols.append("`heel_strike` (0/1: this tracker has no trigger of its own)")
+    return ", ".join(cols) + "."
+
+
+def _ticks_text(spec: TrackerSpec) -> str:
+    if spec.replay_period_s > 0:
+        return (f"the controller ticks every {spec.replay_period_s:g} s from the first sample (the job's "
+                f"`controller.control_period_s`, as `plant=prosthesis` ran it); a row gets the latest tick at or before it.")
+    return "the controller ticks on every row."
+
+
+def _update_text(spec: TrackerSpec) -> str:
+    if online(spec.trigger):
+        return (f"gaitexp_phase ph = gaitexp_tracker_update_online(&tr, t_s, thigh_deg, foot_acc_up_mps2, mode);\n"
+                f"/* heel strikes: the {spec.trigger['kind']} trigger of the job (config.yaml plant.trigger), inside the tracker */")
+    return "gaitexp_phase ph = gaitexp_tracker_update(&tr, t_s, thigh_deg, heel_strike, mode);"
+
+
 def _sizes_text(spec: TrackerSpec, sizes: dict | None) -> str:
     if sizes is None:
         return "No C compiler was found at export time; call `gaitexp_state_bytes()` / `gaitexp_table_bytes()` on the target."
@@ -144,12 +168,12 @@ cc -std=c99 -O2 -Wall -Werror -DGAITEXP_FLOAT32 ./*.c -lm -o replay32   # single
 ./replay < trial.csv > phase.csv
 ```
 
-`trial.csv`: a header line, then rows `time_s,thigh_deg,heel_strike,mode` (`heel_strike` 0/1,
-`mode` the label text; an empty or `nan` thigh field is a NaN sample). Two more columns
-`knee_deg,ankle_deg` (encoder angles) add the motor currents to the output. Output: a header,
-then one row `s_hat,s_tilde,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a]`
-per input row (`%.17g`, `%.9g` in the float32 build), from one fresh tracker; the controller
-ticks on every row. On the device, drop `gaitexp_replay.c` and call the API below.
+`trial.csv`: a header line, then one row per sample; columns are found by name: {_inputs_text(spec)}
+An empty or `nan` field is a NaN sample; two more columns `knee_deg,ankle_deg` (encoder
+angles) add the motor currents to the output. Output: a header, then one row
+`s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a]`
+per input row (`%.17g`, `%.9g` in the float32 build), from one fresh tracker; {_ticks_text(spec)}
+On the device, drop `gaitexp_replay.c` and call the API below.
 
 ## API (`gaitexp_tracker.h`)
 
@@ -157,13 +181,13 @@ ticks on every row. On the device, drop `gaitexp_replay.c` and call the API belo
 gaitexp_tracker tr;                                   /* fixed-size state, no pointers */
 gaitexp_tracker_init(&tr, GAITEXP_MODE_GLOBAL);
 int mode = gaitexp_mode_from_name("LW");              /* label text -> enum; unknown -> GLOBAL */
-gaitexp_phase ph = gaitexp_tracker_update(&tr, t_s, thigh_deg, heel_strike, mode);
+{_update_text(spec)}
 /* ph.s_hat, ph.s_tilde (0..1), ph.rate_per_s (1/s), ph.stage (0 stance, 1 swing, 2 retraction), ph.heel_strike */
 gaitexp_command cmd = gaitexp_controller_step(&tr, t_s, knee_deg, ankle_deg);
 /* cmd.knee_desired_deg, cmd.ankle_desired_deg, cmd.knee_current_a, cmd.ankle_current_a */
 ```
 
-* The first sample always restarts the cycle; later ones when `heel_strike` is 1.
+* The first sample always restarts the cycle; later ones when {"the trigger fires" if online(spec.trigger) else "`heel_strike` is 1"}.
 * `mode` picks the per-mode model at each restart (the virtual constraint reads it at every
   tick); `GAITEXP_MODE_KEEP` keeps the previous one. A label without a model of its own uses
   the global model `*` (index 0).

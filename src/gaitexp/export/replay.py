@@ -54,6 +54,19 @@ def replay(exe, time_s, thigh_deg, heel_strike=None, mode=None, knee_deg=None, a
     return pd.read_csv(io.StringIO(proc.stdout))
 
 
+def replay_frame(exe, frame: pd.DataFrame) -> pd.DataFrame:
+    """Run the replay program on a table of named input columns (booleans as 0/1)."""
+    frame = frame.copy()
+    for col in frame.columns:
+        if frame[col].dtype == bool:
+            frame[col] = frame[col].astype(int)
+    csv = frame.to_csv(index=False, float_format="%.17g")
+    proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{exe}: exit {proc.returncode}: {proc.stderr.strip()}")
+    return pd.read_csv(io.StringIO(proc.stdout))
+
+
 def trial_groups(traces: pd.DataFrame):
     """(key, rows) of each trial stream of a job's traces (one fresh tracker each, as the engine runs them)."""
     return traces.groupby(["fold", "subject", "trial", "side"], sort=False)

@@ -75,7 +75,8 @@ typedef enum {{
 /* what this export reads (the replay program checks its CSV columns against these) */
 #define GAITEXP_NEEDS_MODE {int(spec.needs_mode)}          /* 1: the models are per mode, pass the label */
 #define GAITEXP_ONLINE_TRIGGER {int(c_trigger.online(spec.trigger))}      /* 1: gaitexp_tracker_update_online finds the heel strikes */
-#define GAITEXP_NEEDS_FOOT_ACC {int(spec.needs_foot_acc)}      /* 1: the trigger reads foot_acc_up_mps2 */
+#define GAITEXP_NEEDS_FOOT_ACC {int(spec.needs_foot_acc)}      /* 1: the trigger reads the foot vertical acceleration */
+#define GAITEXP_ACC_COLUMN {_c_string(spec.acc_column)} /* its replay input column */
 /* the job's controller period (s) the replay ticks at, as plant=prosthesis did; 0: every sample */
 #define GAITEXP_CONTROL_PERIOD_S {spec.replay_period_s!r}
 
@@ -418,15 +419,28 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         return fn, "tr->sm.prev_t = GX_TNAN;\n    tr->sm.prev_s = GX_NAN;", call
     kf = KF_CODE.replace("@Q@", lit(sm["q"]))
     if name == "kalman":
+        w = sm["reset_weight"]
+        carried = w < 1.0
+        carry_pre = ("        gaitexp_real x0p = GX_C(0.0);\n        int carried = k->started;\n"
+                     "        if (carried) x0p = k->x0 + (gaitexp_real)(t_s - k->prev_t) * k->x1; /* the running cycle, predicted */\n"
+                     if carried else "")
+        x0_reset = "lag_s * k->x1" if sm["reset_lag"] else "GX_C(0.0)"
+        carry_post = (f"        if (carried) k->x0 = {lit(w)} * k->x0 + ({lit(1.0 - w)}) * (x0p - GX_C(1.0));\n" if carried else "")
+        out = ("    *rate = k->x1;\n    return s - GX_FLOOR(s); /* wrap: integrates past s = 1 until the next heel strike */\n"
+               if sm["wrap"] else "    *rate = k->x1;\n    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;\n")
+        unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n"
+        call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, mode, &rate);"
         fn = kf + f"""
-/* OnlineKalman (smoothers/kalman.py) */
-static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike, int mode, gaitexp_real *rate) {{
+/* OnlineKalman (smoothers/kalman.py){': wrap' if sm['wrap'] else ''}{', reset_lag' if sm['reset_lag'] else ''}{f', reset_weight {w!r}' if carried else ''} */
+static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
+                              gaitexp_real lag_s, int mode, gaitexp_real *rate) {{
     gaitexp_real s;
-    if (heel_strike || !k->started) {{
+{unused_lag}    if (heel_strike || !k->started) {{
+{carry_pre}        if (!heel_strike) lag_s = GX_C(0.0);
         k->mode = mode;
-        k->x0 = GX_C(0.0);
         k->x1 = GX.sm_prior_rate[k->mode];
-        k->p00 = {lit(sm['p00'])};
+        k->x0 = {x0_reset};
+{carry_post}        k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
         k->p11 = {lit(sm['p11'])};
         k->prev_t = t_s;
@@ -451,9 +465,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     }}
     k->prev_t = t_s;
     s = k->x0;
-    *rate = k->x1;
-    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;
-}}
+{out}}}
 """
         return fn, "tr->sm.started = 0;\n    tr->sm.mode = mode;", call
     # kalman_adaptive
@@ -694,7 +706,8 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
 }}
 
 /* PhaseTracker.update past its timestamp check */
-static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
+static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike,
+                                  gaitexp_real lag_s, int mode) {{
     gaitexp_real s_hat, s_tilde, rate;
     int stage;
     if (mode < 0) mode = tr->mode;
@@ -718,7 +731,7 @@ gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gait
         return tr->last;
     }}
     tr->t_prev = t_s;
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, mode);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, GX_C(0.0), mode);
 }}
 {online_fn}
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg, gaitexp_real ankle_deg) {{
@@ -738,13 +751,14 @@ ONLINE_FN = """
 gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                             gaitexp_real foot_acc_up_mps2, int mode) {
     int heel_strike;
+    gaitexp_real lag_s;
     if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
         tr->n_ignored++;
         return tr->last;
     }
     tr->t_prev = t_s;
-    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2);
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, mode);
+    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, heel_strike ? lag_s : GX_C(0.0), mode);
 }
 """
 
@@ -752,7 +766,7 @@ gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_
 REPLAY = r"""/* gaitexp replay: a CSV with a header line on stdin -> one output row per input row on stdout,
  * from a fresh tracker. Columns are found by name (others are ignored):
  *   time_s, thigh_deg                          always
- *   foot_acc_up_mps2                           when GAITEXP_NEEDS_FOOT_ACC (the trigger reads it)
+ *   GAITEXP_ACC_COLUMN (foot_acc_up_mps2)      when GAITEXP_NEEDS_FOOT_ACC (the trigger reads it)
  *   mode                                       when GAITEXP_NEEDS_MODE (label text; optional otherwise)
  *   heel_strike                                when !GAITEXP_ONLINE_TRIGGER (heel strikes from outside, 0/1)
  *   knee_deg, ankle_deg                        optional encoder angles: the motor currents are written too
@@ -774,7 +788,7 @@ REPLAY = r"""/* gaitexp replay: a CSV with a header line on stdin -> one output 
 #endif
 
 enum { C_TIME, C_THIGH, C_ACC, C_MODE, C_HS, C_KNEE, C_ANKLE, N_COLS };
-static const char *const NAMES[N_COLS] = {"time_s", "thigh_deg", "foot_acc_up_mps2", "mode", "heel_strike", "knee_deg", "ankle_deg"};
+static const char *const NAMES[N_COLS] = {"time_s", "thigh_deg", GAITEXP_ACC_COLUMN, "mode", "heel_strike", "knee_deg", "ankle_deg"};
 
 /* the n-th comma-separated field of line (0-based); NULL if absent */
 static const char *field(const char *line, int n) {

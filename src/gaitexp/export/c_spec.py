@@ -52,7 +52,12 @@ class TrackerSpec:
 
     @property
     def needs_foot_acc(self) -> bool:
-        return self.trigger is not None and "foot_acc_up_mps2" in self.trigger["inputs"]
+        return self.trigger is not None and self.trigger["kind"] in ("foot_acc", "foot_impact")
+
+    @property
+    def acc_column(self) -> str:
+        """The input column of the foot (or shank) vertical acceleration."""
+        return self.trigger["inputs"][0] if self.needs_foot_acc else "foot_acc_up_mps2"
 
     @property
     def replay_period_s(self) -> float:
@@ -245,7 +250,12 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
     out.update(q=st["sigma_b"] ** 2, r0=st["sigma_d1"] ** 2, r1=st["sigma_d2"] ** 2,
                p00=st["p0_phase"] ** 2, p11=st["p0_rate"] ** 2)
     if sm["name"] == "kalman":
+        out.update(wrap=bool(st.get("wrap", False)), reset_lag=bool(st.get("reset_lag", False)),
+                   reset_weight=float(st.get("reset_weight", 1.0)))
         return out
+    for key, off in (("wrap", False), ("reset_lag", False), ("reset_weight", 1.0)):
+        if st.get(key, off) != off:
+            raise ExportError(f"smoother {sm['name']!r} with {key}={st[key]}: only smoother=kalman has it in the C tracker")
     priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history()
     keys = list(sm["noise_keys"])
     table = [[float(v) for v in row] for row in sm["noise_sigma"]]

@@ -6,8 +6,13 @@ come from: ``None`` (not a streamed job: heel strikes from outside, as before), 
 column is an input), or an online trigger whose settings are copied here and whose
 recursion ``code(spec)`` writes in C, with the Python twin's operation order.
 
-Online triggers: ``foot_impact`` (:class:`gaitexp.streaming.FootImpactTrigger`, the one
-``plant.heel_strike_from=trigger`` runs; reads ``foot_acc_up_mps2``).
+Online triggers, the streaming twins of the job's ``segmentation`` (``segmenter.online()``):
+``foot_acc`` (:class:`gaitexp.segmentation.foot_acc.OnlineFootAcc`, reads the foot vertical
+acceleration) and ``thigh`` (:class:`gaitexp.segmentation.thigh.OnlineThigh`, the thigh
+angle alone), both with their :class:`StridePrior` and :class:`ThighMaxima`; ``events``
+replays recorded heel strikes, so it is an ``external`` trigger (the ``heel_strike``
+column). A job configured before the twins (``plant.trigger``) gets ``foot_impact``
+(``FootImpactTrigger``).
 """
 from __future__ import annotations
 
@@ -27,6 +32,50 @@ def _lit(v: float) -> str:
     return f"GX_C({v!r})"
 
 
+FOOT_ACC = "gaitexp.segmentation.foot_acc.FootAccSegmenter"
+THIGH = "gaitexp.segmentation.thigh.ThighSegmenter"
+EVENTS = "gaitexp.segmentation.events.EventSegmenter"
+FOOT_ACC_KEYS = ("column", "threshold_mps2", "refractory_s", "mark", "gate", "gate_frac", "after_s", "min_swing_deg",
+                 "gate_drop_deg", "top_frac", "min_jerk_mps3", "min_stride_phase", "stride_gain", "latency_s")
+THIGH_KEYS = ("min_swing_deg", "drop_deg", "delay_s", "refractory_s", "causal", "lowpass_hz", "delay_s_per_deg",
+              "ref_swing_deg", "turn_deg", "min_stride_phase", "stride_gain")
+#: ThighMaxima's hole length that starts the maximum search over (segmentation/thigh.py)
+THIGH_MAX_NAN_S = 0.1
+
+
+def _settings(node: dict, keys: tuple[str, ...], what: str) -> dict:
+    missing = [k for k in keys if k not in node]
+    if missing:
+        raise ExportError(f"config.yaml segmentation ({what}): no setting(s) {', '.join(missing)} "
+                          "(job written by an older gaitexp? re-run it)")
+    return {k: node[k] for k in keys}
+
+
+def _segmentation_trigger(seg: dict) -> dict:
+    """The streaming twin of the job's segmentation (``segmenter.online()``), as the C tracker runs it."""
+    target = seg.get("_target_")
+    if target == EVENTS:
+        return {"kind": "external", "inputs": ("heel_strike",)}
+    if target == FOOT_ACC:
+        st = _settings(seg, FOOT_ACC_KEYS, "foot_acc")
+        if st["mark"] != "crossing":
+            raise ExportError(f"segmentation.mark={st['mark']}: the peak is known only after the crossing (look-ahead); "
+                              "a device trigger needs mark=crossing")
+        if st["gate"] not in ("thigh_peak", "thigh_level", "none"):
+            raise ExportError(f"segmentation.gate={st['gate']}: not a causal gate (use thigh_peak, thigh_level or none)")
+        return {"kind": "foot_acc", "inputs": (str(st["column"]),), **st}
+    if target == THIGH:
+        st = _settings(seg, THIGH_KEYS, "thigh")
+        if not st["causal"]:
+            raise ExportError("segmentation.causal=false places heel strikes before they are confirmed (look-ahead): "
+                              "a device trigger needs causal=true")
+        if st["lowpass_hz"]:
+            raise ExportError(f"segmentation.lowpass_hz={st['lowpass_hz']}: the thigh trigger's low-pass is designed for "
+                              "each trial's sample rate, which the C tracker does not know: export a job with lowpass_hz=null")
+        return {"kind": "thigh", "inputs": (), **st}
+    raise ExportError(f"segmentation {target!r} has no streaming twin the C tracker can run (supported: foot_acc, thigh, events)")
+
+
 def trigger_spec(cfg: dict) -> dict | None:
     """Where a job's streamed heel strikes come from (None: the job did not stream)."""
     plant = cfg.get("plant") or {}
@@ -34,19 +83,34 @@ def trigger_spec(cfg: dict) -> dict | None:
         return None
     ctl = cfg.get("controller") or {}
     period = float(ctl.get("control_period_s") or 0.0)
+    smoother = cfg.get("smoother") or {}
     if plant.get("heel_strike_from", "trigger") == "segmentation":
+        if smoother.get("reset_lag") and (cfg.get("segmentation") or {}).get("_target_") != EVENTS:
+            raise ExportError("plant.heel_strike_from=segmentation with smoother.reset_lag=true: the batch detections' "
+                              "latencies are not a device input; export a job with heel_strike_from=trigger")
         return {"kind": "external", "inputs": ("heel_strike",), "control_period_s": period}
-    settings = dict(FOOT_IMPACT_DEFAULTS)
-    unknown = set(plant.get("trigger") or {}) - set(settings)
-    if unknown:
-        raise ExportError(f"config.yaml plant.trigger: unknown setting(s) {', '.join(sorted(unknown))} for the foot-impact trigger")
-    settings.update({k: float(v) for k, v in (plant.get("trigger") or {}).items()})
-    return {"kind": "foot_impact", "inputs": ("foot_acc_up_mps2",), "control_period_s": period, **settings}
+    if "trigger" in plant:  # FootImpactTrigger configured under the plant (before the segmentation twins)
+        settings = dict(FOOT_IMPACT_DEFAULTS)
+        unknown = set(plant.get("trigger") or {}) - set(settings)
+        if unknown:
+            raise ExportError(f"config.yaml plant.trigger: unknown setting(s) {', '.join(sorted(unknown))} for the foot-impact trigger")
+        settings.update({k: float(v) for k, v in (plant.get("trigger") or {}).items()})
+        return {"kind": "foot_impact", "inputs": ("foot_acc_up_mps2",), "control_period_s": period, **settings}
+    return {**_segmentation_trigger(cfg.get("segmentation") or {}), "control_period_s": period}
 
 
 def online(spec: dict | None) -> bool:
     """Whether the tracker runs its own trigger (an update_online entry point)."""
     return spec is not None and spec["kind"] != "external"
+
+
+PRIOR_FIELDS = """    gaitexp_time prior_last_t;   /* StridePrior */
+    gaitexp_real prior_stride_s;
+"""
+MAXIMA_FIELDS = """    int mx_armed;                /* ThighMaxima */
+    gaitexp_real mx_run_min, mx_run_max, mx_swing_min, mx_swing_deg;
+    gaitexp_time mx_t_max, mx_last_finite_t;
+"""
 
 
 def state_fields(spec: dict) -> str:
@@ -56,7 +120,90 @@ def state_fields(spec: dict) -> str:
     int above;
     unsigned long n_events;
 """
+    if spec["kind"] == "foot_acc":
+        return PRIOR_FIELDS + MAXIMA_FIELDS + """    gaitexp_time prev_t, open_until;
+    gaitexp_real prev_a, lo, hi, cur_lo, cur_hi;
+    int above;
+    unsigned long n_events;
+"""
+    if spec["kind"] == "thigh":
+        return PRIOR_FIELDS + MAXIMA_FIELDS + """    int pending;
+    gaitexp_time pend_t, pend_est_t;
+    gaitexp_real pend_lo;
+    unsigned long n_events;
+"""
     raise ValueError(spec["kind"])
+
+
+def _prior_code(spec: dict) -> str:
+    """StridePrior (segmentation/base.py): refractory period + the running stride time."""
+    return f"""
+static void prior_init(gaitexp_trigger_state *g) {{
+    g->prior_last_t = -(gaitexp_time)INFINITY;
+    g->prior_stride_s = GX_NAN;
+}}
+
+static int prior_due(const gaitexp_trigger_state *g, gaitexp_time t_s) {{
+    gaitexp_real d = (gaitexp_real)(t_s - g->prior_last_t);
+    if (d < {_lit(spec['refractory_s'])}) return 0;
+    return !({_lit(spec['min_stride_phase'])} > GX_C(0.0) && d < {_lit(spec['min_stride_phase'])} * g->prior_stride_s);
+}}
+
+static void prior_accept(gaitexp_trigger_state *g, gaitexp_time t_s) {{
+    gaitexp_real d = (gaitexp_real)(t_s - g->prior_last_t), T = g->prior_stride_s;
+    if (T != T) {{
+        if (d < GX_C(2.5)) g->prior_stride_s = d;
+    }} else if (GX_C(0.5) * T <= d && d <= GX_C(1.5) * T) {{
+        g->prior_stride_s = T + {_lit(spec['stride_gain'])} * (d - T);
+    }}
+    g->prior_last_t = t_s;
+}}
+"""
+
+
+def _maxima_code(min_swing_deg: float, drop_deg: float) -> str:
+    """ThighMaxima (segmentation/thigh.py): arm on a swing rise, track the maximum, confirm it by a drop."""
+    return f"""
+static void maxima_init(gaitexp_trigger_state *g) {{
+    g->mx_armed = 0;
+    g->mx_run_min = GX_INF;
+    g->mx_run_max = -GX_INF;
+    g->mx_t_max = GX_TNAN;
+    g->mx_swing_min = g->mx_swing_deg = GX_NAN;
+    g->mx_last_finite_t = GX_TNAN;
+}}
+
+/* one finite thigh sample; 1 at a confirmed maximum */
+static int maxima_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x) {{
+    if (t_s - g->mx_last_finite_t > {THIGH_MAX_NAN_S!r} && (g->mx_armed || g->mx_run_min != GX_INF)) {{ /* long hole */
+        g->mx_armed = 0;
+        g->mx_run_min = GX_INF;
+    }}
+    g->mx_last_finite_t = t_s;
+    if (!g->mx_armed) {{
+        if (x < g->mx_run_min) g->mx_run_min = x;
+        if (x - g->mx_run_min >= {_lit(min_swing_deg)}) {{
+            g->mx_armed = 1;
+            g->mx_run_max = x;
+            g->mx_t_max = t_s;
+            g->mx_swing_min = g->mx_run_min;
+        }}
+        return 0;
+    }}
+    if (x > g->mx_run_max) {{
+        g->mx_run_max = x;
+        g->mx_t_max = t_s;
+        return 0;
+    }}
+    if (g->mx_run_max - x >= {_lit(drop_deg)}) {{
+        g->mx_swing_deg = g->mx_run_max - g->mx_swing_min;
+        g->mx_armed = 0;
+        g->mx_run_min = x;
+        return 1;
+    }}
+    return 0;
+}}
+"""
 
 
 def code(spec: dict) -> str:
@@ -75,10 +222,11 @@ static void trigger_init(gaitexp_trigger_state *g) {{
     g->n_events = 0;
 }}
 
-static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a) {{
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
     gaitexp_real pa, lo, hi;
     gaitexp_time pt;
     int over, rising;
+    *lag_s = GX_C(0.0);
     if (x == x) {{
         if (x < g->cur_lo) g->cur_lo = x;
         if (x > g->cur_hi) g->cur_hi = x;
@@ -104,6 +252,124 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
     g->lo = g->cur_lo;
     g->hi = g->cur_hi;
     g->cur_lo = g->cur_hi = x;
+    g->n_events++;
+    return 1;
+}}
+"""
+    if spec["kind"] == "foot_acc":
+        gate = spec["gate"]
+        if gate == "none":
+            gate_code = "    (void)g;\n    (void)x;\n    return 1;\n"
+        else:
+            frac = spec["gate_frac"] if gate == "thigh_level" else spec["top_frac"]
+            peak = "    if (t_s <= g->open_until) return 1;\n" if gate == "thigh_peak" else ""
+            gate_code = f"""{peak}    if (g->lo == g->lo) {{
+        lo = g->lo;
+        hi = g->hi;
+    }} else {{
+        lo = g->cur_lo;
+        hi = g->cur_hi;
+    }}
+    return x == x && hi > lo && x >= lo + {_lit(frac)} * (hi - lo);
+"""
+        decl = "    gaitexp_real lo, hi;\n" if gate != "none" else ""
+        unused_t = "    (void)t_s;\n" if gate in ("none", "thigh_level") else ""
+        jerk = (f"    if ({_lit(spec['min_jerk_mps3'])} > GX_C(0.0) && pa == pa && (a - pa) < {_lit(spec['min_jerk_mps3'])} * (gaitexp_real)(t_s - pt)) return 0;\n"
+                if spec["min_jerk_mps3"] > 0 else "    (void)pa;\n    (void)pt;\n")
+        return _prior_code(spec) + _maxima_code(spec["min_swing_deg"], spec["gate_drop_deg"]) + f"""
+/* OnlineFootAcc (segmentation/foot_acc.py): rising crossing of threshold_mps2, impact slope, StridePrior, {gate} gate */
+static void trigger_init(gaitexp_trigger_state *g) {{
+    prior_init(g);
+    maxima_init(g);
+    g->above = 0;
+    g->prev_a = GX_NAN;
+    g->prev_t = GX_TNAN;
+    g->lo = g->hi = GX_NAN;
+    g->cur_lo = GX_INF;
+    g->cur_hi = -GX_INF;
+    g->open_until = -(gaitexp_time)INFINITY;
+    g->n_events = 0;
+}}
+
+static int trigger_gate(const gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x) {{
+{decl}{unused_t}{gate_code}}}
+
+/* 1 at a reported heel strike; *lag_s: its latency (latency_s) */
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
+    gaitexp_real pa;
+    gaitexp_time pt;
+    int over, rising;
+    *lag_s = {_lit(spec['latency_s'])};
+    if (x == x) {{
+        if (x < g->cur_lo) g->cur_lo = x;
+        if (x > g->cur_hi) g->cur_hi = x;
+        if (maxima_update(g, t_s, x)) g->open_until = t_s + {float(spec['after_s'])!r};
+    }}
+    over = a >= {_lit(spec['threshold_mps2'])}; /* 0 for NaN */
+    rising = over && !g->above;
+    g->above = over;
+    pa = g->prev_a;
+    pt = g->prev_t;
+    g->prev_a = a;
+    g->prev_t = t_s;
+    if (!rising) return 0;
+    if (!prior_due(g, t_s)) return 0;
+{jerk}    if (!trigger_gate(g, t_s, x)) return 0;
+    prior_accept(g, t_s);
+    g->lo = g->cur_lo;
+    g->hi = g->cur_hi;
+    if (x == x) {{
+        g->cur_lo = g->cur_hi = x;
+    }} else {{
+        g->cur_lo = GX_INF;
+        g->cur_hi = -GX_INF;
+    }}
+    g->n_events++;
+    return 1;
+}}
+"""
+    if spec["kind"] == "thigh":
+        turn = spec["turn_deg"]
+        turn_code = f"""        }} else if (x == x) {{
+            if (x < g->pend_lo) g->pend_lo = x;
+            else if (x - g->pend_lo >= {_lit(turn)}) fire = 1;
+""" if turn > 0 else ""
+        return _prior_code(spec) + _maxima_code(spec["min_swing_deg"], spec["drop_deg"]) + f"""
+/* OnlineThigh (segmentation/thigh.py): confirmed thigh maximum + swing-dependent delay (or the
+ * retraction's end), StridePrior; no low-pass (lowpass_hz=null) */
+static void trigger_init(gaitexp_trigger_state *g) {{
+    prior_init(g);
+    maxima_init(g);
+    g->pending = 0;
+    g->pend_t = g->pend_est_t = GX_TNAN;
+    g->pend_lo = GX_NAN;
+    g->n_events = 0;
+}}
+
+/* 1 at a reported heel strike; *lag_s: time from the estimated heel strike to this sample */
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
+    int fire = 0;
+    (void)a;
+    *lag_s = GX_C(0.0);
+    if (g->pending) {{
+        if (t_s >= g->pend_t - 1e-9) {{
+            fire = 1;
+{turn_code}        }}
+    }}
+    if (x == x && maxima_update(g, t_s, x) && !g->pending && !fire) {{
+        gaitexp_real delay = {_lit(spec['delay_s'])} - {_lit(spec['delay_s_per_deg'])} * (g->mx_swing_deg - {_lit(spec['ref_swing_deg'])});
+        if (!(delay > GX_C(0.0))) delay = GX_C(0.0); /* max(0.0, delay) */
+        g->pend_est_t = g->mx_t_max + (gaitexp_time)delay;
+        g->pend_t = t_s > g->pend_est_t ? t_s : g->pend_est_t;
+        g->pend_lo = x;
+        g->pending = 1;
+        fire = t_s >= g->pend_t - 1e-9;
+    }}
+    if (!fire) return 0;
+    g->pending = 0;
+    if (!prior_due(g, t_s)) return 0;
+    prior_accept(g, t_s);
+    *lag_s = (gaitexp_real)(t_s - g->pend_est_t);
     g->n_events++;
     return 1;
 }}

@@ -26,7 +26,7 @@ from gaitexp.export.c_export import pick_fold, read_job_config
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
-from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, replay_frame, trial_groups
+from gaitexp.export.replay import compile_replay, device_frame, max_abs_diff as max_err, replay, replay_frame, trial_groups
 from gaitexp.job import run_job
 from gaitexp.outputs import write_outputs
 from gaitexp.schemas import register_all
@@ -261,12 +261,6 @@ def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
 
 # realtime jobs: the trigger in C ---------------------------------------------------------------
 REALTIME = ["+experiment=realtime"]
-
-
-def device_frame(rows: pd.DataFrame, columns) -> pd.DataFrame:
-    """The replay input of one trial: the named trace columns (``heel_strike`` = the job's detected ones)."""
-    src = {"heel_strike": "heel_strike_detected"}
-    return pd.DataFrame({c: rows[src.get(c, c)].to_numpy() for c in columns})
 
 
 def check_streamed_replay(exe, traces: pd.DataFrame, columns, reference: pd.DataFrame | None = None) -> dict:

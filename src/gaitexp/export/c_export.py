@@ -105,7 +105,8 @@ def export_c(job_dir, out, fold: str | None = None) -> dict:
     (out / "gaitexp_replay.c").write_text(render_replay(spec))
     sizes = footprint(out)
     (out / "README.md").write_text(render_readme(spec, cfg, entries, origin, sizes))
-    return {"out": out, "fold": spec.fold, "modes": spec.modes, "footprint": sizes, "entries": entries, "trigger": spec.trigger}
+    return {"out": out, "fold": spec.fold, "modes": spec.modes, "footprint": sizes, "entries": entries, "trigger": spec.trigger,
+            "inputs": spec.replay_inputs}
 
 
 def _inputs_text(spec: TrackerSpec) -> str:

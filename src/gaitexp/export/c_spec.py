@@ -60,6 +60,14 @@ class TrackerSpec:
         return self.trigger["inputs"][0] if self.needs_foot_acc else "foot_acc_up_mps2"
 
     @property
+    def replay_inputs(self) -> list[str]:
+        """The replay program's input columns (the signals the device reads)."""
+        cols = ["time_s", "thigh_deg"] + ([self.acc_column] if self.needs_foot_acc else [])
+        cols += ["mode"] if self.needs_mode else []
+        online = self.trigger is not None and self.trigger["kind"] != "external"
+        return cols + ([] if online else ["heel_strike"])
+
+    @property
     def replay_period_s(self) -> float:
         """The controller period the replay ticks at (a streamed job's), 0: every sample."""
         return float(self.trigger["control_period_s"]) if self.trigger is not None else 0.0

@@ -4,8 +4,9 @@
 
 Runs the job in memory (``tracking=none``, float64 traces), writes its folder to a temporary
 directory, exports every fold to C, compiles the double and the ``-DGAITEXP_FLOAT32`` replay,
-replays every trial through both (with the recorded knee/ankle angles as encoder inputs
-when present) and prints, per output column, max |float32 - double| and max |double - Python|.
+replays every trial through both (fed the columns the export reads) and prints, per output
+column, max |float32 - double| and max |double - Python|; for a streamed job also how many
+samples' heel-strike flag differs from the job's (the trigger in C, in either build).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ def measure(overrides: list[str]) -> dict:
     from ..outputs import write_outputs
     from ..schemas import register_all
     from .c_export import export_c
-    from .replay import compile_replay, max_abs_diff, replay, trial_groups
+    from .replay import compile_replay, device_frame, max_abs_diff, replay_frame, trial_groups
 
     register_all()
     GlobalHydra.instance().clear()
@@ -38,22 +39,27 @@ def measure(overrides: list[str]) -> dict:
     f32_vs_f64 = dict.fromkeys(COLUMNS, 0.0)
     f64_vs_py = dict.fromkeys(COLUMNS, 0.0)
     n_samples = 0
+    hs_diff = {"double": 0, "float32": 0}  # samples whose heel-strike flag differs from the job's streamed one
     with tempfile.TemporaryDirectory(prefix="gaitexp_precision_") as tmp:
         job = Path(tmp) / "job"
         write_outputs(result, cfg, job)
         for k, fold in enumerate(result.models):
             src = Path(tmp) / f"c{k}"
-            export_c(job, src, str(fold))
+            inputs = export_c(job, src, str(fold))["inputs"]
             exe64, exe32 = compile_replay(src), compile_replay(src, float32=True)
             traces = result.traces[result.traces["fold"] == str(fold)]
             for _, d in trial_groups(traces):
-                args = (d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(), d["mode"].to_numpy())
-                a, b = replay(exe64, *args), replay(exe32, *args)
+                frame = device_frame(d, inputs)
+                a, b = replay_frame(exe64, frame), replay_frame(exe32, frame)
+                if "heel_strike_rt" in d:  # a streamed job: the heel strikes are the C trigger's
+                    ref = d["heel_strike_rt"].to_numpy(bool)
+                    hs_diff["double"] += int(((a["heel_strike"].to_numpy() == 1) != ref).sum())
+                    hs_diff["float32"] += int(((b["heel_strike"].to_numpy() == 1) != ref).sum())
                 for col in COLUMNS:
                     f32_vs_f64[col] = max(f32_vs_f64[col], max_abs_diff(b[col], a[col]))
                     f64_vs_py[col] = max(f64_vs_py[col], max_abs_diff(a[col], d[col].to_numpy(float)))
                 n_samples += len(d)
-    return {"float32_vs_double": f32_vs_f64, "double_vs_python": f64_vs_py, "n_samples": n_samples,
+    return {"float32_vs_double": f32_vs_f64, "double_vs_python": f64_vs_py, "n_samples": n_samples, "heel_strike_diff": hs_diff,
             "n_trials": int(result.summary.get("n_trials_scored", 0)), "n_folds": len(result.models)}
 
 
@@ -65,6 +71,8 @@ def main(argv=None) -> int:
     for col in COLUMNS:
         a, b = res["float32_vs_double"][col], res["double_vs_python"][col]
         print(f"{col:<20} {a:>14.3g} {b:>16.3g}" + ("" if np.isfinite(a) else "  (NaN mismatch)"))
+    hs = res["heel_strike_diff"]
+    print(f"heel-strike samples differing from the job's streamed ones: double {hs['double']}, float32 {hs['float32']}")
     return 0
 
 

@@ -67,6 +67,15 @@ def replay_frame(exe, frame: pd.DataFrame) -> pd.DataFrame:
     return pd.read_csv(io.StringIO(proc.stdout))
 
 
+#: replay input column -> the trace column that holds it (the heel strikes the job reset on)
+TRACE_SOURCE = {"heel_strike": "heel_strike_detected"}
+
+
+def device_frame(rows: pd.DataFrame, columns) -> pd.DataFrame:
+    """One trial's replay input from a job's traces: the named columns (``heel_strike`` = ``heel_strike_detected``)."""
+    return pd.DataFrame({c: rows[TRACE_SOURCE.get(c, c)].to_numpy() for c in columns})
+
+
 def trial_groups(traces: pd.DataFrame):
     """(key, rows) of each trial stream of a job's traces (one fresh tracker each, as the engine runs them)."""
     return traces.groupby(["fold", "subject", "trial", "side"], sort=False)

@@ -30,7 +30,8 @@ from gaitexp.datasets.synthetic import SyntheticDataset
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
-from gaitexp.streaming import FootImpactTrigger, PhaseTracker
+from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
+from gaitexp.streaming import PhaseTracker
 
 
 def main() -> None:
@@ -81,13 +82,15 @@ def main() -> None:
     # 1) time: the full replay, recorded heel strikes, no tracing
     gc.collect()
     times, _ = replay(PhaseTracker(est, sm, ctl), n, True, False)
-    # 2) time with the foot-IMU trigger deciding the heel strikes
-    trig = PhaseTracker(est, sm, ctl, trigger=FootImpactTrigger())
+    # 2) time with the foot-IMU trigger (segmentation=foot_acc's twin) / the thigh trigger deciding
+    trig = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
     t_trig, _ = replay(trig, min(n, 200000), True, True)
+    thigh_trig = PhaseTracker(est, sm, ctl, trigger=ThighSegmenter().online(args.rate_hz))
+    t_thigh, _ = replay(thigh_trig, min(n, 200000), True, True)
     # 3) memory: the full replay again under tracemalloc, snapshot after 1 minute and at the end
     warm = int(60.0 * args.rate_hz)
     tracemalloc.start()
-    mem_tracker = PhaseTracker(est, sm, ctl, trigger=FootImpactTrigger())
+    mem_tracker = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
     _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
     end_mem = tracemalloc.take_snapshot()
     tracemalloc.stop()
@@ -98,10 +101,13 @@ def main() -> None:
 
     us = (times - overhead_ns) / 1000.0
     us_trig = (t_trig - overhead_ns) / 1000.0
+    us_thigh = (t_thigh - overhead_ns) / 1000.0
     print(f"samples={n} ({args.hours:g} h at {args.rate_hz:g} Hz), timer overhead {overhead_ns:.0f} ns subtracted")
     print(f"recorded heel strikes: median {np.median(us):.2f} us, p99 {np.percentile(us, 99):.2f} us, max {us.max():.1f} us")
     print(f"foot-IMU trigger ({len(us_trig)} samples, {trig.trigger.n_events} heel strikes): "
           f"median {np.median(us_trig):.2f} us, p99 {np.percentile(us_trig, 99):.2f} us")
+    print(f"thigh trigger ({len(us_thigh)} samples, {thigh_trig.trigger.n_events} heel strikes): "
+          f"median {np.median(us_thigh):.2f} us, p99 {np.percentile(us_thigh, 99):.2f} us")
     print(f"tracemalloc growth minute 1 -> hour end ({n - warm} samples): gaitexp streaming code {growth} B, "
           f"all traced {total_growth} B ({total_growth / max(1, n - warm):.5f} B/sample)")
     print(f"median_us={np.median(us):.2f} p99_us={np.percentile(us, 99):.2f}")

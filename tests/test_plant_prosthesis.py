@@ -135,6 +135,7 @@ def test_missing_joint_is_not_simulated():
 
 
 def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strikes():
+    from gaitexp.segmentation import FootAccSegmenter
     from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
     from gaitexp.smoothers.kalman import KalmanSmoother
 
@@ -157,6 +158,9 @@ def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strik
     # the device's desired angle is the one of its last tick: a staircase over the samples
     assert np.all(np.isfinite(out["knee_desired_deg"]))
     with pytest.raises(ValueError, match="foot_acc_up_mps2"):
+        ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, est, sm,
+                                                                                   segmenter=FootAccSegmenter())
+    with pytest.raises(ValueError, match="segmenter"):
         ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, est, sm)
     with pytest.raises(ValueError, match="fitted estimator and smoother"):
         ProsthesisPlant(phase_source="stream", heel_strike_from="segmentation").simulate(b, ctl)

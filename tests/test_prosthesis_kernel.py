@@ -87,7 +87,10 @@ def test_compiled_loop_equals_python_loop_on_the_streamed_phase(heel_strike_from
     ctl = VirtualConstraintPD(control_period_s=period_s).fit(prof)
     plant = ProsthesisPlant(phase_source="stream", heel_strike_from=heel_strike_from)
     tick_t = t[0] + period_s * np.arange(int(math.floor((t[-1] - t[0]) / period_s)) + 1)
-    py, nb = (plant.simulate_trial(t, thigh, ctl, StreamedPhase(plant, b, slice(0, len(t)), tick_t, est, sm, ctl),
+    from gaitexp.segmentation import FootAccSegmenter
+
+    seg = FootAccSegmenter(gate="none")
+    py, nb = (plant.simulate_trial(t, thigh, ctl, StreamedPhase(plant, b, slice(0, len(t)), tick_t, est, sm, ctl, seg),
                                    tick_t, compiled=c) for c in (False, True))
     for c in COLUMNS + STREAM_COLUMNS:
         assert np.array_equal(py[c], nb[c], equal_nan=True), c

@@ -12,7 +12,12 @@ from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.none import NoSmoother
-from gaitexp.streaming import FootImpactTrigger, PhaseTracker
+from gaitexp.segmentation import FootAccSegmenter
+from gaitexp.streaming import PhaseTracker
+
+
+def foot_trigger(**kw):
+    return FootAccSegmenter(**kw).online()
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +71,7 @@ def test_controller_step_is_the_pd_law_on_the_streamed_phase(fitted):
 def test_state_does_not_grow(fitted):
     """O(1) memory: the trackers hold the same attributes with scalar values after any stream."""
     _, prof, est, ctl = fitted
-    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, trigger=FootImpactTrigger())
+    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, trigger=foot_trigger())
 
     def sizes():
         objs = (tracker.est, tracker.sm, tracker.ctl, tracker.trigger)
@@ -93,8 +98,8 @@ def test_non_increasing_timestamps_are_ignored(fitted):
     assert tracker.n_ignored == 2 and a is not b
 
 
-def test_foot_impact_trigger_fires_on_gated_rising_crossings():
-    trig = FootImpactTrigger(threshold_mps2=15.0, refractory_s=0.4, gate_frac=0.5)
+def test_foot_acc_trigger_fires_on_gated_rising_crossings():
+    trig = foot_trigger(threshold_mps2=15.0, refractory_s=0.4, gate="thigh_level", gate_frac=0.5)
     t = np.arange(0.0, 5.0, 0.01)
     thigh = 20.0 * np.cos(2 * np.pi * t)  # flexed (max) at t = 0, 1, 2, ...
     acc = np.full_like(t, 9.8)
@@ -106,11 +111,38 @@ def test_foot_impact_trigger_fires_on_gated_rising_crossings():
     assert not trig.update(4.3, 20.0, 40.0)  # refractory
     assert not trig.update(4.31, 20.0, math.nan)
     # a slow late-swing hump above the threshold (2 m/s^2 per 10 ms = 200 m/s^3) is not an impact
-    slow = FootImpactTrigger(threshold_mps2=15.0, min_jerk_mps3=300.0)
+    slow = foot_trigger(threshold_mps2=15.0, min_jerk_mps3=300.0, gate="thigh_level")
     hump = [slow.update(k * 0.01, 20.0 - 40.0 * (k % 2), 9.8) for k in range(10)]  # thigh range seen
     hump += [slow.update(0.1 + k * 0.01, 19.0, 9.8 + 2.0 * k) for k in range(12)]
     assert not any(hump)
-    assert FootImpactTrigger(threshold_mps2=15.0, min_jerk_mps3=0.0).update(0.0, 1.0, 20.0) is False  # no thigh range yet
+    assert foot_trigger(threshold_mps2=15.0, gate="thigh_level").update(0.0, 1.0, 20.0) is False  # no thigh range yet
+
+
+def test_tracker_with_a_trigger_equals_batch_on_its_detections(fitted):
+    """segmentation twin as the trigger: the tracker's heel strikes are detect()'s and its phases
+    the batch path's (wrap + reset at the trigger latency included)."""
+    from gaitexp.datasets.testing import gait_frame
+    from gaitexp.segmentation import ThighSegmenter
+    from gaitexp.trial import Trial
+
+    _, prof, est, _ = fitted
+    tr = Trial(data=gait_frame(duration_s=8, rate_hz=100.0), subject="S", trial="t")
+    for seg in (FootAccSegmenter(latency_s=0.02), ThighSegmenter(min_stride_phase=0.6)):
+        for sm in (KalmanSmoother(wrap=True, reset_lag=True).fit(prof), KalmanSmoother(wrap=True, reset_lag=True,
+                                                                                          reset_weight=0.5).fit(prof)):
+            idx = seg.detect(tr)
+            lag = np.zeros(len(tr.time_s))
+            lag[idx] = seg.lag_s_
+            resets = np.unique(np.r_[0, idx])
+            b_est = est.estimate(tr.time_s, tr.thigh_deg, resets)
+            b_sm = sm.smooth(tr.time_s, b_est.s_hat, resets, reset_lag_s=lag)
+            tracker = PhaseTracker(est, sm, trigger=seg.online(tr.rate_hz), mode="*")
+            acc = tr.column("foot_acc_up_mps2")
+            out = np.array([tracker.update(float(tr.time_s[i]), float(tr.thigh_deg[i]), foot_acc_up_mps2=float(acc[i]))
+                            for i in range(len(tr.time_s))])
+            assert np.array_equal(np.flatnonzero(out[1:, 4]) + 1, idx[idx > 0])
+            assert np.allclose(out[:, 1], b_sm.s_tilde, atol=1e-9, rtol=0)
+            assert np.allclose(out[:, 2], b_sm.rate_per_s, atol=1e-9, rtol=0)
 
 
 SAMPLE = st.tuples(
@@ -129,7 +161,7 @@ SAMPLE = st.tuples(
 )
 def test_any_finite_stream_keeps_phase_in_range_and_finite(fitted, stream, use_trigger, mode):
     _, prof, est, ctl = fitted
-    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, trigger=FootImpactTrigger() if use_trigger else None)
+    tracker = PhaseTracker(est, KalmanSmoother().fit(prof), ctl, trigger=foot_trigger() if use_trigger else None)
     t = 0.0
     for x, dt, hs, acc in stream:
         t += dt

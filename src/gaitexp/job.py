@@ -44,6 +44,7 @@ class Prepared:
     trial: Trial
     truth: CycleTable  # from the recorded heel strikes, scored modes only
     detected_idx: np.ndarray
+    detected_lag_s: np.ndarray | None = None  # the segmenter's latency estimate of each detected heel strike
 
 
 @dataclass
@@ -84,6 +85,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         truth = restrict_truth(cycles_from_heel_strikes(trial), modes)
         try:
             det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
+            det_lag = np.asarray(getattr(segmenter, "lag_s_", np.zeros(0)), dtype=float)
         except TrialError as exc:  # e.g. foot_acc on a trial without a foot accelerometer
             log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
             skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
@@ -93,7 +95,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         for v, c in truth.verdict_counts().items():
             verdicts[v] = verdicts.get(v, 0) + c
         if np.isfinite(truth.s_true).any():
-            prepared.append(Prepared(trial, truth, det_idx))
+            prepared.append(Prepared(trial, truth, det_idx, det_lag if len(det_lag) == len(det_idx) else None))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
 
 
@@ -130,9 +132,13 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         return np.array(list(names) + [None], dtype=object)[:-1][codes]  # other labels (ints, NaN) keep their raw values
 
     detected = np.zeros(int(offs[-1]), dtype=bool)
+    lag = np.zeros(int(offs[-1]))
     for p, a, b in spans:
-        d = p.detected_idx[(p.detected_idx >= 0) & (p.detected_idx < b - a)]
+        keep = (p.detected_idx >= 0) & (p.detected_idx < b - a)
+        d = p.detected_idx[keep]
         detected[d + a] = True
+        if p.detected_lag_s is not None:
+            lag[d + a] = p.detected_lag_s[keep]
     block = {
         "time_s": fill(lambda p: p.trial.time_s),
         "thigh_deg": fill(lambda p: p.trial.thigh_deg),
@@ -142,6 +148,7 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         "trial": per_trial(lambda p: p.trial.trial),
         "side": per_trial(lambda p: p.trial.side),
         "heel_strike_detected": detected,
+        "reset_lag_s": lag,
         "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
         "trial_starts": offs,
     }
@@ -182,13 +189,15 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
                 if stage is None:
                     stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
                 stage[sl] = est.stage
+    lag = block.get("reset_lag_s") if getattr(smoother, "reset_lag", False) else None
+    lag_kw = (lambda sl: {}) if lag is None else (lambda sl: {"reset_lag_s": lag[sl]})  # restart at the detection latency
     if smoother.segment_local and n:
-        sm = smoother.smooth(time_s, s_hat, resets, sm_labels)
+        sm = smoother.smooth(time_s, s_hat, resets, sm_labels, **lag_kw(slice(None)))
         s_tilde, rate = sm.s_tilde, sm.rate_per_s
     else:
         s_tilde, rate = np.empty(n), np.empty(n)
         for sl, r in trials:
-            sm = smoother.smooth(time_s[sl], s_hat[sl], r, trial_labels(sm_labels, sl))
+            sm = smoother.smooth(time_s[sl], s_hat[sl], r, trial_labels(sm_labels, sl), **lag_kw(sl))
             s_tilde[sl], rate[sl] = sm.s_tilde, sm.rate_per_s
     out = {"s_hat": s_hat, "s_tilde": s_tilde, "phase_rate_per_s": rate}
     if stage is not None:
@@ -209,7 +218,8 @@ class Stages:
         return copy.deepcopy(getattr(self, name))
 
 
-def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol, cycles: FoldCycles | None = None) -> tuple[dict[str, np.ndarray], dict]:
+def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol, cycles: FoldCycles | None = None,
+             segmenter=None) -> tuple[dict[str, np.ndarray], dict]:
     """Fit fresh stages on ``train``'s profiles (from ``cycles`` when the job resampled them once), run them on ``test``."""
     profiles = build_profiles([(p.trial, p.truth) for p in train]) if cycles is None else cycles.profiles([p.trial for p in train])
     estimator = stages.fresh("estimator").fit(profiles)
@@ -229,7 +239,8 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         hidden = seen
         if seen is None:
             hidden = constant_labels(GLOBAL, len(labels))
-        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
+        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother,
+                                segmenter=segmenter))
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": summaries}
 
 
@@ -273,7 +284,7 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
-        b, fitted = run_fold(stages, train, test, protocol, cycles)
+        b, fitted = run_fold(stages, train, test, protocol, cycles, segmenter)
         b["fold"] = constant_labels(str(fold), len(b["time_s"]))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
         del b

@@ -219,10 +219,11 @@ def prepare(trials, segmenter, modes, prepare_fn):
 
     def compute():
         prepared, summary = prepare_fn(trials, segmenter, modes)
-        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx) for p in prepared], "summary": summary}
+        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx, p.detected_lag_s) for p in prepared],
+                "summary": summary}
 
     entry = cached(trials.root, key, "prepared.pkl", compute)
     from .job import Prepared
 
-    items = [Prepared(trials[i], truth, det) for i, truth, det in entry["items"]]
+    items = [Prepared(trials[i], truth, det, lag) for i, truth, det, lag in entry["items"]]
     return items, copy.deepcopy(entry["summary"])

@@ -15,5 +15,5 @@ class Plant:
     def check_controller(self, controller) -> None:
         """Raise a one-line ValueError before any work when ``controller`` cannot drive this plant."""
 
-    def simulate(self, block: dict, controller, estimator, smoother) -> dict[str, np.ndarray]:  # pragma: no cover
+    def simulate(self, block: dict, controller, estimator, smoother, segmenter=None) -> dict[str, np.ndarray]:  # pragma: no cover
         raise NotImplementedError(f"plant {self.name!r} is open loop")

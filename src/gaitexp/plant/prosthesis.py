@@ -139,33 +139,40 @@ class StreamedPhase:
     The tracker runs at the sensor rate (every recorded sample, fed as soon as its time
     has come), the controller at its own period reads the tracker's latest output, as on
     a device whose IMU loop is faster than its command loop. Heel strikes come from the
-    online foot-IMU trigger (``heel_strike_from: trigger``) or from the job's segmentation
-    (``segmentation``: then the streamed phase equals the batch one). The label is the
-    oracle mode of the sample, as in the paper's protocol.
+    streaming twin of the job's segmentation (``heel_strike_from: trigger``: ``segmenter.online()``
+    fed sample by sample; the ``events`` twin replays the recorded ones) or from the job's
+    batch detections (``segmentation``). A causal segmenter's batch ``detect`` is its twin,
+    so both give the same heel strikes and the streamed phase equals the batch one. The
+    label is the oracle mode of the sample, as in the paper's protocol.
     """
 
     streamed = True
 
-    def __init__(self, plant, block, sl, tick_t, estimator, smoother, controller):
-        from ..streaming import FootImpactTrigger, PhaseTracker
+    def __init__(self, plant, block, sl, tick_t, estimator, smoother, controller, segmenter=None):
+        from ..streaming import PhaseTracker
 
         self.t = np.asarray(block["time_s"][sl], dtype=float).tolist()
         self.thigh = np.asarray(block["thigh_deg"][sl], dtype=float).tolist()
         self.mode = np.asarray(block["mode"][sl], dtype=object).tolist()
         n = len(self.t)
-        self.hs: list | None = None
+        self.hs = np.asarray(block["heel_strike_detected"][sl], dtype=bool).tolist()
+        self.lag = np.asarray(block.get("reset_lag_s", np.zeros(len(block["time_s"])))[sl], dtype=float).tolist()
         trigger = None
+        acc = block.get("foot_acc_up_mps2")
+        self.acc = [math.nan] * n if acc is None else np.asarray(acc[sl], dtype=float).tolist()
         if plant.heel_strike_from == "trigger":
-            acc = block.get("foot_acc_up_mps2")
-            acc = None if acc is None else np.asarray(acc[sl], dtype=float)
-            if acc is None or not np.isfinite(acc).any():
-                raise ValueError("plant.heel_strike_from=trigger: the trial has no foot_acc_up_mps2 column "
-                                 "(use plant.heel_strike_from=segmentation)")
-            self.acc = acc.tolist()
-            trigger = FootImpactTrigger(**plant.trigger)
-        else:
-            self.acc = [math.nan] * n
-            self.hs = np.asarray(block["heel_strike_detected"][sl], dtype=bool).tolist()
+            if segmenter is None:
+                raise ValueError("plant.heel_strike_from=trigger needs the job's segmenter (its streaming twin)")
+            column = getattr(segmenter, "column", "foot_acc_up_mps2")
+            if column != "foot_acc_up_mps2" and column in block:
+                self.acc = np.asarray(block[column][sl], dtype=float).tolist()
+            if getattr(segmenter, "name", "") == "foot_acc" and not any(a == a for a in self.acc):
+                raise ValueError(f"plant.heel_strike_from=trigger: the trial has no {column} column, needed by the "
+                                 "foot_acc trigger (use segmentation=thigh or plant.heel_strike_from=segmentation)")
+            dt = np.diff(np.asarray(self.t))
+            trigger = segmenter.online(float(1.0 / np.median(dt)) if len(dt) else None)
+            # the events twin replays the recorded heel strikes (= the events segmentation's detections)
+        self.trigger = trigger
         self.tracker = PhaseTracker(estimator, smoother, None, trigger=trigger)
         self.rec = np.full((n, 5), np.nan)
         self.j = 0  # next sample to feed
@@ -174,8 +181,7 @@ class StreamedPhase:
     def _feed_until(self, t_s: float) -> None:
         j, n, tr = self.j, len(self.t), self.tracker
         while j < n and self.t[j] <= t_s + 1e-12:
-            hs = None if self.hs is None else self.hs[j]
-            ph = tr.update(self.t[j], self.thigh[j], hs, self.mode[j], self.acc[j])
+            ph = tr.update(self.t[j], self.thigh[j], self.hs[j], self.mode[j], self.acc[j], self.lag[j])
             self.rec[j] = (ph.s_hat, ph.s_tilde, ph.rate_per_s, ph.stage, ph.heel_strike)
             j += 1
         self.j = j
@@ -228,14 +234,6 @@ class AnkleDriveConf:
     encoder_counts_per_rev: int = 16384
 
 
-@dataclass
-class TriggerConf:
-    threshold_mps2: float = 18.0  # foot vertical acceleration crossing (+9.8 at rest)
-    refractory_s: float = 0.4
-    gate_frac: float = 0.3  # thigh above lo + gate_frac (hi - lo) of the previous stride
-    min_jerk_mps3: float = 300.0  # rise since the previous sample, per second (impact, not a slow hump)
-
-
 @stage("plant", "prosthesis")
 class ProsthesisPlant(Plant):
     """Closed-loop knee/ankle simulation; ``simulate(block, controller, estimator, smoother)`` -> extra trace columns."""
@@ -253,8 +251,7 @@ class ProsthesisPlant(Plant):
         coulomb_velocity_eps_rad_s: float = 0.02,  # Coulomb friction ramps linearly below this speed
         velocity_from: str = "encoder",  # encoder: controller differentiates the encoder | drive: the drive reports it
         phase_source: str = "batch",  # batch: the job's s_tilde, held at the ticks | stream: PhaseTracker once per tick
-        heel_strike_from: str = "trigger",  # stream only: trigger (online foot-IMU) | segmentation (the job's events)
-        trigger: TriggerConf = TriggerConf(),  # read only (copied), so one shared default is safe
+        heel_strike_from: str = "trigger",  # stream only: trigger (the segmentation's streaming twin) | segmentation (its batch detections)
         knee: KneeDriveConf = KneeDriveConf(),
         ankle: AnkleDriveConf = AnkleDriveConf(),
     ):
@@ -273,7 +270,6 @@ class ProsthesisPlant(Plant):
             raise ValueError(f"plant.heel_strike_from={heel_strike_from!r}: use one of {HEEL_STRIKE_FROM}")
         self.phase_source = phase_source
         self.heel_strike_from = heel_strike_from
-        self.trigger = as_dict(trigger)
         self.knee = Drive(**as_dict(knee))
         self.ankle = Drive(**as_dict(ankle))
         self.shank = anth.shank_foot(self.body_mass_kg, self.height_m, self.mass_scale)
@@ -288,7 +284,7 @@ class ProsthesisPlant(Plant):
                 f"controller {name!r} has no control period or gains"
             )
 
-    def simulate(self, block: dict, controller, estimator=None, smoother=None) -> dict[str, np.ndarray]:
+    def simulate(self, block: dict, controller, estimator=None, smoother=None, segmenter=None) -> dict[str, np.ndarray]:
         """Closed loop over every test trial of the block; returns the columns to merge into the traces.
 
         With ``phase_source=stream`` the fold's fitted ``estimator`` and ``smoother`` run as
@@ -308,7 +304,7 @@ class ProsthesisPlant(Plant):
             mode = np.asarray(block["mode"][sl], dtype=object)
             tick_t = t[0] + controller.control_period_s * np.arange(int(math.floor((t[-1] - t[0]) / controller.control_period_s)) + 1)
             if stream:
-                source = StreamedPhase(self, block, sl, tick_t, est, sm, controller)
+                source = StreamedPhase(self, block, sl, tick_t, est, sm, controller, segmenter)
             else:
                 source = HeldPhase(t, block["s_tilde"][sl], block["phase_rate_per_s"][sl], mode, tick_t)
             res = self.simulate_trial(t, thigh, controller, source, tick_t)

@@ -39,21 +39,101 @@ A trial without the column raises :class:`gaitexp.trial.TrialError`, unless
 """
 from __future__ import annotations
 
+import copy
+import math
+
 import numpy as np
 
 from ..schemas import stage
 from ..trial import Trial, TrialError
-from .base import Segmenter
-from .thigh import ThighSegmenter, thigh_events
+from .base import Segmenter, StridePrior, run_online
+from .thigh import ThighMaxima, ThighSegmenter
 
 
-def _running_extremes(t: np.ndarray, x: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Causal running min and max of ``x`` over the past ``window_s`` (NaN ignored)."""
-    import pandas as pd
+class OnlineFootAcc:
+    """Streaming twin of ``segmentation=foot_acc`` (``mark: crossing``, a causal gate): O(1) state.
 
-    s = pd.Series(x, index=pd.to_timedelta(t, unit="s"))
-    r = s.rolling(pd.Timedelta(seconds=window_s), min_periods=1)
-    return r.min().to_numpy(), r.max().to_numpy()
+    A heel strike is reported at a rising crossing of ``threshold_mps2`` (the sample before
+    was below it) that rose at least ``min_jerk_mps3`` since the previous sample (an impact,
+    not a slow hump), passes the gate and the :class:`StridePrior` (``refractory_s``,
+    ``min_stride_phase``). Gates: ``thigh_level`` -- the thigh above ``lo + gate_frac (hi -
+    lo)`` of the previous stride's range (before the first event: of everything seen);
+    ``thigh_peak`` -- within ``after_s`` after a confirmed late-swing thigh maximum
+    (:class:`ThighMaxima` with ``min_swing_deg``, ``gate_drop_deg``) or with the thigh in the
+    top ``1 - top_frac`` of that range; ``none``. ``lag_s`` = ``latency_s`` (the typical
+    delay of the crossing after the heel strike, a setting).
+    """
+
+    __slots__ = ("seg", "prior", "maxima", "above", "prev_a", "prev_t", "lo", "hi", "cur_lo", "cur_hi", "open_until",
+                 "lag_s", "n_events", "n_candidates", "n_rejected_gate", "n_rejected_refractory", "n_rejected_jerk")
+
+    def __init__(self, seg: "FootAccSegmenter"):
+        if seg.mark != "crossing":
+            raise ValueError(f"segmentation.mark={seg.mark}: the peak is known only peak_window_s after the crossing "
+                             "(look-ahead), not for streaming; use mark=crossing")
+        if seg.gate == "thigh_max":
+            raise ValueError("segmentation.gate=thigh_max needs the whole trial (look-ahead), not for streaming; "
+                             "use thigh_peak, thigh_level or none")
+        self.seg = seg
+        self.prior = StridePrior(seg.refractory_s, seg.min_stride_phase, seg.stride_gain)
+        self.maxima = ThighMaxima(seg.min_swing_deg, seg.gate_drop_deg)
+        self.above = False
+        self.prev_a = self.prev_t = math.nan
+        self.lo = self.hi = math.nan
+        self.cur_lo, self.cur_hi = math.inf, -math.inf
+        self.open_until = -math.inf
+        self.lag_s = seg.latency_s
+        self.n_events = self.n_candidates = self.n_rejected_gate = self.n_rejected_refractory = self.n_rejected_jerk = 0
+
+    def _gate(self, t_s: float, x: float) -> bool:
+        g = self.seg.gate
+        if g == "none":
+            return True
+        if g == "thigh_peak" and t_s <= self.open_until:
+            return True
+        lo, hi = (self.lo, self.hi) if self.lo == self.lo else (self.cur_lo, self.cur_hi)
+        frac = self.seg.gate_frac if g == "thigh_level" else self.seg.top_frac
+        return x == x and hi > lo and x >= lo + frac * (hi - lo)
+
+    def update(self, t_s: float, thigh_deg: float, foot_acc_up_mps2: float = math.nan,
+               heel_strike: bool = False) -> bool:
+        x = thigh_deg
+        if x == x:
+            if x < self.cur_lo:
+                self.cur_lo = x
+            if x > self.cur_hi:
+                self.cur_hi = x
+            if self.maxima.update(t_s, x):
+                self.open_until = t_s + self.seg.after_s
+        a = foot_acc_up_mps2
+        over = a >= self.seg.threshold_mps2  # False for NaN
+        rising = over and not self.above
+        self.above = over
+        pa, pt = self.prev_a, self.prev_t
+        self.prev_a, self.prev_t = a, t_s
+        if not rising:
+            return False
+        self.n_candidates += 1
+        if not self.prior.due(t_s):
+            self.n_rejected_refractory += 1
+            return False
+        if self.seg.min_jerk_mps3 > 0 and pa == pa and (a - pa) < self.seg.min_jerk_mps3 * (t_s - pt):
+            self.n_rejected_jerk += 1
+            return False
+        if not self._gate(t_s, x):
+            self.n_rejected_gate += 1
+            return False
+        self.prior.accept(t_s)
+        self.lo, self.hi = self.cur_lo, self.cur_hi
+        self.cur_lo = self.cur_hi = x if x == x else math.inf
+        if x != x:
+            self.cur_hi = -math.inf
+        self.n_events += 1
+        return True
+
+    def counts(self) -> dict:
+        return {"n_candidates": self.n_candidates, "n_rejected_gate": self.n_rejected_gate,
+                "n_rejected_refractory": self.n_rejected_refractory, "n_rejected_jerk": self.n_rejected_jerk}
 
 
 @stage("segmentation", "foot_acc")
@@ -63,18 +143,21 @@ class FootAccSegmenter(Segmenter):
     def __init__(
         self,
         column: str = "foot_acc_up_mps2",
-        threshold_mps2: float = 13.5,  # impact: vertical acceleration above this (+9.8 at rest)
+        threshold_mps2: float = 15.0,  # impact: vertical acceleration above this (+9.8 at rest)
         refractory_s: float = 0.4,  # ignore crossings this soon after a heel strike
-        mark: str = "peak",  # peak (look-ahead peak_window_s) | crossing (no look-ahead)
+        mark: str = "crossing",  # crossing (no look-ahead) | peak (look-ahead peak_window_s)
         peak_window_s: float = 0.03,
         gate: str = "thigh_peak",  # thigh_peak (causal) | thigh_level (causal) | thigh_max (offline) | none
-        gate_frac: float = 0.5,  # thigh_level: thigh above lo + gate_frac * (hi - lo) of the past window
-        gate_window_s: float = 1.5,
+        gate_frac: float = 0.5,  # thigh_level: thigh above lo + gate_frac * (hi - lo) of the previous stride
         before_s: float = 0.05,  # thigh_max: window [max - before_s, max + after_s]
         after_s: float = 0.4,  # thigh_peak / thigh_max: gate open this long after the thigh maximum
         min_swing_deg: float = 15.0,  # thigh_peak: swing rise that arms the thigh-maximum detector
         gate_drop_deg: float = 1.0,  # thigh_peak: fall below the maximum that confirms it
         top_frac: float = 0.9,  # thigh_peak: also open while the thigh is in the top 10 % of its range
+        min_jerk_mps3: float = 0.0,  # rise since the previous sample, per second, of an impact (0: off)
+        min_stride_phase: float = 0.0,  # phase prior: reject a crossing before this fraction of the running stride time
+        stride_gain: float = 0.25,  # running stride time: weight of each new stride
+        latency_s: float = 0.0,  # typical delay of the crossing after the heel strike (the twin's lag_s)
         fallback: str | None = None,  # None: error without the column | thigh
     ) -> None:
         super().__init__()
@@ -91,35 +174,25 @@ class FootAccSegmenter(Segmenter):
         self.peak_window_s = float(peak_window_s)
         self.gate = gate
         self.gate_frac = float(gate_frac)
-        self.gate_window_s = float(gate_window_s)
         self.before_s = float(before_s)
         self.after_s = float(after_s)
         self.min_swing_deg = float(min_swing_deg)
         self.gate_drop_deg = float(gate_drop_deg)
         self.top_frac = float(top_frac)
+        self.min_jerk_mps3 = float(min_jerk_mps3)
+        self.min_stride_phase = float(min_stride_phase)
+        self.stride_gain = float(stride_gain)
+        self.latency_s = float(latency_s)
         self.fallback = fallback
 
-    def _gate_mask(self, trial: Trial) -> np.ndarray:
-        t, th = trial.time_s, trial.thigh_deg
-        if self.gate == "none":
-            return np.ones(len(t), dtype=bool)
-        if self.gate == "thigh_level":
-            lo, hi = _running_extremes(t, th, self.gate_window_s)
-            with np.errstate(invalid="ignore"):
-                return th >= lo + self.gate_frac * (hi - lo)
-        if self.gate == "thigh_peak":
-            conf, _ = thigh_events(
-                t, th, min_swing_deg=self.min_swing_deg, drop_deg=self.gate_drop_deg, delay_s=0.0,
-                refractory_s=0.0, causal=True,
-            )
-            lo, hi = _running_extremes(t, th, self.gate_window_s)
-            with np.errstate(invalid="ignore"):
-                mask = th >= lo + self.top_frac * (hi - lo)
-            for c in conf:
-                mask[(t >= t[c]) & (t <= t[c] + self.after_s)] = True
-            return mask
+    def online(self, rate_hz: float | None = None) -> OnlineFootAcc:
+        """The streaming twin (``mark: crossing`` and a causal gate only; else a one-line ValueError)."""
+        return OnlineFootAcc(self)
+
+    def _thigh_max_mask(self, trial: Trial) -> np.ndarray:
         from scipy.signal import find_peaks
 
+        t, th = trial.time_s, trial.thigh_deg
         dt = float(np.median(np.diff(t)))
         finite = np.where(np.isfinite(th), th, np.nanmin(th) if np.isfinite(th).any() else 0.0)
         rom = float(np.nanpercentile(th, 95) - np.nanpercentile(th, 5)) if np.isfinite(th).any() else 0.0
@@ -129,22 +202,10 @@ class FootAccSegmenter(Segmenter):
             mask[(t >= t[p] - self.before_s) & (t <= t[p] + self.after_s)] = True
         return mask
 
-    def detect(self, trial: Trial) -> np.ndarray:
-        acc = trial.column(self.column)
-        if acc is None or not np.isfinite(acc).any():
-            if self.fallback == "thigh":
-                seg = ThighSegmenter()
-                idx = seg.detect(trial)
-                self.report_ = {**seg.report_, "n_fallback_thigh": 1}
-                self.lookahead_s_ = dict(seg.lookahead_s_)
-                return idx
-            raise TrialError(
-                f"{trial.path or trial.key}: column {self.column}: missing, needed by segmentation=foot_acc "
-                "(set segmentation.fallback=thigh to use the thigh angle instead)"
-            )
+    def _offline_crossings(self, trial: Trial, acc: np.ndarray) -> tuple[list[int], dict]:
+        """``gate: thigh_max``: crossings gated by the thigh maxima of the whole trial (offline)."""
         t = trial.time_s
-        n = len(t)
-        gate = self._gate_mask(trial)
+        gate = self._thigh_max_mask(trial)
         with np.errstate(invalid="ignore"):
             above = acc >= self.threshold_mps2
         crossings = np.flatnonzero(above & ~np.concatenate([[False], above[:-1]]))
@@ -158,19 +219,40 @@ class FootAccSegmenter(Segmenter):
             if not gate[c]:
                 n_gate += 1
                 continue
-            k = c
-            if self.mark == "peak":
+            events.append(int(c))
+            last_t = t[c]
+        return events, {"n_candidates": int(len(crossings)), "n_rejected_gate": n_gate, "n_rejected_refractory": n_refr}
+
+    def detect(self, trial: Trial) -> np.ndarray:
+        """Causal gates: the streaming twin over the trial (``mark: peak`` then moves each event to
+        the largest sample within ``peak_window_s``, the one look-ahead step); ``thigh_max``: offline."""
+        acc = trial.column(self.column)
+        if acc is None or not np.isfinite(acc).any():
+            if self.fallback == "thigh":
+                seg = ThighSegmenter()
+                idx = seg.detect(trial)
+                self.report_ = {**seg.report_, "n_fallback_thigh": 1}
+                self.lookahead_s_ = dict(seg.lookahead_s_)
+                self.lag_s_ = seg.lag_s_
+                return idx
+            raise TrialError(
+                f"{trial.path or trial.key}: column {self.column}: missing, needed by segmentation=foot_acc "
+                "(set segmentation.fallback=thigh to use the thigh angle instead)"
+            )
+        if self.gate == "thigh_max":
+            events, counts = self._offline_crossings(trial, acc)
+        else:
+            crossing = copy.copy(self)
+            crossing.mark = "crossing"
+            tw = crossing.online(trial.rate_hz)
+            idx, _ = run_online(tw, trial, self.column)
+            events, counts = idx.tolist(), tw.counts()
+        t, n = trial.time_s, len(trial.time_s)
+        if self.mark == "peak":
+            for e, c in enumerate(events):
                 j = int(np.searchsorted(t, t[c] + self.peak_window_s, side="right"))
-                seg = acc[c:max(j, c + 1)]
-                k = c + int(np.nanargmax(seg))
-            events.append(int(min(k, n - 1)))
-            last_t = t[k]
-        self.report_ = {
-            "n_detected": len(events),
-            "n_recorded": int(len(trial.heel_strike_idx)),
-            "n_candidates": int(len(crossings)),
-            "n_rejected_gate": n_gate,
-            "n_rejected_refractory": n_refr,
-        }
+                events[e] = min(c + int(np.nanargmax(acc[c:max(j, c + 1)])), n - 1)
+        self.report_ = {"n_detected": len(events), "n_recorded": int(len(trial.heel_strike_idx)), **counts}
         self.lookahead_s_ = {"lookahead_s_max": self.peak_window_s if self.mark == "peak" else 0.0}
+        self.lag_s_ = np.full(len(events), self.latency_s if self.mark == "crossing" else 0.0)
         return np.asarray(events, dtype=int)

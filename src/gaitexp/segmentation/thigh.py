@@ -42,11 +42,13 @@ docs/results/thigh_segmentation.md.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..schemas import stage
 from ..trial import Trial
-from .base import Segmenter
+from .base import Segmenter, StridePrior, run_online
 
 
 def causal_lowpass(x: np.ndarray, rate_hz: float, cutoff_hz: float | None) -> np.ndarray:
@@ -87,6 +89,157 @@ def retraction_end(x: np.ndarray, start: int, stop: int, turn_deg: float) -> int
     return stop
 
 
+class ScalarLowpass:
+    """Causal 2nd-order Butterworth, one sample at a time (the arithmetic of ``scipy.signal.lfilter``,
+    transposed direct form II, started at rest on the first finite sample; NaN in, NaN out, the
+    filter holds the last finite value), O(1) state: the twin of :func:`causal_lowpass`."""
+
+    __slots__ = ("b0", "b1", "b2", "a1", "a2", "zi0", "zi1", "z0", "z1", "x_last", "on")
+
+    def __init__(self, rate_hz: float, cutoff_hz: float | None):
+        self.on = bool(cutoff_hz and 0 < cutoff_hz < rate_hz / 2)
+        if self.on:
+            from scipy.signal import butter, lfilter_zi
+
+            b, a = butter(2, cutoff_hz / (rate_hz / 2))
+            self.b0, self.b1, self.b2 = (float(v / a[0]) for v in b)
+            self.a1, self.a2 = float(a[1] / a[0]), float(a[2] / a[0])
+            self.zi0, self.zi1 = (float(v) for v in lfilter_zi(b, a))
+        self.x_last = math.nan
+
+    def __call__(self, x: float) -> float:
+        if not self.on:
+            return x
+        bad = x != x
+        if bad:
+            if self.x_last != self.x_last:
+                return math.nan
+            x = self.x_last
+        elif self.x_last != self.x_last:  # first finite sample: steady state on it
+            self.z0, self.z1 = self.zi0 * x, self.zi1 * x
+        self.x_last = x
+        y = self.b0 * x + self.z0
+        self.z0 = self.b1 * x - self.a1 * y + self.z1
+        self.z1 = self.b2 * x - self.a2 * y
+        return math.nan if bad else y
+
+
+class ThighMaxima:
+    """Steps 1-3 of the detector (arm on a swing rise, track the maximum, confirm it by a
+    drop), one finite sample at a time; ``update`` returns True at a confirmation, then
+    ``t_max`` and ``swing_deg`` (maximum - the minimum before it) describe it. A hole of
+    more than ``max_nan_s`` between finite samples starts over. O(1) state."""
+
+    __slots__ = ("min_swing_deg", "drop_deg", "max_nan_s", "armed", "run_min", "run_max", "t_max", "swing_min",
+                 "swing_deg", "last_finite_t", "n_confirmed", "n_resets")
+
+    def __init__(self, min_swing_deg: float, drop_deg: float, max_nan_s: float = 0.1):
+        self.min_swing_deg = float(min_swing_deg)
+        self.drop_deg = float(drop_deg)
+        self.max_nan_s = float(max_nan_s)
+        self.armed = False
+        self.run_min = math.inf
+        self.run_max = -math.inf
+        self.t_max = self.swing_min = self.swing_deg = math.nan
+        self.last_finite_t = math.nan
+        self.n_confirmed = self.n_resets = 0
+
+    def update(self, t_s: float, x: float) -> bool:
+        """Feed one finite thigh sample."""
+        if t_s - self.last_finite_t > self.max_nan_s and (self.armed or self.run_min != math.inf):  # long hole
+            self.armed, self.run_min = False, math.inf
+            self.n_resets += 1
+        self.last_finite_t = t_s
+        if not self.armed:
+            if x < self.run_min:
+                self.run_min = x
+            if x - self.run_min >= self.min_swing_deg:
+                self.armed, self.run_max, self.t_max, self.swing_min = True, x, t_s, self.run_min
+            return False
+        if x > self.run_max:
+            self.run_max, self.t_max = x, t_s
+            return False
+        if self.run_max - x >= self.drop_deg:
+            self.n_confirmed += 1
+            self.swing_deg = self.run_max - self.swing_min
+            self.armed, self.run_min = False, x
+            return True
+        return False
+
+
+class OnlineThigh:
+    """Streaming twin of ``segmentation=thigh`` (causal): O(1) state, no look-ahead.
+
+    At a confirmed thigh maximum the heel strike is *due* at ``t_max + delay`` (step 4),
+    never before the confirmation; it is reported at the first sample at or after that
+    time, or earlier where the thigh rises ``turn_deg`` above its running minimum since the
+    confirmation (end of the retraction). A second confirmation while one is pending is
+    ignored (``n_rejected_pending``). The :class:`StridePrior` (``refractory_s``,
+    ``min_stride_phase``) then accepts or rejects it. ``lag_s``: time from ``t_max + delay``
+    (the estimated heel strike) to the reporting sample (negative when it is reported before,
+    at the end of the retraction).
+    """
+
+    __slots__ = ("seg", "lowpass", "maxima", "prior", "pending", "pend_t", "pend_est_t", "pend_lo", "pend_t_max", "lag_s",
+                 "since_max_s",
+                 "n_events", "n_rejected_refractory", "n_rejected_pending")
+
+    def __init__(self, seg: "ThighSegmenter", rate_hz: float | None = None):
+        if not seg.causal:
+            raise ValueError("segmentation.causal=false places heel strikes before they are confirmed (look-ahead): "
+                             "not for streaming, use causal=true")
+        if seg.lowpass_hz and not rate_hz:
+            raise ValueError("segmentation.lowpass_hz: the streaming twin needs the sensor rate (online(rate_hz))")
+        self.seg = seg
+        self.lowpass = ScalarLowpass(float(rate_hz or 1.0), seg.lowpass_hz)
+        self.maxima = ThighMaxima(seg.min_swing_deg, seg.drop_deg)
+        self.prior = StridePrior(seg.refractory_s, seg.min_stride_phase, seg.stride_gain)
+        self.pending = False
+        self.pend_t = self.pend_est_t = self.pend_lo = self.pend_t_max = math.nan
+        self.lag_s = self.since_max_s = 0.0
+        self.n_events = self.n_rejected_refractory = self.n_rejected_pending = 0
+
+    def update(self, t_s: float, thigh_deg: float, foot_acc_up_mps2: float = math.nan,
+               heel_strike: bool = False) -> bool:
+        x = self.lowpass(thigh_deg)
+        fire = False
+        if self.pending:
+            if t_s >= self.pend_t - 1e-9:
+                fire = True
+            elif self.seg.turn_deg > 0 and x == x:
+                if x < self.pend_lo:
+                    self.pend_lo = x
+                elif x - self.pend_lo >= self.seg.turn_deg:
+                    fire = True
+        if x == x and self.maxima.update(t_s, x):
+            if self.pending and not fire:
+                self.n_rejected_pending += 1
+            elif not fire:
+                seg, m = self.seg, self.maxima
+                delay = max(0.0, seg.delay_s - seg.delay_s_per_deg * (m.swing_deg - seg.ref_swing_deg))
+                self.pend_t_max = m.t_max
+                self.pend_est_t = m.t_max + delay
+                self.pend_t = max(self.pend_est_t, t_s)
+                self.pend_lo = x
+                self.pending = True
+                fire = t_s >= self.pend_t - 1e-9
+        if not fire:
+            return False
+        self.pending = False
+        if not self.prior.due(t_s):
+            self.n_rejected_refractory += 1
+            return False
+        self.prior.accept(t_s)
+        self.lag_s = t_s - self.pend_est_t
+        self.since_max_s = t_s - self.pend_t_max
+        self.n_events += 1
+        return True
+
+    def counts(self) -> dict:
+        return {"n_confirmed_maxima": self.maxima.n_confirmed, "n_rejected_refractory": self.n_rejected_refractory,
+                "n_rejected_pending": self.n_rejected_pending, "n_resets_at_nan": self.maxima.n_resets}
+
+
 def thigh_events(
     t: np.ndarray,
     x: np.ndarray,
@@ -100,8 +253,34 @@ def thigh_events(
     delay_s_per_deg: float = 0.0,
     ref_swing_deg: float = 45.0,
     turn_deg: float = 0.0,
+    min_stride_phase: float = 0.0,
 ) -> tuple[np.ndarray, dict]:
-    """Run the state machine; returns (event indices, counts)."""
+    """Run the detector over arrays; returns (event indices, counts). Causal: the streaming
+    twin :class:`OnlineThigh` sample by sample; ``causal=False``: the offline pass."""
+    if causal:
+        seg = ThighSegmenter(min_swing_deg=min_swing_deg, drop_deg=drop_deg, delay_s=delay_s, refractory_s=refractory_s,
+                             delay_s_per_deg=delay_s_per_deg, ref_swing_deg=ref_swing_deg, turn_deg=turn_deg,
+                             min_stride_phase=min_stride_phase)
+        tw = OnlineThigh(seg)
+        tw.maxima.max_nan_s = float(max_nan_s)
+        tl, xl = np.asarray(t, dtype=float).tolist(), np.asarray(x, dtype=float).tolist()
+        update = tw.update
+        idx, lag = [], []
+        for i in range(len(tl)):
+            if update(tl[i], xl[i]):
+                idx.append(i)
+                lag.append(tw.lag_s)
+        info = {**tw.counts(), "lookahead_s_max": 0.0, "lookahead_s_median": 0.0, "lag_s": np.asarray(lag, dtype=float)}
+        return np.asarray(idx, dtype=int), info
+    return _offline_thigh_events(t, x, min_swing_deg=min_swing_deg, drop_deg=drop_deg, delay_s=delay_s,
+                                 refractory_s=refractory_s, max_nan_s=max_nan_s, delay_s_per_deg=delay_s_per_deg,
+                                 ref_swing_deg=ref_swing_deg, turn_deg=turn_deg)
+
+
+def _offline_thigh_events(t, x, *, min_swing_deg, drop_deg, delay_s, refractory_s, max_nan_s, delay_s_per_deg,
+                          ref_swing_deg, turn_deg) -> tuple[np.ndarray, dict]:
+    """``causal=False``: events may lie before their confirmation (``lookahead_s_max`` says by how much)."""
+    causal = False
     n = len(x)
     events: list[int] = []
     lookahead: list[float] = []
@@ -177,6 +356,8 @@ class ThighSegmenter(Segmenter):
         delay_s_per_deg: float = 0.01,  # delay shortened by this per deg of swing above ref_swing_deg
         ref_swing_deg: float = 45.0,  # swing (maximum - preceding minimum) at which the delay is delay_s
         turn_deg: float = 1.0,  # earlier event where the thigh rises this much after its maximum (0: off)
+        min_stride_phase: float = 0.0,  # phase prior: reject a heel strike before this fraction of the running stride time
+        stride_gain: float = 0.25,  # running stride time: weight of each new stride
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -188,22 +369,26 @@ class ThighSegmenter(Segmenter):
         self.delay_s_per_deg = float(delay_s_per_deg)
         self.ref_swing_deg = float(ref_swing_deg)
         self.turn_deg = float(turn_deg)
+        self.min_stride_phase = float(min_stride_phase)
+        self.stride_gain = float(stride_gain)
+
+    def online(self, rate_hz: float | None = None) -> OnlineThigh:
+        return OnlineThigh(self, rate_hz)
 
     def detect(self, trial: Trial) -> np.ndarray:
-        t = trial.time_s
-        x = causal_lowpass(trial.thigh_deg, trial.rate_hz, self.lowpass_hz)
-        idx, info = thigh_events(
-            t,
-            x,
-            min_swing_deg=self.min_swing_deg,
-            drop_deg=self.drop_deg,
-            delay_s=self.delay_s,
-            refractory_s=self.refractory_s,
-            causal=self.causal,
-            delay_s_per_deg=self.delay_s_per_deg,
-            ref_swing_deg=self.ref_swing_deg,
-            turn_deg=self.turn_deg,
-        )
-        self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
+        """Causal: the streaming twin run over the trial (the same samples); else the offline pass."""
+        if self.causal:
+            tw = self.online(trial.rate_hz)
+            idx, self.lag_s_ = run_online(tw, trial)
+            info = tw.counts()
+            self.lookahead_s_ = {"lookahead_s_max": 0.0, "lookahead_s_median": 0.0}
+        else:
+            x = causal_lowpass(trial.thigh_deg, trial.rate_hz, self.lowpass_hz)
+            idx, info = _offline_thigh_events(
+                trial.time_s, x, min_swing_deg=self.min_swing_deg, drop_deg=self.drop_deg, delay_s=self.delay_s,
+                refractory_s=self.refractory_s, max_nan_s=0.1, delay_s_per_deg=self.delay_s_per_deg,
+                ref_swing_deg=self.ref_swing_deg, turn_deg=self.turn_deg)
+            self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
+            self.lag_s_ = np.zeros(len(idx))
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}
         return idx

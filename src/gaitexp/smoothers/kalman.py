@@ -51,6 +51,14 @@ def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
     )
 
 
+def wrap_phase(x0):
+    """Output of a smoother that keeps integrating past s = 1 until the next heel strike: the
+    state modulo 1 (1.03 -> 0.03: a late heel strike does not hold the phase at 1 while the
+    true one has restarted; -0.02 -> 0.98: a heel strike reported before it is estimated to
+    have happened leaves the phase at the end of the cycle until then)."""
+    return x0 - math.floor(x0)
+
+
 #: variance standing in for "no rate measurement" on the first sample of a cycle
 NO_RATE_VAR = 1e12
 
@@ -68,6 +76,9 @@ class KalmanSmoother(PhaseSmoother):
         p0_phase: float = 0.02,
         p0_rate: float = 0.2,
         model_by: str = "mode",
+        wrap: bool = False,
+        reset_lag: bool = False,
+        reset_weight: float = 1.0,
     ):
         super().__init__(model_by=model_by)
         self.sigma_b = sigma_b
@@ -75,13 +86,22 @@ class KalmanSmoother(PhaseSmoother):
         self.sigma_d2 = sigma_d2
         self.p0_phase = p0_phase
         self.p0_rate = p0_rate
+        self.wrap = bool(wrap)  # keep integrating past s = 1 until the next heel strike (output wrapped)
+        self.reset_lag = bool(reset_lag)  # restart at lag_s x restart rate (the detection latency), not at 0
+        if not 0.0 < reset_weight <= 1.0:
+            raise ValueError(f"smoother.reset_weight={reset_weight}: use a weight in (0, 1] (1: restart at the heel strike)")
+        self.reset_weight = float(reset_weight)  # < 1: the phase at a heel strike averages the running cycle in
+        self.segment_local = self.reset_weight >= 1.0  # carrying the phase across heel strikes: one trial at a time
 
     # the restart rate of every cycle; the adaptive smoother overrides this
     def initial_rates(self, time_s: np.ndarray, starts: np.ndarray, mode_labels) -> np.ndarray:
         return per_label(segment_labels(mode_labels, starts), len(starts), self.prior_rate, dtype=float)
 
-    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
-        """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic."""
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None) -> SmoothResult:
+        """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic.
+
+        ``reset_lag_s`` (per sample, read at the resets; with ``reset_lag``): the detection
+        latency of each heel strike, the cycle restarts at ``lag x restart rate``."""
         from .kalman_kernel import kalman_loop
 
         t = np.ascontiguousarray(time_s, dtype=float)
@@ -89,9 +109,19 @@ class KalmanSmoother(PhaseSmoother):
         n = len(y)
         starts = segment_starts(n, reset_idx)
         rate0 = np.asarray(self.initial_rates(t, starts, mode_labels), dtype=float)
+        phase0 = None
+        if self.reset_lag and reset_lag_s is not None and len(starts):
+            phase0 = np.ascontiguousarray(np.asarray(reset_lag_s, dtype=float)[starts] * rate0)
         s_out, rate_out = np.empty(n), np.empty(n)
+        if self.reset_weight < 1.0:
+            from .kalman_kernel import kalman_carry_loop
+
+            kalman_carry_loop(t, y, starts, rate0, np.zeros(len(starts)) if phase0 is None else phase0, self.reset_weight,
+                              self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2, self.sigma_d2**2,
+                              self.wrap, s_out, rate_out)
+            return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
         kalman_loop(t, y, starts, rate0, self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2,
-                    self.sigma_d2**2, s_out, rate_out)
+                    self.sigma_d2**2, s_out, rate_out, phase0, self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineKalman":
@@ -110,18 +140,25 @@ class OnlineKalman:
     def restart_rate(self, t_s: float, mode) -> float:
         return self.sm.prior_rate(mode)
 
-    def _reset(self, t_s: float, mode) -> None:
+    def _reset(self, t_s: float, mode, lag_s: float = 0.0) -> None:
         if mode is not None:
             self.mode = mode
-        self.x0, self.x1 = 0.0, float(self.restart_rate(t_s, self.mode))
+        carried = self.started and self.sm.reset_weight < 1.0
+        if carried:  # the running cycle, predicted to this heel strike
+            x0 = kf_predict(self.x0, self.x1, self.p00, self.p01, self.p11, t_s - self.prev_t, self.q)[0]
+        self.x1 = float(self.restart_rate(t_s, self.mode))
+        self.x0 = lag_s * self.x1 if self.sm.reset_lag else 0.0
+        if carried:
+            w = self.sm.reset_weight
+            self.x0 = w * self.x0 + (1.0 - w) * (x0 - 1.0)
         self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.started = True
 
-    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
-        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0) -> tuple[float, float]:
+        """Feed one estimated phase (``lag_s``: the heel strike's detection latency); returns (s_tilde, rate_per_s)."""
         if heel_strike or not self.started:
-            self._reset(t_s, mode)
+            self._reset(t_s, mode, lag_s if heel_strike else 0.0)
         else:
             dt = t_s - self.prev_t
             self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
@@ -138,4 +175,6 @@ class OnlineKalman:
             self.prev_y, self.prev_yt = s_hat, t_s
         self.prev_t = t_s
         s = self.x0
+        if self.sm.wrap:
+            return wrap_phase(s), self.x1
         return (0.0 if s < 0.0 else 1.0 if s > 1.0 else s), self.x1

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kalman import NO_RATE_VAR, kf_predict, kf_update
+from .kalman import NO_RATE_VAR, kf_predict, kf_update, wrap_phase as _wrap_phase_py
 
 #: the one fast-math flag used: fuse a*b+c into one rounding (FMA); no NaN/inf assumptions,
 #: no reassociation. It shortens the filter's dependency chain (~20 % faster); the phases
@@ -22,6 +22,19 @@ FMA = {"contract"}
 
 _predict = njit(cache=True, inline="always")(kf_predict)
 _update = njit(cache=True, inline="always")(kf_update)
+wrap_phase = njit(cache=True, inline="always")(_wrap_phase_py)
+
+
+@njit(cache=True, inline="always")
+def _phase0(phase0, j):
+    return 0.0 if phase0 is None else phase0[j]
+
+
+@njit(cache=True, inline="always")
+def _output(x0, wrap):
+    if wrap:
+        return wrap_phase(x0)
+    return 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
 
 
 @njit(cache=True, inline="always")
@@ -52,8 +65,9 @@ def _kalman_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, r0, r1):
 
 
 @njit(cache=True, nogil=True, fastmath=FMA)
-def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
-    """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1.
+def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out, phase0=None, wrap=False):
+    """Paper smoother: restart at every segment start at [phase0[j] (0 without), rate0[j]]; s_out
+    clipped to 0..1, or with ``wrap`` the state past 1 wrapped (``wrap_phase``).
 
     Two lanes interleaved, as in ``adaptive_loop`` (the segments before / from the segment
     start nearest n/2; the longer lane's rest alone): each lane the same values."""
@@ -70,14 +84,14 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
         if ia == ea:
             ja += 1
             ea = starts[ja + 1] if ja + 1 < n_seg else n
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = _phase0(phase0, ja), rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
             pta = t[ia]
         if ib == eb:
             jb += 1
             eb = starts[jb + 1] if jb + 1 < n_seg else n
-            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = 0.0, rate0[jb], p00_0, 0.0, p11_0, t[ib], math.nan, math.nan
+            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = _phase0(phase0, jb), rate0[jb], p00_0, 0.0, p11_0, t[ib], math.nan, math.nan
         else:
             x0b, x1b, p00b, p01b, p11b = _predict(x0b, x1b, p00b, p01b, p11b, t[ib] - ptb, q)
             ptb = t[ib]
@@ -85,9 +99,9 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
                                                                 r0, r1)
         x0b, x1b, p00b, p01b, p11b, pyb, pytb = _kalman_measure(t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb,
                                                                 r0, r1)
-        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        s_out[ia] = _output(x0a, wrap)
         rate_out[ia] = x1a
-        s_out[ib] = 0.0 if x0b < 0.0 else 1.0 if x0b > 1.0 else x0b
+        s_out[ib] = _output(x0b, wrap)
         rate_out[ib] = x1b
         ia += 1
         ib += 1
@@ -99,13 +113,13 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
         if ia == ea:
             ja += 1
             ea = starts[ja + 1] if ja + 1 < n_seg else n
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = _phase0(phase0, ja), rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
             pta = t[ia]
         x0a, x1a, p00a, p01a, p11a, pya, pyta = _kalman_measure(t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta,
                                                                 r0, r1)
-        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        s_out[ia] = _output(x0a, wrap)
         rate_out[ia] = x1a
         ia += 1
 
@@ -302,3 +316,31 @@ def stride_predictions(seg_t, seg_break, seg_prior_s, n_strides, normalise, min_
             pred[j] = mean * seg_prior_s[j] if normalise else mean
         have_prev = not seg_break[j]
     return pred
+
+
+@njit(cache=True, nogil=True, fastmath=FMA)
+def kalman_carry_loop(t, y, starts, rate0, phase0, weight, p00_0, p11_0, q, r0, r1, wrap, s_out, rate_out):
+    """``kalman_loop`` with the phase carried across heel strikes (``reset_weight`` < 1), one
+    trial: at a segment start after the first, the state is predicted to the heel strike and
+    its phase restarts at ``weight * phase0[j] + (1 - weight) * (predicted - 1)`` (the
+    reported heel strike and the running cycle averaged), rate and covariance as at a restart."""
+    n = t.shape[0]
+    n_seg = starts.shape[0]
+    if n_seg == 0:
+        return
+    x0, x1, p00, p01, p11, pt, py, pyt = phase0[0], rate0[0], p00_0, 0.0, p11_0, t[starts[0]], math.nan, math.nan
+    j = 0
+    nxt = starts[1] if n_seg > 1 else n
+    for i in range(starts[0], n):
+        if i == nxt:
+            j += 1
+            nxt = starts[j + 1] if j + 1 < n_seg else n
+            x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, t[i] - pt, q)
+            x0 = weight * phase0[j] + (1.0 - weight) * (x0 - 1.0)
+            x1, p00, p01, p11, py, pyt = rate0[j], p00_0, 0.0, p11_0, math.nan, math.nan
+        elif i > starts[0]:
+            x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, t[i] - pt, q)
+        pt = t[i]
+        x0, x1, p00, p01, p11, py, pyt = _kalman_measure(t[i], y[i], x0, x1, p00, p01, p11, py, pyt, r0, r1)
+        s_out[i] = _output(x0, wrap)
+        rate_out[i] = x1

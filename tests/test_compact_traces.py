@@ -50,3 +50,14 @@ def test_row_group_statistics_skip_row_groups_by_subject_not_by_per_sample_label
     assert all(stats[c] is None or not stats[c].has_min_max for c in ("mode", "side"))
     one = pq.ParquetDataset(path, filters=[("subject", "==", "AB03")]).read()
     assert one.num_rows == 250 and set(one.column("subject").to_pylist()) == {"AB03"}
+
+
+def test_a_streamed_jobs_traces_keep_the_signals_the_device_read(tmp_path):
+    """With ``heel_strike_rt`` (the plant streamed) foot_acc_up_mps2 is kept, exact for float32 recordings."""
+    n = 300
+    acc = (9.8 + np.random.default_rng(1).normal(0, 3, n)).astype(np.float32).astype(float)
+    traces = pd.DataFrame({"time_s": np.arange(n) / 100.0, "s_hat": np.linspace(0, 1, n), "foot_acc_up_mps2": acc,
+                           "heel_strike_rt": np.arange(n) % 100 == 0})
+    back = pd.read_parquet(write_traces(traces, tmp_path / "traces.parquet"))
+    assert np.array_equal(back["foot_acc_up_mps2"].to_numpy(float), acc)
+    assert "foot_acc_up_mps2" not in compact(traces.drop(columns="heel_strike_rt"))

@@ -10,6 +10,7 @@ reads, gives the job's streamed heel strikes sample for sample and its phases wi
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -22,7 +23,8 @@ from hydra.core.global_hydra import GlobalHydra
 
 from .conftest import require_shared_data
 from gaitexp.app import conf_dir
-from gaitexp.export.c_export import pick_fold, read_job_config
+from gaitexp.export.c_export import export_c, pick_fold, read_job_config
+from gaitexp.export.c_trigger import trigger_spec
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
@@ -30,7 +32,7 @@ from gaitexp.export.replay import compile_replay, device_frame, max_abs_diff as 
 from gaitexp.job import run_job
 from gaitexp.outputs import write_outputs
 from gaitexp.schemas import register_all
-from gaitexp.streaming import FootImpactTrigger, PhaseTracker
+from gaitexp.streaming import PhaseTracker
 
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
@@ -285,35 +287,48 @@ def check_streamed_replay(exe, traces: pd.DataFrame, columns, reference: pd.Data
 
 @pytest.fixture(scope="module")
 def realtime_jobs(tmp_path_factory):
-    """Streamed synthetic jobs, exported and compiled: name -> (result, job dir, exe)."""
+    """Streamed synthetic jobs, exported and compiled: name -> (result, job dir, exe, replay input columns)."""
     if CC is None:
         pytest.skip("no C compiler (cc) on PATH: the exported C tracker cannot be built")
     base = tmp_path_factory.mktemp("realtime_jobs")
     jobs = {
-        "foot_impact": SYNTH + REALTIME,
-        "foot_impact_piecewise_online": SYNTH + REALTIME + ["estimator=piecewise_online", "smoother=kalman_adaptive"],
+        "foot_acc": SYNTH + REALTIME,
+        "foot_acc_options": SYNTH + REALTIME + ["segmentation.gate=thigh_level", "segmentation.min_jerk_mps3=300",
+                                                "segmentation.min_stride_phase=0.6", "segmentation.latency_s=0.02",
+                                                "smoother.reset_weight=0.7", "estimator=piecewise_online"],
+        "thigh": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.min_stride_phase=0.5"],
+        "thigh_label_free": SYNTH + REALTIME + ["segmentation=thigh", "estimator=piecewise_online", "model_by=global"],
+        "events": SYNTH + REALTIME + ["segmentation=events"],
     }
     out = {}
     for name, overrides in jobs.items():
         result, job_dir = job_folder(overrides, base / name)
-        out[name] = (result, job_dir, build(job_dir, base / f"{name}_c"))
+        info = export_c(job_dir, base / f"{name}_c")
+        out[name] = (result, job_dir, compile_replay(base / f"{name}_c", cc=CC), info["inputs"])
     return out
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["foot_impact", "foot_impact_piecewise_online"])
-def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name):
-    result, job_dir, exe = realtime_jobs[name]
-    worst = check_streamed_replay(exe, result.traces, ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"])
-    # the trigger fired on its own (the first sample of a trial is the tracker's forced start)
+@pytest.mark.parametrize("name,inputs", [
+    ("foot_acc", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    ("foot_acc_options", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    ("thigh", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_label_free", ["time_s", "thigh_deg"]),  # neither a foot sensor nor a mode label
+    ("events", ["time_s", "thigh_deg", "mode", "heel_strike"]),  # the recorded heel strikes are the input
+])
+def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
+    result, job_dir, exe, export_inputs = realtime_jobs[name]
+    assert export_inputs == inputs
+    worst = check_streamed_replay(exe, result.traces, inputs)
+    # heel strikes were found (the first sample of a trial is the tracker's forced start)
     assert worst["n_heel_strikes"] > 2 * result.traces.groupby(["trial", "side"], observed=True).ngroups
-    disk = pd.read_parquet(job_dir / "traces.parquet", columns=["foot_acc_up_mps2"])  # the device's inputs are kept
-    assert disk["foot_acc_up_mps2"].notna().any()
+    disk = pd.read_parquet(job_dir / "traces.parquet")  # the device's inputs are kept
+    assert set(inputs) - {"heel_strike"} <= set(disk.columns)
 
 
 @needs_cc
 def test_replay_names_a_missing_input_column(realtime_jobs):
-    result, _, exe = realtime_jobs["foot_impact"]
+    result, _, exe, _ = realtime_jobs["foot_acc"]
     d = result.traces.iloc[:50]
     proc = subprocess.run([str(exe)], input=device_frame(d, ["time_s", "thigh_deg", "mode"]).to_csv(index=False),
                           capture_output=True, text=True)
@@ -322,27 +337,50 @@ def test_replay_names_a_missing_input_column(realtime_jobs):
                                    "(the heel-strike trigger reads the foot acceleration)")
 
 
-@needs_cc
-def test_c_foot_impact_trigger_edge_stream(realtime_jobs):
-    """NaN and repeated samples, a gap, a slow hump and a toe-off impact: C == FootImpactTrigger in PhaseTracker."""
-    result, job_dir, exe = realtime_jobs["foot_impact"]
-    fitted = result.models["all"]
-    t, thigh, _, modes, _, _ = edge_stream()
-    rng = np.random.default_rng(9)
+def edge_acc(t, seed=9):
+    """Foot acceleration: impacts with the thigh flexed and extended, a slow hump, NaN, an impact on an ignored stamp."""
+    rng = np.random.default_rng(seed)
     acc = 9.8 + rng.normal(0, 1.0, len(t))
     acc[50::110] = 30.0  # impacts with the thigh flexed (heel strikes) ...
     acc[100::110] = 30.0  # ... and with the thigh extended (toe-off, gated out)
     acc[150:160] = np.linspace(9.8, 25.0, 10)  # a slow hump: no impact slope
     acc[270:275] = np.nan
     acc[401] = 40.0  # on an ignored (backward) stamp
-    trig = FootImpactTrigger(**read_job_config(job_dir)["plant"]["trigger"])
-    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None, trigger=trig)
-    ref = [tracker.update(float(t[i]), float(thigh[i]), None, modes[i], float(acc[i])) for i in range(len(t))]
+    return acc
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["foot_acc", "foot_acc_options", "thigh"])
+def test_c_trigger_edge_stream_behaves_as_the_twin(realtime_jobs, name):
+    """NaN runs, repeated and backward stamps, a 0.8 s gap, mode switches: C == PhaseTracker with the job's twin."""
+    from hydra.utils import instantiate
+
+    result, job_dir, exe, inputs = realtime_jobs[name]
+    fitted = result.models["all"]
+    t, thigh, _, modes, _, _ = edge_stream()
+    acc = edge_acc(t)
+    twin = instantiate(read_job_config(job_dir)["segmentation"]).online(100.0)
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None, trigger=twin)
+    ref = [tracker.update(float(t[i]), float(thigh[i]), False, modes[i], float(acc[i])) for i in range(len(t))]
     o = replay_frame(exe, pd.DataFrame({"time_s": t, "thigh_deg": thigh, "foot_acc_up_mps2": acc, "mode": modes}))
     assert np.array_equal(o["heel_strike"].to_numpy() == 1, np.array([p.heel_strike for p in ref]))
-    assert trig.n_events >= 4
+    assert twin.n_events >= 4
     assert max_err(o["s_hat"], [p.s_hat for p in ref]) <= PHASE_TOL
     assert max_err(o["s_tilde"], [p.s_tilde for p in ref]) <= PHASE_TOL
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["segmentation.mark=peak"], "segmentation.mark=peak: the peak is known only after the crossing (look-ahead)"),
+    (["segmentation=thigh", "segmentation.causal=false"], "segmentation.causal=false places heel strikes before"),
+    (["segmentation=thigh", "segmentation.lowpass_hz=8"], "segmentation.lowpass_hz=8"),
+])
+def test_look_ahead_triggers_are_refused_in_one_line(overrides, message):
+    cfg = {"plant": {"_target_": "gaitexp.plant.prosthesis.ProsthesisPlant", "phase_source": "stream"}}
+    from omegaconf import OmegaConf
+
+    cfg["segmentation"] = OmegaConf.to_container(compose_cfg(SYNTH + REALTIME + overrides).segmentation)
+    with pytest.raises(ExportError, match=re.escape(message)):
+        trigger_spec(cfg)
 
 
 @needs_cc
@@ -359,12 +397,13 @@ def test_label_free_piecewise_online_needs_no_mode_column(tmp_path):
 
 
 REAL_STREAMED = [
-    ("xsens_foot_impact", ["dataset.root=../shared/data/real/xsens", *REALTIME], ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
-    pytest.param("xsens_foot_impact_piecewise_online", ["dataset.root=../shared/data/real/xsens", *REALTIME, "estimator=piecewise_online",
-                                                         "model_by=global"], ["time_s", "thigh_deg", "foot_acc_up_mps2"], marks=pytest.mark.slow),
-    pytest.param("hipexo_label_free", ["dataset.root=../shared/data/real/hipexo", "controller=virtual_constraint_pd", "plant=prosthesis",
-                                       "plant.phase_source=stream", "plant.heel_strike_from=segmentation", "segmentation=thigh",
-                                       "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg", "heel_strike"],
+    ("xsens_foot_acc", ["dataset.root=../shared/data/real/xsens", *REALTIME], ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    pytest.param("xsens_foot_acc_label_free", ["dataset.root=../shared/data/real/xsens", *REALTIME, "estimator=piecewise_online",
+                                                "model_by=global"], ["time_s", "thigh_deg", "foot_acc_up_mps2"], marks=pytest.mark.slow),
+    pytest.param("hipexo_thigh", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh"],
+                 ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
+    pytest.param("hipexo_thigh_label_free", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
+                                             "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg"],
                  marks=pytest.mark.slow),
 ]
 
@@ -372,19 +411,19 @@ REAL_STREAMED = [
 @needs_cc
 @pytest.mark.real_data
 @pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
-                         ids=["xsens_foot_impact", "xsens_foot_impact_piecewise_online", "hipexo_label_free"])
+                         ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free"])
 def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
     """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
     data = require_shared_data()
     overrides = [o.replace("../shared/data", str(data)) for o in overrides]
     result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
-    exe = build(job_dir, tmp_path / "c")
+    assert export_c(job_dir, tmp_path / "c")["inputs"] == columns
+    exe = compile_replay(tmp_path / "c", cc=CC)
     n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
     assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
     check_streamed_replay(exe, result.traces, columns)
     # the recordings' signals are float32: traces.parquet holds exactly what the device read
     disk = pd.read_parquet(job_dir / "traces.parquet")
-    for col in set(columns) - {"heel_strike", "mode"}:
+    for col in set(columns) - {"mode"}:
         assert np.array_equal(disk[col].to_numpy(float), result.traces[col].to_numpy(float), equal_nan=True), col
-    disk["heel_strike_detected"] = result.traces["heel_strike_detected"].to_numpy()
     check_streamed_replay(exe, disk, columns, reference=result.traces)

@@ -52,7 +52,7 @@ class TrackerSpec:
 
     @property
     def needs_foot_acc(self) -> bool:
-        return self.trigger is not None and self.trigger["kind"] in ("foot_acc", "foot_impact")
+        return self.trigger is not None and self.trigger["kind"] == "foot_acc"
 
     @property
     def acc_column(self) -> str:

@@ -11,8 +11,7 @@ Online triggers, the streaming twins of the job's ``segmentation`` (``segmenter.
 acceleration) and ``thigh`` (:class:`gaitexp.segmentation.thigh.OnlineThigh`, the thigh
 angle alone), both with their :class:`StridePrior` and :class:`ThighMaxima`; ``events``
 replays recorded heel strikes, so it is an ``external`` trigger (the ``heel_strike``
-column). A job configured before the twins (``plant.trigger``) gets ``foot_impact``
-(``FootImpactTrigger``).
+column).
 """
 from __future__ import annotations
 
@@ -21,8 +20,6 @@ import math
 from .c_spec import ExportError
 
 PROSTHESIS = "gaitexp.plant.prosthesis.ProsthesisPlant"
-#: FootImpactTrigger's constructor defaults (plant.prosthesis.TriggerConf)
-FOOT_IMPACT_DEFAULTS = {"threshold_mps2": 18.0, "refractory_s": 0.4, "gate_frac": 0.3, "min_jerk_mps3": 300.0}
 
 
 def _lit(v: float) -> str:
@@ -89,13 +86,9 @@ def trigger_spec(cfg: dict) -> dict | None:
             raise ExportError("plant.heel_strike_from=segmentation with smoother.reset_lag=true: the batch detections' "
                               "latencies are not a device input; export a job with heel_strike_from=trigger")
         return {"kind": "external", "inputs": ("heel_strike",), "control_period_s": period}
-    if "trigger" in plant:  # FootImpactTrigger configured under the plant (before the segmentation twins)
-        settings = dict(FOOT_IMPACT_DEFAULTS)
-        unknown = set(plant.get("trigger") or {}) - set(settings)
-        if unknown:
-            raise ExportError(f"config.yaml plant.trigger: unknown setting(s) {', '.join(sorted(unknown))} for the foot-impact trigger")
-        settings.update({k: float(v) for k, v in (plant.get("trigger") or {}).items()})
-        return {"kind": "foot_impact", "inputs": ("foot_acc_up_mps2",), "control_period_s": period, **settings}
+    if "trigger" in plant:
+        raise ExportError("config.yaml plant.trigger: a realtime job written before the segmentation's streaming twins "
+                          "(its FootImpactTrigger is gone): re-run the job to export it")
     return {**_segmentation_trigger(cfg.get("segmentation") or {}), "control_period_s": period}
 
 
@@ -114,12 +107,6 @@ MAXIMA_FIELDS = """    int mx_armed;                /* ThighMaxima */
 
 
 def state_fields(spec: dict) -> str:
-    if spec["kind"] == "foot_impact":
-        return """    gaitexp_time last_t, prev_t;
-    gaitexp_real prev_a, lo, hi, cur_lo, cur_hi;
-    int above;
-    unsigned long n_events;
-"""
     if spec["kind"] == "foot_acc":
         return PRIOR_FIELDS + MAXIMA_FIELDS + """    gaitexp_time prev_t, open_until;
     gaitexp_real prev_a, lo, hi, cur_lo, cur_hi;
@@ -208,54 +195,6 @@ static int maxima_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_rea
 
 def code(spec: dict) -> str:
     """Static ``trigger_init`` / ``trigger_update`` of the trigger."""
-    if spec["kind"] == "foot_impact":
-        return f"""
-/* FootImpactTrigger (streaming.py): foot vertical acceleration crossing, impact slope, refractory, thigh gate */
-static void trigger_init(gaitexp_trigger_state *g) {{
-    g->last_t = -(gaitexp_time)INFINITY;
-    g->above = 0;
-    g->prev_a = GX_NAN;
-    g->prev_t = GX_TNAN;
-    g->lo = g->hi = GX_NAN;
-    g->cur_lo = GX_INF;
-    g->cur_hi = -GX_INF;
-    g->n_events = 0;
-}}
-
-static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
-    gaitexp_real pa, lo, hi;
-    gaitexp_time pt;
-    int over, rising;
-    *lag_s = GX_C(0.0);
-    if (x == x) {{
-        if (x < g->cur_lo) g->cur_lo = x;
-        if (x > g->cur_hi) g->cur_hi = x;
-    }}
-    over = a == a && a >= {_lit(spec['threshold_mps2'])};
-    rising = over && !g->above;
-    g->above = over;
-    pa = g->prev_a;
-    pt = g->prev_t;
-    g->prev_a = a;
-    g->prev_t = t_s;
-    if (!rising || t_s - g->last_t < {spec['refractory_s']!r}) return 0;
-    if (pa == pa && t_s > pt && (a - pa) / (gaitexp_real)(t_s - pt) < {_lit(spec['min_jerk_mps3'])}) return 0;
-    if (g->lo == g->lo) {{
-        lo = g->lo;
-        hi = g->hi;
-    }} else {{
-        lo = g->cur_lo;
-        hi = g->cur_hi;
-    }}
-    if (!(x == x && hi > lo && x >= lo + {_lit(spec['gate_frac'])} * (hi - lo))) return 0;
-    g->last_t = t_s;
-    g->lo = g->cur_lo;
-    g->hi = g->cur_hi;
-    g->cur_lo = g->cur_hi = x;
-    g->n_events++;
-    return 1;
-}}
-"""
     if spec["kind"] == "foot_acc":
         gate = spec["gate"]
         if gate == "none":

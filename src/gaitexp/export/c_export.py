@@ -112,7 +112,7 @@ def export_c(job_dir, out, fold: str | None = None) -> dict:
 def _inputs_text(spec: TrackerSpec) -> str:
     cols = ["`time_s`", "`thigh_deg`"]
     if spec.needs_foot_acc:
-        cols.append("`foot_acc_up_mps2` (foot vertical acceleration, +9.8 at rest: the trigger reads it)")
+        cols.append(f"`{spec.acc_column}` (foot vertical acceleration, +9.8 at rest: the trigger reads it)")
     cols.append("`mode` (the label text)" if spec.needs_mode else "`mode` is not needed (no per-mode model)")
     if not online(spec.trigger):
         cols.append("`heel_strike` (0/1: this tracker has no trigger of its own)")
@@ -129,7 +129,7 @@ def _ticks_text(spec: TrackerSpec) -> str:
 def _update_text(spec: TrackerSpec) -> str:
     if online(spec.trigger):
         return (f"gaitexp_phase ph = gaitexp_tracker_update_online(&tr, t_s, thigh_deg, foot_acc_up_mps2, mode);\n"
-                f"/* heel strikes: the {spec.trigger['kind']} trigger of the job (config.yaml plant.trigger), inside the tracker */")
+                f"/* heel strikes: the streaming twin of the job's segmentation={spec.trigger['kind']}, inside the tracker */")
     return "gaitexp_phase ph = gaitexp_tracker_update(&tr, t_s, thigh_deg, heel_strike, mode);"
 
 

@@ -120,29 +120,37 @@ def test_foot_acc_trigger_fires_on_gated_rising_crossings():
 
 def test_tracker_with_a_trigger_equals_batch_on_its_detections(fitted):
     """segmentation twin as the trigger: the tracker's heel strikes are detect()'s and its phases
-    the batch path's (wrap + reset at the trigger latency included)."""
+    the batch path's (wrap + restart at the trigger's latency / the thigh maximum included)."""
     from gaitexp.datasets.testing import gait_frame
     from gaitexp.segmentation import ThighSegmenter
+    from gaitexp.smoothers.kalman_adaptive import AdaptiveKalmanSmoother
+    from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
     from gaitexp.trial import Trial
 
     _, prof, est, _ = fitted
-    tr = Trial(data=gait_frame(duration_s=8, rate_hz=100.0), subject="S", trial="t")
-    for seg in (FootAccSegmenter(latency_s=0.02), ThighSegmenter(min_stride_phase=0.6)):
-        for sm in (KalmanSmoother(wrap=True, reset_lag=True).fit(prof), KalmanSmoother(wrap=True, reset_lag=True,
-                                                                                          reset_weight=0.5).fit(prof)):
-            idx = seg.detect(tr)
-            lag = np.zeros(len(tr.time_s))
-            lag[idx] = seg.lag_s_
-            resets = np.unique(np.r_[0, idx])
-            b_est = est.estimate(tr.time_s, tr.thigh_deg, resets)
-            b_sm = sm.smooth(tr.time_s, b_est.s_hat, resets, reset_lag_s=lag)
+    tr = Trial(data=gait_frame(duration_s=8, rate_hz=100.0, stride_s=1.05), subject="S", trial="t")
+    lagged = dict(wrap=True, reset_lag=True, reset_anchor="thigh_max")
+    smoothers = [KalmanSmoother(**lagged), AdaptiveKalmanSmoother(**lagged),
+                 FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), sigma_time0=0.06, **lagged)]
+    for seg in (FootAccSegmenter(latency_s=0.02), ThighSegmenter(), ThighSegmenter(min_stride_phase=0.6, delay_s=0.0)):
+        idx = seg.detect(tr)
+        lag, since = np.zeros(len(tr.time_s)), np.full(len(tr.time_s), np.nan)
+        lag[idx] = seg.lag_s_
+        if getattr(seg, "since_max_s_", None) is not None:
+            since[idx] = seg.since_max_s_
+        resets = np.unique(np.r_[0, idx])
+        b_est = est.estimate(tr.time_s, tr.thigh_deg, resets)
+        for sm in smoothers:
+            sm.fit(prof)
+            b_sm = sm.smooth(tr.time_s, b_est.s_hat, resets, reset_lag_s=lag, reset_since_max_s=since)
             tracker = PhaseTracker(est, sm, trigger=seg.online(tr.rate_hz), mode="*")
             acc = tr.column("foot_acc_up_mps2")
             out = np.array([tracker.update(float(tr.time_s[i]), float(tr.thigh_deg[i]), foot_acc_up_mps2=float(acc[i]))
                             for i in range(len(tr.time_s))])
             assert np.array_equal(np.flatnonzero(out[1:, 4]) + 1, idx[idx > 0])
-            assert np.allclose(out[:, 1], b_sm.s_tilde, atol=1e-9, rtol=0)
+            assert np.allclose(out[:, 1], b_sm.s_tilde, atol=1e-9, rtol=0), type(sm).__name__
             assert np.allclose(out[:, 2], b_sm.rate_per_s, atol=1e-9, rtol=0)
+            assert np.all((out[:, 1] >= 0.0) & (out[:, 1] < 1.0))
 
 
 SAMPLE = st.tuples(

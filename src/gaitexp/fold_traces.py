@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-SKIPPED = ("resets", "trial_starts", "reset_lag_s")  # block keys that are stream indices or smoother inputs, not trace columns
+SKIPPED = ("resets", "trial_starts", "reset_lag_s", "reset_since_max_s")  # block keys that are stream indices or smoother inputs, not trace columns
 
 
 class FoldColumns:

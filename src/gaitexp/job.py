@@ -45,6 +45,7 @@ class Prepared:
     truth: CycleTable  # from the recorded heel strikes, scored modes only
     detected_idx: np.ndarray
     detected_lag_s: np.ndarray | None = None  # the segmenter's latency estimate of each detected heel strike
+    detected_since_max_s: np.ndarray | None = None  # time since the thigh maximum of each (thigh triggers)
 
 
 @dataclass
@@ -86,6 +87,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         try:
             det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
             det_lag = np.asarray(getattr(segmenter, "lag_s_", np.zeros(0)), dtype=float)
+            det_since = getattr(segmenter, "since_max_s_", None)
         except TrialError as exc:  # e.g. foot_acc on a trial without a foot accelerometer
             log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
             skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
@@ -95,7 +97,9 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         for v, c in truth.verdict_counts().items():
             verdicts[v] = verdicts.get(v, 0) + c
         if np.isfinite(truth.s_true).any():
-            prepared.append(Prepared(trial, truth, det_idx, det_lag if len(det_lag) == len(det_idx) else None))
+            same = (lambda a: a is not None and len(a) == len(det_idx))
+            prepared.append(Prepared(trial, truth, det_idx, det_lag if same(det_lag) else None,
+                                     np.asarray(det_since, dtype=float) if same(det_since) else None))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
 
 
@@ -133,12 +137,15 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
 
     detected = np.zeros(int(offs[-1]), dtype=bool)
     lag = np.zeros(int(offs[-1]))
+    since_max = np.full(int(offs[-1]), np.nan)
     for p, a, b in spans:
         keep = (p.detected_idx >= 0) & (p.detected_idx < b - a)
         d = p.detected_idx[keep]
         detected[d + a] = True
         if p.detected_lag_s is not None:
             lag[d + a] = p.detected_lag_s[keep]
+        if p.detected_since_max_s is not None:
+            since_max[d + a] = p.detected_since_max_s[keep]
     block = {
         "time_s": fill(lambda p: p.trial.time_s),
         "thigh_deg": fill(lambda p: p.trial.thigh_deg),
@@ -149,6 +156,7 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         "side": per_trial(lambda p: p.trial.side),
         "heel_strike_detected": detected,
         "reset_lag_s": lag,
+        "reset_since_max_s": since_max,
         "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
         "trial_starts": offs,
     }
@@ -190,7 +198,12 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
                     stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
                 stage[sl] = est.stage
     lag = block.get("reset_lag_s") if getattr(smoother, "reset_lag", False) else None
-    lag_kw = (lambda sl: {}) if lag is None else (lambda sl: {"reset_lag_s": lag[sl]})  # restart at the detection latency
+    since = block.get("reset_since_max_s")
+
+    def lag_kw(sl):  # restart at the detection latency
+        if lag is None:
+            return {}
+        return {"reset_lag_s": lag[sl], "reset_since_max_s": None if since is None else since[sl]}
     if smoother.segment_local and n:
         sm = smoother.smooth(time_s, s_hat, resets, sm_labels, **lag_kw(slice(None)))
         s_tilde, rate = sm.s_tilde, sm.rate_per_s

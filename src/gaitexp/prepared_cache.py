@@ -219,11 +219,12 @@ def prepare(trials, segmenter, modes, prepare_fn):
 
     def compute():
         prepared, summary = prepare_fn(trials, segmenter, modes)
-        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx, p.detected_lag_s) for p in prepared],
+        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx, p.detected_lag_s, p.detected_since_max_s)
+                          for p in prepared],
                 "summary": summary}
 
     entry = cached(trials.root, key, "prepared.pkl", compute)
     from .job import Prepared
 
-    items = [Prepared(trials[i], truth, det, lag) for i, truth, det, lag in entry["items"]]
+    items = [Prepared(trials[i], truth, det, lag, since) for i, truth, det, lag, since in entry["items"]]
     return items, copy.deepcopy(entry["summary"])

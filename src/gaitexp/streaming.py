@@ -53,12 +53,14 @@ class PhaseTracker:
         self.n_ignored = 0  # samples dropped for a timestamp not after the previous one
 
     def update(self, t_s: float, thigh_deg: float = math.nan, heel_strike=None, mode=None,
-               foot_acc_up_mps2: float = math.nan, lag_s: float = 0.0, **signals: float) -> PhaseSample:
+               foot_acc_up_mps2: float = math.nan, lag_s: float = 0.0, since_max_s: float = math.nan,
+               **signals: float) -> PhaseSample:
         """Feed one thigh sample (and optionally its heel-strike flag / label / foot acceleration).
 
         With a ``trigger`` the trigger decides whether this sample is a heel strike (the flag is
         its input: the recorded event the ``events`` twin replays) and gives the detection
-        latency; without one the flag is the heel strike and ``lag_s`` its latency.
+        latency; without one the flag is the heel strike and ``lag_s`` (``since_max_s``) its
+        latency (time since the thigh maximum).
         An estimator reading other signals (``estimator.signals``) gets them by name, e.g.
         ``update(t_s, heel_strike=hs, knee_deg=k)``.
 
@@ -78,16 +80,18 @@ class PhaseTracker:
             heel_strike = trig.update(t_s, thigh_deg, foot_acc_up_mps2, heel_strike is True or bool(heel_strike))
         elif heel_strike is None:
             heel_strike = False
+        since_max_s = math.nan
         if not heel_strike:
             lag_s = 0.0
         elif trig is not None:
             lag_s = trig.lag_s
+            since_max_s = getattr(trig, "since_max_s", math.nan)
         if not self.started:
             heel_strike = self.started = True
         x = thigh_deg if self.thigh_only else self.estimator.select_input({"thigh_deg": thigh_deg, **signals})
         s_hat, stage = self.est.update(t_s, x, heel_strike, mode)
         if self.lag_reset:
-            s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode, lag_s)
+            s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode, lag_s, since_max_s)
         else:
             s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode)
         out = self.last = _new_tuple(PhaseSample, (s_hat, s_tilde, rate, stage, heel_strike is True or bool(heel_strike)))

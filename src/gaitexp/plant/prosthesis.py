@@ -157,6 +157,8 @@ class StreamedPhase:
         n = len(self.t)
         self.hs = np.asarray(block["heel_strike_detected"][sl], dtype=bool).tolist()
         self.lag = np.asarray(block.get("reset_lag_s", np.zeros(len(block["time_s"])))[sl], dtype=float).tolist()
+        self.since = np.asarray(block.get("reset_since_max_s", np.full(len(block["time_s"]), np.nan))[sl],
+                                dtype=float).tolist()
         trigger = None
         acc = block.get("foot_acc_up_mps2")
         self.acc = [math.nan] * n if acc is None else np.asarray(acc[sl], dtype=float).tolist()
@@ -181,7 +183,7 @@ class StreamedPhase:
     def _feed_until(self, t_s: float) -> None:
         j, n, tr = self.j, len(self.t), self.tracker
         while j < n and self.t[j] <= t_s + 1e-12:
-            ph = tr.update(self.t[j], self.thigh[j], self.hs[j], self.mode[j], self.acc[j], self.lag[j])
+            ph = tr.update(self.t[j], self.thigh[j], self.hs[j], self.mode[j], self.acc[j], self.lag[j], self.since[j])
             self.rec[j] = (ph.s_hat, ph.s_tilde, ph.rate_per_s, ph.stage, ph.heel_strike)
             j += 1
         self.j = j

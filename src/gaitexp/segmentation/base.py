@@ -4,7 +4,8 @@ Every segmenter has a streaming twin, ``online(rate_hz)``: an object with O(1) s
 ``update(t_s, thigh_deg, foot_acc_up_mps2=nan, heel_strike=False) -> bool`` says, at each
 sample, whether a heel strike is reported at that very sample (no look-ahead; plain floats).
 After a ``True``, ``lag_s`` holds how long before that sample the heel strike is estimated to
-have happened (detection latency; 0 when unknown). The batch ``detect`` of a causal
+have happened (detection latency; 0 when unknown); a thigh twin also gives ``since_max_s``,
+the time since the thigh maximum it confirmed. The batch ``detect`` of a causal
 configuration is that twin run over the trial (:func:`run_online`), so both report the same
 samples. Options that need the future raise a one-line ``ValueError`` from ``online``.
 """
@@ -50,16 +51,19 @@ def trial_signals(trial: Trial, column: str = "foot_acc_up_mps2") -> tuple[list,
             [math.nan] * n if acc is None else np.asarray(acc, dtype=float).tolist(), hs.tolist())
 
 
-def run_online(twin, trial: Trial, column: str = "foot_acc_up_mps2") -> tuple[np.ndarray, np.ndarray]:
-    """Run a streaming twin over a whole trial: (heel-strike indices, their ``lag_s``)."""
+def run_online(twin, trial: Trial, column: str = "foot_acc_up_mps2", extra: str | None = None):
+    """Run a streaming twin over a whole trial: (heel-strike indices, their ``lag_s``[, their ``extra``])."""
     t, x, a, hs = trial_signals(trial, column)
     update = twin.update
-    idx, lag = [], []
+    idx, lag, more = [], [], []
     for i in range(len(t)):
         if update(t[i], x[i], a[i], hs[i]):
             idx.append(i)
             lag.append(twin.lag_s)
-    return np.asarray(idx, dtype=int), np.asarray(lag, dtype=float)
+            if extra:
+                more.append(getattr(twin, extra))
+    out = (np.asarray(idx, dtype=int), np.asarray(lag, dtype=float))
+    return out + (np.asarray(more, dtype=float),) if extra else out
 
 
 class StridePrior:

@@ -233,7 +233,7 @@ class FootAccSegmenter(Segmenter):
                 idx = seg.detect(trial)
                 self.report_ = {**seg.report_, "n_fallback_thigh": 1}
                 self.lookahead_s_ = dict(seg.lookahead_s_)
-                self.lag_s_ = seg.lag_s_
+                self.lag_s_, self.since_max_s_ = seg.lag_s_, seg.since_max_s_
                 return idx
             raise TrialError(
                 f"{trial.path or trial.key}: column {self.column}: missing, needed by segmentation=foot_acc "
@@ -255,4 +255,5 @@ class FootAccSegmenter(Segmenter):
         self.report_ = {"n_detected": len(events), "n_recorded": int(len(trial.heel_strike_idx)), **counts}
         self.lookahead_s_ = {"lookahead_s_max": self.peak_window_s if self.mark == "peak" else 0.0}
         self.lag_s_ = np.full(len(events), self.latency_s if self.mark == "crossing" else 0.0)
+        self.since_max_s_ = None
         return np.asarray(events, dtype=int)

@@ -379,7 +379,7 @@ class ThighSegmenter(Segmenter):
         """Causal: the streaming twin run over the trial (the same samples); else the offline pass."""
         if self.causal:
             tw = self.online(trial.rate_hz)
-            idx, self.lag_s_ = run_online(tw, trial)
+            idx, self.lag_s_, self.since_max_s_ = run_online(tw, trial, extra="since_max_s")
             info = tw.counts()
             self.lookahead_s_ = {"lookahead_s_max": 0.0, "lookahead_s_median": 0.0}
         else:
@@ -390,5 +390,6 @@ class ThighSegmenter(Segmenter):
                 ref_swing_deg=self.ref_swing_deg, turn_deg=self.turn_deg)
             self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
             self.lag_s_ = np.zeros(len(idx))
+            self.since_max_s_ = np.full(len(idx), np.nan)
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}
         return idx

@@ -27,7 +27,7 @@ import numpy as np
 from ..batch import segment_starts
 from ..recording import per_label, segment_labels
 from ..schemas import stage
-from .base import PhaseSmoother, SmoothResult
+from .base import RESET_ANCHORS, PhaseSmoother, SmoothResult
 
 
 def kf_predict(x0, x1, p00, p01, p11, dt, q):
@@ -78,7 +78,7 @@ class KalmanSmoother(PhaseSmoother):
         model_by: str = "mode",
         wrap: bool = False,
         reset_lag: bool = False,
-        reset_weight: float = 1.0,
+        reset_anchor: str = "trigger",
     ):
         super().__init__(model_by=model_by)
         self.sigma_b = sigma_b
@@ -87,21 +87,21 @@ class KalmanSmoother(PhaseSmoother):
         self.p0_phase = p0_phase
         self.p0_rate = p0_rate
         self.wrap = bool(wrap)  # keep integrating past s = 1 until the next heel strike (output wrapped)
-        self.reset_lag = bool(reset_lag)  # restart at lag_s x restart rate (the detection latency), not at 0
-        if not 0.0 < reset_weight <= 1.0:
-            raise ValueError(f"smoother.reset_weight={reset_weight}: use a weight in (0, 1] (1: restart at the heel strike)")
-        self.reset_weight = float(reset_weight)  # < 1: the phase at a heel strike averages the running cycle in
-        self.segment_local = self.reset_weight >= 1.0  # carrying the phase across heel strikes: one trial at a time
+        self.reset_lag = bool(reset_lag)  # restart at the trigger's latency x restart rate, not at 0
+        if reset_anchor not in RESET_ANCHORS:
+            raise ValueError(f"smoother.reset_anchor={reset_anchor!r}: use one of {RESET_ANCHORS}")
+        self.reset_anchor = reset_anchor  # thigh_max: the lag from the thigh maximum and the mode's time to heel strike
 
     # the restart rate of every cycle; the adaptive smoother overrides this
     def initial_rates(self, time_s: np.ndarray, starts: np.ndarray, mode_labels) -> np.ndarray:
         return per_label(segment_labels(mode_labels, starts), len(starts), self.prior_rate, dtype=float)
 
-    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None) -> SmoothResult:
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None, reset_since_max_s=None) -> SmoothResult:
         """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic.
 
-        ``reset_lag_s`` (per sample, read at the resets; with ``reset_lag``): the detection
-        latency of each heel strike, the cycle restarts at ``lag x restart rate``."""
+        ``reset_lag_s``, ``reset_since_max_s`` (per sample, read at the resets; with
+        ``reset_lag``): the trigger's latency and time since the thigh maximum of each heel
+        strike, the cycle restarts at ``restart_lag x restart rate``."""
         from .kalman_kernel import kalman_loop
 
         t = np.ascontiguousarray(time_s, dtype=float)
@@ -111,15 +111,10 @@ class KalmanSmoother(PhaseSmoother):
         rate0 = np.asarray(self.initial_rates(t, starts, mode_labels), dtype=float)
         phase0 = None
         if self.reset_lag and reset_lag_s is not None and len(starts):
-            phase0 = np.ascontiguousarray(np.asarray(reset_lag_s, dtype=float)[starts] * rate0)
+            labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
+            phase0 = np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, 1.0 / rate0)
+                                          * rate0)
         s_out, rate_out = np.empty(n), np.empty(n)
-        if self.reset_weight < 1.0:
-            from .kalman_kernel import kalman_carry_loop
-
-            kalman_carry_loop(t, y, starts, rate0, np.zeros(len(starts)) if phase0 is None else phase0, self.reset_weight,
-                              self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2, self.sigma_d2**2,
-                              self.wrap, s_out, rate_out)
-            return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
         kalman_loop(t, y, starts, rate0, self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2,
                     self.sigma_d2**2, s_out, rate_out, phase0, self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
@@ -140,25 +135,22 @@ class OnlineKalman:
     def restart_rate(self, t_s: float, mode) -> float:
         return self.sm.prior_rate(mode)
 
-    def _reset(self, t_s: float, mode, lag_s: float = 0.0) -> None:
+    def _reset(self, t_s: float, mode, lag_s: float = 0.0, since_max_s: float = math.nan) -> None:
         if mode is not None:
             self.mode = mode
-        carried = self.started and self.sm.reset_weight < 1.0
-        if carried:  # the running cycle, predicted to this heel strike
-            x0 = kf_predict(self.x0, self.x1, self.p00, self.p01, self.p11, t_s - self.prev_t, self.q)[0]
         self.x1 = float(self.restart_rate(t_s, self.mode))
-        self.x0 = lag_s * self.x1 if self.sm.reset_lag else 0.0
-        if carried:
-            w = self.sm.reset_weight
-            self.x0 = w * self.x0 + (1.0 - w) * (x0 - 1.0)
+        self.x0 = self.sm.restart_lag(lag_s, since_max_s, self.mode, 1.0 / self.x1) * self.x1 if self.sm.reset_lag else 0.0
+
         self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.started = True
 
-    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0) -> tuple[float, float]:
-        """Feed one estimated phase (``lag_s``: the heel strike's detection latency); returns (s_tilde, rate_per_s)."""
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
+               since_max_s: float = math.nan) -> tuple[float, float]:
+        """Feed one estimated phase (``lag_s``, ``since_max_s``: the trigger's latency and time since
+        the thigh maximum at this heel strike); returns (s_tilde, rate_per_s)."""
         if heel_strike or not self.started:
-            self._reset(t_s, mode, lag_s if heel_strike else 0.0)
+            self._reset(t_s, mode, lag_s if heel_strike else 0.0, since_max_s if heel_strike else math.nan)
         else:
             dt = t_s - self.prev_t
             self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(

@@ -37,7 +37,7 @@ from ..estimators.time_based import OnlineStrideClock, StrideHistory
 from ..recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
 from .base import SmoothResult
-from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update
+from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update, wrap_phase
 
 NOISE_MODELS = ("constant", "profile")
 
@@ -85,9 +85,12 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         sigma_d1_max: float = 1.0,
         rate_gate: float = 1e9,
         model_by: str = "mode",
+        wrap: bool = False,
+        reset_lag: bool = False,
+        reset_anchor: str = "trigger",
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_d1, sigma_d2=sigma_d2, p0_phase=p0_phase,
-                         p0_rate=p0_rate, model_by=model_by)
+                         p0_rate=p0_rate, model_by=model_by, wrap=wrap, reset_lag=reset_lag, reset_anchor=reset_anchor)
         self.sigma_t = sigma_t
         self.gate = gate
         self.n_strides = n_strides
@@ -168,8 +171,9 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         return 1.0 / self.predicted(time_s, starts, mode_labels)
 
     # batch --------------------------------------------------------------------
-    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
-        """One compiled pass over the samples (``kalman_kernel.adaptive_loop``), the streaming twin's arithmetic."""
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None, reset_since_max_s=None) -> SmoothResult:
+        """One compiled pass over the samples (``kalman_kernel.adaptive_loop``), the streaming twin's arithmetic
+        (``reset_lag_s``, ``reset_since_max_s``: as ``smoother=kalman``'s)."""
         from .kalman_kernel import adaptive_loop
 
         t = np.ascontiguousarray(time_s, dtype=float)
@@ -185,8 +189,16 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         adaptive_loop(t, y, starts, pred, rows, table, np.full(table.shape, float(self.sigma_d2)),
                       np.full(table.shape[0], float(self.sigma_t_per_phase)), float(self.sigma_t),
                       self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.gate, self.rate_gate,
-                      self.max_phase, bool(self.monotone), s_out, rate_out)
+                      self.max_phase, bool(self.monotone), s_out, rate_out,
+                      self.segment_lags(starts, reset_lag_s, reset_since_max_s, mode_labels, pred), self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
+
+    def segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred_s):
+        """``restart_lag`` per segment (None without ``reset_lag``): the stride clock starts that long before."""
+        if not self.reset_lag or reset_lag_s is None or not len(starts):
+            return None
+        labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
+        return np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, pred_s))
 
     def online(self, mode=None) -> "OnlineAdaptiveKalman":
         return OnlineAdaptiveKalman(self, mode)
@@ -203,9 +215,10 @@ class OnlineAdaptiveKalman:
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
 
-    def restart(self, t_s: float) -> None:
-        """Heel strike: phase 0, rate from the stride history (the paper re-used the training mean)."""
-        self.x0, self.x1 = 0.0, 1.0 / self.clock.pred_s
+    def restart(self, t_s: float, lag_s: float = 0.0) -> None:
+        """Heel strike ``lag_s`` ago: phase lag / T, rate from the stride history (the paper re-used the training mean)."""
+        self.t_hs = t_s - lag_s
+        self.x0, self.x1 = lag_s / self.clock.pred_s, 1.0 / self.clock.pred_s
         self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.top = 0.0
@@ -218,18 +231,21 @@ class OnlineAdaptiveKalman:
         """(variance, std) of the rate measurement in ``phase_bin`` of the noise table."""
         return self.r1, self.sm.sigma_d2
 
-    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
-        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
+               since_max_s: float = math.nan) -> tuple[float, float]:
+        """Feed one estimated phase (``lag_s``, ``since_max_s``: as ``smoother=kalman``'s); returns (s_tilde, rate_per_s)."""
         sm = self.sm
         if self.clock.step(t_s, heel_strike, sm._labels(mode)):
             self.row = sm.noise_row(self.clock.seg_mode)
-            self.restart(t_s)
+            lag = sm.restart_lag(lag_s, since_max_s, mode if mode is not None else self.clock.seg_mode,
+                                 self.clock.pred_s) if sm.reset_lag and heel_strike else 0.0
+            self.restart(t_s, lag)
         else:
             dt = t_s - self.prev_t
             self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
                 self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
             self.prev_t = t_s
-        y_t = (t_s - self.clock.t_start) / self.clock.pred_s
+        y_t = (t_s - self.t_hs) / self.clock.pred_s
         sdt = self.timing_sigma(y_t)
         rt = sdt * sdt
         if s_hat == s_hat:
@@ -254,4 +270,6 @@ class OnlineAdaptiveKalman:
         if sm.monotone:
             self.top = max(self.top, c)
             c = self.top
+        if sm.wrap and (self.x0 < 0.0 or self.x0 >= 1.0):  # before the heel strike / past the end of the cycle
+            c = wrap_phase(self.x0)
         return c, self.x1

@@ -42,7 +42,7 @@ from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_
 from ..schemas import stage
 from .base import SmoothResult
 from .kalman import KalmanSmoother
-from .kalman_adaptive import OnlineAdaptiveKalman
+from .kalman_adaptive import AdaptiveKalmanSmoother, OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
 
 
@@ -118,9 +118,12 @@ class FusedKalmanSmoother(KalmanSmoother):
         monotone: bool = True,
         max_phase: float = 0.999,
         model_by: str = "mode",
+        wrap: bool = False,
+        reset_lag: bool = False,
+        reset_anchor: str = "trigger",
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
-                         p0_rate=p0_rate, model_by=model_by)
+                         p0_rate=p0_rate, model_by=model_by, wrap=wrap, reset_lag=reset_lag, reset_anchor=reset_anchor)
         if sigma_thigh_min <= 0 or sigma_thigh_max < sigma_thigh_min:
             raise ValueError(f"smoother: need 0 < sigma_thigh_min <= sigma_thigh_max, got {sigma_thigh_min}, {sigma_thigh_max}")
         if not sigma_time0 > 0:
@@ -213,7 +216,7 @@ class FusedKalmanSmoother(KalmanSmoother):
         return None if self.model_by == "global" else mode_labels
 
     # batch --------------------------------------------------------------------
-    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None, reset_since_max_s=None) -> SmoothResult:
         t = np.ascontiguousarray(time_s, dtype=float)
         y = np.ascontiguousarray(s_hat, dtype=float)
         n = len(y)
@@ -224,7 +227,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         rate_out = np.empty(n)
         adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
                       self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
-                      self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
+                      self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out,
+                      AdaptiveKalmanSmoother.segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred),
+                      self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineFusedKalman":

@@ -125,12 +125,15 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out, p
 
 
 @njit(cache=True, inline="always")
-def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0):
-    """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample."""
+def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0,
+                      lag0):
+    """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample
+    (``lag0[j]`` after the heel strike: the stride clock starts then, the phase at lag / T)."""
     n = t.shape[0]
     a = starts[j]
     e = starts[j + 1] if j + 1 < starts.shape[0] else n
-    t_hs, T, row = t[a], pred_s[j], rows[j]
+    lag = _phase0(lag0, j)
+    t_hs, T, row = t[a] - lag, pred_s[j], rows[j]
     const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
     slope = time_slope[row]
     fixed = const and slope == 0.0  # both noises constant: weights precomputed (same values)
@@ -139,12 +142,12 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
     rs0 = 1.0 / (w_hat0 + w_t0)
     seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0)
     # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top
-    return seg, (0.0, 1.0 / T, p00_0, 0.0, p11_0, t_hs, math.nan, math.nan, 0.0)
+    return seg, (lag / T, 1.0 / T, p00_0, 0.0, p11_0, t[a], math.nan, math.nan, 0.0)
 
 
 @njit(cache=True, inline="always", fastmath=FMA)
 def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, w_t0, sigma_time0, table, rtable,
-                      g_last, gate, rate_gate, max_phase, monotone):
+                      g_last, gate, rate_gate, max_phase, monotone, wrap=False):
     """The measurement half of one sample of ``adaptive_loop`` (after the predict): noise,
     Huber gates, stride-time fusion, update, clipped monotone output ``c``."""
     _, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0 = seg
@@ -186,12 +189,14 @@ def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, 
         if c > top:
             top = c
         c = top
+    if wrap and (x0 < 0.0 or x0 >= 1.0):  # before the heel strike / past the end of the cycle
+        c = wrap_phase(x0)
     return x0, x1, p00, p01, p11, prev_y, prev_yt, top, c
 
 
 @njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
-                  rate_gate, max_phase, monotone, s_out, rate_out):
+                  rate_gate, max_phase, monotone, s_out, rate_out, lag0=None, wrap=False):
     """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
     ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
     monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
@@ -205,7 +210,11 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     each lane restarting at its own segment starts; the longer lane's rest then runs alone.
     The loop is bound by the latency of the covariance recursion (predict -> the update's
     division -> next predict, ~40 cycles a sample), which two independent chains overlap.
-    Each lane runs the single-lane arithmetic unchanged (the same values)."""
+    Each lane runs the single-lane arithmetic unchanged (the same values).
+
+    ``lag0`` (per segment, or None): the heel strike was that long before the segment start
+    (the trigger's latency): the stride clock starts then, the phase at lag / T. ``wrap``:
+    a state before 0 or past 1 is output modulo 1 (``wrap_phase``)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     if n_seg == 0:
@@ -223,7 +232,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     jb, mid = _lane_split(starts, n)
     # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
     seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
-                                  p00_0, p11_0)
+                                  p00_0, p11_0, lag0)
     x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
     seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa
     ia, ja, ea = starts[0], -1, starts[0]
@@ -232,7 +241,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
             ea = seg_a[0]
         else:
@@ -241,7 +250,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ib == eb:
             jb += 1
             seg_b, st = _adaptive_segment(jb, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = st
             eb = seg_b[0]
         else:
@@ -249,10 +258,10 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             ptb = t[ib]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, cb = _adaptive_measure(
             t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, seg_b, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         s_out[ia] = ca
         rate_out[ia] = x1a
         s_out[ib] = cb
@@ -267,7 +276,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
             ea = seg_a[0]
         else:
@@ -275,7 +284,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             pta = t[ia]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         s_out[ia] = ca
         rate_out[ia] = x1a
         ia += 1
@@ -317,30 +326,3 @@ def stride_predictions(seg_t, seg_break, seg_prior_s, n_strides, normalise, min_
         have_prev = not seg_break[j]
     return pred
 
-
-@njit(cache=True, nogil=True, fastmath=FMA)
-def kalman_carry_loop(t, y, starts, rate0, phase0, weight, p00_0, p11_0, q, r0, r1, wrap, s_out, rate_out):
-    """``kalman_loop`` with the phase carried across heel strikes (``reset_weight`` < 1), one
-    trial: at a segment start after the first, the state is predicted to the heel strike and
-    its phase restarts at ``weight * phase0[j] + (1 - weight) * (predicted - 1)`` (the
-    reported heel strike and the running cycle averaged), rate and covariance as at a restart."""
-    n = t.shape[0]
-    n_seg = starts.shape[0]
-    if n_seg == 0:
-        return
-    x0, x1, p00, p01, p11, pt, py, pyt = phase0[0], rate0[0], p00_0, 0.0, p11_0, t[starts[0]], math.nan, math.nan
-    j = 0
-    nxt = starts[1] if n_seg > 1 else n
-    for i in range(starts[0], n):
-        if i == nxt:
-            j += 1
-            nxt = starts[j + 1] if j + 1 < n_seg else n
-            x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, t[i] - pt, q)
-            x0 = weight * phase0[j] + (1.0 - weight) * (x0 - 1.0)
-            x1, p00, p01, p11, py, pyt = rate0[j], p00_0, 0.0, p11_0, math.nan, math.nan
-        elif i > starts[0]:
-            x0, x1, p00, p01, p11 = _predict(x0, x1, p00, p01, p11, t[i] - pt, q)
-        pt = t[i]
-        x0, x1, p00, p01, p11, py, pyt = _kalman_measure(t[i], y[i], x0, x1, p00, p01, p11, py, pyt, r0, r1)
-        s_out[i] = _output(x0, wrap)
-        rate_out[i] = x1

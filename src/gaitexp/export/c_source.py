@@ -118,7 +118,7 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
     else:
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
-                        "    gaitexp_sm_clock clock;\n    gaitexp_real top;\n    int row;\n"))
+                        "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n"))
     trig = spec.trigger if c_trigger.online(spec.trigger) else None
     if trig:
         parts.append(f"""
@@ -213,6 +213,9 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
     if sm["name"] in ("kalman", "none"):
         fields.append(f"    gaitexp_real sm_prior_rate[{n}];")
         init.append("    " + _arr(sm["prior_rate"]))
+    if sm.get("reset_lag") and sm.get("reset_anchor") == "thigh_max":
+        fields.append(f"    gaitexp_real sm_thigh_max_phase[{n}]; /* phase of the mean thigh maximum, NaN: none */")
+        init.append("    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in sm["thigh_max_phase"]) + "}")
     if sm["name"] == "kalman_adaptive":
         tab = sm["noise"]
         fields += [f"    gaitexp_real sm_noise[{len(tab)}][{len(tab[0])}];", f"    short sm_noise_row[{n}];"]
@@ -402,6 +405,21 @@ static void kf_update(gaitexp_smoother_state *k, gaitexp_real y0, gaitexp_real y
 """
 
 
+def _restart_lag_code(sm: dict) -> str:
+    """``PhaseSmoother.restart_lag`` (smoothers/base.py), with reset_anchor=thigh_max only."""
+    if not (sm["reset_lag"] and sm["reset_anchor"] == "thigh_max"):
+        return "\n#define sm_restart_lag(lag_s, since_max_s, mode, stride_s) (lag_s) /* reset_anchor=trigger */\n"
+    return """
+/* PhaseSmoother.restart_lag (smoothers/base.py), reset_anchor=thigh_max: the heel strike placed
+ * (1 - phase of the mode's mean thigh maximum) x stride after the maximum the trigger saw */
+static gaitexp_real sm_restart_lag(gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real stride_s) {
+    gaitexp_real s_max = GX.sm_thigh_max_phase[mode];
+    if (since_max_s != since_max_s || s_max != s_max) return lag_s;
+    return since_max_s - (GX_C(1.0) - s_max) * stride_s;
+}
+"""
+
+
 def _smoother_code(sm: dict) -> tuple[str, str, str]:
     name = sm["name"]
     call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, mode, &rate);"
@@ -419,28 +437,26 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         return fn, "tr->sm.prev_t = GX_TNAN;\n    tr->sm.prev_s = GX_NAN;", call
     kf = KF_CODE.replace("@Q@", lit(sm["q"]))
     if name == "kalman":
-        w = sm["reset_weight"]
-        carried = w < 1.0
-        carry_pre = ("        gaitexp_real x0p = GX_C(0.0);\n        int carried = k->started;\n"
-                     "        if (carried) x0p = k->x0 + (gaitexp_real)(t_s - k->prev_t) * k->x1; /* the running cycle, predicted */\n"
-                     if carried else "")
-        x0_reset = "lag_s * k->x1" if sm["reset_lag"] else "GX_C(0.0)"
-        carry_post = (f"        if (carried) k->x0 = {lit(w)} * k->x0 + ({lit(1.0 - w)}) * (x0p - GX_C(1.0));\n" if carried else "")
+        x0_reset = ("sm_restart_lag(lag_s, since_max_s, k->mode, GX_C(1.0) / k->x1) * k->x1" if sm["reset_lag"]
+                    else "GX_C(0.0)")
         out = ("    *rate = k->x1;\n    return s - GX_FLOOR(s); /* wrap: integrates past s = 1 until the next heel strike */\n"
                if sm["wrap"] else "    *rate = k->x1;\n    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;\n")
-        unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n"
-        call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, mode, &rate);"
-        fn = kf + f"""
-/* OnlineKalman (smoothers/kalman.py){': wrap' if sm['wrap'] else ''}{', reset_lag' if sm['reset_lag'] else ''}{f', reset_weight {w!r}' if carried else ''} */
+        unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
+        call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+        fn = kf + _restart_lag_code(sm) + f"""
+/* OnlineKalman (smoothers/kalman.py){': wrap' if sm['wrap'] else ''}{', reset_lag' if sm['reset_lag'] else ''} */
 static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
-                              gaitexp_real lag_s, int mode, gaitexp_real *rate) {{
+                              gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real s;
 {unused_lag}    if (heel_strike || !k->started) {{
-{carry_pre}        if (!heel_strike) lag_s = GX_C(0.0);
+        if (!heel_strike) {{
+            lag_s = GX_C(0.0);
+            since_max_s = GX_NAN;
+        }}
         k->mode = mode;
         k->x1 = GX.sm_prior_rate[k->mode];
         k->x0 = {x0_reset};
-{carry_post}        k->p00 = {lit(sm['p00'])};
+        k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
         k->p11 = {lit(sm['p11'])};
         k->prev_t = t_s;
@@ -473,7 +489,13 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     mono = """    if (k->top < c) k->top = c;
     c = k->top;
 """ if sm["monotone"] else ""
-    fn = kf + f"""
+    lag_expr = ("heel_strike ? sm_restart_lag(lag_s, since_max_s, mode, k->clock.pred_s) : GX_C(0.0)" if sm["reset_lag"]
+                else "GX_C(0.0)")
+    unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
+    wrap = ("    if (k->x0 < GX_C(0.0) || k->x0 >= GX_C(1.0)) c = k->x0 - GX_FLOOR(k->x0); /* wrap: before the heel strike / past the cycle */\n"
+            if sm["wrap"] else "")
+    call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+    fn = kf + _restart_lag_code(sm) + f"""
 /* huber_var / merge_phase_measurements / OnlineAdaptiveKalman (smoothers/kalman_adaptive.py) */
 static gaitexp_real huber_var(gaitexp_real r0, gaitexp_real e, gaitexp_real gate, gaitexp_real sigma) {{
     gaitexp_real lim = gate * sigma;
@@ -488,11 +510,14 @@ static gaitexp_real merge_phase(gaitexp_real y_hat, gaitexp_real r_hat, gaitexp_
     return (y_hat * w_hat + y_t * w_t) * r;
 }}
 
-static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike, int mode, gaitexp_real *rate) {{
+static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
+                              gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real y_t, sdt, rt, ys, rs, y1, r1, c;
-    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
+{unused_lag}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
+        gaitexp_real lag = {lag_expr};
         k->row = GX.sm_noise_row[k->clock.seg_mode];
-        k->x0 = GX_C(0.0);
+        k->t_hs = t_s - (gaitexp_time)lag; /* the heel strike, lag_s before this sample */
+        k->x0 = lag / k->clock.pred_s;
         k->x1 = GX_C(1.0) / k->clock.pred_s;
         k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
@@ -505,7 +530,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         kf_predict(k, (gaitexp_real)(t_s - k->prev_t));
         k->prev_t = t_s;
     }}
-    y_t = (gaitexp_real)(t_s - k->clock.t_start) / k->clock.pred_s;
+    y_t = (gaitexp_real)(t_s - k->t_hs) / k->clock.pred_s;
     sdt = {lit(sm['sigma_t'])} + {lit(sm['sigma_t_per_phase'])} * y_t;
     rt = sdt * sdt;
     if (s_hat == s_hat) {{
@@ -533,7 +558,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     c = k->x0;
     if (GX_C(0.0) > c) c = GX_C(0.0);
     if ({lit(sm['max_phase'])} < c) c = {lit(sm['max_phase'])};
-{mono}    *rate = k->x1;
+{mono}{wrap}    *rate = k->x1;
     return c;
 }}
 """
@@ -707,7 +732,7 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
 
 /* PhaseTracker.update past its timestamp check */
 static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike,
-                                  gaitexp_real lag_s, int mode) {{
+                                  gaitexp_real lag_s, gaitexp_real since_max_s, int mode) {{
     gaitexp_real s_hat, s_tilde, rate;
     int stage;
     if (mode < 0) mode = tr->mode;
@@ -731,7 +756,7 @@ gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gait
         return tr->last;
     }}
     tr->t_prev = t_s;
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, GX_C(0.0), mode);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, GX_C(0.0), GX_NAN, mode);
 }}
 {online_fn}
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg, gaitexp_real ankle_deg) {{
@@ -751,14 +776,18 @@ ONLINE_FN = """
 gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                             gaitexp_real foot_acc_up_mps2, int mode) {
     int heel_strike;
-    gaitexp_real lag_s;
+    gaitexp_real lag_s, since_max_s;
     if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
         tr->n_ignored++;
         return tr->last;
     }
     tr->t_prev = t_s;
-    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s);
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, heel_strike ? lag_s : GX_C(0.0), mode);
+    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s, &since_max_s);
+    if (!heel_strike) {
+        lag_s = GX_C(0.0);
+        since_max_s = GX_NAN;
+    }
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, lag_s, since_max_s, mode);
 }
 """
 

@@ -257,13 +257,23 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         return out
     out.update(q=st["sigma_b"] ** 2, r0=st["sigma_d1"] ** 2, r1=st["sigma_d2"] ** 2,
                p00=st["p0_phase"] ** 2, p11=st["p0_rate"] ** 2)
+    thigh_max = {k: float(v) for k, v in (sm.get("thigh_max_phase") or {}).items()}
+
+    def thigh_max_phase(label) -> float:  # PhaseSmoother.restart_lag's table lookup (NaN: no maximum)
+        if not by_mode or label not in thigh_max:
+            label = GLOBAL
+        return thigh_max.get(label, math.nan)
+
+    anchor = st.get("reset_anchor", "trigger")
+    if anchor not in ("trigger", "thigh_max"):
+        raise ExportError(f"smoother.reset_anchor={anchor!r}: not in the C tracker (trigger, thigh_max)")
+    out.update(wrap=bool(st.get("wrap", False)), reset_lag=bool(st.get("reset_lag", False)), reset_anchor=anchor,
+               thigh_max_phase=[thigh_max_phase(m) for m in modes])
+    if out["reset_lag"] and anchor == "thigh_max" and "thigh_max_phase" not in sm:
+        raise ExportError("smoother.reset_anchor=thigh_max: the fold-model file has no thigh_max_phase (written by an "
+                          "older gaitexp? re-run the job)")
     if sm["name"] == "kalman":
-        out.update(wrap=bool(st.get("wrap", False)), reset_lag=bool(st.get("reset_lag", False)),
-                   reset_weight=float(st.get("reset_weight", 1.0)))
         return out
-    for key, off in (("wrap", False), ("reset_lag", False), ("reset_weight", 1.0)):
-        if st.get(key, off) != off:
-            raise ExportError(f"smoother {sm['name']!r} with {key}={st[key]}: only smoother=kalman has it in the C tracker")
     priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history()
     keys = list(sm["noise_keys"])
     table = [[float(v) for v in row] for row in sm["noise_sigma"]]

@@ -115,7 +115,7 @@ def state_fields(spec: dict) -> str:
 """
     if spec["kind"] == "thigh":
         return PRIOR_FIELDS + MAXIMA_FIELDS + """    int pending;
-    gaitexp_time pend_t, pend_est_t;
+    gaitexp_time pend_t, pend_est_t, pend_t_max;
     gaitexp_real pend_lo;
     unsigned long n_events;
 """
@@ -233,12 +233,14 @@ static void trigger_init(gaitexp_trigger_state *g) {{
 static int trigger_gate(const gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x) {{
 {decl}{unused_t}{gate_code}}}
 
-/* 1 at a reported heel strike; *lag_s: its latency (latency_s) */
-static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
+/* 1 at a reported heel strike; *lag_s: its latency (latency_s); no thigh maximum (*since_max_s NaN) */
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s,
+                          gaitexp_real *since_max_s) {{
     gaitexp_real pa;
     gaitexp_time pt;
     int over, rising;
     *lag_s = {_lit(spec['latency_s'])};
+    *since_max_s = GX_NAN;
     if (x == x) {{
         if (x < g->cur_lo) g->cur_lo = x;
         if (x > g->cur_hi) g->cur_hi = x;
@@ -280,16 +282,19 @@ static void trigger_init(gaitexp_trigger_state *g) {{
     prior_init(g);
     maxima_init(g);
     g->pending = 0;
-    g->pend_t = g->pend_est_t = GX_TNAN;
+    g->pend_t = g->pend_est_t = g->pend_t_max = GX_TNAN;
     g->pend_lo = GX_NAN;
     g->n_events = 0;
 }}
 
-/* 1 at a reported heel strike; *lag_s: time from the estimated heel strike to this sample */
-static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s) {{
+/* 1 at a reported heel strike; *lag_s: time from the estimated heel strike to this sample,
+ * *since_max_s: from the confirmed thigh maximum */
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, gaitexp_real a, gaitexp_real *lag_s,
+                          gaitexp_real *since_max_s) {{
     int fire = 0;
     (void)a;
     *lag_s = GX_C(0.0);
+    *since_max_s = GX_NAN;
     if (g->pending) {{
         if (t_s >= g->pend_t - 1e-9) {{
             fire = 1;
@@ -298,6 +303,7 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
     if (x == x && maxima_update(g, t_s, x) && !g->pending && !fire) {{
         gaitexp_real delay = {_lit(spec['delay_s'])} - {_lit(spec['delay_s_per_deg'])} * (g->mx_swing_deg - {_lit(spec['ref_swing_deg'])});
         if (!(delay > GX_C(0.0))) delay = GX_C(0.0); /* max(0.0, delay) */
+        g->pend_t_max = g->mx_t_max;
         g->pend_est_t = g->mx_t_max + (gaitexp_time)delay;
         g->pend_t = t_s > g->pend_est_t ? t_s : g->pend_est_t;
         g->pend_lo = x;
@@ -309,6 +315,7 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
     if (!prior_due(g, t_s)) return 0;
     prior_accept(g, t_s);
     *lag_s = (gaitexp_real)(t_s - g->pend_est_t);
+    *since_max_s = (gaitexp_real)(t_s - g->pend_t_max);
     g->n_events++;
     return 1;
 }}

@@ -108,7 +108,9 @@ def estimator_doc(est) -> dict:
 def smoother_doc(sm) -> dict:
     name = _component_name(sm)
     doc = {"name": name, "class": f"{type(sm).__module__}.{type(sm).__name__}", "settings": _settings(sm),
-           "prior_rate_per_s": {k: float(v) for k, v in getattr(sm, "prior_rate_per_s_", {}).items()}}
+           "prior_rate_per_s": {k: float(v) for k, v in getattr(sm, "prior_rate_per_s_", {}).items()},
+           # phase of each mode's mean thigh maximum (the reset_anchor=thigh_max restart)
+           "thigh_max_phase": {k: float(v) for k, v in getattr(sm, "thigh_max_phase_", {}).items()}}
     if name in ("kalman", "none"):
         doc["layout"] = name
     elif name == "kalman_adaptive":

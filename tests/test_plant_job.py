@@ -37,6 +37,22 @@ def test_closed_loop_job_and_realtime_experiment(tmp_path: Path):
     assert (rt_out / "realtime_tracking.png").is_file()
     cfg = (rt_out / "config.yaml").read_text()
     assert "phase_source: stream" in cfg and "control_period_s: 0.001" in cfg
+    assert_streamed_equals_batch(rt)
+
+
+def assert_streamed_equals_batch(rt: pd.DataFrame) -> None:
+    """The device's trigger reports the batch segmentation's heel strikes and its phase is the batch phase."""
+    first = np.r_[True, rt["trial"].to_numpy()[1:] != rt["trial"].to_numpy()[:-1]]  # the tracker's forced start
+    assert np.array_equal(rt["heel_strike_rt"].to_numpy()[~first], rt["heel_strike_detected"].to_numpy()[~first])
+    assert np.allclose(rt["s_tilde"], rt["s_tilde_batch"], atol=1e-9, rtol=0, equal_nan=True)
+    assert np.allclose(rt["s_hat"], rt["s_hat_batch"], atol=1e-9, rtol=0, equal_nan=True)
+
+
+@pytest.mark.slow
+def test_realtime_thigh_only_device_streams_the_batch_phase(tmp_path: Path):
+    rt, _, _ = _run(tmp_path, "rt_thigh", ["+experiment=realtime", "segmentation=thigh", "figures.enabled=false"])
+    assert rt["heel_strike_rt"].sum() > 0.8 * np.isfinite(rt["s_true"]).sum() / 250
+    assert_streamed_equals_batch(rt)
 
 
 def test_closed_loop_without_a_pd_controller_is_a_one_line_error(tmp_path: Path):

@@ -177,6 +177,10 @@ def test_realtime_experiment_composes():
         cfg = compose("config", overrides=["+experiment=realtime", "controller.control_period_s=0.001"])
     assert cfg.plant._target_.endswith("ProsthesisPlant") and cfg.plant.phase_source == "stream"
     assert cfg.plant.heel_strike_from == "trigger" and cfg.controller.control_period_s == 0.001
-    assert cfg.segmentation._target_.endswith("FootAccSegmenter")
+    assert cfg.segmentation._target_.endswith("FootAccSegmenter") and cfg.smoother.wrap and cfg.smoother.reset_lag
+    for name, cls in (("thigh", "ThighSegmenter"), ("events", "EventSegmenter")):  # the thigh-only device, the oracle
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("config", overrides=["+experiment=realtime", f"segmentation={name}"])
+        assert cfg.segmentation._target_.endswith(cls) and cfg.plant.heel_strike_from == "trigger"
     with pytest.raises(ValueError, match="phase_source"):
         ProsthesisPlant(phase_source="later")

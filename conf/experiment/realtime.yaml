@@ -7,20 +7,25 @@
 #   gaitexp +experiment=realtime segmentation=thigh                # thigh-only device (no foot sensor)
 #   gaitexp +experiment=realtime segmentation=events               # recorded heel strikes replayed (oracle)
 #   gaitexp +experiment=realtime controller.control_period_s=0.001 # 1 kHz
-# The smoother keeps integrating past s = 1 until a heel strike is reported (wrap) and
-# restarts at the phase the trigger's latency implies (reset_lag): smoother=kalman.
+# Tracker: smoother=kalman_fused (the +experiment=best smoother) that keeps integrating past s = 1
+# until a heel strike is reported (wrap) and restarts at the phase the trigger's latency implies
+# (reset_lag; a thigh trigger's latency counted from its thigh maximum, reset_anchor=thigh_max),
+# with a stride clock that trusts a detected restart less (sigma_time0 0.06, tuned on AB01-AB03).
 # Phase metrics then score what the device computed (s_hat/s_tilde/desired replaced, batch kept
 # as s_hat_batch/s_tilde_batch); figure realtime_tracking.png is the paper's Fig. (exp) analogue.
 defaults:
   - override /controller: virtual_constraint_pd
   - override /plant: prosthesis
   - override /segmentation: foot_acc
-  - override /smoother: kalman
+  - override /smoother: kalman_fused
   - _self_
 
 smoother:
+  thigh_estimator: ${estimator}
   wrap: true
   reset_lag: true
+  reset_anchor: thigh_max
+  sigma_time0: 0.06
 controller:
   control_period_s: 0.03
 plant:

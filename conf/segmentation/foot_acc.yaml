@@ -1,6 +1,6 @@
-# Heel strike = impact peak of the foot/shank vertical acceleration (trial column foot_acc_up_mps2),
-# gated by the thigh (after its late-swing maximum) to reject the toe-off peak; causal apart from
-# the peak_window_s look-ahead of mark=peak. See gaitexp.segmentation.foot_acc.
+# Heel strike = rising crossing of the foot/shank vertical acceleration (trial column foot_acc_up_mps2),
+# gated by the thigh (after its late-swing maximum) to reject the toe-off impact; causal (its streaming
+# twin is what +experiment=realtime runs) unless mark=peak or gate=thigh_max. See gaitexp.segmentation.foot_acc.
 defaults:
   - base_foot_acc
   - _self_

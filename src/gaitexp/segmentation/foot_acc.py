@@ -8,30 +8,34 @@ cycle on the real Xsens recordings), so candidates are gated by the thigh:
 ``gate: thigh_peak`` (default, causal)
     accept an impact only within ``after_s`` after the late-swing thigh maximum has been
     confirmed (the thigh rose ``min_swing_deg`` and then fell ``gate_drop_deg`` below its
-    running maximum, the state machine of :mod:`gaitexp.segmentation.thigh`), or while the
-    thigh is in the top ``1 - top_frac`` of its range over the past ``gate_window_s``
-    (stair ascent lands at the thigh maximum). No look-ahead.
+    running maximum, :class:`gaitexp.segmentation.thigh.ThighMaxima`), or while the thigh is
+    in the top ``1 - top_frac`` of the previous stride's range (stair ascent lands at the
+    thigh maximum). No look-ahead.
 ``gate: thigh_level`` (causal, looser)
-    accept an impact only while the thigh is in the upper ``1 - gate_frac`` part of its
-    range over the past ``gate_window_s`` (late swing / contact, the thigh is flexed;
-    at toe-off it is near its minimum).
+    accept an impact only while the thigh is in the upper ``1 - gate_frac`` part of the
+    previous stride's range (late swing / contact, the thigh is flexed; at toe-off it is near
+    its minimum). Before the first heel strike the range is that of everything seen.
 ``gate: thigh_max`` (offline)
     accept an impact only within ``[thigh max - before_s, thigh max + after_s]`` of a
     late-swing thigh maximum found with ``scipy.signal.find_peaks`` over the whole trial
-    (needs the future: not for a device).
+    (needs the future: not for a device, no streaming twin).
 ``gate: none``
     threshold and refractory period only.
 
-A candidate is a crossing of ``threshold_mps2`` outside the refractory period
-(``refractory_s`` after the last heel strike). ``mark: peak`` places the heel strike on
-the largest sample within ``peak_window_s`` after the crossing (a look-ahead of
-``peak_window_s``, 30 ms by default); ``mark: crossing`` places it on the crossing itself
-(no look-ahead; a sample or two earlier than the peak). The impact peak lags a
-kinematic (shank-gyro) heel strike by 20-30 ms on the Xsens data.
+A candidate is a rising crossing of ``threshold_mps2`` that passes the
+:class:`gaitexp.segmentation.base.StridePrior` (``refractory_s`` after the last heel strike,
+optionally ``min_stride_phase`` of the running stride time) and, with ``min_jerk_mps3 > 0``,
+rose that fast since the previous sample. ``mark: crossing`` (default) places the heel strike
+on the crossing itself (no look-ahead): this is the streaming twin :class:`OnlineFootAcc`, and
+``detect`` runs it over the trial. ``mark: peak`` moves each of the twin's events to the
+largest sample within ``peak_window_s`` after it (a look-ahead of ``peak_window_s``, 30 ms by
+default; refused for streaming). The impact lags a kinematic (shank-gyro) heel strike by
+20-30 ms on the Xsens data; the twin reports ``lag_s = latency_s`` (0.02 s, the median
+crossing latency on walk_4 and on walk_5).
 
-Measured with the defaults on the Xsens recordings of ``shared/data/real``: 99.1 % of 222
-steady strides hit within +-0.2 s, no false detection, lag +30 [20, 32] ms (median [IQR])
-with ``mark: peak``, +10 [10, 21] ms with ``mark: crossing``.
+Measured with the defaults on the Xsens recordings of ``shared/data/real`` (matched within
+100 ms of the 226 recorded heel strikes): 98.7 % matched, 0.4 % false, latency median 20 ms,
+p90 41 ms. ``threshold_mps2`` 15 was the best of 12-18 on walk_4 and on walk_5 separately.
 
 A trial without the column raises :class:`gaitexp.trial.TrialError`, unless
 ``fallback: thigh`` runs :class:`gaitexp.segmentation.thigh.ThighSegmenter` instead
@@ -157,7 +161,7 @@ class FootAccSegmenter(Segmenter):
         min_jerk_mps3: float = 0.0,  # rise since the previous sample, per second, of an impact (0: off)
         min_stride_phase: float = 0.0,  # phase prior: reject a crossing before this fraction of the running stride time
         stride_gain: float = 0.25,  # running stride time: weight of each new stride
-        latency_s: float = 0.0,  # typical delay of the crossing after the heel strike (the twin's lag_s)
+        latency_s: float = 0.02,  # typical delay of the crossing after the heel strike (the twin's lag_s)
         fallback: str | None = None,  # None: error without the column | thigh
     ) -> None:
         super().__init__()

@@ -21,12 +21,15 @@ Detector (a causal state machine, one pass over the samples)
    (the retraction ended: in stair descent the foot lands and the thigh bounces back). With
    ``causal: true`` (default) it is never placed before the confirmation sample, so the
    detector needs **no look-ahead**: a device knows the event at the sample it is reported
-   (the retraction-end test reads samples only up to the one it marks). With ``causal:
-   false`` the event may lie before its confirmation (offline use);
+   (the retraction-end test reads samples only up to the one it marks): the streaming twin
+   :class:`OnlineThigh` (O(1) state) reports it at that sample, and ``detect`` runs the twin
+   over the trial. With ``causal: false`` the event may lie before its confirmation (offline
+   use, no twin);
    ``lookahead_s_["lookahead_s_max"]`` says by how much. ``report_`` holds counts only (the
    job sums them over trials). ``delay_s_per_deg: 0, turn_deg: 0, delay_s: 0.14`` is the
    earlier fixed-delay detector.
-5. events closer than ``refractory_s`` to the previous one are dropped.
+5. events closer than ``refractory_s`` to the previous one (or, with ``min_stride_phase``,
+   before that fraction of the running stride time) are dropped.
 
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
 

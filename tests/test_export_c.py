@@ -262,7 +262,10 @@ def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
 
 
 # realtime jobs: the trigger in C ---------------------------------------------------------------
-REALTIME = ["+experiment=realtime"]
+REALTIME = ["+experiment=realtime"]  # smoother=kalman_fused with wrap, reset_lag, reset_anchor=thigh_max
+#: a streamed job with another smoother (the realtime experiment's smoother keys are kalman_fused's)
+STREAMED = ["controller=virtual_constraint_pd", "controller.control_period_s=0.03", "plant=prosthesis", "plant.phase_source=stream",
+            "smoother.wrap=true", "smoother.reset_lag=true", "smoother.reset_anchor=thigh_max"]
 
 
 def check_streamed_replay(exe, traces: pd.DataFrame, columns, reference: pd.DataFrame | None = None) -> dict:
@@ -296,8 +299,9 @@ def realtime_jobs(tmp_path_factory):
         "foot_acc_options": SYNTH + REALTIME + ["segmentation.gate=thigh_level", "segmentation.min_jerk_mps3=300",
                                                 "segmentation.min_stride_phase=0.6", "segmentation.latency_s=0.02",
                                                 "estimator=piecewise_online"],
-        "thigh": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.min_stride_phase=0.5", "smoother.reset_anchor=thigh_max"],
-        "thigh_adaptive": SYNTH + REALTIME + ["segmentation=thigh", "smoother=kalman_adaptive", "smoother.reset_anchor=thigh_max"],
+        "thigh": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.min_stride_phase=0.5"],
+        "thigh_kalman": SYNTH + ["segmentation=thigh", "smoother=kalman", *STREAMED],
+        "thigh_adaptive": SYNTH + ["segmentation=thigh", "smoother=kalman_adaptive", *STREAMED],
         "thigh_label_free": SYNTH + REALTIME + ["segmentation=thigh", "estimator=piecewise_online", "model_by=global"],
         "events": SYNTH + REALTIME + ["segmentation=events"],
     }
@@ -314,6 +318,7 @@ def realtime_jobs(tmp_path_factory):
     ("foot_acc", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
     ("foot_acc_options", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
     ("thigh", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_kalman", ["time_s", "thigh_deg", "mode"]),
     ("thigh_adaptive", ["time_s", "thigh_deg", "mode"]),
     ("thigh_label_free", ["time_s", "thigh_deg"]),  # neither a foot sensor nor a mode label
     ("events", ["time_s", "thigh_deg", "mode", "heel_strike"]),  # the recorded heel strikes are the input
@@ -352,7 +357,7 @@ def edge_acc(t, seed=9):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["foot_acc", "foot_acc_options", "thigh", "thigh_adaptive"])
+@pytest.mark.parametrize("name", ["foot_acc", "foot_acc_options", "thigh", "thigh_kalman", "thigh_adaptive"])
 def test_c_trigger_edge_stream_behaves_as_the_twin(realtime_jobs, name):
     """NaN runs, repeated and backward stamps, a 0.8 s gap, mode switches: C == PhaseTracker with the job's twin."""
     from hydra.utils import instantiate

@@ -216,10 +216,15 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
     if sm.get("reset_lag") and sm.get("reset_anchor") == "thigh_max":
         fields.append(f"    gaitexp_real sm_thigh_max_phase[{n}]; /* phase of the mean thigh maximum, NaN: none */")
         init.append("    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in sm["thigh_max_phase"]) + "}")
-    if sm["name"] == "kalman_adaptive":
+    if sm["name"] in ("kalman_adaptive", "kalman_fused"):
         tab = sm["noise"]
         fields += [f"    gaitexp_real sm_noise[{len(tab)}][{len(tab[0])}];", f"    short sm_noise_row[{n}];"]
         init += ["    {" + ", ".join(_arr(r) for r in tab) + "}", "    " + _arr(sm["noise_row_of_mode"], str)]
+    if sm["name"] == "kalman_fused":
+        rt = sm["rate_sigma"]
+        fields += [f"    gaitexp_real sm_time_k[{len(sm['time_k'])}]; /* time_noise_scale x duration cv per noise row */",
+                   f"    gaitexp_real sm_rate_sigma[{len(rt)}][{len(rt[0])}];"]
+        init += ["    " + _arr(sm["time_k"]), "    {" + ", ".join(_arr(r) for r in rt) + "}"]
     splines = ctl["splines"]
     if splines:
         n_knots = sum(len(s.x) for s in splines)
@@ -495,8 +500,19 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     wrap = ("    if (k->x0 < GX_C(0.0) || k->x0 >= GX_C(1.0)) c = k->x0 - GX_FLOOR(k->x0); /* wrap: before the heel strike / past the cycle */\n"
             if sm["wrap"] else "")
     call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+    if name == "kalman_fused":  # OnlineFusedKalman: the adaptive recursion with learned timing and rate noise
+        timing = f"{lit(sm['sigma_t'])} + GX.sm_time_k[k->row] * y_t"
+        rate_noise = f"""            {{
+                gaitexp_real sd2 = GX.sm_rate_sigma[k->row][gi];
+                r1 = huber_var(sd2 * sd2, y1 - k->x1, {lit(sm['rate_gate'])}, sd2);
+            }}"""
+    else:
+        timing = f"{lit(sm['sigma_t'])} + {lit(sm['time_k'][0])} * y_t"
+        rate_noise = f"            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});"
+    twin = ("OnlineFusedKalman (smoothers/kalman_fused.py: OnlineAdaptiveKalman with the learned noise tables)"
+            if name == "kalman_fused" else "OnlineAdaptiveKalman (smoothers/kalman_adaptive.py)")
     fn = kf + _restart_lag_code(sm) + f"""
-/* huber_var / merge_phase_measurements / OnlineAdaptiveKalman (smoothers/kalman_adaptive.py) */
+/* huber_var / merge_phase_measurements / {twin} */
 static gaitexp_real huber_var(gaitexp_real r0, gaitexp_real e, gaitexp_real gate, gaitexp_real sigma) {{
     gaitexp_real lim = gate * sigma;
     gaitexp_real a = GX_FABS(e);
@@ -531,18 +547,20 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         k->prev_t = t_s;
     }}
     y_t = (gaitexp_real)(t_s - k->t_hs) / k->clock.pred_s;
-    sdt = {lit(sm['sigma_t'])} + {lit(sm['sigma_t_per_phase'])} * y_t;
+    sdt = {timing};
     rt = sdt * sdt;
     if (s_hat == s_hat) {{
         gaitexp_real xc = k->x0, sd1, r0k;
+        int gi;
         if (GX_C(0.0) > xc) xc = GX_C(0.0);
         if (GX_C(1.0) < xc) xc = GX_C(1.0);
-        sd1 = GX.sm_noise[k->row][(int)GX_FLOOR(xc * {lit(g_last)} + GX_C(0.5))];
+        gi = (int)GX_FLOOR(xc * {lit(g_last)} + GX_C(0.5));
+        sd1 = GX.sm_noise[k->row][gi];
         r0k = huber_var(sd1 * sd1, s_hat - k->x0, {lit(sm['gate'])}, sd1);
         ys = merge_phase(s_hat, r0k, y_t, rt, &rs);
         if (k->prev_y == k->prev_y) {{
             y1 = (s_hat - k->prev_y) / (gaitexp_real)(t_s - k->prev_yt);
-            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});
+{rate_noise}
         }} else {{
             y1 = k->x1;
             r1 = {lit(NO_RATE_VAR)};

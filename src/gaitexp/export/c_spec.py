@@ -19,7 +19,7 @@ NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman.NO_RATE_VAR
 DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
 
 ESTIMATORS = ("piecewise_sigmoid", "time_based", "piecewise_online")
-SMOOTHERS = ("kalman", "kalman_adaptive", "none")
+SMOOTHERS = ("kalman", "kalman_adaptive", "kalman_fused", "none")
 CONTROLLERS = ("virtual_constraint", "virtual_constraint_pd")
 
 
@@ -274,22 +274,31 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
                           "older gaitexp? re-run the job)")
     if sm["name"] == "kalman":
         return out
-    priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history()
+    priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history() / FusedKalmanSmoother.history()
     keys = list(sm["noise_keys"])
-    table = [[float(v) for v in row] for row in sm["noise_sigma"]]
+    fused = sm["name"] == "kalman_fused"
+    table = [[float(v) for v in row] for row in sm["thigh_sigma" if fused else "noise_sigma"]]
     if not table or not table[0]:
-        raise ExportError("smoother kalman_adaptive: empty noise table in the fold-model file")
+        raise ExportError(f"smoother {sm['name']}: empty noise table in the fold-model file")
 
     def noise_row(label) -> int:
         if not by_mode or label not in keys:
             label = GLOBAL
         return keys.index(label) if label in keys else 0
 
+    if fused:  # timing_sigma = sigma_time0 + (time_noise_scale * cv[row]) * s_T; rate_noise from its table
+        time_k = [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]]
+        rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
+        sigma_t = float(st["sigma_time0"])
+    else:  # sigma_t + sigma_t_per_phase * s_T; rate variance sigma_d2**2
+        time_k = [float(st["sigma_t_per_phase"])] * len(table)
+        rate_table = None
+        sigma_t = float(st["sigma_t"])
     out.update(
         clock=_clock(priors, st, by_mode, modes),
         noise=table,
         noise_row_of_mode=[noise_row(m) for m in modes],
-        sigma_t=float(st["sigma_t"]), sigma_t_per_phase=float(st["sigma_t_per_phase"]),
+        sigma_t=sigma_t, time_k=time_k, rate_sigma=rate_table,
         sigma_d2=float(st["sigma_d2"]), gate=float(st["gate"]), rate_gate=float(st["rate_gate"]),
         monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]),
     )

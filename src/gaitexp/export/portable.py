@@ -7,7 +7,7 @@ with Python's round-trip ``repr``, so a reader gets the very doubles the job fit
 NaN (e.g. the mean knee curve of a recording without a knee angle) is written as null.
 
 The exportable components (estimators ``piecewise_sigmoid``, ``time_based`` and ``piecewise_online``,
-smoothers ``kalman``, ``kalman_adaptive`` and ``none``, controllers
+smoothers ``kalman``, ``kalman_adaptive``, ``kalman_fused`` and ``none``, controllers
 ``virtual_constraint`` and ``virtual_constraint_pd``) have the documented layouts below;
 any other component is written in a generic form (its settings and its fitted attributes,
 dataclasses as objects, arrays as lists) marked ``"layout": "generic"``.
@@ -117,6 +117,12 @@ def smoother_doc(sm) -> dict:
         doc["layout"] = name
         doc["noise_keys"] = list(sm.noise_keys_)
         doc["noise_sigma"] = plain(np.asarray(sm.noise_table_, dtype=float))
+    elif name == "kalman_fused":
+        doc["layout"] = name
+        doc["noise_keys"] = list(sm.noise_keys_)
+        doc["thigh_sigma"] = plain(np.asarray(sm.thigh_sigma_, dtype=float))  # [key][phase grid point]
+        doc["rate_sigma"] = plain(np.asarray(sm.rate_sigma_, dtype=float))
+        doc["duration_cv"] = plain(np.asarray(sm.duration_cv_, dtype=float))  # per key
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

@@ -38,11 +38,20 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--rate-hz", type=float, default=100.0)
+    ap.add_argument("--smoother", choices=("kalman", "realtime"), default="kalman",
+                    help="realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, reset_anchor=thigh_max)")
     args = ap.parse_args()
 
     trials = SyntheticDataset(n_subjects=1, strides_per_mode=8, modes=["LW", "SA", "SD"], rate_hz=args.rate_hz, seed=0).load()
     prof = build_profiles([(t, cycles_from_heel_strikes(t)) for t in trials])
-    est, sm, ctl = PiecewiseSigmoidEstimator().fit(prof), KalmanSmoother().fit(prof), VirtualConstraintPD().fit(prof)
+    est, ctl = PiecewiseSigmoidEstimator().fit(prof), VirtualConstraintPD().fit(prof)
+    if args.smoother == "realtime":
+        from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
+
+        sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
+                                 reset_anchor="thigh_max", sigma_time0=0.06).fit(prof)
+    else:
+        sm = KalmanSmoother().fit(prof)
     # one long stream: the trials back to back, plain Python floats / bools / str
     thigh = [float(v) for tr in trials for v in tr.thigh_deg]
     acc = [float(v) for tr in trials for v in tr.column("foot_acc_up_mps2")]

@@ -5,7 +5,8 @@
 # control period) closing the loop on the simulated prosthesis (plant=prosthesis).
 #   gaitexp +experiment=realtime                                   # foot-IMU trigger (foot_acc), paper period 0.03 s
 #   gaitexp +experiment=realtime segmentation=thigh                # thigh-only device (no foot sensor)
-#   gaitexp +experiment=realtime segmentation=events               # recorded heel strikes replayed (oracle)
+#   gaitexp +experiment=realtime segmentation=events smoother.wrap=false  # recorded heel strikes replayed (oracle;
+#                                                  no latency to bridge, so no wrap: it would wrap before them)
 #   gaitexp +experiment=realtime controller.control_period_s=0.001 # 1 kHz
 # Tracker: smoother=kalman_fused (the +experiment=best smoother) that keeps integrating past s = 1
 # until a heel strike is reported (wrap) and restarts at the phase the trigger's latency implies

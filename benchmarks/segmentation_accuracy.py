@@ -187,8 +187,8 @@ def segmenters() -> dict[str, object]:
         "thigh": ThighSegmenter(),
         # the detector before the swing-dependent delay and the retraction-end event
         "thigh(fixed delay)": ThighSegmenter(delay_s=0.14, delay_s_per_deg=0.0, turn_deg=0.0),
-        "foot_acc": FootAccSegmenter(),
-        "foot_acc(crossing)": FootAccSegmenter(mark="crossing"),
+        "foot_acc": FootAccSegmenter(),  # mark: crossing, the streaming twin's events
+        "foot_acc(peak)": FootAccSegmenter(mark="peak"),
     }
 
 
@@ -234,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
         f"# Heel-strike detection accuracy on {Path(args.data).name}/ ({', '.join(subjects)})\n\n"
         f"{len(trials)} trials (skipped {len(ds.skipped_)}), hit window +-{args.tol:.2f} s around each labelled "
         "heel strike opening a steady stride; lag = detection - label (+ = late). Defaults of "
-        "conf/segmentation/{thigh,foot_acc}.yaml; `foot_acc(crossing)` = `mark: crossing` (no look-ahead); "
+        "conf/segmentation/{thigh,foot_acc}.yaml (foot_acc: `mark: crossing`, no look-ahead); `foot_acc(peak)` = `mark: peak` "
+        "(the impact peak, a 30 ms look-ahead); "
         "`thigh(fixed delay)` = the thigh detector with a fixed 0.14 s delay and no retraction-end event.\n\n"
     )
     print(header + md)

@@ -12,6 +12,7 @@ import math
 import sys
 
 from . import c_piecewise_online, c_trigger
+from ..smoothers.base import MAX_LABEL_TOL_S
 from .c_spec import NO_RATE_VAR, TrackerSpec
 
 
@@ -118,7 +119,10 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
     else:
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
-                        "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n"))
+                        "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n")
+                     + ("    int ml_mode, ml_before;      /* MaxLabel: the mode and the one before its last change */\n"
+                        "    gaitexp_time ml_t_change;     /* ... since the last restart (-inf: none) */\n"
+                        if _max_label(sm) else ""))
     trig = spec.trigger if c_trigger.online(spec.trigger) else None
     if trig:
         parts.append(f"""
@@ -410,11 +414,36 @@ static void kf_update(gaitexp_smoother_state *k, gaitexp_real y0, gaitexp_real y
 """
 
 
+def _max_label(sm: dict) -> bool:
+    """The restart reads the mode at the thigh maximum (``MaxLabel``, smoothers/base.py)."""
+    return bool(sm.get("reset_lag")) and sm.get("reset_anchor") == "thigh_max"
+
+
+MAX_LABEL_CODE = """
+/* MaxLabel (smoothers/base.py): the mode at the thigh maximum since_max_s before t_s is the one
+ * before the last mode change since the last restart when that change came after it */
+static void sm_max_label_step(gaitexp_smoother_state *k, gaitexp_time t_s, int mode) {
+    if (mode != k->ml_mode) {
+        k->ml_before = k->ml_mode;
+        k->ml_t_change = t_s;
+        k->ml_mode = mode;
+    }
+}
+
+static int sm_max_label(const gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real since_max_s) {
+    if (since_max_s == since_max_s && k->ml_t_change > t_s - (gaitexp_time)since_max_s + @TOL@) return k->ml_before;
+    return k->ml_mode;
+}
+"""
+
+MAX_LABEL_INIT = "\n    tr->sm.ml_mode = tr->sm.ml_before = mode;\n    tr->sm.ml_t_change = -(gaitexp_time)INFINITY;"
+
+
 def _restart_lag_code(sm: dict) -> str:
     """``PhaseSmoother.restart_lag`` (smoothers/base.py), with reset_anchor=thigh_max only."""
     if not (sm["reset_lag"] and sm["reset_anchor"] == "thigh_max"):
         return "\n#define sm_restart_lag(lag_s, since_max_s, mode, stride_s) (lag_s) /* reset_anchor=trigger */\n"
-    return """
+    return MAX_LABEL_CODE.replace("@TOL@", repr(MAX_LABEL_TOL_S)) + """
 /* PhaseSmoother.restart_lag (smoothers/base.py), reset_anchor=thigh_max: the heel strike placed
  * (1 - phase of the mode's mean thigh maximum) x stride after the maximum the trigger saw */
 static gaitexp_real sm_restart_lag(gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real stride_s) {
@@ -442,8 +471,10 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         return fn, "tr->sm.prev_t = GX_TNAN;\n    tr->sm.prev_s = GX_NAN;", call
     kf = KF_CODE.replace("@Q@", lit(sm["q"]))
     if name == "kalman":
-        x0_reset = ("sm_restart_lag(lag_s, since_max_s, k->mode, GX_C(1.0) / k->x1) * k->x1" if sm["reset_lag"]
-                    else "GX_C(0.0)")
+        x0_reset = ("sm_restart_lag(lag_s, since_max_s, {label}, GX_C(1.0) / k->x1) * k->x1" if sm["reset_lag"]
+                    else "GX_C(0.0)").format(label="sm_max_label(k, t_s, since_max_s)" if _max_label(sm) else "k->mode")
+        ml_step = "    sm_max_label_step(k, t_s, mode);\n" if _max_label(sm) else ""
+        ml_clear = "        k->ml_t_change = -(gaitexp_time)INFINITY;\n" if _max_label(sm) else ""
         out = ("    *rate = k->x1;\n    return s - GX_FLOOR(s); /* wrap: integrates past s = 1 until the next heel strike */\n"
                if sm["wrap"] else "    *rate = k->x1;\n    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;\n")
         unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
@@ -453,7 +484,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
 static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
                               gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real s;
-{unused_lag}    if (heel_strike || !k->started) {{
+{unused_lag}{ml_step}    if (heel_strike || !k->started) {{
         if (!heel_strike) {{
             lag_s = GX_C(0.0);
             since_max_s = GX_NAN;
@@ -461,7 +492,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         k->mode = mode;
         k->x1 = GX.sm_prior_rate[k->mode];
         k->x0 = {x0_reset};
-        k->p00 = {lit(sm['p00'])};
+{ml_clear}        k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
         k->p11 = {lit(sm['p11'])};
         k->prev_t = t_s;
@@ -488,14 +519,16 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     s = k->x0;
 {out}}}
 """
-        return fn, "tr->sm.started = 0;\n    tr->sm.mode = mode;", call
+        return fn, "tr->sm.started = 0;\n    tr->sm.mode = mode;" + (MAX_LABEL_INIT if _max_label(sm) else ""), call
     # kalman_adaptive
     g_last = len(sm["noise"][0]) - 1
     mono = """    if (k->top < c) k->top = c;
     c = k->top;
 """ if sm["monotone"] else ""
-    lag_expr = ("heel_strike ? sm_restart_lag(lag_s, since_max_s, mode, k->clock.pred_s) : GX_C(0.0)" if sm["reset_lag"]
-                else "GX_C(0.0)")
+    lag_expr = ("heel_strike ? sm_restart_lag(lag_s, since_max_s, {label}, k->clock.pred_s) : GX_C(0.0)" if sm["reset_lag"]
+                else "GX_C(0.0)").format(label="sm_max_label(k, t_s, since_max_s)" if _max_label(sm) else "mode")
+    ml_step = "    sm_max_label_step(k, t_s, mode);\n" if _max_label(sm) else ""
+    ml_clear = "        k->ml_t_change = -(gaitexp_time)INFINITY;\n" if _max_label(sm) else ""
     unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
     wrap = ("    if (k->x0 < GX_C(0.0) || k->x0 >= GX_C(1.0)) c = k->x0 - GX_FLOOR(k->x0); /* wrap: before the heel strike / past the cycle */\n"
             if sm["wrap"] else "")
@@ -529,9 +562,9 @@ static gaitexp_real merge_phase(gaitexp_real y_hat, gaitexp_real r_hat, gaitexp_
 static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
                               gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real y_t, sdt, rt, ys, rs, y1, r1, c;
-{unused_lag}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
+{unused_lag}{ml_step}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
         gaitexp_real lag = {lag_expr};
-        k->row = GX.sm_noise_row[k->clock.seg_mode];
+{ml_clear}        k->row = GX.sm_noise_row[k->clock.seg_mode];
         k->t_hs = t_s - (gaitexp_time)lag; /* the heel strike, lag_s before this sample */
         k->x0 = lag / k->clock.pred_s;
         k->x1 = GX_C(1.0) / k->clock.pred_s;
@@ -580,7 +613,8 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     return c;
 }}
 """
-    return fn, "sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];", call
+    return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
+                + (MAX_LABEL_INIT if _max_label(sm) else "")), call
 
 
 def _controller_code(ctl: dict) -> str:

@@ -27,7 +27,7 @@ import numpy as np
 from ..batch import segment_starts
 from ..recording import per_label, segment_labels
 from ..schemas import stage
-from .base import RESET_ANCHORS, PhaseSmoother, SmoothResult
+from .base import RESET_ANCHORS, MaxLabel, PhaseSmoother, SmoothResult
 
 
 def kf_predict(x0, x1, p00, p01, p11, dt, q):
@@ -112,7 +112,7 @@ class KalmanSmoother(PhaseSmoother):
         phase0 = None
         if self.reset_lag and reset_lag_s is not None and len(starts):
             labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
-            phase0 = np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, 1.0 / rate0)
+            phase0 = np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, 1.0 / rate0, t)
                                           * rate0)
         s_out, rate_out = np.empty(n), np.empty(n)
         kalman_loop(t, y, starts, rate0, self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2,
@@ -129,6 +129,7 @@ class OnlineKalman:
     def __init__(self, smoother: KalmanSmoother, mode=None):
         self.sm = smoother
         self.mode = mode
+        self.max_label = MaxLabel(mode)
         self.q, self.r0, self.r1 = smoother.sigma_b**2, smoother.sigma_d1**2, smoother.sigma_d2**2
         self.started = False
 
@@ -139,7 +140,13 @@ class OnlineKalman:
         if mode is not None:
             self.mode = mode
         self.x1 = float(self.restart_rate(t_s, self.mode))
-        self.x0 = self.sm.restart_lag(lag_s, since_max_s, self.mode, 1.0 / self.x1) * self.x1 if self.sm.reset_lag else 0.0
+        if self.sm.reset_lag:
+            label = self.max_label.at(t_s, since_max_s) if mode is not None and self.sm.reset_anchor == "thigh_max" \
+                else self.mode
+            self.x0 = self.sm.restart_lag(lag_s, since_max_s, label, 1.0 / self.x1) * self.x1
+        else:
+            self.x0 = 0.0
+        self.max_label.restarted()
 
         self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
@@ -149,6 +156,8 @@ class OnlineKalman:
                since_max_s: float = math.nan) -> tuple[float, float]:
         """Feed one estimated phase (``lag_s``, ``since_max_s``: the trigger's latency and time since
         the thigh maximum at this heel strike); returns (s_tilde, rate_per_s)."""
+        if mode is not None:
+            self.max_label.step(t_s, mode)
         if heel_strike or not self.started:
             self._reset(t_s, mode, lag_s if heel_strike else 0.0, since_max_s if heel_strike else math.nan)
         else:

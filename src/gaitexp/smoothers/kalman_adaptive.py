@@ -36,7 +36,7 @@ from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory
 from ..recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
-from .base import SmoothResult
+from .base import MaxLabel, SmoothResult
 from .kalman import NO_RATE_VAR, KalmanSmoother, kf_predict, kf_update, wrap_phase
 
 NOISE_MODELS = ("constant", "profile")
@@ -190,15 +190,16 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
                       np.full(table.shape[0], float(self.sigma_t_per_phase)), float(self.sigma_t),
                       self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.gate, self.rate_gate,
                       self.max_phase, bool(self.monotone), s_out, rate_out,
-                      self.segment_lags(starts, reset_lag_s, reset_since_max_s, mode_labels, pred), self.wrap)
+                      self.segment_lags(starts, reset_lag_s, reset_since_max_s, mode_labels, pred, t), self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
-    def segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred_s):
-        """``restart_lag`` per segment (None without ``reset_lag``): the stride clock starts that long before."""
+    def segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred_s, time_s=None):
+        """``restart_lag`` per segment (None without ``reset_lag``): the stride clock starts that long before
+        (``time_s``: with ``reset_anchor: thigh_max`` the label at the thigh maximum, :class:`MaxLabel`)."""
         if not self.reset_lag or reset_lag_s is None or not len(starts):
             return None
         labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
-        return np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, pred_s))
+        return np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, pred_s, time_s))
 
     def online(self, mode=None) -> "OnlineAdaptiveKalman":
         return OnlineAdaptiveKalman(self, mode)
@@ -214,6 +215,7 @@ class OnlineAdaptiveKalman:
         self.g_last = self.table.shape[1] - 1
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
+        self.max_label = MaxLabel(mode)
 
     def restart(self, t_s: float, lag_s: float = 0.0) -> None:
         """Heel strike ``lag_s`` ago: phase lag / T, rate from the stride history (the paper re-used the training mean)."""
@@ -235,10 +237,17 @@ class OnlineAdaptiveKalman:
                since_max_s: float = math.nan) -> tuple[float, float]:
         """Feed one estimated phase (``lag_s``, ``since_max_s``: as ``smoother=kalman``'s); returns (s_tilde, rate_per_s)."""
         sm = self.sm
+        if mode is not None:
+            self.max_label.step(t_s, mode)
         if self.clock.step(t_s, heel_strike, sm._labels(mode)):
             self.row = sm.noise_row(self.clock.seg_mode)
-            lag = sm.restart_lag(lag_s, since_max_s, mode if mode is not None else self.clock.seg_mode,
-                                 self.clock.pred_s) if sm.reset_lag and heel_strike else 0.0
+            if sm.reset_lag and heel_strike:
+                label = (self.max_label.at(t_s, since_max_s) if sm.reset_anchor == "thigh_max" else mode) \
+                    if mode is not None else self.clock.seg_mode
+                lag = sm.restart_lag(lag_s, since_max_s, label, self.clock.pred_s)
+            else:
+                lag = 0.0
+            self.max_label.restarted()
             self.restart(t_s, lag)
         else:
             dt = t_s - self.prev_t

@@ -40,7 +40,7 @@ import numpy as np
 from ..estimators.base import GLOBAL
 from ..estimators.time_based import OnlineStrideClock, StrideHistory, predicted_durations, starts_with_breaks
 from ..schemas import stage
-from .base import SmoothResult
+from .base import MaxLabel, SmoothResult
 from .kalman import KalmanSmoother
 from .kalman_adaptive import AdaptiveKalmanSmoother, OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
@@ -228,7 +228,7 @@ class FusedKalmanSmoother(KalmanSmoother):
         adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
                       self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
                       self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out,
-                      AdaptiveKalmanSmoother.segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred),
+                      AdaptiveKalmanSmoother.segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred, t),
                       self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
@@ -247,6 +247,7 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.g_last = self.table.shape[1] - 1
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
+        self.max_label = MaxLabel(mode)
 
     def timing_sigma(self, y_t: float) -> float:
         return float(self.sm.sigma_time(self.row, y_t))

@@ -3,12 +3,17 @@
 Double build vs the job's float64 traces (in memory): s_hat and s_tilde within 1e-9, desired
 angles within 1e-6 deg; vs traces.parquet (float32 columns) at float32 precision. Edge
 streams (mode switches, NaN samples, non-increasing stamps, recording gaps, unknown labels)
-against ``PhaseTracker`` directly, controller currents included.
+against ``PhaseTracker`` directly, controller currents included. Realtime jobs (the plant
+streams): the C tracker with its own heel-strike trigger, fed only the signals the device
+reads, gives the job's streamed heel strikes sample for sample and its phases within 1e-9.
 """
 from __future__ import annotations
 
 import json
+import re
 import shutil
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -18,11 +23,12 @@ from hydra.core.global_hydra import GlobalHydra
 
 from .conftest import require_shared_data
 from gaitexp.entry.app import conf_dir
-from gaitexp.export.c_export import pick_fold
+from gaitexp.export.c_export import export_c, pick_fold, read_job_config
+from gaitexp.export.c_trigger import trigger_spec
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
 from gaitexp.export.portable import job_fold_models
-from gaitexp.export.replay import compile_replay, max_abs_diff as max_err, replay, trial_groups
+from gaitexp.export.replay import compile_replay, device_frame, max_abs_diff as max_err, replay, replay_frame, trial_groups
 from gaitexp.engine.job import run_job
 from gaitexp.tracking.job_folder import write_outputs
 from gaitexp.schemas import register_all
@@ -92,6 +98,7 @@ def synth_jobs(tmp_path_factory):
                                   base / "adaptive_pd"),
         "time_based": job_folder(SYNTH + ["estimator=time_based", "smoother=kalman_adaptive", "smoother.noise_model=profile",
                                           "controller=virtual_constraint_pd"], base / "time_based"),
+        "piecewise_online": job_folder(SYNTH + ["estimator=piecewise_online", "controller=virtual_constraint_pd"], base / "piecewise_online"),
     }
 
 
@@ -128,7 +135,7 @@ def built(synth_jobs, tmp_path_factory):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based"])
+@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online"])
 def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     result, job_dir = synth_jobs[name]
     exe, src = built[name]
@@ -162,7 +169,7 @@ def edge_stream(n=900, seed=5):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["adaptive_pd", "time_based"])
+@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online"])
 def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     result, _ = synth_jobs[name]
     fitted = result.models["all"]
@@ -180,7 +187,7 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     for j, col in enumerate(cols):
         assert max_err(o[col], ref[:, j]) <= (PHASE_TOL if j < 2 else ANGLE_TOL), col
     nan_thigh = np.isnan(o["s_hat"].to_numpy()[300:306])
-    assert nan_thigh.all() if name == "adaptive_pd" else not nan_thigh.any()  # time_based ignores the thigh
+    assert nan_thigh.all() if name != "time_based" else not nan_thigh.any()  # time_based ignores the thigh
 
 
 @needs_cc
@@ -200,7 +207,7 @@ def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
     assert export_main(["c", str(job_dir), "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == ("gaitexp-export: estimator 'atan2_dot' cannot be exported to C "
-                   "(supported: piecewise_sigmoid, time_based)")
+                   "(supported: piecewise_sigmoid, time_based, piecewise_online)")
     assert not (tmp_path / "c").exists()
     est = json.loads((job_dir / "models" / "fold_all.json").read_text())["estimator"]
     assert est["layout"] == "generic" and est["settings"]["partner"] == "derivative" and "models_" in est["fitted"]
@@ -252,3 +259,178 @@ def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
         disk_dir.mkdir()
         pd.read_parquet(job_dir / "traces.parquet").pipe(lambda df: df[df["fold"] == str(fold)]).reset_index(drop=True).to_parquet(disk_dir / "traces.parquet")
         check_replay_equals_job(exe, one, disk_dir, max_trials=6)
+
+
+# realtime jobs: the trigger in C ---------------------------------------------------------------
+REALTIME = ["+experiment=realtime"]  # smoother=kalman_fused with wrap, reset_lag, reset_anchor=thigh_max
+#: a streamed job with another smoother (the realtime experiment's smoother keys are kalman_fused's)
+STREAMED = ["controller=virtual_constraint_pd", "controller.control_period_s=0.03", "plant=prosthesis", "plant.phase_source=stream",
+            "smoother.wrap=true", "smoother.reset_lag=true", "smoother.reset_anchor=thigh_max"]
+
+
+def check_streamed_replay(exe, traces: pd.DataFrame, columns, reference: pd.DataFrame | None = None) -> dict:
+    """Replay every trial of a streamed job from ``columns`` of ``traces``; against ``reference``
+    (default: the same traces): heel strikes equal sample for sample, phases within 1e-9."""
+    reference = traces if reference is None else reference
+    worst = {"n_heel_strikes": 0}
+    for _, idx in trial_groups(traces).groups.items():
+        d, ref = traces.loc[idx], reference.loc[idx]
+        o = replay_frame(exe, device_frame(d, columns))
+        assert len(o) == len(d)
+        hs, ref_hs = o["heel_strike"].to_numpy() == 1, ref["heel_strike_rt"].to_numpy(bool)
+        assert np.array_equal(hs, ref_hs), (f"{d['trial'].iloc[0]}: heel strikes differ at samples "
+                                            f"{np.flatnonzero(hs != ref_hs)[:10].tolist()}")
+        worst["n_heel_strikes"] += int(ref_hs.sum())
+        for col, tol in (("s_hat", PHASE_TOL), ("s_tilde", PHASE_TOL), ("knee_desired_deg", ANGLE_TOL), ("ankle_desired_deg", ANGLE_TOL)):
+            err = max_err(o[col], ref[col])
+            worst[col] = max(worst.get(col, 0.0), err)
+            assert err <= tol, f"{col}: C vs Python max |diff| {err:.3g} > {tol} ({d['trial'].iloc[0]})"
+    return worst
+
+
+@pytest.fixture(scope="module")
+def realtime_jobs(tmp_path_factory):
+    """Streamed synthetic jobs, exported and compiled: name -> (result, job dir, exe, replay input columns)."""
+    if CC is None:
+        pytest.skip("no C compiler (cc) on PATH: the exported C tracker cannot be built")
+    base = tmp_path_factory.mktemp("realtime_jobs")
+    jobs = {
+        "foot_acc": SYNTH + REALTIME,
+        "foot_acc_options": SYNTH + REALTIME + ["segmentation.gate=thigh_level", "segmentation.min_jerk_mps3=300",
+                                                "segmentation.min_stride_phase=0.6", "segmentation.latency_s=0.02",
+                                                "estimator=piecewise_online"],
+        "thigh": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.min_stride_phase=0.5"],
+        "thigh_kalman": SYNTH + ["segmentation=thigh", "smoother=kalman", *STREAMED],
+        "thigh_adaptive": SYNTH + ["segmentation=thigh", "smoother=kalman_adaptive", *STREAMED],
+        "thigh_label_free": SYNTH + REALTIME + ["segmentation=thigh", "estimator=piecewise_online", "model_by=global"],
+        "events": SYNTH + REALTIME + ["segmentation=events"],
+    }
+    out = {}
+    for name, overrides in jobs.items():
+        result, job_dir = job_folder(overrides, base / name)
+        info = export_c(job_dir, base / f"{name}_c")
+        out[name] = (result, job_dir, compile_replay(base / f"{name}_c", cc=CC), info["inputs"])
+    return out
+
+
+@needs_cc
+@pytest.mark.parametrize("name,inputs", [
+    ("foot_acc", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    ("foot_acc_options", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    ("thigh", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_kalman", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_adaptive", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_label_free", ["time_s", "thigh_deg"]),  # neither a foot sensor nor a mode label
+    ("events", ["time_s", "thigh_deg", "mode", "heel_strike"]),  # the recorded heel strikes are the input
+])
+def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
+    result, job_dir, exe, export_inputs = realtime_jobs[name]
+    assert export_inputs == inputs
+    worst = check_streamed_replay(exe, result.traces, inputs)
+    # heel strikes were found (the first sample of a trial is the tracker's forced start)
+    assert worst["n_heel_strikes"] > 2 * result.traces.groupby(["trial", "side"], observed=True).ngroups
+    disk = pd.read_parquet(job_dir / "traces.parquet")  # the device's inputs are kept
+    assert set(inputs) - {"heel_strike"} <= set(disk.columns)
+
+
+@needs_cc
+def test_replay_names_a_missing_input_column(realtime_jobs):
+    result, _, exe, _ = realtime_jobs["foot_acc"]
+    d = result.traces.iloc[:50]
+    proc = subprocess.run([str(exe)], input=device_frame(d, ["time_s", "thigh_deg", "mode"]).to_csv(index=False),
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("gaitexp_replay: input header has no column foot_acc_up_mps2 "
+                                   "(the heel-strike trigger reads the foot acceleration)")
+
+
+def edge_acc(t, seed=9):
+    """Foot acceleration: impacts with the thigh flexed and extended, a slow hump, NaN, an impact on an ignored stamp."""
+    rng = np.random.default_rng(seed)
+    acc = 9.8 + rng.normal(0, 1.0, len(t))
+    acc[50::110] = 30.0  # impacts with the thigh flexed (heel strikes) ...
+    acc[100::110] = 30.0  # ... and with the thigh extended (toe-off, gated out)
+    acc[150:160] = np.linspace(9.8, 25.0, 10)  # a slow hump: no impact slope
+    acc[270:275] = np.nan
+    acc[401] = 40.0  # on an ignored (backward) stamp
+    return acc
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["foot_acc", "foot_acc_options", "thigh", "thigh_kalman", "thigh_adaptive"])
+def test_c_trigger_edge_stream_behaves_as_the_twin(realtime_jobs, name):
+    """NaN runs, repeated and backward stamps, a 0.8 s gap, mode switches: C == PhaseTracker with the job's twin."""
+    from hydra.utils import instantiate
+
+    result, job_dir, exe, inputs = realtime_jobs[name]
+    fitted = result.models["all"]
+    t, thigh, _, modes, _, _ = edge_stream()
+    acc = edge_acc(t)
+    twin = instantiate(read_job_config(job_dir)["segmentation"]).online(100.0)
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None, trigger=twin)
+    ref = [tracker.update(float(t[i]), float(thigh[i]), False, modes[i], float(acc[i])) for i in range(len(t))]
+    o = replay_frame(exe, pd.DataFrame({"time_s": t, "thigh_deg": thigh, "foot_acc_up_mps2": acc, "mode": modes}))
+    assert np.array_equal(o["heel_strike"].to_numpy() == 1, np.array([p.heel_strike for p in ref]))
+    assert twin.n_events >= 4
+    assert max_err(o["s_hat"], [p.s_hat for p in ref]) <= PHASE_TOL
+    assert max_err(o["s_tilde"], [p.s_tilde for p in ref]) <= PHASE_TOL
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["segmentation.mark=peak"], "segmentation.mark=peak: the peak is known only after the crossing (look-ahead)"),
+    (["segmentation=thigh", "segmentation.causal=false"], "segmentation.causal=false places heel strikes before"),
+    (["segmentation=thigh", "segmentation.lowpass_hz=8"], "segmentation.lowpass_hz=8"),
+])
+def test_look_ahead_triggers_are_refused_in_one_line(overrides, message):
+    cfg = {"plant": {"_target_": "gaitexp.plant.prosthesis.ProsthesisPlant", "phase_source": "stream"}}
+    from omegaconf import OmegaConf
+
+    cfg["segmentation"] = OmegaConf.to_container(compose_cfg(SYNTH + REALTIME + overrides).segmentation)
+    with pytest.raises(ExportError, match=re.escape(message)):
+        trigger_spec(cfg)
+
+
+@needs_cc
+def test_label_free_piecewise_online_needs_no_mode_column(tmp_path):
+    """estimator=piecewise_online model_by=global: the replay reads time_s, thigh_deg and heel_strike only."""
+    result, job_dir = job_folder(SYNTH + ["estimator=piecewise_online", "model_by=global"], tmp_path / "job")
+    exe = build(job_dir, tmp_path / "c")
+    assert "#define GAITEXP_NEEDS_MODE 0" in (tmp_path / "c" / "gaitexp_tracker.h").read_text()
+    for _, idx in list(trial_groups(result.traces).groups.items())[:3]:
+        d = result.traces.loc[idx]
+        o = replay_frame(exe, device_frame(d, ["time_s", "thigh_deg", "heel_strike"]))
+        for col in ("s_hat", "s_tilde"):
+            assert max_err(o[col], d[col]) <= PHASE_TOL
+
+
+REAL_STREAMED = [
+    ("xsens_foot_acc", ["dataset.root=../shared/data/real/xsens", *REALTIME], ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
+    pytest.param("xsens_foot_acc_label_free", ["dataset.root=../shared/data/real/xsens", *REALTIME, "estimator=piecewise_online",
+                                                "model_by=global"], ["time_s", "thigh_deg", "foot_acc_up_mps2"], marks=pytest.mark.slow),
+    pytest.param("hipexo_thigh", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh"],
+                 ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
+    pytest.param("hipexo_thigh_label_free", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
+                                             "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg"],
+                 marks=pytest.mark.slow),
+]
+
+
+@needs_cc
+@pytest.mark.real_data
+@pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
+                         ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free"])
+def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
+    """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
+    data = require_shared_data()
+    overrides = [o.replace("../shared/data", str(data)) for o in overrides]
+    result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
+    assert export_c(job_dir, tmp_path / "c")["inputs"] == columns
+    exe = compile_replay(tmp_path / "c", cc=CC)
+    n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
+    assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
+    check_streamed_replay(exe, result.traces, columns)
+    # the recordings' signals are float32: traces.parquet holds exactly what the device read
+    disk = pd.read_parquet(job_dir / "traces.parquet")
+    for col in set(columns) - {"mode"}:
+        assert np.array_equal(disk[col].to_numpy(float), result.traces[col].to_numpy(float), equal_nan=True), col
+    check_streamed_replay(exe, disk, columns, reference=result.traces)

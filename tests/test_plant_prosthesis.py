@@ -135,6 +135,7 @@ def test_missing_joint_is_not_simulated():
 
 
 def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strikes():
+    from gaitexp.segmentation import FootAccSegmenter
     from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
     from gaitexp.smoothers.kalman import KalmanSmoother
 
@@ -157,6 +158,9 @@ def test_stream_phase_source_reproduces_the_batch_phase_with_the_same_heel_strik
     # the device's desired angle is the one of its last tick: a staircase over the samples
     assert np.all(np.isfinite(out["knee_desired_deg"]))
     with pytest.raises(ValueError, match="foot_acc_up_mps2"):
+        ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, est, sm,
+                                                                                   segmenter=FootAccSegmenter())
+    with pytest.raises(ValueError, match="segmenter"):
         ProsthesisPlant(phase_source="stream", heel_strike_from="trigger").simulate(b, ctl, est, sm)
     with pytest.raises(ValueError, match="fitted estimator and smoother"):
         ProsthesisPlant(phase_source="stream", heel_strike_from="segmentation").simulate(b, ctl)
@@ -173,6 +177,10 @@ def test_realtime_experiment_composes():
         cfg = compose("config", overrides=["+experiment=realtime", "controller.control_period_s=0.001"])
     assert cfg.plant._target_.endswith("ProsthesisPlant") and cfg.plant.phase_source == "stream"
     assert cfg.plant.heel_strike_from == "trigger" and cfg.controller.control_period_s == 0.001
-    assert cfg.segmentation._target_.endswith("FootAccSegmenter")
+    assert cfg.segmentation._target_.endswith("FootAccSegmenter") and cfg.smoother.wrap and cfg.smoother.reset_lag
+    for name, cls in (("thigh", "ThighSegmenter"), ("events", "EventSegmenter")):  # the thigh-only device, the oracle
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("config", overrides=["+experiment=realtime", f"segmentation={name}"])
+        assert cfg.segmentation._target_.endswith(cls) and cfg.plant.heel_strike_from == "trigger"
     with pytest.raises(ValueError, match="phase_source"):
         ProsthesisPlant(phase_source="later")

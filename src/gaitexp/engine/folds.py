@@ -17,7 +17,8 @@ from .prepared import Prepared
 from .stages import Stages
 
 
-def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol, cycles: FoldCycles | None = None) -> tuple[dict[str, np.ndarray], dict]:
+def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protocol, cycles: FoldCycles | None = None,
+             segmenter=None) -> tuple[dict[str, np.ndarray], dict]:
     """Fit fresh stages on ``train``'s profiles (from ``cycles`` when the job resampled them once), run them on ``test``."""
     profiles = build_profiles([(p.trial, p.truth) for p in train]) if cycles is None else cycles.profiles([p.trial for p in train])
     estimator = stages.fresh("estimator").fit(profiles)
@@ -37,7 +38,8 @@ def run_fold(stages: Stages, train: list[Prepared], test: list[Prepared], protoc
         hidden = seen
         if seen is None:
             hidden = constant_labels(GLOBAL, len(labels))
-        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother))
+        b.update(plant.simulate(b if seen is labels else {**b, "mode": hidden}, controller, estimator, smoother,
+                                segmenter=segmenter))
     return b, {"estimator": estimator, "smoother": smoother, "controller": controller, "profiles": summaries}
 
 
@@ -74,9 +76,16 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         return np.array(list(names) + [None], dtype=object)[:-1][codes]  # other labels (ints, NaN) keep their raw values
 
     detected = np.zeros(int(offs[-1]), dtype=bool)
+    lag = np.zeros(int(offs[-1]))
+    since_max = np.full(int(offs[-1]), np.nan)
     for p, a, b in spans:
-        d = p.detected_idx[(p.detected_idx >= 0) & (p.detected_idx < b - a)]
+        keep = (p.detected_idx >= 0) & (p.detected_idx < b - a)
+        d = p.detected_idx[keep]
         detected[d + a] = True
+        if p.detected_lag_s is not None:
+            lag[d + a] = p.detected_lag_s[keep]
+        if p.detected_since_max_s is not None:
+            since_max[d + a] = p.detected_since_max_s[keep]
     block = {
         "time_s": fill(lambda p: p.trial.time_s),
         "thigh_deg": fill(lambda p: p.trial.thigh_deg),
@@ -86,6 +95,8 @@ def concat_block(items: list[Prepared], signals: tuple[str, ...] = ()) -> dict[s
         "trial": per_trial(lambda p: p.trial.trial),
         "side": per_trial(lambda p: p.trial.side),
         "heel_strike_detected": detected,
+        "reset_lag_s": lag,
+        "reset_since_max_s": since_max,
         "resets": np.unique(np.concatenate([p.detected_idx + o for p, o in zip(items, offs[:-1])] + [offs[:-1]])),
         "trial_starts": offs,
     }
@@ -126,13 +137,20 @@ def run_stream(estimator, smoother, block: dict, est_labels, sm_labels) -> dict[
                 if stage is None:
                     stage = np.zeros(n, dtype=np.asarray(est.stage).dtype)
                 stage[sl] = est.stage
+    lag = block.get("reset_lag_s") if getattr(smoother, "reset_lag", False) else None
+    since = block.get("reset_since_max_s")
+
+    def lag_kw(sl):  # restart at the detection latency
+        if lag is None:
+            return {}
+        return {"reset_lag_s": lag[sl], "reset_since_max_s": None if since is None else since[sl]}
     if smoother.segment_local and n:
-        sm = smoother.smooth(time_s, s_hat, resets, sm_labels)
+        sm = smoother.smooth(time_s, s_hat, resets, sm_labels, **lag_kw(slice(None)))
         s_tilde, rate = sm.s_tilde, sm.rate_per_s
     else:
         s_tilde, rate = np.empty(n), np.empty(n)
         for sl, r in trials:
-            sm = smoother.smooth(time_s[sl], s_hat[sl], r, trial_labels(sm_labels, sl))
+            sm = smoother.smooth(time_s[sl], s_hat[sl], r, trial_labels(sm_labels, sl), **lag_kw(sl))
             s_tilde[sl], rate[sl] = sm.s_tilde, sm.rate_per_s
     out = {"s_hat": s_hat, "s_tilde": s_tilde, "phase_rate_per_s": rate}
     if stage is not None:

@@ -79,7 +79,7 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
-        b, fitted = run_fold(stages, train, test, protocol, cycles)
+        b, fitted = run_fold(stages, train, test, protocol, cycles, segmenter)
         b["fold"] = constant_labels(str(fold), len(b["time_s"]))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
         del b

@@ -23,6 +23,8 @@ class Prepared:
     trial: Trial
     truth: CycleTable  # from the recorded heel strikes, scored modes only
     detected_idx: np.ndarray
+    detected_lag_s: np.ndarray | None = None  # the segmenter's latency estimate of each detected heel strike
+    detected_since_max_s: np.ndarray | None = None  # time since the thigh maximum of each (thigh triggers)
 
 
 def restrict_truth(cycles: CycleTable, modes: list[str]) -> CycleTable:
@@ -50,6 +52,8 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         truth = restrict_truth(cycles_from_heel_strikes(trial), modes)
         try:
             det_idx = np.asarray(segmenter.detect(trial), dtype=np.int64)
+            det_lag = np.asarray(getattr(segmenter, "lag_s_", np.zeros(0)), dtype=float)
+            det_since = getattr(segmenter, "since_max_s_", None)
         except TrialError as exc:  # e.g. foot_acc on a trial without a foot accelerometer
             log.warning("segmentation skipped %s: %s", trial.path or trial.key, exc)
             skipped.append({"file": trial.path or trial.key, "problem": f"segmentation: {exc}"})
@@ -59,5 +63,7 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
         for v, c in truth.verdict_counts().items():
             verdicts[v] = verdicts.get(v, 0) + c
         if np.isfinite(truth.s_true).any():
-            prepared.append(Prepared(trial, truth, det_idx))
+            same = (lambda a: a is not None and len(a) == len(det_idx))
+            prepared.append(Prepared(trial, truth, det_idx, det_lag if same(det_lag) else None,
+                                     np.asarray(det_since, dtype=float) if same(det_since) else None))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}

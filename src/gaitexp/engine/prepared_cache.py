@@ -222,8 +222,10 @@ def prepare(trials, segmenter, modes):
 
     def compute():
         prepared, summary = prepare_trials(trials, segmenter, modes)
-        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx) for p in prepared], "summary": summary}
+        return {"items": [(index[id(p.trial)], p.truth, p.detected_idx, p.detected_lag_s, p.detected_since_max_s)
+                          for p in prepared],
+                "summary": summary}
 
     entry = cached(trials.root, key, "prepared.pkl", compute)
-    items = [Prepared(trials[i], truth, det) for i, truth, det in entry["items"]]
+    items = [Prepared(trials[i], truth, det, lag, since) for i, truth, det, lag, since in entry["items"]]
     return items, copy.deepcopy(entry["summary"])

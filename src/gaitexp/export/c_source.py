@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 import sys
 
+from . import c_piecewise_online, c_trigger
+from ..smoothers.base import MAX_LABEL_TOL_S
 from .c_spec import NO_RATE_VAR, TrackerSpec
 
 
@@ -71,11 +73,19 @@ typedef enum {{
 /* pass as `mode` to keep the previous one */
 #define GAITEXP_MODE_KEEP (-1)
 
+/* what this export reads (the replay program checks its CSV columns against these) */
+#define GAITEXP_NEEDS_MODE {int(spec.needs_mode)}          /* 1: the models are per mode, pass the label */
+#define GAITEXP_ONLINE_TRIGGER {int(c_trigger.online(spec.trigger))}      /* 1: gaitexp_tracker_update_online finds the heel strikes */
+#define GAITEXP_NEEDS_FOOT_ACC {int(spec.needs_foot_acc)}      /* 1: the trigger reads the foot vertical acceleration */
+#define GAITEXP_ACC_COLUMN {_c_string(spec.acc_column)} /* its replay input column */
+/* the job's controller period (s) the replay ticks at, as plant=prosthesis did; 0: every sample */
+#define GAITEXP_CONTROL_PERIOD_S {spec.replay_period_s!r}
+
 typedef struct {{
     gaitexp_real s_hat;      /* estimator output, 0..1 (NaN for a NaN thigh sample) */
     gaitexp_real s_tilde;    /* smoothed phase, 0..1 */
     gaitexp_real rate_per_s; /* smoothed phase rate, 1/s */
-    int stage;               /* 0 stance, 1 swing, 2 retraction (piecewise_sigmoid; else 0) */
+    int stage;               /* 0 stance, 1 swing, 2 retraction (piecewise_sigmoid, piecewise_online; else 0) */
     int heel_strike;         /* 1 if this sample restarted the cycle */
 }} gaitexp_phase;
 
@@ -100,6 +110,8 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
 """)
     if est["name"] == "piecewise_sigmoid":
         est_fields = "    int row, stage;\n    gaitexp_real run_min, run_max;\n"
+    elif est["name"] == "piecewise_online":
+        est_fields = c_piecewise_online.state_fields(est)
     else:
         est_fields = "    gaitexp_est_clock clock;\n"
     if sm["name"] == "none":
@@ -107,7 +119,16 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
     else:
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
-                        "    gaitexp_sm_clock clock;\n    gaitexp_real top;\n    int row;\n"))
+                        "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n")
+                     + ("    int ml_mode, ml_before;      /* MaxLabel: the mode and the one before its last change */\n"
+                        "    gaitexp_time ml_t_change;     /* ... since the last restart (-inf: none) */\n"
+                        if _max_label(sm) else ""))
+    trig = spec.trigger if c_trigger.online(spec.trigger) else None
+    if trig:
+        parts.append(f"""
+typedef struct {{ /* the {trig['kind']} heel-strike trigger */
+{c_trigger.state_fields(trig)}}} gaitexp_trigger_state;
+""")
     parts.append(f"""
 typedef struct {{
 {est_fields}}} gaitexp_estimator_state;
@@ -130,7 +151,7 @@ typedef struct {{
     gaitexp_estimator_state est;
     gaitexp_smoother_state sm;
     gaitexp_controller_state ctl;
-}} gaitexp_tracker;
+{"    gaitexp_trigger_state trig;" + chr(10) if trig else ""}}} gaitexp_tracker;
 
 /* label text -> mode index; a label without a model of its own gives GAITEXP_MODE_GLOBAL */
 int gaitexp_mode_from_name(const char *label);
@@ -145,7 +166,7 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode);
 gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                      int heel_strike, int mode);
 
-/* one controller tick on the latest phase: encoder angles in, desired angles and currents out */
+{ONLINE_DECL if trig else ""}/* one controller tick on the latest phase: encoder angles in, desired angles and currents out */
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg,
                                         gaitexp_real ankle_deg);
 
@@ -156,6 +177,15 @@ unsigned long gaitexp_table_bytes(void);
 #endif /* GAITEXP_TRACKER_H */
 """)
     return "".join(parts)
+
+
+ONLINE_DECL = """/* one sensor sample, heel strike found by the exported trigger (ph.heel_strike: it fired,
+ * or the first sample); foot_acc_up_mps2 is read only by a foot-IMU trigger (else pass NAN).
+ * Same timestamp rule as gaitexp_tracker_update. */
+gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
+                                            gaitexp_real foot_acc_up_mps2, int mode);
+
+"""
 
 
 # tables -----------------------------------------------------------------------------
@@ -176,6 +206,10 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
                  "    {" + ", ".join(_arr([r["swing_gate_deg"], r["retraction_gate_deg"]]) for r in rows) + "}",
                  "    " + _arr([int(r["has_retraction"]) for r in rows], str),
                  "    " + _arr(est["row_of_mode"], str)]
+    if est["name"] == "piecewise_online":
+        f, i = c_piecewise_online.tables(est)
+        fields += f
+        init += i
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
             fields.append(f"    gaitexp_real {prefix}_clock_prior_s[{n}];")
@@ -183,10 +217,18 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
     if sm["name"] in ("kalman", "none"):
         fields.append(f"    gaitexp_real sm_prior_rate[{n}];")
         init.append("    " + _arr(sm["prior_rate"]))
-    if sm["name"] == "kalman_adaptive":
+    if sm.get("reset_lag") and sm.get("reset_anchor") == "thigh_max":
+        fields.append(f"    gaitexp_real sm_thigh_max_phase[{n}]; /* phase of the mean thigh maximum, NaN: none */")
+        init.append("    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in sm["thigh_max_phase"]) + "}")
+    if sm["name"] in ("kalman_adaptive", "kalman_fused"):
         tab = sm["noise"]
         fields += [f"    gaitexp_real sm_noise[{len(tab)}][{len(tab[0])}];", f"    short sm_noise_row[{n}];"]
         init += ["    {" + ", ".join(_arr(r) for r in tab) + "}", "    " + _arr(sm["noise_row_of_mode"], str)]
+    if sm["name"] == "kalman_fused":
+        rt = sm["rate_sigma"]
+        fields += [f"    gaitexp_real sm_time_k[{len(sm['time_k'])}]; /* time_noise_scale x duration cv per noise row */",
+                   f"    gaitexp_real sm_rate_sigma[{len(rt)}][{len(rt[0])}];"]
+        init += ["    " + _arr(sm["time_k"]), "    {" + ", ".join(_arr(r) for r in rt) + "}"]
     splines = ctl["splines"]
     if splines:
         n_knots = sum(len(s.x) for s in splines)
@@ -329,6 +371,8 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_real x, int h
 }}
 """
         return fn, "est_reset(&tr->est, mode);", "s_hat = est_update(&tr->est, thigh_deg, heel_strike, mode, &stage);"
+    if est["name"] == "piecewise_online":
+        return c_piecewise_online.code(est)
     fn = f"""
 /* OnlineTimeBased (estimators/time_based.py) */
 static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, int heel_strike, int mode) {{
@@ -370,6 +414,46 @@ static void kf_update(gaitexp_smoother_state *k, gaitexp_real y0, gaitexp_real y
 """
 
 
+def _max_label(sm: dict) -> bool:
+    """The restart reads the mode at the thigh maximum (``MaxLabel``, smoothers/base.py)."""
+    return bool(sm.get("reset_lag")) and sm.get("reset_anchor") == "thigh_max"
+
+
+MAX_LABEL_CODE = """
+/* MaxLabel (smoothers/base.py): the mode at the thigh maximum since_max_s before t_s is the one
+ * before the last mode change since the last restart when that change came after it */
+static void sm_max_label_step(gaitexp_smoother_state *k, gaitexp_time t_s, int mode) {
+    if (mode != k->ml_mode) {
+        k->ml_before = k->ml_mode;
+        k->ml_t_change = t_s;
+        k->ml_mode = mode;
+    }
+}
+
+static int sm_max_label(const gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real since_max_s) {
+    if (since_max_s == since_max_s && k->ml_t_change > t_s - (gaitexp_time)since_max_s + @TOL@) return k->ml_before;
+    return k->ml_mode;
+}
+"""
+
+MAX_LABEL_INIT = "\n    tr->sm.ml_mode = tr->sm.ml_before = mode;\n    tr->sm.ml_t_change = -(gaitexp_time)INFINITY;"
+
+
+def _restart_lag_code(sm: dict) -> str:
+    """``PhaseSmoother.restart_lag`` (smoothers/base.py), with reset_anchor=thigh_max only."""
+    if not (sm["reset_lag"] and sm["reset_anchor"] == "thigh_max"):
+        return "\n#define sm_restart_lag(lag_s, since_max_s, mode, stride_s) (lag_s) /* reset_anchor=trigger */\n"
+    return MAX_LABEL_CODE.replace("@TOL@", repr(MAX_LABEL_TOL_S)) + """
+/* PhaseSmoother.restart_lag (smoothers/base.py), reset_anchor=thigh_max: the heel strike placed
+ * (1 - phase of the mode's mean thigh maximum) x stride after the maximum the trigger saw */
+static gaitexp_real sm_restart_lag(gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real stride_s) {
+    gaitexp_real s_max = GX.sm_thigh_max_phase[mode];
+    if (since_max_s != since_max_s || s_max != s_max) return lag_s;
+    return since_max_s - (GX_C(1.0) - s_max) * stride_s;
+}
+"""
+
+
 def _smoother_code(sm: dict) -> tuple[str, str, str]:
     name = sm["name"]
     call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, mode, &rate);"
@@ -387,15 +471,28 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         return fn, "tr->sm.prev_t = GX_TNAN;\n    tr->sm.prev_s = GX_NAN;", call
     kf = KF_CODE.replace("@Q@", lit(sm["q"]))
     if name == "kalman":
-        fn = kf + f"""
-/* OnlineKalman (smoothers/kalman.py) */
-static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike, int mode, gaitexp_real *rate) {{
+        x0_reset = ("sm_restart_lag(lag_s, since_max_s, {label}, GX_C(1.0) / k->x1) * k->x1" if sm["reset_lag"]
+                    else "GX_C(0.0)").format(label="sm_max_label(k, t_s, since_max_s)" if _max_label(sm) else "k->mode")
+        ml_step = "    sm_max_label_step(k, t_s, mode);\n" if _max_label(sm) else ""
+        ml_clear = "        k->ml_t_change = -(gaitexp_time)INFINITY;\n" if _max_label(sm) else ""
+        out = ("    *rate = k->x1;\n    return s - GX_FLOOR(s); /* wrap: integrates past s = 1 until the next heel strike */\n"
+               if sm["wrap"] else "    *rate = k->x1;\n    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;\n")
+        unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
+        call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+        fn = kf + _restart_lag_code(sm) + f"""
+/* OnlineKalman (smoothers/kalman.py){': wrap' if sm['wrap'] else ''}{', reset_lag' if sm['reset_lag'] else ''} */
+static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
+                              gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real s;
-    if (heel_strike || !k->started) {{
+{unused_lag}{ml_step}    if (heel_strike || !k->started) {{
+        if (!heel_strike) {{
+            lag_s = GX_C(0.0);
+            since_max_s = GX_NAN;
+        }}
         k->mode = mode;
-        k->x0 = GX_C(0.0);
         k->x1 = GX.sm_prior_rate[k->mode];
-        k->p00 = {lit(sm['p00'])};
+        k->x0 = {x0_reset};
+{ml_clear}        k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
         k->p11 = {lit(sm['p11'])};
         k->prev_t = t_s;
@@ -420,18 +517,35 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     }}
     k->prev_t = t_s;
     s = k->x0;
-    *rate = k->x1;
-    return s < GX_C(0.0) ? GX_C(0.0) : s > GX_C(1.0) ? GX_C(1.0) : s;
-}}
+{out}}}
 """
-        return fn, "tr->sm.started = 0;\n    tr->sm.mode = mode;", call
+        return fn, "tr->sm.started = 0;\n    tr->sm.mode = mode;" + (MAX_LABEL_INIT if _max_label(sm) else ""), call
     # kalman_adaptive
     g_last = len(sm["noise"][0]) - 1
     mono = """    if (k->top < c) k->top = c;
     c = k->top;
 """ if sm["monotone"] else ""
-    fn = kf + f"""
-/* huber_var / merge_phase_measurements / OnlineAdaptiveKalman (smoothers/kalman_adaptive.py) */
+    lag_expr = ("heel_strike ? sm_restart_lag(lag_s, since_max_s, {label}, k->clock.pred_s) : GX_C(0.0)" if sm["reset_lag"]
+                else "GX_C(0.0)").format(label="sm_max_label(k, t_s, since_max_s)" if _max_label(sm) else "mode")
+    ml_step = "    sm_max_label_step(k, t_s, mode);\n" if _max_label(sm) else ""
+    ml_clear = "        k->ml_t_change = -(gaitexp_time)INFINITY;\n" if _max_label(sm) else ""
+    unused_lag = "" if sm["reset_lag"] else "    (void)lag_s;\n    (void)since_max_s;\n"
+    wrap = ("    if (k->x0 < GX_C(0.0) || k->x0 >= GX_C(1.0)) c = k->x0 - GX_FLOOR(k->x0); /* wrap: before the heel strike / past the cycle */\n"
+            if sm["wrap"] else "")
+    call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+    if name == "kalman_fused":  # OnlineFusedKalman: the adaptive recursion with learned timing and rate noise
+        timing = f"{lit(sm['sigma_t'])} + GX.sm_time_k[k->row] * y_t"
+        rate_noise = f"""            {{
+                gaitexp_real sd2 = GX.sm_rate_sigma[k->row][gi];
+                r1 = huber_var(sd2 * sd2, y1 - k->x1, {lit(sm['rate_gate'])}, sd2);
+            }}"""
+    else:
+        timing = f"{lit(sm['sigma_t'])} + {lit(sm['time_k'][0])} * y_t"
+        rate_noise = f"            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});"
+    twin = ("OnlineFusedKalman (smoothers/kalman_fused.py: OnlineAdaptiveKalman with the learned noise tables)"
+            if name == "kalman_fused" else "OnlineAdaptiveKalman (smoothers/kalman_adaptive.py)")
+    fn = kf + _restart_lag_code(sm) + f"""
+/* huber_var / merge_phase_measurements / {twin} */
 static gaitexp_real huber_var(gaitexp_real r0, gaitexp_real e, gaitexp_real gate, gaitexp_real sigma) {{
     gaitexp_real lim = gate * sigma;
     gaitexp_real a = GX_FABS(e);
@@ -445,11 +559,14 @@ static gaitexp_real merge_phase(gaitexp_real y_hat, gaitexp_real r_hat, gaitexp_
     return (y_hat * w_hat + y_t * w_t) * r;
 }}
 
-static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike, int mode, gaitexp_real *rate) {{
+static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
+                              gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real y_t, sdt, rt, ys, rs, y1, r1, c;
-    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
-        k->row = GX.sm_noise_row[k->clock.seg_mode];
-        k->x0 = GX_C(0.0);
+{unused_lag}{ml_step}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
+        gaitexp_real lag = {lag_expr};
+{ml_clear}        k->row = GX.sm_noise_row[k->clock.seg_mode];
+        k->t_hs = t_s - (gaitexp_time)lag; /* the heel strike, lag_s before this sample */
+        k->x0 = lag / k->clock.pred_s;
         k->x1 = GX_C(1.0) / k->clock.pred_s;
         k->p00 = {lit(sm['p00'])};
         k->p01 = GX_C(0.0);
@@ -462,19 +579,21 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         kf_predict(k, (gaitexp_real)(t_s - k->prev_t));
         k->prev_t = t_s;
     }}
-    y_t = (gaitexp_real)(t_s - k->clock.t_start) / k->clock.pred_s;
-    sdt = {lit(sm['sigma_t'])} + {lit(sm['sigma_t_per_phase'])} * y_t;
+    y_t = (gaitexp_real)(t_s - k->t_hs) / k->clock.pred_s;
+    sdt = {timing};
     rt = sdt * sdt;
     if (s_hat == s_hat) {{
         gaitexp_real xc = k->x0, sd1, r0k;
+        int gi;
         if (GX_C(0.0) > xc) xc = GX_C(0.0);
         if (GX_C(1.0) < xc) xc = GX_C(1.0);
-        sd1 = GX.sm_noise[k->row][(int)GX_FLOOR(xc * {lit(g_last)} + GX_C(0.5))];
+        gi = (int)GX_FLOOR(xc * {lit(g_last)} + GX_C(0.5));
+        sd1 = GX.sm_noise[k->row][gi];
         r0k = huber_var(sd1 * sd1, s_hat - k->x0, {lit(sm['gate'])}, sd1);
         ys = merge_phase(s_hat, r0k, y_t, rt, &rs);
         if (k->prev_y == k->prev_y) {{
             y1 = (s_hat - k->prev_y) / (gaitexp_real)(t_s - k->prev_yt);
-            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});
+{rate_noise}
         }} else {{
             y1 = k->x1;
             r1 = {lit(NO_RATE_VAR)};
@@ -490,11 +609,12 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     c = k->x0;
     if (GX_C(0.0) > c) c = GX_C(0.0);
     if ({lit(sm['max_phase'])} < c) c = {lit(sm['max_phase'])};
-{mono}    *rate = k->x1;
+{mono}{wrap}    *rate = k->x1;
     return c;
 }}
 """
-    return fn, "sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];", call
+    return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
+                + (MAX_LABEL_INIT if _max_label(sm) else "")), call
 
 
 def _controller_code(ctl: dict) -> str:
@@ -631,6 +751,12 @@ const char *gaitexp_mode_name(int mode) {{
         if comp.get("clock"):
             body.append(_clock_code(comp["clock"], prefix))
     body += [est_fn, sm_fn, _controller_code(ctl)]
+    trig = spec.trigger if c_trigger.online(spec.trigger) else None
+    trig_init, online_fn = "", ""
+    if trig:
+        body.append(c_trigger.code(trig))
+        trig_init = "\n    trigger_init(&tr->trig);"
+        online_fn = ONLINE_FN
     body.append(f"""
 void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     int j;
@@ -643,7 +769,7 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     tr->last.stage = 0;
     tr->last.heel_strike = 0;
     {est_init}
-    {sm_init}
+    {sm_init}{trig_init}
     tr->ctl.prev_t = GX_TNAN;
     tr->ctl.dt_cached = GX_TNAN;
     tr->ctl.w_cached = GX_C(1.0);
@@ -656,14 +782,11 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     }}
 }}
 
-gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
+/* PhaseTracker.update past its timestamp check */
+static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike,
+                                  gaitexp_real lag_s, gaitexp_real since_max_s, int mode) {{
     gaitexp_real s_hat, s_tilde, rate;
     int stage;
-    if (!(t_s > tr->t_prev)) {{ /* the recursions need dt > 0 */
-        tr->n_ignored++;
-        return tr->last;
-    }}
-    tr->t_prev = t_s;
     if (mode < 0) mode = tr->mode;
     else if (mode >= GAITEXP_N_MODES) mode = tr->mode = GAITEXP_MODE_GLOBAL;
     else tr->mode = mode;
@@ -679,6 +802,15 @@ gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gait
     return tr->last;
 }}
 
+gaitexp_phase gaitexp_tracker_update(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike, int mode) {{
+    if (!(t_s > tr->t_prev)) {{ /* the recursions need dt > 0 */
+        tr->n_ignored++;
+        return tr->last;
+    }}
+    tr->t_prev = t_s;
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, GX_C(0.0), GX_NAN, mode);
+}}
+{online_fn}
 gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real knee_deg, gaitexp_real ankle_deg) {{
     gaitexp_command out;
     ctl_step(&tr->ctl, t_s, tr->last.s_tilde, tr->last.rate_per_s, knee_deg, ankle_deg, tr->mode);
@@ -692,9 +824,36 @@ gaitexp_command gaitexp_controller_step(gaitexp_tracker *tr, gaitexp_time t_s, g
     return "".join(body)
 
 
-REPLAY = r"""/* gaitexp replay: CSV rows `time_s,thigh_deg,heel_strike,mode[,knee_deg,ankle_deg]` (header first)
- * on stdin -> one row `s_hat,s_tilde,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a]`
- * per input row on stdout, from a fresh tracker; the controller ticks on every row.
+ONLINE_FN = """
+gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
+                                            gaitexp_real foot_acc_up_mps2, int mode) {
+    int heel_strike;
+    gaitexp_real lag_s, since_max_s;
+    if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
+        tr->n_ignored++;
+        return tr->last;
+    }
+    tr->t_prev = t_s;
+    heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s, &since_max_s);
+    if (!heel_strike) {
+        lag_s = GX_C(0.0);
+        since_max_s = GX_NAN;
+    }
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, lag_s, since_max_s, mode);
+}
+"""
+
+
+REPLAY = r"""/* gaitexp replay: a CSV with a header line on stdin -> one output row per input row on stdout,
+ * from a fresh tracker. Columns are found by name (others are ignored):
+ *   time_s, thigh_deg                          always
+ *   GAITEXP_ACC_COLUMN (foot_acc_up_mps2)      when GAITEXP_NEEDS_FOOT_ACC (the trigger reads it)
+ *   mode                                       when GAITEXP_NEEDS_MODE (label text; optional otherwise)
+ *   heel_strike                                when !GAITEXP_ONLINE_TRIGGER (heel strikes from outside, 0/1)
+ *   knee_deg, ankle_deg                        optional encoder angles: the motor currents are written too
+ * Output: s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg[,knee_current_a,ankle_current_a].
+ * The controller ticks every GAITEXP_CONTROL_PERIOD_S from the first sample (as plant=prosthesis
+ * does; a row gets the latest tick at or before it), or on every row when that is 0.
  * Generated by gaitexp-export. Build: cc -std=c99 -O2 -Wall -Werror *.c -lm -o replay
  */
 #include <stdio.h>
@@ -709,9 +868,12 @@ REPLAY = r"""/* gaitexp replay: CSV rows `time_s,thigh_deg,heel_strike,mode[,kne
 #define FMT "%.17g"
 #endif
 
-/* the n-th comma-separated field of line (0-based), in place; NULL if absent */
-static char *field(char *line, int n) {
-    char *p = line;
+enum { C_TIME, C_THIGH, C_ACC, C_MODE, C_HS, C_KNEE, C_ANKLE, N_COLS };
+static const char *const NAMES[N_COLS] = {"time_s", "thigh_deg", GAITEXP_ACC_COLUMN, "mode", "heel_strike", "knee_deg", "ankle_deg"};
+
+/* the n-th comma-separated field of line (0-based); NULL if absent */
+static const char *field(const char *line, int n) {
+    const char *p = line;
     int k;
     for (k = 0; k < n; ++k) {
         p = strchr(p, ',');
@@ -729,57 +891,107 @@ static double number(const char *p) {
     return end == p ? NAN : v;
 }
 
+/* heel_strike field: 1/0, True/False (pandas writes booleans as words) */
+static int flag(const char *p) {
+    double v;
+    if (!p) return 0;
+    if (*p == 'T' || *p == 't') return 1;
+    v = number(p);
+    return v == v && v != 0.0;
+}
+
+static int column(const char *header, const char *name) {
+    size_t len = strlen(name);
+    const char *p = header;
+    int k = 0;
+    for (;;) {
+        size_t n = strcspn(p, ",\r\n");
+        if (n == len && strncmp(p, name, len) == 0) return k;
+        if (p[n] != ',') return -1;
+        p += n + 1;
+        ++k;
+    }
+}
+
+static int require(const int *col, int c, const char *why) {
+    if (col[c] >= 0) return 0;
+    fprintf(stderr, "gaitexp_replay: input header has no column %s (%s)\n", NAMES[c], why);
+    return 1;
+}
+
 int main(void) {
-    static char line[4096];
+    static char line[1 << 16];
     char label[256];
     gaitexp_tracker tr;
+    gaitexp_command cmd;
     unsigned long row = 0;
-    int n_cols = 1, with_encoders;
-    const char *c;
+    int col[N_COLS], c, bad = 0, with_encoders;
+    const double period = GAITEXP_CONTROL_PERIOD_S;
+    double t0 = NAN;
+    long tick = 0;
+    (void)flag; /* unused when the tracker has its own trigger */
     if (!fgets(line, sizeof line, stdin)) {
-        fprintf(stderr, "gaitexp_replay: empty input (expected a header line time_s,thigh_deg,heel_strike,mode)\n");
+        fprintf(stderr, "gaitexp_replay: empty input (expected a header line, e.g. time_s,thigh_deg,...)\n");
         return 2;
     }
-    for (c = line; *c; ++c) n_cols += *c == ',';
-    if (n_cols < 4) {
-        fprintf(stderr, "gaitexp_replay: header has %d columns, expected time_s,thigh_deg,heel_strike,mode[,knee_deg,ankle_deg]\n", n_cols);
-        return 2;
-    }
-    with_encoders = n_cols >= 6;
+    for (c = 0; c < N_COLS; ++c) col[c] = column(line, NAMES[c]);
+    bad |= require(col, C_TIME, "sample time");
+    bad |= require(col, C_THIGH, "thigh angle");
+    if (GAITEXP_NEEDS_FOOT_ACC) bad |= require(col, C_ACC, "the heel-strike trigger reads the foot acceleration");
+    if (GAITEXP_NEEDS_MODE) bad |= require(col, C_MODE, "the models are per mode");
+    if (!GAITEXP_ONLINE_TRIGGER) bad |= require(col, C_HS, "this tracker has no trigger of its own: heel strikes come from outside");
+    if (bad) return 2;
+    with_encoders = col[C_KNEE] >= 0 && col[C_ANKLE] >= 0;
     gaitexp_tracker_init(&tr, GAITEXP_MODE_GLOBAL);
-    printf(with_encoders ? "s_hat,s_tilde,knee_desired_deg,ankle_desired_deg,knee_current_a,ankle_current_a\n"
-                         : "s_hat,s_tilde,knee_desired_deg,ankle_desired_deg\n");
+    cmd.knee_desired_deg = cmd.ankle_desired_deg = NAN;
+    cmd.knee_current_a = cmd.ankle_current_a = 0;
+    printf(with_encoders ? "s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg,knee_current_a,ankle_current_a\n"
+                         : "s_hat,s_tilde,heel_strike,knee_desired_deg,ankle_desired_deg\n");
     while (fgets(line, sizeof line, stdin)) {
-        char *f_mode;
-        size_t len;
         double t_s, thigh, knee = NAN, ankle = NAN;
-        int hs;
+        int mode = GAITEXP_MODE_GLOBAL;
         gaitexp_phase ph;
-        gaitexp_command cmd;
         ++row;
         if (line[0] == '\n' || line[0] == '\r' || line[0] == '\0') continue;
-        f_mode = field(line, 3);
-        if (!f_mode) {
-            fprintf(stderr, "gaitexp_replay: row %lu: fewer than 4 columns\n", row);
+        if (!strchr(line, '\n') && !feof(stdin)) {
+            fprintf(stderr, "gaitexp_replay: row %lu: longer than %lu characters\n", row, (unsigned long)sizeof line - 1);
             return 2;
         }
-        t_s = number(line);
-        thigh = number(field(line, 1));
-        {
-            double h = number(field(line, 2));
-            hs = h == h && h != 0.0;
+        t_s = number(field(line, col[C_TIME]));
+        thigh = number(field(line, col[C_THIGH]));
+        if (col[C_MODE] >= 0) {
+            const char *f = field(line, col[C_MODE]);
+            size_t len = f ? strcspn(f, ",\r\n") : 0;
+            if (len >= sizeof label) len = sizeof label - 1;
+            if (f) memcpy(label, f, len);
+            label[len] = '\0';
+            mode = gaitexp_mode_from_name(label);
         }
-        len = strcspn(f_mode, ",\r\n");
-        if (len >= sizeof label) len = sizeof label - 1;
-        memcpy(label, f_mode, len);
-        label[len] = '\0';
         if (with_encoders) {
-            knee = number(field(line, 4));
-            ankle = number(field(line, 5));
+            knee = number(field(line, col[C_KNEE]));
+            ankle = number(field(line, col[C_ANKLE]));
         }
-        ph = gaitexp_tracker_update(&tr, t_s, (gaitexp_real)thigh, hs, gaitexp_mode_from_name(label));
-        cmd = gaitexp_controller_step(&tr, t_s, (gaitexp_real)knee, (gaitexp_real)ankle);
-        printf(FMT "," FMT "," FMT "," FMT, (double)ph.s_hat, (double)ph.s_tilde,
+        if (period > 0 && t0 != t0) t0 = t_s;
+        /* ticks before this sample read the previous sample's phase */
+        while (period > 0 && t_s > t0 + period * (double)tick + 1e-12) {
+            cmd = gaitexp_controller_step(&tr, t0 + period * (double)tick, (gaitexp_real)knee, (gaitexp_real)ankle);
+            ++tick;
+        }
+#if GAITEXP_ONLINE_TRIGGER
+        ph = gaitexp_tracker_update_online(&tr, t_s, (gaitexp_real)thigh,
+                                           (gaitexp_real)(col[C_ACC] >= 0 ? number(field(line, col[C_ACC])) : NAN), mode);
+#else
+        ph = gaitexp_tracker_update(&tr, t_s, (gaitexp_real)thigh, flag(field(line, col[C_HS])), mode);
+#endif
+        if (period > 0) {
+            while (t0 + period * (double)tick <= t_s + 1e-12) {
+                cmd = gaitexp_controller_step(&tr, t0 + period * (double)tick, (gaitexp_real)knee, (gaitexp_real)ankle);
+                ++tick;
+            }
+        } else {
+            cmd = gaitexp_controller_step(&tr, t_s, (gaitexp_real)knee, (gaitexp_real)ankle);
+        }
+        printf(FMT "," FMT ",%d," FMT "," FMT, (double)ph.s_hat, (double)ph.s_tilde, ph.heel_strike,
                (double)cmd.knee_desired_deg, (double)cmd.ankle_desired_deg);
         if (with_encoders) printf("," FMT "," FMT, (double)cmd.knee_current_a, (double)cmd.ankle_current_a);
         putchar('\n');
@@ -789,5 +1001,5 @@ int main(void) {
 """
 
 
-def render_replay() -> str:
+def render_replay(spec: TrackerSpec | None = None) -> str:
     return REPLAY

@@ -18,8 +18,8 @@ INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip
 NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman_filter.NO_RATE_VAR
 DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
 
-ESTIMATORS = ("piecewise_sigmoid", "time_based")
-SMOOTHERS = ("kalman", "kalman_adaptive", "none")
+ESTIMATORS = ("piecewise_sigmoid", "time_based", "piecewise_online")
+SMOOTHERS = ("kalman", "kalman_adaptive", "kalman_fused", "none")
 CONTROLLERS = ("virtual_constraint", "virtual_constraint_pd")
 
 
@@ -43,10 +43,34 @@ class TrackerSpec:
     smoother: dict
     controller: dict
     mode_idents: list[str] = field(default_factory=list)
+    trigger: dict | None = None  # export.c_trigger.trigger_spec of the job (None: not a streamed job)
+    needs_mode: bool = True  # some per-mode lookup differs between modes: the device passes the label
 
     @property
     def n_modes(self) -> int:
         return len(self.modes)
+
+    @property
+    def needs_foot_acc(self) -> bool:
+        return self.trigger is not None and self.trigger["kind"] == "foot_acc"
+
+    @property
+    def acc_column(self) -> str:
+        """The input column of the foot (or shank) vertical acceleration."""
+        return self.trigger["inputs"][0] if self.needs_foot_acc else "foot_acc_up_mps2"
+
+    @property
+    def replay_inputs(self) -> list[str]:
+        """The replay program's input columns (the signals the device reads)."""
+        cols = ["time_s", "thigh_deg"] + ([self.acc_column] if self.needs_foot_acc else [])
+        cols += ["mode"] if self.needs_mode else []
+        online = self.trigger is not None and self.trigger["kind"] != "external"
+        return cols + ([] if online else ["heel_strike"])
+
+    @property
+    def replay_period_s(self) -> float:
+        """The controller period the replay ticks at (a streamed job's), 0: every sample."""
+        return float(self.trigger["control_period_s"]) if self.trigger is not None else 0.0
 
 
 def _component(doc: dict, kind: str, supported: tuple[str, ...], entry: str | None) -> dict:
@@ -80,14 +104,29 @@ def _uniform(x: list[float]) -> tuple[bool, float]:
     return uniform, 1.0 / float(h[0])
 
 
-def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
+def _varies(values) -> bool:
+    values = list(values)
+    return any(v != values[0] for v in values)
+
+
+def needs_mode(spec: "TrackerSpec") -> bool:
+    """Whether any per-mode lookup of the resolved tables differs from the global one's."""
+    est, sm, ctl = spec.estimator, spec.smoother, spec.controller
+    lookups = [est.get("row_of_mode", []), sm.get("prior_rate", []), sm.get("noise_row_of_mode", []),
+               *ctl["spline_of_mode"].values()]
+    lookups += [comp["clock"]["prior_s"] for comp in (est, sm) if comp.get("clock")]
+    return any(_varies(v) for v in lookups if len(v) > 1)
+
+
+def build_spec(doc: dict, entries: dict | None = None, trigger: dict | None = None) -> TrackerSpec:
     """Check the fold's components are exportable and resolve every per-mode table."""
     entries = entries or {}
     est = _component(doc, "estimator", ESTIMATORS, entries.get("estimator"))
     sm = _component(doc, "smoother", SMOOTHERS, entries.get("smoother"))
     ctl = _component(doc, "controller", CONTROLLERS, entries.get("controller"))
     labels: set[str] = set()
-    labels |= set(est.get("models", est.get("priors_s", {})))
+    if est["name"] != "piecewise_online":  # label-free: no per-mode table
+        labels |= set(est.get("models", est.get("priors_s", {})))
     labels |= set(sm.get("prior_rate_per_s", {})) | set(sm.get("noise_keys", []))
     for table in ctl.get("constraints", {}).values():
         labels |= set(table)
@@ -97,6 +136,8 @@ def build_spec(doc: dict, entries: dict | None = None) -> TrackerSpec:
     spec.estimator = _estimator(est, modes)
     spec.smoother = _smoother(sm, modes)
     spec.controller = _controller(ctl, modes)
+    spec.trigger = trigger
+    spec.needs_mode = needs_mode(spec)
     return spec
 
 
@@ -124,10 +165,57 @@ def _estimator(est: dict, modes: list[str]) -> dict:
         row_of = [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]
         return {"name": "piecewise_sigmoid", "rows": rows, "row_of_mode": row_of,
                 "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True))}
+    if est["name"] == "piecewise_online":
+        return _piecewise_online(est)
     # time_based
     priors = {k: float(v) for k, v in est["priors_s"].items()}
     return {"name": "time_based", "max_phase": float(st["max_phase"]),
             "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _piecewise_online(est: dict) -> dict:
+    """``StrideCalibrator`` / ``OnlinePiecewiseOnline`` constants, with the twins' own expressions."""
+    import numpy as np
+
+    st = est["settings"]
+    prior = est["prior"]
+    features = [float(v) for v in prior["features"]]
+    if len(features) != 7 or not all(math.isfinite(v) for v in features):
+        raise ExportError("estimator piecewise_online: the fold-model file has no finite prior features")
+    n = max(int(st["n_strides"]), 1)
+    weights = st["decay"] ** np.arange(n, dtype=float)  # StrideCalibrator.weights (age 0 = newest)
+    prior_weight = float(st["prior_weight"])
+    # den of StrideCalibrator.push for count = 1..n: float(w[:count].sum()) (+ prior_weight)
+    dens = []
+    for count in range(1, n + 1):
+        den = float(weights[:count].sum())
+        if prior_weight > 0:
+            den += prior_weight
+        dens.append(den)
+    shapes = []
+    for k, u0 in prior["shapes"]:  # stride_row's shape block: k, u0, sig(-k u0), sig(k (1 - u0))
+        k, u0 = float(k), float(u0)
+        shapes.append([k, u0, 1.0 / (1.0 + math.exp(-(-k * u0))), 1.0 / (1.0 + math.exp(-(k * (1.0 - u0))))])
+    grid_points = int(st["grid_points"])
+    if grid_points < 2:
+        raise ExportError(f"estimator piecewise_online: grid_points={grid_points} (need >= 2)")
+    grid = np.linspace(0.0, 1.0, grid_points)  # PiecewiseOnlineEstimator.phase_grid
+    step = 1.0 / (grid_points - 1)
+    live = bool(st["live_anchor"])
+    return {
+        "name": "piecewise_online", "n_strides": n, "weights": [float(w) for w in weights], "dens": dens,
+        "prior_weight": prior_weight, "prior_features": features, "shapes": shapes, "grid": [float(g) for g in grid],
+        "i_lo": int(0.2 * (grid_points - 1)), "i_hi": int(0.9 * (grid_points - 1)),
+        "max_s_max": 1.0 - 3 * step, "min_retraction_deg": float(st["min_retraction_deg"]),
+        "hysteresis_deg": float(st["hysteresis_deg"]), "live_anchor": live, "end_follow": float(st["end_follow"]) if live else 0.0,
+        "swing_min_frac": float(st["swing_min_frac"]), "swing_gate": float(st["swing_gate"]),
+        "retraction_min_frac": float(st["retraction_min_frac"]), "retraction_gate": float(st["retraction_gate"]),
+        "min_stride_s": float(st["min_stride_s"]), "max_stride_s": float(st["max_stride_s"]),
+        "min_range_deg": float(st["min_range_deg"]), "max_range_deg": float(st["max_range_deg"]),
+        "prior_on_implausible": st["on_implausible"] == "prior", "clear_after": max(int(st["clear_after"]), 1),
+        "max_gap_s": float(st["max_gap_s"]), "session_reset": bool(st["session_reset"]),
+        "capacity": int(st["max_stride_samples"]),
+    }
 
 
 def _history_prior(priors: dict, label) -> float:
@@ -169,24 +257,48 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         return out
     out.update(q=st["sigma_b"] ** 2, r0=st["sigma_d1"] ** 2, r1=st["sigma_d2"] ** 2,
                p00=st["p0_phase"] ** 2, p11=st["p0_rate"] ** 2)
+    thigh_max = {k: float(v) for k, v in (sm.get("thigh_max_phase") or {}).items()}
+
+    def thigh_max_phase(label) -> float:  # PhaseSmoother.restart_lag's table lookup (NaN: no maximum)
+        if not by_mode or label not in thigh_max:
+            label = GLOBAL
+        return thigh_max.get(label, math.nan)
+
+    anchor = st.get("reset_anchor", "trigger")
+    if anchor not in ("trigger", "thigh_max"):
+        raise ExportError(f"smoother.reset_anchor={anchor!r}: not in the C tracker (trigger, thigh_max)")
+    out.update(wrap=bool(st.get("wrap", False)), reset_lag=bool(st.get("reset_lag", False)), reset_anchor=anchor,
+               thigh_max_phase=[thigh_max_phase(m) for m in modes])
+    if out["reset_lag"] and anchor == "thigh_max" and "thigh_max_phase" not in sm:
+        raise ExportError("smoother.reset_anchor=thigh_max: the fold-model file has no thigh_max_phase (written by an "
+                          "older gaitexp? re-run the job)")
     if sm["name"] == "kalman":
         return out
-    priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history()
+    priors = {k: 1.0 / r for k, r in rates.items()}  # AdaptiveKalmanSmoother.history() / FusedKalmanSmoother.history()
     keys = list(sm["noise_keys"])
-    table = [[float(v) for v in row] for row in sm["noise_sigma"]]
+    fused = sm["name"] == "kalman_fused"
+    table = [[float(v) for v in row] for row in sm["thigh_sigma" if fused else "noise_sigma"]]
     if not table or not table[0]:
-        raise ExportError("smoother kalman_adaptive: empty noise table in the fold-model file")
+        raise ExportError(f"smoother {sm['name']}: empty noise table in the fold-model file")
 
     def noise_row(label) -> int:
         if not by_mode or label not in keys:
             label = GLOBAL
         return keys.index(label) if label in keys else 0
 
+    if fused:  # timing_sigma = sigma_time0 + (time_noise_scale * cv[row]) * s_T; rate_noise from its table
+        time_k = [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]]
+        rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
+        sigma_t = float(st["sigma_time0"])
+    else:  # sigma_t + sigma_t_per_phase * s_T; rate variance sigma_d2**2
+        time_k = [float(st["sigma_t_per_phase"])] * len(table)
+        rate_table = None
+        sigma_t = float(st["sigma_t"])
     out.update(
         clock=_clock(priors, st, by_mode, modes),
         noise=table,
         noise_row_of_mode=[noise_row(m) for m in modes],
-        sigma_t=float(st["sigma_t"]), sigma_t_per_phase=float(st["sigma_t_per_phase"]),
+        sigma_t=sigma_t, time_k=time_k, rate_sigma=rate_table,
         sigma_d2=float(st["sigma_d2"]), gate=float(st["gate"]), rate_gate=float(st["rate_gate"]),
         monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]),
     )

@@ -6,8 +6,8 @@ dicts and lists (no gaitexp class needed, any JSON reader works). Floats are wri
 with Python's round-trip ``repr``, so a reader gets the very doubles the job fitted on;
 NaN (e.g. the mean knee curve of a recording without a knee angle) is written as null.
 
-The exportable components (estimators ``piecewise_sigmoid`` and ``time_based``,
-smoothers ``kalman``, ``kalman_adaptive`` and ``none``, controllers
+The exportable components (estimators ``piecewise_sigmoid``, ``time_based`` and ``piecewise_online``,
+smoothers ``kalman``, ``kalman_adaptive``, ``kalman_fused`` and ``none``, controllers
 ``virtual_constraint`` and ``virtual_constraint_pd``) have the documented layouts below;
 any other component is written in a generic form (its settings and its fitted attributes,
 dataclasses as objects, arrays as lists) marked ``"layout": "generic"``.
@@ -96,6 +96,9 @@ def estimator_doc(est) -> dict:
     elif name == "time_based":
         doc["layout"] = "time_based"
         doc["priors_s"] = {k: float(v) for k, v in est.priors_s_.items()}
+    elif name == "piecewise_online" and getattr(est, "prior_", None) is not None:
+        doc["layout"] = "piecewise_online"
+        doc["prior"] = plain(est.prior_)  # features (FEATURE_NAMES order), shapes [[k, u0] per stage], has_retraction, source
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(est).items() if k.endswith("_")}
@@ -105,13 +108,21 @@ def estimator_doc(est) -> dict:
 def smoother_doc(sm) -> dict:
     name = _component_name(sm)
     doc = {"name": name, "class": f"{type(sm).__module__}.{type(sm).__name__}", "settings": _settings(sm),
-           "prior_rate_per_s": {k: float(v) for k, v in getattr(sm, "prior_rate_per_s_", {}).items()}}
+           "prior_rate_per_s": {k: float(v) for k, v in getattr(sm, "prior_rate_per_s_", {}).items()},
+           # phase of each mode's mean thigh maximum (the reset_anchor=thigh_max restart)
+           "thigh_max_phase": {k: float(v) for k, v in getattr(sm, "thigh_max_phase_", {}).items()}}
     if name in ("kalman", "none"):
         doc["layout"] = name
     elif name == "kalman_adaptive":
         doc["layout"] = name
         doc["noise_keys"] = list(sm.noise_keys_)
         doc["noise_sigma"] = plain(np.asarray(sm.noise_table_, dtype=float))
+    elif name == "kalman_fused":
+        doc["layout"] = name
+        doc["noise_keys"] = list(sm.noise_keys_)
+        doc["thigh_sigma"] = plain(np.asarray(sm.thigh_sigma_, dtype=float))  # [key][phase grid point]
+        doc["rate_sigma"] = plain(np.asarray(sm.rate_sigma_, dtype=float))
+        doc["duration_cv"] = plain(np.asarray(sm.duration_cv_, dtype=float))  # per key
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

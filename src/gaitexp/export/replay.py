@@ -31,20 +31,49 @@ def compile_replay(src_dir, exe=None, float32: bool = False, extra_sources=(), c
     return exe
 
 
-def stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> str:
-    cols = {"time_s": time_s, "thigh_deg": thigh_deg, "heel_strike": np.asarray(heel_strike).astype(int), "mode": mode}
+def stream_csv(time_s, thigh_deg, heel_strike=None, mode=None, knee_deg=None, ankle_deg=None, foot_acc_up_mps2=None) -> str:
+    """The replay program's input: a header and one row per sample (columns found by name)."""
+    cols = {"time_s": time_s, "thigh_deg": thigh_deg}
+    if foot_acc_up_mps2 is not None:
+        cols["foot_acc_up_mps2"] = foot_acc_up_mps2
+    if heel_strike is not None:
+        cols["heel_strike"] = np.asarray(heel_strike).astype(int)
+    if mode is not None:
+        cols["mode"] = mode
     if knee_deg is not None:
         cols.update(knee_deg=knee_deg, ankle_deg=ankle_deg)
     return pd.DataFrame(cols).to_csv(index=False, float_format="%.17g")
 
 
-def replay(exe, time_s, thigh_deg, heel_strike, mode, knee_deg=None, ankle_deg=None) -> pd.DataFrame:
+def replay(exe, time_s, thigh_deg, heel_strike=None, mode=None, knee_deg=None, ankle_deg=None, foot_acc_up_mps2=None) -> pd.DataFrame:
     """Run the replay program on one stream (a fresh tracker); its output rows as a DataFrame."""
-    csv = stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg, ankle_deg)
+    csv = stream_csv(time_s, thigh_deg, heel_strike, mode, knee_deg, ankle_deg, foot_acc_up_mps2)
     proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"{exe}: exit {proc.returncode}: {proc.stderr.strip()}")
     return pd.read_csv(io.StringIO(proc.stdout))
+
+
+def replay_frame(exe, frame: pd.DataFrame) -> pd.DataFrame:
+    """Run the replay program on a table of named input columns (booleans as 0/1)."""
+    frame = frame.copy()
+    for col in frame.columns:
+        if frame[col].dtype == bool:
+            frame[col] = frame[col].astype(int)
+    csv = frame.to_csv(index=False, float_format="%.17g")
+    proc = subprocess.run([str(exe)], input=csv, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{exe}: exit {proc.returncode}: {proc.stderr.strip()}")
+    return pd.read_csv(io.StringIO(proc.stdout))
+
+
+#: replay input column -> the trace column that holds it (the heel strikes the job reset on)
+TRACE_SOURCE = {"heel_strike": "heel_strike_detected"}
+
+
+def device_frame(rows: pd.DataFrame, columns) -> pd.DataFrame:
+    """One trial's replay input from a job's traces: the named columns (``heel_strike`` = ``heel_strike_detected``)."""
+    return pd.DataFrame({c: rows[TRACE_SOURCE.get(c, c)].to_numpy() for c in columns})
 
 
 def trial_groups(traces: pd.DataFrame):

@@ -14,9 +14,9 @@ of AB01-AB03 of ../shared/data/real (in-sample, piecewise_sigmoid), checked on A
 + xsens (docs/results/estimators_by_smoother.md). The tuned filter barely trusts the phase measurement
 and lives on the rate measurement (the finite difference of s_hat).
 
-``kf_predict`` / ``kf_update`` (``kalman_filter``) are plain float arithmetic: the streaming
-path calls them per sample, the batch path runs them compiled over a whole trial
-(``kalman_kernel``), the very same maths.
+``kf_predict`` / ``kf_update`` are plain float arithmetic: the streaming path calls them per
+sample, the batch path runs them compiled over a whole trial (``kalman_kernel``), the very
+same maths.
 """
 from __future__ import annotations
 
@@ -27,8 +27,8 @@ import numpy as np
 from ..trials.cycle_blocks import segment_starts
 from ..trials.recording import per_label, segment_labels
 from ..schemas import stage
-from .base import PhaseSmoother, SmoothResult
-from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update
+from .base import RESET_ANCHORS, MaxLabel, PhaseSmoother, SmoothResult
+from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update, wrap_phase
 
 
 @stage("smoother", "kalman")
@@ -44,6 +44,9 @@ class KalmanSmoother(PhaseSmoother):
         p0_phase: float = 0.02,
         p0_rate: float = 0.2,
         model_by: str = "mode",
+        wrap: bool = False,
+        reset_lag: bool = False,
+        reset_anchor: str = "trigger",
     ):
         super().__init__(model_by=model_by)
         self.sigma_b = sigma_b
@@ -51,13 +54,22 @@ class KalmanSmoother(PhaseSmoother):
         self.sigma_d2 = sigma_d2
         self.p0_phase = p0_phase
         self.p0_rate = p0_rate
+        self.wrap = bool(wrap)  # keep integrating past s = 1 until the next heel strike (output wrapped)
+        self.reset_lag = bool(reset_lag)  # restart at the trigger's latency x restart rate, not at 0
+        if reset_anchor not in RESET_ANCHORS:
+            raise ValueError(f"smoother.reset_anchor={reset_anchor!r}: use one of {RESET_ANCHORS}")
+        self.reset_anchor = reset_anchor  # thigh_max: the lag from the thigh maximum and the mode's time to heel strike
 
     # the restart rate of every cycle; the adaptive smoother overrides this
     def initial_rates(self, time_s: np.ndarray, starts: np.ndarray, mode_labels) -> np.ndarray:
         return per_label(segment_labels(mode_labels, starts), len(starts), self.prior_rate, dtype=float)
 
-    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
-        """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic."""
+    def smooth(self, time_s, s_hat, reset_idx, mode_labels=None, reset_lag_s=None, reset_since_max_s=None) -> SmoothResult:
+        """One compiled pass over the samples (``kalman_kernel.kalman_loop``), the streaming twin's arithmetic.
+
+        ``reset_lag_s``, ``reset_since_max_s`` (per sample, read at the resets; with
+        ``reset_lag``): the trigger's latency and time since the thigh maximum of each heel
+        strike, the cycle restarts at ``restart_lag x restart rate``."""
         from .kalman_kernel import kalman_loop
 
         t = np.ascontiguousarray(time_s, dtype=float)
@@ -65,9 +77,14 @@ class KalmanSmoother(PhaseSmoother):
         n = len(y)
         starts = segment_starts(n, reset_idx)
         rate0 = np.asarray(self.initial_rates(t, starts, mode_labels), dtype=float)
+        phase0 = None
+        if self.reset_lag and reset_lag_s is not None and len(starts):
+            labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
+            phase0 = np.ascontiguousarray(self.restart_lags(starts, reset_lag_s, reset_since_max_s, labels, 1.0 / rate0, t)
+                                          * rate0)
         s_out, rate_out = np.empty(n), np.empty(n)
         kalman_loop(t, y, starts, rate0, self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.sigma_d1**2,
-                    self.sigma_d2**2, s_out, rate_out)
+                    self.sigma_d2**2, s_out, rate_out, phase0, self.wrap)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineKalman":
@@ -80,24 +97,37 @@ class OnlineKalman:
     def __init__(self, smoother: KalmanSmoother, mode=None):
         self.sm = smoother
         self.mode = mode
+        self.max_label = MaxLabel(mode)
         self.q, self.r0, self.r1 = smoother.sigma_b**2, smoother.sigma_d1**2, smoother.sigma_d2**2
         self.started = False
 
     def restart_rate(self, t_s: float, mode) -> float:
         return self.sm.prior_rate(mode)
 
-    def _reset(self, t_s: float, mode) -> None:
+    def _reset(self, t_s: float, mode, lag_s: float = 0.0, since_max_s: float = math.nan) -> None:
         if mode is not None:
             self.mode = mode
-        self.x0, self.x1 = 0.0, float(self.restart_rate(t_s, self.mode))
+        self.x1 = float(self.restart_rate(t_s, self.mode))
+        if self.sm.reset_lag:
+            label = self.max_label.at(t_s, since_max_s) if mode is not None and self.sm.reset_anchor == "thigh_max" \
+                else self.mode
+            self.x0 = self.sm.restart_lag(lag_s, since_max_s, label, 1.0 / self.x1) * self.x1
+        else:
+            self.x0 = 0.0
+        self.max_label.restarted()
+
         self.p00, self.p01, self.p11 = self.sm.p0_phase**2, 0.0, self.sm.p0_rate**2
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.started = True
 
-    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
-        """Feed one estimated phase; returns (s_tilde, rate_per_s)."""
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
+               since_max_s: float = math.nan) -> tuple[float, float]:
+        """Feed one estimated phase (``lag_s``, ``since_max_s``: the trigger's latency and time since
+        the thigh maximum at this heel strike); returns (s_tilde, rate_per_s)."""
+        if mode is not None:
+            self.max_label.step(t_s, mode)
         if heel_strike or not self.started:
-            self._reset(t_s, mode)
+            self._reset(t_s, mode, lag_s if heel_strike else 0.0, since_max_s if heel_strike else math.nan)
         else:
             dt = t_s - self.prev_t
             self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
@@ -114,4 +144,6 @@ class OnlineKalman:
             self.prev_y, self.prev_yt = s_hat, t_s
         self.prev_t = t_s
         s = self.x0
+        if self.sm.wrap:
+            return wrap_phase(s), self.x1
         return (0.0 if s < 0.0 else 1.0 if s > 1.0 else s), self.x1

@@ -6,6 +6,8 @@ paths run the same functions compiled over a whole trial (``kalman_kernel``).
 """
 from __future__ import annotations
 
+import math
+
 
 def kf_predict(x0, x1, p00, p01, p11, dt, q):
     return x0 + dt * x1, x1, p00 + 2.0 * dt * p01 + dt * dt * p11, p01 + dt * p11, p11 + q * dt
@@ -30,3 +32,11 @@ def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
 
 #: variance standing in for "no rate measurement" on the first sample of a cycle
 NO_RATE_VAR = 1e12
+
+
+def wrap_phase(x0):
+    """Output of a smoother that keeps integrating past s = 1 until the next heel strike: the
+    state modulo 1 (1.03 -> 0.03: a late heel strike does not hold the phase at 1 while the
+    true one has restarted; -0.02 -> 0.98: a heel strike reported before it is estimated to
+    have happened leaves the phase at the end of the cycle until then)."""
+    return x0 - math.floor(x0)

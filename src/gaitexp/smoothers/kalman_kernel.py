@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update
+from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update, wrap_phase as _wrap_phase_py
 
 #: the one fast-math flag used: fuse a*b+c into one rounding (FMA); no NaN/inf assumptions,
 #: no reassociation. It shortens the filter's dependency chain (~20 % faster); the phases
@@ -22,6 +22,19 @@ FMA = {"contract"}
 
 _predict = njit(cache=True, inline="always")(kf_predict)
 _update = njit(cache=True, inline="always")(kf_update)
+wrap_phase = njit(cache=True, inline="always")(_wrap_phase_py)
+
+
+@njit(cache=True, inline="always")
+def _phase0(phase0, j):
+    return 0.0 if phase0 is None else phase0[j]
+
+
+@njit(cache=True, inline="always")
+def _output(x0, wrap):
+    if wrap:
+        return wrap_phase(x0)
+    return 0.0 if x0 < 0.0 else 1.0 if x0 > 1.0 else x0
 
 
 @njit(cache=True, inline="always")
@@ -52,8 +65,9 @@ def _kalman_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, r0, r1):
 
 
 @njit(cache=True, nogil=True, fastmath=FMA)
-def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
-    """Paper smoother: restart at every segment start at [0, rate0[j]]; s_out clipped to 0..1.
+def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out, phase0=None, wrap=False):
+    """Paper smoother: restart at every segment start at [phase0[j] (0 without), rate0[j]]; s_out
+    clipped to 0..1, or with ``wrap`` the state past 1 wrapped (``wrap_phase``).
 
     Two lanes interleaved, as in ``adaptive_loop`` (the segments before / from the segment
     start nearest n/2; the longer lane's rest alone): each lane the same values."""
@@ -70,14 +84,14 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
         if ia == ea:
             ja += 1
             ea = starts[ja + 1] if ja + 1 < n_seg else n
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = _phase0(phase0, ja), rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
             pta = t[ia]
         if ib == eb:
             jb += 1
             eb = starts[jb + 1] if jb + 1 < n_seg else n
-            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = 0.0, rate0[jb], p00_0, 0.0, p11_0, t[ib], math.nan, math.nan
+            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb = _phase0(phase0, jb), rate0[jb], p00_0, 0.0, p11_0, t[ib], math.nan, math.nan
         else:
             x0b, x1b, p00b, p01b, p11b = _predict(x0b, x1b, p00b, p01b, p11b, t[ib] - ptb, q)
             ptb = t[ib]
@@ -85,9 +99,9 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
                                                                 r0, r1)
         x0b, x1b, p00b, p01b, p11b, pyb, pytb = _kalman_measure(t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb,
                                                                 r0, r1)
-        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        s_out[ia] = _output(x0a, wrap)
         rate_out[ia] = x1a
-        s_out[ib] = 0.0 if x0b < 0.0 else 1.0 if x0b > 1.0 else x0b
+        s_out[ib] = _output(x0b, wrap)
         rate_out[ib] = x1b
         ia += 1
         ib += 1
@@ -99,24 +113,27 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out):
         if ia == ea:
             ja += 1
             ea = starts[ja + 1] if ja + 1 < n_seg else n
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = 0.0, rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta = _phase0(phase0, ja), rate0[ja], p00_0, 0.0, p11_0, t[ia], math.nan, math.nan
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
             pta = t[ia]
         x0a, x1a, p00a, p01a, p11a, pya, pyta = _kalman_measure(t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta,
                                                                 r0, r1)
-        s_out[ia] = 0.0 if x0a < 0.0 else 1.0 if x0a > 1.0 else x0a
+        s_out[ia] = _output(x0a, wrap)
         rate_out[ia] = x1a
         ia += 1
 
 
 @njit(cache=True, inline="always")
-def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0):
-    """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample."""
+def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0,
+                      lag0):
+    """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample
+    (``lag0[j]`` after the heel strike: the stride clock starts then, the phase at lag / T)."""
     n = t.shape[0]
     a = starts[j]
     e = starts[j + 1] if j + 1 < starts.shape[0] else n
-    t_hs, T, row = t[a], pred_s[j], rows[j]
+    lag = _phase0(lag0, j)
+    t_hs, T, row = t[a] - lag, pred_s[j], rows[j]
     const, c_sd1, c_sd2 = row_const[row], table[row, 0], rtable[row, 0]
     slope = time_slope[row]
     fixed = const and slope == 0.0  # both noises constant: weights precomputed (same values)
@@ -125,12 +142,12 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
     rs0 = 1.0 / (w_hat0 + w_t0)
     seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0)
     # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top
-    return seg, (0.0, 1.0 / T, p00_0, 0.0, p11_0, t_hs, math.nan, math.nan, 0.0)
+    return seg, (lag / T, 1.0 / T, p00_0, 0.0, p11_0, t[a], math.nan, math.nan, 0.0)
 
 
 @njit(cache=True, inline="always", fastmath=FMA)
 def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, w_t0, sigma_time0, table, rtable,
-                      g_last, gate, rate_gate, max_phase, monotone):
+                      g_last, gate, rate_gate, max_phase, monotone, wrap=False):
     """The measurement half of one sample of ``adaptive_loop`` (after the predict): noise,
     Huber gates, stride-time fusion, update, clipped monotone output ``c``."""
     _, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0 = seg
@@ -172,12 +189,14 @@ def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, 
         if c > top:
             top = c
         c = top
+    if wrap and (x0 < 0.0 or x0 >= 1.0):  # before the heel strike / past the end of the cycle
+        c = wrap_phase(x0)
     return x0, x1, p00, p01, p11, prev_y, prev_yt, top, c
 
 
 @njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
-                  rate_gate, max_phase, monotone, s_out, rate_out):
+                  rate_gate, max_phase, monotone, s_out, rate_out, lag0=None, wrap=False):
     """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
     ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
     monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
@@ -191,7 +210,11 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     each lane restarting at its own segment starts; the longer lane's rest then runs alone.
     The loop is bound by the latency of the covariance recursion (predict -> the update's
     division -> next predict, ~40 cycles a sample), which two independent chains overlap.
-    Each lane runs the single-lane arithmetic unchanged (the same values)."""
+    Each lane runs the single-lane arithmetic unchanged (the same values).
+
+    ``lag0`` (per segment, or None): the heel strike was that long before the segment start
+    (the trigger's latency): the stride clock starts then, the phase at lag / T. ``wrap``:
+    a state before 0 or past 1 is output modulo 1 (``wrap_phase``)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     if n_seg == 0:
@@ -209,7 +232,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     jb, mid = _lane_split(starts, n)
     # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
     seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
-                                  p00_0, p11_0)
+                                  p00_0, p11_0, lag0)
     x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
     seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa
     ia, ja, ea = starts[0], -1, starts[0]
@@ -218,7 +241,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
             ea = seg_a[0]
         else:
@@ -227,7 +250,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ib == eb:
             jb += 1
             seg_b, st = _adaptive_segment(jb, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = st
             eb = seg_b[0]
         else:
@@ -235,10 +258,10 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             ptb = t[ib]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, cb = _adaptive_measure(
             t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, seg_b, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         s_out[ia] = ca
         rate_out[ia] = x1a
         s_out[ib] = cb
@@ -253,7 +276,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0)
+                                          sigma_time0, p00_0, p11_0, lag0)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
             ea = seg_a[0]
         else:
@@ -261,7 +284,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             pta = t[ia]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone)
+            g_last, gate, rate_gate, max_phase, monotone, wrap)
         s_out[ia] = ca
         rate_out[ia] = x1a
         ia += 1
@@ -302,3 +325,4 @@ def stride_predictions(seg_t, seg_break, seg_prior_s, n_strides, normalise, min_
             pred[j] = mean * seg_prior_s[j] if normalise else mean
         have_prev = not seg_break[j]
     return pred
+

@@ -434,3 +434,19 @@ def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overr
     for col in set(columns) - {"mode"}:
         assert np.array_equal(disk[col].to_numpy(float), result.traces[col].to_numpy(float), equal_nan=True), col
     check_streamed_replay(exe, disk, columns, reference=result.traces)
+
+
+@needs_cc
+@pytest.mark.parametrize("name", ["foot_acc", "thigh"])
+def test_float32_build_reports_the_double_builds_heel_strikes(realtime_jobs, name):
+    """The trigger computes in double in both builds: float32 sensor values give the same heel strikes."""
+    result, _, exe64, inputs = realtime_jobs[name]
+    exe32 = compile_replay(exe64.parent, float32=True, cc=CC)
+    for _, idx in list(trial_groups(result.traces).groups.items())[:4]:
+        frame = device_frame(result.traces.loc[idx], inputs)
+        for col in ("thigh_deg", "foot_acc_up_mps2"):
+            if col in frame:  # sensor values as a float32 device reads them
+                frame[col] = frame[col].to_numpy(np.float32).astype(float)
+        a, b = replay_frame(exe64, frame), replay_frame(exe32, frame)
+        assert a["heel_strike"].sum() > 2 and np.array_equal(a["heel_strike"], b["heel_strike"])
+        assert max_err(a["s_tilde"], b["s_tilde"]) < 1e-3

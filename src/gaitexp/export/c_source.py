@@ -687,6 +687,8 @@ def render_source(spec: TrackerSpec, origin: str) -> str:
 #define GX_INF ((gaitexp_real)INFINITY)
 #define GX_NAN ((gaitexp_real)NAN)
 #define GX_TNAN ((gaitexp_time)NAN)
+#define GX_D(x) ((gaitexp_time)(x))           /* double in both builds (timestamps, the trigger) */
+#define GX_TINF ((gaitexp_time)INFINITY)
 
 /* fitted models of fold {spec.fold!r}, every per-mode lookup resolved to an index */
 static const struct {{
@@ -794,7 +796,7 @@ ONLINE_FN = """
 gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                             gaitexp_real foot_acc_up_mps2, int mode) {
     int heel_strike;
-    gaitexp_real lag_s, since_max_s;
+    gaitexp_time lag_s, since_max_s; /* the trigger computes in double in both builds */
     if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
         tr->n_ignored++;
         return tr->last;
@@ -802,10 +804,10 @@ gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_
     tr->t_prev = t_s;
     heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s, &since_max_s);
     if (!heel_strike) {
-        lag_s = GX_C(0.0);
-        since_max_s = GX_NAN;
+        lag_s = 0.0;
+        since_max_s = GX_TNAN;
     }
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, lag_s, since_max_s, mode);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, (gaitexp_real)lag_s, (gaitexp_real)since_max_s, mode);
 }
 """
 

@@ -106,7 +106,19 @@ MAXIMA_FIELDS = """    int mx_armed;                /* ThighMaxima */
 """
 
 
+def in_double(text: str) -> str:
+    """The trigger's C in double in both builds (like the timestamps): its comparisons then do
+    not depend on -DGAITEXP_FLOAT32, so the float32 build reports the heel strikes the double
+    build (and Python) reports; a few scalar operations per sample."""
+    return (text.replace("gaitexp_real", "gaitexp_time").replace("GX_C(", "GX_D(")
+            .replace("GX_NAN", "GX_TNAN").replace("GX_INF", "GX_TINF"))
+
+
 def state_fields(spec: dict) -> str:
+    return in_double(_state_fields(spec))
+
+
+def _state_fields(spec: dict) -> str:
     if spec["kind"] == "foot_acc":
         return PRIOR_FIELDS + MAXIMA_FIELDS + """    gaitexp_time prev_t, open_until;
     gaitexp_real prev_a, lo, hi, cur_lo, cur_hi;
@@ -194,7 +206,11 @@ static int maxima_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_rea
 
 
 def code(spec: dict) -> str:
-    """Static ``trigger_init`` / ``trigger_update`` of the trigger."""
+    """Static ``trigger_init`` / ``trigger_update`` of the trigger, computed in double."""
+    return in_double(_code(spec))
+
+
+def _code(spec: dict) -> str:
     if spec["kind"] == "foot_acc":
         gate = spec["gate"]
         if gate == "none":

@@ -39,7 +39,7 @@ def measure(overrides: list[str]) -> dict:
     f32_vs_f64 = dict.fromkeys(COLUMNS, 0.0)
     f64_vs_py = dict.fromkeys(COLUMNS, 0.0)
     n_samples = 0
-    hs_diff = {"double": 0, "float32": 0}  # samples whose heel-strike flag differs from the job's streamed one
+    hs_diff = {"double": 0, "float32": 0, "n_heel_strikes": 0}  # samples whose heel-strike flag differs from the job's streamed one
     with tempfile.TemporaryDirectory(prefix="gaitexp_precision_") as tmp:
         job = Path(tmp) / "job"
         write_outputs(result, cfg, job)
@@ -53,6 +53,7 @@ def measure(overrides: list[str]) -> dict:
                 a, b = replay_frame(exe64, frame), replay_frame(exe32, frame)
                 if "heel_strike_rt" in d:  # a streamed job: the heel strikes are the C trigger's
                     ref = d["heel_strike_rt"].to_numpy(bool)
+                    hs_diff["n_heel_strikes"] += int(ref.sum())
                     hs_diff["double"] += int(((a["heel_strike"].to_numpy() == 1) != ref).sum())
                     hs_diff["float32"] += int(((b["heel_strike"].to_numpy() == 1) != ref).sum())
                 for col in COLUMNS:
@@ -72,7 +73,9 @@ def main(argv=None) -> int:
         a, b = res["float32_vs_double"][col], res["double_vs_python"][col]
         print(f"{col:<20} {a:>14.3g} {b:>16.3g}" + ("" if np.isfinite(a) else "  (NaN mismatch)"))
     hs = res["heel_strike_diff"]
-    print(f"heel-strike samples differing from the job's streamed ones: double {hs['double']}, float32 {hs['float32']}")
+    if hs["n_heel_strikes"]:
+        print(f"heel-strike samples differing from the job's {hs['n_heel_strikes']} streamed heel strikes: "
+              f"double {hs['double']}, float32 {hs['float32']}")
     return 0
 
 

@@ -86,3 +86,12 @@ def max_abs_diff(a, b) -> float:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     err = np.where(np.isnan(a) & np.isnan(b), 0.0, np.abs(a - b))
     return float(np.nan_to_num(err, nan=np.inf).max()) if err.size else 0.0
+
+
+def max_circular_diff(a, b) -> float:
+    """max over samples of the phase distance on the cycle, min(|a - b|, 1 - |a - b|) (NaN == NaN):
+    a wrapped phase (smoother wrap) near 1 and near 0 are close."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    d = np.abs(a - b) % 1.0
+    err = np.where(np.isnan(a) & np.isnan(b), 0.0, np.minimum(d, 1.0 - d))
+    return float(np.nan_to_num(err, nan=np.inf).max()) if err.size else 0.0

@@ -99,11 +99,11 @@ typedef struct {{
         clock = comp.get("clock")
         if clock:
             parts.append(f"""
-typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' if prefix == 'est' else 'smoother'} */
-    gaitexp_real buf[{clock['capacity']}]; /* accepted strides, oldest at `head` */
+typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' if prefix == 'est' else 'smoother'} (double in both builds) */
+    gaitexp_time buf[{clock['capacity']}]; /* accepted strides, oldest at `head` */
     int head, count;
     gaitexp_time prev_t, t_start;
-    gaitexp_real pred_s;
+    gaitexp_time pred_s;
     int mode, seg_mode, from_heel_strike;
 }} gaitexp_{prefix}_clock;
 """)
@@ -208,7 +208,7 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
         init += i
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
-            fields.append(f"    gaitexp_real {prefix}_clock_prior_s[{n}];")
+            fields.append(f"    gaitexp_time {prefix}_clock_prior_s[{n}]; /* double in both builds */")
             init.append("    " + _arr(comp["clock"]["prior_s"]))
     if sm["name"] in ("kalman", "none"):
         fields.append(f"    gaitexp_real sm_prior_rate[{n}];")
@@ -717,7 +717,7 @@ const char *gaitexp_mode_name(int mode) {{
 """]
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
-            body.append(_clock_code(comp["clock"], prefix))
+            body.append(c_trigger.in_double(_clock_code(comp["clock"], prefix)))
     body += [est_fn, sm_fn, _controller_code(ctl)]
     trig = spec.trigger if c_trigger.online(spec.trigger) else None
     trig_init, online_fn = "", ""

@@ -107,11 +107,12 @@ MAXIMA_FIELDS = """    int mx_armed;                /* ThighMaxima */
 
 
 def in_double(text: str) -> str:
-    """The trigger's C in double in both builds (like the timestamps): its comparisons then do
-    not depend on -DGAITEXP_FLOAT32, so the float32 build reports the heel strikes the double
-    build (and Python) reports; a few scalar operations per sample."""
+    """C text computed in double in both builds (like the timestamps): the trigger and the
+    stride clock, whose comparisons (a threshold crossing, a stride accepted into the history)
+    then do not depend on -DGAITEXP_FLOAT32, so the float32 build reports the heel strikes and
+    the stride predictions of the double build (and Python); a few scalar operations per sample."""
     return (text.replace("gaitexp_real", "gaitexp_time").replace("GX_C(", "GX_D(")
-            .replace("GX_NAN", "GX_TNAN").replace("GX_INF", "GX_TINF"))
+            .replace("GX_NAN", "GX_TNAN").replace("GX_INF", "GX_TINF").replace("GX_FABS(", "fabs("))
 
 
 def state_fields(spec: dict) -> str:

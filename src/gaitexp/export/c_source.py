@@ -100,11 +100,11 @@ typedef struct {{
         clock = comp.get("clock")
         if clock:
             parts.append(f"""
-typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' if prefix == 'est' else 'smoother'} */
-    gaitexp_real buf[{clock['capacity']}]; /* accepted strides, oldest at `head` */
+typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' if prefix == 'est' else 'smoother'} (double in both builds) */
+    gaitexp_time buf[{clock['capacity']}]; /* accepted strides, oldest at `head` */
     int head, count;
     gaitexp_time prev_t, t_start;
-    gaitexp_real pred_s;
+    gaitexp_time pred_s;
     int mode, seg_mode, from_heel_strike;
 }} gaitexp_{prefix}_clock;
 """)
@@ -212,7 +212,7 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
         init += i
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
-            fields.append(f"    gaitexp_real {prefix}_clock_prior_s[{n}];")
+            fields.append(f"    gaitexp_time {prefix}_clock_prior_s[{n}]; /* double in both builds */")
             init.append("    " + _arr(comp["clock"]["prior_s"]))
     if sm["name"] in ("kalman", "none"):
         fields.append(f"    gaitexp_real sm_prior_rate[{n}];")
@@ -721,6 +721,8 @@ def render_source(spec: TrackerSpec, origin: str) -> str:
 #define GX_INF ((gaitexp_real)INFINITY)
 #define GX_NAN ((gaitexp_real)NAN)
 #define GX_TNAN ((gaitexp_time)NAN)
+#define GX_D(x) ((gaitexp_time)(x))           /* double in both builds (timestamps, the trigger) */
+#define GX_TINF ((gaitexp_time)INFINITY)
 
 /* fitted models of fold {spec.fold!r}, every per-mode lookup resolved to an index */
 static const struct {{
@@ -749,7 +751,7 @@ const char *gaitexp_mode_name(int mode) {{
 """]
     for prefix, comp in (("est", est), ("sm", sm)):
         if comp.get("clock"):
-            body.append(_clock_code(comp["clock"], prefix))
+            body.append(c_trigger.in_double(_clock_code(comp["clock"], prefix)))
     body += [est_fn, sm_fn, _controller_code(ctl)]
     trig = spec.trigger if c_trigger.online(spec.trigger) else None
     trig_init, online_fn = "", ""
@@ -828,7 +830,7 @@ ONLINE_FN = """
 gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
                                             gaitexp_real foot_acc_up_mps2, int mode) {
     int heel_strike;
-    gaitexp_real lag_s, since_max_s;
+    gaitexp_time lag_s, since_max_s; /* the trigger computes in double in both builds */
     if (!(t_s > tr->t_prev)) { /* an ignored sample does not reach the trigger either */
         tr->n_ignored++;
         return tr->last;
@@ -836,10 +838,10 @@ gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_
     tr->t_prev = t_s;
     heel_strike = trigger_update(&tr->trig, t_s, thigh_deg, foot_acc_up_mps2, &lag_s, &since_max_s);
     if (!heel_strike) {
-        lag_s = GX_C(0.0);
-        since_max_s = GX_NAN;
+        lag_s = 0.0;
+        since_max_s = GX_TNAN;
     }
-    return tracker_step(tr, t_s, thigh_deg, heel_strike, lag_s, since_max_s, mode);
+    return tracker_step(tr, t_s, thigh_deg, heel_strike, (gaitexp_real)lag_s, (gaitexp_real)since_max_s, mode);
 }
 """
 

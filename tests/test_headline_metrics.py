@@ -36,3 +36,17 @@ def test_circular_twin_logged_where_it_differs():
 def test_cap_keeps_the_first_entries():
     h = headline_metrics(full_table(), max_metrics=10)
     assert list(h)[:2] == ["s_tilde.rmse.all", "s_tilde.rmse.LW"] and len(h) == 10
+
+
+def test_trigger_report_after_the_phase_and_circular_s_tilde_before_the_joints():
+    m = full_table()
+    for met in ("n_recorded", "n_matched", "n_false", "matched_pct", "false_pct", "latency_median_ms", "latency_p90_ms"):
+        for mode in MODES:
+            m[f"heel_strike.{met}.{mode}"] = 1.0
+    m["s_tilde.rmse_circ.all"] = 1.0  # differs from s_tilde.rmse.all (3.0)
+    keys = list(headline_metrics(m))
+    hs = [k for k in keys if k.startswith("heel_strike.")]
+    assert hs[:7] == [f"heel_strike.{x}.all" for x in ("n_recorded", "n_matched", "n_false", "matched_pct", "false_pct",
+                                                       "latency_median_ms", "latency_p90_ms")]
+    assert "heel_strike.matched_pct.LW" in hs and "heel_strike.n_false.LW" not in hs and "heel_strike.matched_pct.LW-RA" not in hs
+    assert keys.index("s_hat.r.SD") < keys.index(hs[0]) < keys.index("s_tilde.rmse_circ.all") < keys.index("knee.rmse.all")

@@ -22,6 +22,7 @@ from hydra.utils import instantiate
 
 from .cycles import CycleTable, cycles_from_heel_strikes, label_codes
 from .estimators.base import GLOBAL
+from .evaluation import heel_strikes
 from .evaluation.metrics import compute_metrics
 from .fold_traces import FoldColumns
 from .label_columns import LABEL_COLUMNS, categorical_by_appearance, code_dtype, concat_labels, constant_labels, label_column
@@ -270,11 +271,15 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     tests = [[p for p in prepared if p.trial.subject in test_subj] for _, _, test_subj in folds]
     job_columns = FoldColumns(sum(len(p.trial) for test in tests for p in test), len(folds), LABEL_COLUMNS)
     models = {}
+    source = heel_strikes.detection_source(segmenter, stages.plant)  # None: the phase reset on the recorded heel strikes
+    events = []
     cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
         train = [p for p in prepared if p.trial.subject in train_subj]
         b, fitted = run_fold(stages, train, test, protocol, cycles)
         b["fold"] = constant_labels(str(fold), len(b["time_s"]))
+        if source is not None:
+            events.append(heel_strikes.fold_events(b, [p.trial.heel_strike_idx for p in test], source[0], [p.trial.subject for p in test]))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here
         del b
         models[fold] = fitted
@@ -288,6 +293,10 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     extra = protocol.extra_metrics(traces)
     if len(extra):
         metrics = pd.concat([metrics, extra], ignore_index=True)
+    if source is not None:  # trigger report: detected vs recorded heel strikes (evaluation/heel_strikes.py)
+        report = heel_strikes.trigger_report(pd.concat(events, ignore_index=True))
+        metrics = pd.concat([metrics, report], ignore_index=True)
+        summary["heel_strikes"] = heel_strikes.pooled_summary(report, detections=source[1])
     summary.update(
         {
             "n_trials": len(trials),

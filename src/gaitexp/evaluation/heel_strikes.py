@@ -157,17 +157,18 @@ def pooled_summary(report: pd.DataFrame, tolerance_s: float = TOLERANCE_S, detec
 
 def detection_source(segmenter, plant) -> tuple[str, str] | None:
     """(block column, description) of the heel strikes a job's reported phase reset on, or
-    None when those are the recorded ones (``segmentation=events``, batch or replayed).
+    None when those are the recorded ones (``segmentation=events``, batch or streamed: its
+    streaming twin replays them).
 
     A streaming plant (``plant.phase_source=stream``) reports what the device computed: its
-    heel strikes are ``heel_strike_rt`` (the online trigger's, or the segmentation's replayed);
-    otherwise the segmentation's ``heel_strike_detected``."""
+    heel strikes are ``heel_strike_rt`` (the segmentation's streaming twin, or its batch
+    detections replayed); otherwise the segmentation's ``heel_strike_detected``."""
     seg = getattr(segmenter, "name", "")
+    if seg == "events":
+        return None
     if getattr(plant, "phase_source", "batch") == "stream":
-        if getattr(plant, "heel_strike_from", "trigger") == "segmentation":
-            return None if seg == "events" else ("heel_strike_rt", f"streamed, segmentation={seg}")
-        return "heel_strike_rt", "streamed, online foot-IMU trigger"
-    return None if seg == "events" else ("heel_strike_detected", f"batch, segmentation={seg}")
+        return "heel_strike_rt", f"streamed, segmentation={seg}"
+    return "heel_strike_detected", f"batch, segmentation={seg}"
 
 
 def fold_events(block: dict, recorded: list, column: str, subjects: list, tolerance_s: float = TOLERANCE_S) -> pd.DataFrame:

@@ -263,6 +263,77 @@ def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: in
     return save(fig, out_dir, name)
 
 
+def realtime_mode_figure(traces: pd.DataFrame, out_dir: Path, name: str, mode: str, n_cycles: int = 4, subject=None,
+                         title: str = "") -> list[Path]:
+    """Paper Fig. 7 analogue for one mode: the first ``n_cycles`` consecutive strides of ``mode``
+    (shaded) in the trial of the subject (default: the last one recorded in the mode) with the most
+    of them, half a stride of context either side. Panels: thigh; true s, the device's s̃ (and the
+    batch s̃ when the job streamed) with the recorded (black) and detected (red) heel strikes;
+    knee / ankle desired vs simulated prosthesis vs recorded human, where the data have them."""
+    st_all = traces["s_true"].to_numpy(float)
+    in_mode_all = np.isfinite(st_all) & (traces["mode"] == mode).to_numpy()
+    if not in_mode_all.any():
+        raise ValueError(f"mode {mode!r} has no scored samples in the traces")
+    subjects = [str(x) for x in traces.loc[in_mode_all, "subject"].unique()]
+    subj = sorted(subjects)[-1] if subject in (None, "auto", "last") else str(subject)
+    sel = in_mode_all & (traces["subject"] == subj).to_numpy()
+    trial = traces.loc[sel, "trial"].value_counts().index[0]
+    tr = traces[(traces["subject"] == subj).to_numpy() & (traces["trial"] == trial).to_numpy()]
+    if "side" in tr and tr["side"].nunique() > 1:  # one leg
+        tr = tr[(tr["side"] == tr.loc[(tr["mode"] == mode).to_numpy(), "side"].iloc[0]).to_numpy()]
+    t = tr["time_s"].to_numpy(float)
+    st = tr["s_true"].to_numpy(float)
+    in_mode = np.isfinite(st) & (tr["mode"] == mode).to_numpy()
+    starts = np.flatnonzero(in_mode & ~(np.r_[np.nan, st[:-1]] < st))  # first sample of each stride of the mode
+    runs = [starts[0]]
+    for k in starts[1:]:  # consecutive strides only (no gap of other samples between them)
+        if len(runs) == n_cycles or not in_mode[runs[-1]:k].all():
+            break
+        runs.append(k)
+    a = int(runs[0])
+    last = int(runs[-1])
+    b = last + int(np.argmin(in_mode[last:])) if not in_mode[last:].all() else len(t)  # end of the mode's run
+    later = starts[starts > last]
+    if len(later) and later[0] < b:  # the next stride of the mode starts first: the last shown one ends there
+        b = int(later[0])
+    stride = max((t[b - 1] - t[a]) / len(runs), 0.2)
+    w = (t >= t[a] - 0.5 * stride) & (t <= t[b - 1] + 0.5 * stride)
+    joints = [j for j in ("knee", "ankle") if f"{j}_desired_deg" in tr and np.isfinite(tr[f"{j}_desired_deg"].to_numpy(float)[w]).any()]
+    fig, axes = plt.subplots(2 + len(joints), 1, figsize=(8, 1.8 * (2 + len(joints)) + 0.4), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for ax in axes:
+        ax.axvspan(t[a], t[b - 1], color="#f2f2f2", lw=0)
+    axes[0].plot(t[w], tr["thigh_deg"].to_numpy(float)[w], color="0.2")
+    axes[0].set_ylabel("thigh (deg)")
+    axes[0].set_title(f"{title + ': ' if title else ''}{mode}, subject {subj} / trial {trial} ({len(runs)} strides shaded)")
+    ax = axes[1]
+    ax.plot(t[w], st[w] * 100, "k-.", lw=1.1, label="true s")
+    ax.plot(t[w], tr["s_tilde"].to_numpy(float)[w] * 100, color="tab:purple", lw=1.3, label="s̃ (device)" if "s_tilde_batch" in tr else "s̃")
+    if "s_tilde_batch" in tr:
+        ax.plot(t[w], tr["s_tilde_batch"].to_numpy(float)[w] * 100, color="tab:orange", lw=0.9, ls="--", label="s̃ batch")
+    rec_hs = np.flatnonzero(np.isfinite(st) & ~(np.r_[np.nan, st[:-1]] < st) & w)
+    ax.plot(t[rec_hs], np.full(len(rec_hs), -8.0), "k^", ms=5, label="recorded heel strike")
+    det_col = "heel_strike_rt" if "heel_strike_rt" in tr else "heel_strike_detected" if "heel_strike_detected" in tr else None
+    if det_col is not None:
+        det = np.flatnonzero(tr[det_col].to_numpy(bool) & w)
+        ax.plot(t[det], np.full(len(det), 108.0), "rv", ms=5, label="detected heel strike")
+    ax.set_ylabel("gait phase (%)")
+    ax.set_ylim(-14, 114)
+    ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
+    for k, j in enumerate(joints):
+        ax = axes[2 + k]
+        ax.plot(t[w], tr[f"{j}_desired_deg"].to_numpy(float)[w], color="tab:red", ls="--", label=f"desired {j}")
+        for col, style, lab in plant_columns(tr, j):
+            ax.plot(t[w], tr[col].to_numpy(float)[w], label=lab, **style)
+        ax.set_ylabel(f"{j} (deg)")
+        ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return save(fig, out_dir, name, dpi=110)
+
+
 def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict, str]]:
     """(column, style, label) of the measured ``joint`` angles: the plant's (``knee_sim_deg``, ...)
     and the recorded human's (``knee_deg``)."""

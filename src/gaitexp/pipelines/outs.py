@@ -11,6 +11,9 @@ Kinds (parameters beside ``kind``/``name``):
 ``model``     thigh with the stages shaded + fitted model, ŝ/s̃ vs truth (``job``, ``modes``)
 ``ablation``  jobs per mode and per true-phase bin (``jobs``, ``n_bins``), table + figure
 ``realtime``  closed-loop traces figure + metrics table (``job``, ``n_cycles``)
+``realtime_modes``  the closed-loop figure (paper Fig. 7 analogue) once per mode (``job``, ``modes``, ``n_cycles``)
+``heel_strikes``  the trigger report per mode, jobs side by side: matched / false %, latency median / p90
+              (``jobs``, ``modes``, ``short``: label -> column prefix)
 ``summary``   one row per job set x one column per sweep value: a pooled metric (``signal``,
               ``metric``, ``mode``, ``labels``: row label -> text)
 ``claims``    the paper's claims, one row each, with a verdict per evaluation (``evaluations``:
@@ -189,6 +192,61 @@ def w_realtime(out, records, out_dir, missing=()):
                                               out.get("subject"), mode=mode)
 
 
+def w_realtime_modes(out, records, out_dir, missing=()):
+    """The closed-loop figure of one job once per mode it scored: ``figures/<name>_<mode>``."""
+    rec = _one(records, out.get("job"))
+    name = out.get("name", "realtime_modes")
+    modes = [m for m in _modes(out, "table2") if rec.value(m, "s_tilde", "RMSE") is not None]
+    if not modes:
+        raise PipelineError(f"realtime_modes: job {rec.label!r} scored none of the modes {_modes(out, 'table2')}")
+    traces = _traces(rec)
+    paths = []
+    for m in modes:
+        paths += _figures().realtime_mode_figure(traces, out_dir / "figures", f"{name}_{m}", m, int(out.get("n_cycles", 4)),
+                                                 out.get("subject"), title=out.get("title", rec.label))
+    return paths
+
+
+HEEL_STRIKE_COLUMNS = (("matched_pct", "matched %", 1), ("false_pct", "false %", 1),
+                       ("latency_median_ms", "median ms", 0), ("latency_p90_ms", "p90 ms", 0))
+
+
+def w_heel_strikes(out, records, out_dir, missing=()):
+    """The trigger report (``heel_strike`` rows, ``evaluation/heel_strikes.py``) side by side: one row
+    per mode (``modes``, default the 13 of Table II, then ``all``), the recorded heel strikes of the
+    first job, then per job (``jobs``; ``short``: label -> column prefix) matched %, false % and the
+    latency median / p90. Modes no job has a report for are left out."""
+    recs = _select(records, out.get("jobs"))
+    modes = _modes(out, "table2")
+    modes = [m for m in modes + (["all"] if "all" not in modes else [])
+             if any(r.value(m, "heel_strike", "n_recorded") is not None for r in recs)]
+    if not modes:
+        raise PipelineError(f"heel_strikes: none of the jobs {[r.label for r in recs]} has a trigger report "
+                            "(a job with segmentation=events resets on the recorded heel strikes)")
+    short = dict(out.get("short") or {})
+    heads = [(r, k, f"{short.get(r.label, r.label)} {h}", d) for r in recs for k, h, d in HEEL_STRIKE_COLUMNS]
+    rows = [{"mode": m, "recorded": recs[0].value(m, "heel_strike", "n_recorded"),
+             **{h: r.value(m, "heel_strike", k) for r, k, h, _ in heads}} for m in modes]
+    frame = pd.DataFrame(rows, columns=["mode", "recorded", *[h for _, _, h, _ in heads]])
+    name = out.get("name", "heel_strikes")
+    tdir = out_dir / "tables"
+    tdir.mkdir(parents=True, exist_ok=True)
+    fmt = lambda x, d: "-" if x is None or pd.isna(x) else f"{x:.{d}f}".replace("-", "−")  # noqa: E731
+    title = out.get("title", "Detected heel strikes against the recorded ones")
+    lines = [f"**{title}** (one-to-one, nearest within 100 ms; false % of the recorded heel strikes; "
+             "latency = detected − recorded, + late)", "",
+             "| " + " | ".join(["mode", "recorded", *[h for _, _, h, _ in heads]]) + " |", "|---|" + "--:|" * (1 + len(heads))]
+    for row in rows:
+        lines.append("| " + " | ".join([row["mode"], fmt(row["recorded"], 0), *[fmt(row[h], d) for _, _, h, d in heads]]) + " |")
+    for note in out.get("notes", ()):
+        lines += ["", str(note)]
+    for label, msg in missing:
+        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
+    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
+    frame.to_csv(tdir / f"{name}.csv", index=False)
+    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+
+
 def w_claims(out, records, out_dir, missing=()):
     """The paper's claims (``claims.py``) on the paper's numbers and on each evaluation's jobs."""
     from .claims import JobSource, claims_table
@@ -300,6 +358,7 @@ w_curves.needs = ("traces",)
 w_model.needs = ("traces", "models")
 w_ablation.needs = ("phase_bins",)
 w_realtime.needs = ("traces",)
+w_realtime_modes.needs = ("traces",)
 
 WRITERS = {
     "table2": w_table2,
@@ -309,6 +368,8 @@ WRITERS = {
     "model": w_model,
     "ablation": w_ablation,
     "realtime": w_realtime,
+    "realtime_modes": w_realtime_modes,
+    "heel_strikes": w_heel_strikes,
     "claims": w_claims,
     "summary": w_summary,
     "columns": w_columns,

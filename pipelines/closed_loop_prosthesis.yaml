@@ -1,9 +1,8 @@
 description: |
-  Closed loop on the simulated prosthesis (plant=prosthesis, controller=virtual_constraint_pd):
-  the batch phase (recorded heel strikes) vs the streaming path (+experiment=realtime:
-  PhaseTracker at the sensor rate, online foot-IMU heel-strike trigger), each at the paper's
-  0.03 s control period and at 1 ms; phase error, knee/ankle tracking of the virtual
-  constraint, joint currents, per mode.
+  Closed loop on the simulated prosthesis (plant=prosthesis, controller=virtual_constraint_pd)
+  with the batch phase (recorded heel strikes) at the paper's 0.03 s control period and at
+  1 ms: knee/ankle tracking of the virtual constraint, joint currents, per mode. The streaming
+  device path (+experiment=realtime) is the realtime pipeline's (docs/results/realtime_tracking.md).
   Synthetic: gaitexp-pipeline run closed_loop_prosthesis --publish docs/results/tables/synthetic
   Real (Xsens, knee only): gaitexp-pipeline run closed_loop_prosthesis dataset=tidy dataset.root=../shared/data/real "dataset.pattern='xsens/*'" --publish docs/results/tables
   Results and reading: docs/results/closed_loop_prosthesis_streaming.md.
@@ -11,7 +10,6 @@ sweep:
   controller.control_period_s: [0.03, 0.001]
 jobs:
   - {label: batch_phase, overrides: [controller=virtual_constraint_pd, plant=prosthesis]}
-  - {label: streaming, overrides: [+experiment=realtime]}
 deps:
   - ${dataset.root}/${dataset.pattern}
 keep: [traces]
@@ -21,12 +19,10 @@ outs:
     title: "Closed loop, level walking (LW): phase, virtual-constraint tracking and current per run (angles in °, currents in A)"
     mode: LW
     caption: ""
-    row_title: &row "phase source, control period"
+    row_title: &row "control period"
     labels: &runs
-      "batch_phase,0.03": "batch phase, recorded heel strikes, 0.03 s"
-      "batch_phase,0.001": "batch phase, recorded heel strikes, 1 ms"
-      "streaming,0.03": "streaming (`+experiment=realtime`, foot-IMU trigger), 0.03 s"
-      "streaming,0.001": "streaming (`+experiment=realtime`, foot-IMU trigger), 1 ms"
+      "batch_phase,0.03": "0.03 s (the paper's)"
+      "batch_phase,0.001": "1 ms"
     columns:
       - {signal: s_tilde, head: "s̃ RMSE %"}
       - {signal: knee_sim_vs_desired, head: knee sim−des RMSE}
@@ -55,4 +51,3 @@ outs:
     row_title: *row
     labels: *runs
     columns: [LW, RA, RD, SA, SD, all]
-  - {kind: realtime, name: streaming_vs_paper, job: "streaming,0.03", n_cycles: 6, modes: [LW_slow, LW]}

@@ -38,6 +38,7 @@ from .sweep_summary import write_job_status
 
 log = logging.getLogger("gaitexp")
 POOLED_KEY = "s_tilde.rmse.all"
+POOLED_CIRC_KEY = "s_tilde.rmse_circ.all"
 OUTPUT_DIR_TAG = "gaitexp.output_dir"  # the job folder a run's files were written to
 CODE_TAG = "gaitexp.code_version"
 
@@ -146,7 +147,8 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     if dup:
         log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", ctx["job_num"], ctx["overrides"], run_id)
     else:
-        log.info("s_tilde RMSE (all) = %.2f %%  |  outputs: %s  |  mlflow run %s", pooled, out, run_id)
+        circ = float(metrics.get(POOLED_CIRC_KEY, pooled))  # headline_metrics leaves the twin out where it equals the plain RMSE
+        log.info("s_tilde RMSE (all) = %.2f %% (circular %.2f %%)  |  outputs: %s  |  mlflow run %s", pooled, circ, out, run_id)
         if not multirun and tracker.enabled:
             log.info("mlflow ui: %s", tracker.experiment_link())
     return JobOutcome(result, record, pooled)

@@ -101,7 +101,9 @@ def test_list_shows_every_pipeline(capsys):
 def test_repo_pipelines_compose_or_name_the_missing_entry():
     """Typos in a pipeline fail here; an entry that has not landed yet must be named."""
     for name, path in available().items():
-        for js in load_spec(path).job_sets():
+        spec = load_spec(path)
+        # a pipeline meant for given dataset entries (e.g. tidy: its jobs pick folders of the real tree) is composed on the first
+        for js in spec.job_sets([f"dataset={spec.datasets[0]}"] if spec.datasets else []):
             for msg in runner.uncomposable(runner.set_jobs(js)).values():
                 assert "Could not find" in msg, f"{name}/{js.label}: {msg}"
 

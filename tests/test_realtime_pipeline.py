@@ -45,7 +45,7 @@ def test_realtime_pipeline_on_a_small_tree(tmp_path):
     tables = rep.out_dir / "tables"
     pooled = md_rows(tables / "thigh_only_pooled.md")
     assert len(pooled) == 8
-    recorded, streamed = pooled["recorded, batch, in-sample"], pooled["`segmentation=thigh`, streaming, LOSO"]
+    recorded, streamed = pooled["recorded (`segmentation=events`), in-sample"], pooled["`segmentation=thigh`, streaming, LOSO"]
     assert recorded[3:] == ["-"] * 4  # no trigger report on the recorded heel strikes
     assert all(c not in ("-", "") for c in recorded[:3] + streamed)  # linear + circular s̃, ŝ circ, trigger
     per_mode = pd.read_csv(tables / "thigh_only_s_tilde_circ_per_mode.csv")
@@ -53,7 +53,7 @@ def test_realtime_pipeline_on_a_small_tree(tmp_path):
     hs = md_rows(tables / "thigh_only_heel_strikes.md")
     assert {"LW", "RA", "SD", "all"} <= set(hs)
     foot = md_rows(tables / "foot_imu.md")
-    assert set(foot) == {"recorded, batch", "`segmentation=foot_acc`, batch", "`segmentation=foot_acc`, streaming"}
+    assert set(foot) == {"recorded (`segmentation=events`)", "`segmentation=foot_acc`, batch", "`segmentation=foot_acc`, streaming"}
     assert foot["`segmentation=foot_acc`, streaming"][-1] != "-"  # knee tracking on the simulated prosthesis
     assert "(7.50)" in (tables / "foot_imu_vs_paper.md").read_text()  # the paper's real-time s̃ RMSE beside
     figs = rep.out_dir / "figures"

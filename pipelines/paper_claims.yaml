@@ -17,7 +17,7 @@ jobs:
   - {label: without_retraction_in_sample, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=in_sample, estimator.retraction=false, "dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]"]}
   - {label: table2_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=loso, estimator.retraction=true, "dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]"]}
   - {label: without_retraction_loso, overrides: [estimator=piecewise_sigmoid, smoother=kalman, evaluation=loso, estimator.retraction=false, "dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]"]}
-  # closed loop = pipelines/realtime.yaml's job (in-sample, as the paper's experiment: subject 8's own models)
+  # closed loop, +experiment=realtime (in-sample, as the paper's experiment: subject 8's own models)
   - {label: realtime_in_sample, overrides: [+experiment=realtime]}
 deps:
   - ${dataset.root}/${dataset.pattern}

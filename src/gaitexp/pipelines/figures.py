@@ -305,7 +305,7 @@ def realtime_mode_figure(traces: pd.DataFrame, out_dir: Path, name: str, mode: s
         ax.axvspan(t[a], t[b - 1], color="#f2f2f2", lw=0)
     axes[0].plot(t[w], tr["thigh_deg"].to_numpy(float)[w], color="0.2")
     axes[0].set_ylabel("thigh (deg)")
-    axes[0].set_title(f"{title + ': ' if title else ''}{mode}, subject {subj} / trial {trial} ({len(runs)} strides shaded)")
+    axes[0].set_title(f"{title + ': ' if title else ''}{mode}, subject {subj} / trial {trial} ({len(runs)} stride{'s' if len(runs) > 1 else ''} shaded)")
     ax = axes[1]
     ax.plot(t[w], st[w] * 100, "k-.", lw=1.1, label="true s")
     ax.plot(t[w], tr["s_tilde"].to_numpy(float)[w] * 100, color="tab:purple", lw=1.3, label="s̃ (device)" if "s_tilde_batch" in tr else "s̃")

@@ -21,12 +21,15 @@ Detector (a causal state machine, one pass over the samples)
    (the retraction ended: in stair descent the foot lands and the thigh bounces back). With
    ``causal: true`` (default) it is never placed before the confirmation sample, so the
    detector needs **no look-ahead**: a device knows the event at the sample it is reported
-   (the retraction-end test reads samples only up to the one it marks). With ``causal:
-   false`` the event may lie before its confirmation (offline use);
+   (the retraction-end test reads samples only up to the one it marks): the streaming twin
+   :class:`OnlineThigh` (O(1) state) reports it at that sample, and ``detect`` runs the twin
+   over the trial. With ``causal: false`` the event may lie before its confirmation (offline
+   use, no twin);
    ``lookahead_s_["lookahead_s_max"]`` says by how much. ``report_`` holds counts only (the
    job sums them over trials). ``delay_s_per_deg: 0, turn_deg: 0, delay_s: 0.14`` is the
    earlier fixed-delay detector.
-5. events closer than ``refractory_s`` to the previous one are dropped.
+5. events closer than ``refractory_s`` to the previous one (or, with ``min_stride_phase``,
+   before that fraction of the running stride time) are dropped.
 
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
 
@@ -379,7 +382,7 @@ class ThighSegmenter(Segmenter):
         """Causal: the streaming twin run over the trial (the same samples); else the offline pass."""
         if self.causal:
             tw = self.online(trial.rate_hz)
-            idx, self.lag_s_ = run_online(tw, trial)
+            idx, self.lag_s_, self.since_max_s_ = run_online(tw, trial, extra="since_max_s")
             info = tw.counts()
             self.lookahead_s_ = {"lookahead_s_max": 0.0, "lookahead_s_median": 0.0}
         else:
@@ -390,5 +393,6 @@ class ThighSegmenter(Segmenter):
                 ref_swing_deg=self.ref_swing_deg, turn_deg=self.turn_deg)
             self.lookahead_s_ = {k: info.pop(k) for k in ("lookahead_s_max", "lookahead_s_median")}
             self.lag_s_ = np.zeros(len(idx))
+            self.since_max_s_ = np.full(len(idx), np.nan)
         self.report_ = {"n_detected": int(len(idx)), "n_recorded": int(len(trial.heel_strike_idx)), **info}
         return idx

@@ -3,7 +3,7 @@ description: |
   path (+experiment=realtime: PhaseTracker sample by sample, heel strikes from the configured
   segmentation's online twin, controller every 0.03 s on the simulated prosthesis) against the
   same configuration in batch (plant.phase_source=batch) and with the recorded heel strikes
-  replayed (segmentation=events), thigh only on all 13 modes of HipExo (segmentation=thigh, in-sample and leave-one-subject-out,
+  replayed (segmentation=events smoother.wrap=false: the oracle, no latency to bridge), thigh only on all 13 modes of HipExo (segmentation=thigh, in-sample and leave-one-subject-out,
   also label-free estimator=piecewise_online) and with the foot IMU on the Xsens walks
   (segmentation=foot_acc, in-sample: one subject); s̃ RMSE linear and circular, the trigger
   report, the paper's Fig. 7 analogue per mode.
@@ -14,16 +14,16 @@ overrides:
   - dataset.modes=[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]
 jobs:
   # thigh only: HipExo (no foot sensor, no knee/ankle angles)
-  - {label: hipexo_recorded_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime, segmentation=events]}
+  - {label: hipexo_recorded_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: hipexo_batch_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime, segmentation=thigh, plant.phase_source=batch]}
   - {label: hipexo_streaming_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime, segmentation=thigh]}
   - {label: hipexo_streaming_label_free_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime, segmentation=thigh, estimator=piecewise_online, model_by=global]}
-  - {label: hipexo_recorded_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=events]}
+  - {label: hipexo_recorded_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: hipexo_batch_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, plant.phase_source=batch]}
   - {label: hipexo_streaming_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh]}
   - {label: hipexo_streaming_label_free_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, estimator=piecewise_online, model_by=global]}
   # foot IMU: the Xsens walks (one subject, level walking, knee angle recorded)
-  - {label: xsens_recorded, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=events]}
+  - {label: xsens_recorded, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: xsens_batch, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc, plant.phase_source=batch]}
   - {label: xsens_streaming, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc]}
 deps:

@@ -256,6 +256,32 @@ def run_job(cfg, on_traces=None) -> JobResult:
     return evaluate_stages(stages, trials, instantiate(cfg.evaluation), instantiate(cfg.segmentation), dataset, on_traces)
 
 
+def valid_cycle_modes(prepared: list[Prepared]) -> list[str]:
+    """The modes with at least one valid (``ok``) true cycle in ``prepared``, sorted."""
+    found: set = set()
+    for p in prepared:
+        table = p.truth.columns
+        ok = np.asarray(table["verdict"]) == "ok"
+        found.update(str(m) for m in np.asarray(table["mode"], dtype=object)[ok])
+    return sorted(found)
+
+
+def prepare_training_set(protocol, dataset, segmenter, modes: list[str]) -> tuple[list[Prepared], list[str], dict]:
+    """A transfer protocol's training trials, segmented like the job's, restricted to the scored
+    modes they have (``protocol.shared_modes`` stops on or drops the others): (training
+    trials, the modes scored, the summary's ``transfer`` entry)."""
+    train_trials = protocol.training_trials(dataset)
+    pool, report = prepare(train_trials, segmenter, modes)
+    kept = protocol.shared_modes(modes, valid_cycle_modes(pool))
+    if not kept:
+        raise ValueError(f"evaluation=transfer: the training set {protocol.train_name} has none of the scored modes {modes}")
+    if kept != modes:
+        pool = [Prepared(p.trial, restrict_truth(p.truth, kept), p.detected_idx) for p in pool]
+    summary = {**protocol.report_, "n_train_trials": len(train_trials), "n_train_trials_used": len(pool),
+               "train_subjects": sorted({p.trial.subject for p in pool}), "train_true_cycles": report["true_cycles"]}  # fmt: skip
+    return pool, kept, summary
+
+
 def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, dataset, on_traces=None) -> JobResult:
     """Segment, split into folds, fit and run every fold, score: the job's computation
     (``on_traces``: see :func:`run_job`)."""
@@ -263,16 +289,21 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     modes = protocol.scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")
+    train_pool, transfer = None, None
+    if hasattr(protocol, "training_trials"):  # evaluation=transfer: the training set is another dataset
+        train_pool, modes, transfer = prepare_training_set(protocol, dataset, segmenter, modes)
     prepared, summary = prepared_cache.prepare(trials, segmenter, modes, prepare)
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
+    if transfer is not None:
+        summary["transfer"] = transfer
     folds = protocol.splits([p.trial.subject for p in prepared])
     tests = [[p for p in prepared if p.trial.subject in test_subj] for _, _, test_subj in folds]
     job_columns = FoldColumns(sum(len(p.trial) for test in tests for p in test), len(folds), LABEL_COLUMNS)
     models = {}
     cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
-        train = [p for p in prepared if p.trial.subject in train_subj]
+        train = train_pool if train_pool is not None else [p for p in prepared if p.trial.subject in train_subj]
         b, fitted = run_fold(stages, train, test, protocol, cycles)
         b["fold"] = constant_labels(str(fold), len(b["time_s"]))
         job_columns.add(b)  # copied into the job's columns; the fold's block is freed here

@@ -70,17 +70,17 @@ class Transfer(EvaluationProtocol):
 
     def training_dataset(self, modes: list[str] | None):
         """The training Dataset object (not loaded), restricted to the job's requested modes."""
-        opts = dict(self.train_options)
+        opts = {"modes": modes, "subjects": self.train_subjects, **self.train_options}  # train_options may set modes
         if self.train_dataset == "synthetic":
             from ..datasets.synthetic import SyntheticDataset
 
-            return SyntheticDataset(modes=modes, subjects=self.train_subjects, **opts)
+            return SyntheticDataset(**opts)
         from ..datasets.tidy import TidyDataset
 
         root = Path(str(self.train_root)).expanduser()
         if not root.is_dir():
             raise ValueError(f"evaluation.train_root={self.train_root}: no such folder")
-        return TidyDataset(root=str(root), pattern=self.train_pattern, modes=modes, subjects=self.train_subjects, **opts)
+        return TidyDataset(root=str(root), pattern=self.train_pattern, **opts)
 
     def training_trials(self, dataset) -> list:
         """The training set's trials (loaded); an empty set is a one-line error."""

@@ -33,6 +33,9 @@ same per-sample arithmetic.
 """
 from __future__ import annotations
 
+import copy
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -44,6 +47,10 @@ from .base import SmoothResult
 from .kalman import KalmanSmoother
 from .kalman_adaptive import OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
+
+SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
+#: settings the learned tables depend on (changing them needs fit() again)
+FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by")
 
 
 def cycle_stream(profile, signal: str = "thigh_deg"):
@@ -118,6 +125,8 @@ class FusedKalmanSmoother(KalmanSmoother):
         monotone: bool = True,
         max_phase: float = 0.999,
         model_by: str = "mode",
+        # per-mode fusion weights: {mode: {thigh_noise_scale: x, time_noise_scale: y}} (other modes: the scalars)
+        mode_scales: Mapping[str, Mapping[str, float]] = MappingProxyType({}),
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by)
@@ -142,10 +151,18 @@ class FusedKalmanSmoother(KalmanSmoother):
         self.max_gap_s = max_gap_s
         self.monotone = monotone
         self.max_phase = max_phase
+        self.mode_scales = {str(k): dict(v) for k, v in dict(mode_scales or {}).items()}
+        for mode, scales in self.mode_scales.items():
+            bad = sorted(set(scales) - set(SCALE_KEYS))
+            if bad:
+                raise ValueError(f"smoother.mode_scales.{mode}: unknown key(s) {bad}; expected {list(SCALE_KEYS)}")
         self.noise_keys_: list[str] = []
+        self.thigh_raw_ = np.full((1, 2), np.inf)  # per key: the smoothed thigh error before scale and clip
         self.thigh_sigma_ = np.full((1, 2), sigma_thigh_max)
+        self.rate_raw_ = None  # per key: the smoothed rate error of thigh_estimator (None: not learned)
         self.rate_sigma_ = np.full((1, 2), sigma_d2)
         self.duration_cv_ = np.zeros(1)
+        self.time_slope_ = np.zeros(1)
 
     # fitting ------------------------------------------------------------------
     def fit(self, profiles) -> "FusedKalmanSmoother":
@@ -157,20 +174,51 @@ class FusedKalmanSmoother(KalmanSmoother):
 
                 est = instantiate(est)
             est = est.fit(profiles)
-        keys, sig, rsig, cv = [], [], [], []
+        keys, raw, rsig, cv = [], [], [], []
         for key, prof in profiles.items():
             if not prof.n_cycles:
                 continue
             keys.append(key)
             a, b = self.noise_profiles(prof, key, est)
-            sig.append(a)
+            raw.append(a)
             rsig.append(b)
             d = prof.duration_s
             cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
         if keys:
             self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
-            self.thigh_sigma_, self.rate_sigma_ = np.vstack(sig), np.vstack(rsig)
+            self.thigh_raw_, self.rate_raw_ = np.vstack(raw), np.vstack(rsig)
+        return self.apply_scales()
+
+    def scale_of(self, key: str, name: str) -> float:
+        """``name`` (thigh_noise_scale | time_noise_scale) for noise key ``key``: its
+        ``mode_scales`` entry, else the scalar setting."""
+        return float(self.mode_scales.get(key, {}).get(name, getattr(self, name)))
+
+    def apply_scales(self) -> "FusedKalmanSmoother":
+        """The filter's tables from the learned ones and the scales (no refit): sigma_thigh =
+        clip(scale(mode) x raw error) and the stride-time slope scale(mode) x cv(mode)."""
+        keys = self.noise_keys_ or [GLOBAL]
+        thigh = np.array([self.scale_of(k, "thigh_noise_scale") for k in keys])[:, None]
+        with np.errstate(invalid="ignore"):
+            sig = np.where(np.isfinite(self.thigh_raw_), thigh * self.thigh_raw_, self.sigma_thigh_max)
+        self.thigh_sigma_ = np.clip(sig, self.sigma_thigh_min, self.sigma_thigh_max)
+        self.time_slope_ = np.array([self.scale_of(k, "time_noise_scale") for k in keys]) * self.duration_cv_
+        if self.rate_raw_ is None or self.rate_noise_scale <= 0:
+            self.rate_sigma_ = np.full(self.thigh_sigma_.shape, float(self.sigma_d2))
+        else:
+            self.rate_sigma_ = np.maximum(self.sigma_d2, self.rate_noise_scale * self.rate_raw_)
         return self
+
+    def with_scales(self, **settings) -> "FusedKalmanSmoother":
+        """A fitted copy with other scale settings (``thigh_noise_scale``, ``time_noise_scale``,
+        ``gate``, ``mode_scales``, ``sigma_thigh_min/max``), its learned tables reused: what a
+        tuner's grid needs without refitting the thigh estimator for every point."""
+        out = copy.copy(self)
+        for k, v in settings.items():
+            if not hasattr(self, k) or k.endswith("_") or k in FIT_SETTINGS:
+                raise ValueError(f"smoother.{k}: not a kalman_fused setting that applies without a refit")
+            setattr(out, k, {str(m): dict(x) for m, x in dict(v).items()} if k == "mode_scales" else v)
+        return out.apply_scales()
 
     def _circular_mean(self, raw: np.ndarray) -> np.ndarray:
         w = max(self.smooth_bins, 1)
@@ -180,20 +228,19 @@ class FusedKalmanSmoother(KalmanSmoother):
         return np.convolve(pad, np.ones(w) / w, mode="same")[w:-w]
 
     def noise_profiles(self, prof, key, estimator) -> tuple[np.ndarray, np.ndarray]:
-        """sigma_thigh and sigma_rate on the profile's phase grid (learned from its cycles)."""
+        """The thigh error (smoothed, before scale and clip: inf where unknown) and sigma_rate on
+        the profile's phase grid (learned from its cycles)."""
         n = len(prof.phase)
-        rate = np.full(n, self.sigma_d2)
+        rate = np.zeros(n)  # no learned rate error: sigma_d2 everywhere
         if not prof.has("thigh_deg"):
-            return np.full(n, self.sigma_thigh_max), rate
+            return np.full(n, np.inf), rate
         if estimator is not None:
             raw, raw_rate = estimator_error_rms(estimator, prof, key)
-            if self.rate_noise_scale > 0:
-                raw_rate = self._circular_mean(np.nan_to_num(raw_rate, nan=0.0, posinf=0.0))
-                rate = np.maximum(self.sigma_d2, self.rate_noise_scale * raw_rate)
+            rate = self._circular_mean(np.nan_to_num(raw_rate, nan=0.0, posinf=0.0))
         else:
             raw = slope_error(prof)
         raw = self._circular_mean(np.nan_to_num(raw, nan=self.sigma_thigh_max, posinf=self.sigma_thigh_max))
-        return np.clip(self.thigh_noise_scale * raw, self.sigma_thigh_min, self.sigma_thigh_max), rate
+        return raw, rate
 
     def noise_row(self, label) -> int:
         if self.model_by == "global" or label not in self.noise_keys_:
@@ -201,7 +248,7 @@ class FusedKalmanSmoother(KalmanSmoother):
         return self.noise_keys_.index(label) if label in self.noise_keys_ else 0
 
     def sigma_time(self, row, s_t):
-        return self.sigma_time0 + self.time_noise_scale * self.duration_cv_[row] * s_t
+        return self.sigma_time0 + self.time_slope_[row] * s_t
 
     # stride-time prior ----------------------------------------------------------
     def history(self) -> StrideHistory:
@@ -223,7 +270,7 @@ class FusedKalmanSmoother(KalmanSmoother):
         s_out = np.empty(n)
         rate_out = np.empty(n)
         adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
-                      self.time_noise_scale * self.duration_cv_, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
+                      np.ascontiguousarray(self.time_slope_, dtype=float), self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
                       self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 

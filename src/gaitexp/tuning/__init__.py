@@ -1,0 +1,1 @@
+"""Hyperparameter tuning by subject-wise cross-validation."""

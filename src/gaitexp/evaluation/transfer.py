@@ -8,7 +8,8 @@ The training set is a tidy folder (``train_root``, read like ``dataset=tidy`` wi
 (``train_dataset=synthetic``, its parameters in ``train_options``: sim-to-real). Its trials go
 through the job's segmentation; every stage is fitted on all of its valid cycles, then run on
 every trial of the job's dataset. The one fold is named by the training set
-(``train:<folder name>`` or ``train:synthetic``).
+(``train:<folder name>``, the pattern's first folder when it names one, e.g. ``xsens`` for
+``train_pattern=xsens/*.parquet``; or ``train:synthetic``).
 
 A scored mode with no valid training stride cannot be modelled: ``missing_modes=error`` (the
 default) stops the job with a one-line error naming the modes; ``missing_modes=drop`` scores
@@ -66,7 +67,9 @@ class Transfer(EvaluationProtocol):
     def train_name(self) -> str:
         if self.train_dataset == "synthetic":
             return "synthetic"
-        return Path(str(self.train_root)).expanduser().resolve().name or str(self.train_root)
+        name = Path(str(self.train_root)).expanduser().resolve().name or str(self.train_root)
+        head = Path(self.train_pattern).parts[0] if Path(self.train_pattern).parts else ""
+        return head if head and not any(c in head for c in "*?[") and len(Path(self.train_pattern).parts) > 1 else name
 
     def training_dataset(self, modes: list[str] | None):
         """The training Dataset object (not loaded), restricted to the job's requested modes."""

@@ -110,3 +110,34 @@ def test_grid_parsing_and_wrong_smoother_are_one_line_errors():
         N.parse_grid(["a"])
     with pytest.raises(SystemExit, match="kalman_fused"):
         N.nested_cv(["dataset=synthetic", "smoother=kalman"], GRID, per_mode=False)
+
+
+def test_batch_equals_streaming_with_the_walkers_own_stride_noise(synthetic):
+    """history_cv_prior_strides > 0: the stride-time noise slope of each stride from the recent
+    strides' cv (blended with the training cv), the same in batch and streaming."""
+    trials, prof = synthetic
+    est = PiecewiseSigmoidEstimator().fit(prof)
+    sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), history_cv_prior_strides=2.0).fit(prof)
+    off = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator()).fit(prof)
+    for trial in trials[:2]:
+        t, x, labels, resets = trial.time_s, trial.thigh_deg.astype(float), trial.mode, trial.heel_strike_idx
+        s_hat = est.estimate(t, x, resets, labels).s_hat
+        b = sm.smooth(t, s_hat, resets, labels)
+        assert not np.allclose(b.s_tilde, off.smooth(t, s_hat, resets, labels).s_tilde)
+        tracker = PhaseTracker(est, sm)
+        hs = np.zeros(len(t), dtype=bool)
+        hs[resets] = True
+        out = np.array([tuple(tracker.update(float(t[i]), float(x[i]), heel_strike=bool(hs[i]), mode=labels[i]))[1:3]
+                        for i in range(len(t))])
+        np.testing.assert_allclose(out[:, 0], b.s_tilde, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(out[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
+
+
+def test_blended_cv_weights_the_training_cv_as_prior_strides():
+    from gaitexp.smoothers.kalman_fused import blended_cv
+
+    assert blended_cv(0.05, [1.0], 4.0) == 0.05  # one stride: no spread yet
+    recent = [0.9, 1.1, 1.0]
+    cv_h = np.std(recent, ddof=1) / np.mean(recent)
+    assert blended_cv(0.05, recent, 0.0) == pytest.approx(cv_h)
+    assert blended_cv(0.05, recent, 2.0) == pytest.approx(np.sqrt((2 * cv_h**2 + 2 * 0.05**2) / 4))

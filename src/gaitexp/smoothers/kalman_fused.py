@@ -34,6 +34,7 @@ same per-sample arithmetic.
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
@@ -96,6 +97,18 @@ def slope_error(profile) -> np.ndarray:
         return spread / slope
 
 
+def blended_cv(cv_train: float, recent: list, prior_strides: float) -> float:
+    """sqrt of the stride-duration variance ratio pooled from the training cv (weight
+    ``prior_strides``) and the cv of the ``recent`` strides (weight: their count - 1)."""
+    m = len(recent)
+    if m < 2:
+        return cv_train
+    mean = math.fsum(recent) / m
+    var = math.fsum((x - mean) * (x - mean) for x in recent) / (m - 1)
+    cv2 = var / (mean * mean)
+    return math.sqrt(((m - 1) * cv2 + prior_strides * cv_train * cv_train) / (m - 1 + prior_strides))
+
+
 @stage("smoother", "kalman_fused")
 class FusedKalmanSmoother(KalmanSmoother):
     name = "kalman_fused"
@@ -127,6 +140,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         model_by: str = "mode",
         # per-mode fusion weights: {mode: {thigh_noise_scale: x, time_noise_scale: y}} (other modes: the scalars)
         mode_scales: Mapping[str, Mapping[str, float]] = MappingProxyType({}),
+        # stride-time noise from this walker's own recent strides: cv blended with the training cv,
+        # which counts as this many strides (0: the training cv alone)
+        history_cv_prior_strides: float = 0.0,
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by)
@@ -152,6 +168,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         self.monotone = monotone
         self.max_phase = max_phase
         self.mode_scales = {str(k): dict(v) for k, v in dict(mode_scales or {}).items()}
+        if history_cv_prior_strides < 0:
+            raise ValueError(f"smoother.history_cv_prior_strides={history_cv_prior_strides}: must be >= 0 (0 = off)")
+        self.history_cv_prior_strides = float(history_cv_prior_strides)
         for mode, scales in self.mode_scales.items():
             bad = sorted(set(scales) - set(SCALE_KEYS))
             if bad:
@@ -259,18 +278,54 @@ class FusedKalmanSmoother(KalmanSmoother):
     def _labels(self, mode_labels):
         return None if self.model_by == "global" else mode_labels
 
+    def segment_slope(self, row: int, history: StrideHistory) -> float:
+        """The stride-time noise slope of a segment starting now: scale(mode) x cv, the cv the
+        training cv of the mode or (``history_cv_prior_strides`` > 0) blended with the cv of
+        the walker's recent strides in ``history`` (the same call in batch and streaming)."""
+        if self.history_cv_prior_strides <= 0:
+            return float(self.time_slope_[row])
+        cv = blended_cv(float(self.duration_cv_[row]), list(history.buf), self.history_cv_prior_strides)
+        key = self.noise_keys_[row] if row < len(self.noise_keys_) else GLOBAL
+        return self.scale_of(key, "time_noise_scale") * cv
+
+    def history_slopes(self, t, starts, mode_labels, rows) -> tuple[np.ndarray, np.ndarray]:
+        """Per segment: the predicted stride duration and the noise slope (``predicted_durations``'
+        loop, the history read after each prediction as the streaming clock has it)."""
+        from ..recording import stream_breaks
+
+        history = self.history()
+        labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
+        brk = stream_breaks(t, self.max_gap_s)
+        pred, slope = np.empty(len(starts)), np.empty(len(starts))
+        prev = None
+        for j, a in enumerate(starts):
+            mode = None if labels is None else labels[a]
+            if brk[a]:
+                history.clear()
+            elif prev is not None:
+                history.push(t[a] - prev[0], prev[1], prev[2])
+            pred[j] = history.predict(mode)
+            slope[j] = self.segment_slope(int(rows[j]), history)
+            prev = None if brk[a] else (t[a], mode, pred[j])
+        return pred, slope
+
     # batch --------------------------------------------------------------------
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
         t = np.ascontiguousarray(time_s, dtype=float)
         y = np.ascontiguousarray(s_hat, dtype=float)
         n = len(y)
         starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
-        pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
         rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
+        table, rtable, slopes = self.thigh_sigma_, self.rate_sigma_, np.ascontiguousarray(self.time_slope_, dtype=float)
+        if self.history_cv_prior_strides > 0:  # a slope per segment: each segment its own row of the tables
+            pred, slopes = self.history_slopes(t, starts, self._labels(mode_labels), rows)
+            table, rtable = np.ascontiguousarray(table[rows]), np.ascontiguousarray(rtable[rows])
+            rows = np.arange(len(starts), dtype=np.int64)
+        else:
+            pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
         s_out = np.empty(n)
         rate_out = np.empty(n)
-        adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, self.thigh_sigma_, self.rate_sigma_,
-                      np.ascontiguousarray(self.time_slope_, dtype=float), self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
+        adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, table, rtable, slopes, self.sigma_time0, self.p0_phase**2, self.p0_rate**2,
                       self.sigma_b**2, self.gate, self.rate_gate, self.max_phase, self.monotone, s_out, rate_out)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
@@ -289,9 +344,14 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.g_last = self.table.shape[1] - 1
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
+        self.slope = float(smoother.time_slope_[self.row])  # set again at every restart
+
+    def restart(self, t_s: float) -> None:
+        super().restart(t_s)
+        self.slope = self.sm.segment_slope(self.row, self.clock.history)
 
     def timing_sigma(self, y_t: float) -> float:
-        return float(self.sm.sigma_time(self.row, y_t))
+        return self.sm.sigma_time0 + self.slope * y_t
 
     def rate_noise(self, phase_bin: int) -> tuple[float, float]:
         sd2 = float(self.rtable[self.row, phase_bin])

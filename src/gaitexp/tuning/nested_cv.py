@@ -15,6 +15,8 @@ per fold, the chosen values, the inner score of the choice and the outer score; 
 the chosen values over folds; and the values chosen the same way by LOSO over *all* subjects
 (what a configuration bundle should carry).
 
+The base configuration's own ``mode_scales`` (e.g. those of ``+experiment=best``) are
+replaced by the grid's values, so a bundle can be re-tuned from itself.
 Only ``smoother=kalman_fused`` scale settings are tuned (:meth:`FusedKalmanSmoother.with_scales`:
 a grid point reuses the fold's fitted tables, so a training set is fitted once). Each
 training set is fitted once and its estimator's ŝ on a test subject computed once.
@@ -142,7 +144,7 @@ class GridScorer:
             _, sm = self.cache.fitted(train)
             stream = self.cache.stream(train, held)
             for i, point in enumerate(self.points):
-                add(acc[i], squared_errors(sm.with_scales(**point), stream))
+                add(acc[i], squared_errors(sm.with_scales(**{"mode_scales": {}, **point}), stream))
         return acc
 
     def choose(self, acc: list[dict], per_mode: bool) -> tuple[dict, dict]:
@@ -171,7 +173,7 @@ class GridScorer:
 
 def evaluate_choice(cache: FoldCache, settings: dict, train: frozenset, held: str) -> dict:
     _, sm = cache.fitted(train)
-    return squared_errors(sm.with_scales(**settings), cache.stream(train, held))
+    return squared_errors(sm.with_scales(**{"mode_scales": {}, **settings}), cache.stream(train, held))
 
 
 def spread(per_fold: list[dict]) -> dict:
@@ -250,7 +252,10 @@ def to_markdown(r: dict) -> str:
         lines.append(f"| {f['held_out']} | {f['inner_rmse']:.3f} | {f['outer_rmse']:.3f} | {f['outer_over_inner']:.3f} |")
     lines.append(f"| mean over folds | {r['inner_rmse_mean']:.3f} | {r['outer_rmse_mean']:.3f} | "
                  f"{r['outer_rmse_mean'] / r['inner_rmse_mean']:.3f} |")
-    lines += ["", f"Outer score pooled over all held-out samples: {r['outer_rmse_pooled']:.3f} %.", "",
+    lines += ["", f"Outer score pooled over all held-out samples: {r['outer_rmse_pooled']:.3f} %; per mode:", "",
+              "| mode | outer score (pooled over the outer folds) |", "|---|--:|"]
+    lines += [f"| {m} | {r['outer_rmse_by_mode'][m]:.2f} |" for m in r["modes"] if m in r["outer_rmse_by_mode"]]
+    lines += ["",
               "Chosen values over the outer folds (min / median / max, distinct values):", "",
               "| setting | min | median | max | distinct |", "|---|--:|--:|--:|--:|"]  # fmt: skip
     for k, v in r["spread"].items():

@@ -3,8 +3,14 @@
 # the time since heel strike in smoother=kalman_fused, whose per-mode, per-phase noise tables
 # are learned in fit() from the training cycles (the thigh noise from this very estimator).
 #   gaitexp dataset=tidy dataset.root=../shared/data/real evaluation=loso +experiment=best
-# Smoother scales (thigh_noise_scale, time_noise_scale, gate) were chosen on AB01-AB03 only
-# (LOSO within them); see docs/results/accuracy_by_mode.md.
+# The fusion weights per mode (smoother.mode_scales) and the gate were chosen by nested
+# subject-wise cross-validation on the six shared HipExo subjects AB01-AB06: for each mode, the
+# grid point (thigh_noise_scale 1, 2, 4, 8, 1000 x time_noise_scale 0.5, 1.5, 4, 1000) with the
+# lowest s̃ RMSE pooled over leave-one-subject-out folds, and history_cv_prior_strides (0 or 4: the
+# stride-time noise from the walker's own recent strides) for all modes; the values below are that
+# choice on all six (per-fold choices, their spread, outer scores: docs/results/generalisation.md):
+#   python benchmarks/nested_cv_smoother_scales.py --publish docs/results/tables
+# 1000 switches a measurement off for that mode (its sigma at the ceiling / no stride-time pull).
 defaults:
   - override /estimator: piecewise_sigmoid
   - override /smoother: kalman_fused
@@ -12,3 +18,19 @@ defaults:
 
 smoother:
   thigh_estimator: ${estimator}
+  gate: 1
+  history_cv_prior_strides: 4
+  mode_scales:
+    LW: {thigh_noise_scale: 4, time_noise_scale: 4}
+    RA: {thigh_noise_scale: 4, time_noise_scale: 4}
+    RD: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}
+    SD: {thigh_noise_scale: 1, time_noise_scale: 1.5}
+    LW-RA: {thigh_noise_scale: 1000, time_noise_scale: 1000}
+    RA-LW: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    LW-RD: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    RD-LW: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    LW-SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}
+    SA-LW: {thigh_noise_scale: 4, time_noise_scale: 4}
+    LW-SD: {thigh_noise_scale: 1, time_noise_scale: 1.5}
+    SD-LW: {thigh_noise_scale: 1, time_noise_scale: 1.5}

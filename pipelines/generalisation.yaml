@@ -40,12 +40,8 @@ jobs:
   - {label: 'best,synthetic_to_xsens', overrides: ['dataset.pattern=xsens/*.parquet', evaluation=transfer, evaluation.train_dataset=synthetic, +experiment=best]}
 deps:
   - ${dataset.root}/${dataset.pattern}
-outs:
-  - {kind: summary, name: pooled, title: "s̃ RMSE pooled over the HipExo subjects' strides, by protocol", labels: {paper: paper (piecewise_sigmoid + kalman)}, row_title: method}
+outs:  # pooled: every job; per mode: the HipExo-scored jobs with 13 modes (the Xsens ones are LW only, in pooled)
+  - {kind: summary, name: pooled, title: "s̃ RMSE pooled over the scored strides; columns: test set and protocol (Xsens and xsens_to_hipexo: LW only)", labels: {paper: paper (piecewise_sigmoid + kalman)}, row_title: method}
   - {kind: compare, name: hipexo_in_sample, jobs: ['paper,hipexo_in_sample', 'time_based_kalman_adaptive,hipexo_in_sample', 'piecewise_sigmoid_kalman_adaptive,hipexo_in_sample', 'best,hipexo_in_sample'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "hipexo in sample: s̃ RMSE per mode"}
   - {kind: compare, name: hipexo_loso, jobs: ['paper,hipexo_loso', 'time_based_kalman_adaptive,hipexo_loso', 'piecewise_sigmoid_kalman_adaptive,hipexo_loso', 'best,hipexo_loso'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "hipexo loso: s̃ RMSE per mode"}
-  - {kind: compare, name: xsens_to_hipexo, jobs: ['paper,xsens_to_hipexo', 'time_based_kalman_adaptive,xsens_to_hipexo', 'piecewise_sigmoid_kalman_adaptive,xsens_to_hipexo', 'best,xsens_to_hipexo'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "xsens to hipexo: s̃ RMSE per mode"}
   - {kind: compare, name: synthetic_to_hipexo, jobs: ['paper,synthetic_to_hipexo', 'time_based_kalman_adaptive,synthetic_to_hipexo', 'piecewise_sigmoid_kalman_adaptive,synthetic_to_hipexo', 'best,synthetic_to_hipexo'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "synthetic to hipexo: s̃ RMSE per mode"}
-  - {kind: compare, name: xsens_in_sample, jobs: ['paper,xsens_in_sample', 'time_based_kalman_adaptive,xsens_in_sample', 'piecewise_sigmoid_kalman_adaptive,xsens_in_sample', 'best,xsens_in_sample'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "xsens in sample: s̃ RMSE per mode"}
-  - {kind: compare, name: hipexo_to_xsens, jobs: ['paper,hipexo_to_xsens', 'time_based_kalman_adaptive,hipexo_to_xsens', 'piecewise_sigmoid_kalman_adaptive,hipexo_to_xsens', 'best,hipexo_to_xsens'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "hipexo to xsens: s̃ RMSE per mode"}
-  - {kind: compare, name: synthetic_to_xsens, jobs: ['paper,synthetic_to_xsens', 'time_based_kalman_adaptive,synthetic_to_xsens', 'piecewise_sigmoid_kalman_adaptive,synthetic_to_xsens', 'best,synthetic_to_xsens'], signal: s_tilde, metrics: [RMSE], paper_ref: false, figure: false, title: "synthetic to xsens: s̃ RMSE per mode"}

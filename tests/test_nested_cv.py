@@ -112,12 +112,15 @@ def test_grid_parsing_and_wrong_smoother_are_one_line_errors():
         N.nested_cv(["dataset=synthetic", "smoother=kalman"], GRID, per_mode=False)
 
 
-def test_batch_equals_streaming_with_the_walkers_own_stride_noise(synthetic):
+@pytest.mark.parametrize("walker", [{"history_cv_prior_strides": 2.0}, {"thigh_history_prior_strides": 2.0},
+                                    {"history_cv_prior_strides": 4.0, "thigh_history_prior_strides": 1.0}])
+def test_batch_equals_streaming_with_the_walkers_own_stride_noise(synthetic, walker):
     """history_cv_prior_strides > 0: the stride-time noise slope of each stride from the recent
-    strides' cv (blended with the training cv), the same in batch and streaming."""
+    strides' cv (blended with the training cv); thigh_history_prior_strides > 0: sigma_thigh
+    scaled by the recent strides' thigh-phase error; the same in batch and streaming."""
     trials, prof = synthetic
     est = PiecewiseSigmoidEstimator().fit(prof)
-    sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), history_cv_prior_strides=2.0).fit(prof)
+    sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), **walker).fit(prof)
     off = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator()).fit(prof)
     for trial in trials[:2]:
         t, x, labels, resets = trial.time_s, trial.thigh_deg.astype(float), trial.mode, trial.heel_strike_idx
@@ -141,3 +144,20 @@ def test_blended_cv_weights_the_training_cv_as_prior_strides():
     cv_h = np.std(recent, ddof=1) / np.mean(recent)
     assert blended_cv(0.05, recent, 0.0) == pytest.approx(cv_h)
     assert blended_cv(0.05, recent, 2.0) == pytest.approx(np.sqrt((2 * cv_h**2 + 2 * 0.05**2) / 4))
+
+
+def test_thigh_reliability_factor_from_a_finished_strides_error(synthetic):
+    from gaitexp.smoothers.kalman_fused import ThighReliability
+
+    _, prof = synthetic
+    sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), thigh_history_prior_strides=2.0).fit(prof)
+    row = sm.noise_row("LW")
+    tau = np.linspace(0.0, 0.99, 100)
+    s_hat = tau / 1.0 + 0.05  # 5 % off everywhere
+    sums = (100, float(s_hat @ s_hat), float(s_hat @ tau), float(tau @ tau))
+    assert sm.stride_ratio(sums, 1.0, row) == pytest.approx(0.05**2 / sm.thigh_ref_[row])
+    rel = ThighReliability(2.0, 8)
+    assert rel.factor() == 1.0
+    rel.push(4.0)
+    assert rel.factor() == pytest.approx(np.sqrt((4.0 + 2.0) / 3.0))
+    assert not ThighReliability(0.0, 8).on

@@ -26,6 +26,13 @@ The variances are *learned in* ``fit(profiles)`` from the training cycles only, 
   ``thigh_estimator`` on the training cycles) (the finite difference on the profile grid,
   hence the scale); ``rate_noise_scale: 0`` (or no ``thigh_estimator``) uses sigma_d2.
 
+Fusion weights per mode: ``mode_scales: {mode: {thigh_noise_scale: x, time_noise_scale: y}}``
+replaces the two scalars for that mode's noise row (``+experiment=best`` carries values chosen
+by nested subject-wise CV, :mod:`gaitexp.tuning.nested_cv`); ``with_scales`` gives a fitted copy
+with other scales without refitting. ``history_cv_prior_strides`` > 0 takes cv per stride from
+the walker's own recent strides (the stride history's spread, ``blended_cv``) with the training
+cv counting as that many strides, so a regular walker's stride time is trusted more.
+
 The thigh phase innovation is Huber-gated (``gate`` x its sigma), the rate innovation with
 ``rate_gate`` x sigma_d2; ``monotone`` keeps the running maximum within a cycle.
 Batch (``kalman_kernel.adaptive_loop``, one compiled pass over the stream) and streaming (``online``) run the
@@ -35,6 +42,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections import deque
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
@@ -50,6 +58,7 @@ from .kalman_adaptive import OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
 
 SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
+MIN_RATIO_SAMPLES = 10  # a stride with fewer finite thigh phases gives no reliability ratio
 #: settings the learned tables depend on (changing them needs fit() again)
 FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by")
 
@@ -109,6 +118,29 @@ def blended_cv(cv_train: float, recent: list, prior_strides: float) -> float:
     return math.sqrt(((m - 1) * cv2 + prior_strides * cv_train * cv_train) / (m - 1 + prior_strides))
 
 
+class ThighReliability:
+    """The walker's recent strides' thigh-error ratios (last ``n_strides``); ``factor`` =
+    sqrt((sum of ratios + prior_strides) / (count + prior_strides)): 1 without strides, the
+    training error counting as ``prior_strides`` strides of ratio 1. ``prior_strides`` 0: off."""
+
+    def __init__(self, prior_strides: float, n_strides: int):
+        self.prior = float(prior_strides)
+        self.on = self.prior > 0
+        self.buf: deque = deque(maxlen=max(int(n_strides), 1))
+
+    def clear(self) -> None:
+        self.buf.clear()
+
+    def push(self, ratio: float) -> None:
+        if ratio == ratio:
+            self.buf.append(ratio)
+
+    def factor(self) -> float:
+        if not self.on or not self.buf:
+            return 1.0
+        return math.sqrt((math.fsum(self.buf) + self.prior) / (len(self.buf) + self.prior))
+
+
 @stage("smoother", "kalman_fused")
 class FusedKalmanSmoother(KalmanSmoother):
     name = "kalman_fused"
@@ -143,6 +175,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         # stride-time noise from this walker's own recent strides: cv blended with the training cv,
         # which counts as this many strides (0: the training cv alone)
         history_cv_prior_strides: float = 0.0,
+        # thigh noise from this walker's recent strides: sigma_thigh x sqrt(mean ratio of the strides'
+        # thigh-phase error to the training one), the training ratio 1 counting as this many strides (0: off)
+        thigh_history_prior_strides: float = 0.0,
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by)
@@ -171,6 +206,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         if history_cv_prior_strides < 0:
             raise ValueError(f"smoother.history_cv_prior_strides={history_cv_prior_strides}: must be >= 0 (0 = off)")
         self.history_cv_prior_strides = float(history_cv_prior_strides)
+        if thigh_history_prior_strides < 0:
+            raise ValueError(f"smoother.thigh_history_prior_strides={thigh_history_prior_strides}: must be >= 0 (0 = off)")
+        self.thigh_history_prior_strides = float(thigh_history_prior_strides)
         for mode, scales in self.mode_scales.items():
             bad = sorted(set(scales) - set(SCALE_KEYS))
             if bad:
@@ -221,6 +259,10 @@ class FusedKalmanSmoother(KalmanSmoother):
         with np.errstate(invalid="ignore"):
             sig = np.where(np.isfinite(self.thigh_raw_), thigh * self.thigh_raw_, self.sigma_thigh_max)
         self.thigh_sigma_ = np.clip(sig, self.sigma_thigh_min, self.sigma_thigh_max)
+        self.thigh_scale_ = thigh[:, 0]
+        with np.errstate(invalid="ignore"):
+            raw2 = np.where(np.isfinite(self.thigh_raw_), self.thigh_raw_ * self.thigh_raw_, np.nan)
+            self.thigh_ref_ = np.array([np.nanmean(r) if np.isfinite(r).any() else np.nan for r in raw2])
         self.time_slope_ = np.array([self.scale_of(k, "time_noise_scale") for k in keys]) * self.duration_cv_
         if self.rate_raw_ is None or self.rate_noise_scale <= 0:
             self.rate_sigma_ = np.full(self.thigh_sigma_.shape, float(self.sigma_d2))
@@ -288,26 +330,56 @@ class FusedKalmanSmoother(KalmanSmoother):
         key = self.noise_keys_[row] if row < len(self.noise_keys_) else GLOBAL
         return self.scale_of(key, "time_noise_scale") * cv
 
-    def history_slopes(self, t, starts, mode_labels, rows) -> tuple[np.ndarray, np.ndarray]:
-        """Per segment: the predicted stride duration and the noise slope (``predicted_durations``'
-        loop, the history read after each prediction as the streaming clock has it)."""
+    def thigh_rows(self, rows, factors) -> np.ndarray:
+        """sigma_thigh rows for noise rows ``rows`` scaled by ``factors`` (the walker's thigh
+        reliability): clip(scale(mode) x factor x raw), as ``apply_scales`` with factor 1."""
+        raw = self.thigh_raw_[rows]
+        k = (self.thigh_scale_[rows] * np.asarray(factors, dtype=float))[:, None]
+        with np.errstate(invalid="ignore"):
+            sig = np.where(np.isfinite(raw), k * raw, self.sigma_thigh_max)
+        return np.clip(sig, self.sigma_thigh_min, self.sigma_thigh_max)
+
+    def stride_ratio(self, sums, duration_s: float, row: int) -> float:
+        """A finished stride's mean squared thigh-phase error (true phase: time since its heel
+        strike / its duration) over the training error of its mode; NaN if not measurable.
+        ``sums``: count, sum s_hat^2, sum s_hat tau, sum tau^2 (tau: time since the heel strike)."""
+        n, s2, st, t2 = sums
+        ref = float(self.thigh_ref_[row]) if row < len(self.thigh_ref_) else math.nan
+        if n < MIN_RATIO_SAMPLES or not ref > 0 or not duration_s > 0:
+            return math.nan
+        e2 = (s2 - 2.0 * st / duration_s + t2 / (duration_s * duration_s)) / n
+        return max(e2, 0.0) / ref
+
+    def history_segments(self, t, y, starts, mode_labels, rows):
+        """Per segment: the predicted stride duration, the stride-time noise slope and the thigh
+        reliability factor (``predicted_durations``' loop; history and factor read after each
+        prediction, as the streaming twin has them)."""
         from ..recording import stream_breaks
 
         history = self.history()
+        rel = ThighReliability(self.thigh_history_prior_strides, self.n_strides)
         labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
         brk = stream_breaks(t, self.max_gap_s)
-        pred, slope = np.empty(len(starts)), np.empty(len(starts))
+        pred, slope, factor = np.empty(len(starts)), np.empty(len(starts)), np.ones(len(starts))
         prev = None
         for j, a in enumerate(starts):
             mode = None if labels is None else labels[a]
             if brk[a]:
                 history.clear()
+                rel.clear()
             elif prev is not None:
-                history.push(t[a] - prev[0], prev[1], prev[2])
+                if history.push(t[a] - prev[0], prev[1], prev[2]) and rel.on:
+                    a0 = starts[j - 1]
+                    ys = y[a0:a]
+                    ok = ys == ys
+                    ys, tau = ys[ok], t[a0:a][ok] - t[a0]
+                    rel.push(self.stride_ratio((int(ok.sum()), float(np.dot(ys, ys)), float(np.dot(ys, tau)),
+                                                float(np.dot(tau, tau))), t[a] - prev[0], int(prev[3])))
             pred[j] = history.predict(mode)
             slope[j] = self.segment_slope(int(rows[j]), history)
-            prev = None if brk[a] else (t[a], mode, pred[j])
-        return pred, slope
+            factor[j] = rel.factor()
+            prev = None if brk[a] else (t[a], mode, pred[j], rows[j])
+        return pred, slope, factor
 
     # batch --------------------------------------------------------------------
     def smooth(self, time_s, s_hat, reset_idx, mode_labels=None) -> SmoothResult:
@@ -317,9 +389,11 @@ class FusedKalmanSmoother(KalmanSmoother):
         starts = starts_with_breaks(t, reset_idx, self.max_gap_s)
         rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
         table, rtable, slopes = self.thigh_sigma_, self.rate_sigma_, np.ascontiguousarray(self.time_slope_, dtype=float)
-        if self.history_cv_prior_strides > 0:  # a slope per segment: each segment its own row of the tables
-            pred, slopes = self.history_slopes(t, starts, self._labels(mode_labels), rows)
-            table, rtable = np.ascontiguousarray(table[rows]), np.ascontiguousarray(rtable[rows])
+        if self.history_cv_prior_strides > 0 or self.thigh_history_prior_strides > 0:
+            # noise from the walker's own strides: each segment its own row of the tables
+            pred, slopes, factors = self.history_segments(t, y, starts, self._labels(mode_labels), rows)
+            table = np.ascontiguousarray(self.thigh_rows(rows, factors))
+            rtable = np.ascontiguousarray(rtable[rows])
             rows = np.arange(len(starts), dtype=np.int64)
         else:
             pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
@@ -345,10 +419,41 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
         self.slope = float(smoother.time_slope_[self.row])  # set again at every restart
+        self.rel = ThighReliability(smoother.thigh_history_prior_strides, smoother.n_strides)
+        if self.rel.on:
+            self.table = smoother.thigh_sigma_.copy()  # the running row rescaled at every restart
+        self.sums = [0, 0.0, 0.0, 0.0]
+        self._prev = (math.nan, math.nan, False, self.row)
+
+    def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None) -> tuple[float, float]:
+        if not self.rel.on:
+            return super().update(t_s, s_hat, heel_strike, mode)
+        c = self.clock
+        self._prev = (c.t_start, c.pred_s, c.from_heel_strike, self.row)  # the running stride, for restart
+        out = super().update(t_s, s_hat, heel_strike, mode)
+        if s_hat == s_hat:
+            tau = t_s - c.t_start
+            sums = self.sums
+            sums[0] += 1
+            sums[1] += s_hat * s_hat
+            sums[2] += s_hat * tau
+            sums[3] += tau * tau
+        return out
 
     def restart(self, t_s: float) -> None:
         super().restart(t_s)
         self.slope = self.sm.segment_slope(self.row, self.clock.history)
+        if self.rel.on:
+            t0, pred, from_hs, row = self._prev
+            hist = self.clock.history
+            if not self.clock.from_heel_strike:  # a recording break: the history was cleared
+                self.rel.clear()
+            elif from_hs:
+                dur = t_s - t0
+                if hist.min_ratio * pred <= dur <= hist.max_ratio * pred:  # the stride the history accepted
+                    self.rel.push(self.sm.stride_ratio(self.sums, dur, row))
+            self.sums = [0, 0.0, 0.0, 0.0]
+            self.table[self.row] = self.sm.thigh_rows(np.array([self.row]), [self.rel.factor()])[0]
 
     def timing_sigma(self, y_t: float) -> float:
         return self.sm.sigma_time0 + self.slope * y_t

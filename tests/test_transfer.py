@@ -67,7 +67,7 @@ def test_a_scored_mode_the_training_set_lacks_is_an_error_or_left_out(test_trial
 
 def test_settings_are_checked_in_one_line(tmp_path):
     with pytest.raises(ValueError, match="evaluation.train_root=DIR"):
-        Transfer()
+        Transfer().training_trials(Dataset())  # the entry's defaults compose; the job stops here
     with pytest.raises(ValueError, match="train_dataset"):
         Transfer(train_dataset="camargo")
     with pytest.raises(ValueError, match="missing_modes"):

@@ -52,8 +52,6 @@ class Transfer(EvaluationProtocol):
             raise ValueError(f"evaluation.train_dataset={train_dataset!r}: expected one of {TRAIN_DATASETS}")
         if missing_modes not in MISSING_MODES:
             raise ValueError(f"evaluation.missing_modes={missing_modes!r}: expected one of {MISSING_MODES}")
-        if train_dataset == "tidy" and not train_root:
-            raise ValueError("evaluation=transfer: set evaluation.train_root=DIR (a tidy folder) or evaluation.train_dataset=synthetic")
         self.train_root = train_root
         self.train_dataset = train_dataset
         self.train_pattern = train_pattern
@@ -67,6 +65,8 @@ class Transfer(EvaluationProtocol):
     def train_name(self) -> str:
         if self.train_dataset == "synthetic":
             return "synthetic"
+        if not self.train_root:
+            return "unset"
         name = Path(str(self.train_root)).expanduser().resolve().name or str(self.train_root)
         head = Path(self.train_pattern).parts[0] if Path(self.train_pattern).parts else ""
         return head if head and not any(c in head for c in "*?[") and len(Path(self.train_pattern).parts) > 1 else name
@@ -80,6 +80,8 @@ class Transfer(EvaluationProtocol):
             return SyntheticDataset(**opts)
         from ..datasets.tidy import TidyDataset
 
+        if not self.train_root:
+            raise ValueError("evaluation=transfer: set evaluation.train_root=DIR (a tidy folder) or evaluation.train_dataset=synthetic")
         root = Path(str(self.train_root)).expanduser()
         if not root.is_dir():
             raise ValueError(f"evaluation.train_root={self.train_root}: no such folder")

@@ -6,9 +6,10 @@
 # The fusion weights per mode (smoother.mode_scales) and the gate were chosen by nested
 # subject-wise cross-validation on the six shared HipExo subjects AB01-AB06: for each mode, the
 # grid point (thigh_noise_scale 1, 2, 4, 8, 1000 x time_noise_scale 0.5, 1.5, 4, 1000) with the
-# lowest s̃ RMSE pooled over leave-one-subject-out folds, and history_cv_prior_strides (0 or 4: the
-# stride-time noise from the walker's own recent strides) for all modes; the values below are that
-# choice on all six (per-fold choices, their spread, outer scores: docs/results/generalisation.md):
+# lowest s̃ RMSE pooled over leave-one-subject-out folds, and for all modes the noise from the
+# walker's own recent strides (history_cv_prior_strides: stride time; thigh_history_prior_strides:
+# thigh phase); the values below are that choice on all six (per-fold choices, their spread and
+# outer scores: docs/results/generalisation.md):
 #   python benchmarks/nested_cv_smoother_scales.py --publish docs/results/tables
 # 1000 switches a measurement off for that mode (its sigma at the ceiling / no stride-time pull).
 defaults:
@@ -20,6 +21,7 @@ smoother:
   thigh_estimator: ${estimator}
   gate: 1
   history_cv_prior_strides: 4
+  thigh_history_prior_strides: 8
   mode_scales:
     LW: {thigh_noise_scale: 4, time_noise_scale: 4}
     RA: {thigh_noise_scale: 4, time_noise_scale: 4}
@@ -27,7 +29,7 @@ smoother:
     SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}
     SD: {thigh_noise_scale: 1, time_noise_scale: 1.5}
     LW-RA: {thigh_noise_scale: 1000, time_noise_scale: 1000}
-    RA-LW: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    RA-LW: {thigh_noise_scale: 4, time_noise_scale: 4}
     LW-RD: {thigh_noise_scale: 2, time_noise_scale: 1.5}
     RD-LW: {thigh_noise_scale: 2, time_noise_scale: 1.5}
     LW-SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}

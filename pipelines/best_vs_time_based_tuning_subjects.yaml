@@ -1,7 +1,7 @@
 description: |
-  The three jobs of best_vs_time_based on the subjects the +experiment=best smoother scales were
-  chosen on (AB01-AB03), leave-one-subject-out within those three (3 folds): what the tuning
-  criterion (beat time_based + kalman_adaptive on every mode, then the lowest pooled s̃ RMSE) saw.
+  The three jobs of best_vs_time_based on AB01-AB03 only, leave-one-subject-out within those
+  three (3 folds): the comparison with fewer training subjects. (+experiment=best's values are
+  chosen by nested CV on AB01-AB06: docs/results/generalisation.md.)
   Run on the real data: gaitexp-pipeline run best_vs_time_based_tuning_subjects dataset=tidy dataset.root=../shared/data/real
   Results and reading: docs/results/accuracy_by_mode.md.
 datasets: [tidy, camargo2021]  # the real subjects AB01-AB03 (run all skips it on the synthetic default)

@@ -94,9 +94,14 @@ def test_nested_cv_reports_outer_inner_and_choices_per_fold(nested):
 
 def test_outer_score_is_the_jobs_score_of_the_chosen_values_on_the_held_out_subject(nested):
     """The outer score is what a LOSO job with the fold's chosen values measures on that subject."""
+    from hydra.utils import instantiate
+
+    from gaitexp.api import compose
+
+    base = compose(SYN).smoother  # the bundle's other settings (e.g. the walker's own noise) stay
     trials = SyntheticDataset(n_subjects=3, strides_per_mode=5, modes=["LW", "SD"], seed=0).load()
     for f in nested["folds"]:
-        sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), **f["settings"])
+        sm = instantiate(base, **{"mode_scales": {}, **f["settings"]})
         stages = Stages(PiecewiseSigmoidEstimator(), sm, VirtualConstraints(), NoPlant())
         r = evaluate_stages(stages, trials, LeaveOneSubjectOut(), EventSegmenter(), Dataset(modes=["LW", "SD"]))
         m = r.metrics

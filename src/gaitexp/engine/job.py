@@ -31,6 +31,7 @@ from ..trials.trial import Trial
 from . import prepared_cache
 from .fold_traces import FoldColumns
 from .folds import run_fold
+from .prepared import prepare_training_set
 from .stages import Stages, build_stages
 
 TRACE_COLUMNS = [
@@ -70,9 +71,14 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     modes = protocol.scored_modes(dataset, trials)
     if not modes:
         raise ValueError(f"dataset: none of the requested modes {dataset.modes} is present in the data")
+    train_pool, transfer = None, None
+    if hasattr(protocol, "training_trials"):  # evaluation=transfer: the training set is another dataset
+        train_pool, modes, transfer = prepare_training_set(protocol, dataset, segmenter, modes)
     prepared, summary = prepared_cache.prepare(trials, segmenter, modes)
     if not prepared:
         raise ValueError("dataset: no trial has a valid cycle of the scored modes")
+    if transfer is not None:
+        summary["transfer"] = transfer
     folds = protocol.splits([p.trial.subject for p in prepared])
     tests = [[p for p in prepared if p.trial.subject in test_subj] for _, _, test_subj in folds]
     job_columns = FoldColumns(sum(len(p.trial) for test in tests for p in test), len(folds), LABEL_COLUMNS)
@@ -81,7 +87,7 @@ def evaluate_stages(stages: Stages, trials: list[Trial], protocol, segmenter, da
     events = []
     cycles = FoldCycles([(p.trial, p.truth) for p in prepared], uses=len(folds)) if len(folds) > 1 else None  # resampled once
     for (fold, train_subj, _), test in zip(folds, tests):
-        train = [p for p in prepared if p.trial.subject in train_subj]
+        train = train_pool if train_pool is not None else [p for p in prepared if p.trial.subject in train_subj]
         b, fitted = run_fold(stages, train, test, protocol, cycles, segmenter)
         b["fold"] = constant_labels(str(fold), len(b["time_s"]))
         if source is not None:

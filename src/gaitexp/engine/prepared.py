@@ -6,7 +6,7 @@ The segmenter runs here, once per trial and job (or once per sweep, through
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -67,3 +67,29 @@ def prepare(trials: list[Trial], segmenter, modes: list[str]) -> tuple[list[Prep
             prepared.append(Prepared(trial, truth, det_idx, det_lag if same(det_lag) else None,
                                      np.asarray(det_since, dtype=float) if same(det_since) else None))
     return prepared, {"true_cycles": verdicts, "segmentation": seg_counts, "segmentation_skipped": skipped}
+
+
+def valid_cycle_modes(prepared: list[Prepared]) -> list[str]:
+    """The modes with at least one valid (``ok``) true cycle in ``prepared``, sorted."""
+    found: set = set()
+    for p in prepared:
+        table = p.truth.columns
+        ok = np.asarray(table["verdict"]) == "ok"
+        found.update(str(m) for m in np.asarray(table["mode"], dtype=object)[ok])
+    return sorted(found)
+
+
+def prepare_training_set(protocol, dataset, segmenter, modes: list[str]) -> tuple[list[Prepared], list[str], dict]:
+    """A transfer protocol's training trials, segmented like the job's, restricted to the scored
+    modes they have (``protocol.shared_modes`` stops on or drops the others): (training
+    trials, the modes scored, the summary's ``transfer`` entry)."""
+    train_trials = protocol.training_trials(dataset)
+    pool, report = prepare(train_trials, segmenter, modes)
+    kept = protocol.shared_modes(modes, valid_cycle_modes(pool))
+    if not kept:
+        raise ValueError(f"evaluation=transfer: the training set {protocol.train_name} has none of the scored modes {modes}")
+    if kept != modes:
+        pool = [replace(p, truth=restrict_truth(p.truth, kept)) for p in pool]
+    summary = {**protocol.report_, "n_train_trials": len(train_trials), "n_train_trials_used": len(pool),
+               "train_subjects": sorted({p.trial.subject for p in pool}), "train_true_cycles": report["true_cycles"]}  # fmt: skip
+    return pool, kept, summary

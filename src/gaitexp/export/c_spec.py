@@ -286,8 +286,13 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
             label = GLOBAL
         return keys.index(label) if label in keys else 0
 
-    if fused:  # timing_sigma = sigma_time0 + (time_noise_scale * cv[row]) * s_T; rate_noise from its table
-        time_k = [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]]
+    if fused:  # timing_sigma = sigma_time0 + (time noise scale of the row's mode * cv[row]) * s_T; rate_noise from its table
+        for key in ("history_cv_prior_strides", "thigh_history_prior_strides"):
+            if float(st.get(key) or 0.0) > 0:
+                raise ExportError(f"smoother.{key}={st[key]}: noise from the walker's own recent strides is not in the "
+                                  "C tracker (set it to 0 to export)")
+        time_k = ([float(v) for v in sm["time_slope"]] if "time_slope" in sm
+                  else [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]])
         rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
         sigma_t = float(st["sigma_time0"])
     else:  # sigma_t + sigma_t_per_phase * s_T; rate variance sigma_d2**2

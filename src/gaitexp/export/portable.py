@@ -123,6 +123,7 @@ def smoother_doc(sm) -> dict:
         doc["thigh_sigma"] = plain(np.asarray(sm.thigh_sigma_, dtype=float))  # [key][phase grid point]
         doc["rate_sigma"] = plain(np.asarray(sm.rate_sigma_, dtype=float))
         doc["duration_cv"] = plain(np.asarray(sm.duration_cv_, dtype=float))  # per key
+        doc["time_slope"] = plain(np.asarray(sm.time_slope_, dtype=float))  # per key: time noise scale (per mode) x cv
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

@@ -33,7 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..engine import job as J  # the job's stages and folds (one import of the root module)
+from ..engine.folds import concat_block, trial_labels
+from ..engine.job import seed_everything
+from ..engine.prepared import prepare
+from ..engine.stages import Stages, apply_model_by
 from ..trials.profiles import FoldCycles
 
 log = logging.getLogger(__name__)
@@ -81,7 +84,7 @@ class FoldCache:
         key = (train, subject)
         if key not in self.streams:
             est, _ = self.fitted(train)
-            b = J.concat_block(self.by_subject[subject], tuple(est.signals))
+            b = concat_block(self.by_subject[subject], tuple(est.signals))
             offs, resets = b["trial_starts"], b["resets"]
             x_all = est.select_input(b)
             labels = b["mode"]
@@ -92,8 +95,8 @@ class FoldCache:
                 sl = slice(int(a), int(e))
                 r = resets[ra:rb] - a
                 x = x_all[sl] if not isinstance(x_all, dict) else {k: v[sl] for k, v in x_all.items()}
-                s_hat[sl] = est.estimate(b["time_s"][sl], x, r, J.trial_labels(labels, sl)).s_hat
-                trials.append((sl, r, J.trial_labels(labels, sl)))
+                s_hat[sl] = est.estimate(b["time_s"][sl], x, r, trial_labels(labels, sl)).s_hat
+                trials.append((sl, r, trial_labels(labels, sl)))
             mode = np.asarray(labels, dtype=object)
             self.streams[key] = {"time_s": b["time_s"], "s_hat": s_hat, "s_true": b["s_true"], "trials": trials, "mode": mode}
         return self.streams[key]
@@ -200,13 +203,13 @@ def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool
     cfg = compose([*overrides, "tracking=none"])
     if cfg.smoother.get("_target_", "").rsplit(".", 1)[-1] != "FusedKalmanSmoother":
         raise SystemExit("nested_cv tunes smoother=kalman_fused scales (e.g. +experiment=best)")
-    J.seed_everything(int(cfg.seed))
-    J.apply_model_by(cfg)
+    seed_everything(int(cfg.seed))
+    apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
     trials = dataset.load()
-    stages = J.Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
+    stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
     modes = LeaveOneSubjectOut().scored_modes(dataset, trials)
-    prepared, _ = J.prepare(trials, instantiate(cfg.segmentation), modes)
+    prepared, _ = prepare(trials, instantiate(cfg.segmentation), modes)
     subjects = sorted({p.trial.subject for p in prepared})
     if len(subjects) < 3:
         raise SystemExit(f"nested_cv needs >= 3 subjects (outer and inner LOSO), the data have {subjects}")

@@ -68,7 +68,7 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
         assert len(runs) == 1
         info = runs[0]["info"]
         # its choices and overrides, never tracking.*/hydra.* keys
-        assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW] · enabled=false"
+        assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW]"  # no figures.*
         tags = {t["key"]: t["value"] for t in exp.get("tags", [])}
         assert tags.get("mlflow.experimentKind") == "custom_model_development"  # the UI opens "Model training"
         run_tags = {t["key"]: t["value"] for t in runs[0]["data"]["tags"]}

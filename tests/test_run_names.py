@@ -26,7 +26,7 @@ def test_sweep_child_on_other_data_names_its_dataset(tmp_path):
     child = job_name(["estimator=piecewise_sigmoid", "smoother=kalman", *real], choices, tmp_path)
     assert child == "piecewise_sigmoid · kalman · tidy · root=real"
     assert child != run_name([], {**choices, "dataset": "synthetic"})  # the default run of the same stages
-    small = job_name(["estimator=atan2_int", "dataset.n_subjects=2"], choices, tmp_path)
+    small = job_name(["estimator=atan2_int", "dataset=synthetic", "dataset.n_subjects=2"], choices, tmp_path)
     assert small == "atan2_int"  # the default dataset, other sizes: named by what varies
 
 

@@ -25,7 +25,8 @@ def compose(overrides: list[str] | None = None, return_hydra_config: bool = Fals
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from .app import _register_resolvers, conf_dir
+    from ..schemas.conf_tree import conf_dir
+    from .app import _register_resolvers
     from ..schemas import register_all
 
     register_all()

@@ -16,17 +16,9 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from ..schemas import register_all
+from ..schemas.conf_tree import conf_dir
 
 log = logging.getLogger("gaitexp")
-
-
-def conf_dir() -> Path:
-    """The project's ``conf/`` folder (src layout: two levels above the package)."""
-    pkg = Path(__file__).resolve().parents[1]
-    for cand in (pkg / "conf", pkg.parents[1] / "conf"):
-        if (cand / "config.yaml").is_file():
-            return cand
-    raise FileNotFoundError("gaitexp: cannot find conf/config.yaml (install with `pip install -e .` from a clone)")
 
 
 def group_listing() -> str:

@@ -22,7 +22,7 @@ def measure(overrides: list[str]) -> dict:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from ..entry.app import conf_dir
+    from ..schemas.conf_tree import conf_dir
     from ..engine.job import run_job
     from ..tracking.job_folder import write_outputs
     from ..schemas import register_all

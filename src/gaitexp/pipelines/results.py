@@ -80,7 +80,7 @@ def target_entry(group: str, node: dict) -> str:
 
     from omegaconf import OmegaConf
 
-    from ..entry.app import conf_dir
+    from ..schemas.conf_tree import conf_dir
     from ..schemas.registry import _SCHEMAS, _import_all
 
     if not any(g == group for g, _ in _SCHEMAS):

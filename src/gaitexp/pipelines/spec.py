@@ -73,6 +73,8 @@ class PipelineSpec:
         """The dataset entry the jobs would use, when the pipeline is not meant for it (else None)."""
         if not self.datasets:
             return None
+        from ..schemas.conf_tree import default_dataset
+
         chosen = default_dataset()
         for ov in list(self.overrides) + list(extra):
             key, sep, value = ov.partition("=")
@@ -146,19 +148,9 @@ def load_spec(path: Path) -> PipelineSpec:
     )
 
 
-def default_dataset() -> str:
-    """The ``dataset`` entry of ``conf/config.yaml``'s defaults list."""
-    from ..entry.app import conf_dir
-
-    for entry in yaml.safe_load((conf_dir() / "config.yaml").read_text()).get("defaults", []):
-        if isinstance(entry, dict) and "dataset" in entry:
-            return str(entry["dataset"])
-    return "synthetic"
-
-
 def pipelines_dir() -> Path:
     """The project's ``pipelines/`` folder (beside ``conf/``)."""
-    from ..entry.app import conf_dir
+    from ..schemas.conf_tree import conf_dir
 
     return conf_dir().parent / "pipelines"
 

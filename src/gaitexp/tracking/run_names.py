@@ -7,8 +7,9 @@ choices appear as the entry name, value overrides as ``last_key=value`` (the ful
 when two keys share their last part; a path as its file name). ``tracking.*``,
 ``hydra.*``, ``figures.*`` and ``cache.*`` keys never appear: they cannot change a job's
 numbers. A sweep's job on other data than the default also names its dataset (the
-``dataset`` entry and ``dataset.root`` it overrides), so it never shares its name with
-the job of the same stages on the default data in the same experiment.
+``dataset`` entry other than ``conf/config.yaml``'s default, and ``dataset.root``, that it
+overrides), so it never shares its name with the job of the same stages on the default
+data in the same experiment.
 
 For other code (tables, legends)::
 
@@ -72,6 +73,13 @@ def parse_overrides(overrides: Sequence[str]) -> dict[str, str]:
     return out
 
 
+def _default_data(key: str, value: str) -> bool:
+    """``dataset=<the default entry of conf/config.yaml>``: the default data, not named."""
+    from ..schemas.conf_tree import default_dataset
+
+    return key == "dataset" and value == default_dataset()
+
+
 def _is_group(key: str, groups: Collection[str]) -> bool:
     return key in groups or key in STAGES or key == "experiment" or "/" in key
 
@@ -107,7 +115,7 @@ def run_name(
     if varying is not None:
         keys = [k for k in values if k in set(varying)]
         if keys:
-            keys += [k for k in DATA_KEYS if name_data and k in values and k not in keys]
+            keys += [k for k in DATA_KEYS if name_data and k in values and k not in keys and not _default_data(k, values[k])]
             return _label([(k, values[k]) for k in keys], groups)
         # nothing varies (a one-job sweep): name it like a single run
     choices = dict(choices or {})

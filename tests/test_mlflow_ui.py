@@ -70,7 +70,7 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
         # its choices and overrides, never tracking.*/hydra.* keys
         assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW] · enabled=false"
         tags = {t["key"]: t["value"] for t in exp.get("tags", [])}
-        assert tags.get("mlflow.experimentKind") == "custom_model_development"  # the UI opens "Model training"
+        assert tags.get("mlflow.experimentKind") == "custom_model_development"  # its type in the UI: no inference
         run_tags = {t["key"]: t["value"] for t in runs[0]["data"]["tags"]}
         assert run_tags.get("mlflow.source.name") == "gaitexp" and run_tags.get("mlflow.user")
         params = {p["key"]: p["value"] for p in runs[0]["data"]["params"]}
@@ -93,3 +93,20 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
             server.wait(timeout=20)
         except subprocess.TimeoutExpired:
             server.kill()
+
+
+def test_an_older_experiment_gets_the_ui_tags_it_lacks_and_keeps_its_own(tmp_path: Path):
+    from mlflow.tracking import MlflowClient
+
+    from gaitexp.tracking.mlflow_store import EXPERIMENT_KIND, RESULTS_VIEW_KEY, MlflowTracker
+
+    uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
+    client = MlflowClient(tracking_uri=uri)
+    bare = client.create_experiment("gaitexp")  # as an older gaitexp (or plain MLflow) left it: no UI tags
+    own = client.create_experiment("mine", tags={"mlflow.experimentKind": "genai_development"})
+    assert MlflowTracker(uri=uri).experiment_id(client) == bare
+    tags = client.get_experiment(bare).tags
+    assert tags["mlflow.experimentKind"] == EXPERIMENT_KIND
+    assert f"mlflow.sharedViewState.{RESULTS_VIEW_KEY}" in tags and tags["mlflow.note.content"].startswith("gaitexp")
+    assert MlflowTracker(uri=uri, experiment="mine").experiment_id(client) == own
+    assert client.get_experiment(own).tags["mlflow.experimentKind"] == "genai_development"  # a user's choice stays

@@ -5,6 +5,13 @@ serves it on a free loopback port; headless chromium (no network: every request 
 not to 127.0.0.1 is aborted) opens the link the sweep printed (the "Model training" runs
 table) and the parent run's page, then a child's artifact view. Screenshots land in
 ``outputs/ui-screenshots/``. Skipped only when chromium or Playwright is not installed.
+
+The side bar of a run opened from MLflow's runs table is the browser's choice, not the
+experiment's (MLflow 3.18: the URL's ``workflowType``, which the table's run links drop, else
+the choice last made in that browser, GenAI until then; no experiment tag is read for it). The
+test measures it in a fresh profile, checks the remedy the docs give (pick "Model training"
+once in that side bar: later runs keep it), and reports the fresh-profile view as an expected
+failure while MLflow behaves so; it passes outright once MLflow keeps the view.
 """
 from __future__ import annotations
 
@@ -63,6 +70,14 @@ def _close_assistant(page) -> None:
         page.get_by_role("button", name="Close", exact=True).first.click(timeout=3000)
     except Exception:  # no assistant panel in this MLflow version
         pass
+
+
+def _open_child_from_table(page, name: str) -> None:
+    """Click a run's name in the runs table and wait for its run page."""
+    page.get_by_role("link", name=name, exact=True).first.click()
+    page.get_by_text("Overview").first.wait_for()
+    page.get_by_text(name, exact=True).first.wait_for()
+    time.sleep(1.0)  # the side bar settles after the run's data
 
 
 @pytest.mark.slow
@@ -126,13 +141,18 @@ def test_sweep_reads_like_a_results_table_in_the_browser(tmp_path: Path):
             assert all(p >= 0 for p in positions), body[:3000]
             assert "estimator=" not in body and "tracking.uri" not in body  # names are values, not override strings
 
-            # 1b. a child opened from that table: its run page, in the side bar the user's view was
-            page.get_by_role("link", name=ESTIMATORS[0], exact=True).first.click()
-            page.get_by_text("Overview").first.wait_for()
-            page.get_by_text(ESTIMATORS[0], exact=True).first.wait_for()
-            time.sleep(1.0)
+            # 1b. a child opened from that table in this fresh profile: its run page's side bar
+            _open_child_from_table(page, ESTIMATORS[0])
             page.screenshot(path=str(SHOTS / "mlflow_child_from_table.png"))
             child_view_genai = "Judges" in page.inner_text("body")
+            if child_view_genai:  # the remedy: pick "Model training" once there; the browser keeps it
+                page.get_by_role("button", name="Model training", exact=True).first.click()
+                page.get_by_text("s_tilde.rmse.all").first.wait_for()  # the toggle returns to the runs table
+            # 1c. from the printed link again, another child: the "Model training" side bar now
+            page.goto(runs_url, wait_until="domcontentloaded")
+            _open_child_from_table(page, ESTIMATORS[1])
+            body = page.inner_text("body")
+            assert "Judges" not in body and "Model registry" in body, body[:2000]
 
             # 2. the parent run's page: its description is the results table, one row per child
             page.goto(f"{base}/#/experiments/{runs_url.split('/experiments/')[1].split('/')[0]}/runs/{parent_id}"
@@ -171,6 +191,9 @@ def test_sweep_reads_like_a_results_table_in_the_browser(tmp_path: Path):
             server.wait(timeout=20)
         except subprocess.TimeoutExpired:
             server.kill()
-    if child_view_genai:  # everything else held; this one is MLflow's to fix (README, MLflow UI)
-        pytest.xfail("MLflow's run page shows the side bar last chosen in this browser (GenAI until the user picks "
-                     "Model training once): the runs table's run links drop workflowType=machine_learning")
+    if child_view_genai:  # everything else held, the remedy too; this one is MLflow's (no tag or setting decides it)
+        import mlflow
+
+        pytest.xfail(f"MLflow {mlflow.__version__}: a run opened from the runs table in a fresh browser shows the GenAI "
+                     "side bar (its links drop workflowType=machine_learning; the view falls back to the browser's "
+                     "last choice) until the user picks 'Model training' once")

@@ -7,9 +7,12 @@ server). Artifacts of a SQLite store live beside it, in ``<folder of mlflow.db>/
 The location is fixed when the experiment is created.
 
 The experiment is set up for MLflow's UI (``mlflow.experimentKind`` = custom model
-development, a description); runs carry their true start/end times, a readable name
-(``run_names.py``), source/user/git tags, and a sweep's parent run shows the sweep's
-results table (``sweep_table.py``) as its description.
+development, a description, the results view); runs carry their true start/end times, a
+readable name (``run_names.py``), source/user/git tags, and a sweep's parent run shows the
+sweep's results table (``sweep_table.py``) as its description. The UI's side bar ("Model
+training" or GenAI) is the browser's, not the experiment's: MLflow 3 takes it from the link's
+``workflowType`` parameter, else from the choice last made in that browser (GenAI until then),
+and reads no tag for it, so links gaitexp prints or writes carry ``workflowType=machine_learning``.
 
 Parallel safety: two processes opening a fresh SQLite store race on schema creation and
 SQLite allows one writer at a time, so every store access of a job happens inside an
@@ -57,7 +60,8 @@ REFRESH_EVERY_S = 15.0  # the parent's live table: refreshed at most this often 
 REFRESH_COST_SHARE = 0.05  # ... and at most this share of one worker's time (a refresh reads every child)
 _CLIENTS: dict[str, object] = {}
 _EXPERIMENTS: dict[tuple[str, str], str] = {}  # (uri, name) -> id, set up for the UI in this process
-EXPERIMENT_KIND = "custom_model_development"  # MLflow 3 UI: opens the "Model training" runs view
+EXPERIMENT_KIND = "custom_model_development"  # MLflow 3 UI: the experiment's type in its header (untagged, the
+# UI infers one and writes it back); it does not choose the side bar (see the module docstring)
 UI_BASE = "http://127.0.0.1:5000"  # `mlflow ui` default address
 # A saved view of the runs table (MLflow's "shared view": an experiment tag the UI reads when the
 # URL names its key): best s_tilde.rmse.all first, with the headline metric and stage columns shown.

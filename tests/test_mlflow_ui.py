@@ -67,8 +67,8 @@ def test_mlflow_ui_serves_job_run_over_rest(tmp_path: Path):
         runs = rest(base, "/api/2.0/mlflow/runs/search", {"experiment_ids": [exp["experiment_id"]]}, "POST")["runs"]
         assert len(runs) == 1
         info = runs[0]["info"]
-        # its choices and overrides, never tracking.*/hydra.* keys
-        assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW] · enabled=false"
+        # its choices and overrides, never tracking.*/hydra.*/figures.*/cache.* keys
+        assert info["run_name"] == "piecewise_sigmoid · kalman · n_subjects=2 · strides_per_mode=5 · modes=[LW]"
         tags = {t["key"]: t["value"] for t in exp.get("tags", [])}
         assert tags.get("mlflow.experimentKind") == "custom_model_development"  # its type in the UI: no inference
         run_tags = {t["key"]: t["value"] for t in runs[0]["data"]["tags"]}

@@ -9,7 +9,7 @@ table) and the parent run's page, then a child's artifact view. Screenshots land
 The side bar of a run opened from MLflow's runs table is the browser's choice, not the
 experiment's (MLflow 3.18: the URL's ``workflowType``, which the table's run links drop, else
 the choice last made in that browser, GenAI until then; no experiment tag is read for it). The
-test measures it in a fresh profile, checks the remedy the docs give (pick "Model training"
+test measures it in a fresh profile, checks the remedy for users (pick "Model training"
 once in that side bar: later runs keep it), and reports the fresh-profile view as an expected
 failure while MLflow behaves so; it passes outright once MLflow keeps the view.
 """
@@ -194,6 +194,6 @@ def test_sweep_reads_like_a_results_table_in_the_browser(tmp_path: Path):
     if child_view_genai:  # everything else held, the remedy too; this one is MLflow's (no tag or setting decides it)
         import mlflow
 
-        pytest.xfail(f"MLflow {mlflow.__version__}: a run opened from the runs table in a fresh browser shows the GenAI "
-                     "side bar (its links drop workflowType=machine_learning; the view falls back to the browser's "
-                     "last choice) until the user picks 'Model training' once")
+        pytest.xfail(f"MLflow {mlflow.__version__}: a run opened from the runs table in a fresh browser shows the "
+                     "GenAI side bar (its links drop workflowType=machine_learning; the view falls back to the "
+                     "browser's last choice) until the user picks 'Model training' once")

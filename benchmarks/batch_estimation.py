@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/batch_estimation.py [--samples 1000000] [--loop-samples 100000]
         [--estimator piecewise_sigmoid] [--smoother kalman_adaptive] [--repeats 3]
+        [--publish docs/results/tables]
 
 The input is a synthetic 200 Hz thigh-angle stream (a Bovi-like LW shape with stride-to-
 stride duration and amplitude jitter plus sensor noise, heel strikes at the cycle
@@ -15,15 +16,21 @@ it compiles the Numba kernels, or loads them from the on-disk cache (the one-off
 job pays). The batch time is the best of ``--repeats`` calls. With ``--loop-samples`` <
 ``--samples`` the loop runs on the first part of the stream and its time is scaled
 linearly (stated in the output); the outputs of both paths are compared on the looped
-part. The last line is a one-line summary.
+part. The last line is a one-line summary; ``--publish DIR`` also writes the result as
+``DIR/batch_estimation/batch_estimation.md`` (for docs/results/cost_per_sample.md).
 """
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
 
 from gaitexp.estimators.adaptive_oscillator import AdaptiveOscillatorEstimator
 from gaitexp.estimators.atan2 import Atan2Estimator
@@ -74,6 +81,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--estimator", default="piecewise_sigmoid", choices=sorted(ESTIMATORS))
     ap.add_argument("--smoother", default="kalman_adaptive", choices=sorted(SMOOTHERS))
+    ap.add_argument("--publish", type=Path, default=None, metavar="DIR",
+                    help="also write the result to DIR/batch_estimation/batch_estimation.md (e.g. docs/results/tables)")
     args = ap.parse_args()
 
     prof = ModeProfile(mode="*", phase=GRID, curves={"thigh_deg": lw_thigh(GRID)[None, :]}, duration_s=np.array([1.1]))
@@ -133,6 +142,14 @@ def main() -> None:
     print(f"SUMMARY {args.estimator} + {args.smoother}: batch {len(t) / batch_s / 1e6:.1f} M samples/s "
           f"({len(t) / batch_cpu_s / 1e6:.1f} M per CPU-s) vs per-sample loop {len(t) / loop_s / 1e6:.3f} M samples/s "
           f"({loop_s / batch_s:.0f}x), first call {first_call_s:.2f} s, max diff {diff:.1e}")
+    if args.publish:
+        lines = ["| estimator + smoother | samples | batch: wall (estimate + smooth) | batch: M samples/s (per CPU-second) "
+                 "| per-sample loop: M samples/s (per CPU-second) | loop / batch wall | first batch call | max abs(batch - loop), s_hat / s_tilde |",
+                 "|---|---|---|---|---|---|---|---|",
+                 f"| {args.estimator} + {args.smoother} | {len(t):,} | {(t1 - t0) * 1e3:.0f} + {(t2 - t1) * 1e3:.0f} ms "
+                 f"| {len(t) / batch_s / 1e6:.1f} ({len(t) / batch_cpu_s / 1e6:.1f}) | {len(t) / loop_s / 1e6:.3f} ({len(t) / loop_cpu_s / 1e6:.3f}) "
+                 f"| {loop_s / batch_s:.0f}x | {first_call_s:.2f} s | {diff_hat:.1e} / {diff:.1e} |"]
+        print("published", publish_table(args.publish, "batch_estimation", "batch_estimation", lines, Path(__file__).name))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ the driver); Hydra's joblib launcher also pickles its global state (the ConfigSt
 schema) into each job it dispatches. For each of four configs, in a fresh Python process per
 run (sources alternating run by run), after one warm-up compose: the mean seconds of
 ``--composes`` composes (``return_hydra_config=True``, one ``seed`` override each, as a
-launcher's worker composes a job), and the size and mean cloudpickle round trip (dumps +
+launcher's worker composes a job) and their CPU time (the steadier figure on a busy machine),
+and the size and mean cloudpickle round trip (dumps +
 loads, ten after a first) of ``Singleton.get_state()``:
 
 - ``gaitexp``: ``conf/`` as it is, the schemas registered (what every job pays);
@@ -50,16 +51,16 @@ if register:
     register_all()
 with initialize_config_dir(conf, version_base="1.3"):
     compose("config", [f"{seed_key}=0"], return_hydra_config=True)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for i in range(n):
         compose("config", [f"{seed_key}={i + 1}"], return_hydra_config=True)
-    compose_s = (time.perf_counter() - t) / n
+    compose_s, compose_cpu_s = (time.perf_counter() - t) / n, (time.process_time() - c) / n
     state = Singleton.get_state()
     blob = cloudpickle.dumps(state)
     t = time.perf_counter()
     for _ in range(10):
         cloudpickle.loads(cloudpickle.dumps(state))
-    print(json.dumps({"compose_s": compose_s, "state_bytes": len(blob), "state_round_trip_s": (time.perf_counter() - t) / 10}))
+    print(json.dumps({"compose_s": compose_s, "compose_cpu_s": compose_cpu_s, "state_bytes": len(blob), "state_round_trip_s": (time.perf_counter() - t) / 10}))
 """
 
 VARIANTS = {  # name: (what it composes, conf folder key, register the schemas, seed override key)
@@ -99,14 +100,14 @@ def main() -> int:
                 argv = [sys.executable, "-c", CHILD, str(folders[folder]), "1" if register else "0", str(args.composes), seed_key]
                 res = subprocess.run(argv, env=env, capture_output=True, text=True, check=True)
                 runs[name].append(json.loads(res.stdout.strip().splitlines()[-1]))
-    lines = ["| config | what it composes | one compose: median (runs) | Hydra's state per dispatched job: size, pickle + unpickle |",
-             "|---|---|---|---|"]  # fmt: skip
+    lines = ["| config | what it composes | one compose: median (runs) | its CPU time | Hydra's state per dispatched job: size, pickle + unpickle |",
+             "|---|---|---|---|---|"]  # fmt: skip
     for name, (what, *_) in VARIANTS.items():
         r = runs[name]
         median = sorted(r, key=lambda x: x["compose_s"])[len(r) // 2]
         each = ", ".join(f"{x['compose_s'] * 1000:.0f}" for x in r)
         state = f"{median['state_bytes'] / 1000:.0f} kB, {statistics.median(x['state_round_trip_s'] for x in r) * 1000:.1f} ms"
-        lines.append(f"| {name} | {what} | {median['compose_s'] * 1000:.0f} ms ({each}) | {state} |")
+        lines.append(f"| {name} | {what} | {median['compose_s'] * 1000:.0f} ms ({each}) | {median['compose_cpu_s'] * 1000:.0f} ms | {state} |")
     print("\n".join(lines))
     if args.publish is not None:
         print("published", publish_table(args.publish, "compose_cost", "compose_cost", lines, Path(__file__).name))

@@ -1,4 +1,5 @@
-"""The Python API: docs/python_api.md runs as written; gaitexp.run equals the CLI job."""
+"""The Python API: docs/python_api.md and the README's Python block run as written; gaitexp.run
+equals the CLI job."""
 from __future__ import annotations
 
 import os
@@ -12,6 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "python_api.md"
+README = ROOT / "README.md"
 REAL = ROOT.parent / "shared" / "data" / "real"
 
 
@@ -29,6 +31,26 @@ def test_walkthrough_runs_as_written(monkeypatch):
     assert {"LW", "RA", "RD", "SA", "SD"} <= set(table.index) and table.notna().all().all()
     assert (ROOT / "outputs" / "python_api_walkthrough.png").stat().st_size > 5_000
     assert ns["paper"].summary["n_folds"] == len({t.subject for t in ns["trials"]})
+
+
+@pytest.mark.slow
+@pytest.mark.real_data
+def test_readme_python_block_runs_as_written(tmp_path, monkeypatch):
+    """The README's ``## Python API`` block, in a fresh folder (its store and job folder there),
+    the recordings' relative path pointed at the shared data."""
+    if not REAL.is_dir():
+        pytest.skip(f"{REAL} absent: the README's block reads the shared real recordings")
+    section = README.read_text().split("## Python API", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len(blocks) == 1 and '"../shared/data/real"' in blocks[0]
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {"__name__": "readme"}
+    exec(compile(blocks[0].replace('"../shared/data/real"', repr(str(REAL))), str(README), "exec"), ns)  # noqa: S102
+    assert ns["r"].metrics.query("signal == 's_tilde' and metric == 'RMSE' and mode == 'all'").shape[0] >= 1
+    assert (tmp_path / "outputs" / "mlflow.db").is_file()  # the CLI job's MLflow run, in the default store
+    assert ns["cfg"].smoother is not None
+    m = ns["res"].metrics
+    assert {"LW", "SD"} <= set(m["mode"]) and ns["res"].summary["n_folds"] == len({t.subject for t in ns["trials"]})
 
 
 @pytest.mark.slow

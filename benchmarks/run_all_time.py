@@ -124,11 +124,12 @@ def max_diff(ref: dict, new: dict) -> float:
 
 def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str, table: str = "run_all_time") -> Path:
     names = list(results)
-    lines = ["| run | " + " | ".join(f"{n}: wall / CPU / worker processes" for n in names) + " |",
+    lines = ["| run | " + " | ".join(f"{n}: wall / CPU / worker processes / load average (1 min)" for n in names) + " |",
              "|---|" + "---|" * len(names)]  # fmt: skip
 
     def cell(r: dict) -> str:
-        return f"{r['wall_s']:.1f} s / {r['cpu_s']:.0f} s / {r.get('worker_processes', '?')}"
+        load = f"{r['load_avg_1min']:.1f}" if "load_avg_1min" in r else "?"
+        return f"{r['wall_s']:.1f} s / {r['cpu_s']:.0f} s / {r.get('worker_processes', '?')} / {load}"
 
     cold = [[r for r in results[n] if r["kind"] == "cold"] for n in names]
     for i in range(len(cold[0])):

@@ -124,6 +124,12 @@ def above_loop(r: dict) -> float | None:
     return None if steady is None else steady - r["compose_s_per_job"]
 
 
+def ratio(r: dict) -> float | None:
+    """Steady overhead per job over Hydra's floor measured in the same run (the figure a busy machine inflates least)."""
+    steady, floor = r.get("steady_overhead_s_per_job"), r.get("hydra_floor_steady_s_per_job")
+    return steady / floor if steady is not None and floor else None
+
+
 def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scale") -> Path:
     """``sweep_scale/<table>.md``: one row per saved run (``--out`` files, in the order given)."""
 
@@ -131,16 +137,17 @@ def publish(results: list[dict], dest: Path, argv: str, table: str = "sweep_scal
         return "n/a" if v is None else format(v, fmt)
 
     lines = ["| run | jobs / workers / sweeper | finished / lost / duplicated | sweep wall | loop wall "
-             "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | above the floor "
-             "| above the loop (compose in both) | job's tracking + files (in the job, mean) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| compose/job (loop) | steady overhead/job | Hydra's floor/job (no-op app) | steady / floor | above the floor "
+             "| above the loop (compose in both) | job's tracking + files (in the job, mean) | load average (1 min, at the end) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for i, r in enumerate(results, 1):
         sweeper = r["sweeper"] + (f" {r['overrides']}" if r.get("overrides") else "")
         lines.append(
             f"| {r.get('label') or i} | {r['jobs']} / {r['workers']} / {sweeper} | {r['finished_runs']} / {r['lost']} / {r['duplicated']} "
             f"| {r['sweep_wall_s']:.1f} s | {r['loop_wall_s']:.1f} s | {r['compose_s_per_job']:.3f} s "
-            f"| {s(r.get('steady_overhead_s_per_job'))} s | {s(r.get('hydra_floor_steady_s_per_job'))} s "
-            f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s | {s(above_loop(r))} s | {s(r.get('in_job_tracking_io_s_mean'))} s |"
+            f"| {s(r.get('steady_overhead_s_per_job'))} s | {s(r.get('hydra_floor_steady_s_per_job'))} s | {s(ratio(r), '.2f')} "
+            f"| {s(r.get('steady_above_hydra_floor_s_per_job'))} s | {s(above_loop(r))} s | {s(r.get('in_job_tracking_io_s_mean'))} s "
+            f"| {s(r.get('load_avg_1min'), '.1f')} on {r.get('cpus', '?')} cores |"
         )  # fmt: skip
     return publish_table(dest, "sweep_scale", table, lines, Path(__file__).name, argv)
 

@@ -77,22 +77,37 @@ def test_number_check_itself():
     assert numbers_not_published("run `gaitexp x=0.95`\n\n    cmd 4.44\n", published) == []
 
 
-def _citations() -> str:
+def _pages() -> list[str]:
     """Every page's text (README, docs/**.md outside the published tables)."""
-    return "\n".join(p.read_text() for p in markdown_files() if PUBLISHED not in p.parents)
+    return [p.read_text() for p in markdown_files() if PUBLISHED not in p.parents]
+
+
+def cited(table: Path, pages: list[str], page_blocks: set, root: Path = PUBLISHED) -> bool:
+    """A published Markdown table is cited when a page copies one of its tables, names its path
+    under docs/results/tables/, or names both its file and its folder."""
+    rel = table.relative_to(root)
+    return (any(b in page_blocks for _, b in table_blocks(table.read_text()))
+            or any(str(rel) in t or (table.name in t and f"{rel.parent}/" in t) for t in pages))  # fmt: skip
 
 
 def test_every_published_table_is_cited_by_a_page():
-    """A published Markdown table is copied into a page or named by its file name; a CSV goes with its Markdown."""
-    pages = _citations()
-    page_blocks = {b for _, b in table_blocks(pages)}
-    uncited = []
-    for p in sorted(PUBLISHED.rglob("*.md")):
-        copied = any(b in page_blocks for _, b in table_blocks(p.read_text()))
-        if not copied and p.name not in pages:
-            uncited.append(str(p.relative_to(ROOT)))
+    """Tables no page cites are dropped (a CSV goes with its Markdown table)."""
+    pages = _pages()
+    page_blocks = {b for t in pages for _, b in table_blocks(t)}
+    uncited = [str(p.relative_to(ROOT)) for p in sorted(PUBLISHED.rglob("*.md")) if not cited(p, pages, page_blocks)]
     orphans = [str(p.relative_to(ROOT)) for p in PUBLISHED.rglob("*.csv") if not p.with_suffix(".md").is_file()]
     assert not uncited and not orphans, f"published tables no page cites (drop them or cite them): {uncited + orphans}"
+
+
+def test_citation_check_itself(tmp_path):
+    t = tmp_path / "sweep_scale" / "sweep_scale.md"
+    t.parent.mkdir()
+    t.write_text("<!-- written by `python benchmarks/x.py` -->\n\n| a | b |\n|---|---|\n| x | 1.5 |\n")
+    copy, changed = "| a | b |\n|---|---|\n| x | 1.5 |\n", "| a | b |\n|---|---|\n| x | 1.6 |\n"
+    assert cited(t, ["see `docs/results/tables/sweep_scale/sweep_scale.md`"], set(), tmp_path)
+    assert cited(t, ["text", copy], {b for _, b in table_blocks(copy)}, tmp_path)
+    assert not cited(t, ["the sweep_scale.md page"], set(), tmp_path)
+    assert not cited(t, [changed], {b for _, b in table_blocks(changed)}, tmp_path)
 
 
 @pytest.mark.parametrize("path,limit", [("README.md", 200), ("docs/results/cost_per_sample.md", 200)])

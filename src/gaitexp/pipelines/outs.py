@@ -93,6 +93,17 @@ def w_table3(out, records, out_dir, missing=()):
     return paths
 
 
+
+def write_table(tdir: Path, name: str, lines: list[str], frame: pd.DataFrame, notes=(), missing=()) -> list[Path]:
+    """A table's Markdown (``lines``, then each note and each job that did not run) and its CSV."""
+    for note in notes:
+        lines += ["", str(note)]
+    for label, msg in missing:
+        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
+    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
+    frame.to_csv(tdir / f"{name}.csv", index=False)
+    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+
 def w_compare(out, records, out_dir, missing=()):
     recs = _select(records, out.get("jobs"))
     signal = out.get("signal", "s_tilde")
@@ -238,13 +249,7 @@ def w_heel_strikes(out, records, out_dir, missing=()):
              "| " + " | ".join(["mode", "recorded", *[h for _, _, h, _ in heads]]) + " |", "|---|" + "--:|" * (1 + len(heads))]
     for row in rows:
         lines.append("| " + " | ".join([row["mode"], fmt(row["recorded"], 0), *[fmt(row[h], d) for _, _, h, d in heads]]) + " |")
-    for note in out.get("notes", ()):
-        lines += ["", str(note)]
-    for label, msg in missing:
-        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
-    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
-    frame.to_csv(tdir / f"{name}.csv", index=False)
-    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+    return write_table(tdir, name, lines, frame, out.get("notes", ()), missing)
 
 
 def w_claims(out, records, out_dir, missing=()):
@@ -304,11 +309,7 @@ def w_summary(out, records, out_dir, missing=()):
     lines = [f"**{out.get('title', name)}** ({SIGNALS_MD.get(signal, signal)} {metric}, mode {mode})", "",
              "| " + " | ".join([head, *cols]) + " |", "|" + "---|" * (len(cols) + 1)]
     lines += ["| " + " | ".join([row[head], *[fmt(row[c]) for c in cols]]) + " |" for _, row in frame.iterrows()]
-    for label, msg in missing:
-        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
-    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
-    frame.to_csv(tdir / f"{name}.csv", index=False)
-    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+    return write_table(tdir, name, lines, frame, (), missing)
 
 
 def w_columns(out, records, out_dir, missing=()):
@@ -345,13 +346,7 @@ def w_columns(out, records, out_dir, missing=()):
              "|---|" + "--:|" * len(cols)]
     for _, row in frame.iterrows():
         lines.append("| " + " | ".join([str(row[head]), *[fmt(row[c["head"]], int(c.get("digits", 2))) for c in cols]]) + " |")
-    for note in out.get("notes", ()):
-        lines += ["", str(note)]
-    for label, msg in missing:
-        lines.append(f"\nNot run: job {label!r} ({msg[:160]}).")
-    (tdir / f"{name}.md").write_text("\n".join(lines) + "\n")
-    frame.to_csv(tdir / f"{name}.csv", index=False)
-    return [tdir / f"{name}.md", tdir / f"{name}.csv"]
+    return write_table(tdir, name, lines, frame, out.get("notes", ()), missing)
 
 
 w_curves.needs = ("traces",)

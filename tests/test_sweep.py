@@ -185,3 +185,28 @@ def test_job_list_sweep_runs_heterogeneous_jobs_in_one_multirun(tmp_path):
     assert p2.returncode == 0 and (s2["finished"], s2["skipped"]) == (0, 1), p2.stderr[-2000:]
     bad, _ = sweep(tmp_path, ["hydra/sweeper=job_list", "seed=1,2"], "sweep_axis")
     assert bad.returncode != 0 and "job_list" in bad.stderr
+
+
+def test_unchanged_sweep_is_answered_from_the_store_without_launching(tmp_path):
+    """A sweep whose jobs are all FINISHED in the store launches none of them, on the basic and
+    on the joblib launcher: each job's folder gets its skipped record (the earlier run's id), the
+    summary and the parent's table count them; one new job makes the sweep launch again."""
+    p1, s1 = sweep(tmp_path, ["seed=0,1"], "first")
+    assert p1.returncode == 0 and s1["finished"] == 2, p1.stderr[-2000:]
+    first = {j: json.loads((tmp_path / "first" / str(j) / "gaitexp_job.json").read_text()) for j in range(2)}
+    for name, extra in (("again", []), ("again_joblib", JOBLIB)):
+        proc, s = sweep(tmp_path, ["seed=0,1", *extra], name)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert (s["finished"], s["skipped"], s["failed"], s["lost"]) == (0, 2, 0, 0), s
+        for j in range(2):
+            rec = json.loads((tmp_path / name / str(j) / "gaitexp_job.json").read_text())
+            assert rec["answered_before_launch"] and rec["status"] == "skipped"
+            assert (rec["run_id"], rec["config_hash"], rec["overrides"]) == (first[j]["run_id"], first[j]["config_hash"], first[j]["overrides"])
+            assert not (tmp_path / name / str(j) / ".hydra").exists(), f"{name}: job {j} was launched"
+        rows = (tmp_path / name / "sweep_results.md").read_text()
+        assert rows.count("earlier run, skipped") == 2
+    p3, s3 = sweep(tmp_path, ["seed=0,1,2", *JOBLIB], "one_more")
+    assert p3.returncode == 0 and (s3["finished"], s3["skipped"], s3["lost"]) == (1, 2, 0), p3.stderr[-2000:]
+    assert (tmp_path / "one_more" / "2" / ".hydra").is_dir()
+    audit = audit_store(store(tmp_path), "gaitexp")
+    assert audit.finished_hashes == 3 and audit.duplicates == 0

@@ -211,3 +211,24 @@ def test_parent_table_refresh_is_bounded_by_interval_and_by_its_own_cost(tmp_pat
     os.utime(stamp, (long_ago, long_ago))
     tracker.refresh_parent_soon("p", tmp_path)
     assert len(calls) == 2
+
+
+def test_basic_launcher_gets_the_config_the_check_composed():
+    """parallel_check with Hydra's basic launcher: the check's compose of a job is handed to the
+    launcher once (same object, no second compose); anything else goes to Hydra's loader."""
+    from hydra_plugins.gaitexp_sweeper.composed_once import ComposedOnce
+
+    class Loader:
+        calls = 0
+
+        def load_sweep_config(self, master_config, sweep_overrides):
+            Loader.calls += 1
+            return OmegaConf.create({"overrides": list(sweep_overrides)})
+
+    master = OmegaConf.create({})
+    memo = ComposedOnce(Loader())
+    checked = memo.compose_for_launch(master, ["seed=1"])
+    assert memo.load_sweep_config(master, ["seed=1"]) is checked and Loader.calls == 1
+    again = memo.load_sweep_config(master, ["seed=1"])  # handed over once: the next one is composed
+    assert again is not checked and Loader.calls == 2
+    assert memo.load_sweep_config(OmegaConf.create({}), ["seed=2"]).overrides == ["seed=2"] and Loader.calls == 3

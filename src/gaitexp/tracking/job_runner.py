@@ -32,6 +32,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from .. import faults
 from .config_hash import code_version, config_hash, input_fingerprints
+from .freed_memory import release_freed_memory
 from .mlflow_store import flatten
 from .run_names import current_job_name, hydra_choices, job_name, stage_params
 from .sweep_summary import write_job_status
@@ -52,8 +53,11 @@ class JobOutcome:
 
 
 def tracked_job(cfg: DictConfig, ctx: dict) -> float:
-    """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun)."""
-    return execute_job(cfg, ctx).pooled
+    """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun); the
+    memory the job freed goes back to the OS before the worker's next job (``freed_memory``)."""
+    pooled = execute_job(cfg, ctx).pooled  # the job's result is dropped here
+    release_freed_memory()
+    return pooled
 
 
 def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None = None) -> JobOutcome:

@@ -1,0 +1,191 @@
+"""Do two joblib workers pay off? A real-data sweep on one worker and on two, a tiny sweep's
+whole-command cost per job, and an unchanged re-run, in one run.
+
+- ``real``: 24 jobs (4 estimators x 3 smoothers x ``evaluation=in_sample,loso``) on
+  ``--data`` (default ``../shared/data/real``), MLflow on (a fresh SQLite store per run),
+  warm caches (one warm-up sweep fills the prepared-data cache all runs share; Numba's kernel
+  cache is the checkout's), figures as by default. Alternating pairs, the order swapped pair
+  by pair: Hydra's basic launcher (one process) and ``hydra/launcher=joblib
+  hydra.launcher.n_jobs=2``. Per run: the command's wall time, the sum of in-job compute
+  (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
+  jobs (distinct ``gaitexp.pid`` tags of the runs: more than the workers = loky replaced
+  one) and loky's "A worker stopped" warnings, and the 1-min load average before and after.
+- ``tiny``: 40 tiny synthetic jobs, basic launcher, ``figures.enabled=false``: wall of the
+  whole command per job.
+- ``rerun``: the real sweep again on the last basic run's store (every job FINISHED there):
+  wall, jobs answered from the store without being launched.
+
+    python benchmarks/sweep_workers.py [--pairs 2] [--data ../shared/data/real] [--out F.json]
+    python benchmarks/sweep_workers.py --from-json F.json --publish docs/results/tables [--table NAME]
+
+Targets (ratios within the run): two workers' wall <= 0.6 x the basic launcher's; no worker
+replaced; two workers' in-job compute <= 1.2 x one's; tiny sweep <= 0.25 s per job.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+REAL_AXES = ["dataset=tidy", "estimator=piecewise_sigmoid,atan2_int,atan2_dot,time_based",
+             "smoother=kalman,kalman_adaptive,none", "evaluation=in_sample,loso"]  # fmt: skip
+TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
+        "figures.enabled=false"]  # fmt: skip
+LAUNCHERS = {"basic": [], "joblib x2": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]}
+LOKY_REPLACED = "A worker stopped while some jobs were given to the executor"
+
+
+def job_pids(uri: str) -> int:
+    """Distinct processes (``gaitexp.pid`` tags) that logged the store's job runs."""
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=uri)
+    exps = [e.experiment_id for e in client.search_experiments()]
+    runs = client.search_runs(exps, max_results=5000) if exps else []
+    return len({r.data.tags.get("gaitexp.pid") for r in runs if r.data.tags.get("gaitexp.config_hash")})
+
+
+def sweep(work: Path, name: str, overrides: list[str]) -> dict:
+    """One ``gaitexp -m`` in ``work`` (its store ``work/outputs/mlflow.db``): wall, summary, workers."""
+    sweep_dir = work / name
+    argv = [str(Path(sys.executable).parent / "gaitexp"), "-m", *overrides, f"hydra.sweep.dir={sweep_dir}"]
+    env = {**os.environ, "PYTHONWARNINGS": "ignore::DeprecationWarning"}
+    env.pop("GAITEXP_FAULT", None)
+    load_before = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, cwd=work, capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    (work / f"{name}.log").write_text(proc.stdout + proc.stderr)
+    summary = json.loads((sweep_dir / "sweep_summary.json").read_text()) if (sweep_dir / "sweep_summary.json").is_file() else {}
+    records = [json.loads(f.read_text()) for f in sweep_dir.rglob("gaitexp_job.json")]
+    return {
+        "name": name, "exit_code": proc.returncode, "wall_s": wall, "load_before": load_before, "load_after": os.getloadavg()[0],
+        "finished": summary.get("finished"), "skipped": summary.get("skipped"), "failed": summary.get("failed"),
+        "lost": summary.get("lost"), "compute_s_total": summary.get("compute_s_total"),
+        "tracking_io_s_mean": summary.get("tracking_s_mean"),
+        "answered_before_launch": sum(bool(r.get("answered_before_launch")) for r in records),
+        "loky_replaced_warnings": (proc.stdout + proc.stderr).count(LOKY_REPLACED),
+    }  # fmt: skip
+
+
+def real_run(base: Path, k: int, launcher: str, data: Path, cache: Path) -> tuple[dict, Path]:
+    work = base / f"real_{k}_{launcher.replace(' ', '')}"
+    work.mkdir(parents=True)
+    r = sweep(work, "sweep", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}", *LAUNCHERS[launcher]])
+    r.update(launcher=launcher, pair=k, job_processes=job_pids(f"sqlite:///{work / 'outputs' / 'mlflow.db'}"))
+    print(f"  pair {k} {launcher}: {r['wall_s']:.1f} s, compute {r['compute_s_total']:.1f} s, "
+          f"{r['job_processes']} job process(es), load {r['load_before']:.1f}->{r['load_after']:.1f}", flush=True)  # fmt: skip
+    return r, work
+
+
+def measure(args) -> dict:
+    base = Path(args.workdir or tempfile.mkdtemp(prefix="gaitexp_sweep_workers_"))
+    base.mkdir(parents=True, exist_ok=True)
+    cache = base / "cache"
+    data = args.data.resolve()
+    print(f"warm-up: the real sweep once (prepared-data cache in {cache})", flush=True)
+    warm = base / "warm_up"
+    warm.mkdir()
+    sweep(warm, "sweep", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}", "tracking=none"])
+    runs, last_basic = [], None
+    for k in range(1, args.pairs + 1):
+        order = list(LAUNCHERS) if k % 2 else list(reversed(LAUNCHERS))
+        for launcher in order:
+            r, work = real_run(base, k, launcher, data, cache)
+            runs.append(r)
+            last_basic = work if launcher == "basic" else last_basic
+    print("tiny: 40 synthetic jobs, basic launcher", flush=True)
+    tiny_work = base / "tiny"
+    tiny_work.mkdir()
+    tiny = sweep(tiny_work, "sweep", [*TINY, "seed=range(40)"])
+    print(f"  {tiny['wall_s']:.1f} s", flush=True)
+    print("re-run: the real sweep on the last basic run's store", flush=True)
+    rerun = sweep(last_basic, "rerun", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}"])
+    print(f"  {rerun['wall_s']:.1f} s, {rerun['answered_before_launch']} answered before launch", flush=True)
+    if args.workdir is None:
+        shutil.rmtree(base, ignore_errors=True)
+    return {"argv": " ".join(sys.argv[1:]), "cpus": os.cpu_count(), "real": runs, "tiny": tiny, "rerun": rerun}
+
+
+def ratios(result: dict) -> dict:
+    """Per pair: two workers' wall and compute over the basic launcher's."""
+    by_pair: dict[int, dict] = {}
+    for r in result["real"]:
+        by_pair.setdefault(r["pair"], {})[r["launcher"]] = r
+    out = {"wall": [], "compute": []}
+    for pair in sorted(by_pair):
+        one, two = by_pair[pair].get("basic"), by_pair[pair].get("joblib x2")
+        if one and two:
+            out["wall"].append(two["wall_s"] / one["wall_s"])
+            out["compute"].append(two["compute_s_total"] / one["compute_s_total"])
+    return out
+
+
+def table(result: dict) -> list[str]:
+    lines = ["| run | launcher | wall | in-job compute (sum) | tracking + files per job (in-job) | finished / skipped / lost "
+             "| processes that ran jobs | loky 'worker stopped' | load (1 min) before / after |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in result["real"]:
+        lines.append(
+            f"| pair {r['pair']} | {r['launcher']} | {r['wall_s']:.1f} s | {r['compute_s_total']:.1f} s | {r['tracking_io_s_mean']:.3f} s "
+            f"| {r['finished']} / {r['skipped']} / {r['lost']} | {r['job_processes']} | {r['loky_replaced_warnings']} "
+            f"| {r['load_before']:.1f} / {r['load_after']:.1f} |"
+        )  # fmt: skip
+    q = ratios(result)
+    fmt = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
+    t, re = result["tiny"], result["rerun"]
+    lines += [
+        "",
+        "| question | measured | target |",
+        "|---|---|---|",
+        f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} (median {statistics.median(q['wall']):.2f}) | <= 0.6 |",
+        f"| two workers' in-job compute / basic's (per pair) | {fmt(q['compute'])} (median {statistics.median(q['compute']):.2f}) | <= 1.2 |",
+        f"| loky workers replaced (two-worker runs: 'worker stopped' warnings; processes that ran jobs) "
+        f"| {sum(r['loky_replaced_warnings'] for r in result['real'] if r['launcher'] != 'basic')}; "
+        f"{', '.join(str(r['job_processes']) for r in result['real'] if r['launcher'] != 'basic')} | 0; 2 |",
+        f"| 40 tiny jobs, basic launcher, figures off: whole command | {t['wall_s']:.1f} s = {t['wall_s'] / 40:.3f} s/job "
+        f"(load {t['load_before']:.1f} / {t['load_after']:.1f}) | <= 0.25 s/job |",
+        f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s, "
+        f"{re['answered_before_launch']} of 24 answered before launch, {re['skipped']} skipped "
+        f"(load {re['load_before']:.1f} / {re['load_after']:.1f}) | no multirun |",
+    ]  # fmt: skip
+    return lines
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=2, help="alternating basic / two-worker pairs of the real sweep")
+    ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "real")
+    ap.add_argument("--workdir", type=Path, default=None, help="keep the stores and sweeps here (default: a temporary folder)")
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--from-json", type=Path, default=None, metavar="FILE", help="no measuring: publish a saved --out file")
+    ap.add_argument("--publish", type=Path, default=None, help="write sweep_workers/<--table>.md under this folder")
+    ap.add_argument("--table", default="sweep_workers")
+    args = ap.parse_args()
+    if args.from_json:
+        result = json.loads(args.from_json.read_text())
+    else:
+        if not args.data.is_dir():
+            sys.exit(f"--data {args.data}: no such folder (the shared real recordings)")
+        result = measure(args)
+        if args.out:
+            args.out.write_text(json.dumps(result, indent=2))
+    print("\n".join(table(result)))
+    if args.publish:
+        print("published", publish_table(args.publish, "sweep_workers", args.table, table(result), Path(__file__).name, result["argv"]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,84 @@
+"""Jobs a sweep need not launch: their identity already has a FINISHED run in the store.
+
+A sweep composes every job before it launches any (its sweeper's check). From that composed
+config the job's identity is known -- the config hash ``execute_job`` computes, over the
+task config (the ``hydra`` node dropped, as Hydra's ``run_job`` drops it) and the input
+files' fingerprints -- and so is the store's answer. When every job of a batch is FINISHED
+in the store, the sweeper writes each job's ``skipped`` record (what the job would have
+written, ``gaitexp_job.json`` in its folder) and launches nothing: an unchanged re-run costs
+the check's composes and one look-up per job, not a multirun.
+"""
+from __future__ import annotations
+
+import copy
+import logging
+import math
+import time
+from pathlib import Path
+
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+
+from .config_hash import code_version, config_hash, input_fingerprints
+from .job_runner import POOLED_KEY
+from .sweep_summary import write_job_status
+
+log = logging.getLogger("gaitexp")
+
+
+def job_output_dir(sweep_config: DictConfig, job_num: int) -> Path:
+    """The folder Hydra's ``run_job`` gives job ``job_num`` of a sweep (``hydra.sweep.dir`` /
+    ``hydra.sweep.subdir``), the job's number set on ``sweep_config`` as the launchers set it
+    (in place: a copy would lose the resolved ``${now:}`` values the config carries)."""
+    with open_dict(sweep_config):
+        sweep_config.hydra.job.num = job_num
+        sweep_config.hydra.job.id = job_num
+    return Path(str(sweep_config.hydra.sweep.dir)) / str(sweep_config.hydra.sweep.subdir)
+
+
+def task_config(sweep_config: DictConfig) -> DictConfig:
+    """The config the task function gets: the composed one without its ``hydra`` node."""
+    task = copy.deepcopy(sweep_config)
+    with read_write(task), open_dict(task):
+        del task["hydra"]
+    return task
+
+
+def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
+    """The ``skipped`` record of job ``job_num`` when the store holds its identity FINISHED
+    (its ``pooled`` value included), else None: tracking off, no resume, not found, or the
+    identity cannot be computed here (the job then decides itself, as before)."""
+    t0 = time.perf_counter()
+    try:
+        task = task_config(sweep_config)
+        tracker = instantiate(task.tracking)
+        if not (tracker.enabled and tracker.resume):
+            return None
+        chash = config_hash(task, inputs=input_fingerprints(task))
+        run = tracker.find_finished(chash)
+    except Exception as exc:  # the launched job meets the same problem and reports it
+        log.debug("job #%s: no store answer before launch: %s", job_num, exc)
+        return None
+    if run is None:
+        return None
+    pooled = float(run.data.metrics.get(POOLED_KEY, math.nan))
+    return {
+        "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task), "config_hash": chash,
+        "output_dir": str(job_output_dir(sweep_config, job_num)), "compute_s": 0.0, "io_s": 0.0,
+        "tracking_s": time.perf_counter() - t0, "tracking_uri": tracker.uri, "code_version": code_version(),
+        "status": "skipped", "run_id": run.info.run_id, "pooled": pooled if math.isfinite(pooled) else None,
+        "answered_before_launch": True,
+    }  # fmt: skip
+
+
+def write_answers(records: list[dict]) -> None:
+    """Each answered job's record in its folder, logged as the job itself logs a skip."""
+    for rec in records:
+        out = Path(rec["output_dir"])
+        write_job_status(out, rec)
+        log.info("job #%s %s: skipped (already finished: %s)", rec["job_num"], rec["overrides"], rec["run_id"])
+
+
+def pooled_value(record: dict) -> float:
+    v = record.get("pooled")
+    return math.nan if v is None else float(v)

@@ -10,6 +10,8 @@ check and its joblib launcher make) on the loky workers the launcher then reuses
 split in chunks so that each chunk ships Hydra's state once. The first job (in launch order)
 that cannot be composed is composed again in the driver, so the sweep stops before anything
 runs with the error Hydra's basic sweeper raises for it.
+The workers start (and import the job stack) in a thread of the driver as soon as the sweeper
+is set up, while the driver opens the MLflow store for the sweep's parent run.
 With another launcher (basic, Ray, submitit) or one worker, the check is the basic sweeper's,
 in the driver; with Hydra's basic launcher the configs it composes are the ones the launcher
 then runs (``composed_once``: one compose per job instead of two).
@@ -20,6 +22,7 @@ job of a batch FINISHED (``tracking.resume``, the default), nothing is launched;
 (``gaitexp.tracking.finished_jobs``). The look-ups stop at the first job not found, so a new
 sweep pays one.
 """
+import threading
 from dataclasses import dataclass
 from typing import Any, List, Optional, Sequence
 
@@ -98,6 +101,31 @@ def resumable(config) -> bool:
     )
 
 
+def start_workers(config) -> Optional[threading.Thread]:
+    """With the joblib launcher on 2+ workers: start its loky workers and import the job stack
+    in them (their first task: loky's memory reference) in a thread of the driver, while the
+    driver opens the MLflow store and creates the sweep's parent run (``on_multirun_start``,
+    which Hydra calls after the sweeper's ``setup``); None otherwise."""
+    workers = joblib_workers(config)
+    if workers < 2:
+        return None
+    tracking = bool(OmegaConf.select(config, "tracking.enabled", default=True))
+
+    def start() -> None:
+        from joblib import delayed
+
+        from gaitexp.launcher_pool import import_job_stack, launcher_pool
+
+        try:
+            launcher_pool(workers)(delayed(import_job_stack)(tracking) for _ in range(workers))
+        except Exception:  # the check meets the same problem on these workers and reports it
+            pass
+
+    thread = threading.Thread(target=start, name="gaitexp-start-workers", daemon=True)
+    thread.start()
+    return thread
+
+
 class StoreAnsweredLauncher:
     """The sweep's launcher, except for a batch the check found FINISHED in the store: its
     jobs' records are written and it returns without launching anything."""
@@ -131,15 +159,23 @@ class ParallelCheckSweeper(BasicSweeper):
         super().__init__(max_batch_size=max_batch_size, params=params)
         self.answers: Optional[List[dict]] = None  # the checked batch's store answers, when all FINISHED
         self.next_job_num = 0
+        self.starting: Optional[threading.Thread] = None
 
     def setup(self, *, hydra_context: HydraContext, task_function, config) -> None:
         if basic_launcher(config):  # the check's configs are the launcher's (same process)
             hydra_context = HydraContext(config_loader=ComposedOnce(hydra_context.config_loader), callbacks=hydra_context.callbacks)
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
         self.launcher = StoreAnsweredLauncher(self.launcher, self)
+        self.starting = start_workers(config)
+
+    def join_workers(self) -> None:
+        if self.starting is not None:
+            self.starting.join()
+            self.starting = None
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         self.answers = None
+        self.join_workers()
         workers = min(joblib_workers(self.config), len(batch))
         if workers < 2:
             return self.check_here(batch)

@@ -6,8 +6,8 @@ whole-command cost per job, and an unchanged re-run, in one run.
   warm caches (one warm-up sweep fills the prepared-data cache all runs share; Numba's kernel
   cache is the checkout's), figures as by default. Alternating pairs, the order swapped pair
   by pair: Hydra's basic launcher (one process) and ``hydra/launcher=joblib
-  hydra.launcher.n_jobs=2``. Per run: the command's wall time, the sum of in-job compute
-  (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
+  hydra.launcher.n_jobs=2``. Per run: the command's wall time and CPU seconds (all its
+  processes, sampled), the sum of in-job compute, wall and CPU (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
   jobs (distinct ``gaitexp.pid`` tags of the runs: more than the workers = loky replaced
   one) and loky's "A worker stopped" warnings, and the 1-min load average before and after.
 - ``tiny``: 40 tiny synthetic jobs, basic launcher, ``figures.enabled=false``: wall of the
@@ -56,6 +56,28 @@ def job_pids(uri: str) -> int:
     return len({r.data.tags.get("gaitexp.pid") for r in runs if r.data.tags.get("gaitexp.config_hash")})
 
 
+def process_tree_cpu_s(proc: subprocess.Popen, every_s: float = 0.2) -> float:
+    """CPU seconds (user + system) of ``proc`` and all its descendants, sampled until it exits
+    (a process's last ``every_s`` is missed): what the command cost, whatever the load."""
+    import psutil
+
+    last: dict[int, float] = {}
+    root = psutil.Process(proc.pid)
+    while proc.poll() is None:
+        try:
+            tree = [root, *root.children(recursive=True)]
+        except psutil.Error:
+            tree = []
+        for p in tree:
+            try:
+                t = p.cpu_times()
+                last[p.pid] = t.user + t.system
+            except psutil.Error:
+                pass
+        time.sleep(every_s)
+    return sum(last.values())
+
+
 def sweep(work: Path, name: str, overrides: list[str]) -> dict:
     """One ``gaitexp -m`` in ``work`` (its store ``work/outputs/mlflow.db``): wall, summary, workers."""
     sweep_dir = work / name
@@ -63,19 +85,23 @@ def sweep(work: Path, name: str, overrides: list[str]) -> dict:
     env = {**os.environ, "PYTHONWARNINGS": "ignore::DeprecationWarning"}
     env.pop("GAITEXP_FAULT", None)
     load_before = os.getloadavg()[0]
+    log_file = work / f"{name}.log"
     t0 = time.perf_counter()
-    proc = subprocess.run(argv, cwd=work, capture_output=True, text=True, env=env)
+    with open(log_file, "w") as log:
+        proc = subprocess.Popen(argv, cwd=work, stdout=log, stderr=subprocess.STDOUT, text=True, env=env)
+        cpu_s = process_tree_cpu_s(proc)
     wall = time.perf_counter() - t0
-    (work / f"{name}.log").write_text(proc.stdout + proc.stderr)
+    text = log_file.read_text()
     summary = json.loads((sweep_dir / "sweep_summary.json").read_text()) if (sweep_dir / "sweep_summary.json").is_file() else {}
     records = [json.loads(f.read_text()) for f in sweep_dir.rglob("gaitexp_job.json")]
     return {
-        "name": name, "exit_code": proc.returncode, "wall_s": wall, "load_before": load_before, "load_after": os.getloadavg()[0],
+        "name": name, "exit_code": proc.returncode, "wall_s": wall, "cpu_s": cpu_s,
+        "compute_cpu_s_total": summary.get("compute_cpu_s_total"), "load_before": load_before, "load_after": os.getloadavg()[0],
         "finished": summary.get("finished"), "skipped": summary.get("skipped"), "failed": summary.get("failed"),
         "lost": summary.get("lost"), "compute_s_total": summary.get("compute_s_total"),
         "tracking_io_s_mean": summary.get("tracking_s_mean"),
         "answered_before_launch": sum(bool(r.get("answered_before_launch")) for r in records),
-        "loky_replaced_warnings": (proc.stdout + proc.stderr).count(LOKY_REPLACED),
+        "loky_replaced_warnings": text.count(LOKY_REPLACED),
     }  # fmt: skip
 
 
@@ -123,22 +149,26 @@ def ratios(result: dict) -> dict:
     by_pair: dict[int, dict] = {}
     for r in result["real"]:
         by_pair.setdefault(r["pair"], {})[r["launcher"]] = r
-    out = {"wall": [], "compute": []}
+    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": []}
     for pair in sorted(by_pair):
         one, two = by_pair[pair].get("basic"), by_pair[pair].get("joblib x2")
         if one and two:
             out["wall"].append(two["wall_s"] / one["wall_s"])
             out["compute"].append(two["compute_s_total"] / one["compute_s_total"])
+            out["cpu"].append(two["cpu_s"] / one["cpu_s"])
+            out["compute_cpu"].append(two["compute_cpu_s_total"] / one["compute_cpu_s_total"])
     return out
 
 
 def table(result: dict) -> list[str]:
-    lines = ["| run | launcher | wall | in-job compute (sum) | tracking + files per job (in-job) | finished / skipped / lost "
-             "| processes that ran jobs | loky 'worker stopped' | load (1 min) before / after |",
-             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = ["| run | launcher | wall | CPU, all processes | in-job compute: wall (sum) | in-job compute: CPU (sum) "
+             "| tracking + files per job (in-job) | finished / skipped / lost | processes that ran jobs | loky 'worker stopped' "
+             "| load (1 min) before / after |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result["real"]:
         lines.append(
-            f"| pair {r['pair']} | {r['launcher']} | {r['wall_s']:.1f} s | {r['compute_s_total']:.1f} s | {r['tracking_io_s_mean']:.3f} s "
+            f"| pair {r['pair']} | {r['launcher']} | {r['wall_s']:.1f} s | {r['cpu_s']:.1f} s | {r['compute_s_total']:.1f} s "
+            f"| {r['compute_cpu_s_total']:.1f} s | {r['tracking_io_s_mean']:.3f} s "
             f"| {r['finished']} / {r['skipped']} / {r['lost']} | {r['job_processes']} | {r['loky_replaced_warnings']} "
             f"| {r['load_before']:.1f} / {r['load_after']:.1f} |"
         )  # fmt: skip
@@ -150,7 +180,9 @@ def table(result: dict) -> list[str]:
         "| question | measured | target |",
         "|---|---|---|",
         f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} (median {statistics.median(q['wall']):.2f}) | <= 0.6 |",
-        f"| two workers' in-job compute / basic's (per pair) | {fmt(q['compute'])} (median {statistics.median(q['compute']):.2f}) | <= 1.2 |",
+        f"| two workers' in-job compute / basic's, wall (per pair) | {fmt(q['compute'])} (median {statistics.median(q['compute']):.2f}) | <= 1.2 |",
+        f"| the same, CPU seconds (per pair) | {fmt(q['compute_cpu'])} (median {statistics.median(q['compute_cpu']):.2f}) | |",
+        f"| two workers' CPU, all processes / basic's (per pair) | {fmt(q['cpu'])} (median {statistics.median(q['cpu']):.2f}) | |",
         f"| loky workers replaced (two-worker runs: 'worker stopped' warnings; processes that ran jobs) "
         f"| {sum(r['loky_replaced_warnings'] for r in result['real'] if r['launcher'] != 'basic')}; "
         f"{', '.join(str(r['job_processes']) for r in result['real'] if r['launcher'] != 'basic')} | 0; 2 |",

@@ -92,7 +92,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
             write_job_status(out, record)
             return JobOutcome(None, record, value)
-    t_checked = time.perf_counter()
+    t_checked, cpu_checked = time.perf_counter(), time.process_time()
 
     choices = ctx.get("choices") or hydra_choices()
     params = {**flatten(OmegaConf.to_container(cfg, resolve=True)), **stage_params(cfg, choices)}
@@ -108,6 +108,7 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     try:
         result = job_module.run_job(cfg, on_traces=folder.start_traces) if folder else job_module.run_job(cfg)
         t_computed = time.perf_counter()
+        record["compute_cpu_s"] = time.process_time() - cpu_checked  # this process's CPU: the job's, whatever the machine's load
         record["sigmoid_fits"] = {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS}  # made / reused in this process
         faults.maybe_inject(cfg)
         folder.write(result, cfg) if folder else write(result, cfg, out)

@@ -83,6 +83,7 @@ class SweepSummary:
     tracking_s_mean: float
     overhead_s_per_job: float | None
     steady_overhead_s_per_job: float | None = None  # between the first and the last job's end
+    compute_cpu_s_total: float | None = None  # the jobs' CPU seconds computing (records that have it)
     interrupted: bool = False
     failures: list[dict] = field(default_factory=list)
     store_children: dict[str, int] = field(default_factory=dict)
@@ -124,7 +125,8 @@ class SweepSummary:
             f"  skipped        {self.skipped:>6}   (a FINISHED run with the same config hash exists)",
             f"  lost           {self.lost:>6}   (no result: worker killed / sweep interrupted; resume re-runs them)",
             f"  wall time      {self.wall_s:>9.2f} s   workers: {self.workers if self.workers else '?'}",
-            f"  compute        {self.compute_s_total / per:>9.3f} s/job   (sum {self.compute_s_total:.2f} s)",
+            f"  compute        {self.compute_s_total / per:>9.3f} s/job   (sum {self.compute_s_total:.2f} s"
+            + (f"; CPU {self.compute_cpu_s_total:.2f} s)" if self.compute_cpu_s_total is not None else ")"),
             f"  tracking + io  {self.tracking_s_mean:>9.3f} s/job   (in-job, mean)",
             f"  overhead       {over}",
         ]  # fmt: skip
@@ -171,6 +173,7 @@ def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id:
         expected = None
     workers = n_workers(config)
     compute = float(sum(float(r.get("compute_s", 0.0)) for r in recs))
+    cpu = [float(r["compute_cpu_s"]) for r in recs if r.get("compute_cpu_s") is not None]
     track = [float(r.get("tracking_s", 0.0)) + float(r.get("io_s", 0.0)) for r in recs]
     n = len(recs)
     overhead = (wall_s * workers - compute) / n if (workers and n) else None
@@ -182,4 +185,5 @@ def summarise(sweep_dir: Path, config: DictConfig, wall_s: float, parent_run_id:
         failed=count("failed"), skipped=count("skipped"), lost=lost, wall_s=float(wall_s), workers=workers,
         compute_s_total=compute, tracking_s_mean=(sum(track) / n) if n else 0.0, overhead_s_per_job=overhead,
         steady_overhead_s_per_job=steady, interrupted=interrupted, failures=failures,
+        compute_cpu_s_total=sum(cpu) if cpu else None,
     )  # fmt: skip

@@ -155,9 +155,15 @@ def ratios(result: dict) -> dict:
         if one and two:
             out["wall"].append(two["wall_s"] / one["wall_s"])
             out["compute"].append(two["compute_s_total"] / one["compute_s_total"])
-            out["cpu"].append(two["cpu_s"] / one["cpu_s"])
-            out["compute_cpu"].append(two["compute_cpu_s_total"] / one["compute_cpu_s_total"])
+            if one.get("cpu_s") and two.get("cpu_s"):
+                out["cpu"].append(two["cpu_s"] / one["cpu_s"])
+            if one.get("compute_cpu_s_total") and two.get("compute_cpu_s_total"):
+                out["compute_cpu"].append(two["compute_cpu_s_total"] / one["compute_cpu_s_total"])
     return out
+
+
+def secs(v) -> str:
+    return "n/a" if v is None else f"{v:.1f} s"
 
 
 def table(result: dict) -> list[str]:
@@ -167,28 +173,32 @@ def table(result: dict) -> list[str]:
              "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result["real"]:
         lines.append(
-            f"| pair {r['pair']} | {r['launcher']} | {r['wall_s']:.1f} s | {r['cpu_s']:.1f} s | {r['compute_s_total']:.1f} s "
-            f"| {r['compute_cpu_s_total']:.1f} s | {r['tracking_io_s_mean']:.3f} s "
+            f"| pair {r['pair']} | {r['launcher']} | {r['wall_s']:.1f} s | {secs(r.get('cpu_s'))} | {r['compute_s_total']:.1f} s "
+            f"| {secs(r.get('compute_cpu_s_total'))} | {r['tracking_io_s_mean']:.3f} s "
             f"| {r['finished']} / {r['skipped']} / {r['lost']} | {r['job_processes']} | {r['loky_replaced_warnings']} "
             f"| {r['load_before']:.1f} / {r['load_after']:.1f} |"
         )  # fmt: skip
     q = ratios(result)
-    fmt = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
+    def fmt(xs: list[float]) -> str:
+        return f"{', '.join(f'{x:.2f}' for x in xs)} (median {statistics.median(xs):.2f})" if xs else "n/a"
+
     t, re = result["tiny"], result["rerun"]
     lines += [
         "",
         "| question | measured | target |",
         "|---|---|---|",
-        f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} (median {statistics.median(q['wall']):.2f}) | <= 0.6 |",
-        f"| two workers' in-job compute / basic's, wall (per pair) | {fmt(q['compute'])} (median {statistics.median(q['compute']):.2f}) | <= 1.2 |",
-        f"| the same, CPU seconds (per pair) | {fmt(q['compute_cpu'])} (median {statistics.median(q['compute_cpu']):.2f}) | |",
-        f"| two workers' CPU, all processes / basic's (per pair) | {fmt(q['cpu'])} (median {statistics.median(q['cpu']):.2f}) | |",
+        f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} | <= 0.6 |",
+        f"| two workers' in-job compute / basic's, wall (per pair) | {fmt(q['compute'])} | <= 1.2 |",
+        f"| the same, CPU seconds (per pair) | {fmt(q['compute_cpu'])} | |",
+        f"| two workers' CPU, all processes / basic's (per pair) | {fmt(q['cpu'])} | |",
         f"| loky workers replaced (two-worker runs: 'worker stopped' warnings; processes that ran jobs) "
         f"| {sum(r['loky_replaced_warnings'] for r in result['real'] if r['launcher'] != 'basic')}; "
         f"{', '.join(str(r['job_processes']) for r in result['real'] if r['launcher'] != 'basic')} | 0; 2 |",
         f"| 40 tiny jobs, basic launcher, figures off: whole command | {t['wall_s']:.1f} s = {t['wall_s'] / 40:.3f} s/job "
-        f"(load {t['load_before']:.1f} / {t['load_after']:.1f}) | <= 0.25 s/job |",
-        f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s, "
+        f"(CPU, all processes: {secs(t.get('cpu_s'))}; load {t['load_before']:.1f} / {t['load_after']:.1f}) "
+        f"| <= 0.25 s/job |",
+        f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s "
+        f"(CPU {secs(re.get('cpu_s'))}), "
         f"{re['answered_before_launch']} of 24 answered before launch, {re['skipped']} skipped "
         f"(load {re['load_before']:.1f} / {re['load_after']:.1f}) | no multirun |",
     ]  # fmt: skip

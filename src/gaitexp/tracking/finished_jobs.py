@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+from omegaconf import DictConfig, open_dict, read_write
 
 from .config_hash import code_version, config_hash, input_fingerprints
 from .job_runner import POOLED_KEY

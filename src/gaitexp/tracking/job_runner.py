@@ -32,6 +32,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from . import faults
 from .config_hash import code_version, config_hash, input_fingerprints
+from .freed_memory import release_freed_memory
 from .mlflow_store import flatten
 from .run_names import current_job_name, hydra_choices, job_name, stage_params
 from .sweep_summary import write_job_status
@@ -54,8 +55,11 @@ class JobOutcome:
 
 
 def tracked_job(cfg: DictConfig, ctx: dict) -> float:
-    """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun)."""
-    return execute_job(cfg, ctx).pooled
+    """The Hydra task of ``gaitexp`` (single run and every launcher of a multirun); the
+    memory the job freed goes back to the OS before the worker's next job (``freed_memory``)."""
+    pooled = execute_job(cfg, ctx).pooled  # the job's result is dropped here
+    release_freed_memory()
+    return pooled
 
 
 def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None = None) -> JobOutcome:
@@ -97,7 +101,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
             write_job_status(out, record)
             return JobOutcome(None, record, value)
-    t_checked = time.perf_counter()
+    t_checked, cpu_checked = time.perf_counter(), time.process_time()
 
     choices = ctx.get("choices") or hydra_choices()
     params = {**flatten(OmegaConf.to_container(cfg, resolve=True)), **stage_params(cfg, choices)}
@@ -114,6 +118,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         guard.arm()
         result = job_module.run_job(cfg, on_traces=folder.start_traces) if folder else job_module.run_job(cfg)
         t_computed = time.perf_counter()
+        record["compute_cpu_s"] = time.process_time() - cpu_checked  # this process's CPU: the job's, whatever the machine's load
         record["sigmoid_fits"] = {k: FIT_COUNTS[k] - fits_before[k] for k in FIT_COUNTS}  # made / reused in this process
         faults.maybe_inject(cfg)
         folder.write(result, cfg) if folder else write(result, cfg, out)

@@ -19,6 +19,20 @@ def require_shared_data() -> Path:
     return SHARED_DATA
 
 
+def tracked_phase(estimator, smoother, t, x, resets, labels):
+    """s_tilde and rate of ``PhaseTracker(estimator, smoother)`` fed the samples one at a time,
+    heel strikes at ``resets`` (the streaming side of a batch == streaming check): an (n, 2) array."""
+    import numpy as np
+
+    from gaitexp.streaming import PhaseTracker
+
+    tracker = PhaseTracker(estimator, smoother)
+    hs = np.zeros(len(t), dtype=bool)
+    hs[resets] = True
+    return np.array([tuple(tracker.update(float(t[i]), float(x[i]), heel_strike=bool(hs[i]), mode=labels[i]))[1:3]
+                     for i in range(len(t))])
+
+
 def run_cli(args: list[str], cwd: Path, timeout: float = 300, check: bool = True, exe: Path = GAITEXP):
     """Run the installed console script in ``cwd``; returns the CompletedProcess."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore", "HYDRA_FULL_ERROR": "0"}

@@ -8,7 +8,8 @@ from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.trials.profiles import ModeProfile, build_profiles
 from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother, cycle_stream, estimator_error_rms
-from gaitexp.streaming import PhaseTracker
+
+from .conftest import tracked_phase
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "real"
 
@@ -129,11 +130,7 @@ def test_batch_equals_streaming_with_labels_nan_and_breaks(synthetic):
         resets = trial.heel_strike_idx
         b_est = est.estimate(t, x, resets, labels)
         b = sm.smooth(t, b_est.s_hat, resets, labels)
-        tracker = PhaseTracker(est, sm)
-        hs = np.zeros(len(t), dtype=bool)
-        hs[resets] = True
-        out = np.array([tuple(tracker.update(float(t[i]), float(x[i]), heel_strike=bool(hs[i]), mode=labels[i]))[1:3]
-                        for i in range(len(t))])
+        out = tracked_phase(est, sm, t, x, resets, labels)
         np.testing.assert_allclose(out[:, 0], b.s_tilde, atol=1e-9, rtol=0)
         np.testing.assert_allclose(out[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
     # a recording break (time jump) restarts the stride history in both paths

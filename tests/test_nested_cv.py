@@ -14,8 +14,9 @@ from gaitexp.plant.none import NoPlant
 from gaitexp.trials.profiles import build_profiles
 from gaitexp.segmentation.events import EventSegmenter
 from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
-from gaitexp.streaming import PhaseTracker
 from gaitexp.tuning import nested_cv as N
+
+from .conftest import tracked_phase
 
 SYN = ["dataset=synthetic", "dataset.n_subjects=3", "dataset.strides_per_mode=5", "dataset.modes=[LW,SD]", "+experiment=best"]
 GRID = {"thigh_noise_scale": [1.0, 4.0], "time_noise_scale": [0.5, 3.0]}
@@ -65,11 +66,7 @@ def test_batch_equals_streaming_with_mode_scales(synthetic):
     for trial in trials[:2]:
         t, x, labels, resets = trial.time_s, trial.thigh_deg.astype(float), trial.mode, trial.heel_strike_idx
         b = sm.smooth(t, est.estimate(t, x, resets, labels).s_hat, resets, labels)
-        tracker = PhaseTracker(est, sm)
-        hs = np.zeros(len(t), dtype=bool)
-        hs[resets] = True
-        out = np.array([tuple(tracker.update(float(t[i]), float(x[i]), heel_strike=bool(hs[i]), mode=labels[i]))[1:3]
-                        for i in range(len(t))])
+        out = tracked_phase(est, sm, t, x, resets, labels)
         np.testing.assert_allclose(out[:, 0], b.s_tilde, atol=1e-9, rtol=0)
 
 
@@ -133,11 +130,7 @@ def test_batch_equals_streaming_with_the_walkers_own_stride_noise(synthetic, wal
         s_hat = est.estimate(t, x, resets, labels).s_hat
         b = sm.smooth(t, s_hat, resets, labels)
         assert not np.allclose(b.s_tilde, off.smooth(t, s_hat, resets, labels).s_tilde)
-        tracker = PhaseTracker(est, sm)
-        hs = np.zeros(len(t), dtype=bool)
-        hs[resets] = True
-        out = np.array([tuple(tracker.update(float(t[i]), float(x[i]), heel_strike=bool(hs[i]), mode=labels[i]))[1:3]
-                        for i in range(len(t))])
+        out = tracked_phase(est, sm, t, x, resets, labels)
         np.testing.assert_allclose(out[:, 0], b.s_tilde, atol=1e-9, rtol=0)
         np.testing.assert_allclose(out[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
 

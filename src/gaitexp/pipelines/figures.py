@@ -249,13 +249,7 @@ def realtime_figure(traces: pd.DataFrame, out_dir: Path, name: str, n_cycles: in
     axes[1].plot(t[w], tr["s_tilde"].to_numpy(float)[w] * 100, color="tab:purple", label="smoothed s̃ (device)")
     axes[1].set_ylabel("gait phase (%)")
     axes[1].legend(loc="upper left", ncol=2)
-    for k, j in enumerate(joints):
-        ax = axes[2 + k]
-        ax.plot(t[w], tr[f"{j}_desired_deg"].to_numpy(float)[w], color="tab:red", ls="--", label=f"desired {j}")
-        for col, style, lab in plant_columns(tr, j):
-            ax.plot(t[w], tr[col].to_numpy(float)[w], label=lab, **style)
-        ax.set_ylabel(f"{j} (deg)")
-        ax.legend(loc="upper left", ncol=3)
+    joint_panels(axes[2:], tr, t, w, joints, loc="upper left", ncol=3)
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
@@ -320,18 +314,22 @@ def realtime_mode_figure(traces: pd.DataFrame, out_dir: Path, name: str, mode: s
     ax.set_ylabel("gait phase (%)")
     ax.set_ylim(-14, 114)
     ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
-    for k, j in enumerate(joints):
-        ax = axes[2 + k]
-        ax.plot(t[w], tr[f"{j}_desired_deg"].to_numpy(float)[w], color="tab:red", ls="--", label=f"desired {j}")
-        for col, style, lab in plant_columns(tr, j):
-            ax.plot(t[w], tr[col].to_numpy(float)[w], label=lab, **style)
-        ax.set_ylabel(f"{j} (deg)")
-        ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
+    joint_panels(axes[2:], tr, t, w, joints, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7, frameon=False)
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     return save(fig, out_dir, name, dpi=110)
+
+
+def joint_panels(axes, tr: pd.DataFrame, t: np.ndarray, w: np.ndarray, joints, **legend) -> None:
+    """One panel per joint: its desired angle and what the plant made of it, over ``t[w]``."""
+    for ax, j in zip(axes, joints):
+        ax.plot(t[w], tr[f"{j}_desired_deg"].to_numpy(float)[w], color="tab:red", ls="--", label=f"desired {j}")
+        for col, style, lab in plant_columns(tr, j):
+            ax.plot(t[w], tr[col].to_numpy(float)[w], label=lab, **style)
+        ax.set_ylabel(f"{j} (deg)")
+        ax.legend(**legend)
 
 
 def plant_columns(traces: pd.DataFrame, joint: str) -> list[tuple[str, dict, str]]:

@@ -73,6 +73,7 @@ def main() -> None:
     def replay(tracker, n_samples, timed: bool, use_trigger: bool, snapshot_at: int = -1):
         update, step = tracker.update, tracker.step
         times = np.empty(n_samples if timed else 0, dtype=np.int64)
+        times_update = np.empty(n_samples if timed else 0, dtype=np.int64)  # tracker (+ trigger) alone
         snap = None
         for i in range(n_samples):
             j = i % n_base
@@ -80,27 +81,29 @@ def main() -> None:
             hs = None if use_trigger else hs_rec[j]
             a = clock()
             update(t_s, thigh[j], hs, mode[j], acc[j])
+            u = clock()
             step(t_s, knee[i % 997], 0.0)
             b = clock()
             if timed:
                 times[i] = b - a
+                times_update[i] = u - a
             if i == snapshot_at:
                 snap = tracemalloc.take_snapshot()
-        return times, snap
+        return times, times_update, snap
 
     # 1) time: the full replay, recorded heel strikes, no tracing
     gc.collect()
-    times, _ = replay(PhaseTracker(est, sm, ctl), n, True, False)
+    times, _, _ = replay(PhaseTracker(est, sm, ctl), n, True, False)
     # 2) time with the foot-IMU trigger (segmentation=foot_acc's twin) / the thigh trigger deciding
     trig = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
-    t_trig, _ = replay(trig, min(n, 200000), True, True)
+    t_trig, u_trig, _ = replay(trig, min(n, 200000), True, True)
     thigh_trig = PhaseTracker(est, sm, ctl, trigger=ThighSegmenter().online(args.rate_hz))
-    t_thigh, _ = replay(thigh_trig, min(n, 200000), True, True)
+    t_thigh, u_thigh, _ = replay(thigh_trig, min(n, 200000), True, True)
     # 3) memory: the full replay again under tracemalloc, snapshot after 1 minute and at the end
     warm = int(60.0 * args.rate_hz)
     tracemalloc.start()
     mem_tracker = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
-    _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
+    _, _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
     end_mem = tracemalloc.take_snapshot()
     tracemalloc.stop()
     diff = end_mem.compare_to(base_mem, "filename")
@@ -114,9 +117,11 @@ def main() -> None:
     print(f"samples={n} ({args.hours:g} h at {args.rate_hz:g} Hz), timer overhead {overhead_ns:.0f} ns subtracted")
     print(f"recorded heel strikes: median {np.median(us):.2f} us, p99 {np.percentile(us, 99):.2f} us, max {us.max():.1f} us")
     print(f"foot-IMU trigger ({len(us_trig)} samples, {trig.trigger.n_events} heel strikes): "
-          f"median {np.median(us_trig):.2f} us, p99 {np.percentile(us_trig, 99):.2f} us")
+          f"median {np.median(us_trig):.2f} us, p99 {np.percentile(us_trig, 99):.2f} us; "
+          f"tracker + trigger alone median {np.median((u_trig - overhead_ns) / 1000.0):.2f} us")
     print(f"thigh trigger ({len(us_thigh)} samples, {thigh_trig.trigger.n_events} heel strikes): "
-          f"median {np.median(us_thigh):.2f} us, p99 {np.percentile(us_thigh, 99):.2f} us")
+          f"median {np.median(us_thigh):.2f} us, p99 {np.percentile(us_thigh, 99):.2f} us; "
+          f"tracker + trigger alone median {np.median((u_thigh - overhead_ns) / 1000.0):.2f} us")
     print(f"tracemalloc growth minute 1 -> hour end ({n - warm} samples): gaitexp streaming code {growth} B, "
           f"all traced {total_growth} B ({total_growth / max(1, n - warm):.5f} B/sample)")
     print(f"median_us={np.median(us):.2f} p99_us={np.percentile(us, 99):.2f}")

@@ -112,10 +112,10 @@ class OnlineStrideClock:
 
     def step(self, t_s: float, heel_strike: bool, mode=None) -> bool:
         """Advance to sample time ``t_s``; returns True when a new segment starts here."""
-        brk = is_break(self.prev_t, t_s, self.max_gap_s)
-        self.prev_t = t_s
+        prev_t, self.prev_t = self.prev_t, t_s
         if mode is not None:
             self.mode = mode
+        brk = not (t_s > prev_t and t_s - prev_t <= self.max_gap_s)  # is_break, inlined: every sample
         if not (heel_strike or brk):
             return False
         if brk:

@@ -207,7 +207,12 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
 
 
 class OnlineAdaptiveKalman:
-    """Streaming twin of ``AdaptiveKalmanSmoother.smooth``: O(1) per sample."""
+    """Streaming twin of ``AdaptiveKalmanSmoother.smooth``: O(1) per sample.
+
+    The hot path reads its noise from per-segment Python lists (``thigh_sd``, ``rate_sd``,
+    ``rate_var``: the noise-table row of the running segment's mode) and the stride-time
+    noise as ``time_sd0 + time_sd_slope * s_T``: the same floats as the batch kernel, with no
+    numpy indexing per sample."""
 
     def __init__(self, smoother: AdaptiveKalmanSmoother, mode=None):
         self.sm = smoother
@@ -217,6 +222,15 @@ class OnlineAdaptiveKalman:
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
         self.max_label = MaxLabel(mode)
+        self.by_label = smoother.model_by != "global"
+        self.time_sd0, self.time_sd_slope = float(smoother.sigma_t), float(smoother.sigma_t_per_phase)
+        self.set_noise_rows()
+
+    def set_noise_rows(self) -> None:
+        """The running segment's noise rows as lists (after a restart changed ``row``)."""
+        self.thigh_sd = [float(v) for v in self.table[self.row]]
+        n = self.g_last + 1
+        self.rate_sd, self.rate_var = [float(self.sm.sigma_d2)] * n, [self.r1] * n
 
     def restart(self, t_s: float, lag_s: float = 0.0) -> None:
         """Heel strike ``lag_s`` ago: phase lag / T, rate from the stride history (the paper re-used the training mean)."""
@@ -226,60 +240,58 @@ class OnlineAdaptiveKalman:
         self.prev_t, self.prev_y, self.prev_yt = t_s, math.nan, math.nan
         self.top = 0.0
 
-    def timing_sigma(self, y_t: float) -> float:
-        """Std of the stride-time phase measurement at its value ``y_t``."""
-        return self.sm.sigma_t_at(y_t)
-
-    def rate_noise(self, phase_bin: int) -> tuple[float, float]:
-        """(variance, std) of the rate measurement in ``phase_bin`` of the noise table."""
-        return self.r1, self.sm.sigma_d2
-
     def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
                since_max_s: float = math.nan) -> tuple[float, float]:
         """Feed one estimated phase (``lag_s``, ``since_max_s``: as ``smoother=kalman``'s); returns (s_tilde, rate_per_s)."""
         sm = self.sm
-        if mode is not None:
+        if mode is not None and mode != self.max_label.mode:
             self.max_label.step(t_s, mode)
-        if self.clock.step(t_s, heel_strike, sm._labels(mode)):
-            self.row = sm.noise_row(self.clock.seg_mode)
+        clock = self.clock
+        if clock.step(t_s, heel_strike, mode if self.by_label else None):
+            self.row = sm.noise_row(clock.seg_mode)
             if sm.reset_lag and heel_strike:
                 label = (self.max_label.at(t_s, since_max_s) if sm.reset_anchor == "thigh_max" else mode) \
-                    if mode is not None else self.clock.seg_mode
-                lag = sm.restart_lag(lag_s, since_max_s, label, self.clock.pred_s)
+                    if mode is not None else clock.seg_mode
+                lag = sm.restart_lag(lag_s, since_max_s, label, clock.pred_s)
             else:
                 lag = 0.0
             self.max_label.restarted()
             self.restart(t_s, lag)
+            self.set_noise_rows()
+            x0, x1, p00, p01, p11 = self.x0, self.x1, self.p00, self.p01, self.p11
         else:
-            dt = t_s - self.prev_t
-            self.x0, self.x1, self.p00, self.p01, self.p11 = kf_predict(
-                self.x0, self.x1, self.p00, self.p01, self.p11, dt, self.q)
+            x0, x1, p00, p01, p11 = kf_predict(self.x0, self.x1, self.p00, self.p01, self.p11, t_s - self.prev_t, self.q)
             self.prev_t = t_s
-        y_t = (t_s - self.t_hs) / self.clock.pred_s
-        sdt = self.timing_sigma(y_t)
+        y_t = (t_s - self.t_hs) / clock.pred_s
+        sdt = self.time_sd0 + self.time_sd_slope * y_t
         rt = sdt * sdt
         if s_hat == s_hat:
-            xc = min(max(self.x0, 0.0), 1.0)
+            xc = min(max(x0, 0.0), 1.0)
             gi = int(math.floor(xc * self.g_last + 0.5))
-            sd1 = float(self.table[self.row, gi])
-            r0k = huber_var(sd1 * sd1, s_hat - self.x0, sm.gate, sd1)
-            ys, rs = merge_phase_measurements(s_hat, r0k, y_t, rt)
+            sd1 = self.thigh_sd[gi]
+            lim, e = sm.gate * sd1, abs(s_hat - x0)  # Huber weighting (huber_var)
+            r0k = sd1 * sd1 * (e / lim if e > lim else 1.0)
+            w_hat, w_t = 1.0 / r0k, 1.0 / rt  # inverse-variance merge (merge_phase_measurements)
+            rs = 1.0 / (w_hat + w_t)
+            ys = (s_hat * w_hat + y_t * w_t) * rs
             if self.prev_y == self.prev_y:
                 y1 = (s_hat - self.prev_y) / (t_s - self.prev_yt)
-                var1, sd2 = self.rate_noise(gi)
-                r1 = huber_var(var1, y1 - self.x1, sm.rate_gate, sd2)
+                sd2 = self.rate_sd[gi]
+                lim, e = sm.rate_gate * sd2, abs(y1 - x1)
+                r1 = self.rate_var[gi] * (e / lim if e > lim else 1.0)
             else:
-                y1, r1 = self.x1, NO_RATE_VAR
+                y1, r1 = x1, NO_RATE_VAR
             self.prev_y, self.prev_yt = s_hat, t_s
         else:
             ys, rs = merge_phase_measurements(0.0, math.inf, y_t, rt)
-            y1, r1 = self.x1, NO_RATE_VAR
-        self.x0, self.x1, self.p00, self.p01, self.p11 = kf_update(
-            self.x0, self.x1, self.p00, self.p01, self.p11, ys, y1, rs, r1)
-        c = min(max(self.x0, 0.0), sm.max_phase)
+            y1, r1 = x1, NO_RATE_VAR
+        x0, x1, self.p00, self.p01, self.p11 = kf_update(x0, x1, p00, p01, p11, ys, y1, rs, r1)
+        self.x0, self.x1 = x0, x1
+        c = min(max(x0, 0.0), sm.max_phase)
         if sm.monotone:
-            self.top = max(self.top, c)
+            if c > self.top:
+                self.top = c
             c = self.top
-        if sm.wrap and (self.x0 < 0.0 or self.x0 >= 1.0):  # before the heel strike / past the end of the cycle
-            c = wrap_phase(self.x0)
-        return c, self.x1
+        if sm.wrap and (x0 < 0.0 or x0 >= 1.0):  # before the heel strike / past the end of the cycle
+            c = wrap_phase(x0)
+        return c, x1

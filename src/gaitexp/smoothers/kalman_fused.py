@@ -425,12 +425,19 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.row = smoother.noise_row(mode)
         self.clock = OnlineStrideClock(smoother.history(), smoother.max_gap_s, smoother._labels(mode))
         self.max_label = MaxLabel(mode)
-        self.slope = float(smoother.time_slope_[self.row])  # set again at every restart
+        self.by_label = smoother.model_by != "global"
+        self.time_sd0, self.time_sd_slope = float(smoother.sigma_time0), float(smoother.time_slope_[self.row])
         self.rel = ThighReliability(smoother.thigh_history_prior_strides, smoother.n_strides)
         if self.rel.on:
             self.table = smoother.thigh_sigma_.copy()  # the running row rescaled at every restart
         self.sums = [0, 0.0, 0.0, 0.0]
         self._prev = (math.nan, math.nan, False, self.row)
+        self.set_noise_rows()
+
+    def set_noise_rows(self) -> None:
+        self.thigh_sd = [float(v) for v in self.table[self.row]]
+        self.rate_sd = [float(v) for v in self.rtable[self.row]]
+        self.rate_var = [v * v for v in self.rate_sd]
 
     def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
                since_max_s: float = math.nan) -> tuple[float, float]:
@@ -450,7 +457,7 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
 
     def restart(self, t_s: float, lag_s: float = 0.0) -> None:
         super().restart(t_s, lag_s)
-        self.slope = self.sm.segment_slope(self.row, self.clock.history)
+        self.time_sd_slope = self.sm.segment_slope(self.row, self.clock.history)
         if self.rel.on:
             t0, pred, from_hs, row = self._prev
             hist = self.clock.history
@@ -462,10 +469,3 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
                     self.rel.push(self.sm.stride_ratio(self.sums, dur, row))
             self.sums = [0, 0.0, 0.0, 0.0]
             self.table[self.row] = self.sm.thigh_rows(np.array([self.row]), [self.rel.factor()])[0]
-
-    def timing_sigma(self, y_t: float) -> float:
-        return self.sm.sigma_time0 + self.slope * y_t
-
-    def rate_noise(self, phase_bin: int) -> tuple[float, float]:
-        sd2 = float(self.rtable[self.row, phase_bin])
-        return sd2 * sd2, sd2

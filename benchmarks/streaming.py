@@ -1,26 +1,32 @@
-"""Streaming cost per sample: estimator + smoother + controller step (PhaseTracker), CPython.
+"""Streaming cost per sample: tracker (estimator + smoother, + the heel-strike trigger) and
+controller tick (PhaseTracker.update / .step), CPython.
 
-Fits the paper pipeline (piecewise_sigmoid + kalman + virtual_constraint_pd) on a small
-synthetic set, then replays a 1-hour stream (default 100 Hz = 360 000 samples, the
-recorded trials looped with continuous time) one sample at a time:
+Fits piecewise_sigmoid + virtual_constraint_pd and each smoother (``kalman``: the paper's;
+``realtime``: ``+experiment=realtime``'s kalman_fused with wrap, reset_lag and
+reset_anchor=thigh_max) on a small synthetic set, then replays a 1-hour stream (default
+100 Hz = 360 000 samples, the trials looped with continuous time) one sample at a time, with
+the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins):
 
-* time: every sample's ``update`` + ``step`` is timed with ``perf_counter_ns``; reported as
+* time: each sample's ``update`` and ``update`` + ``step`` timed with ``perf_counter_ns``;
   median and 99th percentile in microseconds (timer overhead measured in the same run and
   subtracted);
-* memory: a second full replay under ``tracemalloc`` (which slows Python down, so it is not
-  timed), snapshots after 1 minute and at the end of the hour; the traced growth in between
-  is reported (constant memory = no growth attributable to the streaming code).
+* memory: a full replay under ``tracemalloc`` (not timed), snapshots after 1 minute and at
+  the end; the traced growth in between (constant memory = no growth from gaitexp's code).
 
-Usage: python benchmarks/streaming.py [--hours 1.0] [--rate-hz 100]
-Last line: ``median_us=X p99_us=Y``.
+Usage: python benchmarks/streaming.py [--hours 1.0] [--rate-hz 100] [--smoother kalman|realtime|both]
+    [--publish docs/results/tables]     # writes streaming_step/streaming_step.md
+Last line: ``median_us=X p99_us=Y`` (kalman, recorded heel strikes, with the controller tick).
 """
 from __future__ import annotations
 
 import argparse
 import gc
 import math
+import os
+import sys
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
@@ -30,28 +36,33 @@ from gaitexp.datasets.synthetic import SyntheticDataset
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.trials.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
+from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
 from gaitexp.streaming import PhaseTracker
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from published_table import publish_table  # noqa: E402
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--rate-hz", type=float, default=100.0)
-    ap.add_argument("--smoother", choices=("kalman", "realtime"), default="kalman",
-                    help="realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, reset_anchor=thigh_max)")
+    ap.add_argument("--smoother", choices=("kalman", "realtime", "both"), default="both",
+                    help="kalman: the paper's; realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, "
+                         "reset_anchor=thigh_max)")
+    ap.add_argument("--publish", metavar="DIR", help="write DIR/streaming_step/streaming_step.md")
     args = ap.parse_args()
 
     trials = SyntheticDataset(n_subjects=1, strides_per_mode=8, modes=["LW", "SA", "SD"], rate_hz=args.rate_hz, seed=0).load()
     prof = build_profiles([(t, cycles_from_heel_strikes(t)) for t in trials])
     est, ctl = PiecewiseSigmoidEstimator().fit(prof), VirtualConstraintPD().fit(prof)
-    if args.smoother == "realtime":
-        from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
-
-        sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
-                                 reset_anchor="thigh_max", sigma_time0=0.06).fit(prof)
-    else:
-        sm = KalmanSmoother().fit(prof)
+    smoothers = {}
+    if args.smoother in ("kalman", "both"):
+        smoothers["kalman"] = KalmanSmoother().fit(prof)
+    if args.smoother in ("realtime", "both"):
+        smoothers["realtime"] = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
+                                                    reset_anchor="thigh_max", sigma_time0=0.06).fit(prof)
     # one long stream: the trials back to back, plain Python floats / bools / str
     thigh = [float(v) for tr in trials for v in tr.thigh_deg]
     acc = [float(v) for tr in trials for v in tr.column("foot_acc_up_mps2")]
@@ -91,40 +102,51 @@ def main() -> None:
                 snap = tracemalloc.take_snapshot()
         return times, times_update, snap
 
-    # 1) time: the full replay, recorded heel strikes, no tracing
-    gc.collect()
-    times, _, _ = replay(PhaseTracker(est, sm, ctl), n, True, False)
-    # 2) time with the foot-IMU trigger (segmentation=foot_acc's twin) / the thigh trigger deciding
-    trig = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
-    t_trig, u_trig, _ = replay(trig, min(n, 200000), True, True)
-    thigh_trig = PhaseTracker(est, sm, ctl, trigger=ThighSegmenter().online(args.rate_hz))
-    t_thigh, u_thigh, _ = replay(thigh_trig, min(n, 200000), True, True)
-    # 3) memory: the full replay again under tracemalloc, snapshot after 1 minute and at the end
+    def pct(ns, q):
+        return float(np.percentile((ns - overhead_ns) / 1000.0, q))
+
+    rows, last = [], None
+    for sm_name, sm in smoothers.items():
+        # 1) recorded heel strikes (no trigger); 2) the foot-IMU trigger (segmentation=foot_acc's twin);
+        # 3) the thigh trigger (segmentation=thigh's twin) deciding the heel strikes
+        for path, trigger, n_run in (("recorded heel strikes", None, n),
+                                     ("foot-IMU trigger", FootAccSegmenter().online(), min(n, 200000)),
+                                     ("thigh trigger", ThighSegmenter().online(args.rate_hz), min(n, 200000))):
+            gc.collect()
+            tracker = PhaseTracker(est, sm, ctl, trigger=trigger)
+            t_all, t_upd, _ = replay(tracker, n_run, True, trigger is not None)
+            n_hs = trigger.n_events if trigger is not None else sum(hs_rec[i % n_base] for i in range(n_run))
+            rows.append((sm_name, path, n_run, n_hs, pct(t_upd, 50), pct(t_upd, 99), pct(t_all, 50), pct(t_all, 99)))
+            print(f"{sm_name:9s} {path:22s} {n_run} samples, {n_hs} heel strikes: tracker{' + trigger' if trigger else ''} "
+                  f"median {rows[-1][4]:.2f} us (p99 {rows[-1][5]:.2f}); with the controller tick median {rows[-1][6]:.2f} us "
+                  f"(p99 {rows[-1][7]:.2f})")
+        last = sm
+    # 4) memory: a full replay under tracemalloc, snapshot after 1 minute and at the end
     warm = int(60.0 * args.rate_hz)
     tracemalloc.start()
-    mem_tracker = PhaseTracker(est, sm, ctl, trigger=FootAccSegmenter().online())
+    mem_tracker = PhaseTracker(est, last, ctl, trigger=FootAccSegmenter().online())
     _, _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
     end_mem = tracemalloc.take_snapshot()
     tracemalloc.stop()
     diff = end_mem.compare_to(base_mem, "filename")
-    ours = ("streaming", "estimators", "smoothers", "control")
+    ours = ("streaming", "estimators", "smoothers", "control", "segmentation")
     growth = sum(d.size_diff for d in diff if any(k in d.traceback[0].filename for k in ours))
     total_growth = sum(d.size_diff for d in diff)
-
-    us = (times - overhead_ns) / 1000.0
-    us_trig = (t_trig - overhead_ns) / 1000.0
-    us_thigh = (t_thigh - overhead_ns) / 1000.0
-    print(f"samples={n} ({args.hours:g} h at {args.rate_hz:g} Hz), timer overhead {overhead_ns:.0f} ns subtracted")
-    print(f"recorded heel strikes: median {np.median(us):.2f} us, p99 {np.percentile(us, 99):.2f} us, max {us.max():.1f} us")
-    print(f"foot-IMU trigger ({len(us_trig)} samples, {trig.trigger.n_events} heel strikes): "
-          f"median {np.median(us_trig):.2f} us, p99 {np.percentile(us_trig, 99):.2f} us; "
-          f"tracker + trigger alone median {np.median((u_trig - overhead_ns) / 1000.0):.2f} us")
-    print(f"thigh trigger ({len(us_thigh)} samples, {thigh_trig.trigger.n_events} heel strikes): "
-          f"median {np.median(us_thigh):.2f} us, p99 {np.percentile(us_thigh, 99):.2f} us; "
-          f"tracker + trigger alone median {np.median((u_thigh - overhead_ns) / 1000.0):.2f} us")
     print(f"tracemalloc growth minute 1 -> hour end ({n - warm} samples): gaitexp streaming code {growth} B, "
           f"all traced {total_growth} B ({total_growth / max(1, n - warm):.5f} B/sample)")
-    print(f"median_us={np.median(us):.2f} p99_us={np.percentile(us, 99):.2f}")
+    load = os.getloadavg()[0]
+    if args.publish:
+        lines = [f"**One streaming step, CPython, {args.rate_hz:g} Hz** (timer overhead {overhead_ns:.0f} ns subtracted; "
+                 f"load average {load:.1f}): `PhaseTracker.update` (estimator + smoother + trigger) and with "
+                 "`step` (the virtual-constraint PD tick)", "",
+                 "| smoother | heel strikes | samples | tracker (+ trigger) median µs | p99 µs | with the controller tick median µs | p99 µs |",
+                 "|---|---|--:|--:|--:|--:|--:|"]
+        lines += [f"| {r[0]} | {r[1]} | {r[2]} | {r[4]:.2f} | {r[5]:.2f} | {r[6]:.2f} | {r[7]:.2f} |" for r in rows]
+        lines += ["", f"Traced memory growth from minute 1 to the end of the {args.hours:g} h replay (foot-IMU trigger, "
+                  f"`{list(smoothers)[-1]}`): gaitexp's streaming code {growth} B, everything traced {total_growth} B."]
+        print(publish_table(Path(args.publish), "streaming_step", "streaming_step", lines, "streaming.py"))
+    first = rows[0]
+    print(f"median_us={first[6]:.2f} p99_us={first[7]:.2f}")
 
 
 if __name__ == "__main__":

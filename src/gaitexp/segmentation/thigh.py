@@ -170,6 +170,58 @@ class ThighMaxima:
         return False
 
 
+#: finite thigh samples the peak-shape ring keeps (O(1) state; 0.64 s at 200 Hz)
+PEAK_RING = 128
+#: levels below the running maximum of the peak-shape features (deg): the fall after it, the two rise crossings before it
+PEAK_FALL_DEG, PEAK_RISE_DEG, PEAK_RISE5_DEG = 1.0, 1.0, 5.0
+
+
+class PeakShape:
+    """The shape of the running thigh maximum, for a peak time finer than its first sample
+    (``peak_*`` settings): the time from the maximum until the thigh is ``PEAK_FALL_DEG`` below it
+    (``fall_s``) and from its last samples ``PEAK_RISE_DEG`` / ``PEAK_RISE5_DEG`` below it to the
+    maximum (``rise_s``, ``rise5_s``). Keeps the last ``PEAK_RING`` finite samples in a ring
+    (a rise crossing older than the ring is clipped to its oldest sample). O(1) state.
+
+    ``feed`` sees every finite sample before :meth:`ThighMaxima.update` (``armed`` and ``run_max``
+    are the maxima's state before it); ``features`` is read at a confirmation."""
+
+    __slots__ = ("ring_t", "ring_x", "n", "n_max", "t_fall")
+
+    def __init__(self):
+        self.ring_t = [math.nan] * PEAK_RING
+        self.ring_x = [math.nan] * PEAK_RING
+        self.n = 0  # finite samples fed
+        self.n_max = -1  # index (in fed samples) of the running maximum's first sample
+        self.t_fall = math.nan
+
+    def feed(self, t_s: float, x: float, armed: bool, run_max: float) -> None:
+        j = self.n % PEAK_RING
+        self.ring_t[j], self.ring_x[j] = t_s, x
+        if not armed or x > run_max:  # this sample is the (candidate) maximum
+            self.n_max, self.t_fall = self.n, math.nan
+        elif self.t_fall != self.t_fall and run_max - x > PEAK_FALL_DEG:
+            self.t_fall = t_s
+        self.n += 1
+
+    def rise_time(self, level: float, t_max: float) -> float:
+        """Time of the last sample before the maximum below ``level`` (the oldest kept sample if none is)."""
+        lo = max(self.n - PEAK_RING, 0)
+        k = self.n_max - 1
+        while k >= lo:
+            j = k % PEAK_RING
+            if self.ring_x[j] < level:
+                return self.ring_t[j]
+            k -= 1
+        return self.ring_t[lo % PEAK_RING] if self.n_max > lo else t_max
+
+    def features(self, t_s: float, t_max: float, run_max: float) -> tuple[float, float, float]:
+        """(fall_s, rise_s, rise5_s) of the maximum confirmed at ``t_s``."""
+        t_fall = self.t_fall if self.t_fall == self.t_fall else t_s
+        return (t_fall - t_max, t_max - self.rise_time(run_max - PEAK_RISE_DEG, t_max),
+                t_max - self.rise_time(run_max - PEAK_RISE5_DEG, t_max))
+
+
 class OnlineThigh:
     """Streaming twin of ``segmentation=thigh`` (causal): O(1) state, no look-ahead.
 
@@ -183,8 +235,8 @@ class OnlineThigh:
     at the end of the retraction).
     """
 
-    __slots__ = ("seg", "lowpass", "maxima", "prior", "pending", "pend_t", "pend_est_t", "pend_lo", "pend_t_max", "lag_s",
-                 "since_max_s",
+    __slots__ = ("seg", "lowpass", "maxima", "prior", "shape", "pending", "pend_t", "pend_est_t", "pend_lo", "pend_t_max",
+                 "lag_s", "since_max_s",
                  "n_events", "n_rejected_refractory", "n_rejected_pending")
 
     def __init__(self, seg: "ThighSegmenter", rate_hz: float | None = None):
@@ -197,6 +249,7 @@ class OnlineThigh:
         self.lowpass = ScalarLowpass(float(rate_hz or 1.0), seg.lowpass_hz)
         self.maxima = ThighMaxima(seg.min_swing_deg, seg.drop_deg)
         self.prior = StridePrior(seg.refractory_s, seg.min_stride_phase, seg.stride_gain)
+        self.shape = PeakShape() if seg.peak_shape else None
         self.pending = False
         self.pend_t = self.pend_est_t = self.pend_lo = self.pend_t_max = math.nan
         self.lag_s = self.since_max_s = 0.0
@@ -214,6 +267,8 @@ class OnlineThigh:
                     self.pend_lo = x
                 elif x - self.pend_lo >= self.seg.turn_deg:
                     fire = True
+        if x == x and self.shape is not None:
+            self.shape.feed(t_s, x, self.maxima.armed, self.maxima.run_max)
         if x == x and self.maxima.update(t_s, x):
             if self.pending and not fire:
                 self.n_rejected_pending += 1
@@ -221,6 +276,10 @@ class OnlineThigh:
                 seg, m = self.seg, self.maxima
                 delay = max(0.0, seg.delay_s - seg.delay_s_per_deg * (m.swing_deg - seg.ref_swing_deg))
                 self.pend_t_max = m.t_max
+                if self.shape is not None:  # the peak time: the maximum shifted by its shape
+                    f, r1, r5 = self.shape.features(t_s, m.t_max, m.run_max)
+                    self.pend_t_max = m.t_max + (seg.peak_offset_s + seg.peak_fall_gain * f + seg.peak_rise_gain * r1
+                                                 + seg.peak_rise5_gain * r5)
                 self.pend_est_t = m.t_max + delay
                 self.pend_t = max(self.pend_est_t, t_s)
                 self.pend_lo = x
@@ -361,6 +420,12 @@ class ThighSegmenter(Segmenter):
         turn_deg: float = 1.0,  # earlier event where the thigh rises this much after its maximum (0: off)
         min_stride_phase: float = 0.0,  # phase prior: reject a heel strike before this fraction of the running stride time
         stride_gain: float = 0.25,  # running stride time: weight of each new stride
+        # peak time reported to the smoother (since_max_s) = maximum + peak_offset_s + the gains x the peak's
+        # shape (PeakShape: fall_s, rise_s, rise5_s); all 0: the maximum's first sample
+        peak_offset_s: float = 0.007,
+        peak_fall_gain: float = 0.86,
+        peak_rise_gain: float = 0.77,
+        peak_rise5_gain: float = -0.90,
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -374,6 +439,15 @@ class ThighSegmenter(Segmenter):
         self.turn_deg = float(turn_deg)
         self.min_stride_phase = float(min_stride_phase)
         self.stride_gain = float(stride_gain)
+        self.peak_offset_s = float(peak_offset_s)
+        self.peak_fall_gain = float(peak_fall_gain)
+        self.peak_rise_gain = float(peak_rise_gain)
+        self.peak_rise5_gain = float(peak_rise5_gain)
+
+    @property
+    def peak_shape(self) -> bool:
+        """Whether the reported peak time is shifted by the peak's shape (any ``peak_*`` setting non-zero)."""
+        return any((self.peak_offset_s, self.peak_fall_gain, self.peak_rise_gain, self.peak_rise5_gain))
 
     def online(self, rate_hz: float | None = None) -> OnlineThigh:
         return OnlineThigh(self, rate_hz)

@@ -300,6 +300,9 @@ def realtime_jobs(tmp_path_factory):
                                                 "segmentation.min_stride_phase=0.6", "segmentation.latency_s=0.02",
                                                 "estimator=piecewise_online"],
         "thigh": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.min_stride_phase=0.5"],
+        "thigh_argmax_peak": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.peak_offset_s=0",  # no PeakShape
+                                                 "segmentation.peak_fall_gain=0", "segmentation.peak_rise_gain=0",
+                                                 "segmentation.peak_rise5_gain=0"],
         "thigh_kalman": SYNTH + ["segmentation=thigh", "smoother=kalman", *STREAMED],
         "thigh_adaptive": SYNTH + ["segmentation=thigh", "smoother=kalman_adaptive", *STREAMED],
         "thigh_label_free": SYNTH + REALTIME + ["segmentation=thigh", "estimator=piecewise_online", "model_by=global"],
@@ -318,6 +321,7 @@ def realtime_jobs(tmp_path_factory):
     ("foot_acc", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
     ("foot_acc_options", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
     ("thigh", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_argmax_peak", ["time_s", "thigh_deg", "mode"]),
     ("thigh_kalman", ["time_s", "thigh_deg", "mode"]),
     ("thigh_adaptive", ["time_s", "thigh_deg", "mode"]),
     ("thigh_label_free", ["time_s", "thigh_deg"]),  # neither a foot sensor nor a mode label

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from ..segmentation.thigh import PEAK_FALL_DEG, PEAK_RING, PEAK_RISE5_DEG, PEAK_RISE_DEG
 from .c_spec import ExportError
 
 PROSTHESIS = "gaitexp.plant.prosthesis.ProsthesisPlant"
@@ -36,6 +37,8 @@ FOOT_ACC_KEYS = ("column", "threshold_mps2", "refractory_s", "mark", "gate", "ga
                  "gate_drop_deg", "top_frac", "min_jerk_mps3", "min_stride_phase", "stride_gain", "latency_s")
 THIGH_KEYS = ("min_swing_deg", "drop_deg", "delay_s", "refractory_s", "causal", "lowpass_hz", "delay_s_per_deg",
               "ref_swing_deg", "turn_deg", "min_stride_phase", "stride_gain")
+#: the thigh trigger's peak-shape settings (PeakShape); a job written before them ran with all 0
+THIGH_PEAK_KEYS = ("peak_offset_s", "peak_fall_gain", "peak_rise_gain", "peak_rise5_gain")
 #: ThighMaxima's hole length that starts the maximum search over (segmentation/thigh.py)
 THIGH_MAX_NAN_S = 0.1
 
@@ -63,6 +66,7 @@ def _segmentation_trigger(seg: dict) -> dict:
         return {"kind": "foot_acc", "inputs": (str(st["column"]),), **st}
     if target == THIGH:
         st = _settings(seg, THIGH_KEYS, "thigh")
+        st.update({k: float(seg.get(k) or 0.0) for k in THIGH_PEAK_KEYS})
         if not st["causal"]:
             raise ExportError("segmentation.causal=false places heel strikes before they are confirmed (look-ahead): "
                               "a device trigger needs causal=true")
@@ -106,6 +110,54 @@ MAXIMA_FIELDS = """    int mx_armed;                /* ThighMaxima */
 """
 
 
+PEAK_FIELDS = f"""    gaitexp_real pk_ring_t[{PEAK_RING}], pk_ring_x[{PEAK_RING}]; /* PeakShape: the last finite samples */
+    unsigned long pk_n;          /* finite samples fed */
+    long pk_n_max;               /* index of the running maximum's first sample (-1: none) */
+    gaitexp_time pk_t_fall;
+"""
+
+
+def _peak_shape(spec: dict) -> bool:
+    return any(spec.get(k, 0.0) for k in THIGH_PEAK_KEYS)
+
+
+def _peak_code() -> str:
+    """PeakShape (segmentation/thigh.py): the ring of the last finite thigh samples and the peak's shape."""
+    return f"""
+static void peak_init(gaitexp_trigger_state *g) {{
+    int j;
+    for (j = 0; j < {PEAK_RING}; j++) g->pk_ring_t[j] = g->pk_ring_x[j] = GX_NAN;
+    g->pk_n = 0;
+    g->pk_n_max = -1;
+    g->pk_t_fall = GX_TNAN;
+}}
+
+/* every finite sample, before maxima_update (armed, run_max: its state before it) */
+static void peak_feed(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real x, int armed, gaitexp_real run_max) {{
+    unsigned long j = g->pk_n % {PEAK_RING}UL;
+    g->pk_ring_t[j] = (gaitexp_real)t_s;
+    g->pk_ring_x[j] = x;
+    if (!armed || x > run_max) {{
+        g->pk_n_max = (long)g->pk_n;
+        g->pk_t_fall = GX_TNAN;
+    }} else if (g->pk_t_fall != g->pk_t_fall && run_max - x > {_lit(PEAK_FALL_DEG)}) {{
+        g->pk_t_fall = t_s;
+    }}
+    g->pk_n++;
+}}
+
+/* time of the last sample before the maximum below level (the oldest kept sample if none is) */
+static gaitexp_time peak_rise_time(const gaitexp_trigger_state *g, gaitexp_real level, gaitexp_time t_max) {{
+    long lo = (long)g->pk_n - {PEAK_RING}L, k = g->pk_n_max - 1;
+    if (lo < 0) lo = 0;
+    for (; k >= lo; k--) {{
+        if (g->pk_ring_x[k % {PEAK_RING}L] < level) return (gaitexp_time)g->pk_ring_t[k % {PEAK_RING}L];
+    }}
+    return g->pk_n_max > lo ? (gaitexp_time)g->pk_ring_t[lo % {PEAK_RING}L] : t_max;
+}}
+"""
+
+
 def in_double(text: str) -> str:
     """C text computed in double in both builds (like the timestamps): the trigger and the
     stride clock, whose comparisons (a threshold crossing, a stride accepted into the history)
@@ -127,7 +179,8 @@ def _state_fields(spec: dict) -> str:
     unsigned long n_events;
 """
     if spec["kind"] == "thigh":
-        return PRIOR_FIELDS + MAXIMA_FIELDS + """    int pending;
+        shape = PEAK_FIELDS if _peak_shape(spec) else ""
+        return PRIOR_FIELDS + MAXIMA_FIELDS + shape + """    int pending;
     gaitexp_time pend_t, pend_est_t, pend_t_max;
     gaitexp_real pend_lo;
     unsigned long n_events;
@@ -288,16 +341,27 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
 """
     if spec["kind"] == "thigh":
         turn = spec["turn_deg"]
+        shape = _peak_shape(spec)
+        feed = "    if (x == x) peak_feed(g, t_s, x, g->mx_armed, g->mx_run_max);\n" if shape else ""
+        peak_t = f"""        {{
+            gaitexp_time t_fall = g->pk_t_fall == g->pk_t_fall ? g->pk_t_fall : t_s;
+            gaitexp_real f = (gaitexp_real)(t_fall - g->mx_t_max);
+            gaitexp_real r1 = (gaitexp_real)(g->mx_t_max - peak_rise_time(g, g->mx_run_max - {_lit(PEAK_RISE_DEG)}, g->mx_t_max));
+            gaitexp_real r5 = (gaitexp_real)(g->mx_t_max - peak_rise_time(g, g->mx_run_max - {_lit(PEAK_RISE5_DEG)}, g->mx_t_max));
+            g->pend_t_max = g->mx_t_max + (gaitexp_time)({_lit(spec['peak_offset_s'])} + {_lit(spec['peak_fall_gain'])} * f
+                                                          + {_lit(spec['peak_rise_gain'])} * r1 + {_lit(spec['peak_rise5_gain'])} * r5);
+        }}
+""" if shape else ""
         turn_code = f"""        }} else if (x == x) {{
             if (x < g->pend_lo) g->pend_lo = x;
             else if (x - g->pend_lo >= {_lit(turn)}) fire = 1;
 """ if turn > 0 else ""
-        return _prior_code(spec) + _maxima_code(spec["min_swing_deg"], spec["drop_deg"]) + f"""
+        return _prior_code(spec) + _maxima_code(spec["min_swing_deg"], spec["drop_deg"]) + (_peak_code() if shape else "") + f"""
 /* OnlineThigh (segmentation/thigh.py): confirmed thigh maximum + swing-dependent delay (or the
- * retraction's end), StridePrior; no low-pass (lowpass_hz=null) */
+ * retraction's end), StridePrior; no low-pass (lowpass_hz=null){"; the peak time shifted by its shape (PeakShape)" if shape else ""} */
 static void trigger_init(gaitexp_trigger_state *g) {{
     prior_init(g);
-    maxima_init(g);
+    maxima_init(g);{chr(10) + "    peak_init(g);" if shape else ""}
     g->pending = 0;
     g->pend_t = g->pend_est_t = g->pend_t_max = GX_TNAN;
     g->pend_lo = GX_NAN;
@@ -317,11 +381,11 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
             fire = 1;
 {turn_code}        }}
     }}
-    if (x == x && maxima_update(g, t_s, x) && !g->pending && !fire) {{
+{feed}    if (x == x && maxima_update(g, t_s, x) && !g->pending && !fire) {{
         gaitexp_real delay = {_lit(spec['delay_s'])} - {_lit(spec['delay_s_per_deg'])} * (g->mx_swing_deg - {_lit(spec['ref_swing_deg'])});
         if (!(delay > GX_C(0.0))) delay = GX_C(0.0); /* max(0.0, delay) */
         g->pend_t_max = g->mx_t_max;
-        g->pend_est_t = g->mx_t_max + (gaitexp_time)delay;
+{peak_t}        g->pend_est_t = g->mx_t_max + (gaitexp_time)delay;
         g->pend_t = t_s > g->pend_est_t ? t_s : g->pend_est_t;
         g->pend_lo = x;
         g->pending = 1;

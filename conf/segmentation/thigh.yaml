@@ -1,7 +1,9 @@
 # Heel strikes from the thigh angle alone (no foot sensor): thigh swing maximum + a delay that
 # shrinks with the swing (delay_s at ref_swing_deg, -delay_s_per_deg per deg), or earlier where
 # the thigh turns up again after its retraction (turn_deg); causal (never before the maximum is
-# confirmed by a drop of drop_deg). See gaitexp.segmentation.thigh.
+# confirmed by a drop of drop_deg). The peak time the restart anchor reads (since_max_s) is the
+# maximum shifted by the peak's shape (peak_offset_s + peak_*_gain x fall/rise times; all 0: the
+# maximum's first sample). See gaitexp.segmentation.thigh.
 defaults:
   - /schema/segmentation/thigh@_here_
   - _self_

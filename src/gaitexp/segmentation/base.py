@@ -5,7 +5,8 @@ Every segmenter has a streaming twin, ``online(rate_hz)``: an object with O(1) s
 sample, whether a heel strike is reported at that very sample (no look-ahead; plain floats).
 After a ``True``, ``lag_s`` holds how long before that sample the heel strike is estimated to
 have happened (detection latency; 0 when unknown); a thigh twin also gives ``since_max_s``,
-the time since the thigh maximum it confirmed. The batch ``detect`` of a causal
+the time since the peak time of the thigh maximum it confirmed (the maximum shifted by its
+shape, ``segmentation.peak_*``). The batch ``detect`` of a causal
 configuration is that twin run over the trial (:func:`run_online`), so both report the same
 samples. Options that need the future raise a one-line ``ValueError`` from ``online``.
 """

@@ -31,6 +31,16 @@ Detector (a causal state machine, one pass over the samples)
 5. events closer than ``refractory_s`` to the previous one (or, with ``min_stride_phase``,
    before that fraction of the running stride time) are dropped.
 
+Peak time (``since_max_s``, what ``smoother.reset_anchor=thigh_max`` restarts from): the
+maximum's first sample is a coarse peak time on a flat or skewed peak, so the twin reports
+the time since ``t_max + peak_offset_s + peak_fall_gain x fall_s + peak_rise_gain x rise_s +
+peak_rise5_gain x rise5_s`` (:class:`PeakShape`: fall_s from the maximum until the thigh is
+1 deg below it, rise_s / rise5_s from its last samples 1 / 5 deg below it to the maximum; all
+known at the confirmation, from a fixed 128-sample ring). The heel-strike samples and
+``lag_s`` do not depend on it. The defaults are a robust regression (per-mode intercepts,
+shared gains) of the recorded heel strike's time after the maximum on these three features,
+over the detections of AB01-AB03 only; all ``peak_*`` 0 reports the maximum itself.
+
 Optional ``lowpass_hz`` applies a causal 2nd-order Butterworth first (adds its group delay).
 
 Defaults (delay_s 0.2, delay_s_per_deg 0.01, ref_swing_deg 45, turn_deg 1) were chosen on
@@ -232,7 +242,8 @@ class OnlineThigh:
     ignored (``n_rejected_pending``). The :class:`StridePrior` (``refractory_s``,
     ``min_stride_phase``) then accepts or rejects it. ``lag_s``: time from ``t_max + delay``
     (the estimated heel strike) to the reporting sample (negative when it is reported before,
-    at the end of the retraction).
+    at the end of the retraction); ``since_max_s``: from the peak time (the maximum shifted by
+    its :class:`PeakShape` with any ``peak_*`` setting non-zero) to the reporting sample.
     """
 
     __slots__ = ("seg", "lowpass", "maxima", "prior", "shape", "pending", "pend_t", "pend_est_t", "pend_lo", "pend_t_max",

@@ -113,7 +113,7 @@ class PhaseSmoother:
 
     def restart_lag(self, lag_s: float, since_max_s: float, label, stride_s: float) -> float:
         """Time (s) from the heel strike to the sample reporting it: the trigger's own ``lag_s``,
-        or with ``reset_anchor: thigh_max`` (and a trigger that saw the thigh maximum
+        or with ``reset_anchor: thigh_max`` (and a trigger that saw the thigh maximum's peak time
         ``since_max_s`` before) that time minus the mode's thigh-maximum-to-heel-strike time,
         ``(1 - phase of the mean thigh maximum) x stride_s`` (the stride time the smoother expects)."""
         if self.reset_anchor != "thigh_max" or since_max_s != since_max_s:

@@ -22,6 +22,8 @@ jobs:
   - {label: hipexo_batch_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, plant.phase_source=batch]}
   - {label: hipexo_streaming_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh]}
   - {label: hipexo_streaming_label_free_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, estimator=piecewise_online, model_by=global]}
+  # the restart anchor at the thigh maximum's first sample (no PeakShape): what the peak time adds
+  - {label: hipexo_streaming_loso_max_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, segmentation.peak_offset_s=0, segmentation.peak_fall_gain=0, segmentation.peak_rise_gain=0, segmentation.peak_rise5_gain=0]}
   # foot IMU: the Xsens walks (one subject, level walking, knee angle recorded)
   - {label: xsens_recorded, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: xsens_batch, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc, plant.phase_source=batch]}
@@ -35,8 +37,9 @@ outs:
     title: "Thigh only (HipExo, 6 subjects, 13 modes): phase error and trigger, pooled over every scored stride"
     caption: ""
     row_title: "heel strikes, phase path, evaluation"
-    jobs: &hipexo [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
-                   hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso]
+    jobs: [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
+           hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso,
+           hipexo_streaming_loso_max_sample]
     labels: &labels
       hipexo_recorded_in_sample: "recorded (`segmentation=events`), in-sample"
       hipexo_batch_in_sample: "`segmentation=thigh`, batch, in-sample"
@@ -46,6 +49,7 @@ outs:
       hipexo_batch_loso: "`segmentation=thigh`, batch, LOSO"
       hipexo_streaming_loso: "`segmentation=thigh`, streaming, LOSO"
       hipexo_streaming_label_free_loso: "`segmentation=thigh`, streaming, `piecewise_online` (no label), LOSO"
+      hipexo_streaming_loso_max_sample: "`segmentation=thigh`, streaming, LOSO, restart from the maximum's first sample (`peak_*=0`)"
       xsens_recorded: "recorded (`segmentation=events`)"
       xsens_batch: "`segmentation=foot_acc`, batch"
       xsens_streaming: "`segmentation=foot_acc`, streaming"
@@ -62,7 +66,8 @@ outs:
     title: "Thigh only (HipExo) per mode: s̃ RMSE, linear"
     caption: "% of the cycle"
     row_title: "heel strikes, phase path, evaluation"
-    jobs: *hipexo
+    jobs: &hipexo [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
+                   hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso]
     labels: *labels
     columns: &modes [LW, RA, RD, SA, SD, LW-RA, RA-LW, LW-RD, RD-LW, LW-SA, SA-LW, LW-SD, SD-LW, all]
   - kind: columns

@@ -70,9 +70,10 @@ def _cmd_run(args) -> int:
             print(f"pipeline {rep.name}: {len(published)} table file(s) published to {Path(args.publish) / rep.name}", file=sys.stderr)
         miss = f", {len(rep.missing)} missing" if rep.missing else ""
         took = "" if len(ran) > 1 else f" in {fmt_s(rep.seconds)}"  # several: one multirun for all, timed below
+        kept = "unchanged (its outs were written from these runs by this code): " if rep.unchanged else ""
         print(
             f"pipeline {rep.name}: {len(rep.jobs)} job(s) ({rep.count('ran')} ran, {rep.count('reused')} reused "
-            f"from earlier runs{miss}){took}; {len(rep.artefacts)} artefact(s) in {rep.out_dir}",
+            f"from earlier runs{miss}){took}; {kept}{len(rep.artefacts)} artefact(s) in {rep.out_dir}",
             file=sys.stderr,
         )
     for rep in ran:

@@ -46,6 +46,8 @@ class PipelineJob:
     record: dict = field(default_factory=dict)  # the job's gaitexp_job.json
     overrides: list[str] = field(default_factory=list)
     error: str = ""
+    identity: dict = field(default_factory=dict)  # config hash, dataset config, input fingerprints before launch
+
 
     @property
     def seconds(self) -> float:
@@ -61,6 +63,7 @@ class RunReport:
     seconds: float = 0.0
     spec: PipelineSpec | None = None  # what the outs are made from (set by run_pipelines_jobs)
     extra: list[str] = field(default_factory=list)  # the overrides every job got
+    unchanged: bool = False  # every job FINISHED as when its outs were written, by this code: outs kept
 
     def count(self, status: str) -> int:
         return sum(j.status == status for j in self.jobs)
@@ -96,8 +99,10 @@ def job_status(overrides: list[str], look_up: bool = True, warm: bool = False) -
     """What the engine would do with this job, decided before anything is launched:
     ``("error", reason)`` when its config cannot be composed; ``("finished", record)`` when the
     store already holds a FINISHED run of its identity (the check ``execute_job`` makes: the
-    same config hash, so the job would be skipped); else ``("todo", config hash)`` (the hash
-    is "" when the job's input files cannot be read: the job itself reports that).
+    same config hash, so the job would be skipped); else ``("todo", {"config_hash": ...})``
+    (the hash is "" when the job's input files cannot be read: the job itself reports that).
+    Both carry ``identity``: the hash, the resolved dataset config and the input files'
+    fingerprints it covers (what :mod:`.unchanged` checks again on a later run).
     ``warm``: the job will run in this (pool) process or its twin: import its modules now
     (:func:`~gaitexp.engine.launcher_pool.import_job_stack`)."""
     from hydra.utils import instantiate
@@ -116,23 +121,28 @@ def job_status(overrides: list[str], look_up: bool = True, warm: bool = False) -
     if warm:
         import_job_stack(tracking=bool(cfg.tracking.get("enabled", True)))
     try:
-        chash = config_hash(cfg, inputs=input_fingerprints(cfg))
+        inputs = input_fingerprints(cfg)
+        chash = config_hash(cfg, inputs=inputs)
+        ident = {"config_hash": chash, "dataset": OmegaConf.to_container(cfg.dataset, resolve=True),
+                 "inputs": [list(x) for x in inputs]}  # fmt: skip
     except Exception:
-        return "todo", ""
+        return "todo", {"config_hash": "", "identity": {}}
+    todo = {"config_hash": chash, "identity": ident}
     if not look_up:
-        return "todo", chash
+        return "todo", todo
     try:
         tracker = instantiate(cfg.tracking)
         if not (tracker.enabled and tracker.resume):
-            return "todo", chash
+            return "todo", todo
         run = tracker.find_finished(chash)
     except Exception:  # a store problem: the job itself reports it when it runs
-        return "todo", chash
+        return "todo", todo
     if run is None:
-        return "todo", chash
+        return "todo", todo
     return "finished", {
         "status": "skipped", "run_id": run.info.run_id, "config_hash": chash, "tracking_uri": tracker.uri,
         "code_version": code_version(), "output_dir": run.data.tags.get(OUTPUT_DIR_TAG, ""), "compute_s": 0.0,
+        "identity": ident,
     }  # fmt: skip
 
 
@@ -289,7 +299,10 @@ def run_pipelines_jobs(
     t0 = time.perf_counter()
     workers = _cpus() if workers is None else max(1, int(workers))
     plans = [_plan(spec, extra, outputs, stream) for spec in specs]
-    flat = [(k, js, i, ov) for k, plan in enumerate(plans) for js, expanded in plan.planned for i, ov in enumerate(expanded)]
+    # a pipeline whose outs were written from these jobs, still FINISHED, by this code: kept, not composed
+    kept = [unchanged_report(plan, t0) if mlflow and not force else None for plan in plans]
+    flat = [(k, js, i, ov) for k, plan in enumerate(plans) if kept[k] is None
+            for js, expanded in plan.planned for i, ov in enumerate(expanded)]  # fmt: skip
     # before any work is done; jobs that differ only in name= (the MLflow experiment, not part of
     # the identity: several pipelines' copies of one job) are composed and looked up once
     identity = [tuple(o for o in ov if _key(o) != "name") for *_, ov in flat]
@@ -329,32 +342,36 @@ def run_pipelines_jobs(
         if kind == "error":
             slots[k].append(PipelineJob(label, "missing", {}, ov, payload))
         elif kind == "finished":  # the store has it FINISHED: read from that run, not launched
-            slots[k].append(PipelineJob(label, "reused", payload, ov))
+            record = {key: v for key, v in payload.items() if key != "identity"}
+            slots[k].append(PipelineJob(label, "reused", record, ov, identity=payload["identity"]))
         else:
-            key = payload or f"#{len(listed)}"  # no hash: never merged with another job
+            key = payload["config_hash"] or f"#{len(listed)}"  # no hash: never merged with another job
             primary = key not in launch_of
             if primary:
                 launch_of[key] = len(listed)
                 folder = re.sub(r"[^\w.+-]+", "_", js.label) or "sweep"
                 sub = f"{plans[k].spec.name}/{folder}/{i}" if several else f"{folder}/{i}"
                 listed.append((js, ov if several else [o for o in ov if o not in common], sub))
-            slots[k].append(("run", launch_of[key], label, ov, primary))
+            slots[k].append(("run", launch_of[key], label, ov, primary, payload["identity"]))
     launched = []
     if listed:
         launched = run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, jobs_file, workers, len(listed), force, mlflow, common))
     reports = []
-    for plan, row in zip(plans, slots):
+    for plan, row, unchanged in zip(plans, slots, kept):
+        if unchanged is not None:
+            reports.append(unchanged)
+            continue
         jobs = []
         for slot in row:
             if isinstance(slot, PipelineJob):
                 jobs.append(slot)
                 continue
-            _, n, label, ov, primary = slot
+            _, n, label, ov, primary, ident = slot
             job = launched[n]
             if primary:  # the launched job itself
-                jobs.append(PipelineJob(label, job.status, job.record, ov, job.error))
+                jobs.append(PipelineJob(label, job.status, job.record, ov, job.error, ident))
             else:  # the same job launched for another pipeline (or set): its run, reused
-                jobs.append(PipelineJob(label, "reused" if job.status == "ran" else job.status, job.record, ov, job.error))
+                jobs.append(PipelineJob(label, "reused" if job.status == "ran" else job.status, job.record, ov, job.error, ident))
         report = RunReport(plan.spec.name, plan.out_dir, jobs, spec=plan.spec, extra=plan.extra)
         report.seconds = time.perf_counter() - t0
         plan.out_dir.mkdir(parents=True, exist_ok=True)
@@ -363,6 +380,27 @@ def run_pipelines_jobs(
             (plan.out_dir / "errors.txt").write_text("\n\n".join(f"== {j.label}\n{j.error}" for j in report.failed))
         reports.append(report)
     return reports
+
+
+def unchanged_report(plan: _Plan, t0: float) -> RunReport | None:
+    """The pipeline's report when its outs are current (:func:`.unchanged.current_build`): every
+    job reused from the run its outs were written from, the outs kept; else None."""
+    from .unchanged import current_build
+
+    planned = [(js.job_label(ov), ov) for js, expanded in plan.planned for ov in expanded]
+    try:
+        built = current_build(plan.spec, planned, plan.out_dir)
+    except (KeyError, TypeError, ValueError) as exc:  # a note of another shape: the outs are rebuilt
+        log.info("pipeline %s: %s/pipeline.json not read (%s): outs rebuilt", plan.spec.name, plan.out_dir, exc)
+        built = None
+    if built is None:
+        return None
+    keys = ("run_id", "config_hash", "tracking_uri", "output_dir", "code_version")
+    jobs = [PipelineJob(j["label"], "reused", {"status": "skipped", **{k: j[k] for k in keys}}, j["overrides"]) for j in built["jobs"]]
+    report = RunReport(plan.spec.name, plan.out_dir, jobs, [plan.out_dir / f for f, *_ in built["files"]],
+                       spec=plan.spec, extra=plan.extra, unchanged=True)  # fmt: skip
+    report.seconds = time.perf_counter() - t0
+    return report
 
 
 def _key(override: str) -> str:
@@ -388,15 +426,19 @@ def raise_failed(report: RunReport) -> None:
 
 
 def write_pipeline_outs(report: RunReport) -> RunReport:
-    """The tables and figures of a pipeline whose jobs have run (:func:`run_pipelines_jobs`)."""
+    """The tables and figures of a pipeline whose jobs have run (:func:`run_pipelines_jobs`), and
+    what they were made from (``built_from`` in ``pipeline.json``); an unchanged one's are kept."""
     from .outs import write_outs
+    from .unchanged import build_record
 
+    if report.unchanged:
+        return report
     t0 = time.perf_counter()
     records = [job_record(j) for j in report.jobs if j.status in ("ran", "reused")]
     missing = [(j.label, j.error) for j in report.missing]
     report.artefacts = write_outs(report.spec, records, report.out_dir, missing=missing)
     report.seconds += time.perf_counter() - t0
-    _write_manifest(report.spec, report, report.extra)
+    _write_manifest(report.spec, report, report.extra, build_record(report.spec, report.jobs, report.artefacts, report.out_dir))
     return report
 
 
@@ -404,14 +446,15 @@ def write_all_outs(reports: list[RunReport], workers: int | None = None) -> list
     """:func:`write_pipeline_outs` of several pipelines, side by side in ``workers`` joblib
     (loky) processes: the pool the jobs ran in (imports done, store open)."""
     workers = _cpus() if workers is None else max(1, int(workers))
-    if workers > 1 and len(reports) > 1:
+    todo = [i for i, r in enumerate(reports) if not r.unchanged]  # an unchanged pipeline's outs are kept
+    if workers > 1 and len(todo) > 1:
         from joblib import delayed
 
         # the pipelines drawn from traces (curves, models, closed loop: the longest) first, so
         # that the last ones dispatched are short and neither worker waits long for the other
-        order = sorted(range(len(reports)), key=lambda i: (not (reports[i].spec and needs_traces(reports[i].spec)), -len(reports[i].jobs)))
-        done = launcher_pool(min(workers, len(reports)))(delayed(write_pipeline_outs)(reports[i]) for i in order)
-        return [r for _, r in sorted(zip(order, done), key=lambda pair: pair[0])]
+        order = sorted(todo, key=lambda i: (not (reports[i].spec and needs_traces(reports[i].spec)), -len(reports[i].jobs)))
+        done = dict(zip(order, launcher_pool(min(workers, len(todo)))(delayed(write_pipeline_outs)(reports[i]) for i in order)))
+        return [done.get(i, r) for i, r in enumerate(reports)]
     return [write_pipeline_outs(r) for r in reports]
 
 
@@ -484,7 +527,7 @@ def run_dirs(record: dict) -> list[Path]:
     return out
 
 
-def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
+def _write_manifest(spec: PipelineSpec, report: RunReport, extra, built_from: dict | None = None) -> None:
     from ..tracking.config_hash import code_version
 
     rows = [
@@ -509,4 +552,6 @@ def _write_manifest(spec: PipelineSpec, report: RunReport, extra) -> None:
         "jobs": {k: report.count(k) for k in ("ran", "reused", "failed", "missing")} | {"total": len(report.jobs)},
         "artefacts": [str(p.relative_to(report.out_dir)) for p in report.artefacts],
     }
+    if built_from:  # what the outs were made from: a later unchanged run keeps them (unchanged.py)
+        manifest["built_from"] = built_from
     (report.out_dir / "pipeline.json").write_text(json.dumps(manifest, indent=2))

@@ -84,11 +84,12 @@ def test_unchanged_rerun_keeps_the_outs_and_matches_a_fresh_build(tmp_path, no_c
     assert tables(fresh.out_dir) == tables(first.out_dir)
 
 
-def test_a_deleted_or_edited_output_is_rebuilt_from_the_same_runs(tmp_path):
+def test_a_deleted_or_edited_output_is_rebuilt_from_the_same_runs(tmp_path, no_compose):
     spec = load_spec(write_spec(tmp_path / "pipelines"))
     out = tmp_path / "out"
     first = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     before = tables(first.out_dir)
+    no_compose()  # the jobs are the noted ones, FINISHED: reused from their runs without a compose
     (first.out_dir / "tables" / "compare.csv").unlink()
     rebuilt = runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1)
     assert not rebuilt.unchanged and rebuilt.count("reused") == 2 and rebuilt.count("ran") == 0
@@ -99,7 +100,7 @@ def test_a_deleted_or_edited_output_is_rebuilt_from_the_same_runs(tmp_path):
     assert runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1).unchanged
 
 
-def test_a_changed_job_spec_or_code_rebuilds_the_outs(tmp_path, monkeypatch):
+def test_a_changed_job_spec_or_code_rebuilds_the_outs(tmp_path, monkeypatch, no_compose):
     path = write_spec(tmp_path / "pipelines")
     spec = load_spec(path)
     out = tmp_path / "out"
@@ -114,9 +115,12 @@ def test_a_changed_job_spec_or_code_rebuilds_the_outs(tmp_path, monkeypatch):
     assert runner.run_pipeline(spec, extra=store(tmp_path), outputs=out, workers=1).unchanged
     # an edited pipeline file (even one that composes the same jobs) rebuilds its outs
     path.write_text(path.read_text().replace("tiny Table III", "tiny Table III, renamed"))
+    no_compose()  # its jobs are the noted ones
     edited = runner.run_pipeline(load_spec(path), extra=store(tmp_path), outputs=out, workers=1)
     assert not edited.unchanged and edited.count("reused") == 2
     assert "renamed" in (out / "small" / "README.md").read_text()
+    assert runner.run_pipeline(load_spec(path), extra=store(tmp_path), outputs=out, workers=1).unchanged
+    monkeypatch.undo()
     # other code (how outs are written, how jobs compose): rebuilt
     monkeypatch.setattr(unchanged, "source_version", lambda: "other code")
     assert not runner.run_pipeline(load_spec(path), extra=store(tmp_path), outputs=out, workers=1).unchanged

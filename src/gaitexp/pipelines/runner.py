@@ -299,8 +299,8 @@ def run_pipelines_jobs(
     t0 = time.perf_counter()
     workers = _cpus() if workers is None else max(1, int(workers))
     plans = [_plan(spec, extra, outputs, stream) for spec in specs]
-    # a pipeline whose outs were written from these jobs, still FINISHED, by this code: kept, not composed
-    kept = [unchanged_report(plan, t0) if mlflow and not force else None for plan in plans]
+    # a pipeline whose jobs are those of its last build, still FINISHED: not composed (its outs kept when current)
+    kept = [noted_report(plan, t0) if mlflow and not force else None for plan in plans]
     flat = [(k, js, i, ov) for k, plan in enumerate(plans) if kept[k] is None
             for js, expanded in plan.planned for i, ov in enumerate(expanded)]  # fmt: skip
     # before any work is done; jobs that differ only in name= (the MLflow experiment, not part of
@@ -357,9 +357,9 @@ def run_pipelines_jobs(
     if listed:
         launched = run_jobs(listed, sweep_dir, engine_overrides(sweep_dir, jobs_file, workers, len(listed), force, mlflow, common))
     reports = []
-    for plan, row, unchanged in zip(plans, slots, kept):
-        if unchanged is not None:
-            reports.append(unchanged)
+    for plan, row, noted in zip(plans, slots, kept):
+        if noted is not None:
+            reports.append(noted)
             continue
         jobs = []
         for slot in row:
@@ -382,24 +382,32 @@ def run_pipelines_jobs(
     return reports
 
 
-def unchanged_report(plan: _Plan, t0: float) -> RunReport | None:
-    """The pipeline's report when its outs are current (:func:`.unchanged.current_build`): every
-    job reused from the run its outs were written from, the outs kept; else None."""
+def noted_report(plan: _Plan, t0: float) -> RunReport | None:
+    """The pipeline's report from the note of its last build (:func:`.unchanged.current_build`)
+    when its jobs are the noted ones, each still FINISHED: every job reused from that run, none
+    composed; ``unchanged`` (outs kept) when its outs are as written too. Else None."""
     from .unchanged import current_build
 
     planned = [(js.job_label(ov), ov) for js, expanded in plan.planned for ov in expanded]
     try:
-        built = current_build(plan.spec, planned, plan.out_dir)
-    except (KeyError, TypeError, ValueError) as exc:  # a note of another shape: the outs are rebuilt
-        log.info("pipeline %s: %s/pipeline.json not read (%s): outs rebuilt", plan.spec.name, plan.out_dir, exc)
-        built = None
-    if built is None:
+        found = current_build(plan.spec, planned, plan.out_dir)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:  # a note of another shape: not used
+        log.info("pipeline %s: %s/pipeline.json not read (%s)", plan.spec.name, plan.out_dir, exc)
+        found = None
+    if found is None:
         return None
+    built, outs_current = found
     keys = ("run_id", "config_hash", "tracking_uri", "output_dir", "code_version")
-    jobs = [PipelineJob(j["label"], "reused", {"status": "skipped", **{k: j[k] for k in keys}}, j["overrides"]) for j in built["jobs"]]
-    report = RunReport(plan.spec.name, plan.out_dir, jobs, [plan.out_dir / f for f, *_ in built["files"]],
-                       spec=plan.spec, extra=plan.extra, unchanged=True)  # fmt: skip
+    jobs = []
+    for j in built["jobs"]:
+        ds = built["datasets"][j["dataset"]]
+        ident = {"config_hash": j["config_hash"], "dataset": ds["config"], "inputs": ds["inputs"]}
+        jobs.append(PipelineJob(j["label"], "reused", {"status": "skipped", **{k: j[k] for k in keys}}, j["overrides"], identity=ident))
+    kept = [plan.out_dir / f for f, *_ in built["files"]] if outs_current else []
+    report = RunReport(plan.spec.name, plan.out_dir, jobs, kept, spec=plan.spec, extra=plan.extra, unchanged=outs_current)
     report.seconds = time.perf_counter() - t0
+    if not outs_current:
+        _write_manifest(plan.spec, report, plan.extra)  # the outs are written again: the note goes until they are
     return report
 
 

@@ -13,8 +13,9 @@ is a function of the overrides, the config tree and the code (all in the source 
 and of the working folder, so the same ones give the same configs; the input files are
 listed again by their dataset (a new, removed or touched file is a new identity); a store
 whose files are as noted still holds every run FINISHED, else each job is looked up in it
-(FINISHED, the same run); every artefact must be as written. Anything else: None, and the
-pipeline runs (and writes its outs) as before.
+(FINISHED, the same run). Then every job is reused from its run, and the outs are kept when
+the pipeline file and every artefact are as written, else written again from those runs.
+Anything else: None, and the pipeline runs as before.
 """
 from __future__ import annotations
 
@@ -122,6 +123,10 @@ def build_record(spec, jobs, artefacts: list[Path], out_dir: Path) -> dict | Non
         rows.append({"label": j.label, "overrides": list(j.overrides), "config_hash": rec["config_hash"],
                      "run_id": rec["run_id"], "tracking_uri": rec["tracking_uri"], "output_dir": rec.get("output_dir", ""),
                      "code_version": rec.get("code_version", ""), "dataset": datasets.index(ds)})  # fmt: skip
+    try:
+        json.dumps(datasets)
+    except (TypeError, ValueError):  # a dataset config JSON cannot hold: its files cannot be listed again
+        return None
     states = looked_up_states(rows)
     if states is None:
         return None
@@ -133,10 +138,12 @@ def build_record(spec, jobs, artefacts: list[Path], out_dir: Path) -> dict | Non
             "datasets": datasets, "stores": states, "files": files}  # fmt: skip
 
 
-def current_build(spec, planned: list[tuple[str, list[str]]], out_dir: Path) -> dict | None:
-    """The ``built_from`` note of ``out_dir`` when its outs are current for these jobs
-    (``(label, overrides)`` in order), else None. A store whose files changed since is looked
-    up again and, all jobs FINISHED as noted, its new state written to the note."""
+def current_build(spec, planned: list[tuple[str, list[str]]], out_dir: Path) -> tuple[dict, bool] | None:
+    """The ``built_from`` note of ``out_dir`` when its jobs are these (``(label, overrides)`` in
+    order) with the same identities, each still FINISHED as the same run, and whether its outs
+    are current too (the same pipeline file, every artefact as written); else None. A store
+    whose files changed since is looked up again and, every job FINISHED as noted, its new
+    state written to the note."""
     manifest = out_dir / "pipeline.json"
     try:
         built = json.loads(manifest.read_text()).get("built_from")
@@ -144,17 +151,8 @@ def current_build(spec, planned: list[tuple[str, list[str]]], out_dir: Path) -> 
         return None
     if not built or built.get("source") != source_version() or built.get("cwd") != os.getcwd():
         return None
-    if built.get("spec") != file_digest(spec.path):
-        return None
     if [[j["label"], j["overrides"]] for j in built["jobs"]] != [[label, list(ov)] for label, ov in planned]:
         return None
-    for rel, size, mtime_ns in built["files"]:
-        try:
-            st = (out_dir / rel).stat()
-        except OSError:
-            return None
-        if (st.st_size, st.st_mtime_ns) != (size, mtime_ns):
-            return None
     for ds in built["datasets"]:
         try:
             if _fingerprints(ds["config"]) != ds["inputs"]:
@@ -170,4 +168,13 @@ def current_build(spec, planned: list[tuple[str, list[str]]], out_dir: Path) -> 
         data = json.loads(manifest.read_text())
         data["built_from"] = built
         manifest.write_text(json.dumps(data, indent=2))
-    return built
+    return built, built.get("spec") == file_digest(spec.path) and all(_as_written(out_dir / rel, size, mtime_ns)
+                                                                       for rel, size, mtime_ns in built["files"])
+
+
+def _as_written(path: Path, size: int, mtime_ns: int) -> bool:
+    try:
+        st = path.stat()
+    except OSError:
+        return False
+    return (st.st_size, st.st_mtime_ns) == (size, mtime_ns)

@@ -11,7 +11,10 @@ Per repeat and per ``--src`` (a package source folder put first on ``PYTHONPATH`
 machine's state), one *cold* run: a fresh MLflow store, prepared-data cache and outputs
 folder in a temporary directory. An uncounted run per source comes first (it compiles that
 source's Numba kernels, once per machine and checkout).
-After the last repeat, one *warm* run per source on its last store: every job is reused.
+After the last repeat, one *warm* run per source on its last store: every job is reused
+(and a pipeline whose outs were written from those runs by the same code keeps them); then
+one more after another experiment was created in that store (*warm, store written since*:
+every job looked up in the store again).
 Each run is the command as a user types it, as a subprocess (its console-script entry
 point: ``pipeline_cli.cli``, or ``main`` in sources older than it); wall time, CPU time (user
 + system, children included) and exit code come from ``os.wait4``. Every cold run's tables
@@ -91,6 +94,13 @@ def run(src: str, work: Path, extra: list[str]) -> dict:
             "worker_processes": len(workers)}  # fmt: skip
 
 
+def write_store(db: Path) -> None:
+    """Another experiment in the store (as a sweep of someone else writes it)."""
+    from mlflow.tracking import MlflowClient
+
+    MlflowClient(tracking_uri=f"sqlite:///{db}").create_experiment("another_sweep")
+
+
 def tables(out: Path) -> dict[str, object]:
     import pandas as pd
 
@@ -129,14 +139,16 @@ def publish(results: dict, n_tables: int, diffs: dict, dest: Path, argv: str, ta
 
     def cell(r: dict) -> str:
         load = f"{r['load_avg_1min']:.1f}" if "load_avg_1min" in r else "?"
-        return f"{r['wall_s']:.1f} s / {r['cpu_s']:.0f} s / {r.get('worker_processes', '?')} / {load}"
+        cpu = f"{r['cpu_s']:.1f}" if r["cpu_s"] < 20 else f"{r['cpu_s']:.0f}"
+        return f"{r['wall_s']:.1f} s / {cpu} s / {r.get('worker_processes', '?')} / {load}"
 
     cold = [[r for r in results[n] if r["kind"] == "cold"] for n in names]
     for i in range(len(cold[0])):
         lines.append(f"| cold {i + 1} | " + " | ".join(cell(c[i]) for c in cold) + " |")
-    warm = [[r for r in results[n] if r["kind"] == "warm"] for n in names]
-    if all(warm):
-        lines.append("| warm | " + " | ".join(cell(w[0]) for w in warm) + " |")
+    for kind, head in (("warm", "warm"), ("warm_store_written", "warm, store written since")):
+        warm = [[r for r in results[n] if r["kind"] == kind] for n in names]
+        if all(warm):
+            lines.append(f"| {head} | " + " | ".join(cell(w[0]) for w in warm) + " |")
     lines.append("| cold, median wall | " + " | ".join(f"{sorted(r['wall_s'] for r in c)[len(c) // 2]:.1f} s" for c in cold) + " |")
     lines.append(f"| tables vs {names[0]} cold 1 ({n_tables} tables), largest difference | "
                  + " | ".join(f"{diffs[n]:.1g}" for n in names) + " |")  # fmt: skip
@@ -185,7 +197,11 @@ def main() -> None:
     for name, src in srcs.items():
         r = run(src, last[name], args.extra)
         results[name].append({**r, "kind": "warm"})
-        print(f"[{name}] warm: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.0f} s, worker processes {r['worker_processes']}", flush=True)
+        print(f"[{name}] warm: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s, worker processes {r['worker_processes']}", flush=True)
+        write_store(last[name] / "mlflow.db")
+        r = run(src, last[name], args.extra)
+        results[name].append({**r, "kind": "warm_store_written"})
+        print(f"[{name}] warm, store written since: wall {r['wall_s']:.1f} s, CPU {r['cpu_s']:.1f} s", flush=True)
     for name in srcs:
         cold = sorted(r["wall_s"] for r in results[name] if r["kind"] == "cold")
         print(f"SUMMARY {name}: cold wall median {cold[len(cold) // 2]:.1f} s (min {cold[0]:.1f}, max {cold[-1]:.1f}); "

@@ -48,7 +48,6 @@ class PipelineJob:
     error: str = ""
     identity: dict = field(default_factory=dict)  # config hash, dataset config, input fingerprints before launch
 
-
     @property
     def seconds(self) -> float:
         return float(self.record.get("compute_s", 0.0))

@@ -33,7 +33,8 @@ LIBRARIES = ("hydra-core", "omegaconf", "numpy", "pandas", "pyarrow", "matplotli
 def source_version() -> str:
     """The job code's ``code_version`` (computing code + config tree) + every file of the code
     it leaves out (how jobs are composed and named, how outs are written, the paper's numbers)
-    + the libraries' versions: equal sources compose equal configs and write equal outs."""
+    and of gaitexp's Hydra plugins + the libraries' versions: equal sources compose equal
+    configs and write equal outs."""
     from importlib.metadata import PackageNotFoundError, version
 
     import gaitexp
@@ -42,9 +43,9 @@ def source_version() -> str:
 
     pkg = Path(gaitexp.__file__).resolve().parent
     h = hashlib.sha256(code_version().encode())
-    for part in NOT_RESULT_CODE:
-        for p in sorted(q for q in (pkg / part).rglob("*") if q.is_file() and q.suffix in (".py", ".csv", ".json")):
-            h.update(str(p.relative_to(pkg)).encode())
+    for folder in [pkg / part for part in NOT_RESULT_CODE] + [pkg.parent / "hydra_plugins"]:
+        for p in sorted(q for q in folder.rglob("*") if q.is_file() and q.suffix in (".py", ".csv", ".json")):
+            h.update(str(p.relative_to(pkg.parent)).encode())
             h.update(p.read_bytes())
     for dist in LIBRARIES:
         try:

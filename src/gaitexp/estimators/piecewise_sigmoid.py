@@ -11,6 +11,12 @@ noise cannot flip it back and forth: stance -> swing once the thigh has risen
 range), swing -> retraction once it has fallen ``hysteresis_deg`` below its running
 maximum (in the upper part). Every detected heel strike restarts in stance. The phase is
 the stage's inverse sigmoid (paper Eq. estimate), clipped into the stage's phase interval.
+
+``walker_calibration_strides`` > 0 maps the thigh angle onto the training range first, from
+the walker's own recent strides (offset and gain, :mod:`gaitexp.estimators.thigh_calibration`;
+the identity counts as ``walker_calibration_prior_strides`` strides): a model fitted on other
+walkers or another lab then reads this walker's sensor mounting and swing amplitude. Not
+exported to C (the export refuses it).
 """
 from __future__ import annotations
 
@@ -109,13 +115,49 @@ class PiecewiseSigmoidEstimator(PhaseEstimator):
         retraction_gate: float = 0.5,
         min_retraction_deg: float = 1.0,
         model_by: str = "mode",
+        # thigh offset/gain from the walker's last n strides (0: off) and the identity's weight in strides
+        walker_calibration_strides: int = 0,
+        walker_calibration_prior_strides: float = 4.0,
+        max_gap_s: float = 0.5,  # a larger time step starts a new recording (calibration emptied)
     ):
         super().__init__(model_by=model_by)
+        if walker_calibration_strides < 0 or walker_calibration_prior_strides < 0:
+            raise ValueError("estimator.walker_calibration_strides and walker_calibration_prior_strides must be >= 0, "
+                             f"got {walker_calibration_strides}, {walker_calibration_prior_strides}")
+        self.walker_calibration_strides = int(walker_calibration_strides)
+        self.walker_calibration_prior_strides = float(walker_calibration_prior_strides)
+        self.max_gap_s = max_gap_s
+        self.thigh_range_deg_: dict = {}
+        if self.walker_calibration_strides > 0:
+            self.segment_local = False  # the calibration spans the resets of a recording
         self.retraction = retraction
         self.hysteresis_deg = hysteresis_deg
         self.swing_gate = swing_gate
         self.retraction_gate = retraction_gate
         self.min_retraction_deg = min_retraction_deg
+
+    def fit(self, profiles) -> "PiecewiseSigmoidEstimator":
+        from .thigh_calibration import training_ranges
+
+        super().fit(profiles)
+        self.thigh_range_deg_ = training_ranges({k: profiles[k] for k in self.models_})
+        return self
+
+    def thigh_range(self, label):
+        """The training (min, max) thigh angle of the model for ``label`` (None: unknown)."""
+        return self.thigh_range_deg_.get(self.model_key(label))
+
+    def calibrated(self, time_s, thigh_deg, reset_idx, mode_labels=None):
+        """The thigh angle mapped onto the training range (the input itself when calibration is off)."""
+        if self.walker_calibration_strides <= 0:
+            return thigh_deg
+        from .thigh_calibration import calibrate_batch
+
+        def ref(i):
+            return self.thigh_range(None if mode_labels is None else mode_labels[i])
+
+        return calibrate_batch(time_s, thigh_deg, reset_idx, ref, self.walker_calibration_strides,
+                               self.walker_calibration_prior_strides, self.max_gap_s)
 
     def fit_mode(self, profile: ModeProfile) -> PiecewiseModel:
         return fit_piecewise(
@@ -131,7 +173,7 @@ class PiecewiseSigmoidEstimator(PhaseEstimator):
         """One compiled pass over the samples (``piecewise_kernel``), the streaming twin's arithmetic."""
         from .piecewise_kernel import run_piecewise
 
-        phi = np.asarray(thigh_deg, dtype=float)
+        phi = np.asarray(self.calibrated(time_s, thigh_deg, reset_idx, mode_labels), dtype=float)
         starts = reset_starts(len(phi), reset_idx)
         seg_model, names = self.segment_model_codes(mode_labels, starts)
         s_hat, stage = run_piecewise(phi, starts, seg_model, [self.models_[k] for k in names], self.hysteresis_deg, INVERSE_EPS)
@@ -153,6 +195,13 @@ class OnlinePiecewiseSigmoid:
         self.stage = STANCE
         self.run_min = math.inf
         self.run_max = -math.inf
+        self.cal = None
+        self.mode = mode
+        if estimator.walker_calibration_strides > 0:
+            from .thigh_calibration import OnlineWalkerCalibration
+
+            self.cal = OnlineWalkerCalibration(estimator.walker_calibration_strides,
+                                               estimator.walker_calibration_prior_strides, estimator.max_gap_s)
 
     def _select(self, mode) -> None:
         m = self.estimator.model_for(mode)
@@ -171,7 +220,11 @@ class OnlinePiecewiseSigmoid:
         """Feed one sample; returns (s_hat, stage)."""
         if heel_strike:
             self.reset(mode)
+            if mode is not None:
+                self.mode = mode
         x = float(thigh_deg)
+        if self.cal is not None:
+            x = self.cal.update(t_s, x, heel_strike, self.estimator.thigh_range(self.mode))
         if x != x:  # NaN: hold the stage, no phase
             return math.nan, self.stage
         m = self.model

@@ -146,6 +146,9 @@ def _estimator(est: dict, modes: list[str]) -> dict:
     st = est["settings"]
     by_mode = st.get("model_by", "mode") == "mode"
     if est["name"] == "piecewise_sigmoid":
+        if int(st.get("walker_calibration_strides", 0)) > 0:
+            raise ExportError("estimator piecewise_sigmoid: walker_calibration_strides > 0 is not ported to C "
+                              "(export a job run with estimator.walker_calibration_strides=0)")
         models = est["models"]
         if GLOBAL not in models:
             raise ExportError("estimator piecewise_sigmoid: the fold has no global model '*'")

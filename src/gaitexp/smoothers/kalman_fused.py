@@ -80,7 +80,12 @@ def cycle_stream(profile, signal: str = "thigh_deg"):
 
 def estimator_error_rms(estimator, profile, key) -> tuple[np.ndarray, np.ndarray]:
     """RMS phase error and RMS rate error (1/s, finite difference) per grid point of
-    ``estimator`` over the profile's training cycles."""
+    ``estimator`` over the profile's training cycles. A walker calibration of the estimator
+    (``walker_calibration_strides``) is off here: the cycles of many walkers laid end to end
+    are no one walker's strides, and they are on the training range by construction."""
+    if getattr(estimator, "walker_calibration_strides", 0) > 0:
+        estimator = copy.copy(estimator)
+        estimator.walker_calibration_strides = 0
     t, x, phase, resets = cycle_stream(profile)
     labels = np.empty(len(t), dtype=object)
     labels.fill(key)

@@ -84,6 +84,10 @@ def test_nested_cv_reports_outer_inner_and_choices_per_fold(nested):
             assert scales["thigh_noise_scale"] in GRID["thigh_noise_scale"]
             assert scales["time_noise_scale"] in GRID["time_noise_scale"]
         assert f["outer_over_inner"] == pytest.approx(f["outer_rmse"] / f["inner_rmse"])
+        assert f["outer_over_seen"] == pytest.approx(f["outer_rmse"] / f["seen_rmse"])
+    # pooled: the chosen points' inner errors and the all-subject choice's errors on the held-out subjects
+    assert min(f["inner_rmse"] for f in r["folds"]) <= r["inner_rmse_pooled"] <= max(f["inner_rmse"] for f in r["folds"])
+    assert min(f["seen_rmse"] for f in r["folds"]) <= r["seen_rmse_pooled"] <= max(f["seen_rmse"] for f in r["folds"])
     assert set(r["spread"]) == {f"{m}.{k}" for m in ("LW", "SD") for k in GRID}
     # inner folds (2 subjects each) + outer training sets (the final choice's LOSO reuses them)
     assert r["n_training_sets_fitted"] == 3 + 3
@@ -96,11 +100,12 @@ def test_outer_score_is_the_jobs_score_of_the_chosen_values_on_the_held_out_subj
 
     from gaitexp.entry.api import compose
 
-    base = compose(SYN).smoother  # the bundle's other settings (e.g. the walker's own noise) stay
+    cfg = compose(SYN)
+    base = cfg.smoother  # the bundle's other settings (e.g. the walker's own noise) stay
     trials = SyntheticDataset(n_subjects=3, strides_per_mode=5, modes=["LW", "SD"], seed=0).load()
     for f in nested["folds"]:
         sm = instantiate(base, **{"mode_scales": {}, **f["settings"]})
-        stages = Stages(PiecewiseSigmoidEstimator(), sm, VirtualConstraints(), NoPlant())
+        stages = Stages(instantiate(cfg.estimator), sm, VirtualConstraints(), NoPlant())
         r = evaluate_stages(stages, trials, LeaveOneSubjectOut(), EventSegmenter(), Dataset(modes=["LW", "SD"]))
         m = r.metrics
         row = m[(m["signal"] == "s_tilde") & (m["metric"] == "RMSE") & (m["subject"] == f["held_out"]) & (m["mode"] == "all")]

@@ -217,11 +217,13 @@ def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool
     scorer = GridScorer(cache, grid)
     folds = []
     outer_acc: dict = {}
+    inner_all: dict = {}  # the chosen points' inner [SSE, n] summed over the outer folds
     for held in subjects:
         inner_subjects = [s for s in subjects if s != held]
         settings, inner_pooled = scorer.choose(scorer.loso_sse(inner_subjects), per_mode)
         outer = evaluate_choice(cache, settings, frozenset(inner_subjects), held)
         add(outer_acc, outer)
+        add(inner_all, inner_pooled)
         inner_score, outer_score = rmse(inner_pooled), rmse(outer)
         folds.append({
             "held_out": held, "settings": settings, "inner_rmse": inner_score, "outer_rmse": outer_score,
@@ -231,6 +233,16 @@ def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool
         })  # fmt: skip
         log.info("outer fold %s: inner %.3f, outer %.3f", held, inner_score, outer_score)
     final, final_pooled = scorer.choose(scorer.loso_sse(subjects), per_mode)
+    # optimism of tuning without the held-out subject's difficulty: per held-out subject, its
+    # outer score (values chosen without it) against its score with the values chosen on all
+    # subjects (chosen seeing it), the same training subjects and test samples in both
+    seen_acc: dict = {}
+    for f in folds:
+        held = f["held_out"]
+        seen = evaluate_choice(cache, final, frozenset(s for s in subjects if s != held), held)
+        add(seen_acc, seen)
+        f["seen_rmse"] = rmse(seen)
+        f["outer_over_seen"] = f["outer_rmse"] / f["seen_rmse"]
     return {
         "overrides": list(overrides), "grid": grid, "per_mode": per_mode, "subjects": subjects, "modes": modes,
         "folds": folds, "outer_rmse_pooled": rmse(outer_acc),
@@ -238,6 +250,7 @@ def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool
         "inner_rmse_mean": float(np.mean([f["inner_rmse"] for f in folds])),
         "outer_rmse_mean": float(np.mean([f["outer_rmse"] for f in folds])),
         "spread": spread([f["settings"] for f in folds]),
+        "inner_rmse_pooled": rmse(inner_all), "seen_rmse_pooled": rmse(seen_acc),
         "chosen_on_all_subjects": final, "loso_rmse_of_final_choice": rmse(final_pooled),
         "n_training_sets_fitted": cache.n_fits, "seconds": time.perf_counter() - t0,
     }  # fmt: skip
@@ -255,6 +268,15 @@ def to_markdown(r: dict) -> str:
         lines.append(f"| {f['held_out']} | {f['inner_rmse']:.3f} | {f['outer_rmse']:.3f} | {f['outer_over_inner']:.3f} |")
     lines.append(f"| mean over folds | {r['inner_rmse_mean']:.3f} | {r['outer_rmse_mean']:.3f} | "
                  f"{r['outer_rmse_mean'] / r['inner_rmse_mean']:.3f} |")
+    lines += ["", f"Pooled over the folds: inner {r['inner_rmse_pooled']:.3f} %, outer {r['outer_rmse_pooled']:.3f} % "
+              f"(outer / inner {r['outer_rmse_pooled'] / r['inner_rmse_pooled']:.3f}).", "",
+              "Optimism of the tuning per held-out subject: its outer score (values chosen without it) against its "
+              "score with the values chosen on all subjects (chosen seeing it); same training subjects, same samples.", "",
+              "| held-out subject | chosen seeing it | outer score | outer / seen |", "|---|--:|--:|--:|"]
+    lines += [f"| {f['held_out']} | {f['seen_rmse']:.3f} | {f['outer_rmse']:.3f} | {f['outer_over_seen']:.3f} |"
+              for f in r["folds"]]
+    lines.append(f"| pooled | {r['seen_rmse_pooled']:.3f} | {r['outer_rmse_pooled']:.3f} | "
+                 f"{r['outer_rmse_pooled'] / r['seen_rmse_pooled']:.3f} |")
     lines += ["", f"Outer score pooled over all held-out samples: {r['outer_rmse_pooled']:.3f} %; per mode:", "",
               "| mode | outer score (pooled over the outer folds) |", "|---|--:|"]
     lines += [f"| {m} | {r['outer_rmse_by_mode'][m]:.2f} |" for m in r["modes"] if m in r["outer_rmse_by_mode"]]

@@ -13,18 +13,15 @@
 #   python benchmarks/nested_cv_smoother_scales.py --publish docs/results/tables
 # 1000 switches a measurement off for that mode (its sigma at the ceiling / no stride-time pull).
 # The thigh angle is first mapped onto the training range from the walker's own last 8 strides
-# (estimator.walker_calibration_strides: offset and gain; the identity counts as 8 strides),
-# chosen by LOSO over the six subjects among 8 strides with a prior of 2, 4 or 8 and 16 strides
-# with 8 or 16 (docs/results/generalisation.md); the scales below were chosen with it on.
+# (estimator=piecewise_sigmoid_calibrated: walker_calibration_strides 8, offset and gain; the
+# identity counts as walker_calibration_prior_strides 8 strides), chosen by LOSO over the six
+# subjects among 8 strides with a prior of 2, 4 or 8 and 16 strides with 8 or 16
+# (docs/results/generalisation.md); the nested CV above ran with it on.
 # The calibration is not exported to C (gaitexp-export refuses it).
 defaults:
-  - override /estimator: piecewise_sigmoid
+  - override /estimator: piecewise_sigmoid_calibrated
   - override /smoother: kalman_fused
   - _self_
-
-estimator:
-  walker_calibration_strides: 8
-  walker_calibration_prior_strides: 8
 
 smoother:
   thigh_estimator: ${estimator}

@@ -1,0 +1,9 @@
+# The paper's piecewise-sigmoid thigh model reading the thigh angle mapped onto the training range
+# from the walker's own last 8 strides (offset and gain; the identity counts as 8 strides), see
+# estimators/thigh_calibration.py. Python only: the C export refuses it.
+defaults:
+  - /schema/estimator/piecewise_sigmoid@_here_
+  - _self_
+
+walker_calibration_strides: 8
+walker_calibration_prior_strides: 8

@@ -17,6 +17,10 @@
 # identity counts as walker_calibration_prior_strides 8 strides), chosen by LOSO over the six
 # subjects among 8 strides with a prior of 2, 4 or 8 and 16 strides with 8 or 16
 # (docs/results/generalisation.md); the nested CV above ran with it on.
+# The stride history (n_strides 32: the predicted stride time and the walker's own noise from the
+# last 32 strides) and the rate's process noise (sigma_b 0.15) were chosen the same way, by LOSO
+# over the six subjects on a partial grid of sigma_b 0.05-0.3 x n_strides 8-64 (25 points), before
+# the nested CV, which ran with them.
 # The calibration is not exported to C (gaitexp-export refuses it).
 defaults:
   - override /estimator: piecewise_sigmoid_calibrated
@@ -25,6 +29,8 @@ defaults:
 
 smoother:
   thigh_estimator: ${estimator}
+  sigma_b: 0.15
+  n_strides: 32
   gate: 1
   history_cv_prior_strides: 4
   thigh_history_prior_strides: 8

@@ -12,13 +12,25 @@
 # outer scores: docs/results/generalisation.md):
 #   python benchmarks/nested_cv_smoother_scales.py --publish docs/results/tables
 # 1000 switches a measurement off for that mode (its sigma at the ceiling / no stride-time pull).
+# The thigh angle is first mapped onto the training range from the walker's own last 8 strides
+# (estimator=piecewise_sigmoid_calibrated: walker_calibration_strides 8, offset and gain; the
+# identity counts as walker_calibration_prior_strides 8 strides), chosen by LOSO over the six
+# subjects among 8 strides with a prior of 2, 4 or 8 and 16 strides with 8 or 16
+# (docs/results/generalisation.md); the nested CV above ran with it on.
+# The stride history (n_strides 32: the predicted stride time and the walker's own noise from the
+# last 32 strides) and the rate's process noise (sigma_b 0.15) were chosen the same way, by LOSO
+# over the six subjects on a partial grid of sigma_b 0.05-0.3 x n_strides 8-64 (25 points), before
+# the nested CV, which ran with them.
+# The calibration is not exported to C (gaitexp-export refuses it).
 defaults:
-  - override /estimator: piecewise_sigmoid
+  - override /estimator: piecewise_sigmoid_calibrated
   - override /smoother: kalman_fused
   - _self_
 
 smoother:
   thigh_estimator: ${estimator}
+  sigma_b: 0.15
+  n_strides: 32
   gate: 1
   history_cv_prior_strides: 4
   thigh_history_prior_strides: 8

@@ -20,7 +20,7 @@ outs:
     name: at_a_glance
     title: s̃ RMSE (% of the cycle), pooled over every scored mode
     labels:
-      best: "`+experiment=best` (piecewise_sigmoid + kalman_fused)"
+      best: "`+experiment=best` (walker-calibrated piecewise_sigmoid + kalman_fused)"
       piecewise_sigmoid+kalman_adaptive: "`piecewise_sigmoid` + `kalman_adaptive`"
       piecewise_sigmoid+kalman: "`piecewise_sigmoid` + `kalman` (the paper's)"
       time_based+kalman_adaptive: "`time_based` + `kalman_adaptive`"

@@ -1,5 +1,5 @@
 description: |
-  What thigh-only heel strikes cost the phase: +experiment=best (piecewise_sigmoid + kalman_fused),
+  What thigh-only heel strikes cost the phase: +experiment=best (walker-calibrated piecewise_sigmoid + kalman_fused),
   leave-one-subject-out, with the recorded heel strikes (segmentation=events), with the thigh
   detector (segmentation=thigh: swing-dependent delay + retraction-end event) and with the
   thigh detector's fixed 0.14 s delay (no retraction-end event); circular s̃ RMSE, scored against

@@ -38,6 +38,10 @@ CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
 SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[LW,SA,RD]"]
 PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
+#: +experiment=best (walker thigh calibration + kalman_fused) without the smoother's noise from the
+#: walker's recent strides, which the C tracker does not have yet (export refuses it)
+BEST = ["+experiment=best", "smoother.history_cv_prior_strides=0", "smoother.thigh_history_prior_strides=0"]
+CALIBRATED = ("calibrated", "calibrated_global", "best")
 
 
 def compose_cfg(overrides):
@@ -99,6 +103,13 @@ def synth_jobs(tmp_path_factory):
         "time_based": job_folder(SYNTH + ["estimator=time_based", "smoother=kalman_adaptive", "smoother.noise_model=profile",
                                           "controller=virtual_constraint_pd"], base / "time_based"),
         "piecewise_online": job_folder(SYNTH + ["estimator=piecewise_online", "controller=virtual_constraint_pd"], base / "piecewise_online"),
+        # the walker thigh calibration (estimator.walker_calibration_strides 8), per mode and global
+        "calibrated": job_folder(SYNTH + ["estimator=piecewise_sigmoid_calibrated", "smoother=kalman_adaptive",
+                                          "controller=virtual_constraint_pd"], base / "calibrated"),
+        "calibrated_global": job_folder(SYNTH + ["estimator=piecewise_sigmoid_calibrated", "model_by=global",
+                                                 "controller=virtual_constraint_pd"],
+                                        base / "calibrated_global"),
+        "best": job_folder(SYNTH + BEST + ["controller=virtual_constraint_pd"], base / "best"),
     }
 
 
@@ -135,14 +146,28 @@ def built(synth_jobs, tmp_path_factory):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online"])
+@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online", *CALIBRATED])
 def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     result, job_dir = synth_jobs[name]
     exe, src = built[name]
+    if name in CALIBRATED:
+        assert_calibration_moves_the_thigh(result)
+        assert "est_calibrate(e, t_s, x, heel_strike)" in (src / "gaitexp_tracker.c").read_text()
     worst = check_replay_equals_job(exe, result, job_dir)
     assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
     readme = (src / "README.md").read_text()
     assert "sizeof(gaitexp_tracker)" in readme and "| double |" in readme
+
+
+def assert_calibration_moves_the_thigh(result, fold="all"):
+    """The job's estimator maps the thigh through a walker calibration that is not the identity
+    on its first trial (so the C replay's parity covers the calibration arithmetic)."""
+    est = result.models[fold]["estimator"]
+    assert est.walker_calibration_strides > 0 and est.thigh_range_deg_
+    d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
+    x = d["thigh_deg"].to_numpy(float)
+    cal = est.calibrated(d["time_s"].to_numpy(), x, np.flatnonzero(d["heel_strike_detected"].to_numpy(bool)), d["mode"].to_numpy())
+    assert np.nanmax(np.abs(cal - x)) > 0.1
 
 
 def edge_stream(n=900, seed=5):
@@ -169,7 +194,7 @@ def edge_stream(n=900, seed=5):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online"])
+@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online", *CALIBRATED])
 def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     result, _ = synth_jobs[name]
     fitted = result.models["all"]
@@ -182,6 +207,8 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
         i_k, i_a = tracker.step(float(t[i]), float(knee[i]), float(ankle[i]))
         ref[i] = (ph.s_hat, ph.s_tilde, *tracker.ctl.desired_deg, i_k, i_a)
     assert tracker.n_ignored == 2
+    if name in CALIBRATED:  # strides were accepted after the 0.8 s gap emptied the calibration
+        assert len(tracker.est.cal.cal.buf) >= 1 and tracker.est.cal.cal.offset != 0.0
     o = replay(exe, t, thigh, hs, modes, knee, ankle)
     cols = ["s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg", "knee_current_a", "ankle_current_a"]
     for j, col in enumerate(cols):
@@ -191,9 +218,10 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
 
 
 @needs_cc
-def test_float32_build_stays_close_to_double(synth_jobs, built):
-    result, _ = synth_jobs["adaptive_pd"]
-    exe64, src = built["adaptive_pd"]
+@pytest.mark.parametrize("name", ["adaptive_pd", "calibrated", "best"])
+def test_float32_build_stays_close_to_double(synth_jobs, built, name):
+    result, _ = synth_jobs[name]
+    exe64, src = built[name]
     exe32 = compile_replay(src, float32=True, cc=CC)
     d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
     args = (d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(), d["mode"].to_numpy())
@@ -229,17 +257,25 @@ REAL = [
                                        "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], marks=pytest.mark.slow),
     pytest.param("hipexo_time_based", ["dataset.root=../shared/data/real/hipexo", "dataset.max_files=4", "estimator=time_based"],
                  marks=pytest.mark.slow),
+    # +experiment=best (walker thigh calibration) on every shared recording of each set
+    ("hipexo_best", ["dataset.root=../shared/data/real/hipexo", *BEST]),
+    pytest.param("xsens_best", ["dataset.root=../shared/data/real/xsens", *BEST], marks=pytest.mark.slow),
 ]
 
 
 @needs_cc
 @pytest.mark.real_data
-@pytest.mark.parametrize("name,overrides", REAL, ids=["xsens_paper", "xsens_adaptive_pd", "hipexo_time_based"])
+@pytest.mark.parametrize("name,overrides", REAL, ids=["xsens_paper", "xsens_adaptive_pd", "hipexo_time_based", "hipexo_best",
+                                                      "xsens_best"])
 def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
     data = require_shared_data()
     overrides = [o.replace("../shared/data", str(data)) for o in overrides]
     result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
     exe = build(job_dir, tmp_path / "c")
+    if name.endswith("_best"):
+        assert_calibration_moves_the_thigh(result)
+        n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
+        assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
     check_replay_equals_job(exe, result, job_dir)
 
 

@@ -1,5 +1,5 @@
 """Walker calibration of the thigh angle (estimator.walker_calibration_strides): offset and gain
-recovered from the walker's strides, batch == streaming with labels, NaN and breaks, C export refuses it."""
+recovered from the walker's strides, batch == streaming with labels, NaN and breaks, the C export's per-mode ranges."""
 import numpy as np
 import pytest
 
@@ -81,9 +81,24 @@ def test_invalid_calibration_settings_are_named():
         PiecewiseSigmoidEstimator(walker_calibration_strides=-1)
 
 
-def test_c_export_refuses_the_calibration_in_one_line():
-    from gaitexp.export.c_spec import ExportError, _estimator
+def test_c_export_resolves_the_training_range_of_every_mode_as_the_online_estimator():
+    """The C tables give each mode index the ``ref`` OnlinePiecewiseSigmoid passes (its model key's
+    range; unknown labels and model_by=global: the global one's); a file without ranges is named."""
+    from gaitexp.export.c_spec import ExportError, _walker_calibration
 
-    doc = {"name": "piecewise_sigmoid", "settings": {"walker_calibration_strides": 8}, "models": {}}
-    with pytest.raises(ExportError, match=r"^estimator piecewise_sigmoid: walker_calibration_strides > 0 is not ported to C"):
-        _estimator(doc, ["*"])
+    settings = {"walker_calibration_strides": 8, "walker_calibration_prior_strides": 4.0, "max_gap_s": 0.5}
+    models = {"*": {}, "LW": {}, "SA": {}}
+    doc = {"name": "piecewise_sigmoid", "settings": settings, "models": models,
+           "thigh_range_deg": {"*": [-10.0, 30.0], "LW": [-20.0, 25.0]}}  # SA: no range (no thigh cycles)
+    modes = ["*", "LW", "RD", "SA"]  # RD: a label without a model of its own
+    cal = _walker_calibration(doc, modes, by_mode=True)
+    assert cal["range_deg"] == [[-10.0, 30.0], [-20.0, 25.0], [-10.0, 30.0], [0.0, 0.0]]
+    assert cal["has_range"] == [True, True, True, False]
+    assert (cal["n_strides"], cal["prior_strides"], cal["min_samples"]) == (8, 4.0, 10)
+    glob = _walker_calibration(doc, modes, by_mode=False)
+    assert glob["range_deg"] == [[-10.0, 30.0]] * 4 and all(glob["has_range"])
+    assert _walker_calibration({**doc, "settings": {**settings, "walker_calibration_strides": 0}}, modes, True) is None
+    old = {k: v for k, v in doc.items() if k != "thigh_range_deg"}
+    with pytest.raises(ExportError, match=r"^estimator piecewise_sigmoid: walker_calibration_strides > 0 but the fold-model "
+                                          r"file has no thigh_range_deg"):
+        _walker_calibration(old, modes, True)

@@ -109,7 +109,14 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
 }} gaitexp_{prefix}_clock;
 """)
     if est["name"] == "piecewise_sigmoid":
-        est_fields = "    int row, stage;\n    gaitexp_real run_min, run_max;\n"
+        est_fields = "    int row, stage, mode;\n    gaitexp_real run_min, run_max;\n"
+        cal = est.get("calibration")
+        if cal:
+            cap = cal["n_strides"]
+            est_fields += (f"    gaitexp_real cal_offset_deg[{cap}], cal_gain[{cap}]; /* walker calibration: accepted strides, oldest at cal_head */\n"
+                           "    int cal_head, cal_count, cal_n, cal_ref, cal_from_heel_strike;\n"
+                           "    gaitexp_real cal_lo, cal_hi, offset_deg, gain;\n"
+                           "    gaitexp_time cal_prev_t;\n")
     elif est["name"] == "piecewise_online":
         est_fields = c_piecewise_online.state_fields(est)
     else:
@@ -206,6 +213,12 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
                  "    {" + ", ".join(_arr([r["swing_gate_deg"], r["retraction_gate_deg"]]) for r in rows) + "}",
                  "    " + _arr([int(r["has_retraction"]) for r in rows], str),
                  "    " + _arr(est["row_of_mode"], str)]
+        cal = est.get("calibration")
+        if cal:
+            fields += [f"    gaitexp_real est_cal_range[{n}][2]; /* training thigh (min, max) deg of each mode's model */",
+                       f"    signed char est_cal_has_range[{n}];"]
+            init += ["    {" + ", ".join(_arr(r) for r in cal["range_deg"]) + "}",
+                     "    " + _arr([int(h) for h in cal["has_range"]], str)]
     if est["name"] == "piecewise_online":
         f, i = c_piecewise_online.tables(est)
         fields += f
@@ -334,23 +347,142 @@ static int {p}_clock_step(gaitexp_{p}_clock *c, gaitexp_time t_s, int heel_strik
 """
 
 
+def _calibration_code(cal: dict) -> str:
+    """``OnlineWalkerCalibration`` / ``WalkerCalibration`` (estimators/thigh_calibration.py); the
+    means over the ring use ``fsum``, Python's ``math.fsum`` (exact partials, correctly rounded)."""
+    cap = cal["n_strides"]
+    prior = lit(cal["prior_strides"])
+    return f"""
+/* math.fsum of the ring v[(head + k) % {cap}], k < count: Shewchuk's exact partials and
+ * CPython's final round-half-even correction (no extended precision: a correctly rounded sum) */
+static gaitexp_real est_cal_fsum(const gaitexp_real *v, int head, int count) {{
+    gaitexp_real p[{cap} + 1], x, y, t, hi, lo = GX_C(0.0), yr;
+    int n = 0, i, j, k;
+    for (k = 0; k < count; ++k) {{
+        x = v[(head + k) % {cap}];
+        i = 0;
+        for (j = 0; j < n; ++j) {{
+            y = p[j];
+            if (GX_FABS(x) < GX_FABS(y)) {{ t = x; x = y; y = t; }}
+            hi = x + y;
+            lo = y - (hi - x);
+            if (lo != GX_C(0.0)) p[i++] = lo;
+            x = hi;
+        }}
+        n = i;
+        p[n++] = x;
+    }}
+    hi = GX_C(0.0);
+    if (n > 0) {{
+        hi = p[--n];
+        while (n > 0) {{
+            x = hi;
+            y = p[--n];
+            hi = x + y;
+            yr = hi - x;
+            lo = y - yr;
+            if (lo != GX_C(0.0)) break;
+        }}
+        if (n > 0 && ((lo < GX_C(0.0) && p[n - 1] < GX_C(0.0)) || (lo > GX_C(0.0) && p[n - 1] > GX_C(0.0)))) {{
+            y = lo * GX_C(2.0);
+            x = hi + y;
+            yr = x - hi;
+            if (y == yr) hi = x;
+        }}
+    }}
+    return hi;
+}}
+
+static void est_cal_clear(gaitexp_estimator_state *e) {{
+    e->cal_head = e->cal_count = 0;
+    e->offset_deg = GX_C(0.0);
+    e->gain = GX_C(1.0);
+}}
+
+static void est_cal_clear_stride(gaitexp_estimator_state *e) {{
+    e->cal_lo = GX_INF;
+    e->cal_hi = -GX_INF;
+    e->cal_n = 0;
+}}
+
+static void est_cal_init(gaitexp_estimator_state *e) {{
+    est_cal_clear(e);
+    est_cal_clear_stride(e);
+    e->cal_prev_t = GX_TNAN;
+    e->cal_from_heel_strike = 0;
+    e->cal_ref = e->mode;
+}}
+
+/* WalkerCalibration.push: the finished stride (cal_lo, cal_hi, cal_n) against its mode's training range */
+static void est_cal_push(gaitexp_estimator_state *e) {{
+    gaitexp_real m;
+    if (GX.est_cal_has_range[e->cal_ref] && e->cal_n >= {int(cal['min_samples'])}) {{
+        const gaitexp_real *r = GX.est_cal_range[e->cal_ref];
+        gaitexp_real g = (e->cal_hi - e->cal_lo) / (r[1] - r[0]);
+        if ({lit(cal['min_gain'])} <= g && g <= {lit(cal['max_gain'])}) {{
+            int slot;
+            if (e->cal_count < {cap}) slot = (e->cal_head + e->cal_count++) % {cap};
+            else {{
+                slot = e->cal_head;
+                e->cal_head = (e->cal_head + 1) % {cap};
+            }}
+            e->cal_offset_deg[slot] = e->cal_lo - g * r[0];
+            e->cal_gain[slot] = g;
+        }}
+    }}
+    if (e->cal_count) {{
+        m = (gaitexp_real)e->cal_count + {prior};
+        e->offset_deg = est_cal_fsum(e->cal_offset_deg, e->cal_head, e->cal_count) / m;
+        e->gain = (est_cal_fsum(e->cal_gain, e->cal_head, e->cal_count) + {prior}) / m;
+    }}
+}}
+
+/* OnlineWalkerCalibration.update: the thigh angle mapped onto the training range, x -> (x - offset) / gain */
+static gaitexp_real est_calibrate(gaitexp_estimator_state *e, gaitexp_time t_s, gaitexp_real x, int heel_strike) {{
+    int brk = !(t_s > e->cal_prev_t && t_s - e->cal_prev_t <= {cal['max_gap_s']!r}); /* recording.is_break */
+    e->cal_prev_t = t_s;
+    if (brk) {{
+        est_cal_clear(e);
+        e->cal_from_heel_strike = 0;
+        est_cal_clear_stride(e);
+        e->cal_ref = e->mode;
+    }} else if (heel_strike) {{
+        if (e->cal_from_heel_strike && e->cal_n) est_cal_push(e);
+        e->cal_from_heel_strike = 1;
+        est_cal_clear_stride(e);
+        e->cal_ref = e->mode;
+    }}
+    if (x == x && x != GX_INF && x != -GX_INF) {{
+        e->cal_n++;
+        if (x < e->cal_lo) e->cal_lo = x;
+        if (x > e->cal_hi) e->cal_hi = x;
+    }}
+    return (x - e->offset_deg) / e->gain;
+}}
+"""
+
+
 def _estimator_code(est: dict) -> tuple[str, str, str]:
     """(static functions, init statement, update call)."""
     if est["name"] == "piecewise_sigmoid":
+        cal = est.get("calibration")
+        cal_fn = _calibration_code(cal) if cal else ""
+        cal_call = "    x = est_calibrate(e, t_s, x, heel_strike);\n" if cal else "    (void)t_s;\n"
         fn = f"""
 /* OnlinePiecewiseSigmoid (estimators/piecewise_sigmoid.py) */
 static void est_reset(gaitexp_estimator_state *e, int mode) {{
     e->row = GX.est_row[mode];
+    e->mode = mode;
     e->stage = 0;
     e->run_min = GX_INF;
     e->run_max = -GX_INF;
 }}
-
-static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_real x, int heel_strike, int mode, int *stage) {{
+{cal_fn}
+static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, gaitexp_real x, int heel_strike, int mode, int *stage) {{
     const gaitexp_real *p;
     gaitexp_real phi, s;
     if (heel_strike) est_reset(e, mode);
-    *stage = e->stage;
+{cal_call}    *stage = e->stage;
     if (x != x) return GX_NAN; /* NaN: hold the stage, no phase */
     if (e->stage == 0) {{
         if (x < e->run_min) e->run_min = x;
@@ -370,7 +502,8 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_real x, int h
     return s < p[6] ? p[6] : s > p[7] ? p[7] : s;
 }}
 """
-        return fn, "est_reset(&tr->est, mode);", "s_hat = est_update(&tr->est, thigh_deg, heel_strike, mode, &stage);"
+        init = "est_reset(&tr->est, mode);" + ("\n    est_cal_init(&tr->est);" if cal else "")
+        return fn, init, "s_hat = est_update(&tr->est, t_s, thigh_deg, heel_strike, mode, &stage);"
     if est["name"] == "piecewise_online":
         return c_piecewise_online.code(est)
     fn = f"""

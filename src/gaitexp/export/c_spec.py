@@ -115,6 +115,8 @@ def needs_mode(spec: "TrackerSpec") -> bool:
     lookups = [est.get("row_of_mode", []), sm.get("prior_rate", []), sm.get("noise_row_of_mode", []),
                *ctl["spline_of_mode"].values()]
     lookups += [comp["clock"]["prior_s"] for comp in (est, sm) if comp.get("clock")]
+    if est.get("calibration"):
+        lookups += [est["calibration"]["range_deg"], est["calibration"]["has_range"]]
     return any(_varies(v) for v in lookups if len(v) > 1)
 
 
@@ -146,9 +148,6 @@ def _estimator(est: dict, modes: list[str]) -> dict:
     st = est["settings"]
     by_mode = st.get("model_by", "mode") == "mode"
     if est["name"] == "piecewise_sigmoid":
-        if int(st.get("walker_calibration_strides", 0)) > 0:
-            raise ExportError("estimator piecewise_sigmoid: walker_calibration_strides > 0 is not ported to C "
-                              "(export a job run with estimator.walker_calibration_strides=0)")
         models = est["models"]
         if GLOBAL not in models:
             raise ExportError("estimator piecewise_sigmoid: the fold has no global model '*'")
@@ -167,13 +166,36 @@ def _estimator(est: dict, modes: list[str]) -> dict:
                          "retraction_gate_deg": float(m["retraction_gate_deg"]), "has_retraction": has_re})
         row_of = [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]
         return {"name": "piecewise_sigmoid", "rows": rows, "row_of_mode": row_of,
-                "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True))}
+                "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True)),
+                "calibration": _walker_calibration(est, modes, by_mode)}
     if est["name"] == "piecewise_online":
         return _piecewise_online(est)
     # time_based
     priors = {k: float(v) for k, v in est["priors_s"].items()}
     return {"name": "time_based", "max_phase": float(st["max_phase"]),
             "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _walker_calibration(est: dict, modes: list[str], by_mode: bool) -> dict | None:
+    """``OnlineWalkerCalibration`` settings and, per mode index, the training (lo, hi) the
+    online estimator passes as ``ref`` (``thigh_range(mode)``: the model key's, None: no range)."""
+    from ..estimators.thigh_calibration import MAX_GAIN, MIN_GAIN, MIN_SAMPLES
+
+    st = est["settings"]
+    n = int(st.get("walker_calibration_strides", 0))
+    if n <= 0:
+        return None
+    ranges = est.get("thigh_range_deg")
+    if ranges is None:
+        raise ExportError("estimator piecewise_sigmoid: walker_calibration_strides > 0 but the fold-model file has no "
+                          "thigh_range_deg (written by an older gaitexp? re-run the job)")
+    models = est["models"]
+    refs = [ranges.get(m if (by_mode and m in models) else GLOBAL) for m in modes]  # PhaseEstimator.model_key
+    return {"n_strides": n, "prior_strides": float(st["walker_calibration_prior_strides"]),
+            "max_gap_s": float(st["max_gap_s"]), "min_samples": int(MIN_SAMPLES),
+            "min_gain": float(MIN_GAIN), "max_gain": float(MAX_GAIN),
+            "has_range": [r is not None for r in refs],
+            "range_deg": [[float(r[0]), float(r[1])] if r is not None else [0.0, 0.0] for r in refs]}
 
 
 def _piecewise_online(est: dict) -> dict:

@@ -93,6 +93,9 @@ def estimator_doc(est) -> dict:
     if name == "piecewise_sigmoid":
         doc["layout"] = "piecewise_sigmoid"
         doc["models"] = {k: plain(m) for k, m in est.models_.items()}
+        # per model key: the training cycles' mean thigh minimum and maximum (deg), read by the
+        # walker calibration (walker_calibration_strides > 0); a key without a range is absent
+        doc["thigh_range_deg"] = {k: [float(lo), float(hi)] for k, (lo, hi) in getattr(est, "thigh_range_deg_", {}).items()}
     elif name == "time_based":
         doc["layout"] = "time_based"
         doc["priors_s"] = {k: float(v) for k, v in est.priors_s_.items()}

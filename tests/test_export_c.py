@@ -170,6 +170,53 @@ def assert_calibration_moves_the_thigh(result, fold="all"):
     assert np.nanmax(np.abs(cal - x)) > 0.1
 
 
+FSUM_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+int main(int argc, char **argv) {
+    gaitexp_real v[8];
+    int head = atoi(argv[1]), count = argc - 2, k;
+    for (k = 0; k < count; ++k) v[(head + k) % 8] = (gaitexp_real)strtod(argv[2 + k], NULL);
+    printf("%a\n", (double)est_cal_fsum(v, head, count));
+    return 0;
+}
+"""
+
+
+@needs_cc
+def test_c_calibration_sum_is_math_fsum(tmp_path):
+    """The ring sum of the exported walker calibration equals math.fsum bit for bit (a plain sum
+    would not: cancellation, round-half-even ties), read from the generated code itself."""
+    import math
+
+    from gaitexp.export.c_source import _calibration_code
+
+    code = _calibration_code({"n_strides": 8, "prior_strides": 8.0, "max_gap_s": 0.5, "min_samples": 10,
+                              "min_gain": 0.5, "max_gain": 2.0})
+    fsum_fn = code[:code.index("static void est_cal_clear")]
+    src = tmp_path / "fsum.c"
+    src.write_text("#include <math.h>\ntypedef double gaitexp_real;\n#define GX_C(x) ((gaitexp_real)(x))\n"
+                   "#define GX_FABS fabs\n" + fsum_fn + FSUM_MAIN)
+    exe = tmp_path / "fsum"
+    subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Werror", str(src), "-lm", "-o", str(exe)], check=True)
+    rng = np.random.default_rng(11)
+    cases = [[1e16, 1.0, -1e16], [1.0, 1e100, 1.0, -1e100], [0.1] * 8, [1.0, 2.0 ** -53, 2.0 ** -106],
+             [1.0, 2.0 ** -53, -2.0 ** -106], [3.0, -2.0 ** -52, 2.0 ** -105], []]
+    cases += [list(rng.normal(0, 10, int(rng.integers(1, 9))) * 10.0 ** rng.integers(-8, 9, 1)) for _ in range(40)]
+    cases += [list(rng.choice([-1, 1], 8) * rng.uniform(0.5, 2.0, 8)) for _ in range(20)]
+    n_plain_differs = 0
+    for k, vals in enumerate(cases):
+        head = k % 8
+        out = subprocess.run([str(exe), str(head), *[float(v).hex() for v in vals]], capture_output=True, text=True, check=True)
+        got = float.fromhex(out.stdout.strip())
+        assert got == math.fsum(vals), (vals, got, math.fsum(vals))
+        plain = 0.0
+        for v in vals:
+            plain += v
+        n_plain_differs += plain != math.fsum(vals)
+    assert n_plain_differs >= 3  # the cases do tell an exact sum from a plain one
+
+
 def edge_stream(n=900, seed=5):
     """Thigh-like signal with mid-cycle mode switches, NaN runs, repeated/backward stamps, a gap, unknown labels."""
     rng = np.random.default_rng(seed)

@@ -15,8 +15,8 @@ the stage's inverse sigmoid (paper Eq. estimate), clipped into the stage's phase
 ``walker_calibration_strides`` > 0 maps the thigh angle onto the training range first, from
 the walker's own recent strides (offset and gain, :mod:`gaitexp.estimators.thigh_calibration`;
 the identity counts as ``walker_calibration_prior_strides`` strides): a model fitted on other
-walkers or another lab then reads this walker's sensor mounting and swing amplitude. Not
-exported to C (the export refuses it).
+walkers or another lab then reads this walker's sensor mounting and swing amplitude. The C
+export runs the same recursion (docs/export.md).
 """
 from __future__ import annotations
 

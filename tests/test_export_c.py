@@ -38,10 +38,9 @@ CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
 SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[LW,SA,RD]"]
 PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
-#: +experiment=best (walker thigh calibration + kalman_fused) without the smoother's noise from the
-#: walker's recent strides, which the C tracker does not have yet (export refuses it)
-BEST = ["+experiment=best", "smoother.history_cv_prior_strides=0", "smoother.thigh_history_prior_strides=0"]
-CALIBRATED = ("calibrated", "calibrated_global", "best")
+#: the walker thigh calibration + kalman_fused with noise from the walker's recent strides
+BEST = ["+experiment=best"]
+CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history")
 
 
 def compose_cfg(overrides):
@@ -110,6 +109,11 @@ def synth_jobs(tmp_path_factory):
                                                  "controller=virtual_constraint_pd"],
                                         base / "calibrated_global"),
         "best": job_folder(SYNTH + BEST + ["controller=virtual_constraint_pd"], base / "best"),
+        # kalman_fused's walker noise one at a time: stride-time cv from the history / thigh error ratios
+        "best_cv_history": job_folder(SYNTH + BEST + ["smoother.thigh_history_prior_strides=0", "controller=virtual_constraint_pd"],
+                                      base / "best_cv_history"),
+        "best_thigh_history": job_folder(SYNTH + BEST + ["smoother.history_cv_prior_strides=0", "controller=virtual_constraint_pd"],
+                                         base / "best_thigh_history"),
     }
 
 
@@ -152,7 +156,12 @@ def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     exe, src = built[name]
     if name in CALIBRATED:
         assert_calibration_moves_the_thigh(result)
-        assert "est_calibrate(e, t_s, x, heel_strike)" in (src / "gaitexp_tracker.c").read_text()
+        code = (src / "gaitexp_tracker.c").read_text()
+        assert "est_calibrate(e, t_s, x, heel_strike)" in code
+        if name.startswith("best"):
+            assert_walker_noise_moves_the_phase(result)
+            assert ("sm_blended_cv(" in code) == (name != "best_thigh_history")
+            assert ("sm_thigh_row(" in code) == (name != "best_cv_history")
     worst = check_replay_equals_job(exe, result, job_dir)
     assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
     readme = (src / "README.md").read_text()
@@ -217,6 +226,24 @@ def test_c_calibration_sum_is_math_fsum(tmp_path):
     assert n_plain_differs >= 3  # the cases do tell an exact sum from a plain one
 
 
+def assert_walker_noise_moves_the_phase(result, fold="all"):
+    """kalman_fused's noise from the walker's recent strides changes s_tilde on the first trial
+    (the same smoother with both off differs), so the replay's parity covers it."""
+    import copy
+
+    fitted = result.models[fold]
+    sm = fitted["smoother"]
+    assert sm.history_cv_prior_strides > 0 or sm.thigh_history_prior_strides > 0
+    off = copy.copy(sm)
+    off.history_cv_prior_strides = off.thigh_history_prior_strides = 0.0
+    d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
+    args = (d["time_s"].to_numpy(), d["s_hat"].to_numpy(float), np.flatnonzero(d["heel_strike_detected"].to_numpy(bool)),
+            d["mode"].to_numpy())
+    on_s, off_s = sm.smooth(*args).s_tilde, off.smooth(*args).s_tilde
+    np.testing.assert_allclose(on_s, d["s_tilde"].to_numpy(float), atol=1e-9, rtol=0)
+    assert np.nanmax(np.abs(on_s - off_s)) > 1e-4
+
+
 def edge_stream(n=900, seed=5):
     """Thigh-like signal with mid-cycle mode switches, NaN runs, repeated/backward stamps, a gap, unknown labels."""
     rng = np.random.default_rng(seed)
@@ -256,6 +283,8 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     assert tracker.n_ignored == 2
     if name in CALIBRATED:  # strides were accepted after the 0.8 s gap emptied the calibration
         assert len(tracker.est.cal.cal.buf) >= 1 and tracker.est.cal.cal.offset != 0.0
+    if name in ("best", "best_thigh_history"):  # ... and the walker's thigh reliability
+        assert len(tracker.sm.rel.buf) >= 1
     o = replay(exe, t, thigh, hs, modes, knee, ankle)
     cols = ["s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg", "knee_current_a", "ankle_current_a"]
     for j, col in enumerate(cols):
@@ -321,6 +350,7 @@ def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
     exe = build(job_dir, tmp_path / "c")
     if name.endswith("_best"):
         assert_calibration_moves_the_thigh(result)
+        assert_walker_noise_moves_the_phase(result)
         n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
         assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
     check_replay_equals_job(exe, result, job_dir)

@@ -127,6 +127,7 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
                         "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n")
+                     + _walker_fields(sm)
                      + ("    int ml_mode, ml_before;      /* MaxLabel: the mode and the one before its last change */\n"
                         "    gaitexp_time ml_t_change;     /* ... since the last restart (-inf: none) */\n"
                         if _max_label(sm) else ""))
@@ -242,6 +243,14 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
         fields += [f"    gaitexp_real sm_time_k[{len(sm['time_k'])}]; /* time_noise_scale x duration cv per noise row */",
                    f"    gaitexp_real sm_rate_sigma[{len(rt)}][{len(rt[0])}];"]
         init += ["    " + _arr(sm["time_k"]), "    {" + ", ".join(_arr(r) for r in rt) + "}"]
+        w = sm.get("walker")
+        if w:
+            raw = w["thigh_raw"]
+            fields += [f"    gaitexp_time sm_time_scale[{len(raw)}], sm_duration_cv[{len(raw)}]; /* time_noise_scale, training cv per noise row */",
+                       f"    gaitexp_time sm_thigh_scale[{len(raw)}], sm_thigh_ref[{len(raw)}]; /* thigh_noise_scale, mean squared error (-1: unknown) */",
+                       f"    gaitexp_time sm_thigh_raw[{len(raw)}][{len(raw[0])}]; /* training thigh error before scale and clip (-1: unknown) */"]
+            init += ["    " + _arr(w["time_scale"]), "    " + _arr(w["duration_cv"]), "    " + _arr(w["thigh_scale"]),
+                     "    " + _arr(w["thigh_ref"]), "    {" + ", ".join(_arr(r) for r in raw) + "}"]
     splines = ctl["splines"]
     if splines:
         n_knots = sum(len(s.x) for s in splines)
@@ -347,32 +356,31 @@ static int {p}_clock_step(gaitexp_{p}_clock *c, gaitexp_time t_s, int heel_strik
 """
 
 
-def _calibration_code(cal: dict) -> str:
-    """``OnlineWalkerCalibration`` / ``WalkerCalibration`` (estimators/thigh_calibration.py); the
-    means over the ring use ``fsum``, Python's ``math.fsum`` (exact partials, correctly rounded)."""
-    cap = cal["n_strides"]
-    prior = lit(cal["prior_strides"])
+def fsum_code(name: str, ctype: str, cap: int) -> str:
+    """``static ctype name(const ctype *v, int head, int count)``: math.fsum of the ring
+    v[(head + k) % cap], k < count: Shewchuk's exact partials and CPython's final
+    round-half-even correction (no extended precision: a correctly rounded sum)."""
     return f"""
 /* math.fsum of the ring v[(head + k) % {cap}], k < count: Shewchuk's exact partials and
  * CPython's final round-half-even correction (no extended precision: a correctly rounded sum) */
-static gaitexp_real est_cal_fsum(const gaitexp_real *v, int head, int count) {{
-    gaitexp_real p[{cap} + 1], x, y, t, hi, lo = GX_C(0.0), yr;
+static {ctype} {name}(const {ctype} *v, int head, int count) {{
+    {ctype} p[{cap} + 1], x, y, t, hi, lo = 0.0, yr;
     int n = 0, i, j, k;
     for (k = 0; k < count; ++k) {{
         x = v[(head + k) % {cap}];
         i = 0;
         for (j = 0; j < n; ++j) {{
             y = p[j];
-            if (GX_FABS(x) < GX_FABS(y)) {{ t = x; x = y; y = t; }}
+            if (fabs((double)x) < fabs((double)y)) {{ t = x; x = y; y = t; }}
             hi = x + y;
             lo = y - (hi - x);
-            if (lo != GX_C(0.0)) p[i++] = lo;
+            if (lo != 0.0) p[i++] = lo;
             x = hi;
         }}
         n = i;
         p[n++] = x;
     }}
-    hi = GX_C(0.0);
+    hi = 0.0;
     if (n > 0) {{
         hi = p[--n];
         while (n > 0) {{
@@ -381,10 +389,10 @@ static gaitexp_real est_cal_fsum(const gaitexp_real *v, int head, int count) {{
             hi = x + y;
             yr = hi - x;
             lo = y - yr;
-            if (lo != GX_C(0.0)) break;
+            if (lo != 0.0) break;
         }}
-        if (n > 0 && ((lo < GX_C(0.0) && p[n - 1] < GX_C(0.0)) || (lo > GX_C(0.0) && p[n - 1] > GX_C(0.0)))) {{
-            y = lo * GX_C(2.0);
+        if (n > 0 && ((lo < 0.0 && p[n - 1] < 0.0) || (lo > 0.0 && p[n - 1] > 0.0))) {{
+            y = lo * 2.0;
             x = hi + y;
             yr = x - hi;
             if (y == yr) hi = x;
@@ -392,7 +400,15 @@ static gaitexp_real est_cal_fsum(const gaitexp_real *v, int head, int count) {{
     }}
     return hi;
 }}
+"""
 
+
+def _calibration_code(cal: dict) -> str:
+    """``OnlineWalkerCalibration`` / ``WalkerCalibration`` (estimators/thigh_calibration.py); the
+    means over the ring use ``fsum``, Python's ``math.fsum`` (exact partials, correctly rounded)."""
+    cap = cal["n_strides"]
+    prior = lit(cal["prior_strides"])
+    return fsum_code("est_cal_fsum", "gaitexp_real", cap) + f"""
 static void est_cal_clear(gaitexp_estimator_state *e) {{
     e->cal_head = e->cal_count = 0;
     e->offset_deg = GX_C(0.0);
@@ -547,6 +563,101 @@ static void kf_update(gaitexp_smoother_state *k, gaitexp_real y0, gaitexp_real y
 """
 
 
+def _walker_fields(sm: dict) -> str:
+    w = sm.get("walker")
+    if not w:
+        return ""
+    g = len(w["thigh_raw"][0])
+    return (f"    gaitexp_real time_slope, thigh_sd[{g}]; /* this stride's stride-time noise slope and sigma_thigh row */\n"
+            f"    gaitexp_time rel_buf[{w['n_strides']}], rel_s2, rel_st, rel_t2; /* ThighReliability ring, stride sums */\n"
+            "    int rel_head, rel_count, rel_n;\n")
+
+
+def _walker_code(sm: dict) -> str:
+    """``FusedKalmanSmoother.segment_slope`` (``blended_cv``) and ``ThighReliability`` /
+    ``stride_ratio`` / ``thigh_rows`` of ``OnlineFusedKalman.restart`` (double in both builds)."""
+    w = sm["walker"]
+    cap_h, cap_r, g = sm["clock"]["capacity"], w["n_strides"], len(w["thigh_raw"][0])
+    out = ""
+    if w["cv_prior"] > 0:
+        out += fsum_code("sm_fsum_history", "gaitexp_time", cap_h) + f"""
+/* blended_cv: the training cv pooled with the cv of the walker's recent strides */
+static gaitexp_time sm_blended_cv(const gaitexp_sm_clock *c, gaitexp_time cv_train) {{
+    gaitexp_time dev[{cap_h}], mean, var, cv2;
+    int m = c->count, i;
+    if (m < 2) return cv_train;
+    mean = sm_fsum_history(c->buf, c->head, m) / m;
+    for (i = 0; i < m; ++i) {{
+        gaitexp_time x = c->buf[(c->head + i) % {cap_h}] - mean;
+        dev[(c->head + i) % {cap_h}] = x * x;
+    }}
+    var = sm_fsum_history(dev, c->head, m) / (m - 1);
+    cv2 = var / (mean * mean);
+    return sqrt(((m - 1) * cv2 + {w['cv_prior']!r} * cv_train * cv_train) / (m - 1 + {w['cv_prior']!r}));
+}}
+"""
+    if w["thigh_prior"] > 0:
+        out += fsum_code("sm_fsum_reliability", "gaitexp_time", cap_r) + f"""
+/* FusedKalmanSmoother.stride_ratio: the finished stride's mean squared thigh-phase error over the training one */
+static gaitexp_time sm_stride_ratio(const gaitexp_smoother_state *k, gaitexp_time duration_s, int row) {{
+    gaitexp_time ref = GX.sm_thigh_ref[row], e2;
+    if (k->rel_n < {int(w['min_ratio_samples'])} || !(ref > 0.0) || !(duration_s > 0.0)) return GX_TNAN;
+    e2 = (k->rel_s2 - 2.0 * k->rel_st / duration_s + k->rel_t2 / (duration_s * duration_s)) / k->rel_n;
+    return (0.0 > e2 ? 0.0 : e2) / ref;
+}}
+
+/* ThighReliability.factor and FusedKalmanSmoother.thigh_rows: this stride's sigma_thigh row */
+static void sm_thigh_row(gaitexp_smoother_state *k) {{
+    gaitexp_time f = 1.0, scale;
+    int i;
+    if (k->rel_count) f = sqrt((sm_fsum_reliability(k->rel_buf, k->rel_head, k->rel_count) + {w['thigh_prior']!r})
+                               / (k->rel_count + {w['thigh_prior']!r}));
+    scale = GX.sm_thigh_scale[k->row] * f;
+    for (i = 0; i < {g}; ++i) {{
+        gaitexp_time raw = GX.sm_thigh_raw[k->row][i];
+        gaitexp_time sig = raw >= 0.0 ? scale * raw : {w['sigma_thigh_max']!r};
+        if (sig < {w['sigma_thigh_min']!r}) sig = {w['sigma_thigh_min']!r};
+        if (sig > {w['sigma_thigh_max']!r}) sig = {w['sigma_thigh_max']!r};
+        k->thigh_sd[i] = (gaitexp_real)sig;
+    }}
+}}
+"""
+    return out
+
+
+def _walker_restart(sm: dict) -> str:
+    """The restart's walker-noise statements (after the noise row is set)."""
+    w = sm.get("walker")
+    if not w:
+        return ""
+    if w["cv_prior"] > 0:
+        out = "        k->time_slope = (gaitexp_real)(GX.sm_time_scale[k->row] * sm_blended_cv(&k->clock, GX.sm_duration_cv[k->row]));\n"
+    else:
+        out = "        k->time_slope = GX.sm_time_k[k->row];\n"
+    if w["thigh_prior"] > 0:
+        clock = sm["clock"]
+        out += f"""        if (!k->clock.from_heel_strike) {{ /* a recording break: the history was cleared */
+            k->rel_head = k->rel_count = 0;
+        }} else if (prev_from_hs) {{
+            gaitexp_time dur = t_s - prev_t0;
+            if ({clock['min_ratio']!r} * prev_pred <= dur && dur <= {clock['max_ratio']!r} * prev_pred) {{ /* the stride the history accepted */
+                gaitexp_time ratio = sm_stride_ratio(k, dur, prev_row);
+                if (ratio == ratio) {{
+                    if (k->rel_count < {w['n_strides']}) k->rel_buf[(k->rel_head + k->rel_count++) % {w['n_strides']}] = ratio;
+                    else {{
+                        k->rel_buf[k->rel_head] = ratio;
+                        k->rel_head = (k->rel_head + 1) % {w['n_strides']};
+                    }}
+                }}
+            }}
+        }}
+        k->rel_n = 0;
+        k->rel_s2 = k->rel_st = k->rel_t2 = 0.0;
+        sm_thigh_row(k);
+"""
+    return out
+
+
 def _max_label(sm: dict) -> bool:
     """The restart reads the mode at the thigh maximum (``MaxLabel``, smoothers/base.py)."""
     return bool(sm.get("reset_lag")) and sm.get("reset_anchor") == "thigh_max"
@@ -666,8 +777,21 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     wrap = ("    if (k->x0 < GX_C(0.0) || k->x0 >= GX_C(1.0)) c = k->x0 - GX_FLOOR(k->x0); /* wrap: before the heel strike / past the cycle */\n"
             if sm["wrap"] else "")
     call = "s_tilde = sm_update(&tr->sm, t_s, s_hat, heel_strike, lag_s, since_max_s, mode, &rate);"
+    walker = sm.get("walker")
+    thigh_walker = bool(walker and walker["thigh_prior"] > 0)
+    prev_decl = ("    gaitexp_time prev_t0 = k->clock.t_start, prev_pred = k->clock.pred_s; /* the running stride, for the restart */\n"
+                 "    int prev_from_hs = k->clock.from_heel_strike, prev_row = k->row;\n" if thigh_walker else "")
+    sums = ("""    if (s_hat == s_hat) { /* this stride's thigh-phase sums (ThighReliability) */
+        gaitexp_time y = (gaitexp_time)s_hat, tau = t_s - k->clock.t_start;
+        k->rel_n++;
+        k->rel_s2 += y * y;
+        k->rel_st += y * tau;
+        k->rel_t2 += tau * tau;
+    }
+""" if thigh_walker else "")
+    thigh_sd = "k->thigh_sd[gi]" if thigh_walker else "GX.sm_noise[k->row][gi]"
     if name == "kalman_fused":  # OnlineFusedKalman: the adaptive recursion with learned timing and rate noise
-        timing = f"{lit(sm['sigma_t'])} + GX.sm_time_k[k->row] * y_t"
+        timing = f"{lit(sm['sigma_t'])} + " + ("k->time_slope" if walker else "GX.sm_time_k[k->row]") + " * y_t"
         rate_noise = f"""            {{
                 gaitexp_real sd2 = GX.sm_rate_sigma[k->row][gi];
                 r1 = huber_var(sd2 * sd2, y1 - k->x1, {lit(sm['rate_gate'])}, sd2);
@@ -677,7 +801,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         rate_noise = f"            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});"
     twin = ("OnlineFusedKalman (smoothers/kalman_fused.py: OnlineAdaptiveKalman with the learned noise tables)"
             if name == "kalman_fused" else "OnlineAdaptiveKalman (smoothers/kalman_adaptive.py)")
-    fn = kf + _restart_lag_code(sm) + f"""
+    fn = kf + _restart_lag_code(sm) + (_walker_code(sm) if walker else "") + f"""
 /* huber_var / merge_phase_measurements / {twin} */
 static gaitexp_real huber_var(gaitexp_real r0, gaitexp_real e, gaitexp_real gate, gaitexp_real sigma) {{
     gaitexp_real lim = gate * sigma;
@@ -695,10 +819,10 @@ static gaitexp_real merge_phase(gaitexp_real y_hat, gaitexp_real r_hat, gaitexp_
 static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaitexp_real s_hat, int heel_strike,
                               gaitexp_real lag_s, gaitexp_real since_max_s, int mode, gaitexp_real *rate) {{
     gaitexp_real y_t, sdt, rt, ys, rs, y1, r1, c;
-{unused_lag}{ml_step}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
+{prev_decl}{unused_lag}{ml_step}    if (sm_clock_step(&k->clock, t_s, heel_strike, mode)) {{
         gaitexp_real lag = {lag_expr};
 {ml_clear}        k->row = GX.sm_noise_row[k->clock.seg_mode];
-        k->t_hs = t_s - (gaitexp_time)lag; /* the heel strike, lag_s before this sample */
+{_walker_restart(sm)}        k->t_hs = t_s - (gaitexp_time)lag; /* the heel strike, lag_s before this sample */
         k->x0 = lag / k->clock.pred_s;
         k->x1 = GX_C(1.0) / k->clock.pred_s;
         k->p00 = {lit(sm['p00'])};
@@ -721,7 +845,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         if (GX_C(0.0) > xc) xc = GX_C(0.0);
         if (GX_C(1.0) < xc) xc = GX_C(1.0);
         gi = (int)GX_FLOOR(xc * {lit(g_last)} + GX_C(0.5));
-        sd1 = GX.sm_noise[k->row][gi];
+        sd1 = {thigh_sd};
         r0k = huber_var(sd1 * sd1, s_hat - k->x0, {lit(sm['gate'])}, sd1);
         ys = merge_phase(s_hat, r0k, y_t, rt, &rs);
         if (k->prev_y == k->prev_y) {{
@@ -742,11 +866,14 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     c = k->x0;
     if (GX_C(0.0) > c) c = GX_C(0.0);
     if ({lit(sm['max_phase'])} < c) c = {lit(sm['max_phase'])};
-{mono}{wrap}    *rate = k->x1;
+{mono}{wrap}{sums}    *rate = k->x1;
     return c;
 }}
 """
     return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
+                + ("\n    tr->sm.time_slope = GX.sm_time_k[tr->sm.row];" if walker else "")
+                + ("\n    tr->sm.rel_head = tr->sm.rel_count = tr->sm.rel_n = 0;\n    tr->sm.rel_s2 = tr->sm.rel_st = tr->sm.rel_t2 = 0.0;"
+                   if thigh_walker else "")
                 + (MAX_LABEL_INIT if _max_label(sm) else "")), call
 
 

@@ -312,10 +312,7 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         return keys.index(label) if label in keys else 0
 
     if fused:  # timing_sigma = sigma_time0 + (time noise scale of the row's mode * cv[row]) * s_T; rate_noise from its table
-        for key in ("history_cv_prior_strides", "thigh_history_prior_strides"):
-            if float(st.get(key) or 0.0) > 0:
-                raise ExportError(f"smoother.{key}={st[key]}: noise from the walker's own recent strides is not in the "
-                                  "C tracker (set it to 0 to export)")
+        walker = _walker_noise(sm, st, len(table))
         time_k = ([float(v) for v in sm["time_slope"]] if "time_slope" in sm
                   else [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]])
         rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
@@ -324,15 +321,46 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         time_k = [float(st["sigma_t_per_phase"])] * len(table)
         rate_table = None
         sigma_t = float(st["sigma_t"])
+        walker = None
     out.update(
         clock=_clock(priors, st, by_mode, modes),
         noise=table,
         noise_row_of_mode=[noise_row(m) for m in modes],
         sigma_t=sigma_t, time_k=time_k, rate_sigma=rate_table,
         sigma_d2=float(st["sigma_d2"]), gate=float(st["gate"]), rate_gate=float(st["rate_gate"]),
-        monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]),
+        monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]), walker=walker,
     )
     return out
+
+
+def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:
+    """``FusedKalmanSmoother.segment_slope`` (cv blended with the walker's stride history) and
+    ``ThighReliability`` / ``thigh_rows`` (sigma_thigh rescaled by the walker's recent thigh
+    errors) constants per noise row; None when both are off."""
+    from ..smoothers.kalman_fused import MIN_RATIO_SAMPLES
+
+    cv_prior = float(st.get("history_cv_prior_strides") or 0.0)
+    thigh_prior = float(st.get("thigh_history_prior_strides") or 0.0)
+    if cv_prior <= 0 and thigh_prior <= 0:
+        return None
+    need = ("time_noise_scale", "thigh_scale", "thigh_raw", "thigh_ref", "duration_cv")
+    if any(k not in sm for k in need):
+        raise ExportError("smoother kalman_fused: history_cv_prior_strides / thigh_history_prior_strides > 0 but the "
+                          "fold-model file has no walker-noise tables (written by an older gaitexp? re-run the job)")
+    rows = [sm[k] for k in need]
+    if any(len(r) != n_rows for r in rows):
+        raise ExportError(f"smoother kalman_fused: walker-noise tables do not have {n_rows} noise rows")
+    return {
+        "cv_prior": cv_prior, "thigh_prior": thigh_prior, "n_strides": max(int(st["n_strides"]), 1),
+        "min_ratio_samples": int(MIN_RATIO_SAMPLES),
+        "sigma_thigh_min": float(st["sigma_thigh_min"]), "sigma_thigh_max": float(st["sigma_thigh_max"]),
+        "time_scale": [float(v) for v in sm["time_noise_scale"]],
+        "duration_cv": [float(v) for v in sm["duration_cv"]],
+        "thigh_scale": [float(v) for v in sm["thigh_scale"]],
+        # unknown (inf / NaN) as -1: sigma_thigh_max there (errors are >= 0)
+        "thigh_raw": [[-1.0 if v is None or not math.isfinite(v) else float(v) for v in r] for r in sm["thigh_raw"]],
+        "thigh_ref": [-1.0 if v is None or not math.isfinite(v) else float(v) for v in sm["thigh_ref"]],  # -1: unknown
+    }
 
 
 # controller -------------------------------------------------------------------------

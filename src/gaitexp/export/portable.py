@@ -127,6 +127,12 @@ def smoother_doc(sm) -> dict:
         doc["rate_sigma"] = plain(np.asarray(sm.rate_sigma_, dtype=float))
         doc["duration_cv"] = plain(np.asarray(sm.duration_cv_, dtype=float))  # per key
         doc["time_slope"] = plain(np.asarray(sm.time_slope_, dtype=float))  # per key: time noise scale (per mode) x cv
+        # the noise from the walker's recent strides (history_cv_prior_strides, thigh_history_prior_strides), per key:
+        keys = list(sm.noise_keys_) or [GLOBAL]
+        doc["time_noise_scale"] = [sm.scale_of(k, "time_noise_scale") for k in keys]
+        doc["thigh_scale"] = plain(np.asarray(sm.thigh_scale_, dtype=float))  # thigh noise scale of the key
+        doc["thigh_raw"] = plain(np.asarray(sm.thigh_raw_, dtype=float))  # smoothed training error before scale, null: unknown
+        doc["thigh_ref"] = plain(np.asarray(sm.thigh_ref_, dtype=float))  # mean squared training error, null: unknown
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

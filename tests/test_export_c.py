@@ -6,6 +6,8 @@ streams (mode switches, NaN samples, non-increasing stamps, recording gaps, unkn
 against ``PhaseTracker`` directly, controller currents included. Realtime jobs (the plant
 streams): the C tracker with its own heel-strike trigger, fed only the signals the device
 reads, gives the job's streamed heel strikes sample for sample and its phases within 1e-9.
++experiment=best (walker thigh calibration, kalman_fused with noise from the walker's recent
+strides): the same parity, synthetic and on every shared recording.
 """
 from __future__ import annotations
 

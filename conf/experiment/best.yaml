@@ -21,8 +21,7 @@
 # last 32 strides) and the rate's process noise (sigma_b 0.15) were chosen the same way, by LOSO
 # over the six subjects on a partial grid of sigma_b 0.05-0.3 x n_strides 8-64 (25 points), before
 # the nested CV, which ran with them.
-# The calibration is in the C export; the smoother's noise from the walker's recent strides
-# (history_cv_prior_strides, thigh_history_prior_strides) is not (gaitexp-export refuses it).
+# All of it (the calibration, the noise from the walker's recent strides) is in the C export.
 defaults:
   - override /estimator: piecewise_sigmoid_calibrated
   - override /smoother: kalman_fused

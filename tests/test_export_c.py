@@ -175,7 +175,10 @@ def assert_calibration_moves_the_thigh(result, fold="all"):
     on its first trial (so the C replay's parity covers the calibration arithmetic)."""
     est = result.models[fold]["estimator"]
     assert est.walker_calibration_strides > 0 and est.thigh_range_deg_
-    d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
+    tr = result.traces
+    if "fold" in tr and (tr["fold"] == str(fold)).any():  # the fold's own (held-out) trials
+        tr = tr[tr["fold"] == str(fold)]
+    d = tr[tr["trial"] == tr["trial"].iloc[0]]
     x = d["thigh_deg"].to_numpy(float)
     cal = est.calibrated(d["time_s"].to_numpy(), x, np.flatnonzero(d["heel_strike_detected"].to_numpy(bool)), d["mode"].to_numpy())
     assert np.nanmax(np.abs(cal - x)) > 0.1
@@ -361,12 +364,19 @@ def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
 @needs_cc
 @pytest.mark.real_data
 @pytest.mark.slow
-def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
-    """All of ../shared/data/real, leave-one-subject-out: one export per fold."""
+@pytest.mark.parametrize("name,overrides", [
+    ("adaptive_pd", ["dataset.root=../shared/data/real", "smoother=kalman_adaptive", "controller=virtual_constraint_pd"]),
+    # the walker calibration and walker-stride noise on subjects the models were not fitted on
+    ("hipexo_best", ["dataset.root=../shared/data/real/hipexo", *BEST]),
+], ids=["adaptive_pd", "hipexo_best"])
+def test_c_replay_equals_the_job_on_all_real_recordings_loso(name, overrides, tmp_path):
+    """All of ../shared/data/real (HipExo for best), leave-one-subject-out: one export per fold."""
     data = require_shared_data()
-    result, job_dir = job_folder(["dataset=tidy", f"dataset.root={data / 'real'}", "evaluation=loso",
-                                  "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], tmp_path / "job")
+    overrides = [o.replace("../shared/data", str(data)) for o in overrides]
+    result, job_dir = job_folder(["dataset=tidy", "evaluation=loso", *overrides], tmp_path / "job")
     for k, fold in enumerate(result.models):
+        if name == "hipexo_best":
+            assert_calibration_moves_the_thigh(result, fold)
         exe = build(job_dir, tmp_path / f"c{k}", fold=str(fold))
         sub = result.traces[result.traces["fold"] == str(fold)]
         one = type(result)(traces=sub.reset_index(drop=True), metrics=result.metrics)

@@ -6,6 +6,8 @@ streams (mode switches, NaN samples, non-increasing stamps, recording gaps, unkn
 against ``PhaseTracker`` directly, controller currents included. Realtime jobs (the plant
 streams): the C tracker with its own heel-strike trigger, fed only the signals the device
 reads, gives the job's streamed heel strikes sample for sample and its phases within 1e-9.
++experiment=best (walker thigh calibration, kalman_fused with noise from the walker's recent
+strides): the same parity, synthetic and on every shared recording.
 """
 from __future__ import annotations
 
@@ -38,6 +40,9 @@ CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH: the exported C tracker cannot be built")
 SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[LW,SA,RD]"]
 PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
+#: the walker thigh calibration + kalman_fused with noise from the walker's recent strides
+BEST = ["+experiment=best"]
+CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history")
 
 
 def compose_cfg(overrides):
@@ -99,6 +104,18 @@ def synth_jobs(tmp_path_factory):
         "time_based": job_folder(SYNTH + ["estimator=time_based", "smoother=kalman_adaptive", "smoother.noise_model=profile",
                                           "controller=virtual_constraint_pd"], base / "time_based"),
         "piecewise_online": job_folder(SYNTH + ["estimator=piecewise_online", "controller=virtual_constraint_pd"], base / "piecewise_online"),
+        # the walker thigh calibration (estimator.walker_calibration_strides 8), per mode and global
+        "calibrated": job_folder(SYNTH + ["estimator=piecewise_sigmoid_calibrated", "smoother=kalman_adaptive",
+                                          "controller=virtual_constraint_pd"], base / "calibrated"),
+        "calibrated_global": job_folder(SYNTH + ["estimator=piecewise_sigmoid_calibrated", "model_by=global",
+                                                 "controller=virtual_constraint_pd"],
+                                        base / "calibrated_global"),
+        "best": job_folder(SYNTH + BEST + ["controller=virtual_constraint_pd"], base / "best"),
+        # kalman_fused's walker noise one at a time: stride-time cv from the history / thigh error ratios
+        "best_cv_history": job_folder(SYNTH + BEST + ["smoother.thigh_history_prior_strides=0", "controller=virtual_constraint_pd"],
+                                      base / "best_cv_history"),
+        "best_thigh_history": job_folder(SYNTH + BEST + ["smoother.history_cv_prior_strides=0", "controller=virtual_constraint_pd"],
+                                         base / "best_thigh_history"),
     }
 
 
@@ -135,14 +152,101 @@ def built(synth_jobs, tmp_path_factory):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online"])
+@pytest.mark.parametrize("name", ["paper", "adaptive_pd", "time_based", "piecewise_online", *CALIBRATED])
 def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
     result, job_dir = synth_jobs[name]
     exe, src = built[name]
+    if name in CALIBRATED:
+        assert_calibration_moves_the_thigh(result)
+        code = (src / "gaitexp_tracker.c").read_text()
+        assert "est_calibrate(e, t_s, x, heel_strike)" in code
+        if name.startswith("best"):
+            assert_walker_noise_moves_the_phase(result)
+            assert ("sm_blended_cv(" in code) == (name != "best_thigh_history")
+            assert ("sm_thigh_row(" in code) == (name != "best_cv_history")
     worst = check_replay_equals_job(exe, result, job_dir)
     assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
     readme = (src / "README.md").read_text()
     assert "sizeof(gaitexp_tracker)" in readme and "| double |" in readme
+
+
+def assert_calibration_moves_the_thigh(result, fold="all"):
+    """The job's estimator maps the thigh through a walker calibration that is not the identity
+    on its first trial (so the C replay's parity covers the calibration arithmetic)."""
+    est = result.models[fold]["estimator"]
+    assert est.walker_calibration_strides > 0 and est.thigh_range_deg_
+    tr = result.traces
+    if "fold" in tr and (tr["fold"] == str(fold)).any():  # the fold's own (held-out) trials
+        tr = tr[tr["fold"] == str(fold)]
+    d = tr[tr["trial"] == tr["trial"].iloc[0]]
+    x = d["thigh_deg"].to_numpy(float)
+    cal = est.calibrated(d["time_s"].to_numpy(), x, np.flatnonzero(d["heel_strike_detected"].to_numpy(bool)), d["mode"].to_numpy())
+    assert np.nanmax(np.abs(cal - x)) > 0.1
+
+
+FSUM_MAIN = r"""
+#include <stdio.h>
+#include <stdlib.h>
+int main(int argc, char **argv) {
+    gaitexp_real v[8];
+    int head = atoi(argv[1]), count = argc - 2, k;
+    for (k = 0; k < count; ++k) v[(head + k) % 8] = (gaitexp_real)strtod(argv[2 + k], NULL);
+    printf("%a\n", (double)est_cal_fsum(v, head, count));
+    return 0;
+}
+"""
+
+
+@needs_cc
+def test_c_calibration_sum_is_math_fsum(tmp_path):
+    """The ring sum of the exported walker calibration equals math.fsum bit for bit (a plain sum
+    would not: cancellation, round-half-even ties), read from the generated code itself."""
+    import math
+
+    from gaitexp.export.c_source import _calibration_code
+
+    code = _calibration_code({"n_strides": 8, "prior_strides": 8.0, "max_gap_s": 0.5, "min_samples": 10,
+                              "min_gain": 0.5, "max_gain": 2.0})
+    fsum_fn = code[:code.index("static void est_cal_clear")]
+    src = tmp_path / "fsum.c"
+    src.write_text("#include <math.h>\ntypedef double gaitexp_real;\n#define GX_C(x) ((gaitexp_real)(x))\n"
+                   "#define GX_FABS fabs\n" + fsum_fn + FSUM_MAIN)
+    exe = tmp_path / "fsum"
+    subprocess.run([CC, "-std=c99", "-O2", "-Wall", "-Werror", str(src), "-lm", "-o", str(exe)], check=True)
+    rng = np.random.default_rng(11)
+    cases = [[1e16, 1.0, -1e16], [1.0, 1e100, 1.0, -1e100], [0.1] * 8, [1.0, 2.0 ** -53, 2.0 ** -106],
+             [1.0, 2.0 ** -53, -2.0 ** -106], [3.0, -2.0 ** -52, 2.0 ** -105], []]
+    cases += [list(rng.normal(0, 10, int(rng.integers(1, 9))) * 10.0 ** rng.integers(-8, 9, 1)) for _ in range(40)]
+    cases += [list(rng.choice([-1, 1], 8) * rng.uniform(0.5, 2.0, 8)) for _ in range(20)]
+    n_plain_differs = 0
+    for k, vals in enumerate(cases):
+        head = k % 8
+        out = subprocess.run([str(exe), str(head), *[float(v).hex() for v in vals]], capture_output=True, text=True, check=True)
+        got = float.fromhex(out.stdout.strip())
+        assert got == math.fsum(vals), (vals, got, math.fsum(vals))
+        plain = 0.0
+        for v in vals:
+            plain += v
+        n_plain_differs += plain != math.fsum(vals)
+    assert n_plain_differs >= 3  # the cases do tell an exact sum from a plain one
+
+
+def assert_walker_noise_moves_the_phase(result, fold="all"):
+    """kalman_fused's noise from the walker's recent strides changes s_tilde on the first trial
+    (the same smoother with both off differs), so the replay's parity covers it."""
+    import copy
+
+    fitted = result.models[fold]
+    sm = fitted["smoother"]
+    assert sm.history_cv_prior_strides > 0 or sm.thigh_history_prior_strides > 0
+    off = copy.copy(sm)
+    off.history_cv_prior_strides = off.thigh_history_prior_strides = 0.0
+    d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
+    args = (d["time_s"].to_numpy(), d["s_hat"].to_numpy(float), np.flatnonzero(d["heel_strike_detected"].to_numpy(bool)),
+            d["mode"].to_numpy())
+    on_s, off_s = sm.smooth(*args).s_tilde, off.smooth(*args).s_tilde
+    np.testing.assert_allclose(on_s, d["s_tilde"].to_numpy(float), atol=1e-9, rtol=0)
+    assert np.nanmax(np.abs(on_s - off_s)) > 1e-4
 
 
 def edge_stream(n=900, seed=5):
@@ -169,7 +273,7 @@ def edge_stream(n=900, seed=5):
 
 
 @needs_cc
-@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online"])
+@pytest.mark.parametrize("name", ["adaptive_pd", "time_based", "piecewise_online", *CALIBRATED])
 def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     result, _ = synth_jobs[name]
     fitted = result.models["all"]
@@ -182,6 +286,10 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
         i_k, i_a = tracker.step(float(t[i]), float(knee[i]), float(ankle[i]))
         ref[i] = (ph.s_hat, ph.s_tilde, *tracker.ctl.desired_deg, i_k, i_a)
     assert tracker.n_ignored == 2
+    if name in CALIBRATED:  # strides were accepted after the 0.8 s gap emptied the calibration
+        assert len(tracker.est.cal.cal.buf) >= 1 and tracker.est.cal.cal.offset != 0.0
+    if name in ("best", "best_thigh_history"):  # ... and the walker's thigh reliability
+        assert len(tracker.sm.rel.buf) >= 1
     o = replay(exe, t, thigh, hs, modes, knee, ankle)
     cols = ["s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg", "knee_current_a", "ankle_current_a"]
     for j, col in enumerate(cols):
@@ -191,9 +299,10 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
 
 
 @needs_cc
-def test_float32_build_stays_close_to_double(synth_jobs, built):
-    result, _ = synth_jobs["adaptive_pd"]
-    exe64, src = built["adaptive_pd"]
+@pytest.mark.parametrize("name", ["adaptive_pd", "calibrated", "best"])
+def test_float32_build_stays_close_to_double(synth_jobs, built, name):
+    result, _ = synth_jobs[name]
+    exe64, src = built[name]
     exe32 = compile_replay(src, float32=True, cc=CC)
     d = result.traces[result.traces["trial"] == result.traces["trial"].iloc[0]]
     args = (d["time_s"].to_numpy(), d["thigh_deg"].to_numpy(float), d["heel_strike_detected"].to_numpy(), d["mode"].to_numpy())
@@ -229,29 +338,45 @@ REAL = [
                                        "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], marks=pytest.mark.slow),
     pytest.param("hipexo_time_based", ["dataset.root=../shared/data/real/hipexo", "dataset.max_files=4", "estimator=time_based"],
                  marks=pytest.mark.slow),
+    # +experiment=best (walker thigh calibration) on every shared recording of each set
+    ("hipexo_best", ["dataset.root=../shared/data/real/hipexo", *BEST]),
+    pytest.param("xsens_best", ["dataset.root=../shared/data/real/xsens", *BEST], marks=pytest.mark.slow),
 ]
 
 
 @needs_cc
 @pytest.mark.real_data
-@pytest.mark.parametrize("name,overrides", REAL, ids=["xsens_paper", "xsens_adaptive_pd", "hipexo_time_based"])
+@pytest.mark.parametrize("name,overrides", REAL, ids=["xsens_paper", "xsens_adaptive_pd", "hipexo_time_based", "hipexo_best",
+                                                      "xsens_best"])
 def test_c_replay_equals_the_job_on_real_recordings(name, overrides, tmp_path):
     data = require_shared_data()
     overrides = [o.replace("../shared/data", str(data)) for o in overrides]
     result, job_dir = job_folder(["dataset=tidy", *overrides], tmp_path / "job")
     exe = build(job_dir, tmp_path / "c")
+    if name.endswith("_best"):
+        assert_calibration_moves_the_thigh(result)
+        assert_walker_noise_moves_the_phase(result)
+        n_files = len(list(Path(overrides[0].split("=", 1)[1]).glob("*.parquet")))
+        assert result.traces.groupby(["trial", "side"], observed=True).ngroups == n_files  # every recording replayed
     check_replay_equals_job(exe, result, job_dir)
 
 
 @needs_cc
 @pytest.mark.real_data
 @pytest.mark.slow
-def test_c_replay_equals_the_job_on_all_real_recordings_loso(tmp_path):
-    """All of ../shared/data/real, leave-one-subject-out: one export per fold."""
+@pytest.mark.parametrize("name,overrides", [
+    ("adaptive_pd", ["dataset.root=../shared/data/real", "smoother=kalman_adaptive", "controller=virtual_constraint_pd"]),
+    # the walker calibration and walker-stride noise on subjects the models were not fitted on
+    ("hipexo_best", ["dataset.root=../shared/data/real/hipexo", *BEST]),
+], ids=["adaptive_pd", "hipexo_best"])
+def test_c_replay_equals_the_job_on_all_real_recordings_loso(name, overrides, tmp_path):
+    """All of ../shared/data/real (HipExo for best), leave-one-subject-out: one export per fold."""
     data = require_shared_data()
-    result, job_dir = job_folder(["dataset=tidy", f"dataset.root={data / 'real'}", "evaluation=loso",
-                                  "smoother=kalman_adaptive", "controller=virtual_constraint_pd"], tmp_path / "job")
+    overrides = [o.replace("../shared/data", str(data)) for o in overrides]
+    result, job_dir = job_folder(["dataset=tidy", "evaluation=loso", *overrides], tmp_path / "job")
     for k, fold in enumerate(result.models):
+        if name == "hipexo_best":
+            assert_calibration_moves_the_thigh(result, fold)
         exe = build(job_dir, tmp_path / f"c{k}", fold=str(fold))
         sub = result.traces[result.traces["fold"] == str(fold)]
         one = type(result)(traces=sub.reset_index(drop=True), metrics=result.metrics)

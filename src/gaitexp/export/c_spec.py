@@ -115,6 +115,8 @@ def needs_mode(spec: "TrackerSpec") -> bool:
     lookups = [est.get("row_of_mode", []), sm.get("prior_rate", []), sm.get("noise_row_of_mode", []),
                *ctl["spline_of_mode"].values()]
     lookups += [comp["clock"]["prior_s"] for comp in (est, sm) if comp.get("clock")]
+    if est.get("calibration"):
+        lookups += [est["calibration"]["range_deg"], est["calibration"]["has_range"]]
     return any(_varies(v) for v in lookups if len(v) > 1)
 
 
@@ -146,9 +148,6 @@ def _estimator(est: dict, modes: list[str]) -> dict:
     st = est["settings"]
     by_mode = st.get("model_by", "mode") == "mode"
     if est["name"] == "piecewise_sigmoid":
-        if int(st.get("walker_calibration_strides", 0)) > 0:
-            raise ExportError("estimator piecewise_sigmoid: walker_calibration_strides > 0 is not ported to C "
-                              "(export a job run with estimator.walker_calibration_strides=0)")
         models = est["models"]
         if GLOBAL not in models:
             raise ExportError("estimator piecewise_sigmoid: the fold has no global model '*'")
@@ -167,13 +166,36 @@ def _estimator(est: dict, modes: list[str]) -> dict:
                          "retraction_gate_deg": float(m["retraction_gate_deg"]), "has_retraction": has_re})
         row_of = [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]
         return {"name": "piecewise_sigmoid", "rows": rows, "row_of_mode": row_of,
-                "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True))}
+                "hysteresis_deg": float(st["hysteresis_deg"]), "retraction": bool(st.get("retraction", True)),
+                "calibration": _walker_calibration(est, modes, by_mode)}
     if est["name"] == "piecewise_online":
         return _piecewise_online(est)
     # time_based
     priors = {k: float(v) for k, v in est["priors_s"].items()}
     return {"name": "time_based", "max_phase": float(st["max_phase"]),
             "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _walker_calibration(est: dict, modes: list[str], by_mode: bool) -> dict | None:
+    """``OnlineWalkerCalibration`` settings and, per mode index, the training (lo, hi) the
+    online estimator passes as ``ref`` (``thigh_range(mode)``: the model key's, None: no range)."""
+    from ..estimators.thigh_calibration import MAX_GAIN, MIN_GAIN, MIN_SAMPLES
+
+    st = est["settings"]
+    n = int(st.get("walker_calibration_strides", 0))
+    if n <= 0:
+        return None
+    ranges = est.get("thigh_range_deg")
+    if ranges is None:
+        raise ExportError("estimator piecewise_sigmoid: walker_calibration_strides > 0 but the fold-model file has no "
+                          "thigh_range_deg (written by an older gaitexp? re-run the job)")
+    models = est["models"]
+    refs = [ranges.get(m if (by_mode and m in models) else GLOBAL) for m in modes]  # PhaseEstimator.model_key
+    return {"n_strides": n, "prior_strides": float(st["walker_calibration_prior_strides"]),
+            "max_gap_s": float(st["max_gap_s"]), "min_samples": int(MIN_SAMPLES),
+            "min_gain": float(MIN_GAIN), "max_gain": float(MAX_GAIN),
+            "has_range": [r is not None for r in refs],
+            "range_deg": [[float(r[0]), float(r[1])] if r is not None else [0.0, 0.0] for r in refs]}
 
 
 def _piecewise_online(est: dict) -> dict:
@@ -290,10 +312,7 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         return keys.index(label) if label in keys else 0
 
     if fused:  # timing_sigma = sigma_time0 + (time noise scale of the row's mode * cv[row]) * s_T; rate_noise from its table
-        for key in ("history_cv_prior_strides", "thigh_history_prior_strides"):
-            if float(st.get(key) or 0.0) > 0:
-                raise ExportError(f"smoother.{key}={st[key]}: noise from the walker's own recent strides is not in the "
-                                  "C tracker (set it to 0 to export)")
+        walker = _walker_noise(sm, st, len(table))
         time_k = ([float(v) for v in sm["time_slope"]] if "time_slope" in sm
                   else [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]])
         rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
@@ -302,15 +321,46 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         time_k = [float(st["sigma_t_per_phase"])] * len(table)
         rate_table = None
         sigma_t = float(st["sigma_t"])
+        walker = None
     out.update(
         clock=_clock(priors, st, by_mode, modes),
         noise=table,
         noise_row_of_mode=[noise_row(m) for m in modes],
         sigma_t=sigma_t, time_k=time_k, rate_sigma=rate_table,
         sigma_d2=float(st["sigma_d2"]), gate=float(st["gate"]), rate_gate=float(st["rate_gate"]),
-        monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]),
+        monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]), walker=walker,
     )
     return out
+
+
+def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:
+    """``FusedKalmanSmoother.segment_slope`` (cv blended with the walker's stride history) and
+    ``ThighReliability`` / ``thigh_rows`` (sigma_thigh rescaled by the walker's recent thigh
+    errors) constants per noise row; None when both are off."""
+    from ..smoothers.kalman_fused import MIN_RATIO_SAMPLES
+
+    cv_prior = float(st.get("history_cv_prior_strides") or 0.0)
+    thigh_prior = float(st.get("thigh_history_prior_strides") or 0.0)
+    if cv_prior <= 0 and thigh_prior <= 0:
+        return None
+    need = ("time_noise_scale", "thigh_scale", "thigh_raw", "thigh_ref", "duration_cv")
+    if any(k not in sm for k in need):
+        raise ExportError("smoother kalman_fused: history_cv_prior_strides / thigh_history_prior_strides > 0 but the "
+                          "fold-model file has no walker-noise tables (written by an older gaitexp? re-run the job)")
+    rows = [sm[k] for k in need]
+    if any(len(r) != n_rows for r in rows):
+        raise ExportError(f"smoother kalman_fused: walker-noise tables do not have {n_rows} noise rows")
+    return {
+        "cv_prior": cv_prior, "thigh_prior": thigh_prior, "n_strides": max(int(st["n_strides"]), 1),
+        "min_ratio_samples": int(MIN_RATIO_SAMPLES),
+        "sigma_thigh_min": float(st["sigma_thigh_min"]), "sigma_thigh_max": float(st["sigma_thigh_max"]),
+        "time_scale": [float(v) for v in sm["time_noise_scale"]],
+        "duration_cv": [float(v) for v in sm["duration_cv"]],
+        "thigh_scale": [float(v) for v in sm["thigh_scale"]],
+        # unknown (inf / NaN) as -1: sigma_thigh_max there (errors are >= 0)
+        "thigh_raw": [[-1.0 if v is None or not math.isfinite(v) else float(v) for v in r] for r in sm["thigh_raw"]],
+        "thigh_ref": [-1.0 if v is None or not math.isfinite(v) else float(v) for v in sm["thigh_ref"]],  # -1: unknown
+    }
 
 
 # controller -------------------------------------------------------------------------

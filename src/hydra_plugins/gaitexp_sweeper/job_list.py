@@ -23,6 +23,8 @@ from typing import List, Optional
 import yaml
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
+
+from .compose_memo import memoised
 from hydra.core.override_parser.types import Override
 from hydra.errors import HydraException
 
@@ -54,6 +56,9 @@ class JobListSweeper(BasicSweeper):
     def __init__(self, max_batch_size: Optional[int], params: Optional[dict] = None, jobs_file: Optional[str] = None) -> None:
         super().__init__(max_batch_size=max_batch_size, params=params)
         self.jobs_file = jobs_file
+
+    def setup(self, *, hydra_context, task_function, config) -> None:
+        super().setup(hydra_context=memoised(hydra_context), task_function=task_function, config=config)
 
     def split_arguments(self, overrides: List[Override], max_batch_size: Optional[int]) -> List[List[List[str]]]:
         """The command-line overrides + every listed job's own (last: they win), in ``max_batch_size`` chunks."""

@@ -32,6 +32,7 @@ from hydra.core.utils import JobReturn, JobStatus
 from hydra.types import HydraContext
 from omegaconf import OmegaConf
 
+from .compose_memo import memoised
 from .composed_once import ComposedOnce
 
 CHUNKS_PER_WORKER = 4  # load balance against Hydra's state shipped once per chunk (~10 ms)
@@ -162,6 +163,7 @@ class ParallelCheckSweeper(BasicSweeper):
         self.starting: Optional[threading.Thread] = None
 
     def setup(self, *, hydra_context: HydraContext, task_function, config) -> None:
+        hydra_context = memoised(hydra_context)  # one compose per group selection, in every process
         if basic_launcher(config):  # the check's configs are the launcher's (same process)
             hydra_context = HydraContext(config_loader=ComposedOnce(hydra_context.config_loader), callbacks=hydra_context.callbacks)
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)

@@ -16,6 +16,8 @@ from typing import Optional, Sequence
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 
+from .compose_memo import memoised
+
 
 @dataclass
 class QuickCheckSweeperConf(BasicSweeperConf):
@@ -28,6 +30,9 @@ ConfigStore.instance().store(group="hydra/sweeper", name="quick_check", node=Qui
 class QuickCheckSweeper(BasicSweeper):
     def __init__(self, max_batch_size: Optional[int], params: Optional[dict] = None) -> None:
         super().__init__(max_batch_size=max_batch_size, params=params)
+
+    def setup(self, *, hydra_context, task_function, config) -> None:
+        super().setup(hydra_context=memoised(hydra_context), task_function=task_function, config=config)
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         super().validate_batch_is_legal(batch[:1])

@@ -1,0 +1,161 @@
+"""A Hydra ``ConfigLoader`` that composes each distinct selection of config-group entries once
+per process and gives every job of that selection its own copy, with the job's value
+overrides applied the way Hydra applies them.
+
+Hydra's ``load_sweep_config`` builds a job's config in two steps (``ConfigLoaderImpl``):
+the defaults tree from the config-group overrides (``estimator=atan2_int``,
+``+experiment=best``, ``hydra/launcher=joblib``) and the merge of every config it lists
+(~0.2 s for gaitexp's tree), then the value overrides (``seed=3``, ``dataset.root=...``)
+applied one after another to that composed config, then the ``hydra.overrides`` /
+``hydra.job.override_dirname`` / ``hydra.runtime`` bookkeeping. Jobs that differ only in
+values (``seed=range(40)``) repeat the first step unchanged. Here that step is Hydra's own
+``load_sweep_config`` of the job's group and ``hydra.*`` overrides alone, kept per process
+(a template); a job is a deep copy of it, its value overrides applied with Hydra's own
+``ConfigLoaderImpl._apply_overrides_to_config`` (Hydra 1.3, pinned for the sweepers), and
+the bookkeeping redone as Hydra does it. A job whose fast path raises (a bad key, a type
+error) is composed by Hydra, so its error is Hydra's own. With ``hydra.searchpath`` set
+(primary config or override) every job is Hydra's compose. ``tests/test_compose_memo.py``
+compares the configs with Hydra's on group, value, ``+experiment``, ``hydra.*``,
+interpolation and deletion overrides.
+
+The templates live in this module (a loky worker keeps them between the jobs it runs,
+the check's compose included), keyed by the loader's epoch (a new one per sweep: a conf
+file edited between two sweeps of one process is read again), the config name, the
+multirun's ``hydra.*`` overrides and the job's group overrides in order.
+"""
+from __future__ import annotations
+
+import copy
+import os
+import uuid
+from collections import OrderedDict
+from typing import Any, Dict, List, Optional, Tuple
+
+from hydra.core.config_loader import ConfigLoader
+from hydra.core.object_type import ObjectType
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.types import HydraContext, RunMode
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+MAX_TEMPLATES = 32  # distinct group selections kept per process (~0.3 MB each)
+_TEMPLATES: "OrderedDict[tuple, DictConfig]" = OrderedDict()
+
+
+def _hydra_internals():
+    """Hydra 1.3's own override application and override_dirname (None where missing)."""
+    try:
+        from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+    except ImportError:  # pragma: no cover - another Hydra: every job composed by Hydra
+        return None
+    return ConfigLoaderImpl._apply_overrides_to_config, get_overrides_dirname
+
+
+class MemoisedCompose(ConfigLoader):
+    """Hydra's loader, with ``load_sweep_config`` memoised per group selection (see module)."""
+
+    def __init__(self, loader: ConfigLoader) -> None:
+        self.loader = loader
+        self.epoch = uuid.uuid4().hex
+        self.groups: Dict[str, set] = {}
+        self.templates_made = 0  # Hydra composes of a template in this process (tests, profiles)
+
+    def __getstate__(self) -> dict:
+        return {"loader": self.loader, "epoch": self.epoch, "groups": self.groups, "templates_made": 0}
+
+    # ---------------------------------------------------------------- the fast path
+    def is_group(self, key: str) -> bool:
+        parent, _, name = key.rpartition("/")
+        if parent not in self.groups:
+            self.groups[parent] = set(self.loader.list_groups(parent))
+        return name in self.groups[parent]
+
+    def split(self, overrides: List[str]) -> Optional[Tuple[list, List[bool]]]:
+        """The parsed overrides and, per override, whether it is a value override (not a group
+        entry, not ``hydra.*``) as Hydra's defaults list tells them apart
+        (``defaults_list.Overrides``); None where the fast path does not apply."""
+        parsed = OverridesParser.create().parse_overrides(overrides=overrides)
+        is_value = []
+        for o in parsed:
+            if o.is_sweep_override() or o.get_key_element().lstrip("~+") == "hydra.searchpath":
+                return None
+            is_value.append(not o.is_hydra_override() and (isinstance(o.value(), dict) or not self.is_group(o.key_or_group)))
+        return parsed, is_value
+
+    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
+        internals = _hydra_internals()
+        hydra_overrides = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
+        try:
+            plan = None if internals is None else self.split(hydra_overrides + list(sweep_overrides))
+        except Exception:
+            plan = None  # Hydra's parser error, raised below by Hydra itself
+        if plan is None or OmegaConf.select(master_config, "hydra.searchpath", default=None):
+            return self.loader.load_sweep_config(master_config, sweep_overrides)
+        parsed, is_value = plan
+        own = list(zip(sweep_overrides, is_value[len(hydra_overrides):]))
+        key = (self.epoch, master_config.hydra.job.config_name, tuple(hydra_overrides), tuple(o for o, v in own if not v))
+        template = _TEMPLATES.get(key)
+        if template is None:
+            template = self.loader.load_sweep_config(master_config, [o for o, v in own if not v])
+            self.templates_made += 1
+            _TEMPLATES[key] = template
+            while len(_TEMPLATES) > MAX_TEMPLATES:
+                _TEMPLATES.popitem(last=False)
+        else:
+            _TEMPLATES.move_to_end(key)
+        try:
+            cfg = self.with_values(template, parsed, is_value, internals)
+        except Exception:  # Hydra's own compose raises Hydra's own error (or composes it)
+            return self.loader.load_sweep_config(master_config, sweep_overrides)
+        OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
+        return cfg
+
+    @staticmethod
+    def with_values(template: DictConfig, parsed: list, is_value: List[bool], internals) -> DictConfig:
+        """The template's copy with the value overrides applied and Hydra's bookkeeping redone
+        (``ConfigLoaderImpl._load_configuration_impl`` after its defaults-list compose)."""
+        apply_overrides, get_overrides_dirname = internals
+        cfg = copy.deepcopy(template)
+        apply_overrides([o for o, v in zip(parsed, is_value) if v], cfg)
+        app = [o for o in parsed if not o.is_hydra_override()]  # Hydra's task overrides, in order
+        cfg.hydra.overrides.task = [o.input_line for o in app]
+        with open_dict(cfg.hydra):
+            for k in cfg.hydra.job.env_copy:
+                cfg.hydra.job.env_set[k] = os.environ[k]
+        cfg.hydra.runtime.cwd = os.getcwd()
+        cfg.hydra.job.override_dirname = get_overrides_dirname(
+            overrides=app,
+            kv_sep=cfg.hydra.job.config.override_dirname.kv_sep,
+            item_sep=cfg.hydra.job.config.override_dirname.item_sep,
+            exclude_keys=cfg.hydra.job.config.override_dirname.exclude_keys,
+        )
+        return cfg
+
+    # ---------------------------------------------------------------- Hydra's own
+    def load_configuration(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode,
+                           from_shell: bool = True, validate_sweep_overrides: bool = True) -> DictConfig:  # fmt: skip
+        return self.loader.load_configuration(config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
+
+    def get_search_path(self) -> Any:
+        return self.loader.get_search_path()
+
+    def get_sources(self) -> List[Any]:
+        return self.loader.get_sources()
+
+    def list_groups(self, parent_name: str) -> List[str]:
+        return self.loader.list_groups(parent_name)
+
+    def get_group_options(self, group_name: str, results_filter: Optional[ObjectType] = ObjectType.CONFIG,
+                          config_name: Optional[str] = None, overrides: Optional[List[str]] = None) -> List[str]:  # fmt: skip
+        return self.loader.get_group_options(group_name, results_filter, config_name, overrides)
+
+    def compute_defaults_list(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode) -> Any:
+        return self.loader.compute_defaults_list(config_name, overrides, run_mode)
+
+
+
+def memoised(hydra_context: HydraContext) -> HydraContext:
+    """The same Hydra context, its config loader memoised (a new epoch: this sweep's templates)."""
+    loader = hydra_context.config_loader
+    if isinstance(loader, MemoisedCompose):
+        loader = loader.loader
+    return HydraContext(config_loader=MemoisedCompose(loader), callbacks=hydra_context.callbacks)

@@ -236,3 +236,16 @@ def test_basic_launcher_gets_the_config_the_check_composed():
     again = memo.load_sweep_config(master, ["seed=1"])  # handed over once: the next one is composed
     assert again is not checked and Loader.calls == 2
     assert memo.load_sweep_config(OmegaConf.create({}), ["seed=2"]).overrides == ["seed=2"] and Loader.calls == 3
+
+
+def test_final_parent_table_draws_the_comparison_figure_only_when_figures_are_on(tmp_path):
+    from gaitexp.tracking import sweep_table as T
+    from gaitexp.tracking.mlflow_store import MlflowTracker
+
+    tracker = MlflowTracker(root=str(tmp_path / "outputs"), experiment="fig")
+    parent = tracker.start_parent(tmp_path / "sweep", {})
+    tracker.log_job("a", {"seed": 0}, {"s_tilde.rmse.all": 2.0, "s_tilde.rmse.LW": 2.0}, {}, None, parent_run_id=parent, config_hash="h")
+    for figure, out in [(False, tmp_path / "off"), (True, tmp_path / "on")]:
+        table = tracker.refresh_parent(parent, final=True, out_dir=out, figure=figure)
+        assert len(table.rows) == 1 and (out / T.RESULTS_CSV).is_file()
+        assert (out / T.COMPARISON_PNG).is_file() == figure

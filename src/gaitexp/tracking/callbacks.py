@@ -9,7 +9,8 @@ The parent run reads like the sweep's results table: named by the sweep's axes, 
 the axes (``estimator`` = ``atan2_int,atan2_dot``) and the fixed overrides, start = the
 sweep's start; its description is the table of children, best first (updated as children
 finish, complete at the end, incl. the earlier runs a resumed sweep skipped), with the
-same table as CSV / Markdown and a comparison figure as artifacts. The varying keys are
+same table as CSV / Markdown and a comparison figure as artifacts (no figure with
+``figures.enabled=false``, which turns every figure of the sweep off). The varying keys are
 written to ``gaitexp_sweep_axes.json`` in the sweep folder, where each job reads them to
 name its run (``run_names.py``).
 
@@ -66,7 +67,10 @@ def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
         try:
             skipped = {r["run_id"] for r in recs if r.get("status") == "skipped" and r.get("run_id")}
             extra = tuple(r["run_id"] for r in recs if r.get("run_id"))
-            summary.store_children = tracker.refresh_parent(parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped).children
+            figure = bool(OmegaConf.select(config, "figures.enabled", default=True))  # figures.enabled=false: none drawn
+            summary.store_children = tracker.refresh_parent(
+                parent, extra, final=True, out_dir=sweep_dir, skipped_ids=skipped, figure=figure
+            ).children
         except Exception as exc:
             log.error("sweep summary: cannot write the results table of parent run %s: %s", parent, exc)
             try:

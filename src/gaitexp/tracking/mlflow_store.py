@@ -258,8 +258,10 @@ class MlflowTracker:
         return run.info.run_id
 
     def refresh_parent(self, parent_run_id: str, extra_run_ids: tuple[str, ...] = (), final: bool = False,
-                       out_dir: Path | None = None, skipped_ids: set[str] = frozenset()) -> ParentTable:  # fmt: skip
-        """Write the sweep's results table into the parent's description (and, ``final``, its artifacts).
+                       out_dir: Path | None = None, skipped_ids: set[str] = frozenset(),
+                       figure: bool = True) -> ParentTable:  # fmt: skip
+        """Write the sweep's results table into the parent's description (and, ``final``, its artifacts:
+        the table as CSV and Markdown, with ``figure`` the comparison figure).
 
         Rows: the parent's children plus ``extra_run_ids`` (earlier runs a resumed sweep skipped).
         Returns the rows (``sweep_table.ChildRow``) and the children's statuses, from one read."""
@@ -291,7 +293,7 @@ class MlflowTracker:
             files = [out_dir / T.RESULTS_CSV, out_dir / T.RESULTS_MD]
             files[0].write_text(T.to_csv(rows))
             files[1].write_text(note)  # final: the complete table
-            fig = T.comparison_figure(rows, out_dir / T.COMPARISON_PNG)
+            fig = T.comparison_figure(rows, out_dir / T.COMPARISON_PNG) if figure else None
             with self.lock():
                 for f in files + ([fig] if fig else []):
                     self.client().log_artifact(parent_run_id, str(f))

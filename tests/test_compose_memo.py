@@ -1,6 +1,8 @@
 """The memoised compose of a sweep's jobs gives Hydra's own ``load_sweep_config`` result."""
 from __future__ import annotations
 
+import importlib
+
 import pytest
 from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
@@ -10,8 +12,9 @@ from omegaconf import OmegaConf
 
 from gaitexp.schemas import register_all
 from gaitexp.schemas.conf_tree import conf_dir
-from hydra_plugins.gaitexp_sweeper import compose_memo
-from hydra_plugins.gaitexp_sweeper.compose_memo import MemoisedCompose
+
+
+compose_memo = MemoisedCompose = None  # set by the fixture: the module as the sweepers import it
 
 MASTER = ["hydra.sweep.dir=/tmp/gaitexp_memo_sweep", "hydra.job.config.override_dirname.exclude_keys=[seed]",
           "estimator=atan2_int,time_based", "seed=range(3)"]  # fmt: skip
@@ -36,9 +39,13 @@ JOBS = [
 
 @pytest.fixture()
 def loaders():
+    global compose_memo, MemoisedCompose
     register_all()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        # the module as the sweepers import it, after Hydra's plugin scan (which may load it again)
+        compose_memo = importlib.import_module("hydra_plugins.gaitexp_sweeper.compose_memo")
+        MemoisedCompose = compose_memo.MemoisedCompose
         loader = GlobalHydra.instance().config_loader()
         master = loader.load_configuration("config", MASTER, RunMode.MULTIRUN)
         yield loader, MemoisedCompose(loader), master
@@ -91,3 +98,21 @@ def test_a_new_loader_does_not_reuse_another_sweeps_templates(loaders):
     other = MemoisedCompose(loader)
     other.load_sweep_config(master, ["seed=1"])
     assert other.templates_made == 1 and len(compose_memo._TEMPLATES) <= compose_memo.MAX_TEMPLATES
+
+
+def test_a_job_composed_in_one_process_is_loaded_in_another(loaders, tmp_path):
+    import pickle
+
+    loader, _, master = loaders
+    checker = MemoisedCompose(loader, share_dir=str(tmp_path))
+    runner = pickle.loads(pickle.dumps(checker))  # as shipped to another loky worker: same sweep, empty counters
+    compose_memo._TEMPLATES.clear()  # the other process holds no template
+    for job in JOBS[:8]:
+        checker.load_sweep_config(master, list(job))
+    made = checker.templates_made
+    compose_memo._TEMPLATES.clear()
+    for job in JOBS[:8]:
+        got = runner.load_sweep_config(master, list(job))
+        assert as_compared(got) == as_compared(loader.load_sweep_config(master, list(job))), job
+    assert made > 0 and runner.templates_made == 0 and len(list(tmp_path.glob("*.pkl"))) == 8
+    assert type(runner) is MemoisedCompose and runner.epoch == checker.epoch

@@ -22,13 +22,21 @@ The templates live in this module (a loky worker keeps them between the jobs it 
 the check's compose included), keyed by the loader's epoch (a new one per sweep: a conf
 file edited between two sweeps of one process is read again), the config name, the
 multirun's ``hydra.*`` overrides and the job's group overrides in order.
+
+With a ``share_dir`` (the joblib launcher on 2+ workers: ``parallel_check``), a job's
+composed config is also pickled there (cloudpickle, as loky ships Hydra's state: ~30 kB,
+~2 ms to load against ~0.13 s to compose), so the worker that runs a job loads what the
+worker that checked it composed.
 """
 from __future__ import annotations
 
 import copy
+import hashlib
+import importlib
 import os
 import uuid
 from collections import OrderedDict
+from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 from hydra.core.config_loader import ConfigLoader
@@ -53,14 +61,19 @@ def _hydra_internals():
 class MemoisedCompose(ConfigLoader):
     """Hydra's loader, with ``load_sweep_config`` memoised per group selection (see module)."""
 
-    def __init__(self, loader: ConfigLoader) -> None:
+    def __init__(self, loader: ConfigLoader, share_dir: Optional[str] = None) -> None:
         self.loader = loader
+        self.share_dir = share_dir  # a folder the processes of one sweep hand each other composed jobs in
         self.epoch = uuid.uuid4().hex
         self.groups: Dict[str, set] = {}
         self.templates_made = 0  # Hydra composes of a template in this process (tests, profiles)
 
-    def __getstate__(self) -> dict:
-        return {"loader": self.loader, "epoch": self.epoch, "groups": self.groups, "templates_made": 0}
+    def __reduce__(self):
+        """Rebuilt by this module as imported where it is loaded (Hydra's plugin scan may load
+        this file a second time: the class pickled by reference would not be found as itself),
+        so a worker's templates are its module's, kept between the jobs it runs."""
+        here = importlib.import_module(__name__)
+        return here._rebuilt, (self.loader, self.share_dir, self.epoch, self.groups)
 
     # ---------------------------------------------------------------- the fast path
     def is_group(self, key: str) -> bool:
@@ -82,6 +95,37 @@ class MemoisedCompose(ConfigLoader):
         return parsed, is_value
 
     def load_sweep_config(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
+        """Hydra's ``load_sweep_config`` result: from the shared folder when a process of this
+        sweep composed the same job already, else from this process's template (made once)."""
+        shared = self.shared_file(master_config, sweep_overrides)
+        if shared is not None:
+            from joblib.externals import cloudpickle  # as loky ships Hydra's state: Hydra reloads plugin modules
+        if shared is not None and shared.is_file():
+            try:
+                cfg = cloudpickle.loads(shared.read_bytes())
+                cfg.hydra.runtime.cwd = os.getcwd()
+                OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
+                return cfg
+            except Exception:  # a partial or foreign file: composed again below
+                pass
+        cfg = self.compose(master_config, sweep_overrides)
+        if shared is not None:
+            try:
+                tmp = shared.with_name(f"{shared.name}.{os.getpid()}.tmp")
+                tmp.write_bytes(cloudpickle.dumps(cfg))
+                os.replace(tmp, shared)  # whole or absent for a reader
+            except Exception:
+                pass
+        return cfg
+
+    def shared_file(self, master_config: DictConfig, sweep_overrides: List[str]) -> Optional[Path]:
+        if not self.share_dir:
+            return None
+        hydra_overrides = OmegaConf.to_container(master_config.hydra.overrides.hydra)
+        ident = repr((self.epoch, master_config.hydra.job.config_name, hydra_overrides, list(sweep_overrides)))
+        return Path(self.share_dir) / f"{hashlib.sha1(ident.encode()).hexdigest()}.pkl"
+
+    def compose(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
         internals = _hydra_internals()
         hydra_overrides = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
         try:
@@ -153,9 +197,16 @@ class MemoisedCompose(ConfigLoader):
 
 
 
-def memoised(hydra_context: HydraContext) -> HydraContext:
-    """The same Hydra context, its config loader memoised (a new epoch: this sweep's templates)."""
+def _rebuilt(loader: ConfigLoader, share_dir: Optional[str], epoch: str, groups: dict) -> MemoisedCompose:
+    memo = MemoisedCompose(loader, share_dir)
+    memo.epoch, memo.groups = epoch, groups
+    return memo
+
+
+def memoised(hydra_context: HydraContext, share_dir: Optional[str] = None) -> HydraContext:
+    """The same Hydra context, its config loader memoised (a new epoch: this sweep's templates;
+    ``share_dir``: composed jobs handed from one process of the sweep to another)."""
     loader = hydra_context.config_loader
     if isinstance(loader, MemoisedCompose):
         loader = loader.loader
-    return HydraContext(config_loader=MemoisedCompose(loader), callbacks=hydra_context.callbacks)
+    return HydraContext(config_loader=MemoisedCompose(loader, share_dir), callbacks=hydra_context.callbacks)

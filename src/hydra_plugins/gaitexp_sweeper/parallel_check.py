@@ -14,7 +14,9 @@ The workers start (and import the job stack) in a thread of the driver as soon a
 is set up, while the driver opens the MLflow store for the sweep's parent run.
 With another launcher (basic, Ray, submitit) or one worker, the check is the basic sweeper's,
 in the driver; with Hydra's basic launcher the configs it composes are the ones the launcher
-then runs (``composed_once``: one compose per job instead of two).
+then runs (``composed_once``: one compose per job instead of two). Every process composes each distinct
+selection of group entries once (``compose_memo``); with the joblib launcher the configs the
+check composed are handed to the workers that run the jobs through a temporary folder.
 
 Where the check composes a job it also knows the job's identity: when the store holds every
 job of a batch FINISHED (``tracking.resume``, the default), nothing is launched; each job's
@@ -22,6 +24,8 @@ job of a batch FINISHED (``tracking.resume``, the default), nothing is launched;
 (``gaitexp.tracking.finished_jobs``). The look-ups stop at the first job not found, so a new
 sweep pays one.
 """
+import shutil
+import tempfile
 import threading
 from dataclasses import dataclass
 from typing import Any, List, Optional, Sequence
@@ -161,9 +165,19 @@ class ParallelCheckSweeper(BasicSweeper):
         self.answers: Optional[List[dict]] = None  # the checked batch's store answers, when all FINISHED
         self.next_job_num = 0
         self.starting: Optional[threading.Thread] = None
+        self.share_dir: Optional[str] = None
+
+    def sweep(self, arguments: List[str]) -> Any:
+        try:
+            return super().sweep(arguments)
+        finally:
+            if self.share_dir:
+                shutil.rmtree(self.share_dir, ignore_errors=True)
 
     def setup(self, *, hydra_context: HydraContext, task_function, config) -> None:
-        hydra_context = memoised(hydra_context)  # one compose per group selection, in every process
+        if joblib_workers(config) >= 2:  # the config a worker's check composed, loaded by the worker that runs the job
+            self.share_dir = tempfile.mkdtemp(prefix="gaitexp_composed_")
+        hydra_context = memoised(hydra_context, self.share_dir)  # one compose per group selection, in every process
         if basic_launcher(config):  # the check's configs are the launcher's (same process)
             hydra_context = HydraContext(config_loader=ComposedOnce(hydra_context.config_loader), callbacks=hydra_context.callbacks)
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)

@@ -100,6 +100,12 @@ class MlflowSweepCallback(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         _LAST.clear()
         _ACTIVE.update({"t0": time.perf_counter(), "config": config})
+        try:  # joblib workers start and import the job stack while this process opens the store
+            from hydra_plugins.gaitexp_sweeper.parallel_check import start_workers_early
+
+            start_workers_early(config)
+        except Exception as exc:  # the sweeper starts them itself
+            log.debug("workers not started early: %s", exc)
         tracker = instantiate(config.tracking)
         sweep_dir = Path(config.hydra.sweep.dir)
         overrides = " ".join(config.hydra.overrides.task)

@@ -10,8 +10,9 @@ check and its joblib launcher make) on the loky workers the launcher then reuses
 split in chunks so that each chunk ships Hydra's state once. The first job (in launch order)
 that cannot be composed is composed again in the driver, so the sweep stops before anything
 runs with the error Hydra's basic sweeper raises for it.
-The workers start (and import the job stack) in a thread of the driver as soon as the sweeper
-is set up, while the driver opens the MLflow store for the sweep's parent run.
+The workers start (and import the job stack) in a thread of the driver when the multirun
+starts (``start_workers_early``, called by gaitexp's sweep callback before Hydra instantiates
+the sweeper), while the driver opens the MLflow store and creates the sweep's parent run.
 With another launcher (basic, Ray, submitit) or one worker, the check is the basic sweeper's,
 in the driver; with Hydra's basic launcher the configs it composes are the ones the launcher
 then runs (``composed_once``: one compose per job instead of two). Every process composes each distinct
@@ -106,11 +107,23 @@ def resumable(config) -> bool:
     )
 
 
+_EARLY: dict = {}  # the workers' start thread of the multirun in progress, by sweep folder
+
+
+def start_workers_early(config) -> None:
+    """``start_workers`` for this multirun now (Hydra calls the callbacks' ``on_multirun_start``
+    before it instantiates the sweeper: the store is opened meanwhile); the sweeper's ``setup``
+    takes the thread over. Only with this sweeper."""
+    target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
+    if target.endswith("parallel_check.ParallelCheckSweeper"):
+        _EARLY.clear()
+        _EARLY[str(OmegaConf.select(config, "hydra.sweep.dir", default=""))] = start_workers(config)
+
+
 def start_workers(config) -> Optional[threading.Thread]:
     """With the joblib launcher on 2+ workers: start its loky workers and import the job stack
     in them (their first task: loky's memory reference) in a thread of the driver, while the
-    driver opens the MLflow store and creates the sweep's parent run (``on_multirun_start``,
-    which Hydra calls after the sweeper's ``setup``); None otherwise."""
+    driver opens the MLflow store and creates the sweep's parent run; None otherwise."""
     workers = joblib_workers(config)
     if workers < 2:
         return None
@@ -182,7 +195,8 @@ class ParallelCheckSweeper(BasicSweeper):
             hydra_context = HydraContext(config_loader=ComposedOnce(hydra_context.config_loader), callbacks=hydra_context.callbacks)
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
         self.launcher = StoreAnsweredLauncher(self.launcher, self)
-        self.starting = start_workers(config)
+        early = _EARLY.pop(str(OmegaConf.select(config, "hydra.sweep.dir", default="")), False)
+        self.starting = start_workers(config) if early is False else early
 
     def join_workers(self) -> None:
         if self.starting is not None:

@@ -116,3 +116,14 @@ def test_a_job_composed_in_one_process_is_loaded_in_another(loaders, tmp_path):
         assert as_compared(got) == as_compared(loader.load_sweep_config(master, list(job))), job
     assert made > 0 and runner.templates_made == 0 and len(list(tmp_path.glob("*.pkl"))) == 8
     assert type(runner) is MemoisedCompose and runner.epoch == checker.epoch
+
+
+def test_templates_survive_the_plugin_rescan_of_each_joblib_job(loaders):
+    from hydra.core.singleton import Singleton
+
+    loader, memo, master = loaders
+    memo.load_sweep_config(master, ["seed=1"])
+    kept, cls = dict(compose_memo._TEMPLATES), compose_memo.MemoisedCompose
+    Singleton.set_state(Singleton.get_state())  # what Hydra's joblib launcher does before every job: a plugin re-scan
+    assert compose_memo.MemoisedCompose is not cls  # the module was run again ...
+    assert dict(compose_memo._TEMPLATES) == kept  # ... and kept this process's templates

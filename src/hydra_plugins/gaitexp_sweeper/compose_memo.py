@@ -46,7 +46,9 @@ from hydra.types import HydraContext, RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 MAX_TEMPLATES = 32  # distinct group selections kept per process (~0.3 MB each)
-_TEMPLATES: "OrderedDict[tuple, DictConfig]" = OrderedDict()
+# Kept when Hydra's plugin scan runs this file again in the same module (Hydra's joblib launcher
+# re-creates its Plugins singleton, and so re-scans, in every job of a worker).
+_TEMPLATES: "OrderedDict[tuple, DictConfig]" = globals().get("_TEMPLATES", OrderedDict())
 
 
 def _hydra_internals():

@@ -107,7 +107,7 @@ def resumable(config) -> bool:
     )
 
 
-_EARLY: dict = {}  # the workers' start thread of the multirun in progress, by sweep folder
+_EARLY: dict = globals().get("_EARLY", {})  # kept through a plugin re-scan; the workers' start thread of the multirun in progress, by sweep folder
 
 
 def start_workers_early(config) -> None:

@@ -34,6 +34,8 @@ JOBS = [
     ["+hydra.job.env_set.GAITEXP_MEMO_TEST=1", "seed=4"],
     ["hydra/launcher=joblib", "seed=2", "dataset.modes=[LW]"],
     ['dataset.modes=["LW","RA"]', "seed=2"],
+    ["+note_for_memo=hello", "seed=1"],  # add
+    ["+note_for_memo=hello", "~note_for_memo", "seed=1"],  # add, then delete
 ]
 
 
@@ -71,6 +73,7 @@ def test_memoised_configs_equal_hydras_own(loaders):
     templates = {tuple(o for o in job if not o.startswith(("seed", "dataset.", "name", "~", "++", "model_by", "dataset")))
                  for job in JOBS}  # fmt: skip
     assert memo.templates_made <= len(templates) < len(JOBS)  # composed once per group selection, not per job
+    assert memo.jobs_composed_by_hydra == 0  # every valid job took the fast path
 
 
 def test_each_job_gets_its_own_copy(loaders):

@@ -10,9 +10,9 @@ applied one after another to that composed config, then the ``hydra.overrides`` 
 ``hydra.job.override_dirname`` / ``hydra.runtime`` bookkeeping. Jobs that differ only in
 values (``seed=range(40)``) repeat the first step unchanged. Here that step is Hydra's own
 ``load_sweep_config`` of the job's group and ``hydra.*`` overrides alone, kept per process
-(a template); a job is a deep copy of it, its value overrides applied with Hydra's own
-``ConfigLoaderImpl._apply_overrides_to_config`` (Hydra 1.3, pinned for the sweepers), and
-the bookkeeping redone as Hydra does it. A job whose fast path raises (a bad key, a type
+(a template); a job is a deep copy of it, its value overrides applied by Hydra 1.3's rules
+with OmegaConf's public API (:func:`apply_value_overrides`), and the bookkeeping redone as
+Hydra does it. A job whose fast path raises (a bad key, a type
 error) is composed by Hydra, so its error is Hydra's own. With ``hydra.searchpath`` set
 (primary config or override) every job is Hydra's compose. ``tests/test_compose_memo.py``
 compares the configs with Hydra's on group, value, ``+experiment``, ``hydra.*``,
@@ -51,13 +51,40 @@ MAX_TEMPLATES = 32  # distinct group selections kept per process (~0.3 MB each)
 _TEMPLATES: "OrderedDict[tuple, DictConfig]" = globals().get("_TEMPLATES", OrderedDict())
 
 
-def _hydra_internals():
-    """Hydra 1.3's own override application and override_dirname (None where missing)."""
-    try:
-        from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
-    except ImportError:  # pragma: no cover - another Hydra: every job composed by Hydra
-        return None
-    return ConfigLoaderImpl._apply_overrides_to_config, get_overrides_dirname
+class FastPathDeclined(Exception):
+    """An override the fast path leaves to Hydra's compose (which then raises Hydra's own error)."""
+
+
+def apply_value_overrides(overrides: list, cfg: DictConfig) -> None:
+    """Hydra 1.3's value-override rules (``key=v``, ``+key=v``, ``++key=v``, ``~key[=v]``) with
+    OmegaConf's public API; anything Hydra would reject raises, so the caller composes the job
+    with Hydra and the user sees Hydra's error."""
+    for o in overrides:
+        if o.package is not None:
+            raise FastPathDeclined(o.input_line)
+        key, value = o.key_or_group, o.value()
+        if o.is_delete():
+            current = OmegaConf.select(cfg, key, throw_on_missing=False)
+            if current is None or (value is not None and value != current):
+                raise FastPathDeclined(o.input_line)
+            parent, _, leaf = key.rpartition(".")
+            with open_dict(cfg):
+                del (OmegaConf.select(cfg, parent) if parent else cfg)[leaf]
+        elif o.is_add():
+            if OmegaConf.select(cfg, key, throw_on_missing=False) is not None and not isinstance(value, (dict, list)):
+                raise FastPathDeclined(o.input_line)
+            OmegaConf.update(cfg, key, value, merge=True, force_add=True)
+        elif o.is_force_add():
+            OmegaConf.update(cfg, key, value, merge=True, force_add=True)
+        else:
+            OmegaConf.update(cfg, key, value, merge=True)
+
+
+def overrides_dirname(overrides: list, exclude_keys, item_sep: str, kv_sep: str) -> str:
+    """``hydra.job.override_dirname`` as Hydra 1.3 forms it: the sorted override lines not
+    excluded, joined by ``item_sep``, every ``=`` replaced by ``kv_sep``."""
+    lines = sorted(o.input_line for o in overrides if o.key_or_group not in exclude_keys)
+    return item_sep.join(lines).replace("=", kv_sep)
 
 
 class MemoisedCompose(ConfigLoader):
@@ -69,6 +96,7 @@ class MemoisedCompose(ConfigLoader):
         self.epoch = uuid.uuid4().hex
         self.groups: Dict[str, set] = {}
         self.templates_made = 0  # Hydra composes of a template in this process (tests, profiles)
+        self.jobs_composed_by_hydra = 0  # jobs the fast path left to Hydra's compose
 
     def __reduce__(self):
         """Rebuilt by this module as imported where it is loaded (Hydra's plugin scan may load
@@ -128,13 +156,13 @@ class MemoisedCompose(ConfigLoader):
         return Path(self.share_dir) / f"{hashlib.sha1(ident.encode()).hexdigest()}.pkl"
 
     def compose(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
-        internals = _hydra_internals()
         hydra_overrides = list(OmegaConf.to_container(master_config.hydra.overrides.hydra))
         try:
-            plan = None if internals is None else self.split(hydra_overrides + list(sweep_overrides))
+            plan = self.split(hydra_overrides + list(sweep_overrides))
         except Exception:
             plan = None  # Hydra's parser error, raised below by Hydra itself
         if plan is None or OmegaConf.select(master_config, "hydra.searchpath", default=None):
+            self.jobs_composed_by_hydra += 1
             return self.loader.load_sweep_config(master_config, sweep_overrides)
         parsed, is_value = plan
         own = list(zip(sweep_overrides, is_value[len(hydra_overrides):]))
@@ -149,26 +177,26 @@ class MemoisedCompose(ConfigLoader):
         else:
             _TEMPLATES.move_to_end(key)
         try:
-            cfg = self.with_values(template, parsed, is_value, internals)
+            cfg = self.with_values(template, parsed, is_value)
         except Exception:  # Hydra's own compose raises Hydra's own error (or composes it)
+            self.jobs_composed_by_hydra += 1
             return self.loader.load_sweep_config(master_config, sweep_overrides)
         OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
         return cfg
 
     @staticmethod
-    def with_values(template: DictConfig, parsed: list, is_value: List[bool], internals) -> DictConfig:
+    def with_values(template: DictConfig, parsed: list, is_value: List[bool]) -> DictConfig:
         """The template's copy with the value overrides applied and Hydra's bookkeeping redone
         (``ConfigLoaderImpl._load_configuration_impl`` after its defaults-list compose)."""
-        apply_overrides, get_overrides_dirname = internals
         cfg = copy.deepcopy(template)
-        apply_overrides([o for o, v in zip(parsed, is_value) if v], cfg)
+        apply_value_overrides([o for o, v in zip(parsed, is_value) if v], cfg)
         app = [o for o in parsed if not o.is_hydra_override()]  # Hydra's task overrides, in order
         cfg.hydra.overrides.task = [o.input_line for o in app]
         with open_dict(cfg.hydra):
             for k in cfg.hydra.job.env_copy:
                 cfg.hydra.job.env_set[k] = os.environ[k]
         cfg.hydra.runtime.cwd = os.getcwd()
-        cfg.hydra.job.override_dirname = get_overrides_dirname(
+        cfg.hydra.job.override_dirname = overrides_dirname(
             overrides=app,
             kv_sep=cfg.hydra.job.config.override_dirname.kv_sep,
             item_sep=cfg.hydra.job.config.override_dirname.item_sep,

@@ -2,8 +2,5 @@
 # from the walker's own last 8 strides (offset and gain; the identity counts as 8 strides), see
 # estimators/thigh_calibration.py. In the C export too (docs/export.md).
 defaults:
-  - /schema/estimator/piecewise_sigmoid@_here_
+  - /schema/estimator/piecewise_sigmoid_calibrated@_here_
   - _self_
-
-walker_calibration_strides: 8
-walker_calibration_prior_strides: 8

@@ -102,6 +102,8 @@ def fit_piecewise(
     )
 
 
+@stage("estimator", "piecewise_sigmoid_calibrated",  # the walker thigh calibration on
+       preset={"walker_calibration_strides": 8, "walker_calibration_prior_strides": 8.0})
 @stage("estimator", "piecewise_sigmoid")
 class PiecewiseSigmoidEstimator(PhaseEstimator):
     name = "piecewise_sigmoid"

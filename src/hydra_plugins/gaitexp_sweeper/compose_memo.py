@@ -37,13 +37,14 @@ import os
 import uuid
 from collections import OrderedDict
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 from hydra.core.config_loader import ConfigLoader
-from hydra.core.object_type import ObjectType
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.types import HydraContext, RunMode
+from hydra.types import HydraContext
 from omegaconf import DictConfig, OmegaConf, open_dict
+
+from .delegating_loader import DelegatingLoader
 
 MAX_TEMPLATES = 32  # distinct group selections kept per process (~0.3 MB each)
 # Kept when Hydra's plugin scan runs this file again in the same module (Hydra's joblib launcher
@@ -87,11 +88,11 @@ def overrides_dirname(overrides: list, exclude_keys, item_sep: str, kv_sep: str)
     return item_sep.join(lines).replace("=", kv_sep)
 
 
-class MemoisedCompose(ConfigLoader):
+class MemoisedCompose(DelegatingLoader):
     """Hydra's loader, with ``load_sweep_config`` memoised per group selection (see module)."""
 
     def __init__(self, loader: ConfigLoader, share_dir: Optional[str] = None) -> None:
-        self.loader = loader
+        super().__init__(loader)
         self.share_dir = share_dir  # a folder the processes of one sweep hand each other composed jobs in
         self.epoch = uuid.uuid4().hex
         self.groups: Dict[str, set] = {}
@@ -203,28 +204,6 @@ class MemoisedCompose(ConfigLoader):
             exclude_keys=cfg.hydra.job.config.override_dirname.exclude_keys,
         )
         return cfg
-
-    # ---------------------------------------------------------------- Hydra's own
-    def load_configuration(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode,
-                           from_shell: bool = True, validate_sweep_overrides: bool = True) -> DictConfig:  # fmt: skip
-        return self.loader.load_configuration(config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
-
-    def get_search_path(self) -> Any:
-        return self.loader.get_search_path()
-
-    def get_sources(self) -> List[Any]:
-        return self.loader.get_sources()
-
-    def list_groups(self, parent_name: str) -> List[str]:
-        return self.loader.list_groups(parent_name)
-
-    def get_group_options(self, group_name: str, results_filter: Optional[ObjectType] = ObjectType.CONFIG,
-                          config_name: Optional[str] = None, overrides: Optional[List[str]] = None) -> List[str]:  # fmt: skip
-        return self.loader.get_group_options(group_name, results_filter, config_name, overrides)
-
-    def compute_defaults_list(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode) -> Any:
-        return self.loader.compute_defaults_list(config_name, overrides, run_mode)
-
 
 
 def _rebuilt(loader: ConfigLoader, share_dir: Optional[str], epoch: str, groups: dict) -> MemoisedCompose:

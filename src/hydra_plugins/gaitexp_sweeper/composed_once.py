@@ -11,19 +11,19 @@ ships its Hydra context to other processes composes there from overrides.
 """
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Dict, List, Tuple
 
 from hydra.core.config_loader import ConfigLoader
-from hydra.core.object_type import ObjectType
-from hydra.types import RunMode
 from omegaconf import DictConfig
+
+from .delegating_loader import DelegatingLoader
 
 MAX_KEPT = 512  # composed configs held at a time (~0.3 MB each); the rest the launcher composes
 
 
-class ComposedOnce(ConfigLoader):
+class ComposedOnce(DelegatingLoader):
     def __init__(self, loader: ConfigLoader) -> None:
-        self.loader = loader
+        super().__init__(loader)
         self.kept: Dict[Tuple[int, Tuple[str, ...]], DictConfig] = {}
 
     def compose_for_launch(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
@@ -36,23 +36,3 @@ class ComposedOnce(ConfigLoader):
     def load_sweep_config(self, master_config: DictConfig, sweep_overrides: List[str]) -> DictConfig:
         kept = self.kept.pop((id(master_config), tuple(sweep_overrides)), None)
         return kept if kept is not None else self.loader.load_sweep_config(master_config, sweep_overrides)
-
-    def load_configuration(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode,
-                           from_shell: bool = True, validate_sweep_overrides: bool = True) -> DictConfig:  # fmt: skip
-        return self.loader.load_configuration(config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
-
-    def get_search_path(self) -> Any:
-        return self.loader.get_search_path()
-
-    def get_sources(self) -> List[Any]:
-        return self.loader.get_sources()
-
-    def list_groups(self, parent_name: str) -> List[str]:
-        return self.loader.list_groups(parent_name)
-
-    def get_group_options(self, group_name: str, results_filter: Optional[ObjectType] = ObjectType.CONFIG,
-                          config_name: Optional[str] = None, overrides: Optional[List[str]] = None) -> List[str]:  # fmt: skip
-        return self.loader.get_group_options(group_name, results_filter, config_name, overrides)
-
-    def compute_defaults_list(self, config_name: Optional[str], overrides: List[str], run_mode: RunMode) -> Any:
-        return self.loader.compute_defaults_list(config_name, overrides, run_mode)

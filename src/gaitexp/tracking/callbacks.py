@@ -101,7 +101,7 @@ class MlflowSweepCallback(Callback):
         _LAST.clear()
         _ACTIVE.update({"t0": time.perf_counter(), "config": config})
         try:  # joblib workers start and import the job stack while this process opens the store
-            from hydra_plugins.gaitexp_sweeper.parallel_check import start_workers_early
+            from .early_workers import start_workers_early
 
             start_workers_early(config)
         except Exception as exc:  # the sweeper starts them itself
@@ -114,7 +114,7 @@ class MlflowSweepCallback(Callback):
             params = OmegaConf.select(config, "hydra.sweeper.params", default=None) or {}
             jobs_file = OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)
             if jobs_file:  # hydra/sweeper=job_list: the command line's overrides + each listed job's (last: it wins)
-                from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
+                from .sweep_expansion import read_jobs
 
                 common = list(config.hydra.overrides.task)
                 axes = job_list_axes([common + j for j in read_jobs(jobs_file)])

@@ -29,3 +29,23 @@ def expands_like_basic(sweeper_target: str) -> bool:
     except (ImportError, AttributeError, ValueError):  # not installed, or no such class: not counted
         return False
     return isinstance(cls, type) and issubclass(cls, BasicSweeper) and cls.split_arguments is BasicSweeper.split_arguments
+
+
+def read_jobs(jobs_file) -> list[list[str]]:
+    """The override list of every job in ``jobs_file`` (a YAML list of lists of strings:
+    ``hydra/sweeper=job_list``'s ``hydra.sweeper.jobs_file``)."""
+    from pathlib import Path
+
+    import yaml
+    from hydra.errors import HydraException
+
+    if not jobs_file:
+        raise HydraException("hydra/sweeper=job_list needs hydra.sweeper.jobs_file=<YAML list of override lists>")
+    path = Path(str(jobs_file))
+    try:
+        jobs = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise HydraException(f"hydra.sweeper.jobs_file={path}: cannot read it ({exc})") from exc
+    if not isinstance(jobs, list) or not all(isinstance(j, list) and all(isinstance(o, str) for o in j) for j in jobs):
+        raise HydraException(f"hydra.sweeper.jobs_file={path}: expected a list of override lists (strings)")
+    return jobs

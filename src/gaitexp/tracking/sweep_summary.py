@@ -44,7 +44,7 @@ def expected_jobs(config: DictConfig) -> int | None:
     """Number of jobs the basic sweeper launches for this multirun (None for other sweepers)."""
     target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
     if target.endswith("JobListSweeper"):
-        from hydra_plugins.gaitexp_sweeper.job_list import read_jobs
+        from .sweep_expansion import read_jobs
 
         return len(read_jobs(OmegaConf.select(config, "hydra.sweeper.jobs_file", default=None)))
     from .sweep_expansion import basic_sweep_jobs, expands_like_basic

@@ -17,10 +17,8 @@ Each job is composed once up front in the driver only for the first job of a bat
 in the worker that runs it.
 """
 from dataclasses import dataclass
-from pathlib import Path
 from typing import List, Optional
 
-import yaml
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper, BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 
@@ -38,20 +36,6 @@ class JobListSweeperConf(BasicSweeperConf):
 ConfigStore.instance().store(group="hydra/sweeper", name="job_list", node=JobListSweeperConf, provider="gaitexp")
 
 
-def read_jobs(jobs_file) -> List[List[str]]:
-    """The override list of every job in ``jobs_file`` (a YAML list of lists of strings)."""
-    if not jobs_file:
-        raise HydraException("hydra/sweeper=job_list needs hydra.sweeper.jobs_file=<YAML list of override lists>")
-    path = Path(str(jobs_file))
-    try:
-        jobs = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise HydraException(f"hydra.sweeper.jobs_file={path}: cannot read it ({exc})") from exc
-    if not isinstance(jobs, list) or not all(isinstance(j, list) and all(isinstance(o, str) for o in j) for j in jobs):
-        raise HydraException(f"hydra.sweeper.jobs_file={path}: expected a list of override lists (strings)")
-    return jobs
-
-
 class JobListSweeper(BasicSweeper):
     def __init__(self, max_batch_size: Optional[int], params: Optional[dict] = None, jobs_file: Optional[str] = None) -> None:
         super().__init__(max_batch_size=max_batch_size, params=params)
@@ -67,6 +51,8 @@ class JobListSweeper(BasicSweeper):
             if o.is_sweep_override():
                 raise HydraException(f"hydra/sweeper=job_list: {o.input_line}: a sweep; list the jobs in the jobs file")
             common.append(f"{o.get_key_element()}={o.get_value_element_as_str()}")
+        from gaitexp.tracking.sweep_expansion import read_jobs  # gaitexp only once a sweep uses this sweeper
+
         jobs = [common + list(j) for j in read_jobs(self.jobs_file)]
         if max_batch_size is None:
             return [jobs]

@@ -87,13 +87,9 @@ def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numb
 
 
 def joblib_workers(config) -> int:
-    """The joblib launcher's worker count from the multirun's config (1 for any other launcher)."""
-    target = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
-    if not target.endswith("JoblibLauncher"):
-        return 1
-    from gaitexp.tracking.sweep_summary import n_workers
+    from gaitexp.tracking.early_workers import joblib_workers as workers  # gaitexp only once a sweep uses this sweeper
 
-    return n_workers(config) or 1
+    return workers(config)
 
 
 def basic_launcher(config) -> bool:
@@ -107,41 +103,6 @@ def resumable(config) -> bool:
     )
 
 
-_EARLY: dict = globals().get("_EARLY", {})  # kept through a plugin re-scan; the workers' start thread of the multirun in progress, by sweep folder
-
-
-def start_workers_early(config) -> None:
-    """``start_workers`` for this multirun now (Hydra calls the callbacks' ``on_multirun_start``
-    before it instantiates the sweeper: the store is opened meanwhile); the sweeper's ``setup``
-    takes the thread over. Only with this sweeper."""
-    target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
-    if target.endswith("parallel_check.ParallelCheckSweeper"):
-        _EARLY.clear()
-        _EARLY[str(OmegaConf.select(config, "hydra.sweep.dir", default=""))] = start_workers(config)
-
-
-def start_workers(config) -> Optional[threading.Thread]:
-    """With the joblib launcher on 2+ workers: start its loky workers and import the job stack
-    in them (their first task: loky's memory reference) in a thread of the driver, while the
-    driver opens the MLflow store and creates the sweep's parent run; None otherwise."""
-    workers = joblib_workers(config)
-    if workers < 2:
-        return None
-    tracking = bool(OmegaConf.select(config, "tracking.enabled", default=True))
-
-    def start() -> None:
-        from joblib import delayed
-
-        from gaitexp.engine.launcher_pool import import_job_stack, launcher_pool
-
-        try:
-            launcher_pool(workers)(delayed(import_job_stack)(tracking) for _ in range(workers))
-        except Exception:  # the check meets the same problem on these workers and reports it
-            pass
-
-    thread = threading.Thread(target=start, name="gaitexp-start-workers", daemon=True)
-    thread.start()
-    return thread
 
 
 class StoreAnsweredLauncher:
@@ -195,7 +156,9 @@ class ParallelCheckSweeper(BasicSweeper):
             hydra_context = HydraContext(config_loader=ComposedOnce(hydra_context.config_loader), callbacks=hydra_context.callbacks)
         super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
         self.launcher = StoreAnsweredLauncher(self.launcher, self)
-        early = _EARLY.pop(str(OmegaConf.select(config, "hydra.sweep.dir", default="")), False)
+        from gaitexp.tracking.early_workers import start_workers, take_early_start
+
+        early = take_early_start(config)
         self.starting = start_workers(config) if early is False else early
 
     def join_workers(self) -> None:

@@ -224,13 +224,14 @@ class OnlineAdaptiveKalman:
         self.max_label = MaxLabel(mode)
         self.by_label = smoother.model_by != "global"
         self.time_sd0, self.time_sd_slope = float(smoother.sigma_t), float(smoother.sigma_t_per_phase)
+        self.thigh_rows = self.table.tolist()  # every mode's row, converted once
+        n = self.g_last + 1
+        self.rate_sd, self.rate_var = [float(smoother.sigma_d2)] * n, [self.r1] * n  # the same in every row
         self.set_noise_rows()
 
     def set_noise_rows(self) -> None:
-        """The running segment's noise rows as lists (after a restart changed ``row``)."""
-        self.thigh_sd = [float(v) for v in self.table[self.row]]
-        n = self.g_last + 1
-        self.rate_sd, self.rate_var = [float(self.sm.sigma_d2)] * n, [self.r1] * n
+        """The running segment's noise rows (after a restart changed ``row``)."""
+        self.thigh_sd = self.thigh_rows[self.row]
 
     def restart(self, t_s: float, lag_s: float = 0.0) -> None:
         """Heel strike ``lag_s`` ago: phase lag / T, rate from the stride history (the paper re-used the training mean)."""

@@ -437,12 +437,14 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
             self.table = smoother.thigh_sigma_.copy()  # the running row rescaled at every restart
         self.sums = [0, 0.0, 0.0, 0.0]
         self._prev = (math.nan, math.nan, False, self.row)
+        self.thigh_rows, self.rate_rows = smoother.thigh_sigma_.tolist(), self.rtable.tolist()  # converted once
+        self.rate_var_rows = [[v * v for v in row] for row in self.rate_rows]
         self.set_noise_rows()
 
     def set_noise_rows(self) -> None:
-        self.thigh_sd = [float(v) for v in self.table[self.row]]
-        self.rate_sd = [float(v) for v in self.rtable[self.row]]
-        self.rate_var = [v * v for v in self.rate_sd]
+        # the thigh row is rescaled at each restart when the walker's thigh error counts; else fixed per mode
+        self.thigh_sd = self.table[self.row].tolist() if self.rel.on else self.thigh_rows[self.row]
+        self.rate_sd, self.rate_var = self.rate_rows[self.row], self.rate_var_rows[self.row]
 
     def update(self, t_s: float, s_hat: float, heel_strike: bool = False, mode=None, lag_s: float = 0.0,
                since_max_s: float = math.nan) -> tuple[float, float]:

@@ -148,6 +148,49 @@ def test_batch_equals_streaming_with_labels_nan_and_breaks(synthetic):
     np.testing.assert_allclose(st[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
 
 
+@pytest.mark.parametrize("n_bins", [1, 5])
+def test_batch_equals_streaming_with_the_walkers_thigh_error_per_phase_bin(synthetic, n_bins):
+    """thigh_history_bins: the walker's thigh-error ratio per phase bin, the same in both paths."""
+    trials, prof = synthetic
+    est = PiecewiseSigmoidEstimator().fit(prof)
+    sm = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), thigh_history_prior_strides=2.0,
+                             history_cv_prior_strides=4.0, thigh_history_bins=n_bins, n_strides=4).fit(prof)
+    off = sm.with_scales(thigh_history_prior_strides=0.0)
+    moved = 0.0
+    for trial in trials[:3]:
+        t, x, labels = trial.time_s, trial.thigh_deg.astype(float).copy(), trial.mode
+        x[50:58] = np.nan
+        t = t.copy()
+        t[len(t) // 2:] += 2.0  # a recording break empties the walker's history
+        resets = trial.heel_strike_idx
+        s_hat = est.estimate(t, x, resets, labels).s_hat
+        b = sm.smooth(t, s_hat, resets, labels)
+        out = tracked_phase(est, sm, t, x, resets, labels)
+        np.testing.assert_allclose(out[:, 0], b.s_tilde, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(out[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
+        moved = max(moved, float(np.max(np.abs(b.s_tilde - off.smooth(t, s_hat, resets, labels).s_tilde))))
+    assert moved > 1e-6  # the walker's thigh error changes the phase
+
+
+def test_thigh_history_bins_ratios_per_bin_match_the_stride_ratio():
+    """One bin is the whole stride's ratio; more bins split its sums by the stride-time phase."""
+    from gaitexp.smoothers.kalman_fused import phase_bin
+
+    sm = FusedKalmanSmoother(thigh_history_bins=4)
+    sm.thigh_raw_ = np.full((1, 11), 0.05)
+    sm.thigh_scale_ = np.ones(1)
+    sm.thigh_ref_ = np.array([0.0025])
+    sm.thigh_ref_bins_ = np.full((1, 4), 0.0025)
+    tau = np.linspace(0.0, 0.99, 100)
+    ys = tau + np.where(tau >= 0.745, 0.1, 0.0)  # the walker's thigh phase wrong in the last quarter only
+    ratios = sm.stride_ratios(sm.bin_sums(ys, tau, 1.0), 1.0, 0)
+    np.testing.assert_allclose(ratios[:3], 0.0, atol=1e-12)
+    assert ratios[3] == pytest.approx(0.01 / 0.0025)
+    assert [phase_bin(p, 4) for p in (-0.1, 0.0, 0.26, 0.99, 1.5)] == [0, 0, 1, 3, 3]
+    with pytest.raises(ValueError, match="thigh_history_bins"):
+        FusedKalmanSmoother(thigh_history_bins=0)
+
+
 def test_config_entry_and_experiment_bundle():
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra

@@ -60,7 +60,8 @@ from .kalman_kernel import adaptive_loop
 SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
 MIN_RATIO_SAMPLES = 10  # a stride with fewer finite thigh phases gives no reliability ratio
 #: settings the learned tables depend on (changing them needs fit() again)
-FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by")
+FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by", "thigh_noise_from", "thigh_noise_prior_cycles",
+                "thigh_noise_calibrated")
 
 
 def cycle_stream(profile, signal: str = "thigh_deg"):
@@ -102,6 +103,61 @@ def estimator_error_rms(estimator, profile, key) -> tuple[np.ndarray, np.ndarray
     return np.append(rms, rms[0]), rate_rms  # phase 1 closes the cycle like phase 0
 
 
+def estimator_error_sums(estimator, profile, key, calibrated: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Per grid point (the closing point excluded): the sum of squared phase errors of a fitted
+    ``estimator`` over the profile's cycles and their count (finite ones). ``calibrated``
+    keeps a walker calibration of the estimator on (right for one walker's cycles)."""
+    if not calibrated and getattr(estimator, "walker_calibration_strides", 0) > 0:
+        estimator = copy.copy(estimator)
+        estimator.walker_calibration_strides = 0
+    t, x, phase, resets = cycle_stream(profile)
+    labels = np.empty(len(t), dtype=object)
+    labels.fill(key)
+    s_hat = np.asarray(estimator.estimate(t, x, resets, labels).s_hat, dtype=float)
+    g = len(profile.phase) - 1
+    err = s_hat.reshape(-1, g) - phase.reshape(-1, g)
+    ok = np.isfinite(err)
+    return np.where(ok, err * err, 0.0).sum(axis=0), ok.sum(axis=0).astype(float)
+
+
+def held_out_errors(template, profiles, keys, prior_cycles: float, calibrated: bool) -> dict | None:
+    """Per key: the RMS thigh-phase error per grid point (closing point = phase 0's) of the
+    estimator ``template`` fitted on the other training subjects and run over each subject's
+    cycles (leave-one-subject-out inside the training set), pooled over the subjects. A mode's
+    squared error per grid point is shrunk towards the pooled one of all modes, which counts as
+    ``prior_cycles`` cycles. None when the profiles do not know two subjects."""
+    subj = {k: np.asarray(p.cycle_subject, dtype=object) for k, p in profiles.items()}
+    if any(len(subj[k]) != profiles[k].n_cycles for k in keys):
+        return None
+    subjects = sorted({s for k in keys for s in subj[k].tolist()})
+    if len(subjects) < 2:
+        return None
+    sums = {k: [0.0, 0.0] for k in keys}
+    for held in subjects:
+        train = {k: p.select(subj[k] != held) for k, p in profiles.items()}
+        train = {k: p for k, p in train.items() if p.n_cycles}
+        est = copy.deepcopy(template).fit(train)
+        for k in keys:
+            mine = subj[k] == held
+            if not mine.any() or not profiles[k].has("thigh_deg"):
+                continue
+            sq, n = estimator_error_sums(est, profiles[k].select(mine), k, calibrated)
+            sums[k][0] = sums[k][0] + sq
+            sums[k][1] = sums[k][1] + n
+    modes = [k for k in keys if k != GLOBAL] or list(keys)
+    pool_sq = sum(sums[k][0] for k in modes)
+    pool_n = sum(sums[k][1] for k in modes)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pooled = pool_sq / pool_n
+        out = {}
+        for k in keys:
+            sq, n = sums[k]
+            mse = (sq + prior_cycles * pooled) / (n + prior_cycles)
+            rms = np.sqrt(np.asarray(mse, dtype=float) * np.ones(len(pooled)))
+            out[k] = np.append(rms, rms[0])
+    return out
+
+
 def slope_error(profile) -> np.ndarray:
     """First-order phase error of a thigh reading: std_cycles / |d mean / ds| per grid point."""
     mean = profile.mean("thigh_deg")
@@ -124,26 +180,44 @@ def blended_cv(cv_train: float, recent: list, prior_strides: float) -> float:
 
 
 class ThighReliability:
-    """The walker's recent strides' thigh-error ratios (last ``n_strides``); ``factor`` =
+    """The walker's recent strides' thigh-error ratios (last ``n_strides``), per phase bin
+    (``n_bins`` equal bins of the stride-time phase; 1: the whole stride); ``factor`` per bin =
     sqrt((sum of ratios + prior_strides) / (count + prior_strides)): 1 without strides, the
     training error counting as ``prior_strides`` strides of ratio 1. ``prior_strides`` 0: off."""
 
-    def __init__(self, prior_strides: float, n_strides: int):
+    def __init__(self, prior_strides: float, n_strides: int, n_bins: int = 1):
         self.prior = float(prior_strides)
         self.on = self.prior > 0
-        self.buf: deque = deque(maxlen=max(int(n_strides), 1))
+        self.n_bins = max(int(n_bins), 1)
+        self.bufs: list = [deque(maxlen=max(int(n_strides), 1)) for _ in range(self.n_bins)]
+        self.buf = self.bufs[0]
 
     def clear(self) -> None:
-        self.buf.clear()
+        for b in self.bufs:
+            b.clear()
 
-    def push(self, ratio: float) -> None:
-        if ratio == ratio:
-            self.buf.append(ratio)
+    def push(self, ratio) -> None:
+        """One finished stride's ratio (a float with one bin, else one per bin); NaN: not measured."""
+        for b, r in zip(self.bufs, [ratio] if self.n_bins == 1 else ratio):
+            if r == r:
+                b.append(r)
 
-    def factor(self) -> float:
-        if not self.on or not self.buf:
+    def factor(self):
+        """The factor (one bin), else the list of the bins' factors."""
+        if self.n_bins == 1:
+            return self._factor(self.buf)
+        return [self._factor(b) for b in self.bufs]
+
+    def _factor(self, buf) -> float:
+        if not self.on or not buf:
             return 1.0
-        return math.sqrt((math.fsum(self.buf) + self.prior) / (len(self.buf) + self.prior))
+        return math.sqrt((math.fsum(buf) + self.prior) / (len(buf) + self.prior))
+
+
+def phase_bin(phase: float, n_bins: int) -> int:
+    """The bin (0 .. n_bins - 1) of a phase in ``n_bins`` equal bins of [0, 1) (clamped)."""
+    b = int(phase * n_bins) if phase > 0.0 else 0
+    return b if b < n_bins else n_bins - 1
 
 
 @stage("smoother", "kalman_fused")
@@ -186,6 +260,17 @@ class FusedKalmanSmoother(KalmanSmoother):
         # thigh noise from this walker's recent strides: sigma_thigh x sqrt(mean ratio of the strides'
         # thigh-phase error to the training one), the training ratio 1 counting as this many strides (0: off)
         thigh_history_prior_strides: float = 0.0,
+        # where sigma_thigh(mode, s) is learned: "training" (the estimator's error on the cycles it was
+        # fitted on) or "held_out" (leave-one-subject-out inside the training subjects: each subject's
+        # cycles scored by the estimator fitted on the others, per phase bin and mode)
+        thigh_noise_from: str = "training",
+        # held_out: a mode's per-phase squared error shrunk towards all modes' pooled, counting as this many cycles
+        thigh_noise_prior_cycles: float = 0.0,
+        # held_out: the held-out subject's cycles read with the estimator's walker calibration on
+        thigh_noise_calibrated: bool = False,
+        # thigh_history_prior_strides > 0: the walker's thigh-error ratio kept per phase bin (this many
+        # equal bins of the stride-time phase), sigma_thigh rescaled per bin; 1: one ratio per stride
+        thigh_history_bins: int = 1,
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by, wrap=wrap, reset_lag=reset_lag, reset_anchor=reset_anchor)
@@ -217,6 +302,17 @@ class FusedKalmanSmoother(KalmanSmoother):
         if thigh_history_prior_strides < 0:
             raise ValueError(f"smoother.thigh_history_prior_strides={thigh_history_prior_strides}: must be >= 0 (0 = off)")
         self.thigh_history_prior_strides = float(thigh_history_prior_strides)
+        if thigh_noise_from not in ("training", "held_out"):
+            raise ValueError(f"smoother.thigh_noise_from={thigh_noise_from!r}: expected 'training' or 'held_out'")
+        if thigh_noise_prior_cycles < 0:
+            raise ValueError(f"smoother.thigh_noise_prior_cycles={thigh_noise_prior_cycles}: must be >= 0")
+        self.thigh_noise_from = thigh_noise_from
+        self.thigh_noise_prior_cycles = float(thigh_noise_prior_cycles)
+        self.thigh_noise_calibrated = bool(thigh_noise_calibrated)
+        if int(thigh_history_bins) < 1:
+            raise ValueError(f"smoother.thigh_history_bins={thigh_history_bins}: must be >= 1")
+        self.thigh_history_bins = int(thigh_history_bins)
+        self.thigh_noise_held_out_ = False  # fit(): whether the table came from held-out subjects
         for mode, scales in self.mode_scales.items():
             bad = sorted(set(scales) - set(SCALE_KEYS))
             if bad:
@@ -238,6 +334,7 @@ class FusedKalmanSmoother(KalmanSmoother):
                 from hydra.utils import instantiate
 
                 est = instantiate(est)
+            template = copy.deepcopy(est) if self.thigh_noise_from == "held_out" else None
             est = est.fit(profiles)
         keys, raw, rsig, cv = [], [], [], []
         for key, prof in profiles.items():
@@ -249,6 +346,14 @@ class FusedKalmanSmoother(KalmanSmoother):
             rsig.append(b)
             d = prof.duration_s
             cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
+        self.thigh_noise_held_out_ = False
+        if keys and est is not None and self.thigh_noise_from == "held_out":
+            held = held_out_errors(template, profiles, keys, self.thigh_noise_prior_cycles, self.thigh_noise_calibrated)
+            if held is not None:
+                fill = self.sigma_thigh_max
+                raw = [self._circular_mean(np.nan_to_num(held[k], nan=fill, posinf=fill)) if profiles[k].has("thigh_deg")
+                       else r for k, r in zip(keys, raw)]
+                self.thigh_noise_held_out_ = True
         if keys:
             self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
             self.thigh_raw_, self.rate_raw_ = np.vstack(raw), np.vstack(rsig)
@@ -271,6 +376,10 @@ class FusedKalmanSmoother(KalmanSmoother):
         with np.errstate(invalid="ignore"):
             raw2 = np.where(np.isfinite(self.thigh_raw_), self.thigh_raw_ * self.thigh_raw_, np.nan)
             self.thigh_ref_ = np.array([np.nanmean(r) if np.isfinite(r).any() else np.nan for r in raw2])
+            nb = self.thigh_history_bins
+            gbin = self.grid_bins(raw2.shape[1])
+            self.thigh_ref_bins_ = (self.thigh_ref_[:, None] if nb == 1 else np.array(
+                [[np.nanmean(r[gbin == b]) if np.isfinite(r[gbin == b]).any() else np.nan for b in range(nb)] for r in raw2]))
         self.time_slope_ = np.array([self.scale_of(k, "time_noise_scale") for k in keys]) * self.duration_cv_
         if self.rate_raw_ is None or self.rate_noise_scale <= 0:
             self.rate_sigma_ = np.full(self.thigh_sigma_.shape, float(self.sigma_d2))
@@ -338,11 +447,22 @@ class FusedKalmanSmoother(KalmanSmoother):
         key = self.noise_keys_[row] if row < len(self.noise_keys_) else GLOBAL
         return self.scale_of(key, "time_noise_scale") * cv
 
+    def grid_bins(self, n_grid: int) -> np.ndarray:
+        """The phase bin (``thigh_history_bins``) of each point of an ``n_grid``-point phase grid."""
+        g_last = max(n_grid - 1, 1)
+        return np.array([phase_bin(g / g_last, self.thigh_history_bins) for g in range(n_grid)], dtype=np.int64)
+
     def thigh_rows(self, rows, factors) -> np.ndarray:
         """sigma_thigh rows for noise rows ``rows`` scaled by ``factors`` (the walker's thigh
-        reliability): clip(scale(mode) x factor x raw), as ``apply_scales`` with factor 1."""
+        reliability; per row one factor, or one per phase bin): clip(scale(mode) x factor x raw),
+        as ``apply_scales`` with factor 1."""
         raw = self.thigh_raw_[rows]
-        k = (self.thigh_scale_[rows] * np.asarray(factors, dtype=float))[:, None]
+        f = np.asarray(factors, dtype=float)
+        if f.ndim == 2:  # per phase bin: each grid point its bin's factor
+            f = f[:, self.grid_bins(raw.shape[1])]
+            k = self.thigh_scale_[rows][:, None] * f
+        else:
+            k = (self.thigh_scale_[rows] * f)[:, None]
         with np.errstate(invalid="ignore"):
             sig = np.where(np.isfinite(raw), k * raw, self.sigma_thigh_max)
         return np.clip(sig, self.sigma_thigh_min, self.sigma_thigh_max)
@@ -358,6 +478,34 @@ class FusedKalmanSmoother(KalmanSmoother):
         e2 = (s2 - 2.0 * st / duration_s + t2 / (duration_s * duration_s)) / n
         return max(e2, 0.0) / ref
 
+    def bin_sums(self, ys, tau, pred_s: float) -> list:
+        """Per phase bin (of the stride-time phase tau / pred_s): count, sum s_hat^2, sum s_hat tau,
+        sum tau^2, accumulated sample by sample in time order (as the streaming twin does)."""
+        nb = self.thigh_history_bins
+        inv = 1.0 / pred_s
+        sums = [[0, 0.0, 0.0, 0.0] for _ in range(nb)]
+        for yk, tk in zip(ys.tolist(), tau.tolist()):
+            acc = sums[phase_bin(tk * inv, nb)]
+            acc[0] += 1
+            acc[1] += yk * yk
+            acc[2] += yk * tk
+            acc[3] += tk * tk
+        return sums
+
+    def stride_ratios(self, bin_sums, duration_s: float, row: int) -> list:
+        """``stride_ratio`` per phase bin (``bin_sums``: each bin's sums; the bin's training error)."""
+        refs = self.thigh_ref_bins_[row] if row < len(self.thigh_ref_bins_) else [math.nan] * len(bin_sums)
+        out = []
+        for sums, ref in zip(bin_sums, refs):
+            n, s2, st, t2 = sums
+            ref = float(ref)
+            if n < MIN_RATIO_SAMPLES or not ref > 0 or not duration_s > 0:
+                out.append(math.nan)
+                continue
+            e2 = (s2 - 2.0 * st / duration_s + t2 / (duration_s * duration_s)) / n
+            out.append(max(e2, 0.0) / ref)
+        return out
+
     def history_segments(self, t, y, starts, mode_labels, rows):
         """Per segment: the predicted stride duration, the stride-time noise slope and the thigh
         reliability factor (``predicted_durations``' loop; history and factor read after each
@@ -365,10 +513,12 @@ class FusedKalmanSmoother(KalmanSmoother):
         from ..trials.recording import stream_breaks
 
         history = self.history()
-        rel = ThighReliability(self.thigh_history_prior_strides, self.n_strides)
+        nb = self.thigh_history_bins
+        rel = ThighReliability(self.thigh_history_prior_strides, self.n_strides, nb)
         labels = None if mode_labels is None else np.asarray(mode_labels, dtype=object)
         brk = stream_breaks(t, self.max_gap_s)
-        pred, slope, factor = np.empty(len(starts)), np.empty(len(starts)), np.ones(len(starts))
+        pred, slope = np.empty(len(starts)), np.empty(len(starts))
+        factor = np.ones(len(starts)) if nb == 1 else np.ones((len(starts), nb))
         prev = None
         for j, a in enumerate(starts):
             mode = None if labels is None else labels[a]
@@ -381,8 +531,11 @@ class FusedKalmanSmoother(KalmanSmoother):
                     ys = y[a0:a]
                     ok = ys == ys
                     ys, tau = ys[ok], t[a0:a][ok] - t[a0]
-                    rel.push(self.stride_ratio((int(ok.sum()), float(np.dot(ys, ys)), float(np.dot(ys, tau)),
-                                                float(np.dot(tau, tau))), t[a] - prev[0], int(prev[3])))
+                    if nb == 1:
+                        rel.push(self.stride_ratio((int(ok.sum()), float(np.dot(ys, ys)), float(np.dot(ys, tau)),
+                                                    float(np.dot(tau, tau))), t[a] - prev[0], int(prev[3])))
+                    else:
+                        rel.push(self.stride_ratios(self.bin_sums(ys, tau, prev[2]), t[a] - prev[0], int(prev[3])))
             pred[j] = history.predict(mode)
             slope[j] = self.segment_slope(int(rows[j]), history)
             factor[j] = rel.factor()
@@ -432,10 +585,12 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.max_label = MaxLabel(mode)
         self.by_label = smoother.model_by != "global"
         self.time_sd0, self.time_sd_slope = float(smoother.sigma_time0), float(smoother.time_slope_[self.row])
-        self.rel = ThighReliability(smoother.thigh_history_prior_strides, smoother.n_strides)
+        self.n_bins = smoother.thigh_history_bins
+        self.rel = ThighReliability(smoother.thigh_history_prior_strides, smoother.n_strides, self.n_bins)
         if self.rel.on:
             self.table = smoother.thigh_sigma_.copy()  # the running row rescaled at every restart
         self.sums = [0, 0.0, 0.0, 0.0]
+        self.bin_sums = [[0, 0.0, 0.0, 0.0] for _ in range(self.n_bins)]
         self._prev = (math.nan, math.nan, False, self.row)
         self.thigh_rows, self.rate_rows = smoother.thigh_sigma_.tolist(), self.rtable.tolist()  # converted once
         self.rate_var_rows = [[v * v for v in row] for row in self.rate_rows]
@@ -455,7 +610,10 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         out = super().update(t_s, s_hat, heel_strike, mode, lag_s, since_max_s)
         if s_hat == s_hat:
             tau = t_s - c.t_start
-            sums = self.sums
+            if self.n_bins > 1:
+                sums = self.bin_sums[phase_bin(tau * (1.0 / c.pred_s), self.n_bins)]
+            else:
+                sums = self.sums
             sums[0] += 1
             sums[1] += s_hat * s_hat
             sums[2] += s_hat * tau
@@ -473,6 +631,10 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
             elif from_hs:
                 dur = t_s - t0
                 if hist.min_ratio * pred <= dur <= hist.max_ratio * pred:  # the stride the history accepted
-                    self.rel.push(self.sm.stride_ratio(self.sums, dur, row))
+                    if self.n_bins > 1:
+                        self.rel.push(self.sm.stride_ratios(self.bin_sums, dur, row))
+                    else:
+                        self.rel.push(self.sm.stride_ratio(self.sums, dur, row))
             self.sums = [0, 0.0, 0.0, 0.0]
+            self.bin_sums = [[0, 0.0, 0.0, 0.0] for _ in range(self.n_bins)]
             self.table[self.row] = self.sm.thigh_rows(np.array([self.row]), [self.rel.factor()])[0]

@@ -42,7 +42,7 @@ SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[L
 PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
 #: the walker thigh calibration + kalman_fused with noise from the walker's recent strides
 BEST = ["+experiment=best"]
-CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history")
+CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history", "best_thigh_bins")
 
 
 def compose_cfg(overrides):
@@ -116,6 +116,9 @@ def synth_jobs(tmp_path_factory):
                                       base / "best_cv_history"),
         "best_thigh_history": job_folder(SYNTH + BEST + ["smoother.history_cv_prior_strides=0", "controller=virtual_constraint_pd"],
                                          base / "best_thigh_history"),
+        # ... the walker's thigh error per phase bin (thigh_history_bins)
+        "best_thigh_bins": job_folder(SYNTH + BEST + ["smoother.thigh_history_bins=5", "smoother.thigh_history_prior_strides=2",
+                                                      "controller=virtual_constraint_pd"], base / "best_thigh_bins"),
     }
 
 
@@ -288,7 +291,7 @@ def test_edge_streams_behave_as_phase_tracker(synth_jobs, built, name):
     assert tracker.n_ignored == 2
     if name in CALIBRATED:  # strides were accepted after the 0.8 s gap emptied the calibration
         assert len(tracker.est.cal.cal.buf) >= 1 and tracker.est.cal.cal.offset != 0.0
-    if name in ("best", "best_thigh_history"):  # ... and the walker's thigh reliability
+    if name in ("best", "best_thigh_history", "best_thigh_bins"):  # ... and the walker's thigh reliability
         assert len(tracker.sm.rel.buf) >= 1
     o = replay(exe, t, thigh, hs, modes, knee, ankle)
     cols = ["s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg", "knee_current_a", "ankle_current_a"]

@@ -246,11 +246,14 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
         w = sm.get("walker")
         if w:
             raw = w["thigh_raw"]
+            nb = w["n_bins"]
             fields += [f"    gaitexp_time sm_time_scale[{len(raw)}], sm_duration_cv[{len(raw)}]; /* time_noise_scale, training cv per noise row */",
-                       f"    gaitexp_time sm_thigh_scale[{len(raw)}], sm_thigh_ref[{len(raw)}]; /* thigh_noise_scale, mean squared error (-1: unknown) */",
-                       f"    gaitexp_time sm_thigh_raw[{len(raw)}][{len(raw[0])}]; /* training thigh error before scale and clip (-1: unknown) */"]
+                       f"    gaitexp_time sm_thigh_scale[{len(raw)}], sm_thigh_ref[{len(raw)}][{nb}]; /* thigh_noise_scale, mean squared error per phase bin (-1: unknown) */",
+                       f"    gaitexp_time sm_thigh_raw[{len(raw)}][{len(raw[0])}]; /* training thigh error before scale and clip (-1: unknown) */",
+                       f"    short sm_grid_bin[{len(raw[0])}]; /* the phase bin of each grid point */"]
             init += ["    " + _arr(w["time_scale"]), "    " + _arr(w["duration_cv"]), "    " + _arr(w["thigh_scale"]),
-                     "    " + _arr(w["thigh_ref"]), "    {" + ", ".join(_arr(r) for r in raw) + "}"]
+                     "    {" + ", ".join(_arr(r) for r in w["thigh_ref_bins"]) + "}", "    {" + ", ".join(_arr(r) for r in raw) + "}",
+                     "    " + _arr(w["grid_bin"], str)]
     splines = ctl["splines"]
     if splines:
         n_knots = sum(len(s.x) for s in splines)
@@ -569,8 +572,9 @@ def _walker_fields(sm: dict) -> str:
         return ""
     g = len(w["thigh_raw"][0])
     return (f"    gaitexp_real time_slope, thigh_sd[{g}]; /* this stride's stride-time noise slope and sigma_thigh row */\n"
-            f"    gaitexp_time rel_buf[{w['n_strides']}], rel_s2, rel_st, rel_t2; /* ThighReliability ring, stride sums */\n"
-            "    int rel_head, rel_count, rel_n;\n")
+            f"    gaitexp_time rel_buf[{w['n_bins']}][{w['n_strides']}], rel_s2[{w['n_bins']}], rel_st[{w['n_bins']}], "
+            f"rel_t2[{w['n_bins']}]; /* ThighReliability rings and stride sums, per phase bin */\n"
+            f"    int rel_head[{w['n_bins']}], rel_count[{w['n_bins']}], rel_n[{w['n_bins']}];\n")
 
 
 def _walker_code(sm: dict) -> str:
@@ -598,24 +602,28 @@ static gaitexp_time sm_blended_cv(const gaitexp_sm_clock *c, gaitexp_time cv_tra
 """
     if w["thigh_prior"] > 0:
         out += fsum_code("sm_fsum_reliability", "gaitexp_time", cap_r) + f"""
-/* FusedKalmanSmoother.stride_ratio: the finished stride's mean squared thigh-phase error over the training one */
-static gaitexp_time sm_stride_ratio(const gaitexp_smoother_state *k, gaitexp_time duration_s, int row) {{
-    gaitexp_time ref = GX.sm_thigh_ref[row], e2;
-    if (k->rel_n < {int(w['min_ratio_samples'])} || !(ref > 0.0) || !(duration_s > 0.0)) return GX_TNAN;
-    e2 = (k->rel_s2 - 2.0 * k->rel_st / duration_s + k->rel_t2 / (duration_s * duration_s)) / k->rel_n;
+/* FusedKalmanSmoother.stride_ratio(s): the finished stride's mean squared thigh-phase error in phase bin b over the training one */
+static gaitexp_time sm_stride_ratio(const gaitexp_smoother_state *k, gaitexp_time duration_s, int row, int b) {{
+    gaitexp_time ref = GX.sm_thigh_ref[row][b], e2;
+    if (k->rel_n[b] < {int(w['min_ratio_samples'])} || !(ref > 0.0) || !(duration_s > 0.0)) return GX_TNAN;
+    e2 = (k->rel_s2[b] - 2.0 * k->rel_st[b] / duration_s + k->rel_t2[b] / (duration_s * duration_s)) / k->rel_n[b];
     return (0.0 > e2 ? 0.0 : e2) / ref;
 }}
 
-/* ThighReliability.factor and FusedKalmanSmoother.thigh_rows: this stride's sigma_thigh row */
+/* ThighReliability.factor and FusedKalmanSmoother.thigh_rows: this stride's sigma_thigh row (a factor per phase bin) */
 static void sm_thigh_row(gaitexp_smoother_state *k) {{
-    gaitexp_time f = 1.0, scale;
-    int i;
-    if (k->rel_count) f = sqrt((sm_fsum_reliability(k->rel_buf, k->rel_head, k->rel_count) + {w['thigh_prior']!r})
-                               / (k->rel_count + {w['thigh_prior']!r}));
-    scale = GX.sm_thigh_scale[k->row] * f;
+    gaitexp_time f[{w['n_bins']}], scale;
+    int i, b;
+    for (b = 0; b < {w['n_bins']}; ++b) {{
+        f[b] = 1.0;
+        if (k->rel_count[b]) f[b] = sqrt((sm_fsum_reliability(k->rel_buf[b], k->rel_head[b], k->rel_count[b]) + {w['thigh_prior']!r})
+                                         / (k->rel_count[b] + {w['thigh_prior']!r}));
+    }}
     for (i = 0; i < {g}; ++i) {{
         gaitexp_time raw = GX.sm_thigh_raw[k->row][i];
-        gaitexp_time sig = raw >= 0.0 ? scale * raw : {w['sigma_thigh_max']!r};
+        gaitexp_time sig;
+        scale = GX.sm_thigh_scale[k->row] * f[GX.sm_grid_bin[i]];
+        sig = raw >= 0.0 ? scale * raw : {w['sigma_thigh_max']!r};
         if (sig < {w['sigma_thigh_min']!r}) sig = {w['sigma_thigh_min']!r};
         if (sig > {w['sigma_thigh_max']!r}) sig = {w['sigma_thigh_max']!r};
         k->thigh_sd[i] = (gaitexp_real)sig;
@@ -636,23 +644,28 @@ def _walker_restart(sm: dict) -> str:
         out = "        k->time_slope = GX.sm_time_k[k->row];\n"
     if w["thigh_prior"] > 0:
         clock = sm["clock"]
+        nb, ns = w["n_bins"], w["n_strides"]
         out += f"""        if (!k->clock.from_heel_strike) {{ /* a recording break: the history was cleared */
-            k->rel_head = k->rel_count = 0;
+            for (b = 0; b < {nb}; ++b) k->rel_head[b] = k->rel_count[b] = 0;
         }} else if (prev_from_hs) {{
             gaitexp_time dur = t_s - prev_t0;
             if ({clock['min_ratio']!r} * prev_pred <= dur && dur <= {clock['max_ratio']!r} * prev_pred) {{ /* the stride the history accepted */
-                gaitexp_time ratio = sm_stride_ratio(k, dur, prev_row);
-                if (ratio == ratio) {{
-                    if (k->rel_count < {w['n_strides']}) k->rel_buf[(k->rel_head + k->rel_count++) % {w['n_strides']}] = ratio;
-                    else {{
-                        k->rel_buf[k->rel_head] = ratio;
-                        k->rel_head = (k->rel_head + 1) % {w['n_strides']};
+                for (b = 0; b < {nb}; ++b) {{
+                    gaitexp_time ratio = sm_stride_ratio(k, dur, prev_row, b);
+                    if (ratio == ratio) {{
+                        if (k->rel_count[b] < {ns}) k->rel_buf[b][(k->rel_head[b] + k->rel_count[b]++) % {ns}] = ratio;
+                        else {{
+                            k->rel_buf[b][k->rel_head[b]] = ratio;
+                            k->rel_head[b] = (k->rel_head[b] + 1) % {ns};
+                        }}
                     }}
                 }}
             }}
         }}
-        k->rel_n = 0;
-        k->rel_s2 = k->rel_st = k->rel_t2 = 0.0;
+        for (b = 0; b < {nb}; ++b) {{
+            k->rel_n[b] = 0;
+            k->rel_s2[b] = k->rel_st[b] = k->rel_t2[b] = 0.0;
+        }}
         sm_thigh_row(k);
 """
     return out
@@ -780,14 +793,19 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     walker = sm.get("walker")
     thigh_walker = bool(walker and walker["thigh_prior"] > 0)
     prev_decl = ("    gaitexp_time prev_t0 = k->clock.t_start, prev_pred = k->clock.pred_s; /* the running stride, for the restart */\n"
-                 "    int prev_from_hs = k->clock.from_heel_strike, prev_row = k->row;\n" if thigh_walker else "")
-    sums = ("""    if (s_hat == s_hat) { /* this stride's thigh-phase sums (ThighReliability) */
+                 "    int prev_from_hs = k->clock.from_heel_strike, prev_row = k->row, b;\n" if thigh_walker else "")
+    nb = walker["n_bins"] if thigh_walker else 1
+    bin_of = ("0" if nb == 1 else
+              f"ph > 0.0 ? (ph * {nb} < {nb} ? (int)(ph * {nb}) : {nb - 1}) : 0")  # phase_bin of the stride-time phase
+    sums = (f"""    if (s_hat == s_hat) {{ /* this stride's thigh-phase sums (ThighReliability), in its phase bin */
         gaitexp_time y = (gaitexp_time)s_hat, tau = t_s - k->clock.t_start;
-        k->rel_n++;
-        k->rel_s2 += y * y;
-        k->rel_st += y * tau;
-        k->rel_t2 += tau * tau;
-    }
+""" + (f"""        gaitexp_time ph = tau * (1.0 / k->clock.pred_s);
+""" if nb > 1 else "") + f"""        int b = {bin_of};
+        k->rel_n[b]++;
+        k->rel_s2[b] += y * y;
+        k->rel_st[b] += y * tau;
+        k->rel_t2[b] += tau * tau;
+    }}
 """ if thigh_walker else "")
     thigh_sd = "k->thigh_sd[gi]" if thigh_walker else "GX.sm_noise[k->row][gi]"
     if name == "kalman_fused":  # OnlineFusedKalman: the adaptive recursion with learned timing and rate noise
@@ -872,7 +890,9 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
 """
     return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
                 + ("\n    tr->sm.time_slope = GX.sm_time_k[tr->sm.row];" if walker else "")
-                + ("\n    tr->sm.rel_head = tr->sm.rel_count = tr->sm.rel_n = 0;\n    tr->sm.rel_s2 = tr->sm.rel_st = tr->sm.rel_t2 = 0.0;"
+                + (f"\n    {{\n        int b;\n        for (b = 0; b < {walker['n_bins']}; ++b) {{\n"
+                   "            tr->sm.rel_head[b] = tr->sm.rel_count[b] = tr->sm.rel_n[b] = 0;\n"
+                   "            tr->sm.rel_s2[b] = tr->sm.rel_st[b] = tr->sm.rel_t2[b] = 0.0;\n        }\n    }"
                    if thigh_walker else "")
                 + (MAX_LABEL_INIT if _max_label(sm) else "")), call
 

@@ -337,7 +337,7 @@ def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:
     """``FusedKalmanSmoother.segment_slope`` (cv blended with the walker's stride history) and
     ``ThighReliability`` / ``thigh_rows`` (sigma_thigh rescaled by the walker's recent thigh
     errors) constants per noise row; None when both are off."""
-    from ..smoothers.kalman_fused import MIN_RATIO_SAMPLES
+    from ..smoothers.kalman_fused import MIN_RATIO_SAMPLES, phase_bin
 
     cv_prior = float(st.get("history_cv_prior_strides") or 0.0)
     thigh_prior = float(st.get("thigh_history_prior_strides") or 0.0)
@@ -350,6 +350,12 @@ def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:
     rows = [sm[k] for k in need]
     if any(len(r) != n_rows for r in rows):
         raise ExportError(f"smoother kalman_fused: walker-noise tables do not have {n_rows} noise rows")
+    n_bins = max(int(st.get("thigh_history_bins") or 1), 1)
+    ref_bins = sm.get("thigh_ref_bins") if n_bins > 1 else [[v] for v in sm["thigh_ref"]]
+    if ref_bins is None or len(ref_bins) != n_rows or any(len(r) != n_bins for r in ref_bins):
+        raise ExportError(f"smoother kalman_fused: thigh_history_bins={n_bins} but the fold-model file has no "
+                          f"thigh_ref_bins of {n_rows} rows x {n_bins} bins (written by an older gaitexp? re-run the job)")
+    n_grid = len(sm["thigh_raw"][0])
     return {
         "cv_prior": cv_prior, "thigh_prior": thigh_prior, "n_strides": max(int(st["n_strides"]), 1),
         "min_ratio_samples": int(MIN_RATIO_SAMPLES),
@@ -360,6 +366,10 @@ def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:
         # unknown (inf / NaN) as -1: sigma_thigh_max there (errors are >= 0)
         "thigh_raw": [[-1.0 if v is None or not math.isfinite(v) else float(v) for v in r] for r in sm["thigh_raw"]],
         "thigh_ref": [-1.0 if v is None or not math.isfinite(v) else float(v) for v in sm["thigh_ref"]],  # -1: unknown
+        # per phase bin (thigh_history_bins): the mean squared training error (-1: unknown) and each grid point's bin
+        "n_bins": n_bins,
+        "thigh_ref_bins": [[-1.0 if v is None or not math.isfinite(v) else float(v) for v in r] for r in ref_bins],
+        "grid_bin": [phase_bin(g / max(n_grid - 1, 1), n_bins) for g in range(n_grid)],
     }
 
 

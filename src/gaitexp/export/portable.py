@@ -133,6 +133,8 @@ def smoother_doc(sm) -> dict:
         doc["thigh_scale"] = plain(np.asarray(sm.thigh_scale_, dtype=float))  # thigh noise scale of the key
         doc["thigh_raw"] = plain(np.asarray(sm.thigh_raw_, dtype=float))  # smoothed training error before scale, null: unknown
         doc["thigh_ref"] = plain(np.asarray(sm.thigh_ref_, dtype=float))  # mean squared training error, null: unknown
+        # the same per phase bin of thigh_history_bins: [key][bin]
+        doc["thigh_ref_bins"] = plain(np.asarray(getattr(sm, "thigh_ref_bins_", np.asarray(sm.thigh_ref_)[:, None]), dtype=float))
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

@@ -32,6 +32,10 @@ by nested subject-wise CV, :mod:`gaitexp.tuning.nested_cv`); ``with_scales`` giv
 with other scales without refitting. ``history_cv_prior_strides`` > 0 takes cv per stride from
 the walker's own recent strides (the stride history's spread, ``blended_cv``) with the training
 cv counting as that many strides, so a regular walker's stride time is trusted more.
+``thigh_history_prior_strides`` > 0 scales sigma_thigh by the walker's own finished strides'
+thigh-phase error over the training one; with ``thigh_history_bins`` > 1 that ratio is kept per
+bin of the stride-time phase (t - t_hs) / T_pred, so a walker whose thigh model is off late in
+the stride (another lab's sensor, a thigh maximum at another phase) is trusted less there only.
 
 The thigh phase innovation is Huber-gated (``gate`` x its sigma), the rate innovation with
 ``rate_gate`` x sigma_d2; ``monotone`` keeps the running maximum within a cycle.
@@ -60,8 +64,7 @@ from .kalman_kernel import adaptive_loop
 SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
 MIN_RATIO_SAMPLES = 10  # a stride with fewer finite thigh phases gives no reliability ratio
 #: settings the learned tables depend on (changing them needs fit() again)
-FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by", "thigh_noise_from", "thigh_noise_prior_cycles",
-                "thigh_noise_calibrated")
+FIT_SETTINGS = ("thigh_estimator", "smooth_bins", "model_by")
 
 
 def cycle_stream(profile, signal: str = "thigh_deg"):
@@ -101,61 +104,6 @@ def estimator_error_rms(estimator, profile, key) -> tuple[np.ndarray, np.ndarray
         rate_rms = np.sqrt(np.nanmean(rate_err * rate_err, axis=0))
     rate_rms = np.concatenate([[rate_rms[0]], rate_rms, [rate_rms[-1]]])  # grid point k: diff k-1 -> k
     return np.append(rms, rms[0]), rate_rms  # phase 1 closes the cycle like phase 0
-
-
-def estimator_error_sums(estimator, profile, key, calibrated: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Per grid point (the closing point excluded): the sum of squared phase errors of a fitted
-    ``estimator`` over the profile's cycles and their count (finite ones). ``calibrated``
-    keeps a walker calibration of the estimator on (right for one walker's cycles)."""
-    if not calibrated and getattr(estimator, "walker_calibration_strides", 0) > 0:
-        estimator = copy.copy(estimator)
-        estimator.walker_calibration_strides = 0
-    t, x, phase, resets = cycle_stream(profile)
-    labels = np.empty(len(t), dtype=object)
-    labels.fill(key)
-    s_hat = np.asarray(estimator.estimate(t, x, resets, labels).s_hat, dtype=float)
-    g = len(profile.phase) - 1
-    err = s_hat.reshape(-1, g) - phase.reshape(-1, g)
-    ok = np.isfinite(err)
-    return np.where(ok, err * err, 0.0).sum(axis=0), ok.sum(axis=0).astype(float)
-
-
-def held_out_errors(template, profiles, keys, prior_cycles: float, calibrated: bool) -> dict | None:
-    """Per key: the RMS thigh-phase error per grid point (closing point = phase 0's) of the
-    estimator ``template`` fitted on the other training subjects and run over each subject's
-    cycles (leave-one-subject-out inside the training set), pooled over the subjects. A mode's
-    squared error per grid point is shrunk towards the pooled one of all modes, which counts as
-    ``prior_cycles`` cycles. None when the profiles do not know two subjects."""
-    subj = {k: np.asarray(p.cycle_subject, dtype=object) for k, p in profiles.items()}
-    if any(len(subj[k]) != profiles[k].n_cycles for k in keys):
-        return None
-    subjects = sorted({s for k in keys for s in subj[k].tolist()})
-    if len(subjects) < 2:
-        return None
-    sums = {k: [0.0, 0.0] for k in keys}
-    for held in subjects:
-        train = {k: p.select(subj[k] != held) for k, p in profiles.items()}
-        train = {k: p for k, p in train.items() if p.n_cycles}
-        est = copy.deepcopy(template).fit(train)
-        for k in keys:
-            mine = subj[k] == held
-            if not mine.any() or not profiles[k].has("thigh_deg"):
-                continue
-            sq, n = estimator_error_sums(est, profiles[k].select(mine), k, calibrated)
-            sums[k][0] = sums[k][0] + sq
-            sums[k][1] = sums[k][1] + n
-    modes = [k for k in keys if k != GLOBAL] or list(keys)
-    pool_sq = sum(sums[k][0] for k in modes)
-    pool_n = sum(sums[k][1] for k in modes)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pooled = pool_sq / pool_n
-        out = {}
-        for k in keys:
-            sq, n = sums[k]
-            mse = (sq + prior_cycles * pooled) / (n + prior_cycles)
-            rms = np.sqrt(np.asarray(mse, dtype=float) * np.ones(len(pooled)))
-            out[k] = np.append(rms, rms[0])
-    return out
 
 
 def slope_error(profile) -> np.ndarray:
@@ -260,14 +208,6 @@ class FusedKalmanSmoother(KalmanSmoother):
         # thigh noise from this walker's recent strides: sigma_thigh x sqrt(mean ratio of the strides'
         # thigh-phase error to the training one), the training ratio 1 counting as this many strides (0: off)
         thigh_history_prior_strides: float = 0.0,
-        # where sigma_thigh(mode, s) is learned: "training" (the estimator's error on the cycles it was
-        # fitted on) or "held_out" (leave-one-subject-out inside the training subjects: each subject's
-        # cycles scored by the estimator fitted on the others, per phase bin and mode)
-        thigh_noise_from: str = "training",
-        # held_out: a mode's per-phase squared error shrunk towards all modes' pooled, counting as this many cycles
-        thigh_noise_prior_cycles: float = 0.0,
-        # held_out: the held-out subject's cycles read with the estimator's walker calibration on
-        thigh_noise_calibrated: bool = False,
         # thigh_history_prior_strides > 0: the walker's thigh-error ratio kept per phase bin (this many
         # equal bins of the stride-time phase), sigma_thigh rescaled per bin; 1: one ratio per stride
         thigh_history_bins: int = 1,
@@ -302,17 +242,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         if thigh_history_prior_strides < 0:
             raise ValueError(f"smoother.thigh_history_prior_strides={thigh_history_prior_strides}: must be >= 0 (0 = off)")
         self.thigh_history_prior_strides = float(thigh_history_prior_strides)
-        if thigh_noise_from not in ("training", "held_out"):
-            raise ValueError(f"smoother.thigh_noise_from={thigh_noise_from!r}: expected 'training' or 'held_out'")
-        if thigh_noise_prior_cycles < 0:
-            raise ValueError(f"smoother.thigh_noise_prior_cycles={thigh_noise_prior_cycles}: must be >= 0")
-        self.thigh_noise_from = thigh_noise_from
-        self.thigh_noise_prior_cycles = float(thigh_noise_prior_cycles)
-        self.thigh_noise_calibrated = bool(thigh_noise_calibrated)
         if int(thigh_history_bins) < 1:
             raise ValueError(f"smoother.thigh_history_bins={thigh_history_bins}: must be >= 1")
         self.thigh_history_bins = int(thigh_history_bins)
-        self.thigh_noise_held_out_ = False  # fit(): whether the table came from held-out subjects
         for mode, scales in self.mode_scales.items():
             bad = sorted(set(scales) - set(SCALE_KEYS))
             if bad:
@@ -334,7 +266,6 @@ class FusedKalmanSmoother(KalmanSmoother):
                 from hydra.utils import instantiate
 
                 est = instantiate(est)
-            template = copy.deepcopy(est) if self.thigh_noise_from == "held_out" else None
             est = est.fit(profiles)
         keys, raw, rsig, cv = [], [], [], []
         for key, prof in profiles.items():
@@ -346,14 +277,6 @@ class FusedKalmanSmoother(KalmanSmoother):
             rsig.append(b)
             d = prof.duration_s
             cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
-        self.thigh_noise_held_out_ = False
-        if keys and est is not None and self.thigh_noise_from == "held_out":
-            held = held_out_errors(template, profiles, keys, self.thigh_noise_prior_cycles, self.thigh_noise_calibrated)
-            if held is not None:
-                fill = self.sigma_thigh_max
-                raw = [self._circular_mean(np.nan_to_num(held[k], nan=fill, posinf=fill)) if profiles[k].has("thigh_deg")
-                       else r for k, r in zip(keys, raw)]
-                self.thigh_noise_held_out_ = True
         if keys:
             self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
             self.thigh_raw_, self.rate_raw_ = np.vstack(raw), np.vstack(rsig)
@@ -376,7 +299,9 @@ class FusedKalmanSmoother(KalmanSmoother):
         with np.errstate(invalid="ignore"):
             raw2 = np.where(np.isfinite(self.thigh_raw_), self.thigh_raw_ * self.thigh_raw_, np.nan)
             self.thigh_ref_ = np.array([np.nanmean(r) if np.isfinite(r).any() else np.nan for r in raw2])
-            nb = self.thigh_history_bins
+            nb = self.thigh_history_bins = int(self.thigh_history_bins)  # a tuner's grid gives floats
+            if nb < 1:
+                raise ValueError(f"smoother.thigh_history_bins={nb}: must be >= 1")
             gbin = self.grid_bins(raw2.shape[1])
             self.thigh_ref_bins_ = (self.thigh_ref_[:, None] if nb == 1 else np.array(
                 [[np.nanmean(r[gbin == b]) if np.isfinite(r[gbin == b]).any() else np.nan for b in range(nb)] for r in raw2]))
@@ -610,8 +535,11 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         out = super().update(t_s, s_hat, heel_strike, mode, lag_s, since_max_s)
         if s_hat == s_hat:
             tau = t_s - c.t_start
-            if self.n_bins > 1:
-                sums = self.bin_sums[phase_bin(tau * (1.0 / c.pred_s), self.n_bins)]
+            nb = self.n_bins
+            if nb > 1:  # phase_bin of the stride-time phase, inline
+                ph = tau * (1.0 / c.pred_s)
+                b = int(ph * nb) if ph > 0.0 else 0
+                sums = self.bin_sums[b if b < nb else nb - 1]
             else:
                 sums = self.sums
             sums[0] += 1

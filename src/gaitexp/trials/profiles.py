@@ -60,20 +60,10 @@ class ModeProfile:
     curves: dict[str, np.ndarray] = field(default_factory=dict)  # signal -> (n_cycles, n_phase)
     duration_s: np.ndarray = field(default_factory=lambda: np.empty(0))
     subjects: list[str] = field(default_factory=list)
-    # the subject of each cycle (empty: not known, e.g. profiles built by hand)
-    cycle_subject: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
 
     @property
     def n_cycles(self) -> int:
         return len(self.duration_s)
-
-    def select(self, keep: np.ndarray) -> "ModeProfile":
-        """The profile of the cycles where the boolean mask ``keep`` is True (e.g. one subject's)."""
-        keep = np.asarray(keep, dtype=bool)
-        subj = self.cycle_subject[keep] if len(self.cycle_subject) == len(keep) else self.cycle_subject[:0]
-        return ModeProfile(mode=self.mode, phase=self.phase, curves={k: v[keep] for k, v in self.curves.items()},
-                           duration_s=self.duration_s[keep], subjects=sorted(set(subj.tolist())) if len(subj) else [],
-                           cycle_subject=subj)
 
     @property
     def signals(self) -> tuple[str, ...]:
@@ -196,7 +186,6 @@ def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = 
         for key, n in counts.items()
     }  # fmt: skip  (every row of a signal all the key's trials have is filled below: no NaN fill first)
     durations = {key: np.empty(n) for key, n in counts.items()}
-    cycle_subject = {key: np.empty(n, dtype=object) for key, n in counts.items()}
     filled = dict.fromkeys(counts, 0)
     for tc, groups in zip(per_trial, by_mode):
         for key in dict.fromkeys([*(["*"] if add_global else []), *groups]):
@@ -206,11 +195,9 @@ def profiles_from_cycles(per_trial: list[TrialCycles], phase_grid: np.ndarray = 
             for jj, j in enumerate(tc.rows):
                 curves[key][SIGNALS[j]][r0:r1] = tc.curves[jj, sel]
             durations[key][r0:r1] = dur
-            cycle_subject[key][r0:r1] = tc.subject
             filled[key] = r1
     return {
-        key: ModeProfile(mode=key, phase=phase_grid, curves=curves[key], duration_s=durations[key], subjects=sorted(subjects[key]),
-                         cycle_subject=cycle_subject[key])
+        key: ModeProfile(mode=key, phase=phase_grid, curves=curves[key], duration_s=durations[key], subjects=sorted(subjects[key]))
         for key in counts
     }
 

@@ -404,18 +404,14 @@ class FusedKalmanSmoother(KalmanSmoother):
         return max(e2, 0.0) / ref
 
     def bin_sums(self, ys, tau, pred_s: float) -> list:
-        """Per phase bin (of the stride-time phase tau / pred_s): count, sum s_hat^2, sum s_hat tau,
-        sum tau^2, accumulated sample by sample in time order (as the streaming twin does)."""
+        """Per phase bin (of the stride-time phase tau / pred_s, ``phase_bin``): count, sum s_hat^2,
+        sum s_hat tau, sum tau^2, each summed in time order (``np.bincount``), as the streaming twin does."""
         nb = self.thigh_history_bins
-        inv = 1.0 / pred_s
-        sums = [[0, 0.0, 0.0, 0.0] for _ in range(nb)]
-        for yk, tk in zip(ys.tolist(), tau.tolist()):
-            acc = sums[phase_bin(tk * inv, nb)]
-            acc[0] += 1
-            acc[1] += yk * yk
-            acc[2] += yk * tk
-            acc[3] += tk * tk
-        return sums
+        ph = tau * (1.0 / pred_s)
+        b = np.where(ph > 0.0, np.minimum(np.floor(ph * nb), nb - 1), 0).astype(np.int64)
+        cols = [np.bincount(b, weights=w, minlength=nb) for w in (ys * ys, ys * tau, tau * tau)]
+        n = np.bincount(b, minlength=nb)
+        return [[int(n[k]), float(cols[0][k]), float(cols[1][k]), float(cols[2][k])] for k in range(nb)]
 
     def stride_ratios(self, bin_sums, duration_s: float, row: int) -> list:
         """``stride_ratio`` per phase bin (``bin_sums``: each bin's sums; the bin's training error)."""

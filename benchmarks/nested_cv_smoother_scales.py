@@ -5,9 +5,8 @@
 Runs ``gaitexp.tuning.nested_cv`` with the grid ``+experiment=best`` documents (per mode:
 thigh_noise_scale 1, 2, 4, 8, 1000 x time_noise_scale 0.5, 1.5, 4, 1000; gate 1; the walker's own
 stride-time noise with a 4-stride prior, history_cv_prior_strides 4 (chosen in every fold of an
-earlier run with 0 or 4); the walker's own thigh-phase error with an 8-stride prior,
-thigh_history_prior_strides 8 (chosen in every fold of an earlier run with 0 or 8), kept over the
-whole stride or per phase bin, thigh_history_bins 1, 5 or 10) on the 5
+earlier run with 0 or 4); the walker's own thigh-phase error off or with an 8-stride prior,
+thigh_history_prior_strides 0 or 8) on the 5
 steady modes + 8 transitions, prints its report and, with ``--publish DIR``, writes it to
 ``DIR/nested_cv_smoother_scales/nested_cv.md`` (per outer fold: inner score, outer score,
 their ratio; the spread of the chosen values; the choice on all subjects, the bundle's) and
@@ -25,7 +24,7 @@ from published_table import publish_table  # noqa: E402
 
 MODES = "[LW,RA,RD,SA,SD,LW-RA,RA-LW,LW-RD,RD-LW,LW-SA,SA-LW,LW-SD,SD-LW]"
 GRID = {"thigh_noise_scale": [1, 2, 4, 8, 1000], "time_noise_scale": [0.5, 1.5, 4, 1000], "gate": [1],
-        "history_cv_prior_strides": [4], "thigh_history_prior_strides": [8], "thigh_history_bins": [1, 5, 10]}
+        "history_cv_prior_strides": [4], "thigh_history_prior_strides": [0, 8]}
 
 
 def main(argv=None) -> int:

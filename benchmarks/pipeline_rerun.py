@@ -34,7 +34,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from published_table import publish_table  # noqa: E402
 
-ENTRY = "import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.entry.pipeline_cli as c; c.cli()"
+ENTRY = "import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.pipelines.cli as c; c.cli()"
 CASES = {"synthetic": "", "real": "dataset=tidy dataset.root=../shared/data/real"}
 STEPS = ("first", "unchanged", "store written since", "an output deleted")
 

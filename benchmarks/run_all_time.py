@@ -16,7 +16,7 @@ After the last repeat, one *warm* run per source on its last store: every job is
 one more after another experiment was created in that store (*warm, store written since*:
 every job looked up in the store again).
 Each run is the command as a user types it, as a subprocess (its console-script entry
-point: ``pipeline_cli.cli``, or ``main`` in sources older than it); wall time, CPU time (user
+point: ``pipelines.cli.cli``; ``entry.pipeline_cli`` and its ``main`` in older sources); wall time, CPU time (user
 + system, children included) and exit code come from ``os.wait4``. Every cold run's tables
 (``*/tables/*.csv``) are compared with the first source's first cold run: the largest
 numeric difference is printed (0 or ~1e-14: the same numbers).
@@ -38,8 +38,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 from published_table import publish_table  # noqa: E402
 
-ENTRY = ("import sys; sys.argv[0] = 'gaitexp-pipeline'; import gaitexp.entry.pipeline_cli as c; "
-         "c.cli() if hasattr(c, 'cli') else sys.exit(c.main())")  # fmt: skip
+ENTRY = """import sys; sys.argv[0] = 'gaitexp-pipeline'
+try:
+    import gaitexp.pipelines.cli as c
+except ImportError:  # sources older than the pipelines' own command module
+    import gaitexp.entry.pipeline_cli as c
+c.cli() if hasattr(c, 'cli') else sys.exit(c.main())"""
 
 
 def descendants(pid: int) -> dict[int, str]:

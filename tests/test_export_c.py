@@ -29,7 +29,7 @@ from gaitexp.export.c_export import export_c, pick_fold, read_job_config
 from gaitexp.export.c_trigger import trigger_spec
 from gaitexp.export.c_spec import ExportError
 from gaitexp.export.cli import main as export_main
-from gaitexp.export.portable import job_fold_models
+from gaitexp.engine.fold_models import job_fold_models
 from gaitexp.export.replay import compile_replay, device_frame, max_abs_diff as max_err, replay, replay_frame, trial_groups
 from gaitexp.engine.job import run_job
 from gaitexp.tracking.job_folder import write_outputs

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from gaitexp.entry import pipeline_cli
+from gaitexp.pipelines import cli as pipeline_cli
 from gaitexp.pipelines import runner, unchanged
 from gaitexp.pipelines.spec import load_spec
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from gaitexp.entry import pipeline_cli
+from gaitexp.pipelines import cli as pipeline_cli
 from gaitexp.pipelines import runner
 from gaitexp.pipelines.paper import HERE, paper_table, paper_value
 from gaitexp.pipelines.spec import PipelineError, available, load_spec, pipelines_dir

@@ -5,7 +5,7 @@ import pytest
 from gaitexp.entry.api import compose
 from gaitexp.trials.cycles import cycles_from_heel_strikes, resample_cycle
 from gaitexp.datasets.testing import gait_frame
-from gaitexp.export.portable import profiles_doc
+from gaitexp.engine.fold_models import profiles_doc
 from gaitexp.engine.job import run_job
 from gaitexp.trials.profiles import PHASE_GRID, SIGNALS, ProfileSummary, build_profiles
 from gaitexp.trials.trial import Trial

@@ -1,1 +1,1 @@
-"""The ways in: the ``gaitexp`` and ``gaitexp-pipeline`` commands, smoother tuning, the Python API."""
+"""The ways in: the ``gaitexp`` command, smoother tuning, the Python API (``gaitexp-pipeline`` is ``pipelines/cli.py``)."""

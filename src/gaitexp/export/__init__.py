@@ -1,1 +1,1 @@
-"""Export fitted trackers: portable JSON of each fold's models and dependency-free C (docs/export.md)."""
+"""Export fitted trackers as dependency-free C, from the portable JSON of each fold's models (``engine/fold_models.py``, docs/export.md)."""

@@ -12,7 +12,7 @@ import yaml
 from .c_source import render_header, render_replay, render_source
 from .c_spec import ExportError, TrackerSpec, build_spec
 from .c_trigger import online, trigger_spec
-from .portable import job_fold_models
+from ..engine.fold_models import job_fold_models
 
 FILES = ("gaitexp_tracker.h", "gaitexp_tracker.c", "gaitexp_replay.c")
 BUILD = "cc -std=c99 -O2 -Wall -Werror {dir}/*.c -lm -o replay"

@@ -12,7 +12,7 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from .portable import GLOBAL
+from ..engine.fold_models import GLOBAL
 
 INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip margin)
 NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman_filter.NO_RATE_VAR

@@ -56,7 +56,7 @@ def write_outputs(result, cfg: DictConfig, out: Path) -> None:
 
 def _write_the_rest(result, cfg: DictConfig, out: Path) -> None:
     from ..evaluation.phase_bins import write_phase_bins
-    from ..export.portable import write_fold_models
+    from ..engine.fold_models import write_fold_models
 
     result.metrics.to_parquet(out / "metrics.parquet", index=False)
     (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))

@@ -17,7 +17,7 @@ from pathlib import Path
 
 
 def _cmd_list(args) -> int:
-    from ..pipelines.spec import available, load_spec
+    from .spec import available, load_spec
 
     specs = available(args.pipelines_dir)
     if not specs:
@@ -36,8 +36,8 @@ def _cmd_list(args) -> int:
 def _cmd_run(args) -> int:
     import time
 
-    from ..pipelines.runner import fmt_s, raise_failed, run_pipelines_jobs, write_all_outs
-    from ..pipelines.spec import available, find_spec, load_spec
+    from .runner import fmt_s, raise_failed, run_pipelines_jobs, write_all_outs
+    from .spec import available, find_spec, load_spec
 
     if args.name == "all":
         specs = [load_spec(p) for p in available(args.pipelines_dir).values()]
@@ -64,7 +64,7 @@ def _cmd_run(args) -> int:
     reports = write_all_outs(ok, args.jobs)  # tables and figures of every pipeline, side by side
     for rep in reports:
         if args.publish:
-            from ..pipelines.runner import publish
+            from .runner import publish
 
             published = publish(rep, Path(args.publish), args.overrides)
             print(f"pipeline {rep.name}: {len(published)} table file(s) published to {Path(args.publish) / rep.name}", file=sys.stderr)
@@ -93,8 +93,8 @@ def _safe(label: str) -> str:
 
 
 def _cmd_report(args) -> int:
-    from ..pipelines import tables as T
-    from ..pipelines.results import records_from_folder, records_from_mlflow
+    from . import tables as T
+    from .results import records_from_folder, records_from_mlflow
 
     if bool(args.experiment) == bool(args.results):
         print("report: give exactly one of --experiment NAME or --results DIR", file=sys.stderr)
@@ -146,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..pipelines.spec import PipelineError
+    from .spec import PipelineError
 
     args = build_parser().parse_args(argv)
     try:
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
 def cli() -> None:
     """The ``gaitexp-pipeline`` command: :func:`main`, then the process's exit is made short
     (:func:`gaitexp.entry.command_exit.end_command`)."""
-    from .command_exit import end_command
+    from ..entry.command_exit import end_command
 
     try:
         code = main()

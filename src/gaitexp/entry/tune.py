@@ -88,7 +88,7 @@ def _run_metrics(rec: dict):
     """metrics.parquet of the FINISHED run a skipped job was matched to."""
     import pandas as pd
 
-    from ..pipelines.runner import run_dirs
+    from ..tracking.job_runner import run_dirs
 
     d = next(p for p in run_dirs(rec) if (p / "metrics.parquet").is_file())
     return pd.read_parquet(d / "metrics.parquet")

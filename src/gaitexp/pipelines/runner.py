@@ -497,6 +497,8 @@ def publish(report: RunReport, dest: Path, extra) -> list[Path]:
 def job_record(job: PipelineJob) -> JobRecord:
     """The job's files: its own folder when it ran; for a reused job, the finished run's
     artifacts and, as a fallback for files not logged (traces), that run's job folder."""
+    from ..tracking.job_runner import run_dirs
+
     computed = job.record.get("status") == "finished"  # in this run (also when another pipeline launched it)
     dirs = [Path(job.record["output_dir"])] if computed else run_dirs(job.record)
     d = next((p for p in dirs if (p / "metrics.parquet").is_file()), None)
@@ -513,25 +515,6 @@ def job_record(job: PipelineJob) -> JobRecord:
         dir=d,
         alt_dirs=[p for p in dirs if p != d],
     )
-
-
-def run_dirs(record: dict) -> list[Path]:
-    """Local folders holding a finished run's files: its artifact folder, then its job folder."""
-    from mlflow.tracking import MlflowClient
-
-    from ..tracking.job_runner import OUTPUT_DIR_TAG
-
-    uri = record.get("tracking_uri")
-    run = MlflowClient(tracking_uri=uri).get_run(record["run_id"])
-    out = []
-    art = run.info.artifact_uri or ""
-    if art.startswith("file://"):
-        art = art[len("file://") :]
-    if art and "://" not in art:
-        out.append(Path(art))
-    if run.data.tags.get(OUTPUT_DIR_TAG):
-        out.append(Path(run.data.tags[OUTPUT_DIR_TAG]))
-    return out
 
 
 def _write_manifest(spec: PipelineSpec, report: RunReport, extra, built_from: dict | None = None) -> None:

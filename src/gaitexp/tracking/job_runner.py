@@ -168,3 +168,20 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         if not multirun and tracker.enabled:
             log.info("mlflow ui: %s", tracker.experiment_link())
     return JobOutcome(result, record, pooled)
+
+
+def run_dirs(record: dict) -> list[Path]:
+    """Local folders holding a finished run's files: its artifact folder, then its job folder."""
+    from mlflow.tracking import MlflowClient
+
+    uri = record.get("tracking_uri")
+    run = MlflowClient(tracking_uri=uri).get_run(record["run_id"])
+    out = []
+    art = run.info.artifact_uri or ""
+    if art.startswith("file://"):
+        art = art[len("file://") :]
+    if art and "://" not in art:
+        out.append(Path(art))
+    if run.data.tags.get(OUTPUT_DIR_TAG):
+        out.append(Path(run.data.tags[OUTPUT_DIR_TAG]))
+    return out

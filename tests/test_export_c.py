@@ -432,6 +432,12 @@ def realtime_jobs(tmp_path_factory):
         "thigh_adaptive": SYNTH + ["segmentation=thigh", "smoother=kalman_adaptive", *STREAMED],
         "thigh_label_free": SYNTH + REALTIME + ["segmentation=thigh", "estimator=piecewise_online", "model_by=global"],
         "events": SYNTH + REALTIME + ["segmentation=events"],
+        # the mid-stride anchor at the thigh minimum, on and off, and with the walker's thigh noise (a table row per segment)
+        "thigh_mid_anchor": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
+                                                "smoother.mid_stride_anchor_gain=0.8"],
+        "thigh_no_mid_anchor": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=none"],
+        "thigh_mid_anchor_walker": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
+                                                       "smoother.thigh_history_prior_strides=4"],
     }
     out = {}
     for name, overrides in jobs.items():
@@ -439,6 +445,13 @@ def realtime_jobs(tmp_path_factory):
         info = export_c(job_dir, base / f"{name}_c")
         out[name] = (result, job_dir, compile_replay(base / f"{name}_c", cc=CC), info["inputs"])
     return out
+
+
+def test_mid_stride_anchor_moves_the_phase_not_the_heel_strikes(realtime_jobs):
+    """The anchor jobs above exercise the correction: their phases differ from the job without it."""
+    on, off = realtime_jobs["thigh_mid_anchor"][0].traces, realtime_jobs["thigh_no_mid_anchor"][0].traces
+    assert np.array_equal(on["heel_strike_rt"].to_numpy(bool), off["heel_strike_rt"].to_numpy(bool))
+    assert max_err(on["s_tilde"], off["s_tilde"]) > 1e-3
 
 
 @needs_cc
@@ -451,6 +464,9 @@ def realtime_jobs(tmp_path_factory):
     ("thigh_adaptive", ["time_s", "thigh_deg", "mode"]),
     ("thigh_label_free", ["time_s", "thigh_deg"]),  # neither a foot sensor nor a mode label
     ("events", ["time_s", "thigh_deg", "mode", "heel_strike"]),  # the recorded heel strikes are the input
+    ("thigh_mid_anchor", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_no_mid_anchor", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_mid_anchor_walker", ["time_s", "thigh_deg", "mode"]),
 ])
 def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
     result, job_dir, exe, export_inputs = realtime_jobs[name]

@@ -148,6 +148,55 @@ def test_batch_equals_streaming_with_labels_nan_and_breaks(synthetic):
     np.testing.assert_allclose(st[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
 
 
+def test_mid_stride_anchor_is_learned_per_mode_and_batch_equals_streaming(synthetic):
+    """mid_stride_anchor=thigh_min: per mode the thigh-minimum phase and the training strides' phase
+    where the estimator passes it; it acts only on strides restarted from a thigh maximum, and the
+    compiled batch pass equals the streaming twin (with labels, NaN and a table row per segment)."""
+    trials, prof = synthetic
+    est = PiecewiseSigmoidEstimator().fit(prof)
+    kw = dict(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True, reset_anchor="thigh_max")
+    sm = FusedKalmanSmoother(mid_stride_anchor="thigh_min", **kw).fit(prof)
+    off = FusedKalmanSmoother(**kw).fit(prof)
+    assert off.mid_anchor_rows() is None
+    cross, phase = sm.mid_anchor_rows()
+    for key in ("LW", "SA"):
+        r = sm.noise_keys_.index(key)
+        assert cross[r] == pytest.approx(est.models_[key].s_stance_end)  # the estimator's stance end: the thigh minimum
+        assert cross[r] < phase[r] < cross[r] + 0.15  # passed just after it
+    assert FusedKalmanSmoother(mid_stride_anchor="thigh_min", model_by="global", **kw).fit(prof).mid_anchor_rows() is None
+    with pytest.raises(ValueError, match="mid_stride_anchor"):
+        FusedKalmanSmoother(mid_stride_anchor="thigh_max")
+    with pytest.raises(ValueError, match="mid_stride_anchor_gain"):
+        FusedKalmanSmoother(mid_stride_anchor_gain=1.5)
+    walker = FusedKalmanSmoother(mid_stride_anchor="thigh_min", mid_stride_anchor_gain=0.6, thigh_history_prior_strides=4.0,
+                                 **kw).fit(prof)
+    rng = np.random.default_rng(3)
+    moved = 0.0
+    for trial in trials[:3]:
+        t, x, labels = trial.time_s, trial.thigh_deg.astype(float).copy(), trial.mode
+        x[50:58] = np.nan
+        resets = trial.heel_strike_idx
+        # restarts 60 ms late, each from a thigh maximum seen 0.2-0.3 s before (one without: no anchor there)
+        lag = np.zeros(len(t))
+        since = np.full(len(t), np.nan)
+        lag[resets] = 0.06
+        since[resets] = rng.uniform(0.2, 0.3, len(resets))
+        since[resets[1]] = np.nan
+        s_hat = est.estimate(t, x, resets, labels).s_hat
+        anchored = sm.smooth(t, s_hat, resets, labels, reset_lag_s=lag, reset_since_max_s=since).s_tilde
+        for smoother in (sm, walker):
+            b = smoother.smooth(t, s_hat, resets, labels, reset_lag_s=lag, reset_since_max_s=since)
+            on = smoother.online(labels[0])
+            hs = np.zeros(len(t), bool)
+            hs[resets] = True
+            st = np.array([on.update(t[i], s_hat[i], bool(hs[i]), labels[i], lag[i], since[i]) for i in range(len(t))])
+            np.testing.assert_allclose(st[:, 0], b.s_tilde, atol=1e-9, rtol=0)
+            np.testing.assert_allclose(st[:, 1], b.rate_per_s, atol=1e-9, rtol=0)
+        ref = off.smooth(t, s_hat, resets, labels, reset_lag_s=lag, reset_since_max_s=since).s_tilde
+        moved = max(moved, float(np.max(np.abs(anchored - ref))))
+    assert moved > 1e-3  # the anchor corrected something
+
+
 def test_config_entry_and_experiment_bundle():
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra

@@ -130,9 +130,14 @@ def test_tracker_with_a_trigger_equals_batch_on_its_detections(fitted):
     _, prof, est, _ = fitted
     tr = Trial(data=gait_frame(duration_s=8, rate_hz=100.0, stride_s=1.05), subject="S", trial="t")
     lagged = dict(wrap=True, reset_lag=True, reset_anchor="thigh_max")
-    smoothers = [KalmanSmoother(**lagged), AdaptiveKalmanSmoother(**lagged),
-                 FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), sigma_time0=0.06, **lagged)]
+    fused = dict(thigh_estimator=PiecewiseSigmoidEstimator(), sigma_time0=0.06, **lagged)
+    # the mid-stride anchor (a thigh-trigger restart's second timing correction), also with a table row per segment
+    smoothers = [KalmanSmoother(**lagged), AdaptiveKalmanSmoother(**lagged), FusedKalmanSmoother(**fused),
+                 FusedKalmanSmoother(mid_stride_anchor="thigh_min", **fused),
+                 FusedKalmanSmoother(mid_stride_anchor="thigh_min", mid_stride_anchor_gain=0.7,
+                                     thigh_history_prior_strides=4.0, **fused)]
     for seg in (FootAccSegmenter(latency_s=0.02), ThighSegmenter(), ThighSegmenter(min_stride_phase=0.6, delay_s=0.0)):
+        phases = []
         idx = seg.detect(tr)
         lag, since = np.zeros(len(tr.time_s)), np.full(len(tr.time_s), np.nan)
         lag[idx] = seg.lag_s_
@@ -151,6 +156,9 @@ def test_tracker_with_a_trigger_equals_batch_on_its_detections(fitted):
             assert np.allclose(out[:, 1], b_sm.s_tilde, atol=1e-9, rtol=0), type(sm).__name__
             assert np.allclose(out[:, 2], b_sm.rate_per_s, atol=1e-9, rtol=0)
             assert np.all((out[:, 1] >= 0.0) & (out[:, 1] < 1.0))
+            phases.append(out[:, 1])
+        moved = np.max(np.abs(phases[3] - phases[2]))  # the anchor acts on thigh-maximum restarts only
+        assert (moved > 1e-3) if isinstance(seg, ThighSegmenter) else (moved == 0.0), (type(seg).__name__, moved)
 
 
 SAMPLE = st.tuples(

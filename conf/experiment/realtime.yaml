@@ -11,7 +11,10 @@
 # Tracker: smoother=kalman_fused (the +experiment=best smoother) that keeps integrating past s = 1
 # until a heel strike is reported (wrap) and restarts at the phase the trigger's latency implies
 # (reset_lag; a thigh trigger's latency counted from its thigh maximum, reset_anchor=thigh_max),
-# with a stride clock that trusts a detected restart less (sigma_time0 0.06, tuned on AB01-AB03).
+# with a stride clock that trusts a detected restart less (sigma_time0 0.06, tuned on AB01-AB03),
+# and, in a stride restarted from a thigh maximum, a second timing correction where the thigh
+# estimator's phase passes the mode's thigh minimum (mid_stride_anchor: thigh_min, learned per
+# mode in fit; off under model_by=global and with foot-IMU or recorded heel strikes).
 # Phase metrics then score what the device computed (s_hat/s_tilde/desired replaced, batch kept
 # as s_hat_batch/s_tilde_batch); figure realtime_tracking.png is the paper's Fig. (exp) analogue.
 defaults:
@@ -27,6 +30,7 @@ smoother:
   reset_lag: true
   reset_anchor: thigh_max
   sigma_time0: 0.06
+  mid_stride_anchor: thigh_min
 controller:
   control_period_s: 0.03
 plant:

@@ -127,6 +127,7 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
         sm_fields = ("    gaitexp_real x0, x1, p00, p01, p11, prev_y;\n    gaitexp_time prev_t, prev_yt;\n"
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
                         "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n")
+                     + ("    int mid_due; /* the mid-stride anchor is still due in this stride */\n" if sm.get("mid_anchor") else "")
                      + _walker_fields(sm)
                      + ("    int ml_mode, ml_before;      /* MaxLabel: the mode and the one before its last change */\n"
                         "    gaitexp_time ml_t_change;     /* ... since the last restart (-inf: none) */\n"
@@ -243,6 +244,12 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
         fields += [f"    gaitexp_real sm_time_k[{len(sm['time_k'])}]; /* time_noise_scale x duration cv per noise row */",
                    f"    gaitexp_real sm_rate_sigma[{len(rt)}][{len(rt[0])}];"]
         init += ["    " + _arr(sm["time_k"]), "    {" + ", ".join(_arr(r) for r in rt) + "}"]
+        mid = sm.get("mid_anchor")
+        if mid:
+            fields += [f"    gaitexp_real sm_mid_cross[{len(mid['cross'])}]; /* mid-stride anchor: thigh-minimum phase s_hat passes, NaN: none */",
+                       f"    gaitexp_real sm_mid_phase[{len(mid['phase'])}]; /* ... and the training strides' phase then */"]
+            init += ["    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in mid["cross"]) + "}",
+                     "    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in mid["phase"]) + "}"]
         w = sm.get("walker")
         if w:
             raw = w["thigh_raw"]
@@ -790,6 +797,23 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
     }
 """ if thigh_walker else "")
     thigh_sd = "k->thigh_sd[gi]" if thigh_walker else "GX.sm_noise[k->row][gi]"
+    mid = sm.get("mid_anchor")
+    mid_restart = (("        /* mid-stride anchor due in a stride restarted from a thigh maximum */\n"
+                    "        k->mid_due = heel_strike && since_max_s == since_max_s && GX.sm_mid_cross[k->row] == GX.sm_mid_cross[k->row];\n"
+                    if sm["reset_lag"] else "        k->mid_due = 0; /* no reset_lag: no thigh-maximum restart */\n")
+                   if mid else "")
+    mid_step = (f"""    if (k->mid_due && s_hat > GX.sm_mid_cross[k->row]) {{ /* mid-stride anchor: past the thigh minimum, once a stride */
+        gaitexp_real d = GX.sm_mid_phase[k->row] - k->x0;
+        k->mid_due = 0;
+        d = d - GX_FLOOR(d + GX_C(0.5));
+        if (GX_FABS(d) <= {lit(mid['gate'])}) {{
+            d = {lit(mid['gain'])} * d;
+            k->x0 = k->x0 + d;
+            k->t_hs = k->t_hs - (gaitexp_time)(d * k->clock.pred_s);
+            k->top = GX_C(0.0);
+        }}
+    }}
+""" if mid else "")
     if name == "kalman_fused":  # OnlineFusedKalman: the adaptive recursion with learned timing and rate noise
         timing = f"{lit(sm['sigma_t'])} + " + ("k->time_slope" if walker else "GX.sm_time_k[k->row]") + " * y_t"
         rate_noise = f"""            {{
@@ -832,11 +856,11 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         k->prev_y = GX_NAN;
         k->prev_yt = GX_TNAN;
         k->top = GX_C(0.0);
-    }} else {{
+{mid_restart}    }} else {{
         kf_predict(k, (gaitexp_real)(t_s - k->prev_t));
         k->prev_t = t_s;
     }}
-    y_t = (gaitexp_real)(t_s - k->t_hs) / k->clock.pred_s;
+{mid_step}    y_t = (gaitexp_real)(t_s - k->t_hs) / k->clock.pred_s;
     sdt = {timing};
     rt = sdt * sdt;
     if (s_hat == s_hat) {{
@@ -871,6 +895,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
 }}
 """
     return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
+                + ("\n    tr->sm.mid_due = 0;" if mid else "")
                 + ("\n    tr->sm.time_slope = GX.sm_time_k[tr->sm.row];" if walker else "")
                 + ("\n    tr->sm.rel_head = tr->sm.rel_count = tr->sm.rel_n = 0;\n    tr->sm.rel_s2 = tr->sm.rel_st = tr->sm.rel_t2 = 0.0;"
                    if thigh_walker else "")

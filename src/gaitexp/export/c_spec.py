@@ -317,6 +317,7 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
                   else [st["time_noise_scale"] * float(cv) for cv in sm["duration_cv"]])
         rate_table = [[float(v) for v in row] for row in sm["rate_sigma"]]
         sigma_t = float(st["sigma_time0"])
+        out["mid_anchor"] = _mid_anchor(sm, st, len(table))
     else:  # sigma_t + sigma_t_per_phase * s_T; rate variance sigma_d2**2
         time_k = [float(st["sigma_t_per_phase"])] * len(table)
         rate_table = None
@@ -331,6 +332,28 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
         monotone=bool(st["monotone"]), max_phase=float(st["max_phase"]), walker=walker,
     )
     return out
+
+
+def _mid_anchor(sm: dict, st: dict, n_rows: int) -> dict | None:
+    """``smoother.mid_stride_anchor`` (OnlineAdaptiveKalman.update): per noise row the crossing
+    and anchor phases (NaN: none), gain and gate; None when off."""
+    kind = st.get("mid_stride_anchor", "none")
+    if kind == "none":
+        return None
+    if kind != "thigh_min":
+        raise ExportError(f"smoother.mid_stride_anchor={kind!r}: not in the C tracker (none, thigh_min)")
+    if "mid_cross_phase" not in sm or "mid_anchor_phase" not in sm:
+        raise ExportError("smoother.mid_stride_anchor=thigh_min: the fold-model file has no mid_cross_phase / "
+                          "mid_anchor_phase (written by an older gaitexp? re-run the job)")
+
+    def col(name):
+        v = [math.nan if x is None else float(x) for x in sm[name]]
+        if len(v) != n_rows:
+            raise ExportError(f"smoother kalman_fused: {name} has {len(v)} rows, the noise table {n_rows}")
+        return v
+
+    return {"cross": col("mid_cross_phase"), "phase": col("mid_anchor_phase"),
+            "gain": float(st["mid_stride_anchor_gain"]), "gate": float(st["mid_stride_anchor_gate"])}
 
 
 def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:

@@ -133,6 +133,10 @@ def smoother_doc(sm) -> dict:
         doc["thigh_scale"] = plain(np.asarray(sm.thigh_scale_, dtype=float))  # thigh noise scale of the key
         doc["thigh_raw"] = plain(np.asarray(sm.thigh_raw_, dtype=float))  # smoothed training error before scale, null: unknown
         doc["thigh_ref"] = plain(np.asarray(sm.thigh_ref_, dtype=float))  # mean squared training error, null: unknown
+        mid = sm.mid_anchor_rows()  # mid_stride_anchor: per key the crossing and anchor phases (null: none)
+        if mid is not None:
+            doc["mid_cross_phase"] = plain(np.asarray(mid[0], dtype=float))
+            doc["mid_anchor_phase"] = plain(np.asarray(mid[1], dtype=float))
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

@@ -168,6 +168,10 @@ class AdaptiveKalmanSmoother(KalmanSmoother):
         return stride_predictions(t[starts], seg_break, seg_prior, hist.n_strides, bool(hist.normalise_by_mode),
                                   float(hist.min_ratio), float(hist.max_ratio))
 
+    def mid_anchor_rows(self):
+        """No mid-stride anchor here (``smoother=kalman_fused`` has one): None."""
+        return None
+
     def initial_rates(self, time_s, starts, mode_labels) -> np.ndarray:
         return 1.0 / self.predicted(time_s, starts, mode_labels)
 
@@ -228,6 +232,15 @@ class OnlineAdaptiveKalman:
         n = self.g_last + 1
         self.rate_sd, self.rate_var = [float(smoother.sigma_d2)] * n, [self.r1] * n  # the same in every row
         self.set_noise_rows()
+        self.init_mid_anchor()
+
+    def init_mid_anchor(self) -> None:
+        """The mid-stride anchor's per-row phases (``mid_anchor_rows``; None: off) and gain / gate."""
+        sm = self.sm
+        self.mid_rows = sm.mid_anchor_rows()
+        self.mid_gain = float(getattr(sm, "mid_stride_anchor_gain", 0.0))
+        self.mid_gate = float(getattr(sm, "mid_stride_anchor_gate", 0.0))
+        self.mid_due, self.mid_cross, self.mid_phase = False, math.nan, math.nan
 
     def set_noise_rows(self) -> None:
         """The running segment's noise rows (after a restart changed ``row``)."""
@@ -259,10 +272,23 @@ class OnlineAdaptiveKalman:
             self.max_label.restarted()
             self.restart(t_s, lag)
             self.set_noise_rows()
+            if self.mid_rows is not None:  # the mid-stride anchor is due once in a stride restarted from a thigh maximum
+                self.mid_cross, self.mid_phase = self.mid_rows[0][self.row], self.mid_rows[1][self.row]
+                self.mid_due = (self.mid_cross == self.mid_cross and sm.reset_lag and heel_strike
+                                and since_max_s == since_max_s)
             x0, x1, p00, p01, p11 = self.x0, self.x1, self.p00, self.p01, self.p11
         else:
             x0, x1, p00, p01, p11 = kf_predict(self.x0, self.x1, self.p00, self.p01, self.p11, t_s - self.prev_t, self.q)
             self.prev_t = t_s
+        if self.mid_due and s_hat > self.mid_cross:  # past the thigh minimum: phase and clock corrected once
+            self.mid_due = False
+            d = self.mid_phase - x0
+            d = d - math.floor(d + 0.5)
+            if abs(d) <= self.mid_gate:
+                d = self.mid_gain * d
+                x0 = x0 + d
+                self.t_hs = self.t_hs - d * clock.pred_s
+                self.top = 0.0
         y_t = (t_s - self.t_hs) / clock.pred_s
         sdt = self.time_sd0 + self.time_sd_slope * y_t
         rt = sdt * sdt

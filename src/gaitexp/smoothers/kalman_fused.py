@@ -56,6 +56,7 @@ from .base import MaxLabel, SmoothResult
 from .kalman import KalmanSmoother
 from .kalman_adaptive import AdaptiveKalmanSmoother, OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
+from .mid_stride_anchor import MID_STRIDE_ANCHORS, crossing_phase, thigh_min_phase
 
 SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
 MIN_RATIO_SAMPLES = 10  # a stride with fewer finite thigh phases gives no reliability ratio
@@ -186,6 +187,10 @@ class FusedKalmanSmoother(KalmanSmoother):
         # thigh noise from this walker's recent strides: sigma_thigh x sqrt(mean ratio of the strides'
         # thigh-phase error to the training one), the training ratio 1 counting as this many strides (0: off)
         thigh_history_prior_strides: float = 0.0,
+        # a second timing correction per stride at the thigh minimum (mid_stride_anchor.py): thigh_min or none
+        mid_stride_anchor: str = "none",
+        mid_stride_anchor_gain: float = 1.0,  # fraction of the phase difference corrected there (0..1)
+        mid_stride_anchor_gate: float = 0.15,  # larger differences (fraction of the cycle) are ignored
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by, wrap=wrap, reset_lag=reset_lag, reset_anchor=reset_anchor)
@@ -221,6 +226,17 @@ class FusedKalmanSmoother(KalmanSmoother):
             bad = sorted(set(scales) - set(SCALE_KEYS))
             if bad:
                 raise ValueError(f"smoother.mode_scales.{mode}: unknown key(s) {bad}; expected {list(SCALE_KEYS)}")
+        if mid_stride_anchor not in MID_STRIDE_ANCHORS:
+            raise ValueError(f"smoother.mid_stride_anchor={mid_stride_anchor!r}: expected one of {MID_STRIDE_ANCHORS}")
+        if not 0.0 <= mid_stride_anchor_gain <= 1.0:
+            raise ValueError(f"smoother.mid_stride_anchor_gain={mid_stride_anchor_gain}: must be in [0, 1]")
+        if not 0.0 <= mid_stride_anchor_gate <= 0.5:
+            raise ValueError(f"smoother.mid_stride_anchor_gate={mid_stride_anchor_gate}: must be in [0, 0.5] (cycle fraction)")
+        self.mid_stride_anchor = mid_stride_anchor
+        self.mid_stride_anchor_gain = float(mid_stride_anchor_gain)
+        self.mid_stride_anchor_gate = float(mid_stride_anchor_gate)
+        self.mid_cross_phase_ = np.full(1, np.nan)  # per noise key: the thigh-minimum phase s_hat must pass (NaN: none)
+        self.mid_anchor_phase_ = np.full(1, np.nan)  # per noise key: the training strides' phase at that moment
         self.noise_keys_: list[str] = []
         self.thigh_raw_ = np.full((1, 2), np.inf)  # per key: the smoothed thigh error before scale and clip
         self.thigh_sigma_ = np.full((1, 2), sigma_thigh_max)
@@ -239,7 +255,7 @@ class FusedKalmanSmoother(KalmanSmoother):
 
                 est = instantiate(est)
             est = est.fit(profiles)
-        keys, raw, rsig, cv = [], [], [], []
+        keys, raw, rsig, cv, cross, anchor = [], [], [], [], [], []
         for key, prof in profiles.items():
             if not prof.n_cycles:
                 continue
@@ -249,10 +265,48 @@ class FusedKalmanSmoother(KalmanSmoother):
             rsig.append(b)
             d = prof.duration_s
             cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
+            c, p = self.mid_anchor_of(prof, key, est)
+            cross.append(c)
+            anchor.append(p)
         if keys:
             self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
             self.thigh_raw_, self.rate_raw_ = np.vstack(raw), np.vstack(rsig)
+            self.mid_cross_phase_, self.mid_anchor_phase_ = np.asarray(cross, dtype=float), np.asarray(anchor, dtype=float)
         return self.apply_scales()
+
+    def mid_anchor_of(self, prof, key, estimator) -> tuple[float, float]:
+        """(crossing phase, anchor phase) of one noise key (``mid_stride_anchor.py``; NaN, NaN: none)."""
+        if self.mid_stride_anchor == "none" or not prof.has("thigh_deg"):
+            return math.nan, math.nan
+        cross = thigh_min_phase(prof)
+        if cross != cross or estimator is None:
+            return cross, cross
+        anchor = crossing_phase(estimator, prof, key, cross, cycle_stream(prof))
+        return (cross, anchor) if anchor == anchor else (math.nan, math.nan)
+
+    def mid_anchor_rows(self):
+        """(crossing phases, anchor phases) per noise row as Python lists, or None when the
+        mid-stride anchor is off. It is per mode: with ``model_by: global`` it is off (one anchor
+        for all modes would mix their thigh-minimum phases, 0.15-0.62 of the cycle)."""
+        if self.mid_stride_anchor == "none" or self.model_by == "global":
+            return None
+        return self.mid_cross_phase_.tolist(), self.mid_anchor_phase_.tolist()
+
+    def mid_anchor_segments(self, starts, mode_labels, reset_since_max_s):
+        """The kernel's ``mid_cross`` / ``mid_phase`` per segment (None, None: off): the segment's
+        mode row where it was restarted from a thigh maximum (``reset_lag`` and a finite
+        ``reset_since_max_s`` at its start), NaN elsewhere (as the streaming twin's restart)."""
+        mid = self.mid_anchor_rows()
+        if mid is None:
+            return None, None
+        rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
+        cross, phase = np.asarray(mid[0], dtype=float)[rows], np.asarray(mid[1], dtype=float)[rows]
+        since = (np.full(len(starts), np.nan) if reset_since_max_s is None or not self.reset_lag
+                 else np.asarray(reset_since_max_s, dtype=float)[starts])
+        off = ~np.isfinite(since)
+        cross[off] = np.nan
+        phase[off] = np.nan
+        return np.ascontiguousarray(cross), np.ascontiguousarray(phase)
 
     def scale_of(self, key: str, name: str) -> float:
         """``name`` (thigh_noise_scale | time_noise_scale) for noise key ``key``: its
@@ -407,11 +461,12 @@ class FusedKalmanSmoother(KalmanSmoother):
             pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
         s_out = np.empty(n)
         rate_out = np.empty(n)
+        mid_cross, mid_phase = self.mid_anchor_segments(starts, mode_labels, reset_since_max_s)
         adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, table, rtable, slopes, self.sigma_time0,
                       self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.gate, self.rate_gate, self.max_phase,
                       self.monotone, s_out, rate_out,
                       AdaptiveKalmanSmoother.segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred, t),
-                      self.wrap)
+                      self.wrap, mid_cross, mid_phase, self.mid_stride_anchor_gain, self.mid_stride_anchor_gate)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineFusedKalman":
@@ -440,6 +495,7 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
         self.thigh_rows, self.rate_rows = smoother.thigh_sigma_.tolist(), self.rtable.tolist()  # converted once
         self.rate_var_rows = [[v * v for v in row] for row in self.rate_rows]
         self.set_noise_rows()
+        self.init_mid_anchor()
 
     def set_noise_rows(self) -> None:
         # the thigh row is rescaled at each restart when the walker's thigh error counts; else fixed per mode

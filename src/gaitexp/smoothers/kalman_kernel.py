@@ -125,10 +125,17 @@ def kalman_loop(t, y, starts, rate0, p00_0, p11_0, q, r0, r1, s_out, rate_out, p
 
 
 @njit(cache=True, inline="always")
+def _row_value(values, row):
+    return math.nan if values is None else values[row]
+
+
+@njit(cache=True, inline="always")
 def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0,
-                      lag0):
+                      lag0, mid_cross=None, mid_phase=None):
     """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample
-    (``lag0[j]`` after the heel strike: the stride clock starts then, the phase at lag / T)."""
+    (``lag0[j]`` after the heel strike: the stride clock starts then, the phase at lag / T).
+    The state ends with the stride clock's heel strike and whether the mid-stride anchor is
+    still due (its row has a crossing phase)."""
     n = t.shape[0]
     a = starts[j]
     e = starts[j + 1] if j + 1 < starts.shape[0] else n
@@ -140,17 +147,28 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
     w_t0 = 1.0 / (sigma_time0 * sigma_time0)
     w_hat0 = 1.0 / (c_sd1 * c_sd1 * 1.0)
     rs0 = 1.0 / (w_hat0 + w_t0)
-    seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0)
-    # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top
-    return seg, (lag / T, 1.0 / T, p00_0, 0.0, p11_0, t[a], math.nan, math.nan, 0.0)
+    cross, mid = _row_value(mid_cross, j), _row_value(mid_phase, j)
+    seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid)
+    # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top, t_hs, mid_due
+    return seg, (lag / T, 1.0 / T, p00_0, 0.0, p11_0, t[a], math.nan, math.nan, 0.0, t_hs, cross == cross)
 
 
 @njit(cache=True, inline="always", fastmath=FMA)
-def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, w_t0, sigma_time0, table, rtable,
-                      g_last, gate, rate_gate, max_phase, monotone, wrap=False):
-    """The measurement half of one sample of ``adaptive_loop`` (after the predict): noise,
-    Huber gates, stride-time fusion, update, clipped monotone output ``c``."""
-    _, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0 = seg
+def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs, mid_due, seg, w_t0, sigma_time0,
+                      table, rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate):
+    """The measurement half of one sample of ``adaptive_loop`` (after the predict): the
+    mid-stride anchor (``mid_stride_anchor.anchor_shift``), noise, Huber gates, stride-time
+    fusion, update, clipped monotone output ``c``."""
+    _, _, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid = seg
+    if mid_due and yk > cross:  # the estimator's phase passed the thigh minimum: once per stride
+        mid_due = False
+        d = mid - x0
+        d = d - math.floor(d + 0.5)
+        if abs(d) <= mid_gate:
+            d = mid_gain * d
+            x0 = x0 + d
+            t_hs = t_hs - d * T
+            top = 0.0
     y_t = (tk - t_hs) / T
     if slope == 0.0:
         w_t = w_t0
@@ -191,12 +209,13 @@ def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, seg, 
         c = top
     if wrap and (x0 < 0.0 or x0 >= 1.0):  # before the heel strike / past the end of the cycle
         c = wrap_phase(x0)
-    return x0, x1, p00, p01, p11, prev_y, prev_yt, top, c
+    return x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs, mid_due, c
 
 
 @njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
-                  rate_gate, max_phase, monotone, s_out, rate_out, lag0=None, wrap=False):
+                  rate_gate, max_phase, monotone, s_out, rate_out, lag0=None, wrap=False, mid_cross=None,
+                  mid_phase=None, mid_gain=0.0, mid_gate=0.0):
     """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
     ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
     monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
@@ -214,7 +233,11 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
 
     ``lag0`` (per segment, or None): the heel strike was that long before the segment start
     (the trigger's latency): the stride clock starts then, the phase at lag / T. ``wrap``:
-    a state before 0 or past 1 is output modulo 1 (``wrap_phase``)."""
+    a state before 0 or past 1 is output modulo 1 (``wrap_phase``). ``mid_cross``, ``mid_phase``
+    (per noise row, NaN: none; None: off): the mid-stride anchor (``smoother.mid_stride_anchor``),
+    at the first sample of a stride whose phase measurement exceeds ``mid_cross`` the phase
+    and the stride clock move by ``mid_gain`` x the wrapped ``mid_phase - x0`` if that is
+    within ``mid_gate``."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     if n_seg == 0:
@@ -232,17 +255,18 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     jb, mid = _lane_split(starts, n)
     # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
     seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
-                                  p00_0, p11_0, lag0)
-    x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
-    seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa
+                                  p00_0, p11_0, lag0, mid_cross, mid_phase)
+    x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
+    seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb, thb, mdb = (seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta,
+                                                                          topa, tha, mda)
     ia, ja, ea = starts[0], -1, starts[0]
     ib, jb, eb = mid, jb - 1, mid
     for _ in range(min(mid - ia, n - mid)):
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0)
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
             ea = seg_a[0]
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
@@ -250,18 +274,18 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ib == eb:
             jb += 1
             seg_b, st = _adaptive_segment(jb, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0)
-            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb = st
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+            x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb, thb, mdb = st
             eb = seg_b[0]
         else:
             x0b, x1b, p00b, p01b, p11b = _predict(x0b, x1b, p00b, p01b, p11b, t[ib] - ptb, q)
             ptb = t[ib]
-        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
-            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone, wrap)
-        x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, cb = _adaptive_measure(
-            t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, seg_b, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone, wrap)
+        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, ca = _adaptive_measure(
+            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, seg_a, w_t0, sigma_time0, table,
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
+        x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, thb, mdb, cb = _adaptive_measure(
+            t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, thb, mdb, seg_b, w_t0, sigma_time0, table,
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
         s_out[ia] = ca
         rate_out[ia] = x1a
         s_out[ib] = cb
@@ -271,20 +295,21 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     end = mid
     if ib < n:  # lane B is the longer one: its rest runs in lane A's variables
         ia, ja, ea, end = ib, jb, eb, n
-        seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb
+        seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = (seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb,
+                                                                              pytb, topb, thb, mdb)
     while ia < end:
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0)
-            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa = st
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+            x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
             ea = seg_a[0]
         else:
             x0a, x1a, p00a, p01a, p11a = _predict(x0a, x1a, p00a, p01a, p11a, t[ia] - pta, q)
             pta = t[ia]
-        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, ca = _adaptive_measure(
-            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, seg_a, w_t0, sigma_time0, table, rtable,
-            g_last, gate, rate_gate, max_phase, monotone, wrap)
+        x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, ca = _adaptive_measure(
+            t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, seg_a, w_t0, sigma_time0, table,
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
         s_out[ia] = ca
         rate_out[ia] = x1a
         ia += 1

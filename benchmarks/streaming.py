@@ -2,8 +2,8 @@
 controller tick (PhaseTracker.update / .step), CPython.
 
 Fits piecewise_sigmoid + virtual_constraint_pd and each smoother (``kalman``: the paper's;
-``realtime``: ``+experiment=realtime``'s kalman_fused with wrap, reset_lag and
-reset_anchor=thigh_max) on a small synthetic set, then replays a 1-hour stream (default
+``realtime``: ``+experiment=realtime``'s kalman_fused with wrap, reset_lag,
+reset_anchor=thigh_max and mid_stride_anchor=thigh_min) on a small synthetic set, then replays a 1-hour stream (default
 100 Hz = 360 000 samples, the trials looped with continuous time) one sample at a time, with
 the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins):
 
@@ -62,7 +62,8 @@ def main() -> None:
         smoothers["kalman"] = KalmanSmoother().fit(prof)
     if args.smoother in ("realtime", "both"):
         smoothers["realtime"] = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
-                                                    reset_anchor="thigh_max", sigma_time0=0.06).fit(prof)
+                                                    reset_anchor="thigh_max", sigma_time0=0.06,
+                                                    mid_stride_anchor="thigh_min").fit(prof)
     # one long stream: the trials back to back, plain Python floats / bools / str
     thigh = [float(v) for tr in trials for v in tr.thigh_deg]
     acc = [float(v) for tr in trials for v in tr.column("foot_acc_up_mps2")]

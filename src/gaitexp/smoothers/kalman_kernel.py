@@ -155,20 +155,21 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
 
 @njit(cache=True, inline="always", fastmath=FMA)
 def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs, mid_due, seg, w_t0, sigma_time0,
-                      table, rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate):
+                      table, rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate, mid_on=None):
     """The measurement half of one sample of ``adaptive_loop`` (after the predict): the
     mid-stride anchor (``mid_stride_anchor.anchor_shift``), noise, Huber gates, stride-time
     fusion, update, clipped monotone output ``c``."""
     _, _, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid = seg
-    if mid_due and yk > cross:  # the estimator's phase passed the thigh minimum: once per stride
-        mid_due = False
-        d = mid - x0
-        d = d - math.floor(d + 0.5)
-        if abs(d) <= mid_gate:
-            d = mid_gain * d
-            x0 = x0 + d
-            t_hs = t_hs - d * T
-            top = 0.0
+    if mid_on is not None:  # (pruned at compile time when the anchor is off)
+        if mid_due and yk > cross:  # the estimator's phase passed the thigh minimum: once per stride
+            mid_due = False
+            d = mid - x0
+            d = d - math.floor(d + 0.5)
+            if abs(d) <= mid_gate:
+                d = mid_gain * d
+                x0 = x0 + d
+                t_hs = t_hs - d * T
+                top = 0.0
     y_t = (tk - t_hs) / T
     if slope == 0.0:
         w_t = w_t0
@@ -282,10 +283,10 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             ptb = t[ib]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, seg_a, w_t0, sigma_time0, table,
-            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate, mid_cross)
         x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, thb, mdb, cb = _adaptive_measure(
             t[ib], y[ib], x0b, x1b, p00b, p01b, p11b, pyb, pytb, topb, thb, mdb, seg_b, w_t0, sigma_time0, table,
-            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate, mid_cross)
         s_out[ia] = ca
         rate_out[ia] = x1a
         s_out[ib] = cb
@@ -309,7 +310,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
             pta = t[ia]
         x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, ca = _adaptive_measure(
             t[ia], y[ia], x0a, x1a, p00a, p01a, p11a, pya, pyta, topa, tha, mda, seg_a, w_t0, sigma_time0, table,
-            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate)
+            rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate, mid_cross)
         s_out[ia] = ca
         rate_out[ia] = x1a
         ia += 1

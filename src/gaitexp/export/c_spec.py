@@ -336,9 +336,10 @@ def _smoother(sm: dict, modes: list[str]) -> dict:
 
 def _mid_anchor(sm: dict, st: dict, n_rows: int) -> dict | None:
     """``smoother.mid_stride_anchor`` (OnlineAdaptiveKalman.update): per noise row the crossing
-    and anchor phases (NaN: none), gain and gate; None when off."""
+    and anchor phases (NaN: none), gain and gate; None when off (also under ``model_by: global``,
+    as ``FusedKalmanSmoother.mid_anchor_rows``)."""
     kind = st.get("mid_stride_anchor", "none")
-    if kind == "none":
+    if kind == "none" or st.get("model_by", "mode") == "global":
         return None
     if kind != "thigh_min":
         raise ExportError(f"smoother.mid_stride_anchor={kind!r}: not in the C tracker (none, thigh_min)")

@@ -50,7 +50,7 @@ def main() -> None:
     ap.add_argument("--rate-hz", type=float, default=100.0)
     ap.add_argument("--smoother", choices=("kalman", "realtime", "both"), default="both",
                     help="kalman: the paper's; realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, "
-                         "reset_anchor=thigh_max)")
+                         "reset_anchor=thigh_max, mid_stride_anchor=thigh_min)")
     ap.add_argument("--publish", metavar="DIR", help="write DIR/streaming_step/streaming_step.md")
     args = ap.parse_args()
 

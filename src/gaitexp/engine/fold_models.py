@@ -135,6 +135,10 @@ def smoother_doc(sm) -> dict:
         doc["thigh_ref"] = plain(np.asarray(sm.thigh_ref_, dtype=float))  # mean squared training error, null: unknown
         # the same per phase bin of thigh_history_bins: [key][bin]
         doc["thigh_ref_bins"] = plain(np.asarray(getattr(sm, "thigh_ref_bins_", np.asarray(sm.thigh_ref_)[:, None]), dtype=float))
+        mid = sm.mid_anchor_rows()  # mid_stride_anchor: per key the crossing and anchor phases (null: none)
+        if mid is not None:
+            doc["mid_cross_phase"] = plain(np.asarray(mid[0], dtype=float))
+            doc["mid_anchor_phase"] = plain(np.asarray(mid[1], dtype=float))
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

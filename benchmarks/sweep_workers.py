@@ -44,6 +44,19 @@ TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5
         "figures.enabled=false"]  # fmt: skip
 LAUNCHERS = {"basic": [], "joblib x2": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]}
 LOKY_REPLACED = "A worker stopped while some jobs were given to the executor"
+# gaitexp's config, schemas and sweeper with a task that does nothing: what Hydra and gaitexp's
+# imports cost a sweep of these jobs before any job works (no MLflow: tracking=none, no callback)
+NOOP_APP = """import hydra
+from gaitexp.entry.app import _register_resolvers
+from gaitexp.schemas import register_all
+from gaitexp.schemas.conf_tree import conf_dir
+
+if __name__ == "__main__":
+    register_all()
+    _register_resolvers()
+    hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")(lambda cfg: 0.0)()
+"""
+NOOP_OVERRIDES = ["tracking=none", "~hydra.callbacks.mlflow_sweep"]
 
 
 def job_pids(uri: str) -> int:
@@ -56,13 +69,16 @@ def job_pids(uri: str) -> int:
     return len({r.data.tags.get("gaitexp.pid") for r in runs if r.data.tags.get("gaitexp.config_hash")})
 
 
-def process_tree_cpu_s(proc: subprocess.Popen, every_s: float = 0.2) -> float:
+def process_tree_cpu(proc: subprocess.Popen, every_s: float = 0.2) -> dict:
     """CPU seconds (user + system) of ``proc`` and all its descendants, sampled until it exits
-    (a process's last ``every_s`` is missed): what the command cost, whatever the load."""
+    (a process's last ``every_s`` is missed): what the command cost, whatever the load. Returns
+    the total, the command's own process's share (``parent_cpu_s``) and the timeline
+    ``[(unix time, total CPU so far), ...]``."""
     import psutil
 
     last: dict[int, float] = {}
     root = psutil.Process(proc.pid)
+    timeline = []
     while proc.poll() is None:
         try:
             tree = [root, *root.children(recursive=True)]
@@ -74,28 +90,55 @@ def process_tree_cpu_s(proc: subprocess.Popen, every_s: float = 0.2) -> float:
                 last[p.pid] = t.user + t.system
             except psutil.Error:
                 pass
+        timeline.append((time.time(), sum(last.values())))
         time.sleep(every_s)
-    return sum(last.values())
+    return {"cpu_s": sum(last.values()), "parent_cpu_s": last.get(proc.pid), "timeline": timeline}
 
 
-def sweep(work: Path, name: str, overrides: list[str]) -> dict:
-    """One ``gaitexp -m`` in ``work`` (its store ``work/outputs/mlflow.db``): wall, summary, workers."""
+def cpu_at(timeline: list, unix: float) -> float:
+    """Total CPU of the command at ``unix`` (the last sample before it)."""
+    before = [c for t, c in timeline if t <= unix]
+    return before[-1] if before else 0.0
+
+
+def job_phase(records: list[dict], t0_unix: float, t1_unix: float, timeline: list) -> dict:
+    """The command's serial parts around its jobs: from its start to the first job's start
+    (imports, store, composes) and from the last job's end to its exit (summary, parent run),
+    wall and CPU; a job starts ``compute_s + io_s + tracking_s`` before its record's end."""
+    ran = [r for r in records if r.get("status") in ("finished", "failed") and r.get("ended_unix")]
+    if not ran:
+        return {}
+    first = min(float(r["ended_unix"]) - float(r.get("compute_s", 0)) - float(r.get("io_s", 0)) - float(r.get("tracking_s", 0))
+                for r in ran)  # fmt: skip
+    last = max(float(r["ended_unix"]) for r in ran)
+    total = timeline[-1][1] if timeline else 0.0
+    return {
+        "serial_wall_s": (first - t0_unix) + (t1_unix - last), "jobs_wall_s": last - first,
+        "serial_cpu_s": cpu_at(timeline, first) + (total - cpu_at(timeline, last)),
+        "jobs_cpu_s": cpu_at(timeline, last) - cpu_at(timeline, first),
+    }  # fmt: skip
+
+
+def sweep(work: Path, name: str, overrides: list[str], app: list[str] | None = None) -> dict:
+    """One ``gaitexp -m`` in ``work`` (its store ``work/outputs/mlflow.db``): wall, summary, workers.
+    ``app``: another command in gaitexp's place (the no-op reference)."""
     sweep_dir = work / name
-    argv = [str(Path(sys.executable).parent / "gaitexp"), "-m", *overrides, f"hydra.sweep.dir={sweep_dir}"]
+    argv = [*(app or [str(Path(sys.executable).parent / "gaitexp")]), "-m", *overrides, f"hydra.sweep.dir={sweep_dir}"]
     env = {**os.environ, "PYTHONWARNINGS": "ignore::DeprecationWarning"}
     env.pop("GAITEXP_FAULT", None)
     load_before = os.getloadavg()[0]
     log_file = work / f"{name}.log"
-    t0 = time.perf_counter()
+    t0, t0_unix = time.perf_counter(), time.time()
     with open(log_file, "w") as log:
         proc = subprocess.Popen(argv, cwd=work, stdout=log, stderr=subprocess.STDOUT, text=True, env=env)
-        cpu_s = process_tree_cpu_s(proc)
-    wall = time.perf_counter() - t0
+        cpu = process_tree_cpu(proc)
+    wall, t1_unix = time.perf_counter() - t0, time.time()
     text = log_file.read_text()
     summary = json.loads((sweep_dir / "sweep_summary.json").read_text()) if (sweep_dir / "sweep_summary.json").is_file() else {}
     records = [json.loads(f.read_text()) for f in sweep_dir.rglob("gaitexp_job.json")]
     return {
-        "name": name, "exit_code": proc.returncode, "wall_s": wall, "cpu_s": cpu_s,
+        "name": name, "exit_code": proc.returncode, "wall_s": wall, "cpu_s": cpu["cpu_s"], "parent_cpu_s": cpu["parent_cpu_s"],
+        **job_phase(records, t0_unix, t1_unix, cpu["timeline"]),
         "compute_cpu_s_total": summary.get("compute_cpu_s_total"), "load_before": load_before, "load_after": os.getloadavg()[0],
         "finished": summary.get("finished"), "skipped": summary.get("skipped"), "failed": summary.get("failed"),
         "lost": summary.get("lost"), "compute_s_total": summary.get("compute_s_total"),
@@ -136,12 +179,18 @@ def measure(args) -> dict:
     tiny_work.mkdir()
     tiny = sweep(tiny_work, "sweep", [*TINY, "seed=range(40)"])
     print(f"  {tiny['wall_s']:.1f} s", flush=True)
+    tiny_refs = {"untracked": sweep(tiny_work, "untracked", [*TINY, "seed=range(40)", "tracking=none"])}
+    (tiny_work / "noop_app.py").write_text(NOOP_APP)
+    tiny_refs["noop"] = sweep(tiny_work, "noop", [*TINY, "seed=range(40)", *NOOP_OVERRIDES],
+                              app=[sys.executable, str(tiny_work / "noop_app.py")])  # fmt: skip
+    print(f"  tracking=none {tiny_refs['untracked']['wall_s']:.1f} s, no-op task {tiny_refs['noop']['wall_s']:.1f} s", flush=True)
     print("re-run: the real sweep on the last basic run's store", flush=True)
     rerun = sweep(last_basic, "rerun", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}"])
     print(f"  {rerun['wall_s']:.1f} s, {rerun['answered_before_launch']} answered before launch", flush=True)
     if args.workdir is None:
         shutil.rmtree(base, ignore_errors=True)
-    return {"argv": " ".join(sys.argv[1:]), "cpus": os.cpu_count(), "real": runs, "tiny": tiny, "rerun": rerun}
+    return {"argv": " ".join(sys.argv[1:]), "cpus": os.cpu_count(), "real": runs, "tiny": tiny, "tiny_refs": tiny_refs,
+            "rerun": rerun}  # fmt: skip
 
 
 def ratios(result: dict) -> dict:
@@ -149,7 +198,7 @@ def ratios(result: dict) -> dict:
     by_pair: dict[int, dict] = {}
     for r in result["real"]:
         by_pair.setdefault(r["pair"], {})[r["launcher"]] = r
-    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": []}
+    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": [], "bound": []}
     for pair in sorted(by_pair):
         one, two = by_pair[pair].get("basic"), by_pair[pair].get("joblib x2")
         if one and two:
@@ -157,9 +206,19 @@ def ratios(result: dict) -> dict:
             out["compute"].append(two["compute_s_total"] / one["compute_s_total"])
             if one.get("cpu_s") and two.get("cpu_s"):
                 out["cpu"].append(two["cpu_s"] / one["cpu_s"])
+            if one.get("serial_wall_s") is not None:
+                out["bound"].append(two_core_bound(one) / one["wall_s"])
             if one.get("compute_cpu_s_total") and two.get("compute_cpu_s_total"):
                 out["compute_cpu"].append(two["compute_cpu_s_total"] / one["compute_cpu_s_total"])
     return out
+
+
+def two_core_bound(basic: dict) -> float:
+    """The least wall two workers could take for a basic-launcher run's work on 2 cores: its
+    serial parts (start-up before the first job, the end after the last) as they are, its job
+    phase at best halved, and no faster than its CPU on two cores (no second interpreter, no
+    extra CPU, perfect balance): ``serial wall + max(job phase wall, job phase CPU) / 2``."""
+    return basic["serial_wall_s"] + max(basic["jobs_wall_s"], basic["jobs_cpu_s"]) / 2
 
 
 def secs(v) -> str:
@@ -182,7 +241,13 @@ def table(result: dict) -> list[str]:
     def fmt(xs: list[float]) -> str:
         return f"{', '.join(f'{x:.2f}' for x in xs)} (median {statistics.median(xs):.2f})" if xs else "n/a"
 
-    t, re = result["tiny"], result["rerun"]
+    t, re, refs = result["tiny"], result["rerun"], result.get("tiny_refs", {})
+    two = [r for r in result["real"] if r["launcher"] != "basic"]
+    basic = [r for r in result["real"] if r["launcher"] == "basic" and r.get("serial_wall_s") is not None]
+    per_job = ", ".join(f"{name} {refs[k]['wall_s'] / 40:.3f} s/job (CPU {refs[k]['cpu_s'] / 40:.3f})"
+                        for k, name in (("untracked", "`tracking=none`"), ("noop", "no-op task")) if k in refs)  # fmt: skip
+    serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
+    split = ", ".join(f"{r['parent_cpu_s']:.1f} s / {r['cpu_s'] - r['parent_cpu_s']:.1f} s" for r in two if r.get("parent_cpu_s"))
     lines += [
         "",
         "| question | measured | target |",
@@ -194,9 +259,17 @@ def table(result: dict) -> list[str]:
         f"| loky workers replaced (two-worker runs: 'worker stopped' warnings; processes that ran jobs) "
         f"| {sum(r['loky_replaced_warnings'] for r in result['real'] if r['launcher'] != 'basic')}; "
         f"{', '.join(str(r['job_processes']) for r in result['real'] if r['launcher'] != 'basic')} | 0; 2 |",
+        f"| two-core bound: basic run's serial wall + max(its job phase's wall, CPU) / 2, over its wall (per pair) "
+        f"| {fmt(q['bound'])} | |",
+        f"| basic run's serial part: start-up before the first job + end after the last, wall / CPU (per pair) "
+        f"| {serial or 'n/a'} | |",
+        f"| two workers' CPU: the command's own process / its workers (per pair) "
+        f"| {split or 'n/a'} | |",
         f"| 40 tiny jobs, basic launcher, figures off: whole command | {t['wall_s']:.1f} s = {t['wall_s'] / 40:.3f} s/job "
         f"(CPU, all processes: {secs(t.get('cpu_s'))}; load {t['load_before']:.1f} / {t['load_after']:.1f}) "
         f"| <= 0.25 s/job |",
+        f"| the same 40 jobs, whole command: {per_job or 'n/a'} | in-job compute {secs(t.get('compute_s_total'))} "
+        f"(CPU {secs(t.get('compute_cpu_s_total'))}) | |",
         f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s "
         f"(CPU {secs(re.get('cpu_s'))}), "
         f"{re['answered_before_launch']} of 24 answered before launch, {re['skipped']} skipped "

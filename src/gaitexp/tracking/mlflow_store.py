@@ -446,7 +446,8 @@ class MlflowTracker:
         so the run's duration is the job's, not the few ms of logging at its end.
 
         With a ``config_hash`` and ``dedupe``, a FINISHED job whose hash already has a FINISHED
-        run is not logged again: returns ``(existing run id, True)``. Without a hash, or with
+        run when it terminates (a concurrent job with the same config finished first) ends
+        KILLED, tagged ``gaitexp.duplicate_of``: returns ``(existing run id, True)``. Without a hash, or with
         ``dedupe=False`` (the hash is still tagged), it always logs."""
         if not self.enabled:
             return None, False
@@ -461,14 +462,12 @@ class MlflowTracker:
         dedupe = dedupe and bool(config_hash) and status == "FINISHED"
         plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
         mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
-        # 1. locked: create the run (RUNNING) with params, metrics, tags
+        # 1. locked: create the run (RUNNING) with params, metrics, tags. No duplicate look-up
+        # here: the job looked its hash up when it started (``find_finished``), and the one
+        # check that makes two FINISHED runs impossible is 3.'s, atomic with the terminal status
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
-            if dedupe:
-                existing = self._search_hash(client, exp_id, config_hash)
-                if existing is not None:
-                    return existing.info.run_id, True
             tags["gaitexp.output_dir"] = str(artifact_dir or "")
             run = client.create_run(exp_id, start_time=_ms(start_time), run_name=run_name, tags=tags)
             rid = run.info.run_id

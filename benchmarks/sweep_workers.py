@@ -57,6 +57,25 @@ if __name__ == "__main__":
     hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")(lambda cfg: 0.0)()
 """
 NOOP_OVERRIDES = ["tracking=none", "~hydra.callbacks.mlflow_sweep"]
+# what a tracked command pays MLflow once beyond the no-op command: its client and SQLite store
+# imported and a fresh store opened, after the modules the no-op command imports too
+MLFLOW_OPEN = """import json, sys, time
+import hydra, numpy, pandas, gaitexp.schemas  # the no-op command's imports: not counted
+t0, w0 = time.process_time(), time.perf_counter()
+from mlflow.tracking import MlflowClient
+import mlflow.store.tracking.sqlalchemy_store
+MlflowClient(tracking_uri="sqlite:///" + sys.argv[1]).search_experiments(max_results=1)
+print(json.dumps({"cpu_s": time.process_time() - t0, "wall_s": time.perf_counter() - w0}))
+"""
+
+
+def mlflow_open_cost(work: Path) -> dict:
+    """CPU and wall of MLflow's import and a fresh store's creation, in a process of its own."""
+    (work / "mlflow_open.py").write_text(MLFLOW_OPEN)
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", "PYTHONWARNINGS": "ignore"}
+    out = subprocess.run([sys.executable, "mlflow_open.py", str(work / "fresh" / "mlflow.db")], cwd=work, env=env,
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def job_pids(uri: str) -> int:
@@ -163,11 +182,12 @@ def measure(args) -> dict:
     base.mkdir(parents=True, exist_ok=True)
     cache = base / "cache"
     data = args.data.resolve()
-    print(f"warm-up: the real sweep once (prepared-data cache in {cache})", flush=True)
-    warm = base / "warm_up"
-    warm.mkdir()
-    sweep(warm, "sweep", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}", "tracking=none"])
-    runs, last_basic = [], None
+    runs, last_basic, rerun = [], None, None
+    if args.pairs:
+        print(f"warm-up: the real sweep once (prepared-data cache in {cache})", flush=True)
+        warm = base / "warm_up"
+        warm.mkdir()
+        sweep(warm, "sweep", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}", "tracking=none"])
     for k in range(1, args.pairs + 1):
         order = list(LAUNCHERS) if k % 2 else list(reversed(LAUNCHERS))
         for launcher in order:
@@ -183,10 +203,13 @@ def measure(args) -> dict:
     (tiny_work / "noop_app.py").write_text(NOOP_APP)
     tiny_refs["noop"] = sweep(tiny_work, "noop", [*TINY, "seed=range(40)", *NOOP_OVERRIDES],
                               app=[sys.executable, str(tiny_work / "noop_app.py")])  # fmt: skip
-    print(f"  tracking=none {tiny_refs['untracked']['wall_s']:.1f} s, no-op task {tiny_refs['noop']['wall_s']:.1f} s", flush=True)
-    print("re-run: the real sweep on the last basic run's store", flush=True)
-    rerun = sweep(last_basic, "rerun", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}"])
-    print(f"  {rerun['wall_s']:.1f} s, {rerun['answered_before_launch']} answered before launch", flush=True)
+    tiny_refs["mlflow_open"] = mlflow_open_cost(tiny_work)
+    print(f"  tracking=none {tiny_refs['untracked']['wall_s']:.1f} s, no-op task {tiny_refs['noop']['wall_s']:.1f} s, "
+          f"MLflow imported + a fresh store opened {tiny_refs['mlflow_open']['wall_s']:.1f} s", flush=True)  # fmt: skip
+    if last_basic is not None:
+        print("re-run: the real sweep on the last basic run's store", flush=True)
+        rerun = sweep(last_basic, "rerun", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}"])
+        print(f"  {rerun['wall_s']:.1f} s, {rerun['answered_before_launch']} answered before launch", flush=True)
     if args.workdir is None:
         shutil.rmtree(base, ignore_errors=True)
     return {"argv": " ".join(sys.argv[1:]), "cpus": os.cpu_count(), "real": runs, "tiny": tiny, "tiny_refs": tiny_refs,
@@ -221,6 +244,15 @@ def two_core_bound(basic: dict) -> float:
     return basic["serial_wall_s"] + max(basic["jobs_wall_s"], basic["jobs_cpu_s"]) / 2
 
 
+def tiny_floor(tiny: dict, refs: dict) -> str:
+    """CPU per job no tracked tiny sweep can go below: the no-op command (Hydra, gaitexp's imports,
+    config and sweeper), the jobs' own compute and MLflow's one-off import and fresh store."""
+    if not all(k in refs for k in ("noop", "mlflow_open")) or tiny.get("compute_cpu_s_total") is None:
+        return "n/a"
+    total = refs["noop"]["cpu_s"] + tiny["compute_cpu_s_total"] + refs["mlflow_open"]["cpu_s"]
+    return f"{total / 40:.3f} s/job ({total:.1f} s)"
+
+
 def secs(v) -> str:
     return "n/a" if v is None else f"{v:.1f} s"
 
@@ -241,9 +273,10 @@ def table(result: dict) -> list[str]:
     def fmt(xs: list[float]) -> str:
         return f"{', '.join(f'{x:.2f}' for x in xs)} (median {statistics.median(xs):.2f})" if xs else "n/a"
 
-    t, re, refs = result["tiny"], result["rerun"], result.get("tiny_refs", {})
+    t, re, refs = result["tiny"], result.get("rerun"), result.get("tiny_refs", {})
     two = [r for r in result["real"] if r["launcher"] != "basic"]
     basic = [r for r in result["real"] if r["launcher"] == "basic" and r.get("serial_wall_s") is not None]
+    floor = tiny_floor(t, refs)
     per_job = ", ".join(f"{name} {refs[k]['wall_s'] / 40:.3f} s/job (CPU {refs[k]['cpu_s'] / 40:.3f})"
                         for k, name in (("untracked", "`tracking=none`"), ("noop", "no-op task")) if k in refs)  # fmt: skip
     serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
@@ -270,17 +303,21 @@ def table(result: dict) -> list[str]:
         f"| <= 0.25 s/job |",
         f"| the same 40 jobs, whole command: {per_job or 'n/a'} | in-job compute {secs(t.get('compute_s_total'))} "
         f"(CPU {secs(t.get('compute_cpu_s_total'))}) | |",
-        f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s "
-        f"(CPU {secs(re.get('cpu_s'))}), "
-        f"{re['answered_before_launch']} of 24 answered before launch, {re['skipped']} skipped "
-        f"(load {re['load_before']:.1f} / {re['load_after']:.1f}) | no multirun |",
+        f"| floor of a tracked tiny job, CPU: no-op command + in-job compute + MLflow imported and a fresh store "
+        f"opened ({secs(refs.get('mlflow_open', {}).get('cpu_s'))}), per job | {floor} | <= 0.25 s/job |",
     ]  # fmt: skip
+    if re:
+        lines.append(
+            f"| unchanged re-run of the real sweep (basic launcher, every job FINISHED in the store) | {re['wall_s']:.1f} s "
+            f"(CPU {secs(re.get('cpu_s'))}), {re['answered_before_launch']} of 24 answered before launch, {re['skipped']} skipped "
+            f"(load {re['load_before']:.1f} / {re['load_after']:.1f}) | no multirun |"
+        )  # fmt: skip
     return lines
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pairs", type=int, default=2, help="alternating basic / two-worker pairs of the real sweep")
+    ap.add_argument("--pairs", type=int, default=2, help="alternating basic / two-worker pairs of the real sweep (0: the tiny sweep only)")
     ap.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "real")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the stores and sweeps here (default: a temporary folder)")
     ap.add_argument("--out", type=Path, default=None)

@@ -14,6 +14,10 @@ training" or GenAI) is the browser's, not the experiment's: MLflow 3 takes it fr
 ``workflowType`` parameter, else from the choice last made in that browser (GenAI until then),
 and reads no tag for it, so links gaitexp prints or writes carry ``workflowType=machine_learning``.
 
+A fresh SQLite store is created in SQLite's write-ahead-log journal mode (one sync per
+commit instead of several; ``tracking.sqlite_journal=delete`` and stores on a network
+filesystem keep SQLite's default rollback journal: ``sqlite_journal.py``).
+
 Parallel safety: two processes opening a fresh SQLite store race on schema creation and
 SQLite allows one writer at a time, so every store access of a job happens inside an
 exclusive file lock next to the database, in one short section at the end of the job.
@@ -149,8 +153,10 @@ class MlflowTracker:
         log_traces: bool = True,  # log traces.parquet (per-sample table; float32 + zstd: ~15-25 MB per 10^6 samples)
         resume: bool = True,  # multirun: skip a job whose config hash already has a FINISHED run
         artifacts: str | None = None,  # artifact folder/URI of a new experiment (default: beside a SQLite store)
+        sqlite_journal: str = "wal",  # a fresh SQLite store's journal: wal (write-ahead log) | delete (sqlite_journal.py)
     ):
         self.enabled = enabled
+        self.sqlite_journal = sqlite_journal
         self.artifacts = artifacts
         self.resume = resume
         self.root = Path(root).expanduser().resolve()
@@ -197,6 +203,10 @@ class MlflowTracker:
             self._open_store()  # seconds on a busy machine: outside the lock once the schema is there
         with FileLock(str(db_path) + ".lock"):  # blocks until no other process holds it
             if not (ready.exists() and db_path.exists()):
+                if not db_path.exists():
+                    from .sqlite_journal import create_store_file
+
+                    create_store_file(db_path, self.sqlite_journal)  # the empty file in its journal mode
                 self._open_store()  # creates the schema of a fresh store, serialised
                 ready.touch()
             yield

@@ -69,6 +69,38 @@ print(json.dumps({"cpu_s": time.process_time() - t0, "wall_s": time.perf_counter
 """
 
 
+# one tiny job's MLflow run as gaitexp's tracker logs it (resume look-up, create, params + metrics,
+# the job folder's files, terminal status), outside Hydra: its params, metrics, tags and folder
+# are those of the tiny sweep's job 0, logged again under other config hashes into a fresh store
+LOG_RUNS = """import json, sys, time
+from pathlib import Path
+from mlflow.tracking import MlflowClient
+from gaitexp.tracking.mlflow_store import MlflowTracker
+src, root, n = MlflowClient(tracking_uri=sys.argv[1]), sys.argv[2], int(sys.argv[3])
+exp = src.get_experiment_by_name("gaitexp").experiment_id
+run = src.search_runs([exp], filter_string="tags.`gaitexp.job_num` = '0'", max_results=1)[0]
+folder = Path(run.data.tags["gaitexp.output_dir"])
+keep = ("gaitexp.overrides", "gaitexp.job_num", "gaitexp.output_dir", "gaitexp.code_version")
+tags = {k: v for k, v in run.data.tags.items() if k in keep}
+tracker = MlflowTracker(root=root, experiment="gaitexp")
+tracker.find_finished("warm-up")  # the fresh store made and opened: not counted
+t0, w0 = time.process_time(), time.perf_counter()
+for i in range(n):
+    tracker.find_finished(f"h{i}")
+    tracker.log_job(f"r{i}", run.data.params, run.data.metrics, tags, folder, config_hash=f"h{i}")
+print(json.dumps({"cpu_s": (time.process_time() - t0) / n, "wall_s": (time.perf_counter() - w0) / n}))
+"""
+
+
+def log_run_cost(work: Path, uri: str, n: int = 20) -> dict:
+    """CPU and wall per job of gaitexp's tracker logging the tiny sweep's job 0 again, ``n`` times."""
+    (work / "log_runs.py").write_text(LOG_RUNS)
+    env = {**os.environ, "MLFLOW_DISABLE_TELEMETRY": "true", "PYTHONWARNINGS": "ignore"}
+    out = subprocess.run([sys.executable, "log_runs.py", uri, str(work / "runs_alone"), str(n)], cwd=work, env=env,
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def mlflow_open_cost(work: Path) -> dict:
     """CPU and wall of MLflow's import and a fresh store's creation, in a process of its own."""
     (work / "mlflow_open.py").write_text(MLFLOW_OPEN)
@@ -204,6 +236,7 @@ def measure(args) -> dict:
     tiny_refs["noop"] = sweep(tiny_work, "noop", [*TINY, "seed=range(40)", *NOOP_OVERRIDES],
                               app=[sys.executable, str(tiny_work / "noop_app.py")])  # fmt: skip
     tiny_refs["mlflow_open"] = mlflow_open_cost(tiny_work)
+    tiny_refs["log_run"] = log_run_cost(tiny_work, f"sqlite:///{tiny_work / 'outputs' / 'mlflow.db'}")
     print(f"  tracking=none {tiny_refs['untracked']['wall_s']:.1f} s, no-op task {tiny_refs['noop']['wall_s']:.1f} s, "
           f"MLflow imported + a fresh store opened {tiny_refs['mlflow_open']['wall_s']:.1f} s", flush=True)  # fmt: skip
     if last_basic is not None:
@@ -277,6 +310,8 @@ def table(result: dict) -> list[str]:
     two = [r for r in result["real"] if r["launcher"] != "basic"]
     basic = [r for r in result["real"] if r["launcher"] == "basic" and r.get("serial_wall_s") is not None]
     floor = tiny_floor(t, refs)
+    lr = refs.get("log_run")
+    run_alone = f"CPU {lr['cpu_s']:.3f} s, wall {lr['wall_s']:.3f} s" if lr else "n/a"
     per_job = ", ".join(f"{name} {refs[k]['wall_s'] / 40:.3f} s/job (CPU {refs[k]['cpu_s'] / 40:.3f})"
                         for k, name in (("untracked", "`tracking=none`"), ("noop", "no-op task")) if k in refs)  # fmt: skip
     serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
@@ -305,6 +340,8 @@ def table(result: dict) -> list[str]:
         f"(CPU {secs(t.get('compute_cpu_s_total'))}) | |",
         f"| floor of a tracked tiny job, CPU: no-op command + in-job compute + MLflow imported and a fresh store "
         f"opened ({secs(refs.get('mlflow_open', {}).get('cpu_s'))}), per job | {floor} | <= 0.25 s/job |",
+        f"| one tiny job's MLflow run logged by gaitexp's tracker alone (resume look-up + log_job, outside Hydra), "
+        f"per job | {run_alone} | |",
     ]  # fmt: skip
     if re:
         lines.append(

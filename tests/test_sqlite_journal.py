@@ -55,3 +55,31 @@ def test_filesystem_type_of_the_longest_mount_point(tmp_path, monkeypatch):
 def test_unknown_journal_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="tracking.sqlite_journal='WAL2': expected one of wal, delete"):
         sqlite_journal.journal_for(tmp_path / "mlflow.db", "WAL2")
+
+
+def test_checkpoint_leaves_every_run_in_the_database_file(tmp_path):
+    """After a checkpoint (the end of a ``gaitexp`` command) a copy of ``mlflow.db`` alone holds every run."""
+    import shutil
+
+    from gaitexp.tracking.mlflow_store import checkpoint_open_stores
+
+    tracker = MlflowTracker(root=str(tmp_path / "outputs"), experiment="j")
+    tracker.log_job("a", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    wal = tracker.db_path.with_name("mlflow.db-wal")
+    assert wal.stat().st_size > 0  # the run is in the log: MLflow's connections are still open
+    checkpoint_open_stores()
+    assert wal.stat().st_size == 0
+    shutil.copy(tracker.db_path, tmp_path / "copy.db")
+    assert audit_store(f"sqlite:///{tmp_path / 'copy.db'}", "j").by_status == {"FINISHED": 1}
+
+
+def test_store_state_is_taken_after_a_checkpoint_and_leaves_an_empty_log_out(tmp_path):
+    from gaitexp.pipelines.unchanged import store_state
+
+    tracker = MlflowTracker(root=str(tmp_path / "outputs"), experiment="j")
+    tracker.log_job("a", {"seed": 0}, {"m": 1.0}, {}, None, config_hash="h")
+    state = store_state(tracker.uri)
+    assert [name for name, _, _ in state] == ["mlflow.db"]  # the log moved into the database, then left out
+    assert store_state(tracker.uri) == state
+    tracker.log_job("b", {"seed": 1}, {"m": 2.0}, {}, None, config_hash="h2")
+    assert store_state(tracker.uri) != state  # a write still changes it

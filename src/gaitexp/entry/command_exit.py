@@ -14,6 +14,13 @@ def end_command() -> None:
     ``gaitexp`` job (4.9 -> 4.0 s). Nothing needs collecting then: logging, MLflow and the
     workers are closed by their own exit handlers, which still run, and gaitexp closes the
     files it writes. Only for a process about to exit (``gc.freeze``: frozen objects are never
-    collected); the Python API does not call it."""
+    collected); the Python API does not call it. A SQLite store in write-ahead-log mode gets its
+    log moved into ``mlflow.db`` first (the exit does not close the connections that would)."""
     release_workers()
+    import sys
+
+    if "gaitexp.tracking.mlflow_store" in sys.modules:
+        from ..tracking.mlflow_store import checkpoint_open_stores
+
+        checkpoint_open_stores()
     gc.freeze()

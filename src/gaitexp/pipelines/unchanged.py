@@ -61,15 +61,26 @@ def file_digest(path: Path) -> str:
 
 def store_state(uri: str | None) -> list | None:
     """A SQLite store's files as ``[name, size, mtime_ns]`` (the database, its ``-wal`` and
-    ``-journal`` when present): any write changes them. None for any other store."""
+    ``-journal`` when present): any write changes them. None for any other store.
+
+    A store in write-ahead-log mode (``tracking/sqlite_journal.py``) is checkpointed first, its
+    log's transactions moved into the database, and an empty log is left out: SQLite checkpoints
+    and deletes the log when the last connection closes, which would otherwise change the state
+    of a store nothing wrote to after it was taken."""
     if not uri or not uri.startswith("sqlite:///"):
         return None
     db = Path(uri[len("sqlite:///") :])
+    from ..tracking.sqlite_journal import checkpoint
+
+    wal = db.with_name(db.name + "-wal")
+    checkpoint(db)
     rows = []
-    for p in (db, db.with_name(db.name + "-wal"), db.with_name(db.name + "-journal")):
+    for p in (db, wal, db.with_name(db.name + "-journal")):
         try:
             st = p.stat()
         except OSError:
+            continue
+        if p == wal and st.st_size == 0:
             continue
         rows.append([p.name, st.st_size, st.st_mtime_ns])
     return rows or None

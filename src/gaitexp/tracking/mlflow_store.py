@@ -533,6 +533,16 @@ class ParentTable:
     children: dict[str, int]  # status -> number of child runs
 
 
+def checkpoint_open_stores() -> None:
+    """Every SQLite store this process opened a client on: its write-ahead log moved into the
+    database file (``sqlite_journal.checkpoint``)."""
+    from .sqlite_journal import checkpoint
+
+    for uri in list(_CLIENTS):
+        if uri.startswith("sqlite:///"):
+            checkpoint(Path(uri.split("sqlite:///", 1)[1]))
+
+
 def _status_counts(runs) -> dict[str, int]:
     counts: dict[str, int] = {}
     for r in runs:

@@ -74,3 +74,24 @@ def create_store_file(db_path: Path, requested: str) -> str:
     if str(got).lower() != "wal":
         log.warning("%s: SQLite kept journal mode %s (write-ahead log not available here)", db_path, got)
     return str(got).lower()
+
+
+def checkpoint(db_path: Path) -> None:
+    """Move a write-ahead log's transactions into the database file (SQLite's
+    ``wal_checkpoint(TRUNCATE)``), so that ``mlflow.db`` alone holds every run: SQLite does it
+    when the last connection closes, which a process that exits without closing its
+    connections (the ``gaitexp`` command, a SLURM job) leaves to the next one. No log, or an
+    empty one: nothing to do. Never raises (a busy store is checkpointed by a later call)."""
+    db_path = Path(db_path)
+    wal = db_path.with_name(db_path.name + "-wal")
+    try:
+        if not db_path.is_file() or not wal.is_file() or wal.stat().st_size == 0:
+            return
+        con = sqlite3.connect(str(db_path), timeout=20.0)
+        try:
+            con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        finally:
+            con.close()
+    except (OSError, sqlite3.Error) as exc:
+        log.debug("%s: no checkpoint (%s)", db_path, exc)
+

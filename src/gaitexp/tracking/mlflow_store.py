@@ -14,6 +14,10 @@ training" or GenAI) is the browser's, not the experiment's: MLflow 3 takes it fr
 ``workflowType`` parameter, else from the choice last made in that browser (GenAI until then),
 and reads no tag for it, so links gaitexp prints or writes carry ``workflowType=machine_learning``.
 
+A fresh SQLite store is created in SQLite's write-ahead-log journal mode (one sync per
+commit instead of several; ``tracking.sqlite_journal=delete`` and stores on a network
+filesystem keep SQLite's default rollback journal: ``sqlite_journal.py``).
+
 Parallel safety: two processes opening a fresh SQLite store race on schema creation and
 SQLite allows one writer at a time, so every store access of a job happens inside an
 exclusive file lock next to the database, in one short section at the end of the job.
@@ -149,8 +153,10 @@ class MlflowTracker:
         log_traces: bool = True,  # log traces.parquet (per-sample table; float32 + zstd: ~15-25 MB per 10^6 samples)
         resume: bool = True,  # multirun: skip a job whose config hash already has a FINISHED run
         artifacts: str | None = None,  # artifact folder/URI of a new experiment (default: beside a SQLite store)
+        sqlite_journal: str = "wal",  # a fresh SQLite store's journal: wal (write-ahead log) | delete (sqlite_journal.py)
     ):
         self.enabled = enabled
+        self.sqlite_journal = sqlite_journal
         self.artifacts = artifacts
         self.resume = resume
         self.root = Path(root).expanduser().resolve()
@@ -197,6 +203,10 @@ class MlflowTracker:
             self._open_store()  # seconds on a busy machine: outside the lock once the schema is there
         with FileLock(str(db_path) + ".lock"):  # blocks until no other process holds it
             if not (ready.exists() and db_path.exists()):
+                if not db_path.exists():
+                    from .sqlite_journal import create_store_file
+
+                    create_store_file(db_path, self.sqlite_journal)  # the empty file in its journal mode
                 self._open_store()  # creates the schema of a fresh store, serialised
                 ready.touch()
             yield
@@ -446,7 +456,8 @@ class MlflowTracker:
         so the run's duration is the job's, not the few ms of logging at its end.
 
         With a ``config_hash`` and ``dedupe``, a FINISHED job whose hash already has a FINISHED
-        run is not logged again: returns ``(existing run id, True)``. Without a hash, or with
+        run when it terminates (a concurrent job with the same config finished first) ends
+        KILLED, tagged ``gaitexp.duplicate_of``: returns ``(existing run id, True)``. Without a hash, or with
         ``dedupe=False`` (the hash is still tagged), it always logs."""
         if not self.enabled:
             return None, False
@@ -461,14 +472,12 @@ class MlflowTracker:
         dedupe = dedupe and bool(config_hash) and status == "FINISHED"
         plist = [Param(k, str(v)[:6000]) for k, v in params.items()]
         mlist = [Metric(k, float(v), now, 0) for k, v in metrics.items()]
-        # 1. locked: create the run (RUNNING) with params, metrics, tags
+        # 1. locked: create the run (RUNNING) with params, metrics, tags. No duplicate look-up
+        # here: the job looked its hash up when it started (``find_finished``), and the one
+        # check that makes two FINISHED runs impossible is 3.'s, atomic with the terminal status
         with self.lock():
             client = self.client()
             exp_id = self.experiment_id(client)
-            if dedupe:
-                existing = self._search_hash(client, exp_id, config_hash)
-                if existing is not None:
-                    return existing.info.run_id, True
             tags["gaitexp.output_dir"] = str(artifact_dir or "")
             run = client.create_run(exp_id, start_time=_ms(start_time), run_name=run_name, tags=tags)
             rid = run.info.run_id
@@ -522,6 +531,16 @@ class ParentTable:
 
     rows: list  # sweep_table.ChildRow, best first
     children: dict[str, int]  # status -> number of child runs
+
+
+def checkpoint_open_stores() -> None:
+    """Every SQLite store this process opened a client on: its write-ahead log moved into the
+    database file (``sqlite_journal.checkpoint``)."""
+    from .sqlite_journal import checkpoint
+
+    for uri in list(_CLIENTS):
+        if uri.startswith("sqlite:///"):
+            checkpoint(Path(uri.split("sqlite:///", 1)[1]))
 
 
 def _status_counts(runs) -> dict[str, int]:

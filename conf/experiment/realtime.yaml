@@ -11,7 +11,7 @@
 # Tracker: smoother=kalman_fused (the +experiment=best smoother) that keeps integrating past s = 1
 # until a heel strike is reported (wrap) and restarts at the phase the trigger's latency implies
 # (reset_lag; a thigh trigger's latency counted from its thigh maximum, reset_anchor=thigh_max),
-# with a stride clock that trusts a detected restart less (sigma_time0 0.06, tuned on AB01-AB03),
+# with a stride clock that trusts a detected restart less (sigma_time0 0.04, tuned on AB01-AB03),
 # and, in a stride restarted from a thigh maximum, a second timing correction where the thigh
 # estimator's phase passes the mode's thigh minimum (mid_stride_anchor: thigh_min, learned per
 # mode in fit; off under model_by=global and with foot-IMU or recorded heel strikes).
@@ -29,7 +29,7 @@ smoother:
   wrap: true
   reset_lag: true
   reset_anchor: thigh_max
-  sigma_time0: 0.06
+  sigma_time0: 0.04
   mid_stride_anchor: thigh_min
 controller:
   control_period_s: 0.03

@@ -22,6 +22,7 @@ CAUSAL = {
     "thigh": lambda: ThighSegmenter(),
     "thigh_fixed_delay": lambda: ThighSegmenter(delay_s=0.14, delay_s_per_deg=0.0, turn_deg=0.0),
     "thigh_lowpass_prior": lambda: ThighSegmenter(lowpass_hz=8.0, min_stride_phase=0.6),
+    "thigh_stance_bump": lambda: ThighSegmenter(stance_bump_swing_deg=20.0, stance_bump_phase=0.5),
 }
 
 
@@ -112,3 +113,29 @@ def test_mark_peak_moves_the_twins_crossings_to_the_peak():
     peak = FootAccSegmenter(mark="peak").detect(tr)
     assert len(cross) == len(peak) and np.all(peak >= cross)
     assert np.all(tr.time_s[peak] - tr.time_s[cross] <= 0.03 + 1e-9)
+
+
+def test_stance_bump_is_ignored_by_the_thigh_twin():
+    """A flexion bump in stance (from the third stride on: the running stride time is known) restarts the
+    default trigger mid-stride; with ``stance_bump_swing_deg`` above its rise it is ignored and only the swing
+    maxima are reported."""
+    df = gait_frame(duration_s=12, rate_hz=200.0, stride_s=1.0, seed=0)
+    t = df["time_s"].to_numpy()
+    hs_t = t[df["heel_strike"].to_numpy(bool)]
+    bump = np.zeros(len(t))
+    for h in hs_t[hs_t > 3.0]:
+        bump += 26.0 * np.exp(-0.5 * ((t - h - 0.45) / 0.04) ** 2)
+    df["thigh_deg"] = df["thigh_deg"].to_numpy() + bump
+    tr = Trial(data=df, subject="S", trial="bump")
+    plain = ThighSegmenter().detect(tr)
+    seg = ThighSegmenter(stance_bump_swing_deg=30.0)
+    got = seg.detect(tr)
+    assert seg.report_["n_rejected_bump"] > 0
+    assert len(plain) > len(hs_t) and len(got) == len(hs_t)
+    assert np.abs(t[got][:, None] - hs_t[None, :]).min(axis=1).max() < 0.1  # every kept one at a heel strike
+    assert streamed(ThighSegmenter(stance_bump_swing_deg=30.0), tr)[0] == got.tolist()
+
+
+def test_stance_bump_needs_the_causal_twin():
+    with pytest.raises(ValueError, match="stance_bump_swing_deg"):
+        ThighSegmenter(stance_bump_swing_deg=20.0, causal=False)

@@ -248,7 +248,7 @@ class OnlineThigh:
 
     __slots__ = ("seg", "lowpass", "maxima", "prior", "shape", "pending", "pend_t", "pend_est_t", "pend_lo", "pend_t_max",
                  "lag_s", "since_max_s",
-                 "n_events", "n_rejected_refractory", "n_rejected_pending")
+                 "n_events", "n_rejected_refractory", "n_rejected_pending", "n_rejected_bump")
 
     def __init__(self, seg: "ThighSegmenter", rate_hz: float | None = None):
         if not seg.causal:
@@ -264,7 +264,15 @@ class OnlineThigh:
         self.pending = False
         self.pend_t = self.pend_est_t = self.pend_lo = self.pend_t_max = math.nan
         self.lag_s = self.since_max_s = 0.0
-        self.n_events = self.n_rejected_refractory = self.n_rejected_pending = 0
+        self.n_events = self.n_rejected_refractory = self.n_rejected_pending = self.n_rejected_bump = 0
+
+    def stance_bump(self) -> bool:
+        """Whether the maximum just confirmed is a stance bump (``stance_bump_swing_deg`` > 0): a swing below
+        that many deg whose maximum comes before ``stance_bump_phase`` of the running stride time after the
+        last reported heel strike (no stride time yet: never)."""
+        seg, m = self.seg, self.maxima
+        return (seg.stance_bump_swing_deg > 0.0 and m.swing_deg < seg.stance_bump_swing_deg
+                and m.t_max - self.prior.last_t < seg.stance_bump_phase * self.prior.stride_s)
 
     def update(self, t_s: float, thigh_deg: float, foot_acc_up_mps2: float = math.nan,
                heel_strike: bool = False) -> bool:
@@ -283,6 +291,8 @@ class OnlineThigh:
         if x == x and self.maxima.update(t_s, x):
             if self.pending and not fire:
                 self.n_rejected_pending += 1
+            elif not fire and self.stance_bump():
+                self.n_rejected_bump += 1
             elif not fire:
                 seg, m = self.seg, self.maxima
                 delay = max(0.0, seg.delay_s - seg.delay_s_per_deg * (m.swing_deg - seg.ref_swing_deg))
@@ -310,7 +320,8 @@ class OnlineThigh:
 
     def counts(self) -> dict:
         return {"n_confirmed_maxima": self.maxima.n_confirmed, "n_rejected_refractory": self.n_rejected_refractory,
-                "n_rejected_pending": self.n_rejected_pending, "n_resets_at_nan": self.maxima.n_resets}
+                "n_rejected_pending": self.n_rejected_pending, "n_resets_at_nan": self.maxima.n_resets,
+                **({"n_rejected_bump": self.n_rejected_bump} if self.seg.stance_bump_swing_deg > 0 else {})}
 
 
 def thigh_events(
@@ -437,6 +448,10 @@ class ThighSegmenter(Segmenter):
         peak_fall_gain: float = 0.86,
         peak_rise_gain: float = 0.77,
         peak_rise5_gain: float = -0.90,
+        # stance bump (streaming twin only): ignore a confirmed maximum whose swing is below this (deg) and that
+        # comes before stance_bump_phase of the running stride time after the last heel strike (0: off)
+        stance_bump_swing_deg: float = 0.0,
+        stance_bump_phase: float = 0.5,
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -454,6 +469,11 @@ class ThighSegmenter(Segmenter):
         self.peak_fall_gain = float(peak_fall_gain)
         self.peak_rise_gain = float(peak_rise_gain)
         self.peak_rise5_gain = float(peak_rise5_gain)
+        self.stance_bump_swing_deg = float(stance_bump_swing_deg)
+        self.stance_bump_phase = float(stance_bump_phase)
+        if self.stance_bump_swing_deg > 0 and not self.causal:
+            raise ValueError("segmentation.stance_bump_swing_deg: the stance-bump test is in the streaming twin only "
+                             "(causal: true)")
 
     @property
     def peak_shape(self) -> bool:

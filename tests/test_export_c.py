@@ -436,6 +436,9 @@ def realtime_jobs(tmp_path_factory):
         "thigh_mid_anchor": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
                                                 "smoother.mid_stride_anchor_gain=0.8"],
         "thigh_no_mid_anchor": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=none"],
+        # the thigh trigger's stance-bump test (a low threshold so that it acts on the synthetic thigh)
+        "thigh_stance_bump": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.stance_bump_swing_deg=60",
+                                                 "segmentation.stance_bump_phase=0.8"],
         "thigh_mid_anchor_walker": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
                                                        "smoother.thigh_history_prior_strides=4"],
     }
@@ -454,6 +457,13 @@ def test_mid_stride_anchor_moves_the_phase_not_the_heel_strikes(realtime_jobs):
     assert max_err(on["s_tilde"], off["s_tilde"]) > 1e-3
 
 
+def test_stance_bump_job_drops_heel_strikes(realtime_jobs):
+    """The stance-bump job above exercises the test: it reports fewer heel strikes than the default trigger."""
+    on, off = realtime_jobs["thigh_stance_bump"][0].traces, realtime_jobs["thigh_no_mid_anchor"][0].traces
+    n_on, n_off = int(on["heel_strike_rt"].sum()), int(off["heel_strike_rt"].sum())
+    assert 0 < n_on < n_off
+
+
 @needs_cc
 @pytest.mark.parametrize("name,inputs", [
     ("foot_acc", ["time_s", "thigh_deg", "foot_acc_up_mps2", "mode"]),
@@ -466,6 +476,7 @@ def test_mid_stride_anchor_moves_the_phase_not_the_heel_strikes(realtime_jobs):
     ("events", ["time_s", "thigh_deg", "mode", "heel_strike"]),  # the recorded heel strikes are the input
     ("thigh_mid_anchor", ["time_s", "thigh_deg", "mode"]),
     ("thigh_no_mid_anchor", ["time_s", "thigh_deg", "mode"]),
+    ("thigh_stance_bump", ["time_s", "thigh_deg", "mode"]),
     ("thigh_mid_anchor_walker", ["time_s", "thigh_deg", "mode"]),
 ])
 def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
@@ -557,13 +568,17 @@ REAL_STREAMED = [
     pytest.param("hipexo_thigh_label_free", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
                                              "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg"],
                  marks=pytest.mark.slow),
+    pytest.param("hipexo_thigh_stance_bump", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
+                                              "segmentation.stance_bump_swing_deg=20", "segmentation.stance_bump_phase=0.4"],
+                 ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
 ]
 
 
 @needs_cc
 @pytest.mark.real_data
 @pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
-                         ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free"])
+                         ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free",
+                              "hipexo_thigh_stance_bump"])
 def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
     """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
     data = require_shared_data()

@@ -41,10 +41,10 @@ def test_realtime_pipeline_on_a_small_tree(tmp_path):
     spec = find_spec("realtime")
     rep = runner.run_pipeline(spec, extra=["dataset=tidy", f"dataset.root={tmp_path / 'data'}"],
                               outputs=tmp_path / "out", workers=1, mlflow=False)
-    assert rep.count("ran") == len(rep.jobs) == 12
+    assert rep.count("ran") == len(rep.jobs) == 13
     tables = rep.out_dir / "tables"
     pooled = md_rows(tables / "thigh_only_pooled.md")
-    assert len(pooled) == 9
+    assert len(pooled) == 10
     recorded, streamed = pooled["recorded (`segmentation=events`), in-sample"], pooled["`segmentation=thigh`, streaming, LOSO"]
     assert recorded[3:] == ["-"] * 4  # no trigger report on the recorded heel strikes
     assert all(c not in ("-", "") for c in recorded[:3] + streamed)  # linear + circular s̃, ŝ circ, trigger

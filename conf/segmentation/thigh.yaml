@@ -3,7 +3,8 @@
 # the thigh turns up again after its retraction (turn_deg); causal (never before the maximum is
 # confirmed by a drop of drop_deg). The peak time the restart anchor reads (since_max_s) is the
 # maximum shifted by the peak's shape (peak_offset_s + peak_*_gain x fall/rise times; all 0: the
-# maximum's first sample). See gaitexp.segmentation.thigh.
+# maximum's first sample). stance_bump_swing_deg > 0 (default off) ignores a small-swing maximum early in
+# the running stride (stair descent's stance flexion). See gaitexp.segmentation.thigh.
 defaults:
   - /schema/segmentation/thigh@_here_
   - _self_

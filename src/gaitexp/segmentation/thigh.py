@@ -30,6 +30,11 @@ Detector (a causal state machine, one pass over the samples)
    earlier fixed-delay detector.
 5. events closer than ``refractory_s`` to the previous one (or, with ``min_stride_phase``,
    before that fraction of the running stride time) are dropped.
+6. with ``stance_bump_swing_deg > 0`` (streaming twin only, default off) a confirmed maximum
+   whose swing is below it and that comes before ``stance_bump_phase`` of the running stride
+   time after the last heel strike is ignored: in stair descent the thigh flexes 15-20 deg again
+   in early stance while the body is lowered, which arms the detector and restarts the phase
+   mid-stride (``benchmarks/thigh_restart_errors.py``; docs/results/realtime_tracking.md).
 
 Peak time (``since_max_s``, what ``smoother.reset_anchor=thigh_max`` restarts from): the
 maximum's first sample is a coarse peak time on a flat or skewed peak, so the twin reports

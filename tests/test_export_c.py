@@ -438,7 +438,7 @@ def realtime_jobs(tmp_path_factory):
         "thigh_no_mid_anchor": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=none"],
         # the thigh trigger's stance-bump test (a low threshold so that it acts on the synthetic thigh)
         "thigh_stance_bump": SYNTH + REALTIME + ["segmentation=thigh", "segmentation.stance_bump_swing_deg=60",
-                                                 "segmentation.stance_bump_phase=0.8"],
+                                                 "segmentation.stance_bump_phase=0.8", "segmentation.delay_max_s=0.05"],
         "thigh_mid_anchor_walker": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
                                                        "smoother.thigh_history_prior_strides=4"],
     }
@@ -569,7 +569,8 @@ REAL_STREAMED = [
                                              "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg"],
                  marks=pytest.mark.slow),
     pytest.param("hipexo_thigh_stance_bump", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
-                                              "segmentation.stance_bump_swing_deg=20", "segmentation.stance_bump_phase=0.4"],
+                                              "segmentation.stance_bump_swing_deg=20", "segmentation.stance_bump_phase=0.4",
+                                              "segmentation.delay_max_s=0.3"],
                  ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
 ]
 

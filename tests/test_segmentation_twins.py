@@ -23,6 +23,7 @@ CAUSAL = {
     "thigh_fixed_delay": lambda: ThighSegmenter(delay_s=0.14, delay_s_per_deg=0.0, turn_deg=0.0),
     "thigh_lowpass_prior": lambda: ThighSegmenter(lowpass_hz=8.0, min_stride_phase=0.6),
     "thigh_stance_bump": lambda: ThighSegmenter(stance_bump_swing_deg=20.0, stance_bump_phase=0.5),
+    "thigh_delay_cap": lambda: ThighSegmenter(delay_max_s=0.1, stance_bump_swing_deg=20.0, stance_bump_phase=0.4),
 }
 
 
@@ -139,3 +140,16 @@ def test_stance_bump_is_ignored_by_the_thigh_twin():
 def test_stance_bump_needs_the_causal_twin():
     with pytest.raises(ValueError, match="stance_bump_swing_deg"):
         ThighSegmenter(stance_bump_swing_deg=20.0, causal=False)
+    with pytest.raises(ValueError, match="delay_max_s"):
+        ThighSegmenter(delay_max_s=0.3, causal=False)
+
+
+def test_delay_cap_reports_small_swings_earlier():
+    """``delay_max_s`` caps the swing-dependent delay (retraction-end report off): the same maxima are
+    reported, none later than without the cap and some earlier."""
+    tr = synthetic_trials()[1]
+    base = ThighSegmenter(turn_deg=0.0, ref_swing_deg=90.0)  # long delays: (90 - swing) x 0.01 s
+    capped = ThighSegmenter(turn_deg=0.0, ref_swing_deg=90.0, delay_max_s=0.15)
+    a, b = base.detect(tr), capped.detect(tr)
+    assert len(a) == len(b) and (b <= a).all() and (b < a).any()
+    assert streamed(ThighSegmenter(turn_deg=0.0, ref_swing_deg=90.0, delay_max_s=0.15), tr)[0] == b.tolist()

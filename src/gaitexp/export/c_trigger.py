@@ -41,6 +41,8 @@ THIGH_KEYS = ("min_swing_deg", "drop_deg", "delay_s", "refractory_s", "causal", 
 THIGH_PEAK_KEYS = ("peak_offset_s", "peak_fall_gain", "peak_rise_gain", "peak_rise5_gain")
 #: the thigh trigger's stance-bump test (OnlineThigh.stance_bump); absent or stance_bump_swing_deg 0: off
 THIGH_BUMP_KEYS = ("stance_bump_swing_deg", "stance_bump_phase")
+#: the cap on the thigh trigger's swing-dependent delay; absent or 0: no cap
+THIGH_CAP_KEYS = ("delay_max_s",)
 #: ThighMaxima's hole length that starts the maximum search over (segmentation/thigh.py)
 THIGH_MAX_NAN_S = 0.1
 
@@ -70,6 +72,7 @@ def _segmentation_trigger(seg: dict) -> dict:
         st = _settings(seg, THIGH_KEYS, "thigh")
         st.update({k: float(seg.get(k) or 0.0) for k in THIGH_PEAK_KEYS})
         st.update({k: float(seg.get(k) or 0.0) for k in THIGH_BUMP_KEYS})
+        st.update({k: float(seg.get(k) or 0.0) for k in THIGH_CAP_KEYS})
         if not st["causal"]:
             raise ExportError("segmentation.causal=false places heel strikes before they are confirmed (look-ahead): "
                               "a device trigger needs causal=true")
@@ -363,6 +366,8 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
         # OnlineThigh.stance_bump: a small swing whose maximum comes early in the running stride is ignored
         bump = (f"\n        && !(g->mx_swing_deg < {_lit(bump_deg)} && g->mx_t_max - g->prior_last_t < "
                 f"{_lit(float(spec['stance_bump_phase']))} * g->prior_stride_s)") if bump_deg > 0 else ""
+        cap_s = float(spec.get("delay_max_s") or 0.0)
+        cap = (f"        if (delay > {_lit(cap_s)}) delay = {_lit(cap_s)}; /* delay_max_s */\n") if cap_s > 0 else ""
         return _prior_code(spec) + _maxima_code(spec["min_swing_deg"], spec["drop_deg"]) + (_peak_code() if shape else "") + f"""
 /* OnlineThigh (segmentation/thigh.py): confirmed thigh maximum + swing-dependent delay (or the
  * retraction's end), StridePrior; no low-pass (lowpass_hz=null){"; the peak time shifted by its shape (PeakShape)" if shape else ""} */
@@ -391,7 +396,7 @@ static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_re
 {feed}    if (x == x && maxima_update(g, t_s, x) && !g->pending && !fire{bump}) {{
         gaitexp_real delay = {_lit(spec['delay_s'])} - {_lit(spec['delay_s_per_deg'])} * (g->mx_swing_deg - {_lit(spec['ref_swing_deg'])});
         if (!(delay > GX_C(0.0))) delay = GX_C(0.0); /* max(0.0, delay) */
-        g->pend_t_max = g->mx_t_max;
+{cap}        g->pend_t_max = g->mx_t_max;
 {peak_t}        g->pend_est_t = g->mx_t_max + (gaitexp_time)delay;
         g->pend_t = t_s > g->pend_est_t ? t_s : g->pend_est_t;
         g->pend_lo = x;

@@ -301,6 +301,8 @@ class OnlineThigh:
             elif not fire:
                 seg, m = self.seg, self.maxima
                 delay = max(0.0, seg.delay_s - seg.delay_s_per_deg * (m.swing_deg - seg.ref_swing_deg))
+                if seg.delay_max_s > 0.0 and delay > seg.delay_max_s:
+                    delay = seg.delay_max_s
                 self.pend_t_max = m.t_max
                 if self.shape is not None:  # the peak time: the maximum shifted by its shape
                     f, r1, r5 = self.shape.features(t_s, m.t_max, m.run_max)
@@ -457,6 +459,7 @@ class ThighSegmenter(Segmenter):
         # comes before stance_bump_phase of the running stride time after the last heel strike (0: off)
         stance_bump_swing_deg: float = 0.0,
         stance_bump_phase: float = 0.5,
+        delay_max_s: float = 0.0,  # streaming twin only: the swing-dependent delay is at most this (0: no cap)
     ) -> None:
         super().__init__()
         self.min_swing_deg = float(min_swing_deg)
@@ -476,6 +479,9 @@ class ThighSegmenter(Segmenter):
         self.peak_rise5_gain = float(peak_rise5_gain)
         self.stance_bump_swing_deg = float(stance_bump_swing_deg)
         self.stance_bump_phase = float(stance_bump_phase)
+        self.delay_max_s = float(delay_max_s)
+        if self.delay_max_s > 0 and not self.causal:
+            raise ValueError("segmentation.delay_max_s: the delay cap is in the streaming twin only (causal: true)")
         if self.stance_bump_swing_deg > 0 and not self.causal:
             raise ValueError("segmentation.stance_bump_swing_deg: the stance-bump test is in the streaming twin only "
                              "(causal: true)")

@@ -457,11 +457,12 @@ def test_mid_stride_anchor_moves_the_phase_not_the_heel_strikes(realtime_jobs):
     assert max_err(on["s_tilde"], off["s_tilde"]) > 1e-3
 
 
-def test_stance_bump_job_drops_heel_strikes(realtime_jobs):
-    """The stance-bump job above exercises the test: it reports fewer heel strikes than the default trigger."""
+def test_stance_bump_job_moves_heel_strikes(realtime_jobs):
+    """The stance-bump + delay-cap job above exercises the options: its heel strikes are not the default
+    trigger's (the stance-bump branch acts on the real recordings, test_..._on_real_recordings)."""
     on, off = realtime_jobs["thigh_stance_bump"][0].traces, realtime_jobs["thigh_no_mid_anchor"][0].traces
-    n_on, n_off = int(on["heel_strike_rt"].sum()), int(off["heel_strike_rt"].sum())
-    assert 0 < n_on < n_off
+    hs_on, hs_off = on["heel_strike_rt"].to_numpy(bool), off["heel_strike_rt"].to_numpy(bool)
+    assert hs_on.any() and not np.array_equal(hs_on, hs_off)
 
 
 @needs_cc

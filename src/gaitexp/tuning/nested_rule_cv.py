@@ -44,7 +44,7 @@ from .nested_cv import FoldCache, evaluate_choice, parse_grid, squared_errors
 log = logging.getLogger(__name__)
 
 DEFAULT_RULES = ("per_mode", "shrink:1000", "shrink:4000", "shrink:16000", "shrink:64000", "pooled",
-                 "min_samples:20000", "min_samples:40000")
+                 "min_samples:30000", "min_samples:60000")
 ONE_INPUT_RULES = ("thigh_only", "time_only")
 
 

@@ -9,6 +9,10 @@ defaults:
   - plant: none
   - evaluation: in_sample
   - tracking: mlflow
+  # trigger settings by use: offline (the segmentation's defaults) | realtime (+experiment=realtime);
+  # conf/trigger_settings/<segmentation>_<preset>.yaml, where it exists, is merged into the segmentation
+  - trigger_preset: offline
+  - optional trigger_settings@segmentation: ${segmentation}_${trigger_preset}
   # Hydra's basic sweeper, its up-front check of every job run on the joblib workers
   # (hydra/sweeper=basic: the same check in the driver, one job after another)
   - override hydra/sweeper: parallel_check

@@ -24,8 +24,8 @@ jobs:
   - {label: hipexo_streaming_label_free_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, estimator=piecewise_online, model_by=global]}
   # the restart anchor at the thigh maximum's first sample (no PeakShape): what the peak time adds
   - {label: hipexo_streaming_loso_max_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, segmentation.peak_offset_s=0, segmentation.peak_fall_gain=0, segmentation.peak_rise_gain=0, segmentation.peak_rise5_gain=0]}
-  # the thigh trigger ignores stance bumps (small-swing maxima early in the running stride) and caps its delay (default off)
-  - {label: hipexo_streaming_loso_stance_bump, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, segmentation.stance_bump_swing_deg=20, segmentation.stance_bump_phase=0.4, segmentation.delay_max_s=0.3]}
+  # the device's thigh trigger without its realtime settings (trigger_preset=offline: stance bumps not ignored, delay not capped)
+  - {label: hipexo_streaming_loso_offline_trigger, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, trigger_preset=offline]}
   # foot IMU: the Xsens walks (one subject, level walking, knee angle recorded)
   - {label: xsens_recorded, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: xsens_batch, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc, plant.phase_source=batch]}
@@ -41,7 +41,7 @@ outs:
     row_title: "heel strikes, phase path, evaluation"
     jobs: [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
            hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso,
-           hipexo_streaming_loso_max_sample, hipexo_streaming_loso_stance_bump]
+           hipexo_streaming_loso_max_sample, hipexo_streaming_loso_offline_trigger]
     labels: &labels
       hipexo_recorded_in_sample: "recorded (`segmentation=events`), in-sample"
       hipexo_batch_in_sample: "`segmentation=thigh`, batch, in-sample"
@@ -52,7 +52,7 @@ outs:
       hipexo_streaming_loso: "`segmentation=thigh`, streaming, LOSO"
       hipexo_streaming_label_free_loso: "`segmentation=thigh`, streaming, `piecewise_online` (no label), LOSO"
       hipexo_streaming_loso_max_sample: "`segmentation=thigh`, streaming, LOSO, restart from the maximum's first sample (`peak_*=0`)"
-      hipexo_streaming_loso_stance_bump: "`segmentation=thigh`, streaming, LOSO, stance bumps ignored, delay capped (`stance_bump_swing_deg=20`, `stance_bump_phase=0.4`, `delay_max_s=0.3`)"
+      hipexo_streaming_loso_offline_trigger: "`segmentation=thigh`, streaming, LOSO, offline trigger settings (`trigger_preset=offline`: stance bumps not ignored, delay not capped)"
       xsens_recorded: "recorded (`segmentation=events`)"
       xsens_batch: "`segmentation=foot_acc`, batch"
       xsens_streaming: "`segmentation=foot_acc`, streaming"

@@ -15,7 +15,9 @@ from .conftest import PROJECT, run_cli
 
 CONF = conf_dir()
 GROUPS = sorted(p.name for p in CONF.iterdir() if p.is_dir() and p.name not in ("experiment", "hydra"))
-ENTRIES = [(g, f.stem) for g in GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
+#: groups that add settings to another node (no node of their own): the trigger presets
+PRESET_GROUPS = ("trigger_preset", "trigger_settings")
+ENTRIES = [(g, f.stem) for g in GROUPS if g not in PRESET_GROUPS for f in sorted((CONF / g).glob("*.yaml"))]
 EXPERIMENTS = sorted(f.stem for f in (CONF / "experiment").glob("*.yaml"))
 
 
@@ -48,6 +50,33 @@ def test_every_experiment_bundle_composes(name):
     assert cfg.estimator._target_
 
 
+THIGH_REALTIME = {"stance_bump_swing_deg": 20.0, "stance_bump_phase": 0.4, "delay_max_s": 0.3}
+THIGH_OFFLINE = {"stance_bump_swing_deg": 0.0, "stance_bump_phase": 0.5, "delay_max_s": 0.0}
+
+
+def trigger_settings(overrides):
+    seg = compose(config_name="config", overrides=overrides).segmentation
+    return {k: seg[k] for k in THIGH_REALTIME} if "stance_bump_swing_deg" in seg else None
+
+
+@pytest.mark.parametrize("overrides,expected", [
+    (["segmentation=thigh"], THIGH_OFFLINE),  # offline thigh jobs: the trigger's own defaults
+    (["+experiment=realtime", "segmentation=thigh"], THIGH_REALTIME),  # the device: trigger_preset=realtime
+    (["+experiment=realtime", "segmentation=thigh", "trigger_preset=offline"], THIGH_OFFLINE),
+    (["+experiment=realtime", "segmentation=thigh", "segmentation.delay_max_s=0"], {**THIGH_REALTIME, "delay_max_s": 0.0}),
+    (["trigger_preset=realtime", "segmentation=thigh"], THIGH_REALTIME),
+    (["+experiment=realtime"], None),  # foot_acc: no realtime settings file, none of the thigh keys
+])
+def test_trigger_preset_merges_its_settings_into_the_segmentation(overrides, expected):
+    assert trigger_settings(overrides) == expected
+
+
+def test_realtime_foot_acc_trigger_is_the_offline_one():
+    online = compose(config_name="config", overrides=["+experiment=realtime"]).segmentation
+    offline = compose(config_name="config", overrides=["segmentation=foot_acc"]).segmentation
+    assert online == offline
+
+
 def test_mistyped_key_fails_naming_it():
     with pytest.raises((ConfigCompositionException, ConfigKeyError)) as exc:
         compose(config_name="config", overrides=["estimator.retracton=false"])
@@ -74,7 +103,7 @@ def test_help_lists_groups_and_entries(tmp_path: Path):
     assert group_listing().count("\n") >= len(GROUPS) - 1
 
 
-@pytest.mark.parametrize("group", GROUPS)
+@pytest.mark.parametrize("group", [g for g in GROUPS if g != "trigger_settings"])  # chosen by trigger_preset
 def test_a_mistyped_entry_lists_only_the_entries_a_user_can_choose(group):
     """Hydra's answer to ``estimator=piecewise`` lists the group's options: the entries of
     ``conf/<group>/``, not the typed schemas (registered as ``schema/<group>/<name>``)."""
@@ -83,7 +112,7 @@ def test_a_mistyped_entry_lists_only_the_entries_a_user_can_choose(group):
     with pytest.raises(MissingConfigException) as exc:
         compose(config_name="config", overrides=[f"{group}=no_such_entry"])
     listed = str(exc.value).split(f"Available options in '{group}':")[1].split("Config search path")[0].split()
-    assert listed == sorted(e for g, e in ENTRIES if g == group)
+    assert listed == sorted(f.stem for f in (CONF / group).glob("*.yaml"))
 
 
 def test_cli_mistyped_override_fails_fast(tmp_path: Path):

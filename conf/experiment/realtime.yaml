@@ -15,6 +15,10 @@
 # and, in a stride restarted from a thigh maximum, a second timing correction where the thigh
 # estimator's phase passes the mode's thigh minimum (mid_stride_anchor: thigh_min, learned per
 # mode in fit; off under model_by=global and with foot-IMU or recorded heel strikes).
+# Trigger: trigger_preset=realtime merges conf/trigger_settings/<segmentation>_realtime.yaml into the
+# segmentation: for segmentation=thigh the stance-bump test and the delay cap (20 deg, 0.4, 0.3 s;
+# chosen by nested subject-wise CV), which offline thigh jobs do not get (trigger_preset=offline
+# on the command line gives the device the offline trigger).
 # Phase metrics then score what the device computed (s_hat/s_tilde/desired replaced, batch kept
 # as s_hat_batch/s_tilde_batch); figure realtime_tracking.png is the paper's Fig. (exp) analogue.
 defaults:
@@ -22,6 +26,7 @@ defaults:
   - override /plant: prosthesis
   - override /segmentation: foot_acc
   - override /smoother: kalman_fused
+  - override /trigger_preset: realtime
   - _self_
 
 smoother:

@@ -35,6 +35,9 @@ Detector (a causal state machine, one pass over the samples)
    time after the last heel strike is ignored: in stair descent the thigh flexes 15-20 deg again
    in early stance while the body is lowered, which arms the detector and restarts the phase
    mid-stride (``benchmarks/thigh_restart_errors.py``; docs/results/realtime_tracking.md).
+   ``delay_max_s > 0`` (streaming twin only, default off) caps the swing-dependent delay.
+   ``+experiment=realtime`` turns both on for the device (``trigger_preset=realtime``:
+   ``conf/trigger_settings/thigh_realtime.yaml``); offline jobs keep these defaults.
 
 Peak time (``since_max_s``, what ``smoother.reset_anchor=thigh_max`` restarts from): the
 maximum's first sample is a coarse peak time on a flat or skewed peak, so the twin reports

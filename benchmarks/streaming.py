@@ -5,7 +5,8 @@ Fits piecewise_sigmoid + virtual_constraint_pd and each smoother (``kalman``: th
 ``realtime``: ``+experiment=realtime``'s kalman_fused with wrap, reset_lag,
 reset_anchor=thigh_max and mid_stride_anchor=thigh_min) on a small synthetic set, then replays a 1-hour stream (default
 100 Hz = 360 000 samples, the trials looped with continuous time) one sample at a time, with
-the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins):
+the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins; the
+thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yaml``):
 
 * time: each sample's ``update`` and ``update`` + ``step`` timed with ``perf_counter_ns``;
   median and 99th percentile in microseconds (timer overhead measured in the same run and
@@ -29,6 +30,7 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from gaitexp.control.pd import VirtualConstraintPD
 from gaitexp.trials.cycles import cycles_from_heel_strikes
@@ -38,6 +40,7 @@ from gaitexp.trials.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
+from gaitexp.schemas.conf_tree import conf_dir
 from gaitexp.streaming import PhaseTracker
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -62,8 +65,9 @@ def main() -> None:
         smoothers["kalman"] = KalmanSmoother().fit(prof)
     if args.smoother in ("realtime", "both"):
         smoothers["realtime"] = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
-                                                    reset_anchor="thigh_max", sigma_time0=0.06,
-                                                    mid_stride_anchor="thigh_min").fit(prof)
+                                                    reset_anchor="thigh_max", sigma_time0=0.04,
+                                                    mid_stride_anchor="thigh_min", mid_stride_anchor_gain=0.7).fit(prof)
+    thigh_settings = yaml.safe_load((conf_dir() / "trigger_settings" / "thigh_realtime.yaml").read_text())
     # one long stream: the trials back to back, plain Python floats / bools / str
     thigh = [float(v) for tr in trials for v in tr.thigh_deg]
     acc = [float(v) for tr in trials for v in tr.column("foot_acc_up_mps2")]
@@ -112,7 +116,7 @@ def main() -> None:
         # 3) the thigh trigger (segmentation=thigh's twin) deciding the heel strikes
         for path, trigger, n_run in (("recorded heel strikes", None, n),
                                      ("foot-IMU trigger", FootAccSegmenter().online(), min(n, 200000)),
-                                     ("thigh trigger", ThighSegmenter().online(args.rate_hz), min(n, 200000))):
+                                     ("thigh trigger", ThighSegmenter(**thigh_settings).online(args.rate_hz), min(n, 200000))):
             gc.collect()
             tracker = PhaseTracker(est, sm, ctl, trigger=trigger)
             t_all, t_upd, _ = replay(tracker, n_run, True, trigger is not None)

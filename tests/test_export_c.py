@@ -572,9 +572,9 @@ REAL_STREAMED = [
     pytest.param("hipexo_thigh_label_free", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
                                              "estimator=piecewise_online", "model_by=global"], ["time_s", "thigh_deg"],
                  marks=pytest.mark.slow),
-    pytest.param("hipexo_thigh_stance_bump", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
-                                              "segmentation.stance_bump_swing_deg=20", "segmentation.stance_bump_phase=0.4",
-                                              "segmentation.delay_max_s=0.3"],
+    # the device's thigh trigger has the stance-bump test and the delay cap (trigger_preset=realtime); here without them
+    pytest.param("hipexo_thigh_offline_trigger", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
+                                                  "trigger_preset=offline"],
                  ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
 ]
 
@@ -583,7 +583,7 @@ REAL_STREAMED = [
 @pytest.mark.real_data
 @pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
                          ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free",
-                              "hipexo_thigh_stance_bump"])
+                              "hipexo_thigh_offline_trigger"])
 def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
     """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
     data = require_shared_data()

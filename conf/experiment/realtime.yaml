@@ -14,7 +14,8 @@
 # with a stride clock that trusts a detected restart less (sigma_time0 0.04, tuned on AB01-AB03),
 # and, in a stride restarted from a thigh maximum, a second timing correction where the thigh
 # estimator's phase passes the mode's thigh minimum (mid_stride_anchor: thigh_min, learned per
-# mode in fit; off under model_by=global and with foot-IMU or recorded heel strikes).
+# mode in fit; 0.7 of the difference corrected; off under model_by=global and with foot-IMU or
+# recorded heel strikes).
 # Trigger: trigger_preset=realtime merges conf/trigger_settings/<segmentation>_realtime.yaml into the
 # segmentation: for segmentation=thigh the stance-bump test and the delay cap (20 deg, 0.4, 0.3 s;
 # chosen by nested subject-wise CV), which offline thigh jobs do not get (trigger_preset=offline
@@ -36,6 +37,7 @@ smoother:
   reset_anchor: thigh_max
   sigma_time0: 0.04
   mid_stride_anchor: thigh_min
+  mid_stride_anchor_gain: 0.7  # 70 % of the difference corrected (nested subject-wise CV over 0.5-1 on HipExo)
 controller:
   control_period_s: 0.03
 plant:

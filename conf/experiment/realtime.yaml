@@ -18,7 +18,7 @@
 # recorded heel strikes).
 # Trigger: trigger_preset=realtime merges conf/trigger_settings/<segmentation>_realtime.yaml into the
 # segmentation: for segmentation=thigh the stance-bump test and the delay cap (20 deg, 0.4, 0.3 s;
-# chosen by nested subject-wise CV), which offline thigh jobs do not get (trigger_preset=offline
+# chosen subject-wise, benchmarks/realtime_setting_choice.py), which offline thigh jobs do not get (trigger_preset=offline
 # on the command line gives the device the offline trigger).
 # Phase metrics then score what the device computed (s_hat/s_tilde/desired replaced, batch kept
 # as s_hat_batch/s_tilde_batch); figure realtime_tracking.png is the paper's Fig. (exp) analogue.
@@ -37,7 +37,7 @@ smoother:
   reset_anchor: thigh_max
   sigma_time0: 0.04
   mid_stride_anchor: thigh_min
-  mid_stride_anchor_gain: 0.7  # 70 % of the difference corrected (nested subject-wise CV over 0.5-1 on HipExo)
+  mid_stride_anchor_gain: 0.7  # 70 % of the difference corrected (chosen subject-wise over 0.5-1 on HipExo)
 controller:
   control_period_s: 0.03
 plant:

@@ -83,7 +83,9 @@ def test_every_entry_is_a_stage():
     register_all()
     assert set(_SCHEMAS) == set(STAGES)
     yaml_entries = {(p.parent.name, p.stem) for p in conf_dir().glob("*/*.yaml")
-                    if p.parent.name not in ("experiment", "hydra")}
+                    if p.parent.name not in ("experiment", "hydra")
+                    # presets, not stages: a selector and the partial segmentation nodes it merges
+                    and p.parent.name not in ("trigger_preset", "trigger_settings")}
     assert yaml_entries == set(STAGES)
 
 

@@ -56,8 +56,21 @@ def last_summary() -> SweepSummary | None:
 
 
 def _finish(config: DictConfig, interrupted: bool) -> SweepSummary:
+    from . import writer_client
+
     sweep_dir = Path(config.hydra.sweep.dir)
-    tracker = instantiate(config.tracking)
+    writer = writer_client.active(sweep_dir)
+    if writer is None:
+        return _summarise(config, interrupted, instantiate(config.tracking))
+    try:
+        writer.drain()  # every job's run and record written
+        return _summarise(config, interrupted, writer.tracker())
+    finally:
+        writer_client.stop(sweep_dir)
+
+
+def _summarise(config: DictConfig, interrupted: bool, tracker) -> SweepSummary:
+    sweep_dir = Path(config.hydra.sweep.dir)
     parent = tracker.parent_of(sweep_dir)
     wall_s = time.perf_counter() - _ACTIVE.get("t0", time.perf_counter())
     recs = read_job_records(sweep_dir)
@@ -106,7 +119,10 @@ class MlflowSweepCallback(Callback):
             start_workers_early(config)
         except Exception as exc:  # the sweeper starts them itself
             log.debug("workers not started early: %s", exc)
-        tracker = instantiate(config.tracking)
+        from . import writer_client
+
+        writer = writer_client.start(config) if writer_client.wanted(config) else None  # MLflow's import and store: there
+        tracker = None if writer else instantiate(config.tracking)
         sweep_dir = Path(config.hydra.sweep.dir)
         overrides = " ".join(config.hydra.overrides.task)
         axes = {"varying": [], "swept": {}, "fixed": {}}
@@ -123,19 +139,22 @@ class MlflowSweepCallback(Callback):
         except Exception as exc:  # an unusual sweeper: jobs then name their runs by all their overrides
             log.warning("could not read the sweep's axes: %s", exc)
         write_sweep_axes(sweep_dir, axes)
+        name = "sweep: " + (" × ".join(axes["varying"]) or "one job")
+        if axes.get("varying_by_name"):  # jobs of several experiments (gaitexp-pipeline run all)
+            name = f"sweep of {len(axes['varying_by_name'])} experiments: " + ", ".join(axes["varying_by_name"])
+        parent_args = dict(params={**axes["fixed"], **axes["swept"]}, start_time=_process_start(), name=name)
+        if writer is not None:  # both in the writer, while this process composes the jobs
+            writer.call("reap_stale", wait=False)
+            writer.start_parent(sweep_dir, {"gaitexp.overrides": overrides}, **parent_args)
+            log.info("sweep %s: mlflow store and parent run in the store writer (pid %s)", sweep_dir, writer.proc.pid)
+            return
         try:
             reaped = tracker.reap_stale()
             if reaped:
                 log.info("marked %d stale RUNNING run(s) of dead processes KILLED", reaped)
         except Exception as exc:
             log.warning("could not check for stale runs: %s", exc)
-        name = "sweep: " + (" × ".join(axes["varying"]) or "one job")
-        if axes.get("varying_by_name"):  # jobs of several experiments (gaitexp-pipeline run all)
-            name = f"sweep of {len(axes['varying_by_name'])} experiments: " + ", ".join(axes["varying_by_name"])
-        self.parent_id = tracker.start_parent(
-            sweep_dir, {"gaitexp.overrides": overrides}, params={**axes["fixed"], **axes["swept"]},
-            start_time=_process_start(), name=name,
-        )  # fmt: skip
+        self.parent_id = tracker.start_parent(sweep_dir, {"gaitexp.overrides": overrides}, **parent_args)
         log.info("sweep %s: mlflow parent run %s", sweep_dir, self.parent_id)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:

@@ -8,7 +8,10 @@ job's composed config (dotted key, compared as strings), e.g.
 - ``exit``: the job's process dies at once with ``os._exit(137)`` after its computation and
   before anything is logged (a worker killed mid-run);
 - ``hang``: the job sleeps after its computation, before anything is logged, for at most an
-  hour, until something ends it (a SLURM job cancelled with ``scancel``).
+  hour, until something ends it (a SLURM job cancelled with ``scancel``);
+- ``writer_exit``: the sweep's MLflow writer process (``store_writer.py``) dies with
+  ``os._exit(137)`` right after it terminated the job's run, before the job's record and its
+  reply (the case in which the driver could log the run twice).
 
 It lives in the environment, not in the config, so the job's config hash is the same with
 and without the fault: a resume after removing the fault re-runs exactly those jobs.
@@ -23,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 log = logging.getLogger(__name__)
 ENV = "GAITEXP_FAULT"
-ACTIONS = ("raise", "exit", "hang")
+ACTIONS = ("raise", "exit", "hang", "writer_exit")
 HANG_S = 3600.0
 
 
@@ -43,9 +46,21 @@ def rules(text: str | None = None) -> list[tuple[str, str, str]]:
     return out
 
 
+def writer_exit_after(params: dict) -> None:
+    """In the store writer, after a job's run was terminated: a ``writer_exit`` rule matching the
+    job's params (its flattened config) kills the writer."""
+    for action, key, value in rules():
+        if action == "writer_exit" and key in params and str(params[key]) == value:
+            log.error("injected fault: %s=%s -> killing the store writer (os._exit)", key, value)
+            logging.shutdown()
+            os._exit(137)
+
+
 def maybe_inject(cfg: DictConfig) -> None:
     """Apply the first matching rule of ``GAITEXP_FAULT`` to this job (no-op when unset)."""
     for action, key, value in rules():
+        if action == "writer_exit":
+            continue
         got = OmegaConf.select(cfg, key, default=None)
         if got is None or str(got) != value:
             continue

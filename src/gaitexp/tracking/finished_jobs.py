@@ -20,7 +20,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, open_dict, read_write
 
 from .config_hash import code_version, config_hash, input_fingerprints
-from .job_runner import POOLED_KEY
+from .store_writer import answer
 from .sweep_summary import write_job_status
 
 log = logging.getLogger("gaitexp")
@@ -44,29 +44,68 @@ def task_config(sweep_config: DictConfig) -> DictConfig:
     return task
 
 
-def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
-    """The ``skipped`` record of job ``job_num`` when the store holds its identity FINISHED
-    (its ``pooled`` value included), else None: tracking off, no resume, not found, or the
-    identity cannot be computed here (the job then decides itself, as before)."""
-    t0 = time.perf_counter()
+def job_identity(sweep_config: DictConfig, job_num: int):
+    """(tracker, config hash) of a job about to be launched, or None: tracking off, no resume, or
+    the identity cannot be computed here (the job then decides itself, as before)."""
     try:
         task = task_config(sweep_config)
         tracker = instantiate(task.tracking)
         if not (tracker.enabled and tracker.resume):
             return None
-        chash = config_hash(task, inputs=input_fingerprints(task))
-        run = tracker.find_finished(chash)
+        return tracker, config_hash(task, inputs=input_fingerprints(task))
     except Exception as exc:  # the launched job meets the same problem and reports it
         log.debug("job #%s: no store answer before launch: %s", job_num, exc)
         return None
-    if run is None:
+
+
+def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
+    """The ``skipped`` record of job ``job_num`` when the store holds its identity FINISHED
+    (its ``pooled`` value included), else None (see ``job_identity``)."""
+    t0 = time.perf_counter()
+    ident = job_identity(sweep_config, job_num)
+    if ident is None:
         return None
-    pooled = float(run.data.metrics.get(POOLED_KEY, math.nan))
+    tracker, chash = ident
+    try:
+        found = answer(tracker.find_finished(chash))
+    except Exception as exc:
+        log.debug("job #%s: no store answer before launch: %s", job_num, exc)
+        return None
+    return skipped_record(sweep_config, job_num, tracker, chash, found, t0)
+
+
+def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> list[dict] | None:
+    """The batch's resume look-ups in one request to the sweep's store writer (``writer_client``):
+    each job later takes its answer instead of asking the store itself. The ``skipped`` records
+    when every job is FINISHED in the store, else None."""
+    t0 = time.perf_counter()
+    idents = [job_identity(cfg, first_num + i) for i, cfg in enumerate(sweep_configs)]
+    hashes = [ident[1] for ident in idents if ident is not None]
+    if not hashes:
+        return None
+    try:
+        writer.look_up(hashes)
+    except Exception as exc:
+        log.debug("no store answers before launch: %s", exc)
+        return None
+    if len(hashes) < len(idents) or any(writer.known.get(h) is None for h in hashes):
+        return None
+    t_each = (time.perf_counter() - t0) / len(idents)
+    records = [skipped_record(cfg, first_num + i, tracker, chash, writer.known.pop(chash), time.perf_counter() - t_each)
+               for i, (cfg, (tracker, chash)) in enumerate(zip(sweep_configs, idents))]  # fmt: skip
+    return records
+
+
+def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, found, t0: float) -> dict | None:
+    """What a job found FINISHED in the store (``found``: run id, pooled value) writes, or None."""
+    if found is None:
+        return None
+    run_id, pooled = found
     return {
         "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task), "config_hash": chash,
         "output_dir": str(job_output_dir(sweep_config, job_num)), "compute_s": 0.0, "io_s": 0.0,
         "tracking_s": time.perf_counter() - t0, "tracking_uri": tracker.uri, "code_version": code_version(),
-        "status": "skipped", "run_id": run.info.run_id, "pooled": pooled if math.isfinite(pooled) else None,
+        "status": "skipped", "run_id": run_id, "pooled": pooled if math.isfinite(pooled) else None,
         "answered_before_launch": True,
     }  # fmt: skip
 

@@ -30,16 +30,16 @@ from pathlib import Path
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from . import faults
+from . import faults, writer_client
 from .config_hash import code_version, config_hash, input_fingerprints
 from .freed_memory import release_freed_memory
 from .mlflow_store import flatten
+from .store_writer import POOLED_KEY, answer
 from .run_names import current_job_name, hydra_choices, job_name, stage_params
 from .sweep_summary import write_job_status
 from .termination import JobTerminated, TerminationGuard, sigterm_fails_the_job
 
 log = logging.getLogger("gaitexp")
-POOLED_KEY = "s_tilde.rmse.all"
 POOLED_CIRC_KEY = "s_tilde.rmse_circ.all"
 OUTPUT_DIR_TAG = "gaitexp.output_dir"  # the job folder a run's files were written to
 CODE_TAG = "gaitexp.code_version"
@@ -92,11 +92,11 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
     }  # fmt: skip
 
     resumable = multirun and tracker.resume
+    writer = writer_client.active(ctx["sweep_dir"]) if multirun and tracker.enabled else None
     if resumable and tracker.enabled:
-        existing = tracker.find_finished(chash)
+        existing = writer.find(chash) if writer else answer(tracker.find_finished(chash))
         if existing is not None:
-            rid = existing.info.run_id
-            value = float(existing.data.metrics.get(POOLED_KEY, float("nan")))
+            rid, value = existing
             log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
             write_job_status(out, record)
@@ -109,7 +109,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         "gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"]),
         OUTPUT_DIR_TAG: str(Path(out).resolve()), CODE_TAG: code_version(),
     }  # fmt: skip
-    parent = tracker.parent_of(ctx["sweep_dir"])
+    parent = None if writer else tracker.parent_of(ctx["sweep_dir"])  # the writer knows the parent it created
     run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"
     t_computed = t_io = None
     fits_before = dict(FIT_COUNTS)
@@ -126,10 +126,14 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         metrics = job_metrics(result.metrics)
         skip = () if tracker.log_traces else (TRACES_FILE,)
         guard.ending()
-        run_id, dup = tracker.log_job(
-            run_name, params, metrics, tags, out, parent_run_id=parent, skip_artifacts=skip, config_hash=chash,
-            dedupe=resumable, start_time=wall_start + (t_checked - t_start), end_time=wall_start + (t_io - t_start),
+        run = dict(
+            run_name=run_name, params=params, metrics=metrics, tags=tags, artifact_dir=out, parent_run_id=parent,
+            skip_artifacts=skip, config_hash=chash, dedupe=resumable, start_time=wall_start + (t_checked - t_start),
+            end_time=wall_start + (t_io - t_start),
         )  # fmt: skip
+        if writer is not None:  # logged by the writer process while this one goes on (writer_client.py)
+            return _hand_to_writer(writer, run, record, ctx, (t_start, t_checked, t_computed, t_io), result, metrics)
+        run_id, dup = tracker.log_job(**run)
         tracker.refresh_parent_soon(parent, ctx["sweep_dir"])
     except (Exception, JobTerminated) as exc:
         guard.ending()
@@ -141,11 +145,17 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         log.error("job #%s %s failed: %s", ctx["job_num"], ctx["overrides"], error)
         now = time.perf_counter()
         record.update(status="failed", error=error, run_id=None, compute_s=(t_computed or now) - t_checked)
+        failed_run = dict(
+            run_name=run_name, params=params, metrics={}, tags={**tags, "gaitexp.error": error}, artifact_dir=out,
+            parent_run_id=parent, status="FAILED", config_hash=chash, start_time=wall_start + (t_checked - t_start),
+        )  # fmt: skip
+        if writer is not None:
+            record.update(run_pending=True, tracking_s=time.perf_counter() - now + (t_checked - t_start), ended_unix=time.time())
+            write_job_status(out, record)
+            writer.log(failed_run, record, ctx["sweep_dir"])
+            return JobOutcome(None, record, float("nan"))
         try:
-            record["run_id"] = tracker.log_job(
-                run_name, params, {}, {**tags, "gaitexp.error": error}, out, parent_run_id=parent,
-                status="FAILED", config_hash=chash, start_time=wall_start + (t_checked - t_start),
-            )[0]  # fmt: skip
+            record["run_id"] = tracker.log_job(**failed_run)[0]
         except Exception as track_exc:  # the store itself is the problem: the record still tells
             log.error("job #%s: could not log the FAILED run: %s", ctx["job_num"], track_exc)
         record["tracking_s"] = time.perf_counter() - now + (t_checked - t_start)
@@ -167,6 +177,24 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         log.info("s_tilde RMSE (all) = %.2f %% (circular %.2f %%)  |  outputs: %s  |  mlflow run %s", pooled, circ, out, run_id)
         if not multirun and tracker.enabled:
             log.info("mlflow ui: %s", tracker.experiment_link())
+    return JobOutcome(result, record, pooled)
+
+
+def _hand_to_writer(writer, run: dict, record: dict, ctx: dict, times: tuple, result, metrics: dict) -> JobOutcome:
+    """The job's run to the sweep's writer process; its record written now (``run_pending``: the
+    writer adds the run id, or makes it ``skipped`` when a concurrent job finished the same config)."""
+    t_start, t_checked, t_computed, t_io = times
+    t_end = time.perf_counter()
+    record.update(
+        status="finished", run_id=None, run_pending=True, compute_s=t_computed - t_checked, io_s=t_io - t_computed,
+        tracking_s=(t_checked - t_start) + (t_end - t_io), ended_unix=time.time(),
+    )  # fmt: skip
+    write_job_status(ctx["output_dir"], record)
+    writer.log(run, record, ctx["sweep_dir"])
+    pooled = float(metrics.get(POOLED_KEY, float("nan")))
+    circ = float(metrics.get(POOLED_CIRC_KEY, pooled))
+    log.info("s_tilde RMSE (all) = %.2f %% (circular %.2f %%)  |  outputs: %s  |  mlflow run: logged by the store writer",
+             pooled, circ, ctx["output_dir"])  # fmt: skip
     return JobOutcome(result, record, pooled)
 
 

@@ -86,6 +86,13 @@ def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numb
     return None, answers, look_up and not looking
 
 
+def store_writer(config):
+    """The multirun's MLflow writer process (gaitexp's basic-launcher sweeps), or None."""
+    from gaitexp.tracking.writer_client import active
+
+    return active(OmegaConf.select(config, "hydra.sweep.dir", default=None))
+
+
 def joblib_workers(config) -> int:
     from gaitexp.tracking.early_workers import joblib_workers as workers  # gaitexp only once a sweep uses this sweeper
 
@@ -196,15 +203,23 @@ class ParallelCheckSweeper(BasicSweeper):
         """Hydra's basic check (every job composed in this process, its error raised as is),
         with the store look-ups; the configs kept for the basic launcher."""
         loader = self.hydra_context.config_loader
-        looking, answers = resumable(self.config), []
+        looking, answers, composed = resumable(self.config), [], []
+        writer = store_writer(self.config) if looking else None
         for i, overrides in enumerate(batch):
             if isinstance(loader, ComposedOnce):
                 cfg = loader.compose_for_launch(self.config, list(overrides))
             else:
                 cfg = loader.load_sweep_config(self.config, list(overrides))
+            if writer is not None:  # every job composed first: the writer opens the store meanwhile
+                composed.append(cfg)
+                continue
             rec = store_answer(cfg, self.next_job_num + i, looking)
             looking = looking and rec is not None
             if rec is not None:
                 answers.append(rec)
-        if looking:
+        if writer is not None:  # all look-ups in one request; the launched jobs take theirs
+            from gaitexp.tracking.finished_jobs import writer_answers
+
+            self.answers = writer_answers(composed, self.next_job_num, writer)
+        elif looking:
             self.answers = answers

@@ -1,0 +1,167 @@
+"""A sweep's MLflow writer: the store work of a basic-launcher multirun, in a process of its own.
+
+With Hydra's basic launcher every job runs in the driver, one after another, and its MLflow run
+(create, params + metrics, artifact copies, terminal status: ~0.15 s for a tiny job, more with
+figures) and the store's creation (MLflow's import and schema migrations: seconds) would take
+the driver's time. This process does them instead, on the second core, while the driver
+composes and computes the next job (``writer_client.py`` starts it, sends it requests and waits
+for it at the end of the sweep). It runs the same ``MlflowTracker`` code under the same file
+lock as a job would, so the store's guarantees are unchanged (a resumable job is terminated
+FINISHED only if its identity has no FINISHED run yet).
+
+Protocol: pickled requests on stdin, one pickled reply per request on the original stdout
+(the process's own prints go to stderr). Requests: ``open`` (the tracker's settings; creates or
+opens the store), ``call`` (a tracker method: ``reap_stale``, ``start_parent``,
+``refresh_parent``, ``end_parent``, ...), ``find`` (config hashes -> FINISHED runs), ``log`` (one
+job's run; the job's ``gaitexp_job.json`` then gets its run id) and ``close``. End of input (the
+driver died) ends the process after the requests already sent. SIGINT is ignored: Ctrl-C
+reaches the driver, which waits for this process's last reply.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import os
+import pickle
+import signal
+import sys
+import time
+from pathlib import Path
+
+from . import faults
+
+log = logging.getLogger("gaitexp")
+
+JOB_TOKEN_TAG = "gaitexp.job_token"  # one job's run, found again when the writer died while logging it
+POOLED_KEY = "s_tilde.rmse.all"
+
+
+def answer(run) -> tuple[str, float] | None:
+    """A FINISHED run as (run id, pooled s̃ RMSE): what a resume look-up needs."""
+    if run is None:
+        return None
+    return run.info.run_id, float(run.data.metrics.get(POOLED_KEY, math.nan))
+
+
+class Handler:
+    """Executes requests: in the writer process, and in the driver when the writer died."""
+
+    def __init__(self) -> None:
+        self.tracker = None
+
+    def __call__(self, req: dict, recovering: bool = False):
+        op = req["op"]
+        if op == "open":
+            from .mlflow_store import MlflowTracker
+
+            self.tracker = MlflowTracker(**req["tracking"])
+            with self.tracker.lock():  # a fresh store's schema, created here
+                pass
+            return None
+        if op == "call":
+            return getattr(self.tracker, req["method"])(*req.get("args", ()), **req.get("kwargs", {}))
+        if op == "find":
+            return {h: answer(self.tracker.find_finished(h)) for h in req["hashes"]}
+        if op == "log":
+            return self.log(req, recovering)
+        if op == "close":
+            from .mlflow_store import checkpoint_open_stores
+
+            checkpoint_open_stores()
+            return None
+        raise ValueError(f"store writer: unknown request {op!r}")
+
+    def log(self, req: dict, recovering: bool) -> tuple[str | None, bool]:
+        """One job's run (``MlflowTracker.log_job``), then its record completed in its folder.
+        A FINISHED job whose run cannot be logged becomes a failed job with a FAILED run, as in
+        the job itself. ``recovering``: the writer died with this request unanswered; a run it
+        left (tag ``gaitexp.job_token``) is taken when terminated, else ended KILLED and logged again."""
+        from .sweep_summary import write_job_status
+
+        t0 = time.perf_counter()
+        kw, record = dict(req["kwargs"]), dict(req["record"])
+        if kw.get("parent_run_id") is None and req.get("sweep_dir") is not None:  # the parent run this writer made
+            kw["parent_run_id"] = self.tracker.parent_of(req["sweep_dir"])
+        result = self.left_by_dead_writer(kw["tags"][JOB_TOKEN_TAG]) if recovering else None
+        try:
+            run_id, dup = result or self.tracker.log_job(**kw)
+            if not recovering:
+                faults.writer_exit_after(kw["params"])
+            record.update(run_id=run_id, status="skipped" if dup else record["status"])
+            if dup:
+                log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", record["job_num"],
+                         record["overrides"], run_id)  # fmt: skip
+            if kw.get("status", "FINISHED") == "FINISHED" and not dup:
+                self.tracker.refresh_parent_soon(kw.get("parent_run_id"), req.get("sweep_dir"))
+        except Exception as exc:
+            run_id, dup = None, False
+            error = f"{type(exc).__name__}: {exc}"[:5000]
+            log.error("job #%s: could not log its run: %s", record["job_num"], error)
+            if kw.get("status", "FINISHED") == "FINISHED":
+                record.update(status="failed", error=error)
+                try:
+                    run_id = self.tracker.log_job(**{**kw, "metrics": {}, "status": "FAILED", "end_time": None,
+                                                     "tags": {**kw["tags"], "gaitexp.error": error}})[0]  # fmt: skip
+                except Exception as exc2:
+                    log.error("job #%s: could not log the FAILED run: %s", record["job_num"], exc2)
+            record["run_id"] = run_id
+        record.pop("run_pending", None)
+        record["writer_s"] = time.perf_counter() - t0
+        write_job_status(Path(record["output_dir"]), record)
+        return run_id, dup
+
+    def left_by_dead_writer(self, token: str) -> tuple[str, bool] | None:
+        """The run a dead writer terminated for this job (its id, whether a duplicate), or None;
+        a run it left RUNNING is ended KILLED (the job is then logged again)."""
+        t = self.tracker
+        with t.lock():
+            client = t.client()
+            runs = client.search_runs(t._experiment_ids(client), filter_string=f"tags.`{JOB_TOKEN_TAG}` = '{token}'")
+            for r in runs:
+                if r.info.status == "FINISHED":
+                    return r.info.run_id, False
+                if r.info.status == "KILLED" and r.data.tags.get("gaitexp.duplicate_of"):
+                    return r.data.tags["gaitexp.duplicate_of"], True
+            for r in runs:
+                if r.info.status == "RUNNING":
+                    client.set_terminated(r.info.run_id, status="KILLED")
+        return None
+
+
+def serve(inp, out) -> None:
+    """Answer requests from ``inp`` on ``out`` until ``close`` or the end of ``inp``."""
+    handle = Handler()
+    while True:
+        try:
+            req = pickle.load(inp)
+        except (EOFError, pickle.UnpicklingError, OSError):
+            break
+        try:
+            reply = {"id": req["id"], "ok": True, "result": handle(req)}
+        except Exception as exc:
+            log.error("store writer: %s failed: %s: %s", req.get("method", req["op"]), type(exc).__name__, exc)
+            reply = {"id": req["id"], "ok": False, "error": f"{type(exc).__name__}: {exc}"}
+        try:
+            pickle.dump(reply, out)
+            out.flush()
+        except (BrokenPipeError, OSError):  # the driver is gone: finish what it sent
+            pass
+        if req["op"] == "close":
+            return
+    if handle.tracker is not None:
+        from .mlflow_store import checkpoint_open_stores
+
+        checkpoint_open_stores()
+
+
+def main() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    out = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # prints cannot corrupt the replies
+    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    serve(sys.stdin.buffer, out)
+    out.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,239 @@
+"""The driver's side of a sweep's MLflow writer process (``store_writer.py``).
+
+A multirun on Hydra's basic launcher with ``tracking.writer=process`` (the default) starts the
+writer when it starts (the sweep callback), so MLflow's import and the store's creation overlap
+the driver's composes; each job then hands its run to the writer and goes on to the next job.
+Safety:
+
+- the sweep's end (``on_multirun_end``, or the abort after an interrupted launcher) waits for
+  every request, so the summary, the parent's table and the command's exit see every run;
+- a job's ``gaitexp_job.json`` is written when it ends (status, timings, ``run_pending``) and
+  completed with its run id by the writer;
+- if the writer dies, the driver does what it left undone itself, in order (a run the writer
+  left RUNNING is ended KILLED and logged again; one it terminated is taken as is: tag
+  ``gaitexp.job_token``), so no run is lost and none is logged twice;
+- a job's resume look-up uses the answer the sweeper's check got for it (one request for the
+  whole batch) or asks the writer; a job logged twice in one sweep is still terminated FINISHED
+  once (the check in ``log_job``, under the store lock).
+"""
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import subprocess
+import sys
+import threading
+import uuid
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from .store_writer import JOB_TOKEN_TAG, Handler
+
+log = logging.getLogger("gaitexp")
+
+_ACTIVE: dict[str, "StoreWriter"] = {}  # sweep folder -> the writer of the multirun in progress
+
+
+def wanted(config: DictConfig) -> bool:
+    """A multirun on Hydra's basic launcher, tracked, with ``tracking.writer=process``."""
+    launcher = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
+    return (
+        launcher.endswith("core_plugins.basic_launcher.BasicLauncher")
+        and bool(OmegaConf.select(config, "tracking.enabled", default=False))
+        and str(OmegaConf.select(config, "tracking.writer", default="inline")) == "process"
+        and str(OmegaConf.select(config, "tracking._target_", default="")).endswith("mlflow_store.MlflowTracker")
+    )
+
+
+def tracker_settings(config: DictConfig) -> dict:
+    """The tracker's constructor arguments (``tracking`` without ``_target_``), resolved."""
+    node = OmegaConf.to_container(config.tracking, resolve=True)
+    node.pop("_target_", None)
+    return node
+
+
+def start(config: DictConfig) -> "StoreWriter":
+    writer = StoreWriter(tracker_settings(config))
+    _ACTIVE[str(config.hydra.sweep.dir)] = writer
+    return writer
+
+
+def active(sweep_dir) -> "StoreWriter | None":
+    """The writer of the multirun whose folder is ``sweep_dir`` (None: jobs log themselves)."""
+    return _ACTIVE.get(str(sweep_dir)) if sweep_dir is not None else None
+
+
+def stop(sweep_dir) -> None:
+    """Wait for the writer of ``sweep_dir`` to finish every request, then let it exit."""
+    writer = _ACTIVE.pop(str(sweep_dir), None)
+    if writer is not None:
+        writer.close()
+
+
+class StoreWriter:
+    """Requests to the writer process; each answered in order, by the writer or, once it died, here."""
+
+    def __init__(self, settings: dict) -> None:
+        self.settings = settings
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+        self.proc = subprocess.Popen([sys.executable, "-m", "gaitexp.tracking.store_writer"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, env=env)  # fmt: skip
+        self.lock = threading.Condition()
+        self.sent: dict[int, dict] = {}  # id -> request not answered yet
+        self.replies: dict[int, dict] = {}
+        self.next_id = 0
+        self.dead = False
+        self.local: Handler | None = None  # the driver's own handler, once the writer died
+        self.known: dict[str, tuple | None] = {}  # config hash -> the sweeper's check's look-up
+        db = settings.get("uri") or f"sqlite:///{Path(settings.get('root', 'outputs')).expanduser().resolve() / 'mlflow.db'}"
+        # a store this sweep creates holds no run to resume: no look-up waits for the writer to open it
+        # (a concurrent command's run of the same job is still caught when the job's run is terminated)
+        self.fresh = db.startswith("sqlite:///") and not Path(db.split("sqlite:///", 1)[1]).exists()
+        self.reader = threading.Thread(target=self._read, name="gaitexp-store-writer-replies", daemon=True)
+        self.reader.start()
+        self.open_req = self.send({"op": "open", "tracking": settings}, wait=False)
+
+    # transport -------------------------------------------------------------------------------
+    def _read(self) -> None:
+        try:
+            while True:
+                reply = pickle.load(self.proc.stdout)
+                with self.lock:
+                    self.replies[reply["id"]] = reply
+                    self.sent.pop(reply["id"], None)
+                    self.lock.notify_all()
+        except Exception:  # EOF: the writer exited (or died)
+            pass
+        with self.lock:
+            self.dead = True
+            self.lock.notify_all()
+
+    def send(self, req: dict, wait: bool = True):
+        """Send ``req``; with ``wait`` its result (raises RuntimeError on the writer's error), else its id."""
+        with self.lock:
+            rid = self.next_id
+            self.next_id += 1
+            req = {**req, "id": rid}
+            self.sent[rid] = req
+            if not self.dead:
+                try:
+                    pickle.dump(req, self.proc.stdin)
+                    self.proc.stdin.flush()
+                except (BrokenPipeError, OSError):
+                    self.dead = True
+        return self.result(rid) if wait else rid
+
+    def result(self, rid: int):
+        """The reply to request ``rid``, waited for; if the writer died first, everything it left
+        undone up to ``rid`` is done here."""
+        with self.lock:
+            while rid not in self.replies and not self.dead:
+                self.lock.wait()
+        if rid not in self.replies:
+            self._take_over()
+        reply = self.replies.pop(rid)
+        if not reply["ok"]:
+            raise RuntimeError(f"store writer: {reply['error']}")
+        return reply["result"]
+
+    def _take_over(self) -> None:
+        """The writer is gone: its unanswered requests, in order, in this process."""
+        with self.lock:
+            undone = [self.sent.pop(k) for k in sorted(self.sent)]
+        if undone and self.local is None:
+            log.warning("store writer (pid %s) ended with %d request(s) unanswered: this process does them",
+                        self.proc.pid, len(undone))  # fmt: skip
+        if self.local is None:
+            self.local = Handler()
+            if not any(r["op"] == "open" for r in undone):  # the writer had opened the store: so does this process
+                self.local({"op": "open", "tracking": self.settings})
+        for req in undone:
+            try:
+                reply = {"id": req["id"], "ok": True, "result": self.local(req, recovering=req["op"] == "log")}
+            except Exception as exc:
+                log.error("store writer's request %s, done here: %s: %s", req.get("method", req["op"]), type(exc).__name__, exc)
+                reply = {"id": req["id"], "ok": False, "error": f"{type(exc).__name__}: {exc}"}
+            with self.lock:
+                self.replies[req["id"]] = reply
+
+    # what the sweep asks ---------------------------------------------------------------------
+    def call(self, method: str, *args, wait: bool = True, **kwargs):
+        """``MlflowTracker.<method>(*args, **kwargs)`` in the writer."""
+        return self.send({"op": "call", "method": method, "args": args, "kwargs": kwargs}, wait=wait)
+
+    def start_parent(self, *args, **kwargs) -> None:
+        """The sweep's parent run, created by the writer (its jobs' runs are logged under it there)."""
+        self.call("start_parent", *args, wait=False, **kwargs)
+
+    def look_up(self, hashes: list[str]) -> None:
+        """Resume look-ups of a batch in one request; each job takes its answer (:meth:`find`)."""
+        if self.fresh:
+            self.known.update(dict.fromkeys(hashes))
+            return
+        self.known.update(self.send({"op": "find", "hashes": list(hashes)}))
+
+    def find(self, config_hash: str) -> tuple[str, float] | None:
+        """(run id, pooled s̃ RMSE) of a FINISHED run with this identity, or None."""
+        if config_hash in self.known:
+            return self.known.pop(config_hash)
+        if self.fresh:
+            return None
+        return self.send({"op": "find", "hashes": [config_hash]})[config_hash]
+
+    def log(self, kwargs: dict, record: dict, sweep_dir) -> None:
+        """One job's run (``MlflowTracker.log_job(**kwargs)``), logged while the driver goes on; a
+        ``parent_run_id`` of None: the sweep's parent run, which the writer created."""
+        kwargs = {**kwargs, "tags": {**kwargs["tags"], JOB_TOKEN_TAG: uuid.uuid4().hex}}
+        self.send({"op": "log", "kwargs": kwargs, "record": record, "sweep_dir": sweep_dir}, wait=False)
+
+    def tracker(self) -> "WriterTracker":
+        """The tracker's methods, run in the writer (each waited for)."""
+        return WriterTracker(self)
+
+    def drain(self) -> None:
+        """Every request sent so far answered (by the writer, or here)."""
+        with self.lock:
+            last = self.next_id - 1
+        if last >= 0:
+            try:
+                self.result(last) if last in self.sent or last in self.replies else None
+            except RuntimeError:
+                pass
+        with self.lock:
+            self.replies.clear()
+
+    def close(self) -> None:
+        """The writer's last request, then its exit (waited for)."""
+        try:
+            self.send({"op": "close"})
+        except RuntimeError as exc:
+            log.warning("store writer: %s", exc)
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            log.warning("store writer (pid %s) did not exit: ended", self.proc.pid)
+            self.proc.kill()
+
+
+class WriterTracker:
+    """``MlflowTracker``'s methods called in the writer process (the sweep's end: table, parent run)."""
+
+    enabled = True
+
+    def __init__(self, writer: StoreWriter) -> None:
+        self._writer = writer
+
+    @staticmethod
+    def parent_of(sweep_dir):
+        from .mlflow_store import MlflowTracker
+
+        return MlflowTracker.parent_of(sweep_dir)
+
+    def __getattr__(self, name: str):
+        return lambda *args, **kwargs: self._writer.call(name, *args, **kwargs)

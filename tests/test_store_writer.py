@@ -1,0 +1,60 @@
+"""The basic launcher's MLflow writer process (``tracking.writer=process``): every job's run logged
+once, FINISHED once, its record completed; a writer that dies mid-sweep loses no run and logs
+none twice (the driver does what it left undone)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from gaitexp.tracking.audit import audit_store, job_runs
+from gaitexp.tracking.store_writer import JOB_TOKEN_TAG
+
+from .test_sweep import check_run_matches_its_job, store, sweep
+
+
+def job_records(sweep_dir: Path) -> list[dict]:
+    return [json.loads(f.read_text()) for f in sorted(sweep_dir.rglob("gaitexp_job.json"))]
+
+
+def check_every_job_finished_once(cwd: Path, n: int) -> list:
+    audit = audit_store(store(cwd), "gaitexp")
+    assert audit.by_status == {"FINISHED": n} and audit.finished_hashes == n, audit
+    assert not audit.duplicated_hashes and not audit.unfinished_hashes, audit
+    runs = [r for r in job_runs(store(cwd), "gaitexp") if r.data.tags.get("gaitexp.kind") != "sweep"]
+    for run in runs:
+        check_run_matches_its_job(run)
+    return runs
+
+
+def test_basic_launcher_sweep_logs_each_job_once_through_the_writer(tmp_path):
+    proc, s = sweep(tmp_path, ["seed=0,1,2"], "w")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (s["finished"], s["failed"], s["lost"]) == (3, 0, 0), s
+    assert "store writer" in proc.stdout + proc.stderr
+    runs = check_every_job_finished_once(tmp_path, 3)
+    assert all(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)  # logged by the writer
+    recs = job_records(tmp_path / "w")
+    assert len(recs) == 3 and all(r["status"] == "finished" and "run_pending" not in r and r["writer_s"] > 0 for r in recs)
+    assert {r.data.tags["mlflow.parentRunId"] for r in runs} == {s["parent_run_id"]}
+
+    proc, inline = sweep(tmp_path, ["seed=0,1,2,3", "tracking.writer=inline"], "inline")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (inline["finished"], inline["skipped"]) == (1, 3), inline  # the writer's runs resume an inline sweep
+    new = [r for r in job_runs(store(tmp_path), "gaitexp") if r.data.params.get("seed") == "3"]
+    assert len(new) == 1 and JOB_TOKEN_TAG not in new[0].data.tags
+
+
+def test_a_dead_writer_loses_no_run_and_logs_none_twice(tmp_path):
+    # the writer dies right after it terminated seed=1's run, before that job's record and reply
+    proc, s = sweep(tmp_path, ["seed=range(4)"], "faulty", fault="writer_exit@seed=1")
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-3000:]
+    assert "killing the store writer" in out and "unanswered" in out
+    assert (s["finished"], s["failed"], s["lost"], s["skipped"]) == (4, 0, 0, 0), s
+    runs = check_every_job_finished_once(tmp_path, 4)
+    assert len({r.data.tags["gaitexp.pid"] for r in runs}) == 2  # the writer's runs, then the driver's
+    assert all("run_pending" not in r for r in job_records(tmp_path / "faulty"))
+
+    proc, again = sweep(tmp_path, ["seed=range(4)"], "again")
+    assert proc.returncode == 0 and (again["finished"], again["skipped"]) == (0, 4), again
+    assert sum(bool(r.get("answered_before_launch")) for r in job_records(tmp_path / "again")) == 4

@@ -5,13 +5,15 @@ whole-command cost per job, and an unchanged re-run, in one run.
   ``--data`` (default ``../shared/data/real``), MLflow on (a fresh SQLite store per run),
   warm caches (one warm-up sweep fills the prepared-data cache all runs share; Numba's kernel
   cache is the checkout's), figures as by default. Alternating pairs, the order swapped pair
-  by pair: Hydra's basic launcher (one process) and ``hydra/launcher=joblib
-  hydra.launcher.n_jobs=2``. Per run: the command's wall time and CPU seconds (all its
+  by pair: Hydra's basic launcher (the jobs in one process, their MLflow runs logged by the
+  store writer process) and ``hydra/launcher=joblib hydra.launcher.n_jobs=2``. Per run: the command's wall time and CPU seconds (all its
   processes, sampled), the sum of in-job compute, wall and CPU (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
   jobs (distinct ``gaitexp.pid`` tags of the runs: more than the workers = loky replaced
   one) and loky's "A worker stopped" warnings, and the 1-min load average before and after.
 - ``tiny``: 40 tiny synthetic jobs, basic launcher, ``figures.enabled=false``: wall of the
-  whole command per job.
+  whole command per job; references: the same with ``tracking.writer=inline`` (the MLflow runs
+  logged in the command's process instead of the store writer's), ``tracking=none`` and a
+  no-op task.
 - ``rerun``: the real sweep again on the last basic run's store (every job FINISHED there):
   wall, jobs answered from the store without being launched.
 
@@ -232,6 +234,9 @@ def measure(args) -> dict:
     tiny = sweep(tiny_work, "sweep", [*TINY, "seed=range(40)"])
     print(f"  {tiny['wall_s']:.1f} s", flush=True)
     tiny_refs = {"untracked": sweep(tiny_work, "untracked", [*TINY, "seed=range(40)", "tracking=none"])}
+    inline_work = base / "tiny_inline"  # the MLflow runs logged in the command's own process, a fresh store too
+    inline_work.mkdir()
+    tiny_refs["inline"] = sweep(inline_work, "sweep", [*TINY, "seed=range(40)", "tracking.writer=inline"])
     (tiny_work / "noop_app.py").write_text(NOOP_APP)
     tiny_refs["noop"] = sweep(tiny_work, "noop", [*TINY, "seed=range(40)", *NOOP_OVERRIDES],
                               app=[sys.executable, str(tiny_work / "noop_app.py")])  # fmt: skip
@@ -313,7 +318,8 @@ def table(result: dict) -> list[str]:
     lr = refs.get("log_run")
     run_alone = f"CPU {lr['cpu_s']:.3f} s, wall {lr['wall_s']:.3f} s" if lr else "n/a"
     per_job = ", ".join(f"{name} {refs[k]['wall_s'] / 40:.3f} s/job (CPU {refs[k]['cpu_s'] / 40:.3f})"
-                        for k, name in (("untracked", "`tracking=none`"), ("noop", "no-op task")) if k in refs)  # fmt: skip
+                        for k, name in (("inline", "`tracking.writer=inline`"), ("untracked", "`tracking=none`"),
+                                        ("noop", "no-op task")) if k in refs)  # fmt: skip
     serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
     split = ", ".join(f"{r['parent_cpu_s']:.1f} s / {r['cpu_s'] - r['parent_cpu_s']:.1f} s" for r in two if r.get("parent_cpu_s"))
     lines += [

@@ -146,6 +146,8 @@ class MlflowSweepCallback(Callback):
         if writer is not None:  # both in the writer, while this process composes the jobs
             writer.call("reap_stale", wait=False)
             writer.start_parent(sweep_dir, {"gaitexp.overrides": overrides}, **parent_args)
+            if bool(OmegaConf.select(config, "figures.enabled", default=True)):  # the end's comparison figure
+                writer.send({"op": "import", "modules": ["matplotlib.figure", "matplotlib.backends.backend_agg"]}, wait=False)
             log.info("sweep %s: mlflow store and parent run in the store writer (pid %s)", sweep_dir, writer.proc.pid)
             return
         try:

@@ -80,20 +80,26 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
     when every job is FINISHED in the store, else None."""
     t0 = time.perf_counter()
     idents = [job_identity(cfg, first_num + i) for i, cfg in enumerate(sweep_configs)]
-    hashes = [ident[1] for ident in idents if ident is not None]
-    if not hashes:
+    from .writer_client import tracker_settings
+
+    try:
+        items = [(tracker_settings(task_config(cfg)), ident[1]) for cfg, ident in zip(sweep_configs, idents) if ident]
+    except Exception as exc:  # the launched jobs meet the same problem and report it
+        log.debug("no store answers before launch: %s", exc)
+        return None
+    if not items:
         return None
     try:
-        writer.look_up(hashes)
+        writer.look_up(items)
     except Exception as exc:
         log.debug("no store answers before launch: %s", exc)
         return None
-    if len(hashes) < len(idents) or any(writer.known.get(h) is None for h in hashes):
+    found = [writer.answer(settings, chash) for settings, chash in items]
+    if len(items) < len(idents) or not all(found):
         return None
     t_each = (time.perf_counter() - t0) / len(idents)
-    records = [skipped_record(cfg, first_num + i, tracker, chash, writer.known.pop(chash), time.perf_counter() - t_each)
-               for i, (cfg, (tracker, chash)) in enumerate(zip(sweep_configs, idents))]  # fmt: skip
-    return records
+    return [skipped_record(cfg, first_num + i, tracker, chash, got, time.perf_counter() - t_each)
+            for i, (cfg, (tracker, chash), got) in enumerate(zip(sweep_configs, idents, found))]  # fmt: skip
 
 
 def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, found, t0: float) -> dict | None:

@@ -93,8 +93,9 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
 
     resumable = multirun and tracker.resume
     writer = writer_client.active(ctx["sweep_dir"]) if multirun and tracker.enabled else None
+    settings = writer_client.tracker_settings(cfg) if writer else None  # this job's store and experiment
     if resumable and tracker.enabled:
-        existing = writer.find(chash) if writer else answer(tracker.find_finished(chash))
+        existing = writer.find(settings, chash) if writer else answer(tracker.find_finished(chash))
         if existing is not None:
             rid, value = existing
             log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
@@ -132,7 +133,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
             end_time=wall_start + (t_io - t_start),
         )  # fmt: skip
         if writer is not None:  # logged by the writer process while this one goes on (writer_client.py)
-            return _hand_to_writer(writer, run, record, ctx, (t_start, t_checked, t_computed, t_io), result, metrics)
+            return _hand_to_writer(writer, settings, run, record, ctx, (t_start, t_checked, t_computed, t_io), result, metrics)
         run_id, dup = tracker.log_job(**run)
         tracker.refresh_parent_soon(parent, ctx["sweep_dir"])
     except (Exception, JobTerminated) as exc:
@@ -152,7 +153,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         if writer is not None:
             record.update(run_pending=True, tracking_s=time.perf_counter() - now + (t_checked - t_start), ended_unix=time.time())
             write_job_status(out, record)
-            writer.log(failed_run, record, ctx["sweep_dir"])
+            writer.log(settings, failed_run, record, ctx["sweep_dir"])
             return JobOutcome(None, record, float("nan"))
         try:
             record["run_id"] = tracker.log_job(**failed_run)[0]
@@ -180,7 +181,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
     return JobOutcome(result, record, pooled)
 
 
-def _hand_to_writer(writer, run: dict, record: dict, ctx: dict, times: tuple, result, metrics: dict) -> JobOutcome:
+def _hand_to_writer(writer, settings: dict, run: dict, record: dict, ctx: dict, times: tuple, result, metrics: dict) -> JobOutcome:
     """The job's run to the sweep's writer process; its record written now (``run_pending``: the
     writer adds the run id, or makes it ``skipped`` when a concurrent job finished the same config)."""
     t_start, t_checked, t_computed, t_io = times
@@ -190,7 +191,7 @@ def _hand_to_writer(writer, run: dict, record: dict, ctx: dict, times: tuple, re
         tracking_s=(t_checked - t_start) + (t_end - t_io), ended_unix=time.time(),
     )  # fmt: skip
     write_job_status(ctx["output_dir"], record)
-    writer.log(run, record, ctx["sweep_dir"])
+    writer.log(settings, run, record, ctx["sweep_dir"])
     pooled = float(metrics.get(POOLED_KEY, float("nan")))
     circ = float(metrics.get(POOLED_CIRC_KEY, pooled))
     log.info("s_tilde RMSE (all) = %.2f %% (circular %.2f %%)  |  outputs: %s  |  mlflow run: logged by the store writer",

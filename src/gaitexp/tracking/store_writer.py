@@ -11,7 +11,7 @@ FINISHED only if its identity has no FINISHED run yet).
 
 Protocol: pickled requests on stdin, one pickled reply per request on the original stdout
 (the process's own prints go to stderr). Requests: ``open`` (the tracker's settings; creates or
-opens the store), ``call`` (a tracker method: ``reap_stale``, ``start_parent``,
+opens the store), ``import`` (modules a later request needs), ``call`` (a tracker method: ``reap_stale``, ``start_parent``,
 ``refresh_parent``, ``end_parent``, ...), ``find`` (config hashes -> FINISHED runs), ``log`` (one
 job's run; the job's ``gaitexp_job.json`` then gets its run id) and ``close``. End of input (the
 driver died) ends the process after the requests already sent. SIGINT is ignored: Ctrl-C
@@ -47,7 +47,16 @@ class Handler:
     """Executes requests: in the writer process, and in the driver when the writer died."""
 
     def __init__(self) -> None:
-        self.tracker = None
+        self.tracker = None  # the sweep's (its multirun config's ``tracking``)
+        self.trackers: dict[str, object] = {}  # a job's own ``tracking`` settings -> its tracker
+
+    def tracker_for(self, settings: dict):
+        from .mlflow_store import MlflowTracker
+
+        key = repr(sorted(settings.items()))
+        if key not in self.trackers:
+            self.trackers[key] = MlflowTracker(**settings)
+        return self.trackers[key]
 
     def __call__(self, req: dict, recovering: bool = False):
         op = req["op"]
@@ -60,8 +69,14 @@ class Handler:
             return None
         if op == "call":
             return getattr(self.tracker, req["method"])(*req.get("args", ()), **req.get("kwargs", {}))
+        if op == "import":  # modules a later request needs, imported while the writer would wait anyway
+            import importlib
+
+            for name in req["modules"]:
+                importlib.import_module(name)
+            return None
         if op == "find":
-            return {h: answer(self.tracker.find_finished(h)) for h in req["hashes"]}
+            return [answer(self.tracker_for(settings).find_finished(h)) for settings, h in req["items"]]
         if op == "log":
             return self.log(req, recovering)
         if op == "close":
@@ -79,12 +94,13 @@ class Handler:
         from .sweep_summary import write_job_status
 
         t0 = time.perf_counter()
+        tracker = self.tracker_for(req["tracking"])
         kw, record = dict(req["kwargs"]), dict(req["record"])
         if kw.get("parent_run_id") is None and req.get("sweep_dir") is not None:  # the parent run this writer made
-            kw["parent_run_id"] = self.tracker.parent_of(req["sweep_dir"])
-        result = self.left_by_dead_writer(kw["tags"][JOB_TOKEN_TAG]) if recovering else None
+            kw["parent_run_id"] = tracker.parent_of(req["sweep_dir"])
+        result = self.left_by_dead_writer(tracker, kw["tags"][JOB_TOKEN_TAG]) if recovering else None
         try:
-            run_id, dup = result or self.tracker.log_job(**kw)
+            run_id, dup = result or tracker.log_job(**kw)
             if not recovering:
                 faults.writer_exit_after(kw["params"])
             record.update(run_id=run_id, status="skipped" if dup else record["status"])
@@ -92,7 +108,7 @@ class Handler:
                 log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", record["job_num"],
                          record["overrides"], run_id)  # fmt: skip
             if kw.get("status", "FINISHED") == "FINISHED" and not dup:
-                self.tracker.refresh_parent_soon(kw.get("parent_run_id"), req.get("sweep_dir"))
+                tracker.refresh_parent_soon(kw.get("parent_run_id"), req.get("sweep_dir"))
         except Exception as exc:
             run_id, dup = None, False
             error = f"{type(exc).__name__}: {exc}"[:5000]
@@ -100,7 +116,7 @@ class Handler:
             if kw.get("status", "FINISHED") == "FINISHED":
                 record.update(status="failed", error=error)
                 try:
-                    run_id = self.tracker.log_job(**{**kw, "metrics": {}, "status": "FAILED", "end_time": None,
+                    run_id = tracker.log_job(**{**kw, "metrics": {}, "status": "FAILED", "end_time": None,
                                                      "tags": {**kw["tags"], "gaitexp.error": error}})[0]  # fmt: skip
                 except Exception as exc2:
                     log.error("job #%s: could not log the FAILED run: %s", record["job_num"], exc2)
@@ -110,10 +126,9 @@ class Handler:
         write_job_status(Path(record["output_dir"]), record)
         return run_id, dup
 
-    def left_by_dead_writer(self, token: str) -> tuple[str, bool] | None:
+    def left_by_dead_writer(self, t, token: str) -> tuple[str, bool] | None:
         """The run a dead writer terminated for this job (its id, whether a duplicate), or None;
         a run it left RUNNING is ended KILLED (the job is then logged again)."""
-        t = self.tracker
         with t.lock():
             client = t.client()
             runs = client.search_runs(t._experiment_ids(client), filter_string=f"tags.`{JOB_TOKEN_TAG}` = '{token}'")

@@ -54,6 +54,19 @@ def tracker_settings(config: DictConfig) -> dict:
     return node
 
 
+def store_uri(settings: dict) -> str:
+    from .mlflow_store import MlflowTracker
+
+    return MlflowTracker(**settings).uri
+
+
+def store_exists(settings: dict) -> bool:
+    from .mlflow_store import MlflowTracker
+
+    db = MlflowTracker(**settings).db_path
+    return db is None or db.exists()
+
+
 def start(config: DictConfig) -> "StoreWriter":
     writer = StoreWriter(tracker_settings(config))
     _ACTIVE[str(config.hydra.sweep.dir)] = writer
@@ -87,10 +100,9 @@ class StoreWriter:
         self.dead = False
         self.local: Handler | None = None  # the driver's own handler, once the writer died
         self.known: dict[str, tuple | None] = {}  # config hash -> the sweeper's check's look-up
-        db = settings.get("uri") or f"sqlite:///{Path(settings.get('root', 'outputs')).expanduser().resolve() / 'mlflow.db'}"
         # a store this sweep creates holds no run to resume: no look-up waits for the writer to open it
         # (a concurrent command's run of the same job is still caught when the job's run is terminated)
-        self.fresh = db.startswith("sqlite:///") and not Path(db.split("sqlite:///", 1)[1]).exists()
+        self.fresh = {store_uri(settings)} if not store_exists(settings) else set()
         self.reader = threading.Thread(target=self._read, name="gaitexp-store-writer-replies", daemon=True)
         self.reader.start()
         self.open_req = self.send({"op": "open", "tracking": settings}, wait=False)
@@ -167,26 +179,38 @@ class StoreWriter:
         """The sweep's parent run, created by the writer (its jobs' runs are logged under it there)."""
         self.call("start_parent", *args, wait=False, **kwargs)
 
-    def look_up(self, hashes: list[str]) -> None:
-        """Resume look-ups of a batch in one request; each job takes its answer (:meth:`find`)."""
-        if self.fresh:
-            self.known.update(dict.fromkeys(hashes))
-            return
-        self.known.update(self.send({"op": "find", "hashes": list(hashes)}))
+    def look_up(self, items: list[tuple[dict, str]]) -> None:
+        """Resume look-ups of a batch, (a job's tracker settings, its config hash) each, in one
+        request; each job takes its answer (:meth:`find`)."""
+        ask = []
+        for settings, chash in items:
+            if store_uri(settings) in self.fresh:
+                self.known[(store_uri(settings), chash)] = None
+            else:
+                ask.append((settings, chash))
+        if ask:
+            found = self.send({"op": "find", "items": ask})
+            self.known.update({(store_uri(st), h): found[i] for i, (st, h) in enumerate(ask)})
 
-    def find(self, config_hash: str) -> tuple[str, float] | None:
-        """(run id, pooled s̃ RMSE) of a FINISHED run with this identity, or None."""
-        if config_hash in self.known:
-            return self.known.pop(config_hash)
-        if self.fresh:
+    def answer(self, settings: dict, config_hash: str):
+        """The batch look-up's answer for this job: (run id, pooled s̃ RMSE), None (not found) or
+        ``False`` (not looked up)."""
+        return self.known.get((store_uri(settings), config_hash), False)
+
+    def find(self, settings: dict, config_hash: str) -> tuple[str, float] | None:
+        """(run id, pooled s̃ RMSE) of a FINISHED run with this identity in the job's store, or None."""
+        key = (store_uri(settings), config_hash)
+        if key in self.known:
+            return self.known.pop(key)
+        if key[0] in self.fresh:
             return None
-        return self.send({"op": "find", "hashes": [config_hash]})[config_hash]
+        return self.send({"op": "find", "items": [(settings, config_hash)]})[0]
 
-    def log(self, kwargs: dict, record: dict, sweep_dir) -> None:
-        """One job's run (``MlflowTracker.log_job(**kwargs)``), logged while the driver goes on; a
-        ``parent_run_id`` of None: the sweep's parent run, which the writer created."""
+    def log(self, settings: dict, kwargs: dict, record: dict, sweep_dir) -> None:
+        """One job's run (``MlflowTracker(**settings).log_job(**kwargs)``), logged while the driver
+        goes on; a ``parent_run_id`` of None: the sweep's parent run, which the writer created."""
         kwargs = {**kwargs, "tags": {**kwargs["tags"], JOB_TOKEN_TAG: uuid.uuid4().hex}}
-        self.send({"op": "log", "kwargs": kwargs, "record": record, "sweep_dir": sweep_dir}, wait=False)
+        self.send({"op": "log", "tracking": settings, "kwargs": kwargs, "record": record, "sweep_dir": sweep_dir}, wait=False)
 
     def tracker(self) -> "WriterTracker":
         """The tracker's methods, run in the writer (each waited for)."""

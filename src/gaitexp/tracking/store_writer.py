@@ -169,11 +169,74 @@ def serve(inp, out) -> None:
         checkpoint_open_stores()
 
 
+LOG_FORMAT = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
+
+
+class ForkedWriter:
+    """The writer as a fork of the calling process: Python, NumPy, pandas, Hydra and gaitexp are
+    imported already (a fresh interpreter would import them again: ~1 s of CPU); only MLflow is
+    imported in it. Only where the caller has no other thread (a fork copies none of them)."""
+
+    def __init__(self) -> None:
+        req_r, req_w = os.pipe()
+        rep_r, rep_w = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # the writer
+            code = 1
+            try:
+                os.close(req_w)
+                os.close(rep_r)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                root = logging.getLogger()
+                for h in list(root.handlers):  # the driver's handlers (its job's log file) are not the writer's
+                    root.removeHandler(h)
+                logging.basicConfig(level=logging.INFO, stream=sys.stderr, format=LOG_FORMAT, force=True)
+                with os.fdopen(req_r, "rb") as inp, os.fdopen(rep_w, "wb") as out:
+                    serve(inp, out)
+                code = 0
+            finally:
+                logging.shutdown()
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(code)  # not the driver's exit handlers
+        os.close(req_r)
+        os.close(rep_w)
+        self.pid = pid
+        self.stdin = os.fdopen(req_w, "wb")
+        self.stdout = os.fdopen(rep_r, "rb")
+        self.returncode = None
+
+    def poll(self):
+        if self.returncode is None:
+            done, status = os.waitpid(self.pid, os.WNOHANG)
+            if done:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float) -> int:
+        end = time.monotonic() + timeout
+        while self.poll() is None:
+            if time.monotonic() > end:
+                raise TimeoutError(f"store writer (pid {self.pid}) still running after {timeout} s")
+            time.sleep(0.01)
+        return self.returncode
+
+    def kill(self) -> None:
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.poll()
+
+
 def main() -> None:
+    """``python -m gaitexp.tracking.store_writer``: the writer in a fresh interpreter."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     out = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # prints cannot corrupt the replies
-    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format=LOG_FORMAT)
     serve(sys.stdin.buffer, out)
     out.close()
 

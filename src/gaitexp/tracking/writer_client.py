@@ -29,7 +29,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from .store_writer import JOB_TOKEN_TAG, Handler
+from .store_writer import JOB_TOKEN_TAG, ForkedWriter, Handler
 
 log = logging.getLogger("gaitexp")
 
@@ -90,9 +90,12 @@ class StoreWriter:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-        self.proc = subprocess.Popen([sys.executable, "-m", "gaitexp.tracking.store_writer"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, env=env)  # fmt: skip
+        if hasattr(os, "fork") and threading.active_count() == 1:
+            self.proc = ForkedWriter()
+        else:  # a fork would copy no thread: a fresh interpreter instead
+            env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+            self.proc = subprocess.Popen([sys.executable, "-m", "gaitexp.tracking.store_writer"], stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, env=env)  # fmt: skip
         self.lock = threading.Condition()
         self.sent: dict[int, dict] = {}  # id -> request not answered yet
         self.replies: dict[int, dict] = {}
@@ -240,7 +243,7 @@ class StoreWriter:
             pass
         try:
             self.proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
+        except (subprocess.TimeoutExpired, TimeoutError):
             log.warning("store writer (pid %s) did not exit: ended", self.proc.pid)
             self.proc.kill()
 

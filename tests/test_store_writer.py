@@ -58,3 +58,23 @@ def test_a_dead_writer_loses_no_run_and_logs_none_twice(tmp_path):
     proc, again = sweep(tmp_path, ["seed=range(4)"], "again")
     assert proc.returncode == 0 and (again["finished"], again["skipped"]) == (0, 4), again
     assert sum(bool(r.get("answered_before_launch")) for r in job_records(tmp_path / "again")) == 4
+
+
+def test_in_process_sweep_after_mlflow_was_imported_starts_a_fresh_writer(tmp_path, monkeypatch):
+    """``run_cli`` in a process that has MLflow's stores open: the writer is a fresh interpreter
+    (a fork would share the stores' SQLite connections), and the sweep is logged as from the CLI."""
+    import mlflow.tracking  # noqa: F401
+
+    from gaitexp.entry.app import run_cli
+    from gaitexp.tracking import writer_client
+
+    from .test_sweep import TINY
+
+    started = []
+    monkeypatch.setattr(writer_client, "ForkedWriter", lambda: started.append("fork"))
+    monkeypatch.chdir(tmp_path)
+    summary = run_cli(["-m", *TINY, "seed=0,1", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
+    assert summary is not None and (summary.finished, summary.failed, summary.lost) == (2, 0, 0)
+    assert started == []
+    runs = check_every_job_finished_once(tmp_path, 2)
+    assert all(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)

@@ -175,7 +175,8 @@ LOG_FORMAT = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"
 class ForkedWriter:
     """The writer as a fork of the calling process: Python, NumPy, pandas, Hydra and gaitexp are
     imported already (a fresh interpreter would import them again: ~1 s of CPU); only MLflow is
-    imported in it. Only where the caller has no other thread (a fork copies none of them)."""
+    imported in it. Only where the caller has no other thread (a fork copies none of them) and
+    has not imported MLflow (its cached stores hold SQLite connections, which must not cross a fork)."""
 
     def __init__(self) -> None:
         req_r, req_w = os.pipe()

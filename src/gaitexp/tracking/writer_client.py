@@ -90,9 +90,9 @@ class StoreWriter:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        if hasattr(os, "fork") and threading.active_count() == 1:
+        if hasattr(os, "fork") and threading.active_count() == 1 and "mlflow" not in sys.modules:
             self.proc = ForkedWriter()
-        else:  # a fork would copy no thread: a fresh interpreter instead
+        else:  # a fork copies no thread and must not share MLflow's open stores: a fresh interpreter
             env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
             self.proc = subprocess.Popen([sys.executable, "-m", "gaitexp.tracking.store_writer"], stdin=subprocess.PIPE,
                                          stdout=subprocess.PIPE, env=env)  # fmt: skip

@@ -6,7 +6,8 @@ whole-command cost per job, and an unchanged re-run, in one run.
   warm caches (one warm-up sweep fills the prepared-data cache all runs share; Numba's kernel
   cache is the checkout's), figures as by default. Alternating pairs, the order swapped pair
   by pair: Hydra's basic launcher (the jobs in one process, their MLflow runs logged by the
-  store writer process) and ``hydra/launcher=joblib hydra.launcher.n_jobs=2``. Per run: the command's wall time and CPU seconds (all its
+  store writer process), ``hydra/launcher=joblib hydra.launcher.n_jobs=2`` and the basic
+  launcher with ``tracking.writer=inline`` (the runs logged in the jobs' process). Per run: the command's wall time and CPU seconds (all its
   processes, sampled), the sum of in-job compute, wall and CPU (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
   jobs (distinct ``gaitexp.pid`` tags of the runs: more than the workers = loky replaced
   one) and loky's "A worker stopped" warnings, and the 1-min load average before and after.
@@ -44,7 +45,9 @@ REAL_AXES = ["dataset=tidy", "estimator=piecewise_sigmoid,atan2_int,atan2_dot,ti
              "smoother=kalman,kalman_adaptive,none", "evaluation=in_sample,loso"]  # fmt: skip
 TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
         "figures.enabled=false"]  # fmt: skip
-LAUNCHERS = {"basic": [], "joblib x2": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]}
+LAUNCHERS = {"basic": [], "joblib x2": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
+             "basic, inline": ["tracking.writer=inline"]}  # the basic launcher without the store writer process
+TWO = "joblib x2"
 LOKY_REPLACED = "A worker stopped while some jobs were given to the executor"
 # gaitexp's config, schemas and sweeper with a task that does nothing: what Hydra and gaitexp's
 # imports cost a sweep of these jobs before any job works (no MLflow: tracking=none, no callback)
@@ -259,9 +262,13 @@ def ratios(result: dict) -> dict:
     by_pair: dict[int, dict] = {}
     for r in result["real"]:
         by_pair.setdefault(r["pair"], {})[r["launcher"]] = r
-    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": [], "bound": []}
+    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": [], "bound": [], "wall_inline": [], "writer": []}
     for pair in sorted(by_pair):
-        one, two = by_pair[pair].get("basic"), by_pair[pair].get("joblib x2")
+        one, two, inline = by_pair[pair].get("basic"), by_pair[pair].get(TWO), by_pair[pair].get("basic, inline")
+        if inline and two:
+            out["wall_inline"].append(two["wall_s"] / inline["wall_s"])
+        if inline and one:
+            out["writer"].append(one["wall_s"] / inline["wall_s"])
         if one and two:
             out["wall"].append(two["wall_s"] / one["wall_s"])
             out["compute"].append(two["compute_s_total"] / one["compute_s_total"])
@@ -312,7 +319,7 @@ def table(result: dict) -> list[str]:
         return f"{', '.join(f'{x:.2f}' for x in xs)} (median {statistics.median(xs):.2f})" if xs else "n/a"
 
     t, re, refs = result["tiny"], result.get("rerun"), result.get("tiny_refs", {})
-    two = [r for r in result["real"] if r["launcher"] != "basic"]
+    two = [r for r in result["real"] if r["launcher"] == TWO]
     basic = [r for r in result["real"] if r["launcher"] == "basic" and r.get("serial_wall_s") is not None]
     floor = tiny_floor(t, refs)
     lr = refs.get("log_run")
@@ -327,12 +334,13 @@ def table(result: dict) -> list[str]:
         "| question | measured | target |",
         "|---|---|---|",
         f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} | <= 0.6 |",
+        f"| the same against the basic launcher with `tracking.writer=inline` (per pair) | {fmt(q['wall_inline'])} | |",
+        f"| basic launcher's wall, store writer / inline (per pair) | {fmt(q['writer'])} | |",
         f"| two workers' in-job compute / basic's, wall (per pair) | {fmt(q['compute'])} | <= 1.2 |",
         f"| the same, CPU seconds (per pair) | {fmt(q['compute_cpu'])} | |",
         f"| two workers' CPU, all processes / basic's (per pair) | {fmt(q['cpu'])} | |",
         f"| loky workers replaced (two-worker runs: 'worker stopped' warnings; processes that ran jobs) "
-        f"| {sum(r['loky_replaced_warnings'] for r in result['real'] if r['launcher'] != 'basic')}; "
-        f"{', '.join(str(r['job_processes']) for r in result['real'] if r['launcher'] != 'basic')} | 0; 2 |",
+        f"| {sum(r['loky_replaced_warnings'] for r in two)}; {', '.join(str(r['job_processes']) for r in two)} | 0; 2 |",
         f"| two-core bound: basic run's serial wall + max(its job phase's wall, CPU) / 2, over its wall (per pair) "
         f"| {fmt(q['bound'])} | |",
         f"| basic run's serial part: start-up before the first job + end after the last, wall / CPU (per pair) "

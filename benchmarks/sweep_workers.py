@@ -205,7 +205,7 @@ def sweep(work: Path, name: str, overrides: list[str], app: list[str] | None = N
 
 
 def real_run(base: Path, k: int, launcher: str, data: Path, cache: Path) -> tuple[dict, Path]:
-    work = base / f"real_{k}_{launcher.replace(' ', '')}"
+    work = base / f"real_{k}_{launcher.replace(' ', '').replace(',', '_')}"
     work.mkdir(parents=True)
     r = sweep(work, "sweep", [*REAL_AXES, f"dataset.root={data}", f"cache.dir={cache}", *LAUNCHERS[launcher]])
     r.update(launcher=launcher, pair=k, job_processes=job_pids(f"sqlite:///{work / 'outputs' / 'mlflow.db'}"))

@@ -102,7 +102,7 @@ class StoreWriter:
         self.next_id = 0
         self.dead = False
         self.local: Handler | None = None  # the driver's own handler, once the writer died
-        self.known: dict[str, tuple | None] = {}  # config hash -> the sweeper's check's look-up
+        self.known: dict[tuple[str, str], tuple | None] = {}  # (store, config hash) -> the sweeper's check's look-up
         # a store this sweep creates holds no run to resume: no look-up waits for the writer to open it
         # (a concurrent command's run of the same job is still caught when the job's run is terminated)
         self.fresh = {store_uri(settings)} if not store_exists(settings) else set()
@@ -163,7 +163,10 @@ class StoreWriter:
         if self.local is None:
             self.local = Handler()
             if not any(r["op"] == "open" for r in undone):  # the writer had opened the store: so does this process
-                self.local({"op": "open", "tracking": self.settings})
+                try:
+                    self.local({"op": "open", "tracking": self.settings})
+                except Exception as exc:  # each request below then reports its own error
+                    log.error("store writer's store, opened here: %s: %s", type(exc).__name__, exc)
         for req in undone:
             try:
                 reply = {"id": req["id"], "ok": True, "result": self.local(req, recovering=req["op"] == "log")}

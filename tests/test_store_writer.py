@@ -61,8 +61,9 @@ def test_a_dead_writer_loses_no_run_and_logs_none_twice(tmp_path):
 
 
 def test_in_process_sweep_after_mlflow_was_imported_starts_a_fresh_writer(tmp_path, monkeypatch):
-    """``run_cli`` in a process that has MLflow's stores open: the writer is a fresh interpreter
-    (a fork would share the stores' SQLite connections), and the sweep is logged as from the CLI."""
+    """``run_cli`` in a process that has MLflow's stores open, ``tracking.writer=process``: the
+    writer is a fresh interpreter (a fork would share the stores' SQLite connections), and the
+    sweep is logged as from the CLI."""
     import mlflow.tracking  # noqa: F401
 
     from gaitexp.entry.app import run_cli
@@ -73,8 +74,28 @@ def test_in_process_sweep_after_mlflow_was_imported_starts_a_fresh_writer(tmp_pa
     started = []
     monkeypatch.setattr(writer_client, "ForkedWriter", lambda: started.append("fork"))
     monkeypatch.chdir(tmp_path)
-    summary = run_cli(["-m", *TINY, "seed=0,1", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
+    summary = run_cli(["-m", *TINY, "seed=0,1", "tracking.writer=process", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
     assert summary is not None and (summary.finished, summary.failed, summary.lost) == (2, 0, 0)
     assert started == []
     runs = check_every_job_finished_once(tmp_path, 2)
     assert all(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)
+
+
+def test_auto_writer_logs_inline_where_it_cannot_fork(tmp_path, monkeypatch):
+    """``tracking.writer=auto`` (the default) in a process that has imported MLflow: no writer
+    process at all, each job logs its own run (no job token), every job FINISHED once."""
+    import mlflow.tracking  # noqa: F401
+
+    from gaitexp.entry.app import run_cli
+    from gaitexp.tracking import writer_client
+
+    from .test_sweep import TINY
+
+    started = []
+    monkeypatch.setattr(writer_client, "StoreWriter", lambda *a, **k: started.append("writer"))
+    monkeypatch.chdir(tmp_path)
+    summary = run_cli(["-m", *TINY, "seed=0,1", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
+    assert summary is not None and (summary.finished, summary.failed, summary.lost) == (2, 0, 0)
+    assert started == []
+    runs = check_every_job_finished_once(tmp_path, 2)
+    assert not any(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)

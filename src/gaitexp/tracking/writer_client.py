@@ -36,13 +36,23 @@ log = logging.getLogger("gaitexp")
 _ACTIVE: dict[str, "StoreWriter"] = {}  # sweep folder -> the writer of the multirun in progress
 
 
+def can_fork() -> bool:
+    """A fork is safe here: no other thread (a fork copies none) and MLflow not imported (its
+    cached stores hold SQLite connections, which must not cross a fork)."""
+    return hasattr(os, "fork") and threading.active_count() == 1 and "mlflow" not in sys.modules
+
+
 def wanted(config: DictConfig) -> bool:
-    """A multirun on Hydra's basic launcher, tracked, with ``tracking.writer=process``."""
+    """A multirun on Hydra's basic launcher, tracked, with ``tracking.writer=process``, or with
+    ``auto`` (the default) where the writer can be forked: the ``gaitexp`` command. In a process
+    that cannot fork it (MLflow imported, threads running: a notebook, a test run) ``auto`` logs
+    inline, since a fresh interpreter's start-up would cost more than a small sweep gains."""
     launcher = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
+    mode = str(OmegaConf.select(config, "tracking.writer", default="inline"))
     return (
         launcher.endswith("core_plugins.basic_launcher.BasicLauncher")
         and bool(OmegaConf.select(config, "tracking.enabled", default=False))
-        and str(OmegaConf.select(config, "tracking.writer", default="inline")) == "process"
+        and (mode == "process" or (mode == "auto" and can_fork()))
         and str(OmegaConf.select(config, "tracking._target_", default="")).endswith("mlflow_store.MlflowTracker")
     )
 
@@ -90,7 +100,7 @@ class StoreWriter:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        if hasattr(os, "fork") and threading.active_count() == 1 and "mlflow" not in sys.modules:
+        if can_fork():
             self.proc = ForkedWriter()
         else:  # a fork copies no thread and must not share MLflow's open stores: a fresh interpreter
             env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}

@@ -4,6 +4,7 @@ none twice (the driver does what it left undone)."""
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 from gaitexp.tracking.audit import audit_store, job_runs
@@ -74,7 +75,10 @@ def test_in_process_sweep_after_mlflow_was_imported_starts_a_fresh_writer(tmp_pa
     started = []
     monkeypatch.setattr(writer_client, "ForkedWriter", lambda: started.append("fork"))
     monkeypatch.chdir(tmp_path)
-    summary = run_cli(["-m", *TINY, "seed=0,1", "tracking.writer=process", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
+    with warnings.catch_warnings(record=True) as caught:  # Hydra turns a raising callback into a warning
+        warnings.simplefilter("always")
+        summary = run_cli(["-m", *TINY, "seed=0,1", "tracking.writer=process", f"hydra.sweep.dir={tmp_path / 'inproc'}"])
+    assert not [w for w in caught if "Callback" in str(w.message)], [str(w.message) for w in caught]
     assert summary is not None and (summary.finished, summary.failed, summary.lost) == (2, 0, 0)
     assert started == []
     runs = check_every_job_finished_once(tmp_path, 2)

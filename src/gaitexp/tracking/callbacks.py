@@ -149,7 +149,7 @@ class MlflowSweepCallback(Callback):
             if bool(OmegaConf.select(config, "figures.enabled", default=True)):  # the end's comparison figure
                 writer.send({"op": "import", "modules": ["matplotlib.figure", "matplotlib.backends.backend_agg"]}, wait=False)
             log.info("sweep %s: mlflow store and parent run in the store writer (pid %s, %s)", sweep_dir, writer.proc.pid,
-                     "forked" if isinstance(writer.proc, writer_client.ForkedWriter) else "a fresh interpreter")  # fmt: skip
+                     writer.kind)  # fmt: skip
             return
         try:
             reaped = tracker.reap_stale()

@@ -100,7 +100,8 @@ class StoreWriter:
 
     def __init__(self, settings: dict) -> None:
         self.settings = settings
-        if can_fork():
+        self.kind = "forked" if can_fork() else "a fresh interpreter"
+        if self.kind == "forked":
             self.proc = ForkedWriter()
         else:  # a fork copies no thread and must not share MLflow's open stores: a fresh interpreter
             env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}

@@ -193,27 +193,43 @@ def spread(per_fold: list[dict]) -> dict:
     return {k: {"min": min(v), "median": float(np.median(v)), "max": max(v), "n_distinct": len(set(v))} for k, v in flat.items()}
 
 
-def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool) -> dict:
+def composed_job(overrides: list[str], fused_for: str | None = None):
+    """A job's config (tracking off), dataset and stages, seeded as the job would be.
+    ``fused_for``: the tool's name, which needs ``smoother=kalman_fused``."""
     from hydra.utils import instantiate
 
     from ..entry.api import compose
-    from ..evaluation.protocols import LeaveOneSubjectOut
 
-    t0 = time.perf_counter()
     cfg = compose([*overrides, "tracking=none"])
-    if cfg.smoother.get("_target_", "").rsplit(".", 1)[-1] != "FusedKalmanSmoother":
-        raise SystemExit("nested_cv tunes smoother=kalman_fused scales (e.g. +experiment=best)")
+    if fused_for and cfg.smoother.get("_target_", "").rsplit(".", 1)[-1] != "FusedKalmanSmoother":
+        raise SystemExit(f"{fused_for} tunes smoother=kalman_fused scales (e.g. +experiment=best)")
     seed_everything(int(cfg.seed))
     apply_model_by(cfg)
     dataset = instantiate(cfg.dataset)
-    trials = dataset.load()
     stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
+    return cfg, dataset, stages
+
+
+def fused_fold_cache(overrides: list[str], tool: str, min_subjects: int, levels: str):
+    """The scored modes, the subjects and a :class:`FoldCache` of a ``kalman_fused`` job's data,
+    with at least ``min_subjects`` subjects (``levels``: the LOSO levels that need them)."""
+    from hydra.utils import instantiate
+
+    from ..evaluation.protocols import LeaveOneSubjectOut
+
+    cfg, dataset, stages = composed_job(overrides, fused_for=tool)
+    trials = dataset.load()
     modes = LeaveOneSubjectOut().scored_modes(dataset, trials)
     prepared, _ = prepare(trials, instantiate(cfg.segmentation), modes)
     subjects = sorted({p.trial.subject for p in prepared})
-    if len(subjects) < 3:
-        raise SystemExit(f"nested_cv needs >= 3 subjects (outer and inner LOSO), the data have {subjects}")
-    cache = FoldCache(stages, prepared)
+    if len(subjects) < min_subjects:
+        raise SystemExit(f"{tool} needs >= {min_subjects} subjects ({levels}), the data have {subjects}")
+    return modes, subjects, FoldCache(stages, prepared)
+
+
+def nested_cv(overrides: list[str], grid: dict[str, list[float]], per_mode: bool) -> dict:
+    t0 = time.perf_counter()
+    modes, subjects, cache = fused_fold_cache(overrides, "nested_cv", 3, "outer and inner LOSO")
     scorer = GridScorer(cache, grid)
     folds = []
     outer_acc: dict = {}

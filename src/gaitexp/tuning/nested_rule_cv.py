@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from . import scale_rules as R
-from .nested_cv import FoldCache, evaluate_choice, parse_grid, squared_errors
+from .nested_cv import FoldCache, composed_job, evaluate_choice, fused_fold_cache, parse_grid, squared_errors
 
 log = logging.getLogger(__name__)
 
@@ -183,16 +183,10 @@ def input_loso_by_mode(overrides: list[str]) -> dict[str, float]:
     """Plain LOSO s̃ RMSE per mode (and ``all``) of a job, through the job's engine."""
     from hydra.utils import instantiate
 
-    from ..engine.job import evaluate_stages, seed_everything
-    from ..engine.stages import Stages, apply_model_by
-    from ..entry.api import compose
+    from ..engine.job import evaluate_stages
     from ..evaluation.protocols import LeaveOneSubjectOut
 
-    cfg = compose([*overrides, "tracking=none"])
-    seed_everything(int(cfg.seed))
-    apply_model_by(cfg)
-    dataset = instantiate(cfg.dataset)
-    stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
+    cfg, dataset, stages = composed_job(overrides)
     m = evaluate_stages(stages, dataset.load(), LeaveOneSubjectOut(), instantiate(cfg.segmentation), dataset).metrics
     rows = m[(m["signal"] == "s_tilde") & (m["metric"] == "RMSE") & (m["subject"] == "all")]
     return {str(k): float(v) for k, v in zip(rows["mode"], rows["value"])}
@@ -200,31 +194,10 @@ def input_loso_by_mode(overrides: list[str]) -> dict[str, float]:
 
 def nested_rule_cv(overrides: list[str], grid: dict[str, list[float]], rules: list[str], strategies: list[str],
                    inputs: dict[str, list[str]] | None = None, table_path: Path | None = None) -> dict:
-    from hydra.utils import instantiate
-
-    from ..engine.job import seed_everything
-    from ..engine.prepared import prepare
-    from ..engine.stages import Stages, apply_model_by
-    from ..entry.api import compose
-    from ..evaluation.protocols import LeaveOneSubjectOut
-
     t0 = time.perf_counter()
     for r in rules:
         R.rule_choice(r, np.zeros((1, 1)), np.ones((1, 1)), np.array([0]), [{"thigh_noise_scale": 1000.0, "time_noise_scale": 1000.0}])
-    cfg = compose([*overrides, "tracking=none"])
-    if cfg.smoother.get("_target_", "").rsplit(".", 1)[-1] != "FusedKalmanSmoother":
-        raise SystemExit("nested_rule_cv tunes smoother=kalman_fused scales (e.g. +experiment=best)")
-    seed_everything(int(cfg.seed))
-    apply_model_by(cfg)
-    dataset = instantiate(cfg.dataset)
-    trials = dataset.load()
-    stages = Stages(instantiate(cfg.estimator), instantiate(cfg.smoother), instantiate(cfg.controller), instantiate(cfg.plant))
-    modes = LeaveOneSubjectOut().scored_modes(dataset, trials)
-    prepared, _ = prepare(trials, instantiate(cfg.segmentation), modes)
-    subjects = sorted({p.trial.subject for p in prepared})
-    if len(subjects) < 4:
-        raise SystemExit(f"nested_rule_cv needs >= 4 subjects (outer, inner and rule LOSO), the data have {subjects}")
-    cache = FoldCache(stages, prepared)
+    modes, subjects, cache = fused_fold_cache(overrides, "nested_rule_cv", 4, "outer, inner and rule LOSO")
     points = [dict(zip(grid, v)) for v in itertools.product(*grid.values())]
     if table_path is not None and Path(table_path).exists():
         saved = ErrorTable.load(Path(table_path), cache)

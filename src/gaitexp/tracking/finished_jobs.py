@@ -45,14 +45,14 @@ def task_config(sweep_config: DictConfig) -> DictConfig:
 
 
 def job_identity(sweep_config: DictConfig, job_num: int):
-    """(tracker, config hash) of a job about to be launched, or None: tracking off, no resume, or
-    the identity cannot be computed here (the job then decides itself, as before)."""
+    """(tracker, config hash, task config) of a job about to be launched, or None: tracking off,
+    no resume, or the identity cannot be computed here (the job then decides itself, as before)."""
     try:
         task = task_config(sweep_config)
         tracker = instantiate(task.tracking)
         if not (tracker.enabled and tracker.resume):
             return None
-        return tracker, config_hash(task, inputs=input_fingerprints(task))
+        return tracker, config_hash(task, inputs=input_fingerprints(task)), task
     except Exception as exc:  # the launched job meets the same problem and reports it
         log.debug("job #%s: no store answer before launch: %s", job_num, exc)
         return None
@@ -65,7 +65,7 @@ def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
     ident = job_identity(sweep_config, job_num)
     if ident is None:
         return None
-    tracker, chash = ident
+    tracker, chash, _ = ident
     try:
         found = answer(tracker.find_finished(chash))
     except Exception as exc:
@@ -83,7 +83,7 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
     from .writer_client import tracker_settings
 
     try:
-        items = [(tracker_settings(task_config(cfg)), ident[1]) for cfg, ident in zip(sweep_configs, idents) if ident]
+        items = [(tracker_settings(task), chash) for _, chash, task in filter(None, idents)]
     except Exception as exc:  # the launched jobs meet the same problem and report it
         log.debug("no store answers before launch: %s", exc)
         return None
@@ -99,7 +99,7 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
         return None
     t_each = (time.perf_counter() - t0) / len(idents)
     return [skipped_record(cfg, first_num + i, tracker, chash, got, time.perf_counter() - t_each)
-            for i, (cfg, (tracker, chash), got) in enumerate(zip(sweep_configs, idents, found))]  # fmt: skip
+            for i, (cfg, (tracker, chash, _), got) in enumerate(zip(sweep_configs, idents, found))]  # fmt: skip
 
 
 def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, found, t0: float) -> dict | None:

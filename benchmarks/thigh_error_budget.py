@@ -15,7 +15,8 @@ sample (finite ``s_true``) into one of three classes:
 
 For each class it prints the share of the scored samples, the share of the squared circular error
 and the class's circular RMSE, and the job's pooled circular RMSE had the gross-restart intervals
-the rest's error (what a trigger without gross restarts would reach, everything else unchanged).
+the rest's error (what a trigger without gross restarts would reach, everything else unchanged);
+``--per-mode`` adds each mode's share of the squared error per class.
 
     python benchmarks/thigh_error_budget.py outputs/.../hipexo_streaming_loso/0 outputs/.../hipexo_recorded_loso/0
 """
@@ -94,6 +95,15 @@ def budget(samples: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).T
 
 
+def budget_per_mode(samples: pd.DataFrame) -> pd.DataFrame:
+    """Share of the job's squared error per mode (rows) and class (columns), and each mode's circular RMSE."""
+    sq = samples["err_pct"] ** 2
+    share = (sq.groupby([samples["mode"], samples["class"]]).sum() / float(sq.sum())).unstack("class")
+    share = share.reindex(columns=list(CLASSES)).fillna(0.0)
+    share["rmse_circ_pct"] = np.sqrt(sq.groupby(samples["mode"]).mean())
+    return share.sort_values("rmse_circ_pct", ascending=False)
+
+
 def gross_at_rest_pct(samples: pd.DataFrame) -> float:
     """Pooled circular RMSE had the gross-restart intervals the rest's mean squared error."""
     sq = samples["err_pct"] ** 2
@@ -109,6 +119,7 @@ def main() -> None:
     ap.add_argument("--long", type=float, default=1.4, help="irregular above this x the trial's median stride")
     ap.add_argument("--gross-pct", type=float, default=15.0)
     ap.add_argument("--after-s", type=float, default=0.15)
+    ap.add_argument("--per-mode", action="store_true", help="also the squared-error share per mode and class")
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args()
     res = {}
@@ -120,6 +131,8 @@ def main() -> None:
                            gross_pct=a.gross_pct, after_s=a.after_s)
         tab = budget(s)
         print(f"{job}\n{tab.round(3).to_string()}\ngross-restart intervals at the rest's error: {gross_at_rest_pct(s):.2f} %\n")
+        if a.per_mode:
+            print(f"share of the squared error per mode and class\n{budget_per_mode(s).round(3).to_string()}\n")
         res[str(job)] = {"budget": tab.round(4).to_dict(orient="index"), "gross_at_rest_pct": round(gross_at_rest_pct(s), 4)}
     if a.json:
         a.json.write_text(json.dumps(res, indent=1))

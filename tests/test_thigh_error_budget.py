@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-from thigh_error_budget import CLASSES, budget, gross_at_rest_pct, sample_classes, trial_classes  # noqa: E402
+from thigh_error_budget import CLASSES, budget, budget_per_mode, gross_at_rest_pct, sample_classes, trial_classes  # noqa: E402
 
 RATE_HZ = 100.0
 
@@ -63,3 +63,18 @@ def test_budget_shares_and_gross_at_rest():
 def test_missing_column_is_one_line_error():
     with pytest.raises(SystemExit, match="heel_strike_detected"):
         sample_classes(pd.DataFrame({"time_s": [0.0], "trial": ["a"], "mode": ["LW"], "s_true": [0.0], "s_tilde": [0.0]}))
+
+
+def test_per_mode_shares_sum_to_the_class_shares():
+    parts = []
+    for trial, mode, off in (("T1", "LW", (0.02, 0.02, 0.0, 0.3, 0.02)), ("T2", "SD", (0.05, 0.05, 0.05, 0.05, 0.05))):
+        t, s, st, det = one_trial(restart_off=off)
+        parts.append(pd.DataFrame({"time_s": t, "trial": trial, "mode": mode, "s_true": s, "s_tilde": st,
+                                   "heel_strike_detected": det}))
+    samples = sample_classes(pd.concat(parts, ignore_index=True))
+    per = budget_per_mode(samples)
+    tab = budget(samples)
+    for c in CLASSES:
+        assert per[c].sum() == pytest.approx(tab.loc[c, "sq_error_share"])
+    assert per.loc["SD", "gross restart"] == 0.0 and per.loc["LW", "gross restart"] > 0.5
+    assert per.index[0] == "LW"  # sorted by the mode's RMSE (the 30 % restart)

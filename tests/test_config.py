@@ -71,6 +71,21 @@ def test_trigger_preset_merges_its_settings_into_the_segmentation(overrides, exp
     assert trigger_settings(overrides) == expected
 
 
+#: the device's tracker noise (chosen subject-wise on HipExo, docs/streaming.md); kalman_fused's own defaults differ
+DEVICE_NOISE = {"sigma_b": 0.01, "time_noise_scale": 1.0, "thigh_noise_scale": 1.5}
+
+
+@pytest.mark.parametrize("overrides", [["+experiment=realtime"], ["+experiment=realtime", "segmentation=thigh"],
+                                       ["+experiment=realtime", "segmentation=events", "smoother.wrap=false"]])
+def test_realtime_tracker_has_the_device_noise_settings(overrides):
+    sm = compose(config_name="config", overrides=overrides).smoother
+    assert {k: sm[k] for k in DEVICE_NOISE} == DEVICE_NOISE
+    plain = compose(config_name="config", overrides=["smoother=kalman_fused"]).smoother
+    assert {k: plain[k] for k in DEVICE_NOISE} == {"sigma_b": 0.2, "time_noise_scale": 1.5, "thigh_noise_scale": 2.0}
+    again = compose(config_name="config", overrides=[*overrides, "smoother.sigma_b=0.2"]).smoother
+    assert again.sigma_b == 0.2  # the command line still wins
+
+
 def test_realtime_foot_acc_trigger_is_the_offline_one():
     online = compose(config_name="config", overrides=["+experiment=realtime"]).segmentation
     offline = compose(config_name="config", overrides=["segmentation=foot_acc"]).segmentation

@@ -15,7 +15,10 @@
 # and, in a stride restarted from a thigh maximum, a second timing correction where the thigh
 # estimator's phase passes the mode's thigh minimum (mid_stride_anchor: thigh_min, learned per
 # mode in fit; 0.7 of the difference corrected; off under model_by=global and with foot-IMU or
-# recorded heel strikes).
+# recorded heel strikes). The noise settings of the device (sigma_b 0.01: the rate drifts little within a
+# stride; time_noise_scale 1.0, thigh_noise_scale 1.5) were chosen subject-wise on HipExo
+# (benchmarks/realtime_setting_choice.py, a 27-point grid: 5.17 % LOSO circular s-tilde, 5.40 % with the
+# kalman_fused defaults 0.2 / 1.5 / 2.0); docs/streaming.md.
 # Trigger: trigger_preset=realtime merges conf/trigger_settings/<segmentation>_realtime.yaml into the
 # segmentation: for segmentation=thigh the stance-bump test and the delay cap (20 deg, 0.4, 0.3 s;
 # chosen subject-wise, benchmarks/realtime_setting_choice.py), which offline thigh jobs do not get (trigger_preset=offline
@@ -36,6 +39,9 @@ smoother:
   reset_lag: true
   reset_anchor: thigh_max
   sigma_time0: 0.04
+  sigma_b: 0.01  # the device's noise settings, chosen subject-wise on HipExo (see above)
+  time_noise_scale: 1.0
+  thigh_noise_scale: 1.5
   mid_stride_anchor: thigh_min
   mid_stride_anchor_gain: 0.7  # 70 % of the difference corrected (chosen subject-wise over 0.5-1 on HipExo)
 controller:

@@ -2,8 +2,9 @@
 controller tick (PhaseTracker.update / .step), CPython.
 
 Fits piecewise_sigmoid + virtual_constraint_pd and each smoother (``kalman``: the paper's;
-``realtime``: ``+experiment=realtime``'s kalman_fused with wrap, reset_lag,
-reset_anchor=thigh_max and mid_stride_anchor=thigh_min) on a small synthetic set, then replays a 1-hour stream (default
+``realtime``: ``+experiment=realtime``'s kalman_fused, its settings read from
+``conf/experiment/realtime.yaml``: wrap, reset_lag, reset_anchor=thigh_max, mid_stride_anchor=thigh_min
+and the device's noise) on a small synthetic set, then replays a 1-hour stream (default
 100 Hz = 360 000 samples, the trials looped with continuous time) one sample at a time, with
 the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins; the
 thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yaml``):
@@ -64,9 +65,10 @@ def main() -> None:
     if args.smoother in ("kalman", "both"):
         smoothers["kalman"] = KalmanSmoother().fit(prof)
     if args.smoother in ("realtime", "both"):
-        smoothers["realtime"] = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), wrap=True, reset_lag=True,
-                                                    reset_anchor="thigh_max", sigma_time0=0.04,
-                                                    mid_stride_anchor="thigh_min", mid_stride_anchor_gain=0.7).fit(prof)
+        # the experiment's smoother settings as written in its file (thigh_estimator: ${estimator} is the estimator here)
+        rt = yaml.safe_load((conf_dir() / "experiment" / "realtime.yaml").read_text())["smoother"]
+        rt.pop("thigh_estimator", None)
+        smoothers["realtime"] = FusedKalmanSmoother(thigh_estimator=PiecewiseSigmoidEstimator(), **rt).fit(prof)
     thigh_settings = yaml.safe_load((conf_dir() / "trigger_settings" / "thigh_realtime.yaml").read_text())
     # one long stream: the trials back to back, plain Python floats / bools / str
     thigh = [float(v) for tr in trials for v in tr.thigh_deg]

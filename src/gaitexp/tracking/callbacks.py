@@ -113,17 +113,20 @@ class MlflowSweepCallback(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         _LAST.clear()
         _ACTIVE.update({"t0": time.perf_counter(), "config": config})
-        try:  # joblib workers start and import the job stack while this process opens the store
+        from . import run_spool, writer_client
+
+        # first: the writer is forked from a process with no other thread (MLflow's import and store: there)
+        writer = writer_client.start(config) if writer_client.wanted(config) else None
+        sweep_dir = Path(config.hydra.sweep.dir)
+        if writer is None:  # a spool an earlier sweep here left: not this sweep's, its workers log themselves
+            run_spool.remove_owner(sweep_dir)
+        try:  # joblib workers start and import the job stack (MLflow only without a writer) while the store opens
             from .early_workers import start_workers_early
 
-            start_workers_early(config)
+            start_workers_early(config, inline_tracking=writer is None)
         except Exception as exc:  # the sweeper starts them itself
             log.debug("workers not started early: %s", exc)
-        from . import writer_client
-
-        writer = writer_client.start(config) if writer_client.wanted(config) else None  # MLflow's import and store: there
         tracker = None if writer else instantiate(config.tracking)
-        sweep_dir = Path(config.hydra.sweep.dir)
         overrides = " ".join(config.hydra.overrides.task)
         axes = {"varying": [], "swept": {}, "fixed": {}}
         try:
@@ -146,6 +149,8 @@ class MlflowSweepCallback(Callback):
         if writer is not None:  # both in the writer, while this process composes the jobs
             writer.call("reap_stale", wait=False)
             writer.start_parent(sweep_dir, {"gaitexp.overrides": overrides}, **parent_args)
+            if writer_client.uses_spool(config):  # the joblib workers' runs: through the spool
+                writer.open_spool(sweep_dir)
             if bool(OmegaConf.select(config, "figures.enabled", default=True)):  # the end's comparison figure
                 writer.send({"op": "import", "modules": ["matplotlib.figure", "matplotlib.backends.backend_agg"]}, wait=False)
             log.info("sweep %s: mlflow store and parent run in the store writer (pid %s, %s)", sweep_dir, writer.proc.pid,

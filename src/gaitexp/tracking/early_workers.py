@@ -23,24 +23,25 @@ def joblib_workers(config) -> int:
 _EARLY: dict = {}  # the workers' start thread of the multirun in progress, by sweep folder
 
 
-def start_workers_early(config) -> None:
+def start_workers_early(config, inline_tracking: bool = True) -> None:
     """``start_workers`` for this multirun now (Hydra calls the callbacks' ``on_multirun_start``
     before it instantiates the sweeper: the store is opened meanwhile); the sweeper's ``setup``
     takes the thread over. Only with this sweeper."""
     target = str(OmegaConf.select(config, "hydra.sweeper._target_", default=""))
     if target.endswith("parallel_check.ParallelCheckSweeper"):
         _EARLY.clear()
-        _EARLY[str(OmegaConf.select(config, "hydra.sweep.dir", default=""))] = start_workers(config)
+        _EARLY[str(OmegaConf.select(config, "hydra.sweep.dir", default=""))] = start_workers(config, inline_tracking)
 
 
-def start_workers(config) -> Optional[threading.Thread]:
+def start_workers(config, inline_tracking: bool = True) -> Optional[threading.Thread]:
     """With the joblib launcher on 2+ workers: start its loky workers and import the job stack
     in them (their first task: loky's memory reference) in a thread of the driver, while the
-    driver opens the MLflow store and creates the sweep's parent run; None otherwise."""
+    store writer (or the driver) opens the MLflow store and creates the sweep's parent run; None
+    otherwise. ``inline_tracking``: the jobs log their own runs (MLflow imported in the workers too)."""
     workers = joblib_workers(config)
     if workers < 2:
         return None
-    tracking = bool(OmegaConf.select(config, "tracking.enabled", default=True))
+    tracking = inline_tracking and bool(OmegaConf.select(config, "tracking.enabled", default=True))
 
     def start() -> None:
         from joblib import delayed

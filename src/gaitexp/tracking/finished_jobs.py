@@ -74,32 +74,48 @@ def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
     return skipped_record(sweep_config, job_num, tracker, chash, found, t0)
 
 
+def identity_item(sweep_config: DictConfig, job_num: int) -> tuple[dict, str, dict] | None:
+    """(the job's tracker settings, its config hash, the ``skipped`` record it would write, its
+    run id and pooled value still unknown) for a look-up by the sweep's store writer, or None
+    (see ``job_identity``). Computed where the job was composed (the driver, or a joblib worker)."""
+    t0 = time.perf_counter()
+    ident = job_identity(sweep_config, job_num)
+    if ident is None:
+        return None
+    tracker, chash, task = ident
+    from .writer_client import tracker_settings
+
+    try:
+        settings = tracker_settings(task)
+    except Exception as exc:  # the launched job meets the same problem and reports it
+        log.debug("job #%s: no store answer before launch: %s", job_num, exc)
+        return None
+    return settings, chash, skipped_record(sweep_config, job_num, tracker, chash, ("", math.nan), t0)
+
+
 def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> list[dict] | None:
     """The batch's resume look-ups in one request to the sweep's store writer (``writer_client``):
     each job later takes its answer instead of asking the store itself. The ``skipped`` records
     when every job is FINISHED in the store, else None."""
-    t0 = time.perf_counter()
-    idents = [job_identity(cfg, first_num + i) for i, cfg in enumerate(sweep_configs)]
-    from .writer_client import tracker_settings
+    return answers_of(writer, [identity_item(cfg, first_num + i) for i, cfg in enumerate(sweep_configs)])
 
-    try:
-        items = [(tracker_settings(task), chash) for _, chash, task in filter(None, idents)]
-    except Exception as exc:  # the launched jobs meet the same problem and report it
-        log.debug("no store answers before launch: %s", exc)
+
+def answers_of(writer, items: list) -> list[dict] | None:
+    """``identity_item``s looked up in one request to the writer (whose client keeps each
+    answer for its job); the ``skipped`` records when every job is FINISHED, else None."""
+    known = [it for it in items if it is not None]
+    if not known:
         return None
-    if not items:
-        return None
     try:
-        writer.look_up(items)
+        writer.look_up([(settings, chash) for settings, chash, _ in known])
     except Exception as exc:
         log.debug("no store answers before launch: %s", exc)
         return None
-    found = [writer.answer(settings, chash) for settings, chash in items]
-    if len(items) < len(idents) or not all(found):
+    found = [writer.answer(settings, chash) for settings, chash, _ in known]
+    if len(known) < len(items) or not all(found):
         return None
-    t_each = (time.perf_counter() - t0) / len(idents)
-    return [skipped_record(cfg, first_num + i, tracker, chash, got, time.perf_counter() - t_each)
-            for i, (cfg, (tracker, chash, _), got) in enumerate(zip(sweep_configs, idents, found))]  # fmt: skip
+    return [{**rec, "run_id": run_id, "pooled": pooled if math.isfinite(pooled) else None}
+            for (_, _, rec), (run_id, pooled) in zip(known, found)]  # fmt: skip
 
 
 def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, found, t0: float) -> dict | None:

@@ -21,6 +21,7 @@ and the ``gaitexp`` exit code report it. A single run re-raises as usual.
 from __future__ import annotations
 
 import logging
+import os
 import time
 import traceback
 from collections.abc import Callable
@@ -43,6 +44,7 @@ log = logging.getLogger("gaitexp")
 POOLED_CIRC_KEY = "s_tilde.rmse_circ.all"
 OUTPUT_DIR_TAG = "gaitexp.output_dir"  # the job folder a run's files were written to
 CODE_TAG = "gaitexp.code_version"
+JOB_PID_TAG = "gaitexp.job_pid"
 
 
 @dataclass
@@ -109,6 +111,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
     tags = {
         "gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"]),
         OUTPUT_DIR_TAG: str(Path(out).resolve()), CODE_TAG: code_version(),
+        JOB_PID_TAG: str(os.getpid()),  # the process that ran the job (``gaitexp.pid``: the one that logged it)
     }  # fmt: skip
     parent = None if writer else tracker.parent_of(ctx["sweep_dir"])  # the writer knows the parent it created
     run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"

@@ -23,8 +23,10 @@ import logging
 import math
 import os
 import pickle
+import queue
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -49,6 +51,7 @@ class Handler:
     def __init__(self) -> None:
         self.tracker = None  # the sweep's (its multirun config's ``tracking``)
         self.trackers: dict[str, object] = {}  # a job's own ``tracking`` settings -> its tracker
+        self.spool: Path | None = None  # a joblib sweep's run spool (``run_spool.py``), once announced
 
     def tracker_for(self, settings: dict):
         from .mlflow_store import MlflowTracker
@@ -79,6 +82,9 @@ class Handler:
             return [answer(self.tracker_for(settings).find_finished(h)) for settings, h in req["items"]]
         if op == "log":
             return self.log(req, recovering)
+        if op == "spool":
+            self.spool = Path(req["dir"])
+            return self.log_spooled(recovering)
         if op == "close":
             from .mlflow_store import checkpoint_open_stores
 
@@ -126,6 +132,23 @@ class Handler:
         write_job_status(Path(record["output_dir"]), record)
         return run_id, dup
 
+    def log_spooled(self, recovering: bool = False) -> int:
+        """Every run request in the spool, logged in job order, each deleted once its job's record
+        is complete; returns how many. ``recovering``: the writer died, some may be half done."""
+        from . import run_spool
+
+        done = 0
+        for path in run_spool.pending(self.spool) if self.spool is not None else ():
+            try:
+                req = pickle.loads(path.read_bytes())
+            except (OSError, pickle.UnpicklingError, EOFError) as exc:
+                log.error("store writer: spooled run %s unreadable: %s", path.name, exc)
+                continue
+            self.log(req, recovering)
+            path.unlink(missing_ok=True)
+            done += 1
+        return done
+
     def left_by_dead_writer(self, t, token: str) -> tuple[str, bool] | None:
         """The run a dead writer terminated for this job (its id, whether a duplicate), or None;
         a run it left RUNNING is ended KILLED (the job is then logged again)."""
@@ -143,13 +166,34 @@ class Handler:
         return None
 
 
+SPOOL_POLL_S = 0.1  # how often an idle writer looks for spooled runs (a joblib sweep's workers')
+
+
+def _requests(inp, box: queue.Queue) -> None:
+    """The driver's requests, read in a thread of their own (the writer also polls the spool)."""
+    try:
+        while True:
+            box.put(pickle.load(inp))
+    except (EOFError, pickle.UnpicklingError, OSError):
+        box.put(None)
+
+
 def serve(inp, out) -> None:
-    """Answer requests from ``inp`` on ``out`` until ``close`` or the end of ``inp``."""
+    """Answer requests from ``inp`` on ``out`` until ``close`` or the end of ``inp``; in between,
+    log the runs a joblib sweep's workers spooled (``run_spool.py``), once one was announced."""
     handle = Handler()
+    box: queue.Queue = queue.Queue()
+    threading.Thread(target=_requests, args=(inp, box), name="gaitexp-writer-requests", daemon=True).start()
     while True:
         try:
-            req = pickle.load(inp)
-        except (EOFError, pickle.UnpicklingError, OSError):
+            req = box.get(timeout=SPOOL_POLL_S if handle.spool is not None else None)
+        except queue.Empty:
+            try:
+                handle.log_spooled()
+            except Exception as exc:  # each job's own problem is in its record; this is the spool's
+                log.error("store writer: spooled runs: %s: %s", type(exc).__name__, exc)
+            continue
+        if req is None:
             break
         try:
             reply = {"id": req["id"], "ok": True, "result": handle(req)}
@@ -163,6 +207,8 @@ def serve(inp, out) -> None:
             pass
         if req["op"] == "close":
             return
+    if handle.spool is not None:  # the driver is gone: the runs spooled so far, logged all the same
+        handle.log_spooled()
     if handle.tracker is not None:
         from .mlflow_store import checkpoint_open_stores
 

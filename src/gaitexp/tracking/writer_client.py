@@ -29,7 +29,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from .store_writer import JOB_TOKEN_TAG, ForkedWriter, Handler
+from . import run_spool
+from .store_writer import JOB_TOKEN_TAG, ForkedWriter, Handler, answer
 
 log = logging.getLogger("gaitexp")
 
@@ -42,15 +43,25 @@ def can_fork() -> bool:
     return hasattr(os, "fork") and threading.active_count() == 1 and "mlflow" not in sys.modules
 
 
+BASIC = "core_plugins.basic_launcher.BasicLauncher"
+JOBLIB = "hydra_joblib_launcher.joblib_launcher.JoblibLauncher"
+
+
+def uses_spool(config: DictConfig) -> bool:
+    """The multirun's jobs run in joblib's loky workers: they reach the writer through the run spool."""
+    return str(OmegaConf.select(config, "hydra.launcher._target_", default="")).endswith(JOBLIB)
+
+
 def wanted(config: DictConfig) -> bool:
-    """A multirun on Hydra's basic launcher, tracked, with ``tracking.writer=process``, or with
-    ``auto`` (the default) where the writer can be forked: the ``gaitexp`` command. In a process
-    that cannot fork it (MLflow imported, threads running: a notebook, a test run) ``auto`` logs
-    inline, since a fresh interpreter's start-up would cost more than a small sweep gains."""
+    """A multirun on Hydra's basic or joblib launcher, tracked, with ``tracking.writer=process``,
+    or with ``auto`` (the default) where the writer can be forked: the ``gaitexp`` command. In a
+    process that cannot fork it (MLflow imported, threads running: a notebook, a test run)
+    ``auto`` logs inline, since a fresh interpreter's start-up would cost more than a small sweep
+    gains. The joblib launcher's workers hand their runs over through the run spool."""
     launcher = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
     mode = str(OmegaConf.select(config, "tracking.writer", default="inline"))
     return (
-        launcher.endswith("core_plugins.basic_launcher.BasicLauncher")
+        (launcher.endswith(BASIC) or launcher.endswith(JOBLIB))
         and bool(OmegaConf.select(config, "tracking.enabled", default=False))
         and (mode == "process" or (mode == "auto" and can_fork()))
         and str(OmegaConf.select(config, "tracking._target_", default="")).endswith("mlflow_store.MlflowTracker")
@@ -83,9 +94,16 @@ def start(config: DictConfig) -> "StoreWriter":
     return writer
 
 
-def active(sweep_dir) -> "StoreWriter | None":
-    """The writer of the multirun whose folder is ``sweep_dir`` (None: jobs log themselves)."""
-    return _ACTIVE.get(str(sweep_dir)) if sweep_dir is not None else None
+def active(sweep_dir) -> "StoreWriter | SpoolClient | None":
+    """The writer of the multirun whose folder is ``sweep_dir``: in the driver its client, in a
+    joblib worker of that driver the run spool (None: jobs log themselves)."""
+    if sweep_dir is None:
+        return None
+    writer = _ACTIVE.get(str(sweep_dir))
+    if writer is not None:
+        return writer
+    d = run_spool.owned_by_parent(sweep_dir)
+    return SpoolClient(d) if d is not None else None
 
 
 def stop(sweep_dir) -> None:
@@ -93,6 +111,30 @@ def stop(sweep_dir) -> None:
     writer = _ACTIVE.pop(str(sweep_dir), None)
     if writer is not None:
         writer.close()
+
+
+class SpoolClient:
+    """A joblib worker's side of the writer: runs into the sweep's spool, resume answers from the
+    sweeper's check (``run_spool.py``); the worker opens the store only for a job the check did
+    not look up."""
+
+    def __init__(self, d: Path) -> None:
+        self.dir = d
+
+    def find(self, settings: dict, config_hash: str) -> tuple[str, float] | None:
+        answers, uri = run_spool.read_answers(self.dir), store_uri(settings)
+        if (uri, config_hash) in answers["known"]:
+            return answers["known"][(uri, config_hash)]
+        if uri in answers["fresh"]:
+            return None
+        from .mlflow_store import MlflowTracker
+
+        return answer(MlflowTracker(**settings).find_finished(config_hash))
+
+    def log(self, settings: dict, kwargs: dict, record: dict, sweep_dir) -> None:
+        kwargs = {**kwargs, "tags": {**kwargs["tags"], JOB_TOKEN_TAG: uuid.uuid4().hex}}
+        req = {"op": "log", "tracking": settings, "kwargs": kwargs, "record": record, "sweep_dir": sweep_dir}
+        run_spool.put(self.dir, req, record.get("job_num"))
 
 
 class StoreWriter:
@@ -120,6 +162,18 @@ class StoreWriter:
         self.reader = threading.Thread(target=self._read, name="gaitexp-store-writer-replies", daemon=True)
         self.reader.start()
         self.open_req = self.send({"op": "open", "tracking": settings}, wait=False)
+        self.spool: Path | None = None  # a joblib sweep's run spool, once opened
+
+    def open_spool(self, sweep_dir) -> None:
+        """The run spool of a joblib sweep, announced to the writer (after the parent run: each
+        spooled run is logged under it)."""
+        self.spool = run_spool.create(sweep_dir)
+        self.send({"op": "spool", "dir": str(self.spool)}, wait=False)
+
+    def share_answers(self) -> None:
+        """The resume look-ups made so far, for the workers' jobs (before they are launched)."""
+        if self.spool is not None:
+            run_spool.write_answers(self.spool, self.known, self.fresh)
 
     # transport -------------------------------------------------------------------------------
     def _read(self) -> None:
@@ -180,7 +234,7 @@ class StoreWriter:
                     log.error("store writer's store, opened here: %s: %s", type(exc).__name__, exc)
         for req in undone:
             try:
-                reply = {"id": req["id"], "ok": True, "result": self.local(req, recovering=req["op"] == "log")}
+                reply = {"id": req["id"], "ok": True, "result": self.local(req, recovering=req["op"] in ("log", "spool"))}
             except Exception as exc:
                 log.error("store writer's request %s, done here: %s: %s", req.get("method", req["op"]), type(exc).__name__, exc)
                 reply = {"id": req["id"], "ok": False, "error": f"{type(exc).__name__}: {exc}"}
@@ -234,7 +288,12 @@ class StoreWriter:
         return WriterTracker(self)
 
     def drain(self) -> None:
-        """Every request sent so far answered (by the writer, or here)."""
+        """Every request sent so far answered and every spooled run logged (by the writer, or here)."""
+        if self.spool is not None:  # the launcher has returned: every worker's run is in the spool
+            try:
+                self.send({"op": "spool", "dir": str(self.spool)})
+            except RuntimeError as exc:
+                log.error("store writer: spooled runs: %s", exc)
         with self.lock:
             last = self.next_id - 1
         if last >= 0:
@@ -260,6 +319,11 @@ class StoreWriter:
         except (subprocess.TimeoutExpired, TimeoutError):
             log.warning("store writer (pid %s) did not exit: ended", self.proc.pid)
             self.proc.kill()
+        if self.spool is not None:
+            if run_spool.pending(self.spool):
+                log.error("store writer: %d spooled run(s) not logged, kept in %s", len(run_spool.pending(self.spool)),
+                          self.spool)  # fmt: skip
+            run_spool.remove(self.spool)
 
 
 class WriterTracker:

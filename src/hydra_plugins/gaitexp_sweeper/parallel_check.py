@@ -61,29 +61,36 @@ def store_answer(sweep_config, job_num: int, looking: bool) -> Optional[dict]:
 
 
 def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numbers: List[int], tracking: bool,
-                       first_num: int = 0, look_up: bool = False) -> tuple:  # fmt: skip
+                       first_num: int = 0, look_up: Any = False) -> tuple:  # fmt: skip
     """In a launcher worker: Hydra's state as the launcher sets it, the job stack imported (the
     worker's memory reference for loky's leak guard, as for the jobs that follow), then each job
     composed as Hydra's check composes it. Returns (the number of the first that fails or None,
     the ``skipped`` records of the jobs the store has FINISHED, whether the look-ups met a job
-    the store does not have): with ``look_up``, looked up until the first job not found."""
+    the store does not have): with ``look_up``, looked up until the first job not found; with
+    ``look_up="writer"`` nothing is looked up here: each job's ``identity_item`` (or None) is
+    returned instead, for the sweep's store writer (the worker never opens the store)."""
     from hydra.core.singleton import Singleton
 
     from gaitexp.engine.launcher_pool import import_job_stack
 
     Singleton.set_state(state)
     import_job_stack(tracking)
-    answers, looking = [], look_up
+    answers, looking = [], look_up is True
     for number, overrides in zip(numbers, jobs):
         try:
             cfg = hydra_context.config_loader.load_sweep_config(master_config=config, sweep_overrides=list(overrides))
         except Exception:
             return number, answers, True
+        if look_up == "writer":
+            from gaitexp.tracking.finished_jobs import identity_item
+
+            answers.append(identity_item(cfg, first_num + number))
+            continue
         rec = store_answer(cfg, first_num + number, looking)
         looking = looking and rec is not None
         if rec is not None:
             answers.append(rec)
-    return None, answers, look_up and not looking
+    return None, answers, look_up is True and not looking
 
 
 def store_writer(config):
@@ -166,7 +173,7 @@ class ParallelCheckSweeper(BasicSweeper):
         from gaitexp.tracking.early_workers import start_workers, take_early_start
 
         early = take_early_start(config)
-        self.starting = start_workers(config) if early is False else early
+        self.starting = start_workers(config, inline_tracking=store_writer(config) is None) if early is False else early
 
     def join_workers(self) -> None:
         if self.starting is not None:
@@ -186,8 +193,11 @@ class ParallelCheckSweeper(BasicSweeper):
 
         n_chunks = min(len(batch), workers * CHUNKS_PER_WORKER)
         numbers = [list(range(i, len(batch), n_chunks)) for i in range(n_chunks)]
-        tracking = bool(OmegaConf.select(self.config, "tracking.enabled", default=True))
+        writer = store_writer(self.config)  # the workers' runs and look-ups go to it: no MLflow in them
+        tracking = writer is None and bool(OmegaConf.select(self.config, "tracking.enabled", default=True))
         look_up, state = resumable(self.config), Singleton.get_state()
+        if look_up and writer is not None:
+            look_up = "writer"
         results = launcher_pool(workers)(
             delayed(first_uncomposable)(state, self.hydra_context, self.config, [batch[k] for k in ks], ks, tracking,
                                         self.next_job_num, look_up)
@@ -196,7 +206,12 @@ class ParallelCheckSweeper(BasicSweeper):
         failed = [k for k, _, _ in results if k is not None]
         if failed:  # the first failing job, composed here: Hydra's own error, as the basic sweeper raises it
             super().validate_batch_is_legal([batch[min(failed)]])
-        if look_up and not any(missing for _, _, missing in results):
+        if look_up == "writer":  # one request for the batch; the answers shared with the jobs
+            from gaitexp.tracking.finished_jobs import answers_of
+
+            self.answers = answers_of(writer, [item for _, items, _ in results for item in items])
+            writer.share_answers()
+        elif look_up and not any(missing for _, _, missing in results):
             self.answers = [rec for _, answers, _ in results for rec in answers]
 
     def check_here(self, batch: Sequence[Sequence[str]]) -> None:
@@ -221,5 +236,6 @@ class ParallelCheckSweeper(BasicSweeper):
             from gaitexp.tracking.finished_jobs import writer_answers
 
             self.answers = writer_answers(composed, self.next_job_num, writer)
+            writer.share_answers()  # a joblib sweep's jobs (one worker) take theirs from the spool
         elif looking:
             self.answers = answers

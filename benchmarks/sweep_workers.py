@@ -6,8 +6,9 @@ whole-command cost per job, and an unchanged re-run, in one run.
   warm caches (one warm-up sweep fills the prepared-data cache all runs share; Numba's kernel
   cache is the checkout's), figures as by default. Alternating pairs, the order swapped pair
   by pair: Hydra's basic launcher (the jobs in one process, their MLflow runs logged by the
-  store writer process), ``hydra/launcher=joblib hydra.launcher.n_jobs=2`` and the basic
-  launcher with ``tracking.writer=inline`` (the runs logged in the jobs' process). Per run: the command's wall time and CPU seconds (all its
+  store writer process), ``hydra/launcher=joblib hydra.launcher.n_jobs=2`` (the workers' runs
+  logged by the store writer too, through the run spool), and each with
+  ``tracking.writer=inline`` (the runs logged in the jobs' processes). Per run: the command's wall time and CPU seconds (all its
   processes, sampled), the sum of in-job compute, wall and CPU (``sweep_summary.json``), the in-job tracking + files per job, the worker processes that ran
   jobs (distinct ``gaitexp.pid`` tags of the runs: more than the workers = loky replaced
   one) and loky's "A worker stopped" warnings, and the 1-min load average before and after.
@@ -46,8 +47,10 @@ REAL_AXES = ["dataset=tidy", "estimator=piecewise_sigmoid,atan2_int,atan2_dot,ti
 TINY = ["dataset=synthetic", "dataset.n_subjects=2", "dataset.strides_per_mode=5", "dataset.modes=[LW]",
         "figures.enabled=false"]  # fmt: skip
 LAUNCHERS = {"basic": [], "joblib x2": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
-             "basic, inline": ["tracking.writer=inline"]}  # the basic launcher without the store writer process
+             "basic, inline": ["tracking.writer=inline"],  # the basic launcher without the store writer process
+             "joblib x2, inline": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "tracking.writer=inline"]}
 TWO = "joblib x2"
+TWO_INLINE = "joblib x2, inline"  # the workers log their own runs (each imports MLflow), the driver opens the store
 LOKY_REPLACED = "A worker stopped while some jobs were given to the executor"
 # gaitexp's config, schemas and sweeper with a task that does nothing: what Hydra and gaitexp's
 # imports cost a sweep of these jobs before any job works (no MLflow: tracking=none, no callback)
@@ -116,13 +119,15 @@ def mlflow_open_cost(work: Path) -> dict:
 
 
 def job_pids(uri: str) -> int:
-    """Distinct processes (``gaitexp.pid`` tags) that logged the store's job runs."""
+    """Distinct processes that ran the store's jobs (``gaitexp.job_pid`` tags; ``gaitexp.pid``,
+    the process that logged the run, where a run has none)."""
     from mlflow.tracking import MlflowClient
 
     client = MlflowClient(tracking_uri=uri)
     exps = [e.experiment_id for e in client.search_experiments()]
     runs = client.search_runs(exps, max_results=5000) if exps else []
-    return len({r.data.tags.get("gaitexp.pid") for r in runs if r.data.tags.get("gaitexp.config_hash")})
+    return len({r.data.tags.get("gaitexp.job_pid", r.data.tags.get("gaitexp.pid")) for r in runs
+                if r.data.tags.get("gaitexp.config_hash")})  # fmt: skip
 
 
 def process_tree_cpu(proc: subprocess.Popen, every_s: float = 0.2) -> dict:
@@ -262,9 +267,15 @@ def ratios(result: dict) -> dict:
     by_pair: dict[int, dict] = {}
     for r in result["real"]:
         by_pair.setdefault(r["pair"], {})[r["launcher"]] = r
-    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": [], "bound": [], "wall_inline": [], "writer": []}
+    out = {"wall": [], "compute": [], "cpu": [], "compute_cpu": [], "bound": [], "wall_inline": [], "writer": [],
+           "two_writer": [], "two_writer_cpu": []}  # fmt: skip
     for pair in sorted(by_pair):
         one, two, inline = by_pair[pair].get("basic"), by_pair[pair].get(TWO), by_pair[pair].get("basic, inline")
+        two_inline = by_pair[pair].get(TWO_INLINE)
+        if two and two_inline:
+            out["two_writer"].append(two["wall_s"] / two_inline["wall_s"])
+            if two.get("cpu_s") and two_inline.get("cpu_s"):
+                out["two_writer_cpu"].append(two["cpu_s"] / two_inline["cpu_s"])
         if inline and two:
             out["wall_inline"].append(two["wall_s"] / inline["wall_s"])
         if inline and one:
@@ -319,7 +330,7 @@ def table(result: dict) -> list[str]:
         return f"{', '.join(f'{x:.2f}' for x in xs)} (median {statistics.median(xs):.2f})" if xs else "n/a"
 
     t, re, refs = result["tiny"], result.get("rerun"), result.get("tiny_refs", {})
-    two = [r for r in result["real"] if r["launcher"] == TWO]
+    two = [r for r in result["real"] if r["launcher"] in (TWO, TWO_INLINE)]
     basic = [r for r in result["real"] if r["launcher"] == "basic" and r.get("serial_wall_s") is not None]
     floor = tiny_floor(t, refs)
     lr = refs.get("log_run")
@@ -328,7 +339,8 @@ def table(result: dict) -> list[str]:
                         for k, name in (("inline", "`tracking.writer=inline`"), ("untracked", "`tracking=none`"),
                                         ("noop", "no-op task")) if k in refs)  # fmt: skip
     serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
-    split = ", ".join(f"{r['parent_cpu_s']:.1f} s / {r['cpu_s'] - r['parent_cpu_s']:.1f} s" for r in two if r.get("parent_cpu_s"))
+    split = ", ".join(f"{r['launcher']}: {r['parent_cpu_s']:.1f} s / {r['cpu_s'] - r['parent_cpu_s']:.1f} s"
+                      for r in result["real"] if r["launcher"] in (TWO, TWO_INLINE) and r.get("parent_cpu_s"))  # fmt: skip
     lines += [
         "",
         "| question | measured | target |",
@@ -336,6 +348,8 @@ def table(result: dict) -> list[str]:
         f"| two workers' wall / basic's (per pair) | {fmt(q['wall'])} | <= 0.6 |",
         f"| the same against the basic launcher with `tracking.writer=inline` (per pair) | {fmt(q['wall_inline'])} | |",
         f"| basic launcher's wall, store writer / inline (per pair) | {fmt(q['writer'])} | |",
+        f"| two workers, store writer / inline (`tracking.writer=inline`): wall (per pair) | {fmt(q['two_writer'])} | |",
+        f"| the same, CPU seconds, all processes (per pair) | {fmt(q['two_writer_cpu'])} | |",
         f"| two workers' in-job compute / basic's, wall (per pair) | {fmt(q['compute'])} | <= 1.2 |",
         f"| the same, CPU seconds (per pair) | {fmt(q['compute_cpu'])} | |",
         f"| two workers' CPU, all processes / basic's (per pair) | {fmt(q['cpu'])} | |",
@@ -345,7 +359,7 @@ def table(result: dict) -> list[str]:
         f"| {fmt(q['bound'])} | |",
         f"| basic run's serial part: start-up before the first job + end after the last, wall / CPU (per pair) "
         f"| {serial or 'n/a'} | |",
-        f"| two workers' CPU: the command's own process / its workers (per pair) "
+        f"| two workers' CPU: the command's own process / its other processes (workers, store writer) "
         f"| {split or 'n/a'} | |",
         f"| 40 tiny jobs, basic launcher, figures off: whole command | {t['wall_s']:.1f} s = {t['wall_s'] / 40:.3f} s/job "
         f"(CPU, all processes: {secs(t.get('cpu_s'))}; load {t['load_before']:.1f} / {t['load_after']:.1f}) "

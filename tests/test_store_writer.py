@@ -103,3 +103,69 @@ def test_auto_writer_logs_inline_where_it_cannot_fork(tmp_path, monkeypatch):
     assert started == []
     runs = check_every_job_finished_once(tmp_path, 2)
     assert not any(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)
+
+
+def test_joblib_sweep_logs_through_the_writer_and_its_workers_never_import_mlflow(tmp_path):
+    """``hydra/launcher=joblib``: the workers spool their runs (``run_spool.py``), the writer logs
+    each once; the jobs' processes never import MLflow; a partial resume skips in the workers
+    from the sweeper's answers, a full one launches nothing."""
+    from .test_sweep import JOBLIB
+
+    proc, s = sweep(tmp_path, ["seed=0,1,2,3", *JOBLIB], "w")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (s["finished"], s["failed"], s["lost"]) == (4, 0, 0), s
+    runs = check_every_job_finished_once(tmp_path, 4)
+    assert all(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)  # logged by the writer
+    writer_pids = {r.data.tags["gaitexp.pid"] for r in runs}
+    job_pids = {r.data.tags["gaitexp.job_pid"] for r in runs}
+    assert len(writer_pids) == 1 and not writer_pids & job_pids and 1 <= len(job_pids) <= 2, (writer_pids, job_pids)
+    recs = job_records(tmp_path / "w")
+    assert len(recs) == 4 and all(r["status"] == "finished" and "run_pending" not in r for r in recs), recs
+    assert not any(r["mlflow_imported"] for r in recs), recs
+    assert not (tmp_path / "w" / ".gaitexp_store_writer").exists()  # the spool, gone when the sweep ends
+    assert {r.data.tags["mlflow.parentRunId"] for r in runs} == {s["parent_run_id"]}
+
+    proc, more = sweep(tmp_path, ["seed=range(6)", *JOBLIB], "more")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (more["finished"], more["skipped"]) == (2, 4), more
+    check_every_job_finished_once(tmp_path, 6)
+    assert not any(r["mlflow_imported"] for r in job_records(tmp_path / "more") if r["status"] == "finished")
+
+    proc, again = sweep(tmp_path, ["seed=range(6)", *JOBLIB], "again")
+    assert proc.returncode == 0 and (again["finished"], again["skipped"]) == (0, 6), again
+    assert sum(bool(r.get("answered_before_launch")) for r in job_records(tmp_path / "again")) == 6
+
+
+def test_a_dead_writer_in_a_joblib_sweep_loses_no_spooled_run(tmp_path):
+    from .test_sweep import JOBLIB
+
+    proc, s = sweep(tmp_path, ["seed=range(5)", *JOBLIB], "faulty", fault="writer_exit@seed=1")
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out[-3000:]
+    assert "killing the store writer" in out
+    assert (s["finished"], s["failed"], s["lost"], s["skipped"]) == (5, 0, 0, 0), s
+    runs = check_every_job_finished_once(tmp_path, 5)
+    assert len({r.data.tags["gaitexp.pid"] for r in runs}) == 2  # the writer's runs, then the driver's
+    assert all("run_pending" not in r for r in job_records(tmp_path / "faulty"))
+
+
+def test_a_worker_takes_only_its_own_drivers_spool(tmp_path):
+    """A spool whose owner is not this process's parent (left by an earlier, killed sweep in the
+    same folder) is not used; a spool with a request pending is kept."""
+    import os
+
+    from gaitexp.tracking import run_spool
+
+    d = run_spool.create(tmp_path)  # owned by this process: not by its parent
+    assert run_spool.owned_by_parent(tmp_path) is None
+    (d / run_spool.OWNER_FILE).write_text(json.dumps({"driver_pid": os.getppid()}))
+    assert run_spool.owned_by_parent(tmp_path) == d
+    run_spool.remove_owner(tmp_path)
+    assert run_spool.owned_by_parent(tmp_path) is None
+    req = run_spool.put(d, {"op": "log"}, 3)
+    assert run_spool.pending(d) == [req] and req.name.startswith("00000003-")
+    run_spool.remove(d)
+    assert d.is_dir()  # a request not logged is kept
+    req.unlink()
+    run_spool.remove(d)
+    assert not d.exists()

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -74,6 +75,13 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
         return _execute_job(cfg, ctx, write, guard)
 
 
+def _ended(record: dict) -> dict:
+    """The job's record as it ends: also whether its process has MLflow imported (a job whose
+    run the store writer logs does not import it)."""
+    record["mlflow_imported"] = "mlflow" in sys.modules
+    return record
+
+
 def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None,
                  guard: TerminationGuard) -> JobOutcome:  # fmt: skip
     from ..engine import job as job_module
@@ -102,7 +110,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
             rid, value = existing
             log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
-            write_job_status(out, record)
+            write_job_status(out, _ended(record))
             return JobOutcome(None, record, value)
     t_checked, cpu_checked = time.perf_counter(), time.process_time()
 
@@ -155,7 +163,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         )  # fmt: skip
         if writer is not None:
             record.update(run_pending=True, tracking_s=time.perf_counter() - now + (t_checked - t_start), ended_unix=time.time())
-            write_job_status(out, record)
+            write_job_status(out, _ended(record))
             writer.log(settings, failed_run, record, ctx["sweep_dir"])
             return JobOutcome(None, record, float("nan"))
         try:
@@ -163,7 +171,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         except Exception as track_exc:  # the store itself is the problem: the record still tells
             log.error("job #%s: could not log the FAILED run: %s", ctx["job_num"], track_exc)
         record["tracking_s"] = time.perf_counter() - now + (t_checked - t_start)
-        write_job_status(out, record)
+        write_job_status(out, _ended(record))
         if multirun:
             return JobOutcome(None, record, float("nan"))
         raise
@@ -172,7 +180,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         status="skipped" if dup else "finished", run_id=run_id, compute_s=t_computed - t_checked,
         io_s=t_io - t_computed, tracking_s=(t_checked - t_start) + (t_end - t_io),
     )  # fmt: skip
-    write_job_status(out, record)
+    write_job_status(out, _ended(record))
     pooled = float(metrics.get(POOLED_KEY, float("nan")))
     if dup:
         log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", ctx["job_num"], ctx["overrides"], run_id)
@@ -193,7 +201,7 @@ def _hand_to_writer(writer, settings: dict, run: dict, record: dict, ctx: dict, 
         status="finished", run_id=None, run_pending=True, compute_s=t_computed - t_checked, io_s=t_io - t_computed,
         tracking_s=(t_checked - t_start) + (t_end - t_io), ended_unix=time.time(),
     )  # fmt: skip
-    write_job_status(ctx["output_dir"], record)
+    write_job_status(ctx["output_dir"], _ended(record))
     writer.log(settings, run, record, ctx["sweep_dir"])
     pooled = float(metrics.get(POOLED_KEY, float("nan")))
     circ = float(metrics.get(POOLED_CIRC_KEY, pooled))

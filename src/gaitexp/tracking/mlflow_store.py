@@ -154,7 +154,7 @@ class MlflowTracker:
         resume: bool = True,  # multirun: skip a job whose config hash already has a FINISHED run
         artifacts: str | None = None,  # artifact folder/URI of a new experiment (default: beside a SQLite store)
         sqlite_journal: str = "wal",  # a fresh SQLite store's journal: wal (write-ahead log) | delete (sqlite_journal.py)
-        writer: str = "auto",  # basic-launcher multirun: MLflow calls in a forked process of their own where it can be forked (store_writer.py) | process (a fresh interpreter if not) | inline
+        writer: str = "auto",  # basic/joblib-launcher multirun: MLflow calls in a forked process of their own where it can be forked (store_writer.py) | process (a fresh interpreter if not) | inline
     ):
         if writer not in ("auto", "process", "inline"):
             raise ValueError(f"tracking.writer={writer!r}: expected auto, process or inline")

@@ -1,11 +1,13 @@
-"""A sweep's MLflow writer: the store work of a basic-launcher multirun, in a process of its own.
+"""A sweep's MLflow writer: the store work of a basic- or joblib-launcher multirun, in a process of its own.
 
 With Hydra's basic launcher every job runs in the driver, one after another, and its MLflow run
 (create, params + metrics, artifact copies, terminal status: ~0.15 s for a tiny job, more with
 figures) and the store's creation (MLflow's import and schema migrations: seconds) would take
 the driver's time. This process does them instead, on the second core, while the driver
 composes and computes the next job (``writer_client.py`` starts it, sends it requests and waits
-for it at the end of the sweep). It runs the same ``MlflowTracker`` code under the same file
+for it at the end of the sweep). With the joblib launcher the jobs run in loky workers, which
+write their runs into the sweep's run spool instead (``run_spool.py``): the writer logs what is
+spooled whenever it is idle and when the driver asks (``spool``). It runs the same ``MlflowTracker`` code under the same file
 lock as a job would, so the store's guarantees are unchanged (a resumable job is terminated
 FINISHED only if its identity has no FINISHED run yet).
 
@@ -13,7 +15,8 @@ Protocol: pickled requests on stdin, one pickled reply per request on the origin
 (the process's own prints go to stderr). Requests: ``open`` (the tracker's settings; creates or
 opens the store), ``import`` (modules a later request needs), ``call`` (a tracker method: ``reap_stale``, ``start_parent``,
 ``refresh_parent``, ``end_parent``, ...), ``find`` (config hashes -> FINISHED runs), ``log`` (one
-job's run; the job's ``gaitexp_job.json`` then gets its run id) and ``close``. End of input (the
+job's run; the job's ``gaitexp_job.json`` then gets its run id), ``spool`` (the run spool's
+folder: every run in it logged now) and ``close``. End of input (the
 driver died) ends the process after the requests already sent. SIGINT is ignored: Ctrl-C
 reaches the driver, which waits for this process's last reply.
 """

@@ -1,8 +1,10 @@
 """The driver's side of a sweep's MLflow writer process (``store_writer.py``).
 
-A multirun on Hydra's basic launcher with ``tracking.writer=process`` (the default) starts the
-writer when it starts (the sweep callback), so MLflow's import and the store's creation overlap
-the driver's composes; each job then hands its run to the writer and goes on to the next job.
+A multirun on Hydra's basic or joblib launcher with ``tracking.writer=auto`` (the default, where
+the writer can be forked) or ``process`` starts the writer when it starts (the sweep callback),
+so MLflow's import and the store's creation overlap the driver's composes (and the joblib
+workers' start); each job then hands its run to the writer (the basic launcher's through the
+pipe, a joblib worker's through the run spool: ``SpoolClient``) and goes on to the next job.
 Safety:
 
 - the sweep's end (``on_multirun_end``, or the abort after an interrupted launcher) waits for

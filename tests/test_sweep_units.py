@@ -34,6 +34,39 @@ def test_hash_resolves_interpolations():
     assert config_hash(cfg) != config_hash(OmegaConf.create({"seed": 4, "dataset": {"seed": "${seed}"}}))
 
 
+def test_sweep_config_hashes_like_its_task_config_without_being_copied_or_resolving_hydra():
+    """The sweeper's check hashes a job's composed config (``hydra`` node included, never
+    resolved: its ``hydra.job.num`` is not set yet) as the job hashes its task config."""
+    import copy
+
+    from omegaconf import open_dict, read_write
+
+    cfg = OmegaConf.create({"seed": 3, "dataset": {"seed": "${seed}", "root": "???"}, "hydra": {"job": {"num": "???"},
+                            "sweep": {"subdir": "${hydra.job.num}"}}, "name": "x", "mode": "???"})  # fmt: skip
+    task = copy.deepcopy(cfg)
+    with read_write(task), open_dict(task):
+        del task["hydra"]
+    plain = {k: v for k, v in OmegaConf.to_container(task, resolve=True).items() if k not in ("name",)}
+    assert hashable_config(cfg) == plain == {"seed": 3, "dataset": {"seed": 3, "root": "???"}, "mode": "???"}
+    assert config_hash(cfg, code="c") == config_hash(task, code="c")
+
+
+def test_input_fingerprints_memo_reads_each_dataset_setting_once(monkeypatch, tmp_path):
+    from gaitexp.engine import prepared_cache
+    from gaitexp.tracking.config_hash import input_fingerprints
+
+    calls = []
+    monkeypatch.setattr(prepared_cache, "reads_files", lambda cls: True)
+    monkeypatch.setattr(prepared_cache, "input_fingerprints", lambda ds: calls.append(ds) or [(str(ds.root), 1, 2)])
+    cfg = lambda root: OmegaConf.create({"dataset": {"_target_": "types.SimpleNamespace", "root": root}})  # noqa: E731
+    memo: dict = {}
+    assert input_fingerprints(cfg("a"), memo) == [("a", 1, 2)] == input_fingerprints(cfg("a"), memo)
+    assert input_fingerprints(cfg("b"), memo) == [("b", 1, 2)]
+    assert len(calls) == 2
+    input_fingerprints(cfg("a"))  # no memo: read again
+    assert len(calls) == 3
+
+
 def test_fault_rules_parse_and_match(monkeypatch):
     assert faults.rules("raise@seed=3; exit@smoother.sigma_b=0.5") == [
         ("raise", "seed", "3"), ("exit", "smoother.sigma_b", "0.5")

@@ -21,9 +21,20 @@ NOT_RESULT_KEYS = ("tracking", "hydra", "name", "figures", "cache")
 
 
 def hashable_config(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS) -> dict:
-    """The resolved config as plain data, without the excluded top-level keys."""
-    data = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    return {k: v for k, v in data.items() if k not in set(exclude)}
+    """The resolved config as plain data, without the excluded top-level keys (never resolved:
+    a sweep's composed config, its ``hydra`` node included, hashes like the job's task config)."""
+    if not isinstance(cfg, DictConfig):
+        return {k: v for k, v in dict(cfg).items() if k not in set(exclude)}
+    out = {}
+    for k in cfg:
+        if k in set(exclude):
+            continue
+        if OmegaConf.is_missing(cfg, k):
+            out[k] = "???"  # as ``to_container`` gives a missing value
+            continue
+        v = cfg[k]
+        out[k] = OmegaConf.to_container(v, resolve=True) if OmegaConf.is_config(v) else v
+    return out
 
 
 def config_hash(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS, code: str | None = None,
@@ -59,9 +70,11 @@ def code_version() -> str:
     return f"{gaitexp.__version__}+{h.hexdigest()[:12]}"
 
 
-def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
+def input_fingerprints(cfg, memo: dict | None = None) -> list[tuple[str, int, int]]:
     """(absolute path, size, mtime_ns) of every file the job's dataset reads, JSON side-cars
-    included (the prepared-data cache's fingerprints); none for generated data."""
+    included (the prepared-data cache's fingerprints); none for generated data. ``memo``: the
+    fingerprints of each dataset setting seen before in it (a batch of jobs checked at once,
+    which read the files once; ~12 ms a job on the real recordings)."""
     from hydra.utils import get_class, instantiate
 
     from ..engine.prepared_cache import input_fingerprints as dataset_fingerprints
@@ -70,6 +83,14 @@ def input_fingerprints(cfg) -> list[tuple[str, int, int]]:
     try:
         if not reads_files(get_class(cfg.dataset._target_)):  # generated data: nothing to instantiate (~5 ms a job)
             return []
-        return dataset_fingerprints(instantiate(cfg.dataset)) or []
+        key = None
+        if memo is not None:
+            key = json.dumps(OmegaConf.to_container(cfg.dataset, resolve=True), sort_keys=True, default=str)
+            if key in memo:
+                return list(memo[key])
+        found = dataset_fingerprints(instantiate(cfg.dataset)) or []
+        if key is not None:
+            memo[key] = list(found)
+        return found
     except Exception:  # e.g. a missing folder: the job itself fails with the dataset's message
         return []

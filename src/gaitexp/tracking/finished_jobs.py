@@ -10,14 +10,13 @@ the check's composes and one look-up per job, not a multirun.
 """
 from __future__ import annotations
 
-import copy
 import logging
 import math
 import time
 from pathlib import Path
 
 from hydra.utils import instantiate
-from omegaconf import DictConfig, open_dict, read_write
+from omegaconf import DictConfig, open_dict
 
 from .config_hash import code_version, config_hash, input_fingerprints
 from .store_writer import answer
@@ -36,23 +35,17 @@ def job_output_dir(sweep_config: DictConfig, job_num: int) -> Path:
     return Path(str(sweep_config.hydra.sweep.dir)) / str(sweep_config.hydra.sweep.subdir)
 
 
-def task_config(sweep_config: DictConfig) -> DictConfig:
-    """The config the task function gets: the composed one without its ``hydra`` node."""
-    task = copy.deepcopy(sweep_config)
-    with read_write(task), open_dict(task):
-        del task["hydra"]
-    return task
-
-
-def job_identity(sweep_config: DictConfig, job_num: int):
-    """(tracker, config hash, task config) of a job about to be launched, or None: tracking off,
-    no resume, or the identity cannot be computed here (the job then decides itself, as before)."""
+def job_identity(sweep_config: DictConfig, job_num: int, memo: dict | None = None):
+    """(tracker, config hash) of a job about to be launched, or None: tracking off, no resume,
+    or the identity cannot be computed here (the job then decides itself, as before). The hash
+    is the one the job computes on its task config (the composed config without ``hydra``,
+    which the hash leaves out: no copy of the config is made). ``memo``: the batch's input
+    fingerprints (``input_fingerprints``)."""
     try:
-        task = task_config(sweep_config)
-        tracker = instantiate(task.tracking)
+        tracker = instantiate(sweep_config.tracking)
         if not (tracker.enabled and tracker.resume):
             return None
-        return tracker, config_hash(task, inputs=input_fingerprints(task)), task
+        return tracker, config_hash(sweep_config, inputs=input_fingerprints(sweep_config, memo))
     except Exception as exc:  # the launched job meets the same problem and reports it
         log.debug("job #%s: no store answer before launch: %s", job_num, exc)
         return None
@@ -65,7 +58,7 @@ def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
     ident = job_identity(sweep_config, job_num)
     if ident is None:
         return None
-    tracker, chash, _ = ident
+    tracker, chash = ident
     try:
         found = answer(tracker.find_finished(chash))
     except Exception as exc:
@@ -74,19 +67,19 @@ def finished_record(sweep_config: DictConfig, job_num: int) -> dict | None:
     return skipped_record(sweep_config, job_num, tracker, chash, found, t0)
 
 
-def identity_item(sweep_config: DictConfig, job_num: int) -> tuple[dict, str, dict] | None:
+def identity_item(sweep_config: DictConfig, job_num: int, memo: dict | None = None) -> tuple[dict, str, dict] | None:
     """(the job's tracker settings, its config hash, the ``skipped`` record it would write, its
     run id and pooled value still unknown) for a look-up by the sweep's store writer, or None
     (see ``job_identity``). Computed where the job was composed (the driver, or a joblib worker)."""
     t0 = time.perf_counter()
-    ident = job_identity(sweep_config, job_num)
+    ident = job_identity(sweep_config, job_num, memo)
     if ident is None:
         return None
-    tracker, chash, task = ident
+    tracker, chash = ident
     from .writer_client import tracker_settings
 
     try:
-        settings = tracker_settings(task)
+        settings = tracker_settings(sweep_config)
     except Exception as exc:  # the launched job meets the same problem and reports it
         log.debug("job #%s: no store answer before launch: %s", job_num, exc)
         return None
@@ -97,7 +90,8 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
     """The batch's resume look-ups in one request to the sweep's store writer (``writer_client``):
     each job later takes its answer instead of asking the store itself. The ``skipped`` records
     when every job is FINISHED in the store, else None."""
-    return answers_of(writer, [identity_item(cfg, first_num + i) for i, cfg in enumerate(sweep_configs)])
+    memo: dict = {}  # the batch's input files, fingerprinted once per dataset setting
+    return answers_of(writer, [identity_item(cfg, first_num + i, memo) for i, cfg in enumerate(sweep_configs)])
 
 
 def answers_of(writer, items: list) -> list[dict] | None:

@@ -75,7 +75,7 @@ def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numb
 
     Singleton.set_state(state)
     import_job_stack(tracking)
-    answers, looking = [], look_up is True
+    answers, looking, memo = [], look_up is True, {}
     for number, overrides in zip(numbers, jobs):
         try:
             cfg = hydra_context.config_loader.load_sweep_config(master_config=config, sweep_overrides=list(overrides))
@@ -84,7 +84,7 @@ def first_uncomposable(state, hydra_context, config, jobs: List[List[str]], numb
         if look_up == "writer":
             from gaitexp.tracking.finished_jobs import identity_item
 
-            answers.append(identity_item(cfg, first_num + number))
+            answers.append(identity_item(cfg, first_num + number, memo))
             continue
         rec = store_answer(cfg, first_num + number, looking)
         looking = looking and rec is not None

@@ -338,6 +338,8 @@ def table(result: dict) -> list[str]:
     per_job = ", ".join(f"{name} {refs[k]['wall_s'] / 40:.3f} s/job (CPU {refs[k]['cpu_s'] / 40:.3f})"
                         for k, name in (("inline", "`tracking.writer=inline`"), ("untracked", "`tracking=none`"),
                                         ("noop", "no-op task")) if k in refs)  # fmt: skip
+    serial_two = ", ".join(f"{r['launcher']}: {r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s"
+                           for r in two if r.get("serial_wall_s") is not None)  # fmt: skip
     serial = ", ".join(f"{r['serial_wall_s']:.1f} s / {r['serial_cpu_s']:.1f} s" for r in basic)
     split = ", ".join(f"{r['launcher']}: {r['parent_cpu_s']:.1f} s / {r['cpu_s'] - r['parent_cpu_s']:.1f} s"
                       for r in result["real"] if r["launcher"] in (TWO, TWO_INLINE) and r.get("parent_cpu_s"))  # fmt: skip
@@ -359,6 +361,8 @@ def table(result: dict) -> list[str]:
         f"| {fmt(q['bound'])} | |",
         f"| basic run's serial part: start-up before the first job + end after the last, wall / CPU (per pair) "
         f"| {serial or 'n/a'} | |",
+        f"| two workers' serial part: start-up before the first job + end after the last, wall / CPU (per run) "
+        f"| {serial_two or 'n/a'} | |",
         f"| two workers' CPU: the command's own process / its other processes (workers, store writer) "
         f"| {split or 'n/a'} | |",
         f"| 40 tiny jobs, basic launcher, figures off: whole command | {t['wall_s']:.1f} s = {t['wall_s'] / 40:.3f} s/job "

@@ -68,3 +68,13 @@ def test_stage_params_and_model_by_in_force():
     cfg.model_by = "global"
     p = stage_params(cfg, {"estimator": "atan2_int", "smoother": "kalman", "hydra/launcher": "basic"})
     assert p == {"estimator": "atan2_int", "smoother": "kalman", "model_by": "global"}
+
+
+def test_parsed_overrides_are_a_fresh_dict_each_time():
+    """Parsed once per override list (cached), handed out as a copy: a caller's change stays its own."""
+    from gaitexp.tracking.run_names import _parsed, parse_overrides
+
+    first = parse_overrides(["seed=3", "smoother.sigma_b=0.5"])
+    first["seed"] = "changed"
+    assert parse_overrides(["seed=3", "smoother.sigma_b=0.5"]) == {"seed": "3", "smoother.sigma_b": "0.5"}
+    assert _parsed.cache_info().hits >= 1

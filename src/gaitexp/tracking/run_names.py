@@ -21,6 +21,8 @@ For other code (tables, legends)::
 """
 from __future__ import annotations
 
+import functools
+
 import json
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
@@ -56,7 +58,13 @@ def _format_value(value) -> str:
 
 
 def parse_overrides(overrides: Sequence[str]) -> dict[str, str]:
-    """Override strings -> ``{key: display value}`` (sweep values joined by ``,``; hidden keys dropped)."""
+    """Override strings -> ``{key: display value}`` (sweep values joined by ``,``; hidden keys dropped).
+    Parsed once per list in a process (Hydra's parser: ~2 ms; a job is named several times)."""
+    return dict(_parsed(tuple(overrides)))
+
+
+@functools.lru_cache(maxsize=1024)
+def _parsed(overrides: tuple[str, ...]) -> dict[str, str]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     out: dict[str, str] = {}

@@ -21,6 +21,8 @@ and the ``gaitexp`` exit code report it. A single run re-raises as usual.
 from __future__ import annotations
 
 import logging
+import os
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -43,6 +45,7 @@ log = logging.getLogger("gaitexp")
 POOLED_CIRC_KEY = "s_tilde.rmse_circ.all"
 OUTPUT_DIR_TAG = "gaitexp.output_dir"  # the job folder a run's files were written to
 CODE_TAG = "gaitexp.code_version"
+JOB_PID_TAG = "gaitexp.job_pid"
 
 
 @dataclass
@@ -70,6 +73,13 @@ def execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig,
     SIGTERM during the computation (scancel) fails the job (``termination.py``)."""
     with sigterm_fails_the_job() as guard:
         return _execute_job(cfg, ctx, write, guard)
+
+
+def _ended(record: dict) -> dict:
+    """The job's record as it ends: also whether its process has MLflow imported (a job whose
+    run the store writer logs does not import it)."""
+    record["mlflow_imported"] = "mlflow" in sys.modules
+    return record
 
 
 def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig, Path], None] | None,
@@ -100,7 +110,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
             rid, value = existing
             log.info("job #%s %s: skipped (already finished: %s)", ctx["job_num"], ctx["overrides"], rid)
             record.update(status="skipped", run_id=rid, tracking_s=time.perf_counter() - t_start)
-            write_job_status(out, record)
+            write_job_status(out, _ended(record))
             return JobOutcome(None, record, value)
     t_checked, cpu_checked = time.perf_counter(), time.process_time()
 
@@ -109,6 +119,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
     tags = {
         "gaitexp.overrides": ctx["overrides"], "gaitexp.job_num": str(ctx["job_num"]),
         OUTPUT_DIR_TAG: str(Path(out).resolve()), CODE_TAG: code_version(),
+        JOB_PID_TAG: str(os.getpid()),  # the process that ran the job (``gaitexp.pid``: the one that logged it)
     }  # fmt: skip
     parent = None if writer else tracker.parent_of(ctx["sweep_dir"])  # the writer knows the parent it created
     run_name = ctx.get("run_name") or current_job_name() or job_name(ctx["overrides"].split(), choices, None) or "default"
@@ -152,7 +163,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         )  # fmt: skip
         if writer is not None:
             record.update(run_pending=True, tracking_s=time.perf_counter() - now + (t_checked - t_start), ended_unix=time.time())
-            write_job_status(out, record)
+            write_job_status(out, _ended(record))
             writer.log(settings, failed_run, record, ctx["sweep_dir"])
             return JobOutcome(None, record, float("nan"))
         try:
@@ -160,7 +171,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         except Exception as track_exc:  # the store itself is the problem: the record still tells
             log.error("job #%s: could not log the FAILED run: %s", ctx["job_num"], track_exc)
         record["tracking_s"] = time.perf_counter() - now + (t_checked - t_start)
-        write_job_status(out, record)
+        write_job_status(out, _ended(record))
         if multirun:
             return JobOutcome(None, record, float("nan"))
         raise
@@ -169,7 +180,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
         status="skipped" if dup else "finished", run_id=run_id, compute_s=t_computed - t_checked,
         io_s=t_io - t_computed, tracking_s=(t_checked - t_start) + (t_end - t_io),
     )  # fmt: skip
-    write_job_status(out, record)
+    write_job_status(out, _ended(record))
     pooled = float(metrics.get(POOLED_KEY, float("nan")))
     if dup:
         log.info("job #%s %s: skipped (already finished: %s, by a concurrent job)", ctx["job_num"], ctx["overrides"], run_id)
@@ -190,7 +201,7 @@ def _hand_to_writer(writer, settings: dict, run: dict, record: dict, ctx: dict, 
         status="finished", run_id=None, run_pending=True, compute_s=t_computed - t_checked, io_s=t_io - t_computed,
         tracking_s=(t_checked - t_start) + (t_end - t_io), ended_unix=time.time(),
     )  # fmt: skip
-    write_job_status(ctx["output_dir"], record)
+    write_job_status(ctx["output_dir"], _ended(record))
     writer.log(settings, run, record, ctx["sweep_dir"])
     pooled = float(metrics.get(POOLED_KEY, float("nan")))
     circ = float(metrics.get(POOLED_CIRC_KEY, pooled))

@@ -7,6 +7,8 @@ import json
 import warnings
 from pathlib import Path
 
+import pytest
+
 from gaitexp.tracking.audit import audit_store, job_runs
 from gaitexp.tracking.store_writer import JOB_TOKEN_TAG
 
@@ -105,6 +107,7 @@ def test_auto_writer_logs_inline_where_it_cannot_fork(tmp_path, monkeypatch):
     assert not any(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)
 
 
+@pytest.mark.slow  # two joblib sweeps (~15-40 s); CI runs -m slow
 def test_joblib_sweep_logs_through_the_writer_and_its_workers_never_import_mlflow(tmp_path):
     """``hydra/launcher=joblib``: the workers spool their runs (``run_spool.py``), the writer logs
     each once; the jobs' processes never import MLflow; a partial resume skips in the workers
@@ -136,6 +139,7 @@ def test_joblib_sweep_logs_through_the_writer_and_its_workers_never_import_mlflo
     assert sum(bool(r.get("answered_before_launch")) for r in job_records(tmp_path / "again")) == 6
 
 
+@pytest.mark.slow  # two joblib sweeps (~15-40 s); CI runs -m slow
 def test_a_dead_writer_in_a_joblib_sweep_loses_no_spooled_run(tmp_path):
     from .test_sweep import JOBLIB
 

@@ -29,22 +29,20 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from gaitexp.evaluation.metrics import circular_error
+
 CLASSES = ("irregular stride", "gross restart", "rest")
 COLUMNS = ["time_s", "trial", "mode", "s_true", "s_tilde", "heel_strike_detected"]
 
 
-def circular_error_pct(s_tilde: np.ndarray, s_true: np.ndarray) -> np.ndarray:
-    """s̃ - s wrapped into [-50, 50) % of the cycle."""
-    return ((np.asarray(s_tilde, float) - np.asarray(s_true, float) + 0.5) % 1.0 - 0.5) * 100.0
-
-
 def trial_classes(t: np.ndarray, s_true: np.ndarray, s_tilde: np.ndarray, detected: np.ndarray, *,
                   short: float = 0.6, long: float = 1.4, gross_pct: float = 15.0,
-                  after_s: float = 0.15) -> np.ndarray:
-    """The class index (into ``CLASSES``) of every sample of one trial; -1 where ``s_true`` is not finite."""
+                  after_s: float = 0.15, err_pct: np.ndarray | None = None) -> np.ndarray:
+    """The class index (into ``CLASSES``) of every sample of one trial; -1 where ``s_true`` is not finite.
+    ``err_pct``: the circular error of s̃ in % (computed here when not given)."""
     n = len(t)
     scored = np.isfinite(s_true)
-    err = circular_error_pct(s_tilde, s_true)
+    err = circular_error(s_tilde, s_true) * 100.0 if err_pct is None else err_pct
     cls = np.full(n, 2, dtype=int)
     # recorded strides: s_true wraps at each recorded heel strike
     starts = np.flatnonzero(scored[1:] & scored[:-1] & (np.diff(s_true) < -0.5)) + 1
@@ -74,10 +72,11 @@ def sample_classes(traces: pd.DataFrame, **kw) -> pd.DataFrame:
     for _, g in traces.groupby("trial", sort=False, observed=True):
         g = g.sort_values("time_s")
         t, s, st = (g[c].to_numpy(float) for c in ("time_s", "s_true", "s_tilde"))
-        cls = trial_classes(t, s, st, g["heel_strike_detected"].to_numpy(bool), **kw)
+        err = circular_error(st, s) * 100.0
+        cls = trial_classes(t, s, st, g["heel_strike_detected"].to_numpy(bool), err_pct=err, **kw)
         keep = cls >= 0
         out.append(pd.DataFrame({"mode": g["mode"].astype(str).to_numpy()[keep],
-                                 "err_pct": circular_error_pct(st, s)[keep],
+                                 "err_pct": err[keep],
                                  "class": np.asarray(CLASSES)[cls[keep]]}))
     return pd.concat(out, ignore_index=True)
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from gaitexp.evaluation.metrics import circular_error
 from gaitexp.segmentation.thigh import ThighSegmenter
 
 
@@ -50,7 +51,7 @@ def restarts(traces: pd.DataFrame, seg: ThighSegmenter) -> pd.DataFrame:
         t = g["time_s"].to_numpy(float)
         x = g["thigh_deg"].to_numpy(float)
         s_true = g["s_true"].to_numpy(float)
-        err = ((g["s_tilde"].to_numpy(float) - s_true + 0.5) % 1.0 - 0.5) * 100.0
+        err = circular_error(g["s_tilde"].to_numpy(float), s_true) * 100.0
         det = g["heel_strike_detected"].to_numpy(bool)
         mode = g["mode"].astype(str).to_numpy()
         rec = np.flatnonzero(np.r_[False, np.diff(s_true) < -0.5])  # recorded heel strikes (true phase wraps)

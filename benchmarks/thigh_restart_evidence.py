@@ -26,11 +26,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from gaitexp.evaluation.metrics import circular_error
+
 COLUMNS = ["trial", "s_true", "s_hat", "s_tilde", "heel_strike_detected", "stage"]
-
-
-def wrapped(x):
-    return (x + 0.5) % 1.0 - 0.5
 
 
 def rms(x) -> float:
@@ -48,7 +46,7 @@ def strides(traces: pd.DataFrame, gross: float, window: tuple[float, float]) -> 
         for a, b in zip(det[:-1], det[1:]):
             if not np.isfinite(st[a]):
                 continue
-            e, eh = wrapped(sx[a:b] - st[a:b]), wrapped(sh[a:b] - st[a:b])
+            e, eh = circular_error(sx[a:b], st[a:b]), circular_error(sh[a:b], st[a:b])
             q = np.linspace(0, b - a, 6).astype(int)
             rec = {"gross": abs(e[0]) > gross, "n": b - a}
             for i in range(5):
@@ -58,8 +56,8 @@ def strides(traces: pd.DataFrame, gross: float, window: tuple[float, float]) -> 
             k = a + np.flatnonzero((sx[a:b] >= window[0]) & (sx[a:b] < window[1]) & (stage[a:b] == 0)
                                    & np.isfinite(st[a:b]) & np.isfinite(sh[a:b]))
             if len(k) >= 5:
-                dis = wrapped(sh[k] - sx[k])
-                rec.update(e_w=float(np.median(wrapped(sx[k] - st[k]))), d_w=float(np.median(dis)), d_sd=float(np.std(dis)))
+                dis = circular_error(sh[k], sx[k])
+                rec.update(e_w=float(np.median(circular_error(sx[k], st[k]))), d_w=float(np.median(dis)), d_sd=float(np.std(dis)))
             rows.append(rec)
     return pd.DataFrame(rows)
 

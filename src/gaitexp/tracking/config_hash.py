@@ -23,11 +23,12 @@ NOT_RESULT_KEYS = ("tracking", "hydra", "name", "figures", "cache")
 def hashable_config(cfg: DictConfig | dict, exclude: tuple[str, ...] | list[str] = NOT_RESULT_KEYS) -> dict:
     """The resolved config as plain data, without the excluded top-level keys (never resolved:
     a sweep's composed config, its ``hydra`` node included, hashes like the job's task config)."""
+    skip = set(exclude)
     if not isinstance(cfg, DictConfig):
-        return {k: v for k, v in dict(cfg).items() if k not in set(exclude)}
+        return {k: v for k, v in dict(cfg).items() if k not in skip}
     out = {}
     for k in cfg:
-        if k in set(exclude):
+        if k in skip:
             continue
         if OmegaConf.is_missing(cfg, k):
             out[k] = "???"  # as ``to_container`` gives a missing value

@@ -22,7 +22,6 @@ For other code (tables, legends)::
 from __future__ import annotations
 
 import functools
-
 import json
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path

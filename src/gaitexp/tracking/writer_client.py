@@ -63,7 +63,7 @@ def wanted(config: DictConfig) -> bool:
     launcher = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
     mode = str(OmegaConf.select(config, "tracking.writer", default="inline"))
     return (
-        (launcher.endswith(BASIC) or launcher.endswith(JOBLIB))
+        launcher.endswith((BASIC, JOBLIB))
         and bool(OmegaConf.select(config, "tracking.enabled", default=False))
         and (mode == "process" or (mode == "auto" and can_fork()))
         and str(OmegaConf.select(config, "tracking._target_", default="")).endswith("mlflow_store.MlflowTracker")
@@ -322,9 +322,9 @@ class StoreWriter:
             log.warning("store writer (pid %s) did not exit: ended", self.proc.pid)
             self.proc.kill()
         if self.spool is not None:
-            if run_spool.pending(self.spool):
-                log.error("store writer: %d spooled run(s) not logged, kept in %s", len(run_spool.pending(self.spool)),
-                          self.spool)  # fmt: skip
+            left = run_spool.pending(self.spool)
+            if left:
+                log.error("store writer: %d spooled run(s) not logged, kept in %s", len(left), self.spool)
             run_spool.remove(self.spool)
 
 

@@ -42,7 +42,8 @@ SYNTH = ["dataset.n_subjects=1", "dataset.strides_per_mode=6", "dataset.modes=[L
 PHASE_TOL, ANGLE_TOL = 1e-9, 1e-6
 #: the walker thigh calibration + kalman_fused with noise from the walker's recent strides
 BEST = ["+experiment=best"]
-CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history", "best_thigh_bins")
+CALIBRATED = ("calibrated", "calibrated_global", "best", "best_cv_history", "best_thigh_history", "best_thigh_bins",
+              "best_fixed_anchor")
 
 
 def compose_cfg(overrides):
@@ -116,6 +117,11 @@ def synth_jobs(tmp_path_factory):
                                       base / "best_cv_history"),
         "best_thigh_history": job_folder(SYNTH + BEST + ["smoother.history_cv_prior_strides=0", "controller=virtual_constraint_pd"],
                                          base / "best_thigh_history"),
+        # the mid-stride anchor with a fixed gain (best's: Kalman weighting), the walker's own anchor phase with a 2-stride prior
+        "best_fixed_anchor": job_folder(SYNTH + BEST + ["smoother.mid_stride_anchor_kalman=false",
+                                                        "smoother.mid_stride_anchor_gain=0.5",
+                                                        "smoother.mid_stride_anchor_walker_prior_strides=2",
+                                                        "controller=virtual_constraint_pd"], base / "best_fixed_anchor"),
         # ... the walker's thigh error per phase bin (thigh_history_bins)
         "best_thigh_bins": job_folder(SYNTH + BEST + ["smoother.thigh_history_bins=5", "smoother.thigh_history_prior_strides=2",
                                                       "controller=virtual_constraint_pd"], base / "best_thigh_bins"),
@@ -167,6 +173,8 @@ def test_c_replay_equals_the_job_traces(synth_jobs, built, name):
             assert_walker_noise_moves_the_phase(result)
             assert ("sm_blended_cv(" in code) == (name != "best_thigh_history")
             assert ("sm_thigh_row(" in code) == (name != "best_cv_history")
+            assert "sm_walker_anchor(" in code  # the mid-stride anchor from the walker's own strides
+            assert ("sm_mid_var[" in code) == (name != "best_fixed_anchor")  # Kalman weighting
     worst = check_replay_equals_job(exe, result, job_dir)
     assert set(worst) == {"s_hat", "s_tilde", "knee_desired_deg", "ankle_desired_deg"}
     readme = (src / "README.md").read_text()

@@ -197,6 +197,51 @@ def test_mid_stride_anchor_is_learned_per_mode_and_batch_equals_streaming(synthe
     assert moved > 1e-3  # the anchor corrected something
 
 
+def test_every_stride_kalman_walker_anchor_batch_equals_streaming(synthetic):
+    """The anchor of +experiment=best (recorded heel strikes): in every stride, a Kalman update with
+    the training spread of the crossing phase as its variance, the phase and variance also from the
+    walker's own strides; the compiled batch pass equals the streaming twin (labels, NaN, a
+    recording break), and each option changes the phase."""
+    trials, prof = synthetic
+    est = PiecewiseSigmoidEstimator().fit(prof)
+    kw = dict(thigh_estimator=PiecewiseSigmoidEstimator(), history_cv_prior_strides=4.0, thigh_history_prior_strides=8.0,
+              mid_stride_anchor="thigh_min", mid_stride_anchor_every_stride=True)
+    variants = {"fixed": FusedKalmanSmoother(mid_stride_anchor_gain=0.4, **kw),
+                "kalman": FusedKalmanSmoother(mid_stride_anchor_kalman=True, **kw),
+                "kalman_walker": FusedKalmanSmoother(mid_stride_anchor_kalman=True, mid_stride_anchor_walker_prior_strides=8.0,
+                                                     **kw),
+                "fixed_walker": FusedKalmanSmoother(mid_stride_anchor_gain=0.4, mid_stride_anchor_walker_prior_strides=2.0,
+                                                    **kw)}
+    kw.pop("mid_stride_anchor")
+    variants["off"] = FusedKalmanSmoother(**kw)
+    for sm in variants.values():
+        sm.fit(prof)
+    var = variants["kalman"].mid_anchor_var_rows()
+    r = variants["kalman"].noise_keys_.index("LW")
+    assert 0.0 < var[r] < 0.01 and variants["fixed"].mid_anchor_var_rows() is None
+    with pytest.raises(ValueError, match="walker_prior_strides"):
+        FusedKalmanSmoother(mid_stride_anchor_walker_prior_strides=-1)
+    outs = {k: [] for k in variants}
+    for trial in trials[:3]:
+        t, x, labels = trial.time_s.copy(), trial.thigh_deg.astype(float).copy(), trial.mode
+        x[50:58] = np.nan
+        t[len(t) // 2:] += 3.0  # a recording break: the walker's strides are forgotten
+        resets = trial.heel_strike_idx
+        s_hat = est.estimate(t, x, resets, labels).s_hat
+        hs = np.zeros(len(t), bool)
+        hs[resets] = True
+        for name, sm in variants.items():
+            b = sm.smooth(t, s_hat, resets, labels)
+            on = sm.online(labels[0])
+            st = np.array([on.update(t[i], s_hat[i], bool(hs[i]), labels[i]) for i in range(len(t))])
+            np.testing.assert_allclose(st[:, 0], b.s_tilde, atol=1e-9, rtol=0, err_msg=name)
+            np.testing.assert_allclose(st[:, 1], b.rate_per_s, atol=1e-9, rtol=0, err_msg=name)
+            outs[name].append(b.s_tilde)
+    cat = {k: np.concatenate(v) for k, v in outs.items()}
+    for a, b in (("fixed", "off"), ("kalman", "fixed"), ("kalman_walker", "kalman"), ("fixed_walker", "fixed")):
+        assert np.max(np.abs(cat[a] - cat[b])) > 1e-4, (a, b)
+
+
 @pytest.mark.parametrize("n_bins", [1, 5])
 def test_batch_equals_streaming_with_the_walkers_thigh_error_per_phase_bin(synthetic, n_bins):
     """thigh_history_bins: the walker's thigh-error ratio per phase bin, the same in both paths."""

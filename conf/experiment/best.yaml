@@ -34,6 +34,11 @@ smoother:
   gate: 1
   history_cv_prior_strides: 4
   thigh_history_prior_strides: 8
+  thigh_history_bins: 10
+  mid_stride_anchor: thigh_min
+  mid_stride_anchor_every_stride: true
+  mid_stride_anchor_kalman: true
+  mid_stride_anchor_walker_prior_strides: 8
   mode_scales:
     LW: {thigh_noise_scale: 4, time_noise_scale: 4}
     RA: {thigh_noise_scale: 4, time_noise_scale: 4}

@@ -139,6 +139,9 @@ def smoother_doc(sm) -> dict:
         if mid is not None:
             doc["mid_cross_phase"] = plain(np.asarray(mid[0], dtype=float))
             doc["mid_anchor_phase"] = plain(np.asarray(mid[1], dtype=float))
+            var = sm.mid_anchor_var_rows()  # mid_stride_anchor_kalman: the anchor's variance per key
+            if var is not None:
+                doc["mid_anchor_var"] = plain(np.asarray(var, dtype=float))
     else:
         doc["layout"] = "generic"
         doc["fitted"] = {k: plain(v) for k, v in vars(sm).items() if k.endswith("_")}

@@ -128,6 +128,7 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
                      + ("    int started, mode;\n" if sm["name"] == "kalman" else
                         "    gaitexp_sm_clock clock;\n    gaitexp_time t_hs;\n    gaitexp_real top;\n    int row;\n")
                      + ("    int mid_due; /* the mid-stride anchor is still due in this stride */\n" if sm.get("mid_anchor") else "")
+                     + _mid_walker_fields(sm)
                      + _walker_fields(sm)
                      + ("    int ml_mode, ml_before;      /* MaxLabel: the mode and the one before its last change */\n"
                         "    gaitexp_time ml_t_change;     /* ... since the last restart (-inf: none) */\n"
@@ -250,6 +251,9 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
                        f"    gaitexp_real sm_mid_phase[{len(mid['phase'])}]; /* ... and the training strides' phase then */"]
             init += ["    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in mid["cross"]) + "}",
                      "    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in mid["phase"]) + "}"]
+            if mid["var"] is not None:
+                fields.append(f"    gaitexp_real sm_mid_var[{len(mid['var'])}]; /* ... and the spread of that phase (Kalman weighting) */")
+                init.append("    {" + ", ".join(num(v) if v == v else "GX_NAN" for v in mid["var"]) + "}")
         w = sm.get("walker")
         if w:
             raw = w["thigh_raw"]
@@ -640,6 +644,70 @@ static void sm_thigh_row(gaitexp_smoother_state *k) {{
     return out
 
 
+def _mid_walker_fields(sm: dict) -> str:
+    mid = sm.get("mid_anchor")
+    if not mid or not mid["walker_prior"] > 0:
+        return ""
+    return (f"    gaitexp_time ma_buf[{mid['n_strides']}], cross_t; /* WalkerAnchor ring: crossing-phase offsets; this stride's crossing */\n"
+            "    gaitexp_real mid_phase, mid_var, mid_train; /* this stride's anchor phase, variance, training phase */\n"
+            "    int ma_head, ma_count;\n")
+
+
+def _mid_walker_code(mid: dict) -> str:
+    """``mid_stride_anchor.WalkerAnchor.anchor`` (double in both builds, math.fsum as in Python)."""
+    cap, prior = mid["n_strides"], mid["walker_prior"]
+    return fsum_code("sm_fsum_anchor", "gaitexp_time", cap) + f"""
+/* WalkerAnchor.anchor: the anchor phase and variance from the walker's recent crossing-phase offsets */
+static void sm_walker_anchor(gaitexp_smoother_state *k, gaitexp_time phase, gaitexp_time var) {{
+    gaitexp_time dev[{cap}], mean, ss;
+    int m = k->ma_count, i;
+    if (m == 0) {{
+        k->mid_phase = (gaitexp_real)phase;
+        k->mid_var = (gaitexp_real)var;
+        return;
+    }}
+    mean = sm_fsum_anchor(k->ma_buf, k->ma_head, m) / (m + {prior!r});
+    k->mid_phase = (gaitexp_real)(phase + mean);
+    if (m < 2) {{
+        k->mid_var = (gaitexp_real)var;
+        return;
+    }}
+    for (i = 0; i < m; ++i) {{
+        gaitexp_time x = k->ma_buf[(k->ma_head + i) % {cap}] - mean;
+        dev[(k->ma_head + i) % {cap}] = x * x;
+    }}
+    ss = sm_fsum_anchor(dev, k->ma_head, m);
+    k->mid_var = (gaitexp_real)((ss + {prior!r} * var) / (m + {prior!r}));
+}}
+"""
+
+
+def _mid_walker_restart(mid: dict) -> str:
+    """The restart's walker-anchor statements (OnlineAdaptiveKalman.update): the finished stride's
+    crossing-phase offset into the ring, then this stride's anchor."""
+    cap = mid["n_strides"]
+    var = "GX.sm_mid_var[k->row]" if mid["var"] is not None else "GX_TNAN"
+    return f"""        if (!k->clock.from_heel_strike) {{ /* a recording break: the walker's strides are forgotten */
+            k->ma_head = k->ma_count = 0;
+        }} else if (ma_from_hs) {{
+            gaitexp_time dur = t_s - ma_t0, tc = k->cross_t;
+            if (tc == tc && {mid['min_ratio']!r} * ma_pred <= dur && dur <= {mid['max_ratio']!r} * ma_pred) {{
+                gaitexp_time off = (tc - ma_t0) / dur - (gaitexp_time)k->mid_train;
+                if (k->ma_count < {cap}) {{
+                    k->ma_buf[(k->ma_head + k->ma_count) % {cap}] = off;
+                    k->ma_count++;
+                }} else {{
+                    k->ma_buf[k->ma_head] = off;
+                    k->ma_head = (k->ma_head + 1) % {cap};
+                }}
+            }}
+        }}
+        k->mid_train = GX.sm_mid_phase[k->row];
+        k->cross_t = GX_TNAN;
+        sm_walker_anchor(k, (gaitexp_time)GX.sm_mid_phase[k->row], (gaitexp_time){var});
+"""
+
+
 def _walker_restart(sm: dict) -> str:
     """The restart's walker-noise statements (after the noise row is set)."""
     w = sm.get("walker")
@@ -816,16 +884,40 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
 """ if thigh_walker else "")
     thigh_sd = "k->thigh_sd[gi]" if thigh_walker else "GX.sm_noise[k->row][gi]"
     mid = sm.get("mid_anchor")
-    mid_restart = (("        /* mid-stride anchor due in a stride restarted from a thigh maximum */\n"
-                    "        k->mid_due = heel_strike && since_max_s == since_max_s && GX.sm_mid_cross[k->row] == GX.sm_mid_cross[k->row];\n"
-                    if sm["reset_lag"] else "        k->mid_due = 0; /* no reset_lag: no thigh-maximum restart */\n")
-                   if mid else "")
-    mid_step = (f"""    if (k->mid_due && s_hat > GX.sm_mid_cross[k->row]) {{ /* mid-stride anchor: past the thigh minimum, once a stride */
-        gaitexp_real d = GX.sm_mid_phase[k->row] - k->x0;
+    mid_walker = bool(mid and mid["walker_prior"] > 0)
+    if mid and mid["every_stride"]:
+        mid_restart = ("        /* mid-stride anchor due in every stride */\n"
+                       "        k->mid_due = GX.sm_mid_cross[k->row] == GX.sm_mid_cross[k->row];\n")
+    elif mid:
+        mid_restart = (("        /* mid-stride anchor due in a stride restarted from a thigh maximum */\n"
+                        "        k->mid_due = heel_strike && since_max_s == since_max_s && GX.sm_mid_cross[k->row] == GX.sm_mid_cross[k->row];\n"
+                        if sm["reset_lag"] else "        k->mid_due = 0; /* no reset_lag: no thigh-maximum restart */\n"))
+    else:
+        mid_restart = ""
+    if mid_walker:
+        mid_restart = _mid_walker_restart(mid) + mid_restart
+        prev_decl += ("    gaitexp_time ma_t0 = k->clock.t_start, ma_pred = k->clock.pred_s; /* the running stride, for the anchor */\n"
+                      "    int ma_from_hs = k->clock.from_heel_strike;\n")
+    mid_phase = "k->mid_phase" if mid_walker else "GX.sm_mid_phase[k->row]"
+    mid_var = ("k->mid_var" if mid_walker else "GX.sm_mid_var[k->row]") if mid and mid["var"] is not None else None
+    mid_gain = (f"""            gaitexp_real mv = {mid_var};
+            if (mv == mv) {{ /* Kalman weighting: the anchor a phase measurement of variance mv */
+                gaitexp_real k0 = k->p00 / (k->p00 + mv), k1 = k->p01 / (k->p00 + mv);
+                k->p11 = k->p11 - k1 * k->p01;
+                k->p01 = (GX_C(1.0) - k0) * k->p01;
+                k->p00 = (GX_C(1.0) - k0) * k->p00;
+                d = k0 * d;
+            }} else {{
+                d = {lit(mid['gain'])} * d;
+            }}""" if mid_var else f"""            d = {lit(mid['gain'])} * d;""") if mid else ""
+    cross_seen = ("""    if (s_hat > GX.sm_mid_cross[k->row] && k->cross_t != k->cross_t) k->cross_t = t_s; /* the stride's crossing */
+""" if mid_walker else "")
+    mid_step = cross_seen + (f"""    if (k->mid_due && s_hat > GX.sm_mid_cross[k->row]) {{ /* mid-stride anchor: past the thigh minimum, once a stride */
+        gaitexp_real d = {mid_phase} - k->x0;
         k->mid_due = 0;
         d = d - GX_FLOOR(d + GX_C(0.5));
         if (GX_FABS(d) <= {lit(mid['gate'])}) {{
-            d = {lit(mid['gain'])} * d;
+{mid_gain}
             k->x0 = k->x0 + d;
             k->t_hs = k->t_hs - (gaitexp_time)(d * k->clock.pred_s);
             k->top = GX_C(0.0);
@@ -843,7 +935,7 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         rate_noise = f"            r1 = huber_var({lit(sm['r1'])}, y1 - k->x1, {lit(sm['rate_gate'])}, {lit(sm['sigma_d2'])});"
     twin = ("OnlineFusedKalman (smoothers/kalman_fused.py: OnlineAdaptiveKalman with the learned noise tables)"
             if name == "kalman_fused" else "OnlineAdaptiveKalman (smoothers/kalman_adaptive.py)")
-    fn = kf + _restart_lag_code(sm) + (_walker_code(sm) if walker else "") + f"""
+    fn = kf + _restart_lag_code(sm) + (_walker_code(sm) if walker else "") + (_mid_walker_code(mid) if mid_walker else "") + f"""
 /* huber_var / merge_phase_measurements / {twin} */
 static gaitexp_real huber_var(gaitexp_real r0, gaitexp_real e, gaitexp_real gate, gaitexp_real sigma) {{
     gaitexp_real lim = gate * sigma;
@@ -914,6 +1006,8 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
 """
     return fn, ("sm_clock_init(&tr->sm.clock, mode);\n    tr->sm.row = GX.sm_noise_row[mode];"
                 + ("\n    tr->sm.mid_due = 0;" if mid else "")
+                + ("\n    tr->sm.ma_head = tr->sm.ma_count = 0;\n    tr->sm.cross_t = GX_TNAN;\n"
+                   "    tr->sm.mid_train = tr->sm.mid_phase = tr->sm.mid_var = GX_NAN;" if mid_walker else "")
                 + ("\n    tr->sm.time_slope = GX.sm_time_k[tr->sm.row];" if walker else "")
                 + (f"\n    {{\n        int b;\n        for (b = 0; b < {walker['n_bins']}; ++b) {{\n"
                    "            tr->sm.rel_head[b] = tr->sm.rel_count[b] = tr->sm.rel_n[b] = 0;\n"

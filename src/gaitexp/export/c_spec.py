@@ -353,8 +353,17 @@ def _mid_anchor(sm: dict, st: dict, n_rows: int) -> dict | None:
             raise ExportError(f"smoother kalman_fused: {name} has {len(v)} rows, the noise table {n_rows}")
         return v
 
+    kalman = bool(st.get("mid_stride_anchor_kalman", False))
+    if kalman and "mid_anchor_var" not in sm:
+        raise ExportError("smoother.mid_stride_anchor_kalman=true: the fold-model file has no mid_anchor_var "
+                          "(written by an older gaitexp? re-run the job)")
     return {"cross": col("mid_cross_phase"), "phase": col("mid_anchor_phase"),
-            "gain": float(st["mid_stride_anchor_gain"]), "gate": float(st["mid_stride_anchor_gate"])}
+            "var": col("mid_anchor_var") if kalman else None,
+            "gain": float(st["mid_stride_anchor_gain"]), "gate": float(st["mid_stride_anchor_gate"]),
+            "every_stride": bool(st.get("mid_stride_anchor_every_stride", False)),
+            "walker_prior": float(st.get("mid_stride_anchor_walker_prior_strides", 0.0)),
+            "n_strides": max(int(st["n_strides"]), 1),
+            "min_ratio": float(st["min_ratio"]), "max_ratio": float(st["max_ratio"])}
 
 
 def _walker_noise(sm: dict, st: dict, n_rows: int) -> dict | None:

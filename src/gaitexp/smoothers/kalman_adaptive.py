@@ -39,6 +39,7 @@ from ..schemas import stage
 from .base import MaxLabel, SmoothResult
 from .kalman import KalmanSmoother
 from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update, wrap_phase
+from .mid_stride_anchor import WalkerAnchor
 
 NOISE_MODELS = ("constant", "profile")
 
@@ -235,12 +236,19 @@ class OnlineAdaptiveKalman:
         self.init_mid_anchor()
 
     def init_mid_anchor(self) -> None:
-        """The mid-stride anchor's per-row phases (``mid_anchor_rows``; None: off) and gain / gate."""
+        """The mid-stride anchor's per-row phases (``mid_anchor_rows``; None: off), variances
+        (``mid_anchor_var_rows``; None: the fixed gain), gain / gate and the walker's own anchor
+        (``mid_stride_anchor.WalkerAnchor``)."""
         sm = self.sm
         self.mid_rows = sm.mid_anchor_rows()
+        self.mid_var_rows = sm.mid_anchor_var_rows() if self.mid_rows is not None else None
         self.mid_gain = float(getattr(sm, "mid_stride_anchor_gain", 0.0))
         self.mid_gate = float(getattr(sm, "mid_stride_anchor_gate", 0.0))
-        self.mid_due, self.mid_cross, self.mid_phase = False, math.nan, math.nan
+        self.mid_every = bool(getattr(sm, "mid_stride_anchor_every_stride", False))
+        self.mid_due, self.mid_cross, self.mid_phase, self.mid_var = False, math.nan, math.nan, math.nan
+        prior = float(getattr(sm, "mid_stride_anchor_walker_prior_strides", 0.0))
+        self.walker = WalkerAnchor(prior, sm.n_strides) if self.mid_rows is not None and prior > 0 else None
+        self.cross_t, self.mid_train_phase = math.nan, math.nan  # the running stride's crossing time, training anchor
 
     def set_noise_rows(self) -> None:
         """The running segment's noise rows (after a restart changed ``row``)."""
@@ -261,6 +269,9 @@ class OnlineAdaptiveKalman:
         if mode is not None and mode != self.max_label.mode:
             self.max_label.step(t_s, mode)
         clock = self.clock
+        walker = self.walker
+        if walker is not None:  # the running stride, for the walker's anchor at a restart
+            t0_prev, pred_prev, from_hs_prev = clock.t_start, clock.pred_s, clock.from_heel_strike
         if clock.step(t_s, heel_strike, mode if self.by_label else None):
             self.row = sm.noise_row(clock.seg_mode)
             if sm.reset_lag and heel_strike:
@@ -272,20 +283,41 @@ class OnlineAdaptiveKalman:
             self.max_label.restarted()
             self.restart(t_s, lag)
             self.set_noise_rows()
-            if self.mid_rows is not None:  # the mid-stride anchor is due once in a stride restarted from a thigh maximum
+            if self.mid_rows is not None:  # the mid-stride anchor is due once in a stride (restarted from a thigh maximum)
                 self.mid_cross, self.mid_phase = self.mid_rows[0][self.row], self.mid_rows[1][self.row]
-                self.mid_due = (self.mid_cross == self.mid_cross and sm.reset_lag and heel_strike
-                                and since_max_s == since_max_s)
+                self.mid_var = self.mid_var_rows[self.row] if self.mid_var_rows is not None else math.nan
+                if walker is not None:
+                    if not clock.from_heel_strike:  # a recording break
+                        walker.clear()
+                    elif from_hs_prev:
+                        dur, tc = t_s - t0_prev, self.cross_t
+                        hist = clock.history
+                        if tc == tc and hist.min_ratio * pred_prev <= dur <= hist.max_ratio * pred_prev:
+                            walker.push((tc - t0_prev) / dur - self.mid_train_phase)
+                    self.mid_train_phase, self.cross_t = self.mid_phase, math.nan
+                    self.mid_phase, self.mid_var = walker.anchor(self.mid_phase, self.mid_var)
+                self.mid_due = self.mid_cross == self.mid_cross and (
+                    self.mid_every or (sm.reset_lag and heel_strike and since_max_s == since_max_s))
             x0, x1, p00, p01, p11 = self.x0, self.x1, self.p00, self.p01, self.p11
         else:
             x0, x1, p00, p01, p11 = kf_predict(self.x0, self.x1, self.p00, self.p01, self.p11, t_s - self.prev_t, self.q)
             self.prev_t = t_s
+        if walker is not None and s_hat > self.mid_cross and self.cross_t != self.cross_t:
+            self.cross_t = t_s  # the stride's crossing, for the walker's anchor
         if self.mid_due and s_hat > self.mid_cross:  # past the thigh minimum: phase and clock corrected once
             self.mid_due = False
             d = self.mid_phase - x0
             d = d - math.floor(d + 0.5)
             if abs(d) <= self.mid_gate:
-                d = self.mid_gain * d
+                mvar = self.mid_var
+                if mvar == mvar:  # Kalman weighting (kalman_kernel._adaptive_measure)
+                    k0, k1 = p00 / (p00 + mvar), p01 / (p00 + mvar)
+                    p11 = p11 - k1 * p01
+                    p01 = (1.0 - k0) * p01
+                    p00 = (1.0 - k0) * p00
+                    d = k0 * d
+                else:
+                    d = self.mid_gain * d
                 x0 = x0 + d
                 self.t_hs = self.t_hs - d * clock.pred_s
                 self.top = 0.0

@@ -60,7 +60,7 @@ from .base import MaxLabel, SmoothResult
 from .kalman import KalmanSmoother
 from .kalman_adaptive import AdaptiveKalmanSmoother, OnlineAdaptiveKalman
 from .kalman_kernel import adaptive_loop
-from .mid_stride_anchor import MID_STRIDE_ANCHORS, crossing_phase, thigh_min_phase
+from .mid_stride_anchor import MID_STRIDE_ANCHORS, WalkerAnchor, crossing_phase, thigh_min_phase
 
 SCALE_KEYS = ("thigh_noise_scale", "time_noise_scale")
 MIN_RATIO_SAMPLES = 10  # a stride with fewer finite thigh phases gives no reliability ratio
@@ -216,6 +216,10 @@ class FusedKalmanSmoother(KalmanSmoother):
         mid_stride_anchor: str = "none",
         mid_stride_anchor_gain: float = 1.0,  # fraction of the phase difference corrected there (0..1)
         mid_stride_anchor_gate: float = 0.15,  # larger differences (fraction of the cycle) are ignored
+        mid_stride_anchor_every_stride: bool = False,  # in every stride, not only those restarted from a thigh maximum
+        mid_stride_anchor_kalman: bool = False,  # Kalman gain from the anchor's training variance instead of the gain
+        # > 0: the anchor's phase and variance from the walker's own finished strides too (prior: the training values)
+        mid_stride_anchor_walker_prior_strides: float = 0.0,
     ):
         super().__init__(sigma_b=sigma_b, sigma_d1=sigma_thigh_min, sigma_d2=sigma_d2, p0_phase=p0_phase,
                          p0_rate=p0_rate, model_by=model_by, wrap=wrap, reset_lag=reset_lag, reset_anchor=reset_anchor)
@@ -263,6 +267,13 @@ class FusedKalmanSmoother(KalmanSmoother):
         self.mid_stride_anchor = mid_stride_anchor
         self.mid_stride_anchor_gain = float(mid_stride_anchor_gain)
         self.mid_stride_anchor_gate = float(mid_stride_anchor_gate)
+        if mid_stride_anchor_walker_prior_strides < 0:
+            raise ValueError(f"smoother.mid_stride_anchor_walker_prior_strides={mid_stride_anchor_walker_prior_strides}: "
+                             "must be >= 0 (0 = off)")
+        self.mid_stride_anchor_every_stride = bool(mid_stride_anchor_every_stride)
+        self.mid_stride_anchor_kalman = bool(mid_stride_anchor_kalman)
+        self.mid_stride_anchor_walker_prior_strides = float(mid_stride_anchor_walker_prior_strides)
+        self.mid_anchor_var_ = np.full(1, np.nan)  # per noise key: the spread of the training strides' crossing phase
         self.mid_cross_phase_ = np.full(1, np.nan)  # per noise key: the thigh-minimum phase s_hat must pass (NaN: none)
         self.mid_anchor_phase_ = np.full(1, np.nan)  # per noise key: the training strides' phase at that moment
         self.noise_keys_: list[str] = []
@@ -283,7 +294,7 @@ class FusedKalmanSmoother(KalmanSmoother):
 
                 est = instantiate(est)
             est = est.fit(profiles)
-        keys, raw, rsig, cv, cross, anchor = [], [], [], [], [], []
+        keys, raw, rsig, cv, cross, anchor, avar = [], [], [], [], [], [], []
         for key, prof in profiles.items():
             if not prof.n_cycles:
                 continue
@@ -293,24 +304,27 @@ class FusedKalmanSmoother(KalmanSmoother):
             rsig.append(b)
             d = prof.duration_s
             cv.append(float(np.std(d) / np.mean(d)) if len(d) > 1 else 0.0)
-            c, p = self.mid_anchor_of(prof, key, est)
+            c, p, v = self.mid_anchor_of(prof, key, est)
             cross.append(c)
             anchor.append(p)
+            avar.append(v)
         if keys:
             self.noise_keys_, self.duration_cv_ = keys, np.asarray(cv)
             self.thigh_raw_, self.rate_raw_ = np.vstack(raw), np.vstack(rsig)
             self.mid_cross_phase_, self.mid_anchor_phase_ = np.asarray(cross, dtype=float), np.asarray(anchor, dtype=float)
+            self.mid_anchor_var_ = np.asarray(avar, dtype=float)
         return self.apply_scales()
 
-    def mid_anchor_of(self, prof, key, estimator) -> tuple[float, float]:
-        """(crossing phase, anchor phase) of one noise key (``mid_stride_anchor.py``; NaN, NaN: none)."""
+    def mid_anchor_of(self, prof, key, estimator) -> tuple[float, float, float]:
+        """(crossing phase, anchor phase, anchor variance) of one noise key (``mid_stride_anchor.py``;
+        NaN: none)."""
         if self.mid_stride_anchor == "none" or not prof.has("thigh_deg"):
-            return math.nan, math.nan
+            return math.nan, math.nan, math.nan
         cross = thigh_min_phase(prof)
         if cross != cross or estimator is None:
-            return cross, cross
-        anchor = crossing_phase(estimator, prof, key, cross, cycle_stream(prof))
-        return (cross, anchor) if anchor == anchor else (math.nan, math.nan)
+            return cross, cross, math.nan
+        anchor, var = crossing_phase(estimator, prof, key, cross, cycle_stream(prof))
+        return (cross, anchor, var) if anchor == anchor else (math.nan, math.nan, math.nan)
 
     def mid_anchor_rows(self):
         """(crossing phases, anchor phases) per noise row as Python lists, or None when the
@@ -320,21 +334,70 @@ class FusedKalmanSmoother(KalmanSmoother):
             return None
         return self.mid_cross_phase_.tolist(), self.mid_anchor_phase_.tolist()
 
-    def mid_anchor_segments(self, starts, mode_labels, reset_since_max_s):
-        """The kernel's ``mid_cross`` / ``mid_phase`` per segment (None, None: off): the segment's
-        mode row where it was restarted from a thigh maximum (``reset_lag`` and a finite
-        ``reset_since_max_s`` at its start), NaN elsewhere (as the streaming twin's restart)."""
+    def mid_anchor_var_rows(self):
+        """The anchor variance per noise row (a list) with ``mid_stride_anchor_kalman``, else None."""
+        if self.mid_anchor_rows() is None or not self.mid_stride_anchor_kalman:
+            return None
+        return np.asarray(self.mid_anchor_var_, dtype=float).tolist()
+
+    def mid_anchor_segments(self, starts, mode_labels, reset_since_max_s, t=None, y=None, pred=None):
+        """The kernel's ``mid_cross`` / ``mid_phase`` / ``mid_var`` per segment (None: off): the
+        segment's mode row where the anchor is due, NaN elsewhere (as the streaming twin's
+        restart). Due in every stride with ``mid_stride_anchor_every_stride``, else where the
+        segment was restarted from a thigh maximum (``reset_lag`` and a finite
+        ``reset_since_max_s`` at its start). ``mid_var`` is None without ``mid_stride_anchor_kalman``.
+        With ``mid_stride_anchor_walker_prior_strides`` the phase and variance also come from the
+        walker's finished strides (``t``, ``y``: the samples; ``pred``: each segment's predicted
+        stride duration)."""
         mid = self.mid_anchor_rows()
         if mid is None:
-            return None, None
+            return None, None, None
         rows = np.array([self.noise_row(None if mode_labels is None else mode_labels[i]) for i in starts], dtype=np.int64)
         cross, phase = np.asarray(mid[0], dtype=float)[rows], np.asarray(mid[1], dtype=float)[rows]
-        since = (np.full(len(starts), np.nan) if reset_since_max_s is None or not self.reset_lag
-                 else np.asarray(reset_since_max_s, dtype=float)[starts])
-        off = ~np.isfinite(since)
-        cross[off] = np.nan
-        phase[off] = np.nan
-        return np.ascontiguousarray(cross), np.ascontiguousarray(phase)
+        var_rows = self.mid_anchor_var_rows()
+        var = None if var_rows is None else np.asarray(var_rows, dtype=float)[rows]
+        if self.mid_stride_anchor_walker_prior_strides > 0:
+            phase, var = self.walker_anchor_segments(t, y, starts, cross, phase, var, pred)
+        if not self.mid_stride_anchor_every_stride:
+            since = (np.full(len(starts), np.nan) if reset_since_max_s is None or not self.reset_lag
+                     else np.asarray(reset_since_max_s, dtype=float)[starts])
+            off = ~np.isfinite(since)
+            cross[off] = np.nan
+            phase[off] = np.nan
+        return (np.ascontiguousarray(cross), np.ascontiguousarray(phase),
+                None if var is None else np.ascontiguousarray(var))
+
+    def walker_anchor_segments(self, t, y, starts, cross, phase, var, pred):
+        """Per segment the anchor (phase, variance: None stays None) from the walker's strides before
+        it (:class:`WalkerAnchor`; the streaming twin's restart does the same): a stride the stride
+        history accepted (duration within min_ratio..max_ratio of its prediction, no recording
+        break) whose thigh-estimator phase passed ``cross`` adds its crossing phase (time since
+        its start / its duration) minus the training anchor phase of its mode."""
+        from ..trials.recording import stream_breaks
+
+        walker = WalkerAnchor(self.mid_stride_anchor_walker_prior_strides, self.n_strides)
+        brk = stream_breaks(t, self.max_gap_s)
+        n, n_seg = len(t), len(starts)
+        out_phase = phase.copy()
+        out_var = None if var is None else var.copy()
+        prev = None  # (start time, predicted duration, crossing time, training anchor phase) of a stride from a heel strike
+        for j, a in enumerate(starts):
+            if brk[a]:
+                walker.clear()
+            elif prev is not None:
+                t0, p, tc, a_phase = prev
+                dur = t[a] - t0
+                if tc == tc and self.min_ratio * p <= dur <= self.max_ratio * p:
+                    walker.push((tc - t0) / dur - a_phase)
+            ph, v = walker.anchor(float(phase[j]), math.nan if var is None else float(var[j]))
+            out_phase[j] = ph
+            if out_var is not None:
+                out_var[j] = v
+            e = starts[j + 1] if j + 1 < n_seg else n
+            c = cross[j]
+            k = np.flatnonzero(y[a:e] > c) if c == c else ()
+            prev = None if brk[a] else (t[a], float(pred[j]), float(t[a + k[0]]) if len(k) else math.nan, float(phase[j]))
+        return out_phase, out_var
 
     def scale_of(self, key: str, name: str) -> float:
         """``name`` (thigh_noise_scale | time_noise_scale) for noise key ``key``: its
@@ -535,12 +598,12 @@ class FusedKalmanSmoother(KalmanSmoother):
             pred = predicted_durations(t, starts, self._labels(mode_labels), self.history(), self.max_gap_s)[1]
         s_out = np.empty(n)
         rate_out = np.empty(n)
-        mid_cross, mid_phase = self.mid_anchor_segments(starts, mode_labels, reset_since_max_s)
+        mid_cross, mid_phase, mid_var = self.mid_anchor_segments(starts, mode_labels, reset_since_max_s, t, y, pred)
         adaptive_loop(t, y, starts.astype(np.int64), pred.astype(float), rows, table, rtable, slopes, self.sigma_time0,
                       self.p0_phase**2, self.p0_rate**2, self.sigma_b**2, self.gate, self.rate_gate, self.max_phase,
                       self.monotone, s_out, rate_out,
                       AdaptiveKalmanSmoother.segment_lags(self, starts, reset_lag_s, reset_since_max_s, mode_labels, pred, t),
-                      self.wrap, mid_cross, mid_phase, self.mid_stride_anchor_gain, self.mid_stride_anchor_gate)
+                      self.wrap, mid_cross, mid_phase, self.mid_stride_anchor_gain, self.mid_stride_anchor_gate, mid_var)
         return SmoothResult(s_tilde=s_out, rate_per_s=rate_out)
 
     def online(self, mode=None) -> "OnlineFusedKalman":

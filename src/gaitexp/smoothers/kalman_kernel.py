@@ -131,7 +131,7 @@ def _row_value(values, row):
 
 @njit(cache=True, inline="always")
 def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0, p00_0, p11_0,
-                      lag0, mid_cross=None, mid_phase=None):
+                      lag0, mid_cross=None, mid_phase=None, mid_var=None):
     """(constants, initial state) of segment j of ``adaptive_loop``: the restart at its first sample
     (``lag0[j]`` after the heel strike: the stride clock starts then, the phase at lag / T).
     The state ends with the stride clock's heel strike and whether the mid-stride anchor is
@@ -147,8 +147,8 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
     w_t0 = 1.0 / (sigma_time0 * sigma_time0)
     w_hat0 = 1.0 / (c_sd1 * c_sd1 * 1.0)
     rs0 = 1.0 / (w_hat0 + w_t0)
-    cross, mid = _row_value(mid_cross, j), _row_value(mid_phase, j)
-    seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid)
+    cross, mid, mvar = _row_value(mid_cross, j), _row_value(mid_phase, j), _row_value(mid_var, j)
+    seg = (e, t_hs, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid, mvar)
     # x0, x1, p00, p01, p11, prev_t, prev_y, prev_yt, top, t_hs, mid_due
     return seg, (lag / T, 1.0 / T, p00_0, 0.0, p11_0, t[a], math.nan, math.nan, 0.0, t_hs, cross == cross)
 
@@ -159,14 +159,21 @@ def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs,
     """The measurement half of one sample of ``adaptive_loop`` (after the predict): the
     mid-stride anchor (``mid_stride_anchor.anchor_shift``), noise, Huber gates, stride-time
     fusion, update, clipped monotone output ``c``."""
-    _, _, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid = seg
+    _, _, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid, mvar = seg
     if mid_on is not None:  # (pruned at compile time when the anchor is off)
         if mid_due and yk > cross:  # the estimator's phase passed the thigh minimum: once per stride
             mid_due = False
             d = mid - x0
             d = d - math.floor(d + 0.5)
             if abs(d) <= mid_gate:
-                d = mid_gain * d
+                if mvar == mvar:  # Kalman weighting: the anchor a phase measurement of variance mvar
+                    k0, k1 = p00 / (p00 + mvar), p01 / (p00 + mvar)
+                    p11 = p11 - k1 * p01
+                    p01 = (1.0 - k0) * p01
+                    p00 = (1.0 - k0) * p00
+                    d = k0 * d
+                else:
+                    d = mid_gain * d
                 x0 = x0 + d
                 t_hs = t_hs - d * T
                 top = 0.0
@@ -216,7 +223,7 @@ def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs,
 @njit(cache=True, nogil=True, fastmath=FMA)
 def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_time0, p00_0, p11_0, q, gate,
                   rate_gate, max_phase, monotone, s_out, rate_out, lag0=None, wrap=False, mid_cross=None,
-                  mid_phase=None, mid_gain=0.0, mid_gate=0.0):
+                  mid_phase=None, mid_gain=0.0, mid_gate=0.0, mid_var=None):
     """Stride-time seeding + fusion, per-mode per-phase noise tables (phase ``table``, rate
     ``rtable``), stride-time std ``sigma_time0 + time_slope[row] * phase``, Huber gates,
     monotone output: the streaming twins' per-sample arithmetic (``smoother=kalman_adaptive``
@@ -238,7 +245,9 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     (per noise row, NaN: none; None: off): the mid-stride anchor (``smoother.mid_stride_anchor``),
     at the first sample of a stride whose phase measurement exceeds ``mid_cross`` the phase
     and the stride clock move by ``mid_gain`` x the wrapped ``mid_phase - x0`` if that is
-    within ``mid_gate``."""
+    within ``mid_gate``; with ``mid_var`` (per segment, NaN: the fixed gain) by
+    K = P00 / (P00 + mid_var) of it, the covariance updated as for a phase measurement of that
+    variance (the rate itself is left alone)."""
     n = t.shape[0]
     n_seg = starts.shape[0]
     if n_seg == 0:
@@ -256,7 +265,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
     jb, mid = _lane_split(starts, n)
     # each lane: sample ia, its segment ja ending at ea (ia == ea: restart with segment ja + 1)
     seg_a, st = _adaptive_segment(0, t, starts, pred_s, rows, row_const, table, rtable, time_slope, sigma_time0,
-                                  p00_0, p11_0, lag0, mid_cross, mid_phase)
+                                  p00_0, p11_0, lag0, mid_cross, mid_phase, mid_var)
     x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
     seg_b, x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb, thb, mdb = (seg_a, x0a, x1a, p00a, p01a, p11a, pta, pya, pyta,
                                                                           topa, tha, mda)
@@ -266,7 +275,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase, mid_var)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
             ea = seg_a[0]
         else:
@@ -275,7 +284,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ib == eb:
             jb += 1
             seg_b, st = _adaptive_segment(jb, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase, mid_var)
             x0b, x1b, p00b, p01b, p11b, ptb, pyb, pytb, topb, thb, mdb = st
             eb = seg_b[0]
         else:
@@ -302,7 +311,7 @@ def adaptive_loop(t, y, starts, pred_s, rows, table, rtable, time_slope, sigma_t
         if ia == ea:
             ja += 1
             seg_a, st = _adaptive_segment(ja, t, starts, pred_s, rows, row_const, table, rtable, time_slope,
-                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase)
+                                          sigma_time0, p00_0, p11_0, lag0, mid_cross, mid_phase, mid_var)
             x0a, x1a, p00a, p01a, p11a, pta, pya, pyta, topa, tha, mda = st
             ea = seg_a[0]
         else:

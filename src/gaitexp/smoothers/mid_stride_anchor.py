@@ -17,11 +17,29 @@ Learned in ``fit`` from the training profiles only, per noise key (mode):
   must exceed;
 * ``phase``: the median true phase at which ``thigh_estimator``, run over the training cycles
   (restarted at their recorded heel strikes), first exceeds ``cross`` in a cycle (linear
-  interpolation between grid points); without a thigh estimator, ``cross`` itself.
+  interpolation between grid points); without a thigh estimator, ``cross`` itself;
+* ``var``: the mean squared deviation of those crossing phases from ``phase``: how far one
+  stride's crossing strays from it (NaN without a thigh estimator).
+
+Settings of ``smoother=kalman_fused`` (the same in batch, streaming and the exported C):
+
+* ``mid_stride_anchor_every_stride``: the anchor acts in every stride, not only in those
+  restarted from a thigh maximum (the recorded heel strikes of ``+experiment=best``);
+* ``mid_stride_anchor_kalman``: the correction is a Kalman update with the anchor as a phase
+  measurement of variance ``var``: the phase moves by K = P00 / (P00 + var) of the difference
+  (the stride clock with it), P shrinks as for that measurement, the rate is left alone;
+  otherwise by the fixed ``mid_stride_anchor_gain``;
+* ``mid_stride_anchor_walker_prior_strides`` > 0: ``phase`` and ``var`` come from the walker's
+  own finished strides too (:class:`WalkerAnchor`): a stride's crossing phase is known once it
+  has ended (crossing time / duration), and its offset from the training ``phase`` is kept for
+  the last ``n_strides`` strides the stride history accepted (reset at a recording break); the
+  training values count as that many strides of offset 0.
 """
 from __future__ import annotations
 
 import copy
+import math
+from collections import deque
 
 import numpy as np
 
@@ -43,10 +61,11 @@ def thigh_min_phase(profile) -> float:
     return float(profile.phase[lo + int(np.nanargmin(win))])
 
 
-def crossing_phase(estimator, profile, key, cross: float, stream) -> float:
-    """Median true phase at which ``estimator``'s phase first exceeds ``cross`` in each training
-    cycle of ``profile`` (interpolated between grid points; NaN when no cycle crosses).
-    ``stream``: the profile's cycles laid end to end (``kalman_fused.cycle_stream``)."""
+def crossing_phase(estimator, profile, key, cross: float, stream) -> tuple[float, float]:
+    """(median, mean squared deviation from it) of the true phase at which ``estimator``'s phase
+    first exceeds ``cross`` in each training cycle of ``profile`` (interpolated between grid
+    points; NaN, NaN when no cycle crosses). ``stream``: the profile's cycles laid end to end
+    (``kalman_fused.cycle_stream``)."""
     if getattr(estimator, "walker_calibration_strides", 0) > 0:  # as estimator_error_rms: no walker calibration
         estimator = copy.copy(estimator)
         estimator.walker_calibration_strides = 0
@@ -68,4 +87,36 @@ def crossing_phase(estimator, profile, key, cross: float, stream) -> float:
             continue
         f = (cross - row[k - 1]) / (row[k] - row[k - 1])
         out.append(float(grid[k - 1] + f * (grid[k] - grid[k - 1])))
-    return float(np.median(out)) if out else float("nan")
+    if not out:
+        return float("nan"), float("nan")
+    o = np.asarray(out)
+    med = float(np.median(o))
+    return med, float(np.mean((o - med) ** 2))
+
+
+class WalkerAnchor:
+    """The walker's own crossing-phase offsets from the training anchor phase (last
+    ``n_strides``); ``anchor`` blends them with the training phase and variance, which count as
+    ``prior_strides`` strides of offset 0 (``prior_strides`` 0: off, the training values alone)."""
+
+    def __init__(self, prior_strides: float, n_strides: int):
+        self.prior = float(prior_strides)
+        self.on = self.prior > 0
+        self.buf: deque = deque(maxlen=max(int(n_strides), 1))
+
+    def clear(self) -> None:
+        self.buf.clear()
+
+    def push(self, offset: float) -> None:
+        self.buf.append(offset)
+
+    def anchor(self, phase: float, var: float) -> tuple[float, float]:
+        """(phase, variance) of the anchor for the next stride."""
+        m = len(self.buf)
+        if not self.on or m == 0:
+            return phase, var
+        mean = math.fsum(self.buf) / (m + self.prior)
+        if m < 2:
+            return phase + mean, var
+        ss = math.fsum((o - mean) * (o - mean) for o in self.buf)
+        return phase + mean, (ss + self.prior * var) / (m + self.prior)

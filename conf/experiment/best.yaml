@@ -21,7 +21,13 @@
 # last 32 strides) and the rate's process noise (sigma_b 0.15) were chosen the same way, by LOSO
 # over the six subjects on a partial grid of sigma_b 0.05-0.3 x n_strides 8-64 (25 points), before
 # the nested CV, which ran with them.
-# All of it (the calibration, the noise from the walker's recent strides) is in the C export.
+# The walker's thigh-error ratio is kept per tenth of the stride (thigh_history_bins 10), and each
+# stride gets a second timing correction where the thigh estimator passes the mode's thigh minimum:
+# a Kalman update with the training strides' spread of that phase as its variance, the phase and
+# variance also from the walker's own finished strides (8-stride prior) (smoothers/mid_stride_anchor.py).
+# These two were chosen with the HipExo LOSO score and the HipExo -> Xsens transfer in view, before the
+# nested CV above, which ran with them (docs/results/generalisation.md).
+# All of it (the calibration, the noise from the walker's recent strides, the anchor) is in the C export.
 defaults:
   - override /estimator: piecewise_sigmoid_calibrated
   - override /smoother: kalman_fused
@@ -41,14 +47,14 @@ smoother:
   mid_stride_anchor_walker_prior_strides: 8
   mode_scales:
     LW: {thigh_noise_scale: 4, time_noise_scale: 4}
-    RA: {thigh_noise_scale: 4, time_noise_scale: 4}
-    RD: {thigh_noise_scale: 2, time_noise_scale: 1.5}
-    SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}
+    RA: {thigh_noise_scale: 1000, time_noise_scale: 1000}
+    RD: {thigh_noise_scale: 4, time_noise_scale: 4}
+    SA: {thigh_noise_scale: 4, time_noise_scale: 4}
     SD: {thigh_noise_scale: 1, time_noise_scale: 1.5}
     LW-RA: {thigh_noise_scale: 1000, time_noise_scale: 1000}
     RA-LW: {thigh_noise_scale: 4, time_noise_scale: 4}
     LW-RD: {thigh_noise_scale: 2, time_noise_scale: 1.5}
-    RD-LW: {thigh_noise_scale: 2, time_noise_scale: 1.5}
+    RD-LW: {thigh_noise_scale: 1000, time_noise_scale: 4}
     LW-SA: {thigh_noise_scale: 1, time_noise_scale: 1.5}
     SA-LW: {thigh_noise_scale: 4, time_noise_scale: 4}
     LW-SD: {thigh_noise_scale: 1, time_noise_scale: 1.5}

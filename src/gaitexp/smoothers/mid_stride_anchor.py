@@ -19,7 +19,8 @@ Learned in ``fit`` from the training profiles only, per noise key (mode):
   (restarted at their recorded heel strikes), first exceeds ``cross`` in a cycle (linear
   interpolation between grid points); without a thigh estimator, ``cross`` itself;
 * ``var``: the mean squared deviation of those crossing phases from ``phase``: how far one
-  stride's crossing strays from it (NaN without a thigh estimator).
+  stride's crossing strays from it (NaN without a thigh estimator: that row then takes the
+  fixed gain).
 
 Settings of ``smoother=kalman_fused`` (the same in batch, streaming and the exported C):
 

@@ -60,9 +60,14 @@ class StrideHistory:
         mean = sum(self.buf) / len(self.buf)
         return mean * self.prior(mode) if self.normalise_by_mode else mean
 
+    def accepts(self, duration_s: float, predicted_s: float) -> bool:
+        """Whether a finished stride of that duration enters the history (within min_ratio..max_ratio
+        of its prediction)."""
+        return self.min_ratio * predicted_s <= duration_s <= self.max_ratio * predicted_s
+
     def push(self, duration_s: float, mode, predicted_s: float) -> bool:
         """Offer a finished stride; returns whether it entered the history."""
-        if not (self.min_ratio * predicted_s <= duration_s <= self.max_ratio * predicted_s):
+        if not self.accepts(duration_s, predicted_s):
             return False
         self.buf.append(duration_s / self.prior(mode) if self.normalise_by_mode else duration_s)
         return True

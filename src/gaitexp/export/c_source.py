@@ -689,10 +689,10 @@ def _mid_walker_restart(mid: dict) -> str:
     var = "GX.sm_mid_var[k->row]" if mid["var"] is not None else "GX_TNAN"
     return f"""        if (!k->clock.from_heel_strike) {{ /* a recording break: the walker's strides are forgotten */
             k->ma_head = k->ma_count = 0;
-        }} else if (ma_from_hs) {{
-            gaitexp_time dur = t_s - ma_t0, tc = k->cross_t;
-            if (tc == tc && {mid['min_ratio']!r} * ma_pred <= dur && dur <= {mid['max_ratio']!r} * ma_pred) {{
-                gaitexp_time off = (tc - ma_t0) / dur - (gaitexp_time)k->mid_train;
+        }} else if (prev_from_hs) {{
+            gaitexp_time dur = t_s - prev_t0, tc = k->cross_t;
+            if (tc == tc && {mid['min_ratio']!r} * prev_pred <= dur && dur <= {mid['max_ratio']!r} * prev_pred) {{
+                gaitexp_time off = (tc - prev_t0) / dur - (gaitexp_time)k->mid_train;
                 if (k->ma_count < {cap}) {{
                     k->ma_buf[(k->ma_head + k->ma_count) % {cap}] = off;
                     k->ma_count++;
@@ -896,8 +896,9 @@ static gaitexp_real sm_update(gaitexp_smoother_state *k, gaitexp_time t_s, gaite
         mid_restart = ""
     if mid_walker:
         mid_restart = _mid_walker_restart(mid) + mid_restart
-        prev_decl += ("    gaitexp_time ma_t0 = k->clock.t_start, ma_pred = k->clock.pred_s; /* the running stride, for the anchor */\n"
-                      "    int ma_from_hs = k->clock.from_heel_strike;\n")
+        if not thigh_walker:  # the running stride, as the thigh reliability's restart declares it
+            prev_decl = ("    gaitexp_time prev_t0 = k->clock.t_start, prev_pred = k->clock.pred_s; /* the running stride, for the anchor */\n"
+                         "    int prev_from_hs = k->clock.from_heel_strike;\n")
     mid_phase = "k->mid_phase" if mid_walker else "GX.sm_mid_phase[k->row]"
     mid_var = ("k->mid_var" if mid_walker else "GX.sm_mid_var[k->row]") if mid and mid["var"] is not None else None
     mid_gain = (f"""            gaitexp_real mv = {mid_var};

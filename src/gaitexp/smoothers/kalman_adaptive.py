@@ -38,7 +38,7 @@ from ..trials.recording import per_label, segment_labels, segments_with_breaks
 from ..schemas import stage
 from .base import MaxLabel, SmoothResult
 from .kalman import KalmanSmoother
-from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update, wrap_phase
+from .kalman_filter import NO_RATE_VAR, kf_anchor_shift, kf_predict, kf_update, wrap_phase
 from .mid_stride_anchor import WalkerAnchor
 
 NOISE_MODELS = ("constant", "profile")
@@ -291,8 +291,7 @@ class OnlineAdaptiveKalman:
                         walker.clear()
                     elif from_hs_prev:
                         dur, tc = t_s - t0_prev, self.cross_t
-                        hist = clock.history
-                        if tc == tc and hist.min_ratio * pred_prev <= dur <= hist.max_ratio * pred_prev:
+                        if tc == tc and clock.history.accepts(dur, pred_prev):
                             walker.push((tc - t0_prev) / dur - self.mid_train_phase)
                     self.mid_train_phase, self.cross_t = self.mid_phase, math.nan
                     self.mid_phase, self.mid_var = walker.anchor(self.mid_phase, self.mid_var)
@@ -306,18 +305,9 @@ class OnlineAdaptiveKalman:
             self.cross_t = t_s  # the stride's crossing, for the walker's anchor
         if self.mid_due and s_hat > self.mid_cross:  # past the thigh minimum: phase and clock corrected once
             self.mid_due = False
-            d = self.mid_phase - x0
-            d = d - math.floor(d + 0.5)
-            if abs(d) <= self.mid_gate:
-                mvar = self.mid_var
-                if mvar == mvar:  # Kalman weighting (kalman_kernel._adaptive_measure)
-                    k0, k1 = p00 / (p00 + mvar), p01 / (p00 + mvar)
-                    p11 = p11 - k1 * p01
-                    p01 = (1.0 - k0) * p01
-                    p00 = (1.0 - k0) * p00
-                    d = k0 * d
-                else:
-                    d = self.mid_gain * d
+            applied, d, p00, p01, p11 = kf_anchor_shift(x0, p00, p01, p11, self.mid_phase, self.mid_var, self.mid_gain,
+                                                        self.mid_gate)
+            if applied:
                 x0 = x0 + d
                 self.t_hs = self.t_hs - d * clock.pred_s
                 self.top = 0.0

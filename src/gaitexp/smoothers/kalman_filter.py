@@ -30,6 +30,25 @@ def kf_update(x0, x1, p00, p01, p11, y0, y1, r0, r1):
     )
 
 
+def kf_anchor_shift(x0, p00, p01, p11, mid, mvar, gain, gate):
+    """The mid-stride anchor's correction (``smoothers/mid_stride_anchor.py``) of phase ``x0``
+    towards ``mid``: (applied, phase shift d, p00, p01, p11). Not applied when the wrapped
+    difference exceeds ``gate``; d is ``gain`` x it, or with a finite ``mvar`` the Kalman
+    fraction P00 / (P00 + mvar) of it, P updated as for a phase measurement of that variance
+    (the rate is left alone)."""
+    d = mid - x0
+    d = d - math.floor(d + 0.5)
+    if not abs(d) <= gate:  # (a NaN difference too)
+        return False, 0.0, p00, p01, p11
+    if mvar == mvar:
+        k0, k1 = p00 / (p00 + mvar), p01 / (p00 + mvar)
+        p11 = p11 - k1 * p01
+        p01 = (1.0 - k0) * p01
+        p00 = (1.0 - k0) * p00
+        return True, k0 * d, p00, p01, p11
+    return True, gain * d, p00, p01, p11
+
+
 #: variance standing in for "no rate measurement" on the first sample of a cycle
 NO_RATE_VAR = 1e12
 

@@ -376,6 +376,7 @@ class FusedKalmanSmoother(KalmanSmoother):
         from ..trials.recording import stream_breaks
 
         walker = WalkerAnchor(self.mid_stride_anchor_walker_prior_strides, self.n_strides)
+        history = self.history()  # its acceptance rule only
         brk = stream_breaks(t, self.max_gap_s)
         n, n_seg = len(t), len(starts)
         out_phase = phase.copy()
@@ -387,7 +388,7 @@ class FusedKalmanSmoother(KalmanSmoother):
             elif prev is not None:
                 t0, p, tc, a_phase = prev
                 dur = t[a] - t0
-                if tc == tc and self.min_ratio * p <= dur <= self.max_ratio * p:
+                if tc == tc and history.accepts(dur, p):
                     walker.push((tc - t0) / dur - a_phase)
             ph, v = walker.anchor(float(phase[j]), math.nan if var is None else float(var[j]))
             out_phase[j] = ph
@@ -673,7 +674,7 @@ class OnlineFusedKalman(OnlineAdaptiveKalman):
                 self.rel.clear()
             elif from_hs:
                 dur = t_s - t0
-                if hist.min_ratio * pred <= dur <= hist.max_ratio * pred:  # the stride the history accepted
+                if hist.accepts(dur, pred):  # the stride the history accepted
                     if self.n_bins > 1:
                         self.rel.push(self.sm.stride_ratios(self.bin_sums, dur, row))
                     else:

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kalman_filter import NO_RATE_VAR, kf_predict, kf_update, wrap_phase as _wrap_phase_py
+from .kalman_filter import NO_RATE_VAR, kf_anchor_shift, kf_predict, kf_update, wrap_phase as _wrap_phase_py
 
 #: the one fast-math flag used: fuse a*b+c into one rounding (FMA); no NaN/inf assumptions,
 #: no reassociation. It shortens the filter's dependency chain (~20 % faster); the phases
@@ -22,6 +22,7 @@ FMA = {"contract"}
 
 _predict = njit(cache=True, inline="always")(kf_predict)
 _update = njit(cache=True, inline="always")(kf_update)
+_anchor_shift = njit(cache=True, inline="always")(kf_anchor_shift)
 wrap_phase = njit(cache=True, inline="always")(_wrap_phase_py)
 
 
@@ -157,23 +158,14 @@ def _adaptive_segment(j, t, starts, pred_s, rows, row_const, table, rtable, time
 def _adaptive_measure(tk, yk, x0, x1, p00, p01, p11, prev_y, prev_yt, top, t_hs, mid_due, seg, w_t0, sigma_time0,
                       table, rtable, g_last, gate, rate_gate, max_phase, monotone, wrap, mid_gain, mid_gate, mid_on=None):
     """The measurement half of one sample of ``adaptive_loop`` (after the predict): the
-    mid-stride anchor (``mid_stride_anchor.anchor_shift``), noise, Huber gates, stride-time
+    mid-stride anchor (``kalman_filter.kf_anchor_shift``), noise, Huber gates, stride-time
     fusion, update, clipped monotone output ``c``."""
     _, _, T, row, const, c_sd1, c_sd2, slope, fixed, w_hat0, rs0, cross, mid, mvar = seg
     if mid_on is not None:  # (pruned at compile time when the anchor is off)
         if mid_due and yk > cross:  # the estimator's phase passed the thigh minimum: once per stride
             mid_due = False
-            d = mid - x0
-            d = d - math.floor(d + 0.5)
-            if abs(d) <= mid_gate:
-                if mvar == mvar:  # Kalman weighting: the anchor a phase measurement of variance mvar
-                    k0, k1 = p00 / (p00 + mvar), p01 / (p00 + mvar)
-                    p11 = p11 - k1 * p01
-                    p01 = (1.0 - k0) * p01
-                    p00 = (1.0 - k0) * p00
-                    d = k0 * d
-                else:
-                    d = mid_gain * d
+            applied, d, p00, p01, p11 = _anchor_shift(x0, p00, p01, p11, mid, mvar, mid_gain, mid_gate)
+            if applied:
                 x0 = x0 + d
                 t_hs = t_hs - d * T
                 top = 0.0

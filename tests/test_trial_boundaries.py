@@ -18,7 +18,8 @@ from gaitexp.trials.profiles import build_profiles
 from gaitexp.segmentation import EventSegmenter
 from gaitexp.trials.trial import Trial
 
-ESTIMATORS = ["piecewise_sigmoid", "atan2_int", "atan2_dot", "time_based", "adaptive_oscillator", "piecewise_online"]
+ESTIMATORS = ["piecewise_sigmoid", "atan2_int", "atan2_dot", "time_based", "adaptive_oscillator", "piecewise_online",
+              "phase_hmm"]
 SMOOTHERS = ["none", "kalman", "kalman_adaptive"]
 MODES = ["LW", "SA"]
 

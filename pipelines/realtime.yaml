@@ -5,8 +5,9 @@ description: |
   same configuration in batch (plant.phase_source=batch) and with the recorded heel strikes
   replayed (segmentation=events smoother.wrap=false: the oracle, no latency to bridge), thigh only on all 13 modes of HipExo (segmentation=thigh, in-sample and leave-one-subject-out,
   also label-free estimator=piecewise_online) and with the foot IMU on the Xsens walks
-  (segmentation=foot_acc, in-sample: one subject); s̃ RMSE linear and circular, the trigger
-  report, the paper's Fig. 7 analogue per mode.
+  (segmentation=foot_acc, in-sample: one subject); and the trigger-free thigh-only device
+  (+experiment=realtime_hmm: estimator=phase_hmm, a forward filter of the phase); s̃ RMSE
+  linear and circular, the trigger report, the paper's Fig. 7 analogue per mode.
   Run: gaitexp-pipeline run realtime dataset=tidy dataset.root=../shared/data/real --publish docs/results/tables
   Results and reading: docs/results/realtime_tracking.md.
 datasets: [tidy]  # the jobs pick the HipExo and Xsens folders of the real tree (dataset.pattern)
@@ -26,10 +27,16 @@ jobs:
   - {label: hipexo_streaming_loso_max_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, segmentation.peak_offset_s=0, segmentation.peak_fall_gain=0, segmentation.peak_rise_gain=0, segmentation.peak_rise5_gain=0]}
   # the device's thigh trigger without its realtime settings (trigger_preset=offline: stance bumps not ignored, delay not capped)
   - {label: hipexo_streaming_loso_offline_trigger, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime, segmentation=thigh, trigger_preset=offline]}
+  # no trigger at all: estimator=phase_hmm filters the phase from the thigh (+experiment=realtime_hmm)
+  - {label: hipexo_hmm_in_sample, overrides: ["dataset.pattern='hipexo/*'", evaluation=in_sample, +experiment=realtime_hmm]}
+  - {label: hipexo_hmm_batch_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime_hmm, plant.phase_source=batch]}
+  - {label: hipexo_hmm_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime_hmm]}
+  - {label: hipexo_hmm_label_free_loso, overrides: ["dataset.pattern='hipexo/*'", evaluation=loso, +experiment=realtime_hmm, model_by=global]}
   # foot IMU: the Xsens walks (one subject, level walking, knee angle recorded)
   - {label: xsens_recorded, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=events, smoother.wrap=false]}
   - {label: xsens_batch, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc, plant.phase_source=batch]}
   - {label: xsens_streaming, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime, segmentation=foot_acc]}
+  - {label: xsens_hmm, overrides: ["dataset.pattern='xsens/*'", evaluation=in_sample, +experiment=realtime_hmm]}
 deps:
   - ${dataset.root}/${dataset.pattern}
 keep: [traces]
@@ -41,7 +48,8 @@ outs:
     row_title: "heel strikes, phase path, evaluation"
     jobs: [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
            hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso,
-           hipexo_streaming_loso_max_sample, hipexo_streaming_loso_offline_trigger]
+           hipexo_streaming_loso_max_sample, hipexo_streaming_loso_offline_trigger,
+           hipexo_hmm_in_sample, hipexo_hmm_batch_loso, hipexo_hmm_loso, hipexo_hmm_label_free_loso]
     labels: &labels
       hipexo_recorded_in_sample: "recorded (`segmentation=events`), in-sample"
       hipexo_batch_in_sample: "`segmentation=thigh`, batch, in-sample"
@@ -53,7 +61,12 @@ outs:
       hipexo_streaming_label_free_loso: "`segmentation=thigh`, streaming, `piecewise_online` (no label), LOSO"
       hipexo_streaming_loso_max_sample: "`segmentation=thigh`, streaming, LOSO, restart from the maximum's first sample (`peak_*=0`)"
       hipexo_streaming_loso_offline_trigger: "`segmentation=thigh`, streaming, LOSO, offline trigger settings (`trigger_preset=offline`: stance bumps not ignored, delay not capped)"
+      hipexo_hmm_in_sample: "none: `phase_hmm` (thigh only, no trigger), streaming, in-sample"
+      hipexo_hmm_batch_loso: "none: `phase_hmm`, batch, LOSO"
+      hipexo_hmm_loso: "none: `phase_hmm`, streaming, LOSO"
+      hipexo_hmm_label_free_loso: "none: `phase_hmm`, streaming, no label (`model_by=global`), LOSO"
       xsens_recorded: "recorded (`segmentation=events`)"
+      xsens_hmm: "none: `phase_hmm` (thigh only, no trigger), streaming"
       xsens_batch: "`segmentation=foot_acc`, batch"
       xsens_streaming: "`segmentation=foot_acc`, streaming"
     columns:
@@ -70,7 +83,8 @@ outs:
     caption: "% of the cycle"
     row_title: "heel strikes, phase path, evaluation"
     jobs: &hipexo [hipexo_recorded_in_sample, hipexo_batch_in_sample, hipexo_streaming_in_sample, hipexo_streaming_label_free_in_sample,
-                   hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso]
+                   hipexo_hmm_in_sample, hipexo_recorded_loso, hipexo_batch_loso, hipexo_streaming_loso,
+                   hipexo_streaming_label_free_loso, hipexo_hmm_loso, hipexo_hmm_label_free_loso]
     labels: *labels
     columns: &modes [LW, RA, RD, SA, SD, LW-RA, RA-LW, LW-RD, RD-LW, LW-SA, SA-LW, LW-SD, SD-LW, all]
   - kind: columns
@@ -92,7 +106,7 @@ outs:
     title: "Foot IMU (Xsens walks, 1 subject, level walking, in-sample): phase, trigger and knee tracking"
     caption: "angles in °"
     row_title: "heel strikes, phase path"
-    jobs: &xsens [xsens_recorded, xsens_batch, xsens_streaming]
+    jobs: &xsens [xsens_recorded, xsens_batch, xsens_streaming, xsens_hmm]
     labels: *labels
     columns:
       - {signal: s_tilde, metric: RMSE, head: "s̃ RMSE % (linear)"}

@@ -69,8 +69,8 @@ def cycle_velocity_deg_s(curves: np.ndarray, phase: np.ndarray, duration_s: np.n
 class PhaseHmmEstimator(PhaseEstimator):
     name = "phase_hmm"
 
-    def __init__(self, rate_levels: tuple = (0.8, 0.87, 0.93, 1.0, 1.07, 1.15, 1.25), rate_switch_per_s: float = 0.6,
-                 phase_diffusion: float = 0.01, likelihood_weight: float = 0.02, velocity_window_s: float = 0.02,
+    def __init__(self, rate_levels: tuple = (0.8, 0.9, 1.0, 1.1, 1.25), rate_switch_per_s: float = 0.2,
+                 phase_diffusion: float = 0.005, likelihood_weight: float = 0.01, velocity_window_s: float = 0.02,
                  thigh_floor_deg: float = 1.0, velocity_floor_deg_s: float = 10.0, leak_per_s: float = 0.2,
                  max_gap_s: float = 0.5, model_by: str = "mode"):
         super().__init__(model_by=model_by)

@@ -15,7 +15,8 @@ Arrays (few, so that a streaming call stays cheap):
 * ``par``: likelihood weight, phase diffusion (cycles^2/s), rate switches per s, leak per s,
   velocity window (s);
 * state, owned by the caller: ``dist`` (2 x levels x bins: the posterior, then work space),
-  ``work`` (bins + MAX_TAPS: the log-likelihood per bin and one shift kernel), ``hist``
+  ``work`` (bins + 2 MAX_TAPS: one level's wrapped distribution, later the log-likelihood per bin;
+  one shift kernel's weights), ``hist``
   (2 x ring: the last finite thigh samples' times and values) with ``ring`` = (next slot,
   count), ``clock`` = (previous sample time, samples seen).
 """
@@ -60,8 +61,13 @@ def _velocity(t_s, x, hist, ring, window_s):
 
 @njit(cache=True, inline="always")
 def _predict(dt, m, post, prior, work, rate_hz, levels, par):
-    """prior = the posterior one step ``dt`` on: rate levels mixed, each level's phase shifted and blurred."""
+    """prior = the posterior one step ``dt`` on: rate levels mixed, each level's phase shifted and blurred.
+
+    Level r's mixed distribution, wrapped, goes into ``work[:n_k + n_t - 1]`` (``ext``) so that the
+    shift kernel's sum prior[k] = sum_j w_j mixed[(k - lo - j) mod n_k] = sum_j w_j ext[k + n_t - 1 - j]
+    runs without a modulo; the kernel's weights sit in ``work[-MAX_TAPS:]``."""
     n_r, n_k = post.shape
+    taps0 = work.shape[0] - MAX_TAPS
     eps = par[2] * dt
     if eps > 0.5:
         eps = 0.5
@@ -78,21 +84,24 @@ def _predict(dt, m, post, prior, work, rate_hz, levels, par):
         for j in range(n_t):
             z = (lo + j - shift) / sd
             w = math.exp(-0.5 * z * z)
-            work[n_k + j] = w
+            work[taps0 + j] = w
             tot += w
+        for j in range(n_t):
+            work[taps0 + j] /= tot
         r_lo = r - 1 if r > 0 else r
         r_hi = r + 1 if r < n_r - 1 else r
-        for k in range(n_k):  # the mixed level r, into the first n_k slots of work
-            work[k] = (1.0 - eps) * post[r, k] + 0.5 * eps * (post[r_lo, k] + post[r_hi, k])
+        base = (-lo - (n_t - 1)) % n_k
+        k = base
+        for i in range(n_k + n_t - 1):  # k = (base + i) mod n_k, counted
+            work[i] = (1.0 - eps) * post[r, k] + 0.5 * eps * (post[r_lo, k] + post[r_hi, k])
+            k += 1
+            if k == n_k:
+                k = 0
         for k in range(n_k):
-            prior[r, k] = 0.0
-        for j in range(n_t):
-            w = work[n_k + j] / tot
-            off = (lo + j) % n_k  # prior[k] += w * mixed[k - off], wrapped
-            for k in range(off, n_k):
-                prior[r, k] += w * work[k - off]
-            for k in range(off):
-                prior[r, k] += w * work[k - off + n_k]
+            acc = 0.0
+            for j in range(n_t):
+                acc += work[taps0 + j] * work[k + n_t - 1 - j]
+            prior[r, k] = acc
 
 
 @njit(cache=True, nogil=True)
@@ -139,34 +148,38 @@ def hmm_step(t_s, x, m, brk, dist, work, hist, ring, clock, tab, rate_hz, levels
         work[k] = ll
         if ll > ll_max:
             ll_max = ll
-    tot = 0.0
     for k in range(n_k):
-        lik = math.exp(work[k] - ll_max)
-        for r in range(n_r):
-            p = prior[r, k] * lik
+        work[k] = math.exp(work[k] - ll_max)
+    tot = 0.0
+    for r in range(n_r):
+        for k in range(n_k):
+            p = prior[r, k] * work[k]
             post[r, k] = p
             tot += p
     leak = par[3] * dt
     if leak > 1.0:
         leak = 1.0
     floor = leak / (n_r * n_k)
+    keep = (1.0 - leak) / tot
+    for k in range(n_k):
+        work[k] = 0.0
+    for r in range(n_r):
+        for k in range(n_k):
+            p = post[r, k] * keep + floor
+            post[r, k] = p
+            work[k] += p
     zc = 0.0
     zs = 0.0
     for k in range(n_k):
-        mk = 0.0
-        for r in range(n_r):
-            p = (1.0 - leak) * post[r, k] / tot + floor
-            post[r, k] = p
-            mk += p
-        zc += mk * trig[0, k]
-        zs += mk * trig[1, k]
+        zc += work[k] * trig[0, k]
+        zs += work[k] * trig[1, k]
     s = math.atan2(zs, zc) / (2.0 * math.pi)
     return s + 1.0 if s < 0.0 else s
 
 
 def new_state(n_levels: int, n_bins: int, ring_size: int):
     """Fresh state arrays of :func:`hmm_step`: (dist, work, hist, ring, clock)."""
-    return (np.empty((2, n_levels, n_bins)), np.empty(n_bins + MAX_TAPS), np.empty((2, ring_size)),
+    return (np.empty((2, n_levels, n_bins)), np.empty(n_bins + 2 * MAX_TAPS), np.empty((2, ring_size)),
             np.zeros(2, dtype=np.int64), np.zeros(2))
 
 

@@ -7,7 +7,9 @@ Fits piecewise_sigmoid + virtual_constraint_pd and each smoother (``kalman``: th
 and the device's noise) on a small synthetic set, then replays a 1-hour stream (default
 100 Hz = 360 000 samples, the trials looped with continuous time) one sample at a time, with
 the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins; the
-thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yaml``):
+thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yaml``); and
+``+experiment=realtime_hmm``'s trigger-free tracker (``phase_hmm``: estimator=phase_hmm,
+smoother=none), which reads no heel strike:
 
 * time: each sample's ``update`` and ``update`` + ``step`` timed with ``perf_counter_ns``;
   median and 99th percentile in microseconds (timer overhead measured in the same run and
@@ -15,7 +17,7 @@ thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yam
 * memory: a full replay under ``tracemalloc`` (not timed), snapshots after 1 minute and at
   the end; the traced growth in between (constant memory = no growth from gaitexp's code).
 
-Usage: python benchmarks/streaming.py [--hours 1.0] [--rate-hz 100] [--smoother kalman|realtime|both]
+Usage: python benchmarks/streaming.py [--hours 1.0] [--rate-hz 100] [--smoother kalman|realtime|phase_hmm|all]
     [--publish docs/results/tables]     # writes streaming_step/streaming_step.md
 Last line: ``median_us=X p99_us=Y`` (kalman, recorded heel strikes, with the controller tick).
 """
@@ -36,10 +38,12 @@ import yaml
 from gaitexp.control.pd import VirtualConstraintPD
 from gaitexp.trials.cycles import cycles_from_heel_strikes
 from gaitexp.datasets.synthetic import SyntheticDataset
+from gaitexp.estimators.phase_hmm import PhaseHmmEstimator
 from gaitexp.estimators.piecewise_sigmoid import PiecewiseSigmoidEstimator
 from gaitexp.trials.profiles import build_profiles
 from gaitexp.smoothers.kalman import KalmanSmoother
 from gaitexp.smoothers.kalman_fused import FusedKalmanSmoother
+from gaitexp.smoothers.none import NoSmoother
 from gaitexp.segmentation import FootAccSegmenter, ThighSegmenter
 from gaitexp.schemas.conf_tree import conf_dir
 from gaitexp.streaming import PhaseTracker
@@ -52,7 +56,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--hours", type=float, default=1.0)
     ap.add_argument("--rate-hz", type=float, default=100.0)
-    ap.add_argument("--smoother", choices=("kalman", "realtime", "both"), default="both",
+    ap.add_argument("--smoother", choices=("kalman", "realtime", "phase_hmm", "all"), default="all",
                     help="kalman: the paper's; realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, "
                          "reset_anchor=thigh_max, mid_stride_anchor=thigh_min)")
     ap.add_argument("--publish", metavar="DIR", help="write DIR/streaming_step/streaming_step.md")
@@ -62,9 +66,9 @@ def main() -> None:
     prof = build_profiles([(t, cycles_from_heel_strikes(t)) for t in trials])
     est, ctl = PiecewiseSigmoidEstimator().fit(prof), VirtualConstraintPD().fit(prof)
     smoothers = {}
-    if args.smoother in ("kalman", "both"):
+    if args.smoother in ("kalman", "all"):
         smoothers["kalman"] = KalmanSmoother().fit(prof)
-    if args.smoother in ("realtime", "both"):
+    if args.smoother in ("realtime", "all"):
         # the experiment's smoother settings as written in its file (thigh_estimator: ${estimator} is the estimator here)
         rt = yaml.safe_load((conf_dir() / "experiment" / "realtime.yaml").read_text())["smoother"]
         rt.pop("thigh_estimator", None)
@@ -128,19 +132,29 @@ def main() -> None:
                   f"median {rows[-1][4]:.2f} us (p99 {rows[-1][5]:.2f}); with the controller tick median {rows[-1][6]:.2f} us "
                   f"(p99 {rows[-1][7]:.2f})")
         last = sm
-    # 4) memory: a full replay under tracemalloc, snapshot after 1 minute and at the end
-    warm = int(60.0 * args.rate_hz)
-    tracemalloc.start()
-    mem_tracker = PhaseTracker(est, last, ctl, trigger=FootAccSegmenter().online())
-    _, _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
-    end_mem = tracemalloc.take_snapshot()
-    tracemalloc.stop()
-    diff = end_mem.compare_to(base_mem, "filename")
-    ours = ("streaming", "estimators", "smoothers", "control", "segmentation")
-    growth = sum(d.size_diff for d in diff if any(k in d.traceback[0].filename for k in ours))
-    total_growth = sum(d.size_diff for d in diff)
-    print(f"tracemalloc growth minute 1 -> hour end ({n - warm} samples): gaitexp streaming code {growth} B, "
-          f"all traced {total_growth} B ({total_growth / max(1, n - warm):.5f} B/sample)")
+    if args.smoother in ("phase_hmm", "all"):  # 4) no trigger: the phase filtered from the thigh, heel strikes ignored
+        gc.collect()
+        tracker = PhaseTracker(PhaseHmmEstimator().fit(prof), NoSmoother().fit(prof), ctl)
+        t_all, t_upd, _ = replay(tracker, min(n, 200000), True, False)
+        rows.append(("phase_hmm", "none (no trigger)", len(t_all), 0, pct(t_upd, 50), pct(t_upd, 99), pct(t_all, 50),
+                     pct(t_all, 99)))
+        print(f"phase_hmm no trigger {len(t_all)} samples: tracker median {rows[-1][4]:.2f} us (p99 {rows[-1][5]:.2f}); "
+              f"with the controller tick median {rows[-1][6]:.2f} us (p99 {rows[-1][7]:.2f})")
+    # 5) memory: a full replay under tracemalloc, snapshot after 1 minute and at the end (the last Kalman tracker)
+    growth = total_growth = None
+    if last is not None:
+        warm = int(60.0 * args.rate_hz)
+        tracemalloc.start()
+        mem_tracker = PhaseTracker(est, last, ctl, trigger=FootAccSegmenter().online())
+        _, _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
+        end_mem = tracemalloc.take_snapshot()
+        tracemalloc.stop()
+        diff = end_mem.compare_to(base_mem, "filename")
+        ours = ("streaming", "estimators", "smoothers", "control", "segmentation")
+        growth = sum(d.size_diff for d in diff if any(k in d.traceback[0].filename for k in ours))
+        total_growth = sum(d.size_diff for d in diff)
+        print(f"tracemalloc growth minute 1 -> hour end ({n - warm} samples): gaitexp streaming code {growth} B, "
+              f"all traced {total_growth} B ({total_growth / max(1, n - warm):.5f} B/sample)")
     load = os.getloadavg()[0]
     if args.publish:
         lines = [f"**One streaming step, CPython, {args.rate_hz:g} Hz** (timer overhead {overhead_ns:.0f} ns subtracted; "
@@ -149,8 +163,9 @@ def main() -> None:
                  "| smoother | heel strikes | samples | tracker (+ trigger) median µs | p99 µs | with the controller tick median µs | p99 µs |",
                  "|---|---|--:|--:|--:|--:|--:|"]
         lines += [f"| {r[0]} | {r[1]} | {r[2]} | {r[4]:.2f} | {r[5]:.2f} | {r[6]:.2f} | {r[7]:.2f} |" for r in rows]
-        lines += ["", f"Traced memory growth from minute 1 to the end of the {args.hours:g} h replay (foot-IMU trigger, "
-                  f"`{list(smoothers)[-1]}`): gaitexp's streaming code {growth} B, everything traced {total_growth} B."]
+        if last is not None:
+            lines += ["", f"Traced memory growth from minute 1 to the end of the {args.hours:g} h replay (foot-IMU trigger, "
+                      f"`{list(smoothers)[-1]}`): gaitexp's streaming code {growth} B, everything traced {total_growth} B."]
         print(publish_table(Path(args.publish), "streaming_step", "streaming_step", lines, "streaming.py"))
     first = rows[0]
     print(f"median_us={first[6]:.2f} p99_us={first[7]:.2f}")

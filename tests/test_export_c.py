@@ -327,7 +327,7 @@ def test_unsupported_estimator_is_refused_in_one_line(tmp_path, capsys):
     assert export_main(["c", str(job_dir), "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == ("gaitexp-export: estimator 'atan2_dot' cannot be exported to C "
-                   "(supported: piecewise_sigmoid, time_based, piecewise_online)")
+                   "(supported: piecewise_sigmoid, time_based, piecewise_online, phase_hmm)")
     assert not (tmp_path / "c").exists()
     est = json.loads((job_dir / "models" / "fold_all.json").read_text())["estimator"]
     assert est["layout"] == "generic" and est["settings"]["partner"] == "derivative" and "models_" in est["fitted"]
@@ -452,6 +452,9 @@ def realtime_jobs(tmp_path_factory):
                                                  "segmentation.stance_bump_phase=0.8", "segmentation.delay_max_s=0.05"],
         "thigh_mid_anchor_walker": SYNTH + REALTIME + ["segmentation=thigh", "smoother.mid_stride_anchor=thigh_min",
                                                        "smoother.thigh_history_prior_strides=4"],
+        # no trigger: the phase filtered from the thigh (estimator=phase_hmm, smoother=none), per mode and label-free
+        "hmm": SYNTH + ["+experiment=realtime_hmm"],
+        "hmm_label_free": SYNTH + ["+experiment=realtime_hmm", "model_by=global"],
     }
     out = {}
     for name, overrides in jobs.items():
@@ -490,6 +493,9 @@ def test_stance_bump_job_moves_heel_strikes(realtime_jobs):
     ("thigh_no_mid_anchor", ["time_s", "thigh_deg", "mode"]),
     ("thigh_stance_bump", ["time_s", "thigh_deg", "mode"]),
     ("thigh_mid_anchor_walker", ["time_s", "thigh_deg", "mode"]),
+    # the recorded heel strikes are only echoed: the phase never reads them (tests/test_phase_hmm.py)
+    ("hmm", ["time_s", "thigh_deg", "mode", "heel_strike"]),
+    ("hmm_label_free", ["time_s", "thigh_deg", "heel_strike"]),
 ])
 def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
     result, job_dir, exe, export_inputs = realtime_jobs[name]
@@ -499,6 +505,22 @@ def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
     assert worst["n_heel_strikes"] > 2 * result.traces.groupby(["trial", "side"], observed=True).ngroups
     disk = pd.read_parquet(job_dir / "traces.parquet")  # the device's inputs are kept
     assert set(inputs) - {"heel_strike"} <= set(disk.columns)
+
+
+@needs_cc
+def test_c_phase_hmm_edge_stream_behaves_as_the_twin(realtime_jobs):
+    """phase_hmm: NaN runs, repeated and backward stamps, a 0.8 s gap, mode switches, an unknown label:
+    C == PhaseTracker; the heel-strike column changes nothing."""
+    result, _, exe, _ = realtime_jobs["hmm"]
+    fitted = result.models["all"]
+    t, thigh, _, modes, _, _ = edge_stream()
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None)
+    ref = [tracker.update(float(t[i]), float(thigh[i]), False, modes[i]) for i in range(len(t))]
+    for hs in (np.zeros(len(t), dtype=int), (np.arange(len(t)) % 37 == 0).astype(int)):
+        o = replay_frame(exe, pd.DataFrame({"time_s": t, "thigh_deg": thigh, "mode": modes, "heel_strike": hs}))
+        assert max_err(o["s_hat"], [p.s_hat for p in ref]) <= PHASE_TOL
+        assert max_err(o["s_tilde"], [p.s_tilde for p in ref]) <= PHASE_TOL
+    assert np.isfinite([p.s_hat for p in ref]).sum() > 0.9 * len(t)
 
 
 @needs_cc
@@ -584,6 +606,11 @@ REAL_STREAMED = [
     pytest.param("hipexo_thigh_offline_trigger", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
                                                   "trigger_preset=offline"],
                  ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
+    # no trigger: estimator=phase_hmm (the heel-strike column is echoed, not read by the phase)
+    ("xsens_hmm", ["dataset.root=../shared/data/real/xsens", "+experiment=realtime_hmm"],
+     ["time_s", "thigh_deg", "mode", "heel_strike"]),
+    pytest.param("hipexo_hmm", ["dataset.root=../shared/data/real/hipexo", "+experiment=realtime_hmm"],
+                 ["time_s", "thigh_deg", "mode", "heel_strike"], marks=pytest.mark.slow),
 ]
 
 
@@ -591,7 +618,7 @@ REAL_STREAMED = [
 @pytest.mark.real_data
 @pytest.mark.parametrize("name,overrides,columns", REAL_STREAMED,
                          ids=["xsens_foot_acc", "xsens_foot_acc_label_free", "hipexo_thigh", "hipexo_thigh_label_free",
-                              "hipexo_thigh_offline_trigger"])
+                              "hipexo_thigh_offline_trigger", "xsens_hmm", "hipexo_hmm"])
 def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overrides, columns, tmp_path):
     """Every shared recording of the set: heel strikes to the sample, phases within 1e-9; fed from traces.parquet too."""
     data = require_shared_data()
@@ -604,7 +631,7 @@ def test_c_trigger_replay_equals_the_streamed_job_on_real_recordings(name, overr
     check_streamed_replay(exe, result.traces, columns)
     # the recordings' signals are float32: traces.parquet holds exactly what the device read
     disk = pd.read_parquet(job_dir / "traces.parquet")
-    for col in set(columns) - {"mode"}:
+    for col in set(columns) - {"mode", "heel_strike"}:  # heel_strike: the recorded events (heel_strike_detected)
         assert np.array_equal(disk[col].to_numpy(float), result.traces[col].to_numpy(float), equal_nan=True), col
     check_streamed_replay(exe, disk, columns, reference=result.traces)
 

@@ -6,7 +6,7 @@ dicts and lists (no gaitexp class needed, any JSON reader works). Floats are wri
 with Python's round-trip ``repr``, so a reader gets the very doubles the job fitted on;
 NaN (e.g. the mean knee curve of a recording without a knee angle) is written as null.
 
-The exportable components (estimators ``piecewise_sigmoid``, ``time_based`` and ``piecewise_online``,
+The exportable components (estimators ``piecewise_sigmoid``, ``time_based``, ``piecewise_online`` and ``phase_hmm``,
 smoothers ``kalman``, ``kalman_adaptive``, ``kalman_fused`` and ``none``, controllers
 ``virtual_constraint`` and ``virtual_constraint_pd``) have the documented layouts below;
 any other component is written in a generic form (its settings and its fitted attributes,
@@ -99,6 +99,10 @@ def estimator_doc(est) -> dict:
     elif name == "time_based":
         doc["layout"] = "time_based"
         doc["priors_s"] = {k: float(v) for k, v in est.priors_s_.items()}
+    elif name == "phase_hmm":
+        doc["layout"] = "phase_hmm"
+        doc["models"] = {k: plain(m) for k, m in est.models_.items()}  # per phase bin: mu_x, mu_v, ia, ib, ic, ldet, var_x
+        doc["rate_levels"] = [float(v) for v in est.rate_levels]  # cadence ratios (a tuple: not among the settings)
     elif name == "piecewise_online" and getattr(est, "prior_", None) is not None:
         doc["layout"] = "piecewise_online"
         doc["prior"] = plain(est.prior_)  # features (FEATURE_NAMES order), shapes [[k, u0] per stage], has_retraction, source

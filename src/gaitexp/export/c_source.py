@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import sys
 
-from . import c_piecewise_online, c_trigger
+from . import c_phase_hmm, c_piecewise_online, c_trigger
 from ..smoothers.base import MAX_LABEL_TOL_S
 from .c_spec import NO_RATE_VAR, TrackerSpec
 
@@ -119,6 +119,8 @@ typedef struct {{ /* stride history + clock of the {comp['name']} {'estimator' i
                            "    gaitexp_time cal_prev_t;\n")
     elif est["name"] == "piecewise_online":
         est_fields = c_piecewise_online.state_fields(est)
+    elif est["name"] == "phase_hmm":
+        est_fields = c_phase_hmm.state_fields(est)
     else:
         est_fields = "    gaitexp_est_clock clock;\n"
     if sm["name"] == "none":
@@ -224,6 +226,10 @@ def _tables(spec: TrackerSpec) -> tuple[str, str]:
                      "    " + _arr([int(h) for h in cal["has_range"]], str)]
     if est["name"] == "piecewise_online":
         f, i = c_piecewise_online.tables(est)
+        fields += f
+        init += i
+    if est["name"] == "phase_hmm":
+        f, i = c_phase_hmm.tables(est)
         fields += f
         init += i
     for prefix, comp in (("est", est), ("sm", sm)):
@@ -536,6 +542,8 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, gai
         return fn, init, "s_hat = est_update(&tr->est, t_s, thigh_deg, heel_strike, mode, &stage);"
     if est["name"] == "piecewise_online":
         return c_piecewise_online.code(est)
+    if est["name"] == "phase_hmm":
+        return c_phase_hmm.code(est)
     fn = f"""
 /* OnlineTimeBased (estimators/time_based.py) */
 static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, int heel_strike, int mode) {{
@@ -1112,10 +1120,18 @@ def render_source(spec: TrackerSpec, origin: str) -> str:
 #define GX_LOG logf
 #define GX_FLOOR floorf
 #define GX_FABS fabsf
+#define GX_EXP expf
+#define GX_SQRT sqrtf
+#define GX_CEIL ceilf
+#define GX_ATAN2 atan2f
 #else
 #define GX_LOG log
 #define GX_FLOOR floor
 #define GX_FABS fabs
+#define GX_EXP exp
+#define GX_SQRT sqrt
+#define GX_CEIL ceil
+#define GX_ATAN2 atan2
 #endif
 #define GX_C(x) ((gaitexp_real)(x))
 #define GX_INF ((gaitexp_real)INFINITY)

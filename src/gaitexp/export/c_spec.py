@@ -18,7 +18,7 @@ INVERSE_EPS = 1e-4  # gaitexp.estimators.sigmoid.INVERSE_EPS (the inverse's clip
 NO_RATE_VAR = 1e12  # gaitexp.smoothers.kalman_filter.NO_RATE_VAR
 DEFAULT_DURATION_S = 1.1  # gaitexp.estimators.time_based.DEFAULT_DURATION_S
 
-ESTIMATORS = ("piecewise_sigmoid", "time_based", "piecewise_online")
+ESTIMATORS = ("piecewise_sigmoid", "time_based", "piecewise_online", "phase_hmm")
 SMOOTHERS = ("kalman", "kalman_adaptive", "kalman_fused", "none")
 CONTROLLERS = ("virtual_constraint", "virtual_constraint_pd")
 
@@ -170,10 +170,35 @@ def _estimator(est: dict, modes: list[str]) -> dict:
                 "calibration": _walker_calibration(est, modes, by_mode)}
     if est["name"] == "piecewise_online":
         return _piecewise_online(est)
+    if est["name"] == "phase_hmm":
+        return _phase_hmm(est, modes, by_mode)
     # time_based
     priors = {k: float(v) for k, v in est["priors_s"].items()}
     return {"name": "time_based", "max_phase": float(st["max_phase"]),
             "clock": _clock(priors, st, by_mode, modes)}
+
+
+def _phase_hmm(est: dict, modes: list[str], by_mode: bool) -> dict:
+    """The forward filter's tables (one row per model: the 7 per-bin arrays of ``phase_hmm_kernel``
+    and the cadence), its settings and the model row of each mode index (``model_key``)."""
+    from ..estimators.phase_hmm import RING_SIZE
+    from ..estimators.phase_hmm_kernel import MAX_TAPS
+
+    st, models = est["settings"], est["models"]
+    if GLOBAL not in models:
+        raise ExportError("estimator phase_hmm: the fold has no global model '*'")
+    keys = list(models)
+    fields = ("mu_x", "mu_v", "ia", "ib", "ic", "ldet", "var_x")
+    tab = [[[float(v) for v in models[k][f]] for f in fields] for k in keys]
+    if any(v is None for m in tab for row in m for v in row):
+        raise ExportError("estimator phase_hmm: a model table holds a non-finite number")
+    n_bins = len(tab[0][0])
+    return {"name": "phase_hmm", "tab": tab, "rate_hz": [float(models[k]["rate_hz"]) for k in keys],
+            "levels": [float(v) for v in est["rate_levels"]], "n_bins": n_bins, "ring": RING_SIZE, "max_taps": MAX_TAPS,
+            "par": [float(st[k]) for k in ("likelihood_weight", "phase_diffusion", "rate_switch_per_s", "leak_per_s",
+                                           "velocity_window_s")],
+            "max_gap_s": float(st["max_gap_s"]),
+            "row_of_mode": [keys.index(m if (by_mode and m in models) else GLOBAL) for m in modes]}
 
 
 def _walker_calibration(est: dict, modes: list[str], by_mode: bool) -> dict | None:

@@ -106,5 +106,7 @@ def test_bad_settings_and_thin_training_data_are_named():
         PhaseHmmEstimator(likelihood_weight=0.0)
     with pytest.raises(ValueError, match="rate_levels"):
         PhaseHmmEstimator(rate_levels=(1.0, -0.5))
-    with pytest.raises(ValueError, match="mode 'RA' has 1 complete training cycle"):
-        PhaseHmmEstimator().fit({"*": profile("*"), "RA": profile("RA", n=1)})
+    est = PhaseHmmEstimator().fit({"*": profile("*"), "RA": profile("RA", n=1)})  # RA: too thin, the global model
+    assert est.modes_on_global_ == ["RA"] and est.model_key("RA") == "*"
+    with pytest.raises(ValueError, match="fewer than 2 with a complete thigh_deg curve"):
+        PhaseHmmEstimator().fit({"*": profile("*", n=1)})

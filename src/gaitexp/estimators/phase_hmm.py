@@ -29,7 +29,7 @@ import numpy as np
 from ..schemas import stage
 from ..trials.profiles import ModeProfile
 from ..trials.recording import is_break, label_codes, stream_breaks
-from .base import EstimateResult, PhaseEstimator
+from .base import GLOBAL, EstimateResult, PhaseEstimator
 
 RING_SIZE = 64  # thigh history for the velocity: 0.32 s at 200 Hz, more than any sensible window
 
@@ -93,14 +93,14 @@ class PhaseHmmEstimator(PhaseEstimator):
         self.max_gap_s = float(max_gap_s)
         self._tables = None
 
-    def fit_mode(self, profile: ModeProfile) -> PhaseHmmModel:
+    def fit_mode(self, profile: ModeProfile) -> PhaseHmmModel | None:
+        """The mode's tables; None with fewer than 2 complete training cycles (no covariance)."""
         curves = np.asarray(profile.curves["thigh_deg"], dtype=float)
         dur = np.asarray(profile.duration_s, dtype=float)
         vel = cycle_velocity_deg_s(curves, profile.phase, dur, self.velocity_window_s)
         ok = np.isfinite(vel).all(axis=1)
         if ok.sum() < 2:
-            raise ValueError(f"estimator=phase_hmm: mode {profile.mode!r} has {int(ok.sum())} complete training "
-                             "cycle(s) of thigh_deg; at least 2 are needed for its thigh covariance")
+            return None
         x, v = curves[ok, :-1], vel[ok]
         mx, mv = x.mean(axis=0), v.mean(axis=0)
         sxx = x.var(axis=0, ddof=1) + self.thigh_floor_deg ** 2
@@ -111,7 +111,15 @@ class PhaseHmmEstimator(PhaseEstimator):
                              var_x=sxx, rate_hz=float(np.median(1.0 / dur[ok])), n_cycles=int(ok.sum()))
 
     def fit(self, profiles) -> "PhaseHmmEstimator":
+        """Per-mode tables; a mode with fewer than 2 complete training cycles of thigh_deg uses the
+        global model (listed in ``modes_on_global_``)."""
         super().fit(profiles)
+        if self.models_.get(GLOBAL) is None:
+            n = profiles[GLOBAL].n_cycles
+            raise ValueError(f"estimator=phase_hmm: the training set has {n} cycle(s) but fewer than 2 with a complete "
+                             "thigh_deg curve; the thigh covariance needs at least 2")
+        self.modes_on_global_ = sorted(k for k, m in self.models_.items() if m is None)
+        self.models_ = {k: m for k, m in self.models_.items() if m is not None}
         self._tables = None
         return self
 

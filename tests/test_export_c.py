@@ -523,6 +523,18 @@ def test_c_phase_hmm_edge_stream_behaves_as_the_twin(realtime_jobs):
     assert np.isfinite([p.s_hat for p in ref]).sum() > 0.9 * len(t)
 
 
+def test_phase_hmm_table_with_a_non_finite_number_is_refused(tmp_path):
+    from gaitexp.export.c_spec import build_spec
+
+    _, job_dir = job_folder(SYNTH + ["+experiment=realtime_hmm"], tmp_path / "job")
+    doc = json.loads((job_dir / "models" / "fold_all.json").read_text())
+    assert doc["estimator"]["layout"] == "phase_hmm" and len(doc["estimator"]["models"]["*"]["mu_x"]) == 100
+    build_spec(doc)  # as written: exportable
+    doc["estimator"]["models"]["LW"]["ia"][7] = None  # NaN in the JSON
+    with pytest.raises(ExportError, match="estimator phase_hmm: a model table holds a non-finite number"):
+        build_spec(doc)
+
+
 @needs_cc
 def test_replay_names_a_missing_input_column(realtime_jobs):
     result, _, exe, _ = realtime_jobs["foot_acc"]

@@ -189,9 +189,10 @@ def _phase_hmm(est: dict, modes: list[str], by_mode: bool) -> dict:
         raise ExportError("estimator phase_hmm: the fold has no global model '*'")
     keys = list(models)
     fields = ("mu_x", "mu_v", "ia", "ib", "ic", "ldet", "var_x")
-    tab = [[[float(v) for v in models[k][f]] for f in fields] for k in keys]
-    if any(v is None for m in tab for row in m for v in row):
+    raw = [[models[k][f] for f in fields] for k in keys]
+    if any(v is None for m in raw for row in m for v in row):  # NaN / inf are written as null
         raise ExportError("estimator phase_hmm: a model table holds a non-finite number")
+    tab = [[[float(v) for v in row] for row in m] for m in raw]
     n_bins = len(tab[0][0])
     return {"name": "phase_hmm", "tab": tab, "rate_hz": [float(models[k]["rate_hz"]) for k in keys],
             "levels": [float(v) for v in est["rate_levels"]], "n_bins": n_bins, "ring": RING_SIZE, "max_taps": MAX_TAPS,

@@ -58,7 +58,8 @@ def main() -> None:
     ap.add_argument("--rate-hz", type=float, default=100.0)
     ap.add_argument("--smoother", choices=("kalman", "realtime", "phase_hmm", "all"), default="all",
                     help="kalman: the paper's; realtime: +experiment=realtime's tracker (kalman_fused, wrap, reset_lag, "
-                         "reset_anchor=thigh_max, mid_stride_anchor=thigh_min)")
+                         "reset_anchor=thigh_max, mid_stride_anchor=thigh_min); phase_hmm: +experiment=realtime_hmm's "
+                         "trigger-free tracker; all: each")
     ap.add_argument("--publish", metavar="DIR", help="write DIR/streaming_step/streaming_step.md")
     args = ap.parse_args()
 

@@ -18,7 +18,8 @@ Arrays (few, so that a streaming call stays cheap):
   ``work`` (bins + 2 MAX_TAPS: one level's wrapped distribution, later the log-likelihood per bin;
   one shift kernel's weights), ``hist``
   (2 x ring: the last finite thigh samples' times and values) with ``ring`` = (next slot,
-  count), ``clock`` = (previous sample time, samples seen).
+  count), ``clock`` = [previous sample time]. The first sample of a stream is always a break
+  (``stream_breaks`` / ``is_break``), so a fresh state needs no initialising.
 """
 from __future__ import annotations
 
@@ -107,12 +108,13 @@ def _predict(dt, m, post, prior, work, rate_hz, levels, par):
 @njit(cache=True, nogil=True)
 def hmm_step(t_s, x, m, brk, dist, work, hist, ring, clock, tab, rate_hz, levels, trig, par):
     """One sample ``x`` (thigh, deg) at ``t_s`` with model ``m``; ``brk``: a new recording starts
-    here (uniform phase and rate, empty history). Returns the phase in [0, 1), NaN for NaN input."""
+    here (uniform phase and rate, empty history; always so at a stream's first sample). Returns
+    the phase in [0, 1), NaN for NaN input."""
     post = dist[0]
     prior = dist[1]
     n_r, n_k = post.shape
     dt = 0.0
-    if brk or clock[1] == 0.0:
+    if brk:
         u = 1.0 / (n_r * n_k)
         for r in range(n_r):
             for k in range(n_k):
@@ -123,7 +125,6 @@ def hmm_step(t_s, x, m, brk, dist, work, hist, ring, clock, tab, rate_hz, levels
         dt = t_s - clock[0]
         _predict(dt, m, post, prior, work, rate_hz, levels, par)
     clock[0] = t_s
-    clock[1] += 1.0
     if not math.isfinite(x):
         tot = 0.0
         for r in range(n_r):
@@ -180,13 +181,12 @@ def hmm_step(t_s, x, m, brk, dist, work, hist, ring, clock, tab, rate_hz, levels
 def new_state(n_levels: int, n_bins: int, ring_size: int):
     """Fresh state arrays of :func:`hmm_step`: (dist, work, hist, ring, clock)."""
     return (np.empty((2, n_levels, n_bins)), np.empty(n_bins + 2 * MAX_TAPS), np.empty((2, ring_size)),
-            np.zeros(2, dtype=np.int64), np.zeros(2))
+            np.zeros(2, dtype=np.int64), np.zeros(1))
 
 
 @njit(cache=True, nogil=True)
 def hmm_run(time_s, x, model, brk, dist, work, hist, ring, clock, tab, rate_hz, levels, trig, par, out):
-    """:func:`hmm_step` over every sample (fresh state at sample 0 and wherever ``brk``)."""
-    clock[1] = 0.0
+    """:func:`hmm_step` over every sample (``brk``: ``stream_breaks``, true at sample 0: a fresh state there)."""
     for i in range(time_s.shape[0]):
         out[i] = hmm_step(time_s[i], x[i], model[i], brk[i], dist, work, hist, ring, clock, tab, rate_hz, levels,
                           trig, par)

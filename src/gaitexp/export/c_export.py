@@ -114,10 +114,9 @@ def _inputs_text(spec: TrackerSpec) -> str:
     if spec.needs_foot_acc:
         cols.append(f"`{spec.acc_column}` (foot vertical acceleration, +9.8 at rest: the trigger reads it)")
     cols.append("`mode` (the label text)" if spec.needs_mode else "`mode` is not needed (no per-mode model)")
-    if not online(spec.trigger) and spec.estimator["name"] == "phase_hmm":
-        cols.append("`heel_strike` (0/1: only echoed to the output; the phase_hmm phase does not read it)")
-    elif not online(spec.trigger):
-        cols.append("`heel_strike` (0/1: this tracker has no trigger of its own)")
+    if not online(spec.trigger):
+        cols.append("`heel_strike` (0/1: only echoed to the output; the phase_hmm phase does not read it)"
+                    if spec.estimator["name"] == "phase_hmm" else "`heel_strike` (0/1: this tracker has no trigger of its own)")
     return ", ".join(cols) + "."
 
 

@@ -9,6 +9,8 @@ both builds, the distributions ``gaitexp_real``.
 """
 from __future__ import annotations
 
+import math
+
 
 def _arr(values) -> str:
     return "{" + ", ".join(repr(float(v)) for v in values) + "}"
@@ -20,7 +22,7 @@ def state_fields(est: dict) -> str:
     gaitexp_real work[{k + 2 * taps}];      /* one level's wrapped distribution / the log-likelihood; one shift kernel */
     gaitexp_time hist_t[{ring}];             /* the last finite thigh samples (velocity), next slot `ring_next` */
     gaitexp_real hist_x[{ring}];
-    int ring_next, ring_count, seen;
+    int ring_next, ring_count;
     gaitexp_time prev_t;
 """
 
@@ -32,8 +34,6 @@ def tables(est: dict) -> tuple[list[str], list[str]]:
               f"    gaitexp_real hmm_levels[{r}];      /* cadence ratios */",
               f"    gaitexp_real hmm_trig[2][{k}];     /* cos, sin of each bin's phase angle */",
               f"    short est_row[{len(est['row_of_mode'])}];"]
-    import math
-
     ang = [2.0 * math.pi * i / k for i in range(k)]
     init = ["    {" + ", ".join("{" + ", ".join(_arr(row) for row in mod) + "}" for mod in est["tab"]) + "}",
             "    " + _arr(est["rate_hz"]), "    " + _arr(est["levels"]),
@@ -49,7 +49,6 @@ def code(est: dict) -> tuple[str, str, str]:
     fn = f"""
 /* OnlinePhaseHmm (estimators/phase_hmm.py; phase_hmm_kernel.hmm_step) */
 static void est_init(gaitexp_estimator_state *e) {{
-    e->seen = 0;
     e->ring_next = e->ring_count = 0;
     e->prev_t = GX_TNAN;
 }}
@@ -114,7 +113,7 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, gai
     const gaitexp_real (*tm)[{k}] = GX.hmm_tab[m];
     gaitexp_real dt = GX_C(0.0), v, ll, ll_max, tot, keep, floor_p, lk, zc, zs, s, *work = e->work;
     int brk = !(t_s > e->prev_t && t_s - e->prev_t <= {est['max_gap_s']!r}), r, i, has_v; /* recording.is_break */
-    if (brk || !e->seen) {{
+    if (brk) {{ /* always at the first sample: prev_t is NaN */
         for (r = 0; r < {r}; ++r)
             for (i = 0; i < {k}; ++i) e->prior[r][i] = GX_C({1.0 / (r * k)!r});
         e->ring_next = e->ring_count = 0;
@@ -123,7 +122,6 @@ static gaitexp_real est_update(gaitexp_estimator_state *e, gaitexp_time t_s, gai
         hmm_predict(e, dt, m);
     }}
     e->prev_t = t_s;
-    e->seen = 1;
     if (x != x || x - x != GX_C(0.0)) {{ /* not finite: the prediction is the posterior, no phase */
         tot = GX_C(0.0);
         for (r = 0; r < {r}; ++r)

@@ -6,7 +6,8 @@ description: |
   replayed (segmentation=events smoother.wrap=false: the oracle, no latency to bridge), thigh only on all 13 modes of HipExo (segmentation=thigh, in-sample and leave-one-subject-out,
   also label-free estimator=piecewise_online) and with the foot IMU on the Xsens walks
   (segmentation=foot_acc, in-sample: one subject); and the trigger-free thigh-only device
-  (+experiment=realtime_hmm: estimator=phase_hmm, a forward filter of the phase); s̃ RMSE
+  (+experiment=realtime_hmm: estimator=phase_hmm, a forward filter of the phase, heel strikes where
+  its phase wraps); s̃ RMSE
   linear and circular, the trigger report, the paper's Fig. 7 analogue per mode.
   Run: gaitexp-pipeline run realtime dataset=tidy dataset.root=../shared/data/real --publish docs/results/tables
   Results and reading: docs/results/realtime_tracking.md.
@@ -61,12 +62,12 @@ outs:
       hipexo_streaming_label_free_loso: "`segmentation=thigh`, streaming, `piecewise_online` (no label), LOSO"
       hipexo_streaming_loso_max_sample: "`segmentation=thigh`, streaming, LOSO, restart from the maximum's first sample (`peak_*=0`)"
       hipexo_streaming_loso_offline_trigger: "`segmentation=thigh`, streaming, LOSO, offline trigger settings (`trigger_preset=offline`: stance bumps not ignored, delay not capped)"
-      hipexo_hmm_in_sample: "none: `phase_hmm` (thigh only, no trigger), streaming, in-sample"
-      hipexo_hmm_batch_loso: "none: `phase_hmm`, batch, LOSO"
-      hipexo_hmm_loso: "none: `phase_hmm`, streaming, LOSO"
-      hipexo_hmm_label_free_loso: "none: `phase_hmm`, streaming, no label (`model_by=global`), LOSO"
+      hipexo_hmm_in_sample: "where the phase wraps (`phase_hmm`, thigh only, no trigger), streaming, in-sample"
+      hipexo_hmm_batch_loso: "`phase_hmm` (no heel strikes read), batch, LOSO"
+      hipexo_hmm_loso: "where the phase wraps (`phase_hmm`), streaming, LOSO"
+      hipexo_hmm_label_free_loso: "where the phase wraps (`phase_hmm`), streaming, no label (`model_by=global`), LOSO"
       xsens_recorded: "recorded (`segmentation=events`)"
-      xsens_hmm: "none: `phase_hmm` (thigh only, no trigger), streaming"
+      xsens_hmm: "where the phase wraps (`phase_hmm`, thigh only, no trigger), streaming"
       xsens_batch: "`segmentation=foot_acc`, batch"
       xsens_streaming: "`segmentation=foot_acc`, streaming"
     columns:
@@ -98,9 +99,10 @@ outs:
     columns: *modes
   - kind: heel_strikes
     name: thigh_only_heel_strikes
-    title: "Thigh only (HipExo): heel strikes from the thigh per mode, batch vs streaming (LOSO)"
-    jobs: [hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso]
-    short: {hipexo_batch_loso: batch, hipexo_streaming_loso: streaming, hipexo_streaming_label_free_loso: "no label"}
+    title: "Thigh only (HipExo, LOSO): heel strikes per mode from the thigh trigger (batch, streaming, no label) and where `phase_hmm`'s phase wraps (per mode, no label)"
+    jobs: [hipexo_batch_loso, hipexo_streaming_loso, hipexo_streaming_label_free_loso, hipexo_hmm_loso, hipexo_hmm_label_free_loso]
+    short: {hipexo_batch_loso: batch, hipexo_streaming_loso: streaming, hipexo_streaming_label_free_loso: "no label",
+            hipexo_hmm_loso: "phase_hmm", hipexo_hmm_label_free_loso: "phase_hmm no label"}
   - kind: columns
     name: foot_imu
     title: "Foot IMU (Xsens walks, 1 subject, level walking, in-sample): phase, trigger and knee tracking"
@@ -119,9 +121,9 @@ outs:
       - {signal: knee_sim_vs_desired, metric: RMSE, head: "knee sim−des RMSE"}
   - kind: heel_strikes
     name: foot_imu_heel_strikes
-    title: "Foot IMU (Xsens): heel strikes from the foot acceleration"
-    jobs: [xsens_batch, xsens_streaming]
-    short: {xsens_batch: batch, xsens_streaming: streaming}
+    title: "Foot IMU (Xsens): heel strikes from the foot acceleration, and where the thigh-only `phase_hmm` phase wraps"
+    jobs: [xsens_batch, xsens_streaming, xsens_hmm]
+    short: {xsens_batch: batch, xsens_streaming: streaming, xsens_hmm: "phase_hmm"}
     modes: [LW]
   - {kind: realtime, name: foot_imu_vs_paper, job: xsens_streaming, n_cycles: 6, modes: [LW_slow, LW]}
   - {kind: realtime_modes, name: fig7_thigh_only, job: hipexo_streaming_in_sample, n_cycles: 4, title: "thigh only, streaming, in-sample"}

@@ -493,9 +493,9 @@ def test_stance_bump_job_moves_heel_strikes(realtime_jobs):
     ("thigh_no_mid_anchor", ["time_s", "thigh_deg", "mode"]),
     ("thigh_stance_bump", ["time_s", "thigh_deg", "mode"]),
     ("thigh_mid_anchor_walker", ["time_s", "thigh_deg", "mode"]),
-    # the recorded heel strikes are only echoed: the phase never reads them (tests/test_phase_hmm.py)
-    ("hmm", ["time_s", "thigh_deg", "mode", "heel_strike"]),
-    ("hmm_label_free", ["time_s", "thigh_deg", "heel_strike"]),
+    # no trigger: the heel strikes are where the phase wraps (plant.heel_strike_from=phase)
+    ("hmm", ["time_s", "thigh_deg", "mode"]),
+    ("hmm_label_free", ["time_s", "thigh_deg"]),  # the thigh alone: no foot sensor, no label, no heel strikes
 ])
 def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
     result, job_dir, exe, export_inputs = realtime_jobs[name]
@@ -510,17 +510,19 @@ def test_c_trigger_replay_equals_the_streamed_job(realtime_jobs, name, inputs):
 @needs_cc
 def test_c_phase_hmm_edge_stream_behaves_as_the_twin(realtime_jobs):
     """phase_hmm: NaN runs, repeated and backward stamps, a 0.8 s gap, mode switches, an unknown label:
-    C == PhaseTracker; the heel-strike column changes nothing."""
+    C == PhaseTracker (heel strikes where the phase wraps); a heel-strike column is not read."""
     result, _, exe, _ = realtime_jobs["hmm"]
     fitted = result.models["all"]
     t, thigh, _, modes, _, _ = edge_stream()
-    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None)
+    tracker = PhaseTracker(fitted["estimator"], fitted["smoother"], None, heel_strikes_from_phase=True)
     ref = [tracker.update(float(t[i]), float(thigh[i]), False, modes[i]) for i in range(len(t))]
+    ref_hs = np.array([p.heel_strike for p in ref])
     for hs in (np.zeros(len(t), dtype=int), (np.arange(len(t)) % 37 == 0).astype(int)):
         o = replay_frame(exe, pd.DataFrame({"time_s": t, "thigh_deg": thigh, "mode": modes, "heel_strike": hs}))
+        assert np.array_equal(o["heel_strike"].to_numpy() == 1, ref_hs)
         assert max_err(o["s_hat"], [p.s_hat for p in ref]) <= PHASE_TOL
         assert max_err(o["s_tilde"], [p.s_tilde for p in ref]) <= PHASE_TOL
-    assert np.isfinite([p.s_hat for p in ref]).sum() > 0.9 * len(t)
+    assert np.isfinite([p.s_hat for p in ref]).sum() > 0.9 * len(t) and ref_hs[1:].sum() >= 3
 
 
 def test_phase_hmm_table_with_a_non_finite_number_is_refused(tmp_path):
@@ -618,11 +620,10 @@ REAL_STREAMED = [
     pytest.param("hipexo_thigh_offline_trigger", ["dataset.root=../shared/data/real/hipexo", *REALTIME, "segmentation=thigh",
                                                   "trigger_preset=offline"],
                  ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
-    # no trigger: estimator=phase_hmm (the heel-strike column is echoed, not read by the phase)
-    ("xsens_hmm", ["dataset.root=../shared/data/real/xsens", "+experiment=realtime_hmm"],
-     ["time_s", "thigh_deg", "mode", "heel_strike"]),
+    # no trigger: estimator=phase_hmm, heel strikes where its phase wraps
+    ("xsens_hmm", ["dataset.root=../shared/data/real/xsens", "+experiment=realtime_hmm"], ["time_s", "thigh_deg", "mode"]),
     pytest.param("hipexo_hmm", ["dataset.root=../shared/data/real/hipexo", "+experiment=realtime_hmm"],
-                 ["time_s", "thigh_deg", "mode", "heel_strike"], marks=pytest.mark.slow),
+                 ["time_s", "thigh_deg", "mode"], marks=pytest.mark.slow),
 ]
 
 

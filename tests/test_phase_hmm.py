@@ -1,9 +1,15 @@
 """estimator=phase_hmm: the forward filter locks onto the phase from the thigh alone, wraps at the
-heel strikes, ignores the reported ones, follows the mode label; batch == streaming."""
+heel strikes, ignores the reported ones, follows the mode label; batch == streaming. Its wraps as the
+device's heel strikes (plant.heel_strike_from=phase: gaitexp.streaming.PhaseWrap)."""
+import math
+
 import numpy as np
 import pytest
 
 from gaitexp.estimators.phase_hmm import PhaseHmmEstimator, cycle_velocity_deg_s
+from gaitexp.estimators.time_based import TimeBasedEstimator
+from gaitexp.smoothers.none import NoSmoother
+from gaitexp.streaming import PhaseTracker, PhaseWrap
 from gaitexp.trials.profiles import ModeProfile
 
 GRID = np.linspace(0, 1, 101)
@@ -110,3 +116,73 @@ def test_bad_settings_and_thin_training_data_are_named():
     assert est.modes_on_global_ == ["RA"] and est.model_key("RA") == "*"
     with pytest.raises(ValueError, match="fewer than 2 with a complete thigh_deg curve"):
         PhaseHmmEstimator().fit({"*": profile("*", n=1)})
+
+
+# heel strikes where the phase wraps ------------------------------------------------------------
+def fired(phases, times=None, max_gap_s=0.5):
+    w = PhaseWrap(max_gap_s)
+    times = np.arange(len(phases)) * 0.01 if times is None else times
+    return [i for i, (t, s) in enumerate(zip(times, phases)) if w.update(float(t), float(s))]
+
+
+def test_one_heel_strike_per_forward_wrap_at_the_wrap_sample():
+    s = (np.arange(0, 400) / 100.0) % 1.0  # four cycles of 100 samples
+    assert fired(s) == [100, 200, 300]  # the first cycle arms it
+
+
+def test_dither_across_the_wrap_reports_one_and_backwards_none():
+    s = [0.3, 0.5, 0.8, 0.98, 0.01, 0.99, 0.02, 0.97, 0.03, 0.1]
+    assert fired(s) == [4]  # disarmed until the phase is back in mid-stride
+    assert fired([0.5, 0.3, 0.1, 0.02, 0.98, 0.9, 0.7, 0.5]) == []  # a phase running backwards over the wrap
+
+
+def test_a_break_or_a_nan_phase_disarms():
+    s = [0.5, 0.9, 0.1]
+    assert fired(s, times=[0.0, 0.01, 0.02]) == [2]
+    assert fired(s, times=[0.0, 0.01, 0.8]) == []  # gap > max_gap_s: the estimator restarted
+    assert fired([0.5, math.nan, 0.9, 0.1]) == []
+
+
+def tracker(**kw):
+    sm = NoSmoother().fit({"*": profile("*"), "LW": profile("LW"), "SD": profile("SD", 0.8, 30.0, seed=1)})
+    return PhaseTracker(fitted(), sm, None, heel_strikes_from_phase=True, **kw)
+
+
+def test_tracker_reports_a_heel_strike_near_every_true_one_and_restarts_the_rate_there():
+    t, s, x = walk(T=1.1)
+    tr = tracker()
+    out = [tr.update(float(t[i]), float(x[i]), heel_strike=(i % 50 == 0), mode="LW") for i in range(len(t))]
+    hs = np.flatnonzero([p.heel_strike for p in out])
+    assert hs[0] == 0  # the tracker's forced start
+    true = np.flatnonzero(np.diff(s) < -0.5) + 1
+    true = true[t[true] > 5.0]
+    det = hs[t[hs] > 4.95]
+    assert len(det) == len(true) and np.all(np.abs(t[det] - t[true]) < 0.03)  # the reported flags are not read
+    rate = np.array([p.rate_per_s for p in out])
+    assert np.all(rate[det] == tr.sm.smoother.prior_rate("LW"))  # the smoother restarts at the wrap
+    assert rate[t > 5.0].min() > -20.0  # no -1/dt (-200 /s) spike where s_hat drops from 1 to 0
+
+
+def test_only_a_self_timed_estimator_places_heel_strikes():
+    est = TimeBasedEstimator().fit({"*": profile("*")})
+    with pytest.raises(ValueError, match="estimator=time_based restarts its phase at heel strikes"):
+        PhaseTracker(est, NoSmoother().fit({"*": profile("*")}), None, heel_strikes_from_phase=True)
+
+
+def test_realtime_hmm_job_reports_the_wraps_against_the_recorded_heel_strikes():
+    import gaitexp
+
+    r = gaitexp.run(["+experiment=realtime_hmm", "tracking=none", "figures.enabled=false"])
+    m = r.metrics
+    pooled = m[(m["mode"] == "all") & (m["subject"] == "all") & (m["signal"] == "heel_strike")].set_index("metric")["value"]
+    assert pooled["n_recorded"] > 50 and pooled["matched_pct"] > 90 and pooled["false_pct"] < 10
+    assert r.summary["heel_strikes"]["detections"].startswith("streamed, where the phase wraps")
+    hs = r.traces["heel_strike_rt"].to_numpy(bool)
+    assert 0.5 * pooled["n_recorded"] < hs.sum() < 2 * pooled["n_recorded"]
+
+
+def test_heel_strikes_from_phase_need_a_self_timed_estimator_in_a_job():
+    import gaitexp
+
+    with pytest.raises(ValueError, match="plant.heel_strike_from=phase: estimator=piecewise_sigmoid restarts"):
+        gaitexp.run(["+experiment=realtime_hmm", "estimator=piecewise_sigmoid", "tracking=none", "figures.enabled=false"])

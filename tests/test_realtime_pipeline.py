@@ -48,16 +48,18 @@ def test_realtime_pipeline_on_a_small_tree(tmp_path):
     recorded, streamed = pooled["recorded (`segmentation=events`), in-sample"], pooled["`segmentation=thigh`, streaming, LOSO"]
     assert recorded[3:] == ["-"] * 4  # no trigger report on the recorded heel strikes
     assert all(c not in ("-", "") for c in recorded[:3] + streamed)  # linear + circular s̃, ŝ circ, trigger
-    hmm, hmm_batch = pooled["none: `phase_hmm`, streaming, LOSO"], pooled["none: `phase_hmm`, batch, LOSO"]
-    assert hmm[3:] == ["-"] * 4 and hmm[1] == hmm[2]  # no trigger, s̃ = ŝ
-    assert hmm == hmm_batch and all(c not in ("-", "") for c in hmm[:3])
+    hmm = pooled["where the phase wraps (`phase_hmm`), streaming, LOSO"]
+    hmm_batch = pooled["`phase_hmm` (no heel strikes read), batch, LOSO"]
+    assert hmm[1] == hmm[2] and all(c not in ("-", "") for c in hmm)  # s̃ = ŝ; the wraps' trigger report
+    assert hmm[:3] == hmm_batch[:3] and hmm_batch[3:] == ["-"] * 4  # batch = streaming; no device heel strikes in batch
     per_mode = pd.read_csv(tables / "thigh_only_s_tilde_circ_per_mode.csv")
     assert {"LW", "RA", "SD", "LW-RA", "SD-LW", "all"} <= set(per_mode.columns)
     hs = md_rows(tables / "thigh_only_heel_strikes.md")
-    assert {"LW", "RA", "SD", "all"} <= set(hs)
+    assert {"LW", "RA", "SD", "all"} <= set(hs) and len(hs["all"]) == 1 + 5 * 4  # recorded + 5 detectors x 4
+    assert all(c != "-" for c in hs["all"])
     foot = md_rows(tables / "foot_imu.md")
     assert set(foot) == {"recorded (`segmentation=events`)", "`segmentation=foot_acc`, batch", "`segmentation=foot_acc`, streaming",
-                         "none: `phase_hmm` (thigh only, no trigger), streaming"}
+                         "where the phase wraps (`phase_hmm`, thigh only, no trigger), streaming"}
     assert foot["`segmentation=foot_acc`, streaming"][-1] != "-"  # knee tracking on the simulated prosthesis
     assert "(7.50)" in (tables / "foot_imu_vs_paper.md").read_text()  # the paper's real-time s̃ RMSE beside
     figs = rep.out_dir / "figures"

@@ -1,9 +1,10 @@
 # @package _global_
 # The thigh-only device without a heel-strike trigger: estimator=phase_hmm filters the phase from
-# the thigh angle and velocity sample by sample (a heel strike is where its phase wraps), s̃ = ŝ,
-# controller every 0.03 s on the simulated prosthesis as under +experiment=realtime.
-# segmentation=events only replays the recorded heel strikes for the plant's bookkeeping: the
-# phase never reads them (the estimator ignores heel strikes), so the job has no trigger report.
+# the thigh angle and velocity sample by sample, s̃ = ŝ, controller every 0.03 s on the simulated
+# prosthesis as under +experiment=realtime. The device's heel strikes are where its phase wraps
+# (plant.heel_strike_from=phase: gaitexp.streaming.PhaseWrap), reported against the recorded ones
+# in the trigger report; the smoother restarts there. segmentation=events gives the batch path
+# (plant.phase_source=batch) the recorded heel strikes; the phase never reads them.
 defaults:
   - override /controller: virtual_constraint_pd
   - override /plant: prosthesis
@@ -16,4 +17,4 @@ controller:
   control_period_s: 0.03
 plant:
   phase_source: stream
-  heel_strike_from: trigger
+  heel_strike_from: phase

@@ -47,6 +47,9 @@ class PhaseEstimator:
     #: pandas categorical or an array: index it, e.g. ``segment_labels(mode_labels, starts)``).
     #: Subclasses that carry anything across resets must set it False.
     segment_local: bool = False
+    #: True when the estimator never restarts at a heel strike (its phase runs on by itself and
+    #: wraps at 1): its wraps can place the heel strikes (``plant.heel_strike_from=phase``).
+    keeps_own_phase: bool = False
 
     def __init__(self, model_by: str = "mode"):
         if model_by not in MODEL_BY:

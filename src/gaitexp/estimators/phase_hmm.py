@@ -68,6 +68,7 @@ def cycle_velocity_deg_s(curves: np.ndarray, phase: np.ndarray, duration_s: np.n
 @stage("estimator", "phase_hmm")
 class PhaseHmmEstimator(PhaseEstimator):
     name = "phase_hmm"
+    keeps_own_phase = True  # heel strikes are ignored: plant.heel_strike_from=phase places them at its wraps
 
     def __init__(self, rate_levels: tuple = (0.8, 0.9, 1.0, 1.1, 1.25), rate_switch_per_s: float = 0.2,
                  phase_diffusion: float = 0.005, likelihood_weight: float = 0.01, velocity_window_s: float = 0.02,

@@ -161,12 +161,16 @@ def detection_source(segmenter, plant) -> tuple[str, str] | None:
     streaming twin replays them).
 
     A streaming plant (``plant.phase_source=stream``) reports what the device computed: its
-    heel strikes are ``heel_strike_rt`` (the segmentation's streaming twin, or its batch
-    detections replayed); otherwise the segmentation's ``heel_strike_detected``."""
+    heel strikes are ``heel_strike_rt`` (the segmentation's streaming twin, its batch
+    detections replayed, or where its phase wrapped: ``heel_strike_from=phase``, whatever the
+    segmentation); otherwise the segmentation's ``heel_strike_detected``."""
     seg = getattr(segmenter, "name", "")
+    streamed = getattr(plant, "phase_source", "batch") == "stream"
+    if streamed and getattr(plant, "heel_strike_from", "") == "phase":
+        return "heel_strike_rt", "streamed, where the phase wraps (plant.heel_strike_from=phase)"
     if seg == "events":
         return None
-    if getattr(plant, "phase_source", "batch") == "stream":
+    if streamed:
         return "heel_strike_rt", f"streamed, segmentation={seg}"
     return "heel_strike_detected", f"batch, segmentation={seg}"
 

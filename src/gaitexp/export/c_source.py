@@ -1170,11 +1170,14 @@ const char *gaitexp_mode_name(int mode) {{
             body.append(c_trigger.in_double(_clock_code(comp["clock"], prefix)))
     body += [est_fn, sm_fn, _controller_code(ctl)]
     trig = spec.trigger if c_trigger.online(spec.trigger) else None
-    trig_init, online_fn = "", ""
+    trig_init, online_fn, on_phase = "", "", c_trigger.on_phase(trig)
     if trig:
         body.append(c_trigger.code(trig))
         trig_init = "\n    trigger_init(&tr->trig);"
-        online_fn = ONLINE_FN
+        online_fn = ONLINE_PHASE_FN if on_phase else ONLINE_FN
+    first_decl = "\n    int first = !tr->started;" if on_phase else ""
+    wrap_call = ("\n    heel_strike = trigger_update(&tr->trig, t_s, s_hat) || first; /* where the phase wraps */"
+                 if on_phase else "")
     body.append(f"""
 void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
     int j;
@@ -1204,13 +1207,13 @@ void gaitexp_tracker_init(gaitexp_tracker *tr, int mode) {{
 static gaitexp_phase tracker_step(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg, int heel_strike,
                                   gaitexp_real lag_s, gaitexp_real since_max_s, int mode) {{
     gaitexp_real s_hat, s_tilde, rate;
-    int stage;
+    int stage;{first_decl}
     if (mode < 0) mode = tr->mode;
     else if (mode >= GAITEXP_N_MODES) mode = tr->mode = GAITEXP_MODE_GLOBAL;
     else tr->mode = mode;
     heel_strike = heel_strike != 0;
     if (!tr->started) heel_strike = tr->started = 1;
-    {est_call}
+    {est_call}{wrap_call}
     {sm_call}
     tr->last.s_hat = s_hat;
     tr->last.s_tilde = s_tilde;
@@ -1258,6 +1261,19 @@ gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_
         since_max_s = GX_TNAN;
     }
     return tracker_step(tr, t_s, thigh_deg, heel_strike, (gaitexp_real)lag_s, (gaitexp_real)since_max_s, mode);
+}
+"""
+
+ONLINE_PHASE_FN = """
+gaitexp_phase gaitexp_tracker_update_online(gaitexp_tracker *tr, gaitexp_time t_s, gaitexp_real thigh_deg,
+                                            gaitexp_real foot_acc_up_mps2, int mode) {
+    (void)foot_acc_up_mps2; /* the heel strikes come from the phase (PhaseWrap in tracker_step) */
+    if (!(t_s > tr->t_prev)) {
+        tr->n_ignored++;
+        return tr->last;
+    }
+    tr->t_prev = t_s;
+    return tracker_step(tr, t_s, thigh_deg, 0, GX_C(0.0), GX_NAN, mode);
 }
 """
 

@@ -11,13 +11,17 @@ Online triggers, the streaming twins of the job's ``segmentation`` (``segmenter.
 acceleration) and ``thigh`` (:class:`gaitexp.segmentation.thigh.OnlineThigh`, the thigh
 angle alone), both with their :class:`StridePrior` and :class:`ThighMaxima`; ``events``
 replays recorded heel strikes, so it is an ``external`` trigger (the ``heel_strike``
-column).
+column). ``plant.heel_strike_from=phase`` (an estimator that keeps its own phase) is the
+``phase_wrap`` trigger (:class:`gaitexp.streaming.PhaseWrap`): it reads the estimator's phase,
+so the tracker runs it between the estimator and the smoother, and reads no sensor of its own.
 """
 from __future__ import annotations
 
 import math
 
 from ..segmentation.thigh import PEAK_FALL_DEG, PEAK_RING, PEAK_RISE5_DEG, PEAK_RISE_DEG
+from ..streaming.phase_wrap import ARM_HI, ARM_LO, WRAP_DROP
+from ..trials.recording import MAX_GAP_S
 from .c_spec import ExportError
 
 PROSTHESIS = "gaitexp.plant.prosthesis.ProsthesisPlant"
@@ -33,6 +37,7 @@ def _lit(v: float) -> str:
 FOOT_ACC = "gaitexp.segmentation.foot_acc.FootAccSegmenter"
 THIGH = "gaitexp.segmentation.thigh.ThighSegmenter"
 EVENTS = "gaitexp.segmentation.events.EventSegmenter"
+PHASE_HMM = "gaitexp.estimators.phase_hmm.PhaseHmmEstimator"
 FOOT_ACC_KEYS = ("column", "threshold_mps2", "refractory_s", "mark", "gate", "gate_frac", "after_s", "min_swing_deg",
                  "gate_drop_deg", "top_frac", "min_jerk_mps3", "min_stride_phase", "stride_gain", "latency_s")
 THIGH_KEYS = ("min_swing_deg", "drop_deg", "delay_s", "refractory_s", "causal", "lowpass_hz", "delay_s_per_deg",
@@ -80,7 +85,8 @@ def _segmentation_trigger(seg: dict) -> dict:
             raise ExportError(f"segmentation.lowpass_hz={st['lowpass_hz']}: the thigh trigger's low-pass is designed for "
                               "each trial's sample rate, which the C tracker does not know: export a job with lowpass_hz=null")
         return {"kind": "thigh", "inputs": (), **st}
-    raise ExportError(f"segmentation {target!r} has no streaming twin the C tracker can run (supported: foot_acc, thigh, events)")
+    raise ExportError(f"segmentation {target!r} has no streaming twin the C tracker can run (supported: foot_acc, thigh, events; "
+                      "or plant.heel_strike_from=phase with estimator=phase_hmm)")
 
 
 def trigger_spec(cfg: dict) -> dict | None:
@@ -96,6 +102,13 @@ def trigger_spec(cfg: dict) -> dict | None:
             raise ExportError("plant.heel_strike_from=segmentation with smoother.reset_lag=true: the batch detections' "
                               "latencies are not a device input; export a job with heel_strike_from=trigger")
         return {"kind": "external", "inputs": ("heel_strike",), "control_period_s": period}
+    if plant.get("heel_strike_from") == "phase":
+        est = cfg.get("estimator") or {}
+        if est.get("_target_") != PHASE_HMM:
+            raise ExportError(f"plant.heel_strike_from=phase: estimator {est.get('_target_')!r} restarts at heel strikes; "
+                              "only estimator=phase_hmm places them where its phase wraps")
+        return {"kind": "phase_wrap", "inputs": (), "max_gap_s": float(est.get("max_gap_s", MAX_GAP_S)),
+                "control_period_s": period}
     if "trigger" in plant:
         raise ExportError("config.yaml plant.trigger: a realtime job written before the segmentation's streaming twins "
                           "(its FootImpactTrigger is gone): re-run the job to export it")
@@ -105,6 +118,11 @@ def trigger_spec(cfg: dict) -> dict | None:
 def online(spec: dict | None) -> bool:
     """Whether the tracker runs its own trigger (an update_online entry point)."""
     return spec is not None and spec["kind"] != "external"
+
+
+def on_phase(spec: dict | None) -> bool:
+    """Whether the trigger reads the estimator's phase (runs between estimator and smoother)."""
+    return spec is not None and spec["kind"] == "phase_wrap"
 
 
 PRIOR_FIELDS = """    gaitexp_time prior_last_t;   /* StridePrior */
@@ -183,6 +201,11 @@ def _state_fields(spec: dict) -> str:
     gaitexp_real prev_a, lo, hi, cur_lo, cur_hi;
     int above;
     unsigned long n_events;
+"""
+    if spec["kind"] == "phase_wrap":
+        return """    int armed;                   /* PhaseWrap */
+    gaitexp_real prev_s;
+    gaitexp_time prev_t;
 """
     if spec["kind"] == "thigh":
         shape = PEAK_FIELDS if _peak_shape(spec) else ""
@@ -271,6 +294,32 @@ def code(spec: dict) -> str:
 
 
 def _code(spec: dict) -> str:
+    if spec["kind"] == "phase_wrap":
+        return f"""
+/* PhaseWrap (streaming/phase_wrap.py): a heel strike where the estimator's phase drops by more than
+ * {WRAP_DROP!r} cycle from one sample to the next, armed once the phase was in [{ARM_LO!r}, {ARM_HI!r}]; a recording break
+ * (the estimator's max_gap_s) or a NaN phase disarms it */
+static void trigger_init(gaitexp_trigger_state *g) {{
+    g->armed = 0;
+    g->prev_s = GX_NAN;
+    g->prev_t = GX_NAN;
+}}
+
+static int trigger_update(gaitexp_trigger_state *g, gaitexp_time t_s, gaitexp_real s_hat) {{
+    int fired;
+    if (!(t_s > g->prev_t && t_s - g->prev_t <= {_lit(spec['max_gap_s'])})) {{
+        g->armed = 0;
+        g->prev_s = GX_NAN;
+    }}
+    g->prev_t = t_s;
+    fired = g->armed && g->prev_s - s_hat > {_lit(WRAP_DROP)};
+    if (fired) g->armed = 0;
+    if ({_lit(ARM_LO)} <= s_hat && s_hat <= {_lit(ARM_HI)}) g->armed = 1;
+    else if (s_hat != s_hat) g->armed = 0;
+    g->prev_s = s_hat;
+    return fired;
+}}
+"""
     if spec["kind"] == "foot_acc":
         gate = spec["gate"]
         if gate == "none":

@@ -39,7 +39,7 @@ SIM_COLUMNS = ("knee_sim_deg", "ankle_sim_deg", "knee_current_a", "ankle_current
 #: phase_source=stream: what the device computed, held from its last tick (replace the batch columns)
 STREAM_COLUMNS = ("s_hat", "s_tilde", "phase_rate_per_s", "stage", "knee_desired_deg", "ankle_desired_deg", "heel_strike_rt")
 PHASE_SOURCES = ("batch", "stream")
-HEEL_STRIKE_FROM = ("trigger", "segmentation")
+HEEL_STRIKE_FROM = ("trigger", "segmentation", "phase")
 DEG = math.pi / 180.0
 
 
@@ -140,8 +140,10 @@ class StreamedPhase:
     has come), the controller at its own period reads the tracker's latest output, as on
     a device whose IMU loop is faster than its command loop. Heel strikes come from the
     streaming twin of the job's segmentation (``heel_strike_from: trigger``: ``segmenter.online()``
-    fed sample by sample; the ``events`` twin replays the recorded ones) or from the job's
-    batch detections (``segmentation``). A causal segmenter's batch ``detect`` is its twin,
+    fed sample by sample; the ``events`` twin replays the recorded ones), from the job's
+    batch detections (``segmentation``) or, for an estimator that keeps its own phase
+    (``phase_hmm``), where that phase wraps (``phase``: :class:`gaitexp.streaming.PhaseWrap`,
+    no trigger, no heel-strike input). A causal segmenter's batch ``detect`` is its twin,
     so both give the same heel strikes and the streamed phase equals the batch one. The
     label is the oracle mode of the sample, as in the paper's protocol.
     """
@@ -174,8 +176,12 @@ class StreamedPhase:
             dt = np.diff(np.asarray(self.t))
             trigger = segmenter.online(float(1.0 / np.median(dt)) if len(dt) else None)
             # the events twin replays the recorded heel strikes (= the events segmentation's detections)
+        elif plant.heel_strike_from == "phase" and not getattr(estimator, "keeps_own_phase", False):
+            raise ValueError(f"plant.heel_strike_from=phase: estimator={estimator.name} restarts its phase at heel strikes, "
+                             "so its phase cannot place them (use estimator=phase_hmm)")
         self.trigger = trigger
-        self.tracker = PhaseTracker(estimator, smoother, None, trigger=trigger)
+        self.tracker = PhaseTracker(estimator, smoother, None, trigger=trigger,
+                                    heel_strikes_from_phase=plant.heel_strike_from == "phase")
         self.rec = np.full((n, 5), np.nan)
         self.j = 0  # next sample to feed
         self.tick_t = np.asarray(tick_t, dtype=float)
@@ -253,7 +259,7 @@ class ProsthesisPlant(Plant):
         coulomb_velocity_eps_rad_s: float = 0.02,  # Coulomb friction ramps linearly below this speed
         velocity_from: str = "encoder",  # encoder: controller differentiates the encoder | drive: the drive reports it
         phase_source: str = "batch",  # batch: the job's s_tilde, held at the ticks | stream: PhaseTracker once per tick
-        heel_strike_from: str = "trigger",  # stream only: trigger (the segmentation's streaming twin) | segmentation (its batch detections)
+        heel_strike_from: str = "trigger",  # stream only: trigger (the segmentation's streaming twin) | segmentation (its batch detections) | phase (where a self-timed estimator's phase wraps)
         knee: KneeDriveConf = KneeDriveConf(),
         ankle: AnkleDriveConf = AnkleDriveConf(),
     ):

@@ -13,12 +13,18 @@ e.g. ``FootAccSegmenter(mark="crossing").online()``) the trigger decides from th
 (thigh, foot acceleration; the ``heel_strike`` flag is its input, read only by the
 ``events`` twin, the recorded-event oracle) and passes its detection latency ``lag_s`` to a
 smoother with ``reset_lag``; without a trigger the ``heel_strike`` flag is the reset.
+With ``heel_strikes_from_phase`` (an estimator that keeps its own phase, e.g. ``phase_hmm``)
+neither: a heel strike is where the estimator's phase wraps (:class:`PhaseWrap`), and the
+smoother restarts there.
 No state grows with the stream: every object keeps a fixed set of floats.
 """
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
+
+from ..trials.recording import MAX_GAP_S
+from .phase_wrap import PhaseWrap
 
 
 class PhaseSample(NamedTuple):
@@ -36,10 +42,16 @@ class PhaseTracker:
     """Estimator + smoother (+ controller) for one leg, one sample at a time."""
 
     __slots__ = ("est", "sm", "ctl", "trigger", "mode", "started", "last", "t_prev", "n_ignored", "estimator", "thigh_only",
-                 "lag_reset")
+                 "lag_reset", "wrap")
 
-    def __init__(self, estimator, smoother, controller=None, trigger=None, mode=None):
+    def __init__(self, estimator, smoother, controller=None, trigger=None, mode=None, heel_strikes_from_phase=False):
         self.estimator = estimator
+        self.wrap = None
+        if heel_strikes_from_phase:
+            if not getattr(estimator, "keeps_own_phase", False) or trigger is not None:
+                raise ValueError(f"heel strikes from the phase: estimator={estimator.name} restarts its phase at heel strikes "
+                                 "(only an estimator that keeps its own phase, e.g. phase_hmm, places them), and no trigger")
+            self.wrap = PhaseWrap(getattr(estimator, "max_gap_s", MAX_GAP_S))
         self.thigh_only = tuple(estimator.signals) == ("thigh_deg",)
         self.est = estimator.online(mode)
         self.sm = smoother.online(mode)
@@ -60,7 +72,8 @@ class PhaseTracker:
         With a ``trigger`` the trigger decides whether this sample is a heel strike (the flag is
         its input: the recorded event the ``events`` twin replays) and gives the detection
         latency; without one the flag is the heel strike and ``lag_s`` (``since_max_s``) its
-        latency (time since the thigh maximum).
+        latency (time since the thigh maximum). With ``heel_strikes_from_phase`` the flag is
+        ignored: the heel strikes are where the estimator's phase wraps.
         An estimator reading other signals (``estimator.signals``) gets them by name, e.g.
         ``update(t_s, heel_strike=hs, knee_deg=k)``.
 
@@ -86,10 +99,15 @@ class PhaseTracker:
         elif trig is not None:
             lag_s = trig.lag_s
             since_max_s = getattr(trig, "since_max_s", math.nan)
-        if not self.started:
+        first = not self.started
+        if first:
             heel_strike = self.started = True
+        elif self.wrap is not None:
+            heel_strike = False
         x = thigh_deg if self.thigh_only else self.estimator.select_input({"thigh_deg": thigh_deg, **signals})
         s_hat, stage = self.est.update(t_s, x, heel_strike, mode)
+        if self.wrap is not None:
+            heel_strike = self.wrap.update(t_s, s_hat) or first
         if self.lag_reset:
             s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode, lag_s, since_max_s)
         else:

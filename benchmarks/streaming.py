@@ -9,7 +9,8 @@ and the device's noise) on a small synthetic set, then replays a 1-hour stream (
 the recorded heel strikes and with the foot-IMU and thigh triggers (the segmenters' twins; the
 thigh one with the device's settings, ``conf/trigger_settings/thigh_realtime.yaml``); and
 ``+experiment=realtime_hmm``'s trigger-free tracker (``phase_hmm``: estimator=phase_hmm,
-smoother=none), which reads no heel strike:
+smoother=none, heel strikes where its phase wraps: ``PhaseTracker(..., heel_strikes_from_phase=True)``),
+which reads no heel strike:
 
 * time: each sample's ``update`` and ``update`` + ``step`` timed with ``perf_counter_ns``;
   median and 99th percentile in microseconds (timer overhead measured in the same run and
@@ -98,21 +99,23 @@ def main() -> None:
         times = np.empty(n_samples if timed else 0, dtype=np.int64)
         times_update = np.empty(n_samples if timed else 0, dtype=np.int64)  # tracker (+ trigger) alone
         snap = None
+        n_reported = 0  # heel strikes the tracker reported (restarts), counted outside the timed calls
         for i in range(n_samples):
             j = i % n_base
             t_s = i * dt
             hs = None if use_trigger else hs_rec[j]
             a = clock()
-            update(t_s, thigh[j], hs, mode[j], acc[j])
+            ph = update(t_s, thigh[j], hs, mode[j], acc[j])
             u = clock()
             step(t_s, knee[i % 997], 0.0)
             b = clock()
+            n_reported += ph[4]
             if timed:
                 times[i] = b - a
                 times_update[i] = u - a
             if i == snapshot_at:
                 snap = tracemalloc.take_snapshot()
-        return times, times_update, snap
+        return times, times_update, snap, n_reported
 
     def pct(ns, q):
         return float(np.percentile((ns - overhead_ns) / 1000.0, q))
@@ -126,28 +129,28 @@ def main() -> None:
                                      ("thigh trigger", ThighSegmenter(**thigh_settings).online(args.rate_hz), min(n, 200000))):
             gc.collect()
             tracker = PhaseTracker(est, sm, ctl, trigger=trigger)
-            t_all, t_upd, _ = replay(tracker, n_run, True, trigger is not None)
+            t_all, t_upd, _, _ = replay(tracker, n_run, True, trigger is not None)
             n_hs = trigger.n_events if trigger is not None else sum(hs_rec[i % n_base] for i in range(n_run))
             rows.append((sm_name, path, n_run, n_hs, pct(t_upd, 50), pct(t_upd, 99), pct(t_all, 50), pct(t_all, 99)))
             print(f"{sm_name:9s} {path:22s} {n_run} samples, {n_hs} heel strikes: tracker{' + trigger' if trigger else ''} "
                   f"median {rows[-1][4]:.2f} us (p99 {rows[-1][5]:.2f}); with the controller tick median {rows[-1][6]:.2f} us "
                   f"(p99 {rows[-1][7]:.2f})")
         last = sm
-    if args.smoother in ("phase_hmm", "all"):  # 4) no trigger: the phase filtered from the thigh, heel strikes ignored
+    if args.smoother in ("phase_hmm", "all"):  # 4) no trigger: the phase filtered from the thigh, heel strikes where it wraps
         gc.collect()
-        tracker = PhaseTracker(PhaseHmmEstimator().fit(prof), NoSmoother().fit(prof), ctl)
-        t_all, t_upd, _ = replay(tracker, min(n, 200000), True, False)
-        rows.append(("phase_hmm", "none (no trigger)", len(t_all), 0, pct(t_upd, 50), pct(t_upd, 99), pct(t_all, 50),
-                     pct(t_all, 99)))
-        print(f"phase_hmm no trigger {len(t_all)} samples: tracker median {rows[-1][4]:.2f} us (p99 {rows[-1][5]:.2f}); "
-              f"with the controller tick median {rows[-1][6]:.2f} us (p99 {rows[-1][7]:.2f})")
+        tracker = PhaseTracker(PhaseHmmEstimator().fit(prof), NoSmoother().fit(prof), ctl, heel_strikes_from_phase=True)
+        t_all, t_upd, _, n_hs = replay(tracker, min(n, 200000), True, True)
+        rows.append(("phase_hmm", "where its phase wraps (no trigger)", len(t_all), n_hs, pct(t_upd, 50), pct(t_upd, 99),
+                     pct(t_all, 50), pct(t_all, 99)))
+        print(f"phase_hmm, heel strikes where the phase wraps, {len(t_all)} samples, {n_hs} heel strikes: tracker median {rows[-1][4]:.2f} us "
+              f"(p99 {rows[-1][5]:.2f}); with the controller tick median {rows[-1][6]:.2f} us (p99 {rows[-1][7]:.2f})")
     # 5) memory: a full replay under tracemalloc, snapshot after 1 minute and at the end (the last Kalman tracker)
     growth = total_growth = None
     if last is not None:
         warm = int(60.0 * args.rate_hz)
         tracemalloc.start()
         mem_tracker = PhaseTracker(est, last, ctl, trigger=FootAccSegmenter().online())
-        _, _, base_mem = replay(mem_tracker, n, False, True, snapshot_at=warm)
+        _, _, base_mem, _ = replay(mem_tracker, n, False, True, snapshot_at=warm)
         end_mem = tracemalloc.take_snapshot()
         tracemalloc.stop()
         diff = end_mem.compare_to(base_mem, "filename")

@@ -21,14 +21,13 @@ Batch and streaming run the same compiled step (``phase_hmm_kernel``).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..schemas import stage
 from ..trials.profiles import ModeProfile
-from ..trials.recording import is_break, label_codes, stream_breaks
+from ..trials.recording import label_codes
 from .base import GLOBAL, EstimateResult, PhaseEstimator
 
 RING_SIZE = 64  # thigh history for the velocity: 0.32 s at 200 Hz, more than any sensible window
@@ -126,18 +125,21 @@ class PhaseHmmEstimator(PhaseEstimator):
 
     # model tables, stacked for the kernel -------------------------------------------------------
     def tables(self):
-        """(model keys, kernel arrays ``tab, rate_hz, levels, trig, par``): one model per row, in ``models_`` order."""
+        """(model keys, kernel arrays ``tab, par``): one model per row of ``tab``, in ``models_`` order."""
         if self._tables is None:
+            from .phase_hmm_kernel import N_TABLES, RATE
+
             keys = list(self.models_)
             ms = [self.models_[k] for k in keys]
             n_k = len(ms[0].mu_x)
             ang = 2.0 * np.pi * np.arange(n_k) / n_k
-            tab = np.ascontiguousarray([[getattr(m, f) for f in ("mu_x", "mu_v", "ia", "ib", "ic", "ldet", "var_x")]
-                                        for m in ms], dtype=float)
+            tab = np.empty((len(ms), N_TABLES, n_k))
+            for i, m in enumerate(ms):
+                tab[i, :RATE] = [m.mu_x, m.mu_v, m.ia, m.ib, m.ic, m.ldet, m.var_x, np.cos(ang), np.sin(ang)]
+                tab[i, RATE] = m.rate_hz
             par = np.array([self.likelihood_weight, self.phase_diffusion, self.rate_switch_per_s, self.leak_per_s,
-                            self.velocity_window_s])
-            self._tables = (keys, (tab, np.array([m.rate_hz for m in ms]), np.array(self.rate_levels),
-                                   np.ascontiguousarray([np.cos(ang), np.sin(ang)]), par))
+                            self.velocity_window_s, self.max_gap_s, *self.rate_levels])
+            self._tables = (keys, (tab, par))
         return self._tables
 
     def model_codes(self, mode_labels, n: int) -> np.ndarray:
@@ -156,9 +158,9 @@ class PhaseHmmEstimator(PhaseEstimator):
         t = np.ascontiguousarray(time_s, dtype=float)
         x = np.ascontiguousarray(thigh_deg, dtype=float)
         out = np.empty(len(t))
-        tables = self.tables()[1]
-        hmm_run(t, x, self.model_codes(mode_labels, len(t)), stream_breaks(t, self.max_gap_s),
-                *new_state(len(self.rate_levels), tables[0].shape[2], RING_SIZE), *tables, out)
+        tab, par = self.tables()[1]
+        hmm_run(t, x, self.model_codes(mode_labels, len(t)), new_state(len(self.rate_levels), tab.shape[2], RING_SIZE),
+                tab, par, out)
         return EstimateResult(s_hat=out)
 
     def online(self, mode=None) -> "OnlinePhaseHmm":
@@ -173,18 +175,15 @@ class OnlinePhaseHmm:
 
         self.est = estimator
         self._step = hmm_step
-        keys, self._tables = estimator.tables()
+        keys, (self._tab, self._par) = estimator.tables()
         self._rows = {k: i for i, k in enumerate(keys)}
-        self._state = new_state(len(estimator.rate_levels), self._tables[0].shape[2], RING_SIZE)
+        self._state = new_state(len(estimator.rate_levels), self._tab.shape[2], RING_SIZE)
         self.mode = mode
-        self.prev_t = math.nan
+        self._row = self._rows[estimator.model_key(mode)]
 
     def update(self, t_s: float, thigh_deg: float, heel_strike: bool = False, mode=None) -> tuple[float, int]:
         """Feed one sample; returns (s_hat, stage) with stage always 0. Heel strikes are ignored."""
-        if mode is not None:
+        if mode is not None and mode != self.mode:
             self.mode = mode
-        brk = is_break(self.prev_t, t_s, self.est.max_gap_s)
-        self.prev_t = t_s
-        row = self._rows[self.est.model_key(self.mode)]
-        s = self._step(float(t_s), float(thigh_deg), row, brk, *self._state, *self._tables)
-        return s, 0
+            self._row = self._rows[self.est.model_key(mode)]
+        return self._step(float(t_s), float(thigh_deg), self._row, self._state, self._tab, self._par), 0

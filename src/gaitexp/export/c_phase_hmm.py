@@ -5,7 +5,9 @@ written out with the same operation order: the thigh history ring for the veloci
 prediction (rate levels mixed, each level's distribution shifted and blurred by a Gaussian
 kernel of its cadence x dt), the tempered (thigh, velocity) likelihood per bin, the uniform
 leak and the circular mean. Timestamps and the velocity's interpolation weight are doubles in
-both builds, the distributions ``gaitexp_real``.
+both builds, the distributions ``gaitexp_real``. The kernel keeps the shift kernels while dt and
+the model stay and arranges its loops for vectorising; here they are plain loops, computed every
+sample: the same numbers.
 """
 from __future__ import annotations
 

@@ -48,9 +48,11 @@ class PhaseTracker:
         self.estimator = estimator
         self.wrap = None
         if heel_strikes_from_phase:
-            if not getattr(estimator, "keeps_own_phase", False) or trigger is not None:
+            if not getattr(estimator, "keeps_own_phase", False):
                 raise ValueError(f"heel strikes from the phase: estimator={estimator.name} restarts its phase at heel strikes "
-                                 "(only an estimator that keeps its own phase, e.g. phase_hmm, places them), and no trigger")
+                                 "(only an estimator that keeps its own phase, e.g. phase_hmm, places them)")
+            if trigger is not None:
+                raise ValueError("heel strikes from the phase or from a trigger, not both")
             self.wrap = PhaseWrap(getattr(estimator, "max_gap_s", MAX_GAP_S))
         self.thigh_only = tuple(estimator.signals) == ("thigh_deg",)
         self.est = estimator.online(mode)
@@ -108,6 +110,7 @@ class PhaseTracker:
         s_hat, stage = self.est.update(t_s, x, heel_strike, mode)
         if self.wrap is not None:
             heel_strike = self.wrap.update(t_s, s_hat) or first
+            lag_s = 0.0  # the phase says where the stride starts: nothing to bridge
         if self.lag_reset:
             s_tilde, rate = self.sm.update(t_s, s_hat, heel_strike, mode, lag_s, since_max_s)
         else:

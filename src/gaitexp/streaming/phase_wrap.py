@@ -22,14 +22,13 @@ WRAP_DROP = 0.5  # a drop of more than half a cycle between two samples is a wra
 class PhaseWrap:
     """Streaming heel-strike detector on a self-timed phase: ``update(t_s, s_hat) -> bool``."""
 
-    __slots__ = ("max_gap_s", "armed", "prev_s", "prev_t", "lag_s")
+    __slots__ = ("max_gap_s", "armed", "prev_s", "prev_t")
 
     def __init__(self, max_gap_s: float):
         self.max_gap_s = float(max_gap_s)
         self.armed = False
         self.prev_s = math.nan
         self.prev_t = math.nan
-        self.lag_s = 0.0  # the phase itself says where the stride starts: no latency to restart at
 
     def update(self, t_s: float, s_hat: float) -> bool:
         if is_break(self.prev_t, t_s, self.max_gap_s):

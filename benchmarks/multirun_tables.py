@@ -5,7 +5,7 @@ Usage::
 
     python benchmarks/multirun_tables.py SWEEP_DIR [--train AB01,AB02,AB03] [--bins]
 
-Reads every job folder's ``traces.parquet`` (+ ``.hydra/overrides.yaml``) and prints, per
+Reads every job folder's ``traces.parquet`` (+ its overrides, ``gaitexp_job.json``) and prints, per
 evaluation protocol, the smoothed-phase (s_tilde) RMSE in % of the cycle per mode and
 pooled, its circular twin, the early-stance (0-20 % true phase) and late-swing (80-100 %)
 RMSE, and the pooled RMSE on the tuning subjects (``--train``) vs the others. With
@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
+
+from gaitexp.pipelines.results import job_overrides
 
 KEYS = ("estimator", "estimator.retraction", "smoother", "evaluation")
 MODES = ("LW", "RA", "RD", "SA", "SD")
@@ -33,7 +34,7 @@ def job_rows(root: Path, train: set[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
     for d in sorted((p for p in root.iterdir() if p.name.isdigit()), key=lambda p: int(p.name)):
         if not (d / "traces.parquet").is_file():
             continue
-        ov = dict(x.split("=", 1) for x in yaml.safe_load((d / ".hydra" / "overrides.yaml").read_text()))
+        ov = dict(x.split("=", 1) for x in job_overrides(d) if "=" in x)
         key = {k: ov.get(k, "") for k in KEYS}
         tr = pd.read_parquet(d / "traces.parquet", columns=["s_true", "s_hat", "s_tilde", "mode", "subject"])
         tr = tr[np.isfinite(tr["s_true"]) & np.isfinite(tr["s_tilde"])]

@@ -13,7 +13,7 @@ restarts into:
 * the rest.
 
 The trigger is re-run on the traces' ``thigh_deg`` (the signal the device read) with the job's
-segmentation settings read from its ``.hydra/config.yaml`` when present (else the defaults), to
+segmentation settings read from its ``config.yaml`` when present (else the defaults), to
 get each confirmed maximum's swing.
 
     python benchmarks/thigh_restart_errors.py /path/to/jobs/hipexo_streaming_loso/0 [--json out.json]
@@ -32,8 +32,8 @@ from gaitexp.segmentation.thigh import ThighSegmenter
 
 
 def job_segmenter(job_dir: Path) -> ThighSegmenter:
-    cfg = job_dir / ".hydra" / "config.yaml"
-    if not cfg.exists():
+    cfg = next((f for f in (job_dir / "config.yaml", job_dir / ".hydra" / "config.yaml") if f.exists()), None)
+    if cfg is None:
         return ThighSegmenter()
     import yaml
 

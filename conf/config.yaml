@@ -25,6 +25,10 @@ name: gaitexp
 model_by: null
 
 hydra:
+  # no .hydra/ folder per job (Hydra's config.yaml, hydra.yaml, overrides.yaml: ~14 ms of YAML
+  # a job): the job folder has gaitexp's config.yaml (resolved) and gaitexp_job.json (its
+  # overrides); hydra.output_subdir=.hydra brings Hydra's folder back
+  output_subdir: null
   job:
     chdir: false
   run:

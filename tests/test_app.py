@@ -1,4 +1,5 @@
 """End to end through the real `gaitexp` CLI: output files, MLflow runs, parallel multirun."""
+import json
 from pathlib import Path
 
 import mlflow
@@ -37,7 +38,7 @@ def check_job_outputs(out: Path, signals=("s_hat", "s_tilde", "knee", "ankle")) 
     assert set(metrics["metric"]) >= {"ME", "RMSE", "r"}
     assert metrics["value"].notna().all()
     assert ((metrics["mode"] == "all") & (metrics["subject"] == "all")).any()
-    assert (out / "config.yaml").is_file() and (out / ".hydra" / "config.yaml").is_file()
+    assert (out / "config.yaml").is_file() and (out / "gaitexp_job.json").is_file()
     assert list(out.glob("*.png"))
     return traces, metrics
 
@@ -46,6 +47,8 @@ def test_default_job_writes_outputs_and_mlflow_run(tmp_path: Path):
     run_cli(SMALL, cwd=tmp_path)
     (out,) = job_dirs(tmp_path)
     _, metrics = check_job_outputs(out)
+    assert not (out / ".hydra").exists()  # hydra.output_subdir: null (conf/config.yaml); the overrides are in the record
+    assert json.loads((out / "gaitexp_job.json").read_text())["task_overrides"] == SMALL
     client = mlflow.tracking.MlflowClient(tracking_uri=store(tmp_path))
     exp = client.get_experiment_by_name("gaitexp")
     runs = client.search_runs([exp.experiment_id])
@@ -59,7 +62,7 @@ def test_default_job_writes_outputs_and_mlflow_run(tmp_path: Path):
     assert run.data.tags["gaitexp.overrides"].startswith("dataset.n_subjects=2")
     assert "mlflow.source.git.commit" in run.data.tags
     arts = {a.path for a in client.list_artifacts(run.info.run_id)}
-    assert {"traces.parquet", "metrics.parquet", "config.yaml", ".hydra"} <= arts
+    assert {"traces.parquet", "metrics.parquet", "config.yaml", "summary.json"} <= arts and ".hydra" not in arts
     # the same store through the fluent search API, as a user would
     mlflow.set_tracking_uri(store(tmp_path))
     df = mlflow.search_runs(experiment_names=["gaitexp"])
@@ -67,9 +70,11 @@ def test_default_job_writes_outputs_and_mlflow_run(tmp_path: Path):
 
 
 def test_parallel_multirun_parent_and_children(tmp_path: Path):
-    run_cli(["-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "estimator.retraction=true,false", *SMALL], cwd=tmp_path)
+    run_cli(["-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "estimator.retraction=true,false", *SMALL,
+             "hydra.output_subdir=.hydra"], cwd=tmp_path)  # fmt: skip
     dirs = job_dirs(tmp_path, "multirun")
     assert len(dirs) == 2
+    assert all((d / ".hydra" / "overrides.yaml").is_file() for d in dirs)  # Hydra's folder, asked for
     client = mlflow.tracking.MlflowClient(tracking_uri=store(tmp_path))
     exp = client.get_experiment_by_name("gaitexp")
     runs = client.search_runs([exp.experiment_id])

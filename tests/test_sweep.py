@@ -105,7 +105,7 @@ def test_failing_job_is_isolated_and_resume_runs_only_it(tmp_path):
 def test_parallel_8_jobs_fresh_store_no_lost_no_mixed_params(tmp_path):
     proc, s = sweep(tmp_path, ["seed=range(8)", *JOBLIB], "p8")
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "ParallelCheckSweeper" in (tmp_path / "p8" / "0" / ".hydra" / "hydra.yaml").read_text()  # the default sweeper
+    assert "ParallelCheckSweeper" in (tmp_path / "p8" / "multirun.yaml").read_text()  # the default sweeper
     assert (s["finished"], s["failed"], s["lost"]) == (8, 0, 0)
     runs = children(tmp_path, s["parent_run_id"])
     assert len(runs) == 8 and {r.info.status for r in runs} == {"FINISHED"}
@@ -202,11 +202,11 @@ def test_unchanged_sweep_is_answered_from_the_store_without_launching(tmp_path):
             rec = json.loads((tmp_path / name / str(j) / "gaitexp_job.json").read_text())
             assert rec["answered_before_launch"] and rec["status"] == "skipped"
             assert (rec["run_id"], rec["config_hash"], rec["overrides"]) == (first[j]["run_id"], first[j]["config_hash"], first[j]["overrides"])
-            assert not (tmp_path / name / str(j) / ".hydra").exists(), f"{name}: job {j} was launched"
+            assert not (tmp_path / name / str(j) / "config.yaml").exists(), f"{name}: job {j} was launched"
         rows = (tmp_path / name / "sweep_results.md").read_text()
         assert rows.count("earlier run, skipped") == 2
     p3, s3 = sweep(tmp_path, ["seed=0,1,2", *JOBLIB], "one_more")
     assert p3.returncode == 0 and (s3["finished"], s3["skipped"], s3["lost"]) == (1, 2, 0), p3.stderr[-2000:]
-    assert (tmp_path / "one_more" / "2" / ".hydra").is_dir()
+    assert (tmp_path / "one_more" / "2" / "config.yaml").is_file()
     audit = audit_store(store(tmp_path), "gaitexp")
     assert audit.finished_hashes == 3 and audit.duplicates == 0

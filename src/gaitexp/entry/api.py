@@ -50,7 +50,8 @@ def run(overrides: list[str] | None = None, output_dir: str | Path | None = None
     choices = OmegaConf.to_container(full.hydra.runtime.choices, resolve=True)
     cfg = OmegaConf.masked_copy(full, [k for k in full if k != "hydra"])
     ctx = {
-        "output_dir": out, "sweep_dir": None, "overrides": " ".join(overrides), "job_num": 0, "multirun": False,
+        "output_dir": out, "sweep_dir": None, "overrides": " ".join(overrides), "task_overrides": overrides, "job_num": 0,
+        "multirun": False,
         "choices": {k: v for k, v in choices.items() if not k.startswith("hydra")},
     }  # fmt: skip
     outcome = execute_job(cfg, ctx)

@@ -1,7 +1,8 @@
 """The `gaitexp` command: a Hydra app running one job (or a multirun sweep of jobs).
 
 Outputs of every job, in its Hydra output folder: ``traces.parquet``, ``metrics.parquet``,
-``summary.json``, ``config.yaml`` (composed, resolved), ``.hydra/`` and PNG figures; the
+``summary.json``, ``config.yaml`` (composed, resolved), ``gaitexp_job.json`` (its overrides,
+status, timings) and PNG figures (Hydra's ``.hydra/`` with ``hydra.output_subdir=.hydra``); the
 same files are logged to MLflow as one run (a child of the sweep's parent run).
 """
 from __future__ import annotations
@@ -45,6 +46,7 @@ def _job_context() -> dict:
         "output_dir": Path(hc.runtime.output_dir),
         "sweep_dir": Path(hc.sweep.dir) if multirun else None,
         "overrides": " ".join(hc.overrides.task),
+        "task_overrides": list(hc.overrides.task),  # what .hydra/overrides.yaml holds (hydra.output_subdir)
         "job_num": hc.job.num if multirun else 0,
         "multirun": multirun,
     }

@@ -118,6 +118,19 @@ def choices_from_overrides(overrides) -> dict:
     return out
 
 
+def job_overrides(job_dir: Path) -> list[str]:
+    """A job folder's Hydra task overrides: its ``gaitexp_job.json`` (``task_overrides``; older
+    records only have them joined by spaces), or Hydra's ``.hydra/overrides.yaml``
+    (``hydra.output_subdir=.hydra``, folders of older versions)."""
+    ov_file = job_dir / ".hydra" / "overrides.yaml"
+    if ov_file.is_file():
+        return list(read_yaml(ov_file) or [])
+    rec = read_json(job_dir / "gaitexp_job.json")
+    if isinstance(rec.get("task_overrides"), list):
+        return [str(o) for o in rec["task_overrides"]]
+    return str(rec.get("overrides") or "").split()
+
+
 def records_from_folder(root: Path) -> list[JobRecord]:
     """Every job folder under ``root`` holding a ``metrics.parquet`` (Hydra run/multirun outputs)."""
     root = Path(root)
@@ -129,8 +142,7 @@ def records_from_folder(root: Path) -> list[JobRecord]:
         d = mp.parent
         cfg_file = next((f for f in (d / "config.yaml", d / ".hydra" / "config.yaml") if f.is_file()), None)
         cfg = read_yaml(cfg_file) if cfg_file else {}
-        ov_file = d / ".hydra" / "overrides.yaml"
-        overrides = read_yaml(ov_file) if ov_file.is_file() else []
+        overrides = job_overrides(d)
         label = ",".join(overrides) if overrides else (str(d.relative_to(root)) if d != root else d.name)
         records.append(
             JobRecord(label, pd.read_parquet(mp), choices_from_overrides(overrides), cfg or {}, read_json(d / "summary.json"), d)

@@ -118,7 +118,8 @@ def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, 
         return None
     run_id, pooled = found
     return {
-        "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task), "config_hash": chash,
+        "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task),
+        "task_overrides": list(sweep_config.hydra.overrides.task), "config_hash": chash,
         "output_dir": str(job_output_dir(sweep_config, job_num)), "compute_s": 0.0, "io_s": 0.0,
         "tracking_s": time.perf_counter() - t0, "tracking_uri": tracker.uri, "code_version": code_version(),
         "status": "skipped", "run_id": run_id, "pooled": pooled if math.isfinite(pooled) else None,

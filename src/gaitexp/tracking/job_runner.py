@@ -95,7 +95,7 @@ def _execute_job(cfg: DictConfig, ctx: dict, write: Callable[[object, DictConfig
     tracker = instantiate(cfg.tracking)
     chash = config_hash(cfg, inputs=input_fingerprints(cfg))
     record = {
-        "job_num": ctx["job_num"], "overrides": ctx["overrides"], "config_hash": chash,
+        "job_num": ctx["job_num"], "overrides": ctx["overrides"], "task_overrides": ctx.get("task_overrides"), "config_hash": chash,
         "output_dir": str(out), "compute_s": 0.0, "io_s": 0.0, "tracking_s": 0.0,
         "tracking_uri": getattr(tracker, "uri", None) if tracker.enabled else None,
         "code_version": code_version(),

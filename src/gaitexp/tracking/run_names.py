@@ -17,7 +17,7 @@ For other code (tables, legends)::
     run_name(["estimator=atan2_int", "smoother=kalman"], varying=["estimator"])  # 'atan2_int'
     distinct_names([job1_overrides, job2_overrides, ...])  # names for a set of jobs
 
-``job_overrides`` are Hydra override strings (``.hydra/overrides.yaml`` of a job folder).
+``job_overrides`` are Hydra override strings (``task_overrides`` of a job folder's ``gaitexp_job.json``).
 """
 from __future__ import annotations
 

@@ -74,6 +74,7 @@ def test_memoised_configs_equal_hydras_own(loaders):
                  for job in JOBS}  # fmt: skip
     assert memo.templates_made <= len(templates) < len(JOBS)  # composed once per group selection, not per job
     assert memo.jobs_composed_by_hydra == 0  # every valid job took the fast path
+    assert all(t.blob is not None for t in compose_memo._TEMPLATES.values())  # each job's copy unpickled, not deep-copied
 
 
 def test_each_job_gets_its_own_copy(loaders):

@@ -93,8 +93,9 @@ def run_cli(argv: list[str]):
 
 def main() -> None:
     """The ``gaitexp`` command (a process that exits afterwards; in Python use :func:`run_cli`)."""
-    from .command_exit import end_command
+    from .command_exit import end_command, start_command
 
+    start_command()  # the cycle collector's pace for a process that runs jobs
     try:
         summary = run_cli(sys.argv[1:])
     finally:

@@ -157,10 +157,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cli() -> None:
-    """The ``gaitexp-pipeline`` command: :func:`main`, then the process's exit is made short
+    """The ``gaitexp-pipeline`` command: :func:`main` (the collector's pace set by
+    :func:`gaitexp.entry.command_exit.start_command`), then the process's exit is made short
     (:func:`gaitexp.entry.command_exit.end_command`)."""
-    from ..entry.command_exit import end_command
+    from ..entry.command_exit import end_command, start_command
 
+    start_command()  # the cycle collector's pace for a process that runs jobs
     try:
         code = main()
     finally:

@@ -91,7 +91,23 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
     each job later takes its answer instead of asking the store itself. The ``skipped`` records
     when every job is FINISHED in the store, else None."""
     memo: dict = {}  # the batch's input files, fingerprinted once per dataset setting
-    return answers_of(writer, [identity_item(cfg, first_num + i, memo) for i, cfg in enumerate(sweep_configs)])
+    items = [None if in_fresh_store(writer, cfg) else identity_item(cfg, first_num + i, memo) for i, cfg in enumerate(sweep_configs)]
+    return answers_of(writer, items)
+
+
+def in_fresh_store(writer, sweep_config: DictConfig) -> bool:
+    """Whether the job's store is one this sweep creates (the writer's ``fresh``): it holds no run
+    to resume, so the job's identity is not computed here (~8 ms a job: the tracker instantiated,
+    the config hashed); the job finds nothing there either and runs."""
+    fresh = getattr(writer, "fresh", None)
+    if not fresh:
+        return False
+    try:
+        from .writer_client import store_uri, tracker_settings
+
+        return store_uri(tracker_settings(sweep_config)) in fresh
+    except Exception:  # the identity's own look-up reports the problem (or the job does)
+        return False
 
 
 def answers_of(writer, items: list) -> list[dict] | None:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
 import hashlib
 import json
 import logging
@@ -56,8 +57,10 @@ class CachedTrials(list):
     segmentation: object = None
 
 
+@functools.lru_cache(maxsize=1)
 def code_version() -> str:
-    """gaitexp version + hash of the sources that load, repair and segment."""
+    """gaitexp version + hash of the sources that load, repair and segment (read once per
+    process, as the job identity's ``config_hash.code_version``: ~1-7 ms a job otherwise)."""
     import gaitexp
 
     pkg = Path(gaitexp.__file__).resolve().parent

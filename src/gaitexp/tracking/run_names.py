@@ -58,26 +58,35 @@ def _format_value(value) -> str:
 
 def parse_overrides(overrides: Sequence[str]) -> dict[str, str]:
     """Override strings -> ``{key: display value}`` (sweep values joined by ``,``; hidden keys dropped).
-    Parsed once per list in a process (Hydra's parser: ~2 ms; a job is named several times)."""
+    Parsed once per list in a process (a job is named several times), each string once (Hydra's
+    parser: ~0.5 ms a string; the jobs of a sweep share all their overrides but one or two)."""
     return dict(_parsed(tuple(overrides)))
 
 
 @functools.lru_cache(maxsize=1024)
 def _parsed(overrides: tuple[str, ...]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for override in overrides:
+        entry = _parsed_one(override)
+        if entry is not None:
+            out[entry[0]] = entry[1]
+    return out
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_one(override: str) -> tuple[str, str] | None:
+    """(key, display value) of one override string, None for a hidden key; Hydra's parse error as is."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    out: dict[str, str] = {}
-    for o in OverridesParser.create().parse_overrides(list(overrides)):
-        key = o.key_or_group
-        if hidden(key):
-            continue
-        if o.is_sweep_override():
-            out[key] = ",".join(o.sweep_string_iterator())
-        elif o.is_delete():
-            out[key] = "~"
-        else:
-            out[key] = _format_value(o.value())
-    return out
+    (o,) = OverridesParser.create().parse_overrides([override])
+    key = o.key_or_group
+    if hidden(key):
+        return None
+    if o.is_sweep_override():
+        return key, ",".join(o.sweep_string_iterator())
+    if o.is_delete():
+        return key, "~"
+    return key, _format_value(o.value())
 
 
 def _default_data(key: str, value: str) -> bool:

@@ -55,6 +55,10 @@ MAX_TEMPLATES = 32  # distinct group selections kept per process (~0.3 MB each)
 _TEMPLATES: "OrderedDict[tuple, Template]" = globals().get("_TEMPLATES", OrderedDict())
 
 
+MAX_PARSED = 4096  # override strings kept parsed per process
+_PARSED: Dict[str, object] = {}
+
+
 class Template:
     """A composed template and its pickle (None where it does not pickle): every job's copy
     is unpickled from the same bytes, ~5x faster than ``copy.deepcopy`` of the config."""
@@ -79,6 +83,22 @@ class FastPathDeclined(Exception):
     """An override the fast path leaves to Hydra's compose (which then raises Hydra's own error)."""
 
 
+def parsed_overrides(overrides: List[str]) -> list:
+    """Hydra's ``parse_overrides`` of the list, each string parsed once per process (~0.5 ms a
+    string; the jobs of a sweep share all their overrides but one or two); a string that does
+    not parse raises Hydra's own error. The ``Override`` objects are shared: only read."""
+    out = []
+    for s in overrides:
+        o = _PARSED.get(s)
+        if o is None:
+            (o,) = OverridesParser.create().parse_overrides(overrides=[s])
+            if len(_PARSED) >= MAX_PARSED:
+                _PARSED.clear()
+            _PARSED[s] = o
+        out.append(o)
+    return out
+
+
 def apply_value_overrides(overrides: list, cfg: DictConfig) -> None:
     """Hydra 1.3's value-override rules (``key=v``, ``+key=v``, ``++key=v``, ``~key[=v]``) with
     OmegaConf's public API; anything Hydra would reject raises, so the caller composes the job
@@ -87,6 +107,8 @@ def apply_value_overrides(overrides: list, cfg: DictConfig) -> None:
         if o.package is not None:
             raise FastPathDeclined(o.input_line)
         key, value = o.key_or_group, o.value()
+        if isinstance(value, (dict, list)):  # the parsed override is shared between jobs (``parsed_overrides``)
+            value = copy.deepcopy(value)
         if o.is_delete():
             current = OmegaConf.select(cfg, key, throw_on_missing=False)
             if current is None or (value is not None and value != current):
@@ -140,7 +162,7 @@ class MemoisedCompose(DelegatingLoader):
         """The parsed overrides and, per override, whether it is a value override (not a group
         entry, not ``hydra.*``) as Hydra's defaults list tells them apart
         (``defaults_list.Overrides``); None where the fast path does not apply."""
-        parsed = OverridesParser.create().parse_overrides(overrides=overrides)
+        parsed = parsed_overrides(overrides)
         is_value = []
         for o in parsed:
             if o.is_sweep_override() or o.get_key_element().lstrip("~+") == "hydra.searchpath":

@@ -173,3 +173,25 @@ def test_a_worker_takes_only_its_own_drivers_spool(tmp_path):
     req.unlink()
     run_spool.remove(d)
     assert not d.exists()
+
+
+@pytest.mark.parametrize("argv, may", [
+    (["-m", "seed=0,1"], True), (["--multirun", "hydra/launcher=joblib", "seed=0,1"], True),
+    (["seed=0"], False), (["-m", "seed=0,1", "tracking=none"], False), (["-m", "seed=0,1", "tracking.writer=inline"], False),
+    (["-m", "seed=0,1", "hydra/launcher=ray_local"], False), (["-m", "--cfg", "job"], False), (["-m", "--help"], False),
+])  # fmt: skip
+def test_the_command_line_tells_whether_a_spare_writer_may_serve(argv, may):
+    from gaitexp.tracking.writer_client import may_use_writer
+
+    assert may_use_writer(argv) is may
+
+
+def test_a_spare_writer_no_sweep_takes_is_ended(tmp_path):
+    """A multirun whose config wants no writer although its command line did not say so: the
+    writer forked at the command's start is ended, the runs are logged inline."""
+    proc, s = sweep(tmp_path, ["seed=0,1", "tracking.writer='inline'"], "spare")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (s["finished"], s["failed"], s["lost"]) == (2, 0, 0), s
+    assert "store writer" not in proc.stdout + proc.stderr
+    runs = check_every_job_finished_once(tmp_path, 2)
+    assert not any(r.data.tags.get(JOB_TOKEN_TAG) for r in runs)  # logged by the jobs, not by a writer

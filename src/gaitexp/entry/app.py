@@ -96,6 +96,10 @@ def main() -> None:
     from .command_exit import end_command, start_command
 
     start_command()  # the cycle collector's pace for a process that runs jobs
+    from ..tracking import writer_client
+
+    if writer_client.may_use_writer(sys.argv[1:]):  # MLflow imported in the sweep's writer while Hydra starts
+        writer_client.fork_spare()
     try:
         summary = run_cli(sys.argv[1:])
     finally:

@@ -39,6 +39,11 @@ def end_command() -> None:
     release_workers()
     import sys
 
+    if "gaitexp.tracking.writer_client" in sys.modules:  # a spare writer no sweep took
+        from ..tracking.writer_client import drop_spare
+
+        drop_spare()
+
     if "gaitexp.tracking.mlflow_store" in sys.modules:
         from ..tracking.mlflow_store import checkpoint_open_stores
 

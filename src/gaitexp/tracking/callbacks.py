@@ -117,6 +117,8 @@ class MlflowSweepCallback(Callback):
 
         # first: the writer is forked from a process with no other thread (MLflow's import and store: there)
         writer = writer_client.start(config) if writer_client.wanted(config) else None
+        if writer is None:  # a writer the command forked at its start, not needed by this multirun
+            writer_client.drop_spare()
         sweep_dir = Path(config.hydra.sweep.dir)
         if writer is None:  # a spool an earlier sweep here left: not this sweep's, its workers log themselves
             run_spool.remove_owner(sweep_dir)

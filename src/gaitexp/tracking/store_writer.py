@@ -22,6 +22,7 @@ reaches the driver, which waits for this process's last reply.
 """
 from __future__ import annotations
 
+import importlib
 import logging
 import math
 import os
@@ -227,7 +228,9 @@ class ForkedWriter:
     imported in it. Only where the caller has no other thread (a fork copies none of them) and
     has not imported MLflow (its cached stores hold SQLite connections, which must not cross a fork)."""
 
-    def __init__(self) -> None:
+    def __init__(self, preload: tuple[str, ...] = ()) -> None:
+        """``preload``: modules the writer imports before it reads its first request (a spare
+        writer forked before its store is known: ``writer_client.fork_spare``)."""
         req_r, req_w = os.pipe()
         rep_r, rep_w = os.pipe()
         sys.stdout.flush()
@@ -243,6 +246,11 @@ class ForkedWriter:
                 for h in list(root.handlers):  # the driver's handlers (its job's log file) are not the writer's
                     root.removeHandler(h)
                 logging.basicConfig(level=logging.INFO, stream=sys.stderr, format=LOG_FORMAT, force=True)
+                for name in preload:
+                    try:
+                        importlib.import_module(name)
+                    except Exception:  # the request that needs it raises its error
+                        pass
                 with os.fdopen(req_r, "rb") as inp, os.fdopen(rep_w, "wb") as out:
                     serve(inp, out)
                 code = 0

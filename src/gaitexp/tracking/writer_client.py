@@ -1,8 +1,10 @@
 """The driver's side of a sweep's MLflow writer process (``store_writer.py``).
 
 A multirun on Hydra's basic or joblib launcher with ``tracking.writer=auto`` (the default, where
-the writer can be forked) or ``process`` starts the writer when it starts (the sweep callback),
-so MLflow's import and the store's creation overlap the driver's composes (and the joblib
+the writer can be forked) or ``process`` starts the writer when it starts (the sweep callback;
+the ``gaitexp`` command forks it at its own start where its command line asks for such a
+multirun: :func:`fork_spare`), so MLflow's import and the store's creation overlap the driver's
+start-up and composes (and the joblib
 workers' start); each job then hands its run to the writer (the basic launcher's through the
 pipe, a joblib worker's through the run spool: ``SpoolClient``) and goes on to the next job.
 Safety:
@@ -37,6 +39,12 @@ from .store_writer import JOB_TOKEN_TAG, ForkedWriter, Handler, answer
 log = logging.getLogger("gaitexp")
 
 _ACTIVE: dict[str, "StoreWriter"] = {}  # sweep folder -> the writer of the multirun in progress
+_SPARE: dict[str, ForkedWriter] = {}  # "proc": a writer forked at the command's start (``fork_spare``)
+#: what a spare writer imports while the command starts: MLflow's client and SQLite store (~2 s of CPU)
+SPARE_PRELOAD = ("mlflow.tracking", "mlflow.store.tracking.sqlalchemy_store")
+_NO_WRITER_FLAGS = ("--cfg", "-c", "--help", "-h", "--hydra-help", "--info", "-i", "--shell-completion", "-sc",
+                    "--version", "--experimental-rerun")  # fmt: skip
+_NO_WRITER_OVERRIDES = ("tracking=none", "tracking.enabled=false", "tracking.enabled=False", "tracking.writer=inline")
 
 
 def can_fork() -> bool:
@@ -68,6 +76,47 @@ def wanted(config: DictConfig) -> bool:
         and (mode == "process" or (mode == "auto" and can_fork()))
         and str(OmegaConf.select(config, "tracking._target_", default="")).endswith("mlflow_store.MlflowTracker")
     )
+
+
+def may_use_writer(argv: list[str]) -> bool:
+    """Whether a ``gaitexp`` command line may start a multirun whose runs a forked writer logs (a
+    multirun, tracked, the basic or joblib launcher), as far as its arguments tell before the
+    config is composed: where it says so, :func:`fork_spare` starts the writer right away."""
+    if not any(a in ("-m", "--multirun") for a in argv) or any(a.split("=", 1)[0] in _NO_WRITER_FLAGS for a in argv):
+        return False
+    for a in argv:
+        if a in _NO_WRITER_OVERRIDES:
+            return False
+        if a.startswith("hydra/launcher=") and a.split("=", 1)[1] not in ("basic", "joblib"):
+            return False
+    return True
+
+
+def fork_spare() -> None:
+    """Fork the sweep's writer now, at the command's start, before Hydra composes the config
+    (~1.5-2 s): it imports MLflow meanwhile (``SPARE_PRELOAD``) and waits for its store
+    (``open``), so the store is ready ~2 s earlier than with a writer forked when the multirun
+    starts; the first jobs' runs wait less, and so does the sweep's end. The sweep's
+    :class:`StoreWriter` takes it (:func:`take_spare`); a command that needs none ends it
+    (:func:`drop_spare`). Only where a fork is safe (:func:`can_fork`)."""
+    if "proc" not in _SPARE and can_fork():
+        _SPARE["proc"] = ForkedWriter(preload=SPARE_PRELOAD)
+
+
+def take_spare() -> ForkedWriter | None:
+    return _SPARE.pop("proc", None)
+
+
+def drop_spare() -> None:
+    """End a spare writer no sweep took (it has only imported MLflow)."""
+    proc = _SPARE.pop("proc", None)
+    if proc is not None:
+        for f in (proc.stdin, proc.stdout):
+            try:
+                f.close()
+            except OSError:
+                pass
+        proc.kill()
 
 
 def tracker_settings(config: DictConfig) -> dict:
@@ -146,7 +195,7 @@ class StoreWriter:
         self.settings = settings
         self.kind = "forked" if can_fork() else "a fresh interpreter"
         if self.kind == "forked":
-            self.proc = ForkedWriter()
+            self.proc = take_spare() or ForkedWriter()
         else:  # a fork copies no thread and must not share MLflow's open stores: a fresh interpreter
             env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
             self.proc = subprocess.Popen([sys.executable, "-m", "gaitexp.tracking.store_writer"], stdin=subprocess.PIPE,

@@ -18,7 +18,9 @@ def start_command() -> None:
     and ~1 s of collector time in all in a sweep of 40 tiny synthetic jobs (~12 % of the
     command's CPU), where a job composes, copies and drops a few thousand config nodes. At the
     slower pace the young objects die before a collection sees them, little reaches the old
-    generation, and the same sweep spends ~0.35 s collecting, one full collection at start-up.
+    generation, and the same sweep spends ~0.3-0.5 s collecting (one full collection, at
+    start-up; a young collection now costs more, ~15 ms, and an older-generation one up to
+    ~0.1 s, but they are 4-5x fewer).
     Garbage cycles still go at the next young collection (every 20 000 allocations, a few
     times a job). Only for a process about to run the command; the Python API leaves the
     collector as it is."""

@@ -1,7 +1,8 @@
 """The `gaitexp` command: a Hydra app running one job (or a multirun sweep of jobs).
 
 Outputs of every job, in its Hydra output folder: ``traces.parquet``, ``metrics.parquet``,
-``summary.json``, ``config.yaml`` (composed, resolved), ``.hydra/`` and PNG figures; the
+``summary.json``, ``config.yaml`` (composed, resolved), ``gaitexp_job.json`` (its overrides,
+status, timings) and PNG figures (Hydra's ``.hydra/`` with ``hydra.output_subdir=.hydra``); the
 same files are logged to MLflow as one run (a child of the sweep's parent run).
 """
 from __future__ import annotations
@@ -45,6 +46,7 @@ def _job_context() -> dict:
         "output_dir": Path(hc.runtime.output_dir),
         "sweep_dir": Path(hc.sweep.dir) if multirun else None,
         "overrides": " ".join(hc.overrides.task),
+        "task_overrides": list(hc.overrides.task),  # what .hydra/overrides.yaml holds (hydra.output_subdir)
         "job_num": hc.job.num if multirun else 0,
         "multirun": multirun,
     }
@@ -91,8 +93,13 @@ def run_cli(argv: list[str]):
 
 def main() -> None:
     """The ``gaitexp`` command (a process that exits afterwards; in Python use :func:`run_cli`)."""
-    from .command_exit import end_command
+    from .command_exit import end_command, start_command
 
+    start_command()  # the cycle collector's pace for a process that runs jobs
+    from ..tracking import writer_client
+
+    if writer_client.may_use_writer(sys.argv[1:]):  # MLflow imported in the sweep's writer while Hydra starts
+        writer_client.fork_spare()
     try:
         summary = run_cli(sys.argv[1:])
     finally:

@@ -91,7 +91,23 @@ def writer_answers(sweep_configs: list[DictConfig], first_num: int, writer) -> l
     each job later takes its answer instead of asking the store itself. The ``skipped`` records
     when every job is FINISHED in the store, else None."""
     memo: dict = {}  # the batch's input files, fingerprinted once per dataset setting
-    return answers_of(writer, [identity_item(cfg, first_num + i, memo) for i, cfg in enumerate(sweep_configs)])
+    items = [None if in_fresh_store(writer, cfg) else identity_item(cfg, first_num + i, memo) for i, cfg in enumerate(sweep_configs)]
+    return answers_of(writer, items)
+
+
+def in_fresh_store(writer, sweep_config: DictConfig) -> bool:
+    """Whether the job's store is one this sweep creates (the writer's ``fresh``): it holds no run
+    to resume, so the job's identity is not computed here (~8 ms a job: the tracker instantiated,
+    the config hashed); the job finds nothing there either and runs."""
+    fresh = getattr(writer, "fresh", None)
+    if not fresh:
+        return False
+    try:
+        from .writer_client import store_uri, tracker_settings
+
+        return store_uri(tracker_settings(sweep_config)) in fresh
+    except Exception:  # the identity's own look-up reports the problem (or the job does)
+        return False
 
 
 def answers_of(writer, items: list) -> list[dict] | None:
@@ -118,7 +134,8 @@ def skipped_record(sweep_config: DictConfig, job_num: int, tracker, chash: str, 
         return None
     run_id, pooled = found
     return {
-        "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task), "config_hash": chash,
+        "job_num": job_num, "overrides": " ".join(sweep_config.hydra.overrides.task),
+        "task_overrides": list(sweep_config.hydra.overrides.task), "config_hash": chash,
         "output_dir": str(job_output_dir(sweep_config, job_num)), "compute_s": 0.0, "io_s": 0.0,
         "tracking_s": time.perf_counter() - t0, "tracking_uri": tracker.uri, "code_version": code_version(),
         "status": "skipped", "run_id": run_id, "pooled": pooled if math.isfinite(pooled) else None,

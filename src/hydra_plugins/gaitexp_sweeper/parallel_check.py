@@ -15,8 +15,7 @@ starts (``start_workers_early``, called by gaitexp's sweep callback before Hydra
 the sweeper), while the driver opens the MLflow store and creates the sweep's parent run.
 With another launcher (basic, Ray, submitit) or one worker, the check is the basic sweeper's,
 in the driver; with Hydra's basic launcher the configs it composes are the ones the launcher
-then runs (``composed_once``: one compose per job instead of two), and runs them with two of
-Hydra's per-job config copies left out (``driver_jobs``). Every process composes each distinct
+then runs (``composed_once``: one compose per job instead of two). Every process composes each distinct
 selection of group entries once (``compose_memo``); with the joblib launcher the configs the
 check composed are handed to the workers that run the jobs through a temporary folder.
 
@@ -134,10 +133,6 @@ class StoreAnsweredLauncher:
         answers, self.sweeper.answers = self.sweeper.answers, None
         self.sweeper.next_job_num = initial_job_idx + len(job_overrides)
         if answers is None or len(answers) != len(job_overrides):
-            if basic_launcher(self.sweeper.config):  # the jobs run here: Hydra's loop, two config copies a job fewer
-                from .driver_jobs import launch
-
-                return launch(self.launcher, job_overrides, initial_job_idx)
             return self.launcher.launch(job_overrides, initial_job_idx=initial_job_idx)
         from gaitexp.tracking.finished_jobs import pooled_value, write_answers
 
